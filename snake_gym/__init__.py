@@ -1,0 +1,16 @@
+"""snake_gym: a modular snake robot climbing poles, with gait-based compliant control and learned policies.
+
+Package map:
+
+* :mod:`snake_gym.gait`: the gait functions (helix gait, compound serpenoid) and the package's conventions.
+* :mod:`snake_gym.kinematics`: forward kinematics of the chain and the helix-for-pole map.
+* :mod:`snake_gym.estimation`: the gait-parameter EKF and running it over recorded logs.
+
+Importing the package does not import MuJoCo.
+"""
+
+from snake_gym.gait import CompoundSerpenoid, HelixGait
+
+__version__ = "0.1.0"
+
+__all__ = ["CompoundSerpenoid", "HelixGait", "__version__"]

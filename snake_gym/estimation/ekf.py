@@ -1,0 +1,278 @@
+"""The gait-parameter extended Kalman filter (Rollinson & Choset 2013, section III-B).
+
+State ``x = (phi, A, nu, phi_dot, A_dot, nu_dot)`` (rad, rad, rad/joint and their rates per second).
+
+* **Process model** (eq. 8-10): ``alpha += alpha_dot dt`` then ``alpha_dot *= lam``, so
+  ``F = [[I, dt I], [0, lam I]]``.  ``lam`` (the paper's lambda, 0.95; it reports 0.5-1.0 all working) pulls
+  the rates towards zero, which steadies the estimate when the world suddenly reshapes the robot.
+* **Process noise** (eq. 11-12): white noise of intensity ``psi_i`` (rad^2/s^3 for phi and A, (rad/joint)^2/s^3
+  for nu) drives each rate and reaches its parameter by integration, giving per parameter the block
+  ``psi_i [[dt^3/3, dt^2/2], [dt^2/2, dt]]``.  F and Q are rebuilt from every step's measured ``dt``.
+* **Measurement** (eq. 13-16): the joint angles predicted by :class:`~snake_gym.gait.HelixGait`, with the
+  analytic Jacobian ``H = [d theta / d alpha, 0]`` and ``R = sigma I``.  ``sigma`` is the *variance* (rad^2)
+  of each joint encoder's error, as the paper's "uncertainty of our joint angle encoders": its 1e-4 means a
+  standard deviation of 0.01 rad.  Use :meth:`GaitEKF.from_encoder_std` to give a standard deviation instead.
+
+Numerical care: the gain comes from a linear solve with the innovation covariance (never an explicit
+inverse); the covariance update is the Joseph form, which stays symmetric positive definite for any gain,
+so the low-amplitude gate below is safe; ``phi`` is kept unwrapped.  After each update the state is mapped to
+the canonical domain ``A > 0``, ``|nu| < pi/2`` by the gait's exact symmetries
+(:func:`~snake_gym.gait.canonical_alpha`), so the filter cannot settle on a twin of the true shape.  Below
+``min_amplitude`` the robot is nearly straight and ``phi`` and ``nu`` are unobservable (their best standard
+deviation grows as 1/A), so their update is switched off there; ``A`` is still updated.
+
+Every public method validates its input before touching the state and commits only a result that is finite
+and positive definite: a :class:`ValueError` leaves the filter exactly as it was.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from snake_gym.gait import HALF_PI, HelixGait, canonical_alpha
+
+#: Process noise intensities (psi_phi, psi_A, psi_nu).  psi_phi is ten times the paper's upper value 1e-2 so
+#: that a 1 rad/s roll lags by well under the position-compliance offset (lag against psi_phi is measured by
+#: ``scripts/bench_ekf.py --lag``); psi_A and psi_nu sit in the paper's 1e-2..1e-3 range.
+DEFAULT_PSI = (1e-1, 1e-2, 1e-3)
+#: Encoder variance (rad^2): the paper's sigma = 1e-4, i.e. 0.01 rad standard deviation.
+DEFAULT_SIGMA = 1e-4
+#: The paper's rate decay per step.
+DEFAULT_LAMBDA = 0.95
+#: Standard deviations of the default initial covariance, for a start seeded by the commanded gait:
+#: (phi, A, nu) in rad, rad, rad/joint, then their rates per second.
+DEFAULT_INITIAL_STD = (0.5, 0.2, 0.05, 1.0, 0.3, 0.05)
+#: Amplitude (rad) below which phi and nu are not updated.
+DEFAULT_MIN_AMPLITUDE = 0.05
+
+_OBSERVABLE_ONLY_AT_AMPLITUDE = np.array([0, 2, 3, 5])  # phi, nu and their rates
+
+
+@dataclass(frozen=True)
+class GaitEstimate:
+    """One estimate of the gait state.
+
+    Attributes:
+        alpha: ``(phi, A, nu)`` (rad, rad, rad/joint), shape ``(3,)``; ``phi`` unwrapped.
+        alpha_dot: their rates (per second), shape ``(3,)``.
+        cov: covariance of ``(alpha, alpha_dot)``, shape ``(6, 6)``.
+        nis: normalised innovation squared of the last update (chi-square with ``n_joints`` degrees of freedom
+            when the filter is consistent); ``nan`` if the estimate has not seen a measurement.
+    """
+
+    alpha: np.ndarray
+    alpha_dot: np.ndarray
+    cov: np.ndarray
+    nis: float
+
+    @property
+    def state(self) -> np.ndarray:
+        """``(phi, A, nu, phi_dot, A_dot, nu_dot)``, shape ``(6,)``."""
+        return np.concatenate([self.alpha, self.alpha_dot])
+
+    @property
+    def std(self) -> np.ndarray:
+        """Standard deviation of each state component, shape ``(6,)``."""
+        return np.sqrt(np.diag(self.cov))
+
+
+def _as_psi(psi) -> np.ndarray:
+    arr = np.broadcast_to(np.asarray(psi, dtype=float), (3,)).copy()
+    if not np.all(np.isfinite(arr)) or np.any(arr < 0):
+        raise ValueError(f"psi must be one or three finite non-negative numbers, got {psi!r}")
+    return arr
+
+
+class GaitEKF:
+    """Extended Kalman filter over helix gait parameters, fed with measured joint angles.
+
+    Args:
+        gait: the gait model, defining the number of joints.
+        lam: decay of the rates per step, in (0, 1].
+        psi: process noise intensities, a scalar or ``(psi_phi, psi_A, psi_nu)``.
+        sigma: joint-encoder error *variance* (rad^2), the diagonal of R.
+        min_amplitude: amplitude (rad) below which phi and nu are not updated.
+
+    Example:
+        >>> ekf = GaitEKF(HelixGait(16))
+        >>> est = ekf.reset([0.0, 1.2, 0.3])
+        >>> est = ekf.step(measured_angles, dt=0.05)  # doctest: +SKIP
+    """
+
+    def __init__(
+        self,
+        gait: HelixGait,
+        lam: float = DEFAULT_LAMBDA,
+        psi=DEFAULT_PSI,
+        sigma: float = DEFAULT_SIGMA,
+        min_amplitude: float = DEFAULT_MIN_AMPLITUDE,
+    ):
+        if not isinstance(gait, HelixGait):
+            raise TypeError(f"gait must be a HelixGait, got {type(gait).__name__}")
+        if not (np.isfinite(lam) and 0.0 < lam <= 1.0):
+            raise ValueError(f"lam must lie in (0, 1], got {lam!r}")
+        if not (np.isfinite(sigma) and sigma > 0.0):
+            raise ValueError(f"sigma (encoder variance, rad^2) must be positive and finite, got {sigma!r}")
+        if not (np.isfinite(min_amplitude) and min_amplitude >= 0.0):
+            raise ValueError(f"min_amplitude must be non-negative, got {min_amplitude!r}")
+        self.gait = gait
+        self.lam = float(lam)
+        self.psi = _as_psi(psi)
+        self.sigma = float(sigma)
+        self.min_amplitude = float(min_amplitude)
+        self._eye6 = np.eye(6)
+        self._x: np.ndarray | None = None
+        self._P: np.ndarray | None = None
+        self._nis = float("nan")
+
+    @classmethod
+    def from_encoder_std(cls, gait: HelixGait, encoder_std_rad: float, **kwargs) -> "GaitEKF":
+        """Build a filter from the encoders' standard deviation (rad) rather than their variance."""
+        return cls(gait, sigma=float(encoder_std_rad) ** 2, **kwargs)
+
+    # ------------------------------------------------------------------ state
+    def reset(self, alpha0, alpha_dot0=None, P0=None) -> GaitEstimate:
+        """Start the filter at ``alpha0 = (phi, A, nu)``, best seeded from the commanded gait.
+
+        Args:
+            alpha0: initial gait parameters; must satisfy ``A > 0`` and ``|nu| < pi/2`` (a twin outside that
+                domain describes the same shape, so it is refused rather than silently mapped).
+            alpha_dot0: initial rates, default zeros (give the commanded phi rate if the gait is rolling).
+            P0: initial covariance ``(6, 6)``, symmetric positive definite; default
+                ``diag(DEFAULT_INITIAL_STD) ** 2``.
+        """
+        alpha0 = self._finite_vector(alpha0, 3, "alpha0")
+        if not alpha0[1] > 0.0:
+            raise ValueError(f"alpha0 amplitude A must be > 0 (A <= 0 is a twin of (phi + pi, -A, nu)), got {alpha0[1]}")
+        if not abs(alpha0[2]) < HALF_PI:
+            raise ValueError(f"alpha0 nu must satisfy |nu| < pi/2 (others are twins of a shape inside), got {alpha0[2]}")
+        alpha_dot0 = np.zeros(3) if alpha_dot0 is None else self._finite_vector(alpha_dot0, 3, "alpha_dot0")
+        if P0 is None:
+            P0 = np.diag(np.square(DEFAULT_INITIAL_STD))
+        else:
+            P0 = np.array(P0, dtype=float)
+            if P0.shape != (6, 6):
+                raise ValueError(f"P0 must have shape (6, 6), got {P0.shape}")
+            self._check_covariance(P0, "P0")
+        self._x = np.concatenate([alpha0, alpha_dot0])
+        self._P = 0.5 * (P0 + P0.T)
+        self._nis = float("nan")
+        return self.estimate
+
+    @property
+    def estimate(self) -> GaitEstimate:
+        """The current estimate (a copy)."""
+        self._require_reset()
+        return GaitEstimate(self._x[:3].copy(), self._x[3:].copy(), self._P.copy(), self._nis)
+
+    # ------------------------------------------------------------------ model
+    def transition(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Process Jacobian ``F`` and process noise ``Q`` (both ``(6, 6)``) for a step of ``dt`` seconds."""
+        dt = self._check_dt(dt)
+        F = np.eye(6)
+        F[:3, 3:] = dt * np.eye(3)
+        F[3:, 3:] = self.lam * np.eye(3)
+        Q = np.zeros((6, 6))
+        idx = np.arange(3)
+        Q[idx, idx] = self.psi * dt**3 / 3.0
+        Q[idx, idx + 3] = Q[idx + 3, idx] = self.psi * dt**2 / 2.0
+        Q[idx + 3, idx + 3] = self.psi * dt
+        return F, Q
+
+    def predict(self, dt: float) -> GaitEstimate:
+        """Advance the state ``dt`` seconds without a measurement (e.g. a dropped sample)."""
+        self._require_reset()
+        x, P = self._predicted(dt)
+        self._commit(x, P, float("nan"))
+        return self.estimate
+
+    def update(self, theta_measured) -> GaitEstimate:
+        """Correct the state with measured joint angles (rad, shape ``(n_joints,)``), without advancing time."""
+        self._require_reset()
+        theta = self._check_theta(theta_measured)
+        self._commit(*self._updated(self._x, self._P, theta))
+        return self.estimate
+
+    def step(self, theta_measured, dt: float) -> GaitEstimate:
+        """Predict ``dt`` seconds ahead, then update with the joint angles measured at the new time."""
+        self._require_reset()
+        theta = self._check_theta(theta_measured)
+        x, P = self._predicted(dt)
+        self._commit(*self._updated(x, P, theta))
+        return self.estimate
+
+    def _predicted(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        F, Q = self.transition(dt)
+        return F @ self._x, F @ self._P @ F.T + Q
+
+    def _updated(self, x: np.ndarray, P: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        predicted, J = self.gait.angles_and_jacobian(x[:3])
+        innovation = theta - predicted
+        # H = [J, 0]: only the first three columns of P take part.
+        PHt = P[:, :3] @ J.T  # (6, n)
+        S = J @ PHt[:3] + self.sigma * np.eye(self.gait.n_joints)
+        try:
+            solved = np.linalg.solve(S, np.column_stack([PHt.T, innovation]))  # S^-1 [H P, y]
+        except np.linalg.LinAlgError as exc:
+            raise ValueError(f"innovation covariance is singular: {exc}") from None
+        K = solved[:, :6].T  # P H^T S^-1, (6, n)
+        nis = float(innovation @ solved[:, 6])
+        if x[1] < self.min_amplitude:
+            K[_OBSERVABLE_ONLY_AT_AMPLITUDE] = 0.0
+        x_new = x + K @ innovation
+        IKH = self._eye6.copy()
+        IKH[:, :3] -= K @ J
+        P_new = IKH @ P @ IKH.T + self.sigma * (K @ K.T)  # Joseph form
+        alpha_c, sign = canonical_alpha(x_new[:3])
+        if np.any(sign < 0):
+            d = np.concatenate([sign, sign])
+            x_new = np.concatenate([alpha_c, sign * x_new[3:]])
+            P_new = d[:, None] * P_new * d[None, :]
+        else:
+            x_new[:3] = alpha_c
+        return x_new, P_new, nis
+
+    def _commit(self, x: np.ndarray, P: np.ndarray, nis: float) -> None:
+        P = 0.5 * (P + P.T)
+        if not np.all(np.isfinite(x)):
+            raise ValueError(f"the update produced a non-finite state {x}; the filter state is unchanged")
+        self._check_covariance(P, "the updated covariance")
+        self._x, self._P, self._nis = x, P, nis
+
+    # ------------------------------------------------------------------ checks
+    def _require_reset(self) -> None:
+        if self._x is None:
+            raise RuntimeError("call reset(alpha0) before using the filter")
+
+    def _check_theta(self, theta) -> np.ndarray:
+        return self._finite_vector(theta, self.gait.n_joints, "theta_measured")
+
+    @staticmethod
+    def _finite_vector(value, length: int, name: str) -> np.ndarray:
+        arr = np.asarray(value, dtype=float)
+        if arr.shape != (length,):
+            raise ValueError(f"{name} must have shape ({length},), got {arr.shape}")
+        bad = np.flatnonzero(~np.isfinite(arr))
+        if bad.size:
+            raise ValueError(f"{name} has non-finite entries at indices {bad.tolist()}: {arr[bad].tolist()}")
+        return arr.copy()
+
+    @staticmethod
+    def _check_dt(dt) -> float:
+        dt = float(dt)
+        if not (np.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"dt must be a positive finite number of seconds, got {dt!r}")
+        return dt
+
+    @staticmethod
+    def _check_covariance(P: np.ndarray, name: str) -> None:
+        if not np.all(np.isfinite(P)):
+            raise ValueError(f"{name} has non-finite entries")
+        if not np.allclose(P, P.T, rtol=1e-9, atol=1e-12):
+            raise ValueError(f"{name} is not symmetric")
+        try:
+            np.linalg.cholesky(P)
+        except np.linalg.LinAlgError:
+            raise ValueError(f"{name} is not positive definite") from None

@@ -1,0 +1,257 @@
+"""Forward kinematics of the snake's chain, helix fitting, and the helix-for-pole map.
+
+The chain model (the MuJoCo robot is built to match it exactly):
+
+* ``n_joints + 1`` identical rigid modules of joint-to-joint length ``L`` (m), joined by ``n_joints`` single-axis
+  joints.  Module 0 is the head; its base frame is the chain frame, with the body's x axis along the module.
+* Backbone points ``P_0 .. P_{n_joints+1}``: ``P_0`` the head's free end, ``P_{j+1}`` joint ``j``, the last
+  point the tail's free end.  Each module is the segment between consecutive points.
+* Joint ``j`` turns the next module about the current module's body z axis if it is lateral (even ``j``)
+  and about its body y axis if dorsal (odd ``j``), by ``theta_j`` (rad, right-handed).
+
+:func:`helix_for_pole` answers the question a simulator and an open-loop gait both ask: which helix gait
+parameters wrap a pole of a given diameter.  It works on the exact discrete chain, not on the continuous
+curvature/torsion approximation, because 16 joints bent by more than a radian each are far from continuous.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import optimize
+
+from snake_gym.gait import HALF_PI, HelixGait, lateral_mask
+
+
+def _rot_z(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _rot_y(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def forward_kinematics(theta, module_length_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Backbone points and module orientations of the chain for joint angles ``theta``.
+
+    Args:
+        theta: joint angles (rad), shape ``(n_joints,)``.
+        module_length_m: joint-to-joint length ``L`` (m).
+
+    Returns:
+        ``(points, rotations)``: ``points`` of shape ``(n_joints + 2, 3)`` (m) in the head's base frame, and the
+        world-from-module rotation of every module, shape ``(n_joints + 1, 3, 3)``.
+    """
+    theta = np.asarray(theta, dtype=float).reshape(-1)
+    lateral = lateral_mask(theta.size)
+    rotations = np.empty((theta.size + 1, 3, 3))
+    rotations[0] = np.eye(3)
+    for j, (angle, is_lateral) in enumerate(zip(theta, lateral)):
+        rotations[j + 1] = rotations[j] @ (_rot_z(angle) if is_lateral else _rot_y(angle))
+    steps = module_length_m * rotations[:, :, 0]  # each module's body x axis, scaled
+    points = np.vstack([np.zeros(3), np.cumsum(steps, axis=0)])
+    return points, rotations
+
+
+@dataclass(frozen=True)
+class HelixFit:
+    """A helix (a cylinder plus a pitch) fitted to a set of backbone points.
+
+    Attributes:
+        axis_point: a point on the axis (m), shape ``(3,)``.
+        axis_dir: unit axis direction, shape ``(3,)``, oriented so the points advance along it from head to tail.
+        radius_m: cylinder radius through the points (m).
+        pitch_m: axial advance per turn (m), positive for a right-handed helix about ``axis_dir``.
+        rms_m: root-mean-square distance of the points from the cylinder (m): how helical the chain is.
+    """
+
+    axis_point: np.ndarray
+    axis_dir: np.ndarray
+    radius_m: float
+    pitch_m: float
+    rms_m: float
+
+    def distance_to_axis(self, points) -> np.ndarray:
+        """Distance (m) of points ``(..., 3)`` from the axis."""
+        rel = np.asarray(points, dtype=float) - self.axis_point
+        return np.linalg.norm(rel - (rel @ self.axis_dir)[..., None] * self.axis_dir, axis=-1)
+
+    def segment_distance_to_axis(self, points) -> np.ndarray:
+        """Closest distance (m) from the axis to each segment between consecutive ``points``; shape ``(K-1,)``.
+
+        For a module of radius ``r`` wrapped around a pole of radius ``r_p`` this must be at least
+        ``r_p + r``, and equals it where the module touches.
+        """
+        rel = np.asarray(points, dtype=float) - self.axis_point
+        perp = rel - (rel @ self.axis_dir)[:, None] * self.axis_dir
+        a, d = perp[:-1], perp[1:] - perp[:-1]
+        dd = np.einsum("ij,ij->i", d, d)
+        s = np.clip(-np.einsum("ij,ij->i", a, d) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
+        return np.linalg.norm(a + s[:, None] * d, axis=1)
+
+
+def _perpendicular_basis(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    helper = np.array([1.0, 0.0, 0.0]) if abs(u[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e1 = np.cross(u, helper)
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(u, e1)
+
+
+def fit_helix(points) -> HelixFit:
+    """Least-squares helix (cylinder and pitch) through backbone points ``(K, 3)``, ``K >= 6``.
+
+    The axis direction starts as the direction in which the chords between consecutive points vary least (for a
+    helix the chords all advance the same amount along the axis), the cross-section as an algebraic circle fit;
+    a nonlinear least-squares fit of the cylinder then refines both.  The pitch comes from a straight-line fit of
+    the axial coordinate against the unwrapped angle about the axis.
+    """
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 3 or pts.shape[0] < 6:
+        raise ValueError(f"points must have shape (K, 3) with K >= 6, got {pts.shape}")
+    chords = np.diff(pts, axis=0)
+    eigval, eigvec = np.linalg.eigh(np.cov(chords.T))
+    u0 = eigvec[:, 0]
+    if chords.sum(axis=0) @ u0 < 0:
+        u0 = -u0
+    e1, e2 = _perpendicular_basis(u0)
+
+    def circle_init(u, b1, b2):
+        xy = np.column_stack([pts @ b1, pts @ b2])
+        # Kasa fit: x^2 + y^2 = 2 a x + 2 b y + c, linear in (a, b, c).
+        lhs = np.column_stack([2 * xy, np.ones(len(xy))])
+        (a, b, c), *_ = np.linalg.lstsq(lhs, (xy**2).sum(axis=1), rcond=None)
+        return np.array([a, b]), float(np.sqrt(max(c + a * a + b * b, 0.0)))
+
+    centre0, radius0 = circle_init(u0, e1, e2)
+
+    def unpack(p):
+        # Axis direction tilted from u0 by small angles (p0, p1) towards e1, e2; centre in the (e1, e2) plane.
+        u = u0 + p[0] * e1 + p[1] * e2
+        u /= np.linalg.norm(u)
+        return u, p[2] * e1 + p[3] * e2
+
+    def residual(p):
+        u, c = unpack(p)
+        rel = pts - c
+        return np.linalg.norm(rel - (rel @ u)[:, None] * u, axis=1) - p[4]
+
+    sol = optimize.least_squares(residual, np.array([0.0, 0.0, *centre0, radius0]), method="lm")
+    u, centre = unpack(sol.x)
+    radius = float(abs(sol.x[4]))
+
+    if (pts[-1] - pts[0]) @ u < 0:
+        u = -u  # axis_dir points from head to tail
+    b1, b2 = _perpendicular_basis(u)
+    rel = pts - centre
+    azimuth = np.unwrap(np.arctan2(rel @ b2, rel @ b1))
+    slope = np.polyfit(azimuth, rel @ u, 1)[0]  # metres per radian about u; > 0 for a right-handed helix
+    return HelixFit(
+        axis_point=centre,
+        axis_dir=u,
+        radius_m=radius,
+        pitch_m=float(2.0 * np.pi * slope),
+        rms_m=float(np.sqrt(np.mean(sol.fun**2))),
+    )
+
+
+@dataclass(frozen=True)
+class PoleWrap:
+    """Helix gait parameters that wrap a pole, with the geometry they produce.
+
+    Attributes:
+        amplitude: gait amplitude ``A`` (rad).
+        nu: spatial frequency ``nu`` (rad/joint).
+        phi: the temporal position the geometry was evaluated at (rad).
+        contact_radius_m: smallest distance from the pole axis to a module's centreline (m); equals
+            ``pole radius + module radius`` when the modules touch the pole.
+        pitch_m: signed helix pitch (m) of the wrapped chain.
+        fit: the :class:`HelixFit` of the chain's backbone (its axis is the pole axis, in the head's frame).
+    """
+
+    amplitude: float
+    nu: float
+    phi: float
+    contact_radius_m: float
+    pitch_m: float
+    fit: HelixFit
+
+    @property
+    def alpha(self) -> np.ndarray:
+        """``(phi, A, nu)`` for :class:`~snake_gym.gait.HelixGait`."""
+        return np.array([self.phi, self.amplitude, self.nu])
+
+
+#: Largest amplitude the map will return (rad): the joints' +-pi/2 range.
+MAX_WRAP_AMPLITUDE = HALF_PI
+#: Default amplitude (rad) the map wraps at when ``nu`` is not given: leaves room below the joint limit for a
+#: curvature-compliance squeeze (rho_A = 0.1 rad) and for narrower poles.
+DEFAULT_WRAP_AMPLITUDE = 1.2
+
+
+def _wrap_geometry(gait: HelixGait, alpha, module_length_m: float) -> tuple[float, HelixFit]:
+    points, _ = forward_kinematics(gait.angles(alpha), module_length_m)
+    fit = fit_helix(points)
+    return float(fit.segment_distance_to_axis(points).min()), fit
+
+
+def helix_for_pole(
+    pole_diameter_m: float,
+    module_length_m: float,
+    module_radius_m: float,
+    *,
+    n_joints: int = 16,
+    nu: float | None = None,
+    amplitude: float = DEFAULT_WRAP_AMPLITUDE,
+    phi: float = 0.0,
+) -> PoleWrap:
+    """Helix gait parameters whose chain wraps a pole of diameter ``pole_diameter_m`` with every module touching.
+
+    The target is a contact radius (pole axis to module centreline) of ``pole_diameter_m / 2 + module_radius_m``.
+    Give ``nu`` (rad/joint) to solve for the amplitude, as a curvature-compliant controller with fixed torsion
+    would; otherwise ``nu`` is solved at the given ``amplitude`` (rad).  The geometry is that of the exact
+    discrete chain (:func:`forward_kinematics`), evaluated at temporal position ``phi``.
+
+    Raises:
+        ValueError: a non-positive size, or a pole that no parameters in ``0 < A <= pi/2``, ``0 < nu < pi/2``
+            reach with these modules (the message gives the reachable range), or a helix whose coils would
+            overlap (pitch under one module diameter).
+    """
+    for name, value in (("pole_diameter_m", pole_diameter_m), ("module_length_m", module_length_m),
+                        ("module_radius_m", module_radius_m)):
+        if not np.isfinite(value) or value <= 0:
+            raise ValueError(f"{name} must be positive and finite, got {value!r}")
+    gait = HelixGait(n_joints)
+    target = 0.5 * pole_diameter_m + module_radius_m
+
+    if nu is not None:
+        if not 0.0 < nu < HALF_PI:
+            raise ValueError(f"nu must lie in (0, pi/2) rad/joint, got {nu!r}")
+        lo, hi = 0.5, MAX_WRAP_AMPLITUDE  # contact radius falls as the amplitude (curvature) rises
+        f = lambda a: _wrap_geometry(gait, (phi, a, nu), module_length_m)[0] - target  # noqa: E731
+        what, fixed = "amplitude", f"nu = {nu:.3f} rad/joint"
+    else:
+        if not 0.0 < amplitude <= MAX_WRAP_AMPLITUDE:
+            raise ValueError(f"amplitude must lie in (0, pi/2] rad, got {amplitude!r}")
+        lo, hi = 0.02, 1.2  # contact radius falls as the torsion rises (at fixed amplitude)
+        f = lambda n: _wrap_geometry(gait, (phi, amplitude, n), module_length_m)[0] - target  # noqa: E731
+        what, fixed = "nu", f"A = {amplitude:.3f} rad"
+    f_lo, f_hi = f(lo), f(hi)
+    if f_lo * f_hi > 0:
+        r_lo, r_hi = sorted((f_lo + target, f_hi + target))
+        raise ValueError(
+            f"a {pole_diameter_m * 100:.1f} cm pole needs a contact radius of {target * 100:.2f} cm, but with "
+            f"{module_length_m * 100:.1f} cm modules and {fixed} the reachable range is "
+            f"{r_lo * 100:.2f}-{r_hi * 100:.2f} cm")
+    solution = optimize.brentq(f, lo, hi, xtol=1e-10)
+    amp, nu_sol = (solution, nu) if nu is not None else (amplitude, solution)
+    contact, fit = _wrap_geometry(gait, (phi, amp, nu_sol), module_length_m)
+    if abs(fit.pitch_m) < 2.0 * module_radius_m:
+        raise ValueError(
+            f"the helix that wraps a {pole_diameter_m * 100:.1f} cm pole ({what} solved, {fixed}) has a pitch of "
+            f"{abs(fit.pitch_m) * 100:.2f} cm, under one module diameter ({2 * module_radius_m * 100:.2f} cm): "
+            "its coils would overlap")
+    return PoleWrap(amplitude=float(amp), nu=float(nu_sol), phi=float(phi), contact_radius_m=contact,
+                    pitch_m=fit.pitch_m, fit=fit)
