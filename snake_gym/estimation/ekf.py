@@ -79,8 +79,10 @@ class GaitEstimate:
 
 
 def _as_psi(psi) -> np.ndarray:
-    arr = np.broadcast_to(np.asarray(psi, dtype=float), (3,)).copy()
-    if not np.all(np.isfinite(arr)) or np.any(arr < 0):
+    arr = np.asarray(psi, dtype=float)
+    if arr.size == 1:
+        arr = np.full(3, float(arr.reshape(())))
+    if arr.shape != (3,) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
         raise ValueError(f"psi must be one or three finite non-negative numbers, got {psi!r}")
     return arr
 
@@ -123,6 +125,8 @@ class GaitEKF:
         self.sigma = float(sigma)
         self.min_amplitude = float(min_amplitude)
         self._eye6 = np.eye(6)
+        self._R = self.sigma * np.eye(gait.n_joints)
+        self._diag3 = (np.arange(3), np.arange(3, 6))  # indices of the parameters and of their rates
         self._x: np.ndarray | None = None
         self._P: np.ndarray | None = None
         self._nis = float("nan")
@@ -171,14 +175,14 @@ class GaitEKF:
     def transition(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """Process Jacobian ``F`` and process noise ``Q`` (both ``(6, 6)``) for a step of ``dt`` seconds."""
         dt = self._check_dt(dt)
-        F = np.eye(6)
-        F[:3, 3:] = dt * np.eye(3)
-        F[3:, 3:] = self.lam * np.eye(3)
+        p, r = self._diag3
+        F = self._eye6.copy()
+        F[p, r] = dt
+        F[r, r] = self.lam
         Q = np.zeros((6, 6))
-        idx = np.arange(3)
-        Q[idx, idx] = self.psi * dt**3 / 3.0
-        Q[idx, idx + 3] = Q[idx + 3, idx] = self.psi * dt**2 / 2.0
-        Q[idx + 3, idx + 3] = self.psi * dt
+        Q[p, p] = self.psi * (dt**3 / 3.0)
+        Q[p, r] = Q[r, p] = self.psi * (dt**2 / 2.0)
+        Q[r, r] = self.psi * dt
         return F, Q
 
     def predict(self, dt: float) -> GaitEstimate:
@@ -212,7 +216,7 @@ class GaitEKF:
         innovation = theta - predicted
         # H = [J, 0]: only the first three columns of P take part.
         PHt = P[:, :3] @ J.T  # (6, n)
-        S = J @ PHt[:3] + self.sigma * np.eye(self.gait.n_joints)
+        S = J @ PHt[:3] + self._R
         try:
             solved = np.linalg.solve(S, np.column_stack([PHt.T, innovation]))  # S^-1 [H P, y]
         except np.linalg.LinAlgError as exc:
@@ -236,9 +240,13 @@ class GaitEKF:
 
     def _commit(self, x: np.ndarray, P: np.ndarray, nis: float) -> None:
         P = 0.5 * (P + P.T)
-        if not np.all(np.isfinite(x)):
+        if not np.isfinite(x).all():
             raise ValueError(f"the update produced a non-finite state {x}; the filter state is unchanged")
-        self._check_covariance(P, "the updated covariance")
+        try:
+            np.linalg.cholesky(P)  # also fails on NaN/inf
+        except np.linalg.LinAlgError:
+            raise ValueError("the updated covariance is not positive definite or not finite; the filter "
+                             "state is unchanged") from None
         self._x, self._P, self._nis = x, P, nis
 
     # ------------------------------------------------------------------ checks

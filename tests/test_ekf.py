@@ -1,0 +1,252 @@
+"""The gait EKF: consistency on its own model (NEES/NIS), tracking, convergence, twins and bad input."""
+
+import numpy as np
+import pytest
+from scipy import integrate, stats
+
+from snake_gym.estimation.ekf import DEFAULT_SIGMA, GaitEKF
+from snake_gym.estimation.synthetic import rolling_helix
+from snake_gym.gait import PAPER_RHO_PHI_RAD, HelixGait, wrap_angle
+
+GAIT = HelixGait(16)
+DT = 0.05  # 20 Hz feedback, as the paper's robot
+SMALL_P0 = np.diag(np.square([0.05, 0.02, 0.01, 0.1, 0.05, 0.01]))
+
+
+def run_model_monte_carlo(seed, n_runs=40, n_steps=100, true_sigma=DEFAULT_SIGMA, filter_sigma=DEFAULT_SIGMA):
+    """Truth drawn from the filter's own process and measurement model; returns NEES and NIS, (runs, steps)."""
+    rng = np.random.default_rng(seed)
+    x_mean = np.array([0.0, 1.2, 0.3, 1.0, 0.0, 0.0])
+    nees, nis = np.empty((n_runs, n_steps)), np.empty((n_runs, n_steps))
+    for r in range(n_runs):
+        ekf = GaitEKF(GAIT, sigma=filter_sigma)
+        x = rng.multivariate_normal(x_mean, SMALL_P0)
+        ekf.reset(x_mean[:3], x_mean[3:], SMALL_P0)
+        for k in range(n_steps):
+            dt = DT * rng.uniform(0.9, 1.1)
+            F, Q = ekf.transition(dt)
+            x = F @ x + rng.multivariate_normal(np.zeros(6), Q)
+            z = GAIT.angles(x[:3]) + np.sqrt(true_sigma) * rng.standard_normal(GAIT.n_joints)
+            est = ekf.step(z, dt)
+            err = x - est.state
+            nees[r, k] = err @ np.linalg.solve(est.cov, err)
+            nis[r, k] = est.nis
+    return nees, nis
+
+
+def band(dof_total, n_runs, p=0.99):
+    lo, hi = stats.chi2.ppf([(1 - p) / 2, (1 + p) / 2], dof_total)
+    return lo / n_runs, hi / n_runs
+
+
+@pytest.fixture(scope="module")
+def consistent_run():
+    return run_model_monte_carlo(seed=1)
+
+
+def test_nees_inside_chi_square_band(consistent_run):
+    nees, _ = consistent_run
+    n_runs = nees.shape[0]
+    lo, hi = band(6 * n_runs, n_runs)
+    anees = nees.mean(axis=0)
+    inside = np.mean((anees > lo) & (anees < hi))
+    assert inside >= 0.9, f"ANEES inside the 99% band on {inside:.0%} of steps (band {lo:.2f}-{hi:.2f})"
+    lo_all, hi_all = band(6 * nees.size, nees.size)
+    assert lo_all < nees.mean() < hi_all
+
+
+def test_nis_inside_chi_square_band(consistent_run):
+    _, nis = consistent_run
+    n_runs = nis.shape[0]
+    lo, hi = band(16 * n_runs, n_runs)
+    anis = nis.mean(axis=0)
+    inside = np.mean((anis > lo) & (anis < hi))
+    assert inside >= 0.9, f"ANIS inside the 99% band on {inside:.0%} of steps (band {lo:.2f}-{hi:.2f})"
+
+
+@pytest.mark.parametrize("true_over_filter", [4.0, 0.25])
+def test_mis_scaled_R_pushes_nis_out_of_band(true_over_filter):
+    # The encoder noise is 4x (or 1/4 of) the variance the filter assumes.
+    _, nis = run_model_monte_carlo(seed=2, n_runs=20, n_steps=40, true_sigma=DEFAULT_SIGMA * true_over_filter)
+    lo, hi = band(16 * nis.shape[0], nis.shape[0])
+    anis = nis.mean(axis=0)
+    inside = np.mean((anis > lo) & (anis < hi))
+    assert inside < 0.1, f"mis-scaled R still left ANIS in band on {inside:.0%} of steps"
+
+
+def test_process_noise_is_the_integral_of_eq_11():
+    ekf = GaitEKF(GAIT, lam=1.0, psi=(0.3, 0.02, 0.004))
+    dt = 0.037
+    _, Q = ekf.transition(dt)
+    psi = np.diag(np.r_[np.zeros(3), ekf.psi])
+
+    def integrand(tau, i, j):
+        F = np.eye(6)
+        F[:3, 3:] = tau * np.eye(3)
+        return (F @ psi @ F.T)[i, j]
+
+    expected = np.array([[integrate.quad(integrand, 0, dt, args=(i, j))[0] for j in range(6)] for i in range(6)])
+    np.testing.assert_allclose(Q, expected, rtol=1e-10, atol=1e-16)
+    F, _ = GaitEKF(GAIT, lam=0.95).transition(dt)
+    np.testing.assert_allclose(F[3:, 3:], 0.95 * np.eye(3))
+    np.testing.assert_allclose(F[:3, 3:], dt * np.eye(3))
+
+
+def track(log, ekf, alpha0, alpha_dot0):
+    ekf.reset(alpha0, alpha_dot0)
+    t_prev, out = 0.0, []
+    for t, theta in zip(log.t, log.theta):
+        out.append(ekf.step(theta, t - t_prev).alpha)
+        t_prev = t
+    return np.array(out)
+
+
+def test_tracks_rolling_narrowing_truth_with_small_phase_lag():
+    log = rolling_helix(GAIT, np.random.default_rng(3))  # phi rate 1 rad/s, A 1.1 -> 1.35 around t = 10 s
+    est = track(log, GaitEKF(GAIT), [0.0, 1.1, 0.3], [1.0, 0.0, 0.0])
+    settled = log.t > 3.0
+    lag = np.mean(wrap_angle(log.alpha[settled, 0] - est[settled, 0]))
+    # Well below the paper's phase offset in either reading of its unit (0.05 rad or 0.314 rad).
+    assert abs(lag) < 0.2 * 0.05 < 0.2 * PAPER_RHO_PHI_RAD
+    assert np.abs(est[settled, 1] - log.alpha[settled, 1]).max() < 0.02  # through the amplitude change
+    assert np.sqrt(np.mean((est[settled, 2] - log.alpha[settled, 2]) ** 2)) < 0.005
+
+
+def test_small_process_noise_makes_the_phase_lag():
+    # The lag is real and set by psi_phi (method.md section 3): a filter that barely lets the rate move lags.
+    log = rolling_helix(GAIT, np.random.default_rng(3))
+    est = track(log, GaitEKF(GAIT, psi=(1e-4, 1e-2, 1e-3)), [0.0, 1.1, 0.3], [1.0, 0.0, 0.0])
+    settled = log.t > 3.0
+    assert np.mean(wrap_angle(log.alpha[settled, 0] - est[settled, 0])) > 0.05
+
+
+def test_converges_within_2s_from_commanded_gait():
+    # The world holds the robot off its command: looser, behind in phase, rolling slower, slightly other nu.
+    failures = []
+    for seed in range(20):
+        rng = np.random.default_rng(100 + seed)
+        truth_amp, truth_nu = rng.uniform(0.95, 1.15), rng.uniform(0.28, 0.34)
+        truth_phi0, truth_rate = rng.uniform(-0.5, 0.0), rng.uniform(0.6, 1.0)
+        log = rolling_helix(GAIT, rng, duration_s=4.0, phi0=truth_phi0, phi_rate=truth_rate,
+                            amplitude_start=truth_amp, amplitude_end=truth_amp, nu=truth_nu)
+        commanded = [0.0, 1.25, 0.3]
+        est = track(log, GaitEKF(GAIT), commanded, [1.0, 0.0, 0.0])
+        after = log.t >= 2.0
+        err = np.abs(est[after] - log.alpha[after])
+        err[:, 0] = np.abs(wrap_angle(est[after, 0] - log.alpha[after, 0]))
+        if not (err[:, 0].max() < 0.03 and err[:, 1].max() < 0.01 and err[:, 2].max() < 0.005):
+            failures.append((seed, err.max(axis=0)))
+    assert not failures, failures
+
+
+def test_estimate_stays_off_the_amplitude_twin():
+    # Start at a small amplitude half a cycle out of phase: the unconstrained update would drive A negative,
+    # i.e. to (phi + pi, -A, nu); the filter must report the canonical twin with A > 0 instead.
+    rng = np.random.default_rng(5)
+    truth = np.array([np.pi, 0.4, 0.3])
+    ekf = GaitEKF(GAIT)
+    ekf.reset([0.0, 0.1, 0.3], P0=np.diag(np.square([0.2, 0.5, 0.05, 0.5, 0.5, 0.05])))
+    amps = []
+    for _ in range(40):
+        est = ekf.step(GAIT.angles(truth) + 0.01 * rng.standard_normal(16), DT)
+        amps.append(est.alpha[1])
+        assert abs(est.alpha[2]) < np.pi / 2
+    assert min(amps) > 0
+    assert est.alpha[1] == pytest.approx(0.4, abs=0.01)
+    assert np.abs(GAIT.angles(est.alpha) - GAIT.angles(truth)).max() < 0.02
+
+
+def test_estimate_stays_off_the_reflection_twin():
+    # A truth near nu = pi/2: updates that cross it are mapped back by the exact reflection.
+    rng = np.random.default_rng(6)
+    truth = np.array([0.2, 1.0, 1.55])
+    ekf = GaitEKF(GAIT)
+    ekf.reset([0.2, 1.0, 1.5], P0=np.diag(np.square([0.1, 0.1, 0.1, 0.1, 0.1, 0.1])))
+    for _ in range(60):
+        est = ekf.step(GAIT.angles(truth) + 0.01 * rng.standard_normal(16), DT)
+        assert abs(est.alpha[2]) <= np.pi / 2 and est.alpha[1] > 0
+        np.linalg.cholesky(est.cov)
+    assert np.abs(GAIT.angles(est.alpha) - GAIT.angles(truth)).max() < 0.03
+
+
+@pytest.mark.parametrize("alpha0, match", [([0.0, -1.2, 0.3], "amplitude A must be > 0"),
+                                           ([0.0, 0.0, 0.3], "amplitude A must be > 0"),
+                                           ([0.0, 1.2, 1.6], r"\|nu\| < pi/2"),
+                                           ([0.0, 1.2, -np.pi / 2], r"\|nu\| < pi/2")])
+def test_twin_initial_states_are_rejected(alpha0, match):
+    with pytest.raises(ValueError, match=match):
+        GaitEKF(GAIT).reset(alpha0)
+
+
+def test_straight_robot_keeps_the_filter_finite():
+    # A = 0 leaves phi and nu unobservable: their update is gated, the covariance stays positive definite.
+    rng = np.random.default_rng(7)
+    ekf = GaitEKF(GAIT)
+    ekf.reset([0.0, 0.3, 0.3])
+    for _ in range(200):
+        est = ekf.step(0.01 * rng.standard_normal(16), DT)
+    assert np.all(np.isfinite(est.state)) and est.alpha[1] < 0.05
+    assert np.all(np.linalg.eigvalsh(est.cov) > 0)
+    assert abs(est.alpha[2]) < np.pi / 2
+
+
+def test_covariance_symmetric_positive_definite_over_a_long_run():
+    log = rolling_helix(GAIT, np.random.default_rng(8), duration_s=60.0)
+    ekf = GaitEKF(GAIT)
+    ekf.reset([0.0, 1.1, 0.3], [1.0, 0.0, 0.0])
+    t_prev = 0.0
+    for t, theta in zip(log.t, log.theta):
+        est = ekf.step(theta, t - t_prev)
+        t_prev = t
+    np.testing.assert_array_equal(est.cov, est.cov.T)
+    assert np.linalg.eigvalsh(est.cov).min() > 0
+    assert est.alpha[0] > 50  # phi is kept unwrapped: about 60 rad after 60 s at 1 rad/s
+
+
+def _bad_calls():
+    good = np.zeros(16)
+    nan = good.copy()
+    nan[3] = np.nan
+    inf = good.copy()
+    inf[0] = np.inf
+    not_pd = np.eye(6)
+    not_pd[0, 0] = -1.0
+    return [
+        ("step", (np.zeros(15), DT), "shape \\(16,\\)"),
+        ("step", (nan, DT), "non-finite entries at indices \\[3\\]"),
+        ("step", (inf, DT), "non-finite entries at indices \\[0\\]"),
+        ("step", (good, 0.0), "dt must be a positive"),
+        ("step", (good, -0.05), "dt must be a positive"),
+        ("step", (good, np.nan), "dt must be a positive"),
+        ("predict", (0.0,), "dt must be a positive"),
+        ("update", (np.zeros((16, 1)),), "shape \\(16,\\)"),
+        ("reset", ([0.0, 1.2, 0.3], None, np.full((6, 6), np.nan)), "P0 has non-finite"),
+        ("reset", ([0.0, 1.2, 0.3], None, not_pd), "P0 is not positive definite"),
+        ("reset", ([0.0, 1.2, 0.3], None, np.eye(5)), "P0 must have shape"),
+        ("reset", ([0.0, np.nan, 0.3],), "alpha0 has non-finite"),
+        ("reset", ([0.0, 1.2, 0.3], [np.inf, 0, 0]), "alpha_dot0 has non-finite"),
+    ]
+
+
+@pytest.mark.parametrize("method, args, match", _bad_calls())
+def test_bad_input_is_a_clear_error_and_leaves_state_unchanged(method, args, match):
+    ekf = GaitEKF(GAIT)
+    ekf.reset([0.0, 1.2, 0.3], [1.0, 0.0, 0.0])
+    ekf.step(GAIT.angles([0.05, 1.2, 0.3]), DT)
+    before = ekf.estimate
+    with pytest.raises(ValueError, match=match):
+        getattr(ekf, method)(*args)
+    after = ekf.estimate
+    np.testing.assert_array_equal(after.state, before.state)
+    np.testing.assert_array_equal(after.cov, before.cov)
+    assert after.nis == before.nis
+
+
+def test_bad_constructor_arguments_and_use_before_reset():
+    for kwargs, match in [({"lam": 0.0}, "lam"), ({"lam": 1.5}, "lam"), ({"sigma": 0.0}, "sigma"),
+                          ({"psi": (-1, 0, 0)}, "psi"), ({"psi": (1, 2)}, "psi")]:
+        with pytest.raises(ValueError, match=match):
+            GaitEKF(GAIT, **kwargs)
+    with pytest.raises(RuntimeError, match="reset"):
+        GaitEKF(GAIT).step(np.zeros(16), DT)
+    assert GaitEKF.from_encoder_std(GAIT, 0.02).sigma == pytest.approx(4e-4)
