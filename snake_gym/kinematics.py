@@ -229,7 +229,9 @@ def helix_for_pole(
     if nu is not None:
         if not 0.0 < nu < HALF_PI:
             raise ValueError(f"nu must lie in (0, pi/2) rad/joint, got {nu!r}")
-        lo, hi = 0.5, MAX_WRAP_AMPLITUDE  # contact radius falls as the amplitude (curvature) rises
+        # At fixed torsion the radius peaks near A = 2 nu (continuous helix: R = L (A/2) / ((A/2)^2 + nu^2))
+        # and falls as the amplitude (curvature) rises beyond it: search that falling branch.
+        lo, hi = min(max(2.0 * nu, 0.2), 0.9 * MAX_WRAP_AMPLITUDE), MAX_WRAP_AMPLITUDE
         f = lambda a: _wrap_geometry(gait, (phi, a, nu), module_length_m)[0] - target  # noqa: E731
         what, fixed = "amplitude", f"nu = {nu:.3f} rad/joint"
     else:

@@ -1,0 +1,76 @@
+"""The paper's gait-space controllers (Rollinson & Choset 2013, section III-C and IV).
+
+Each controller maps the EKF's gait estimate to a commanded gait ``alpha_cmd = (phi, A, nu)``:
+
+* :class:`OpenLoop`: the commanded gait ignores the estimate: ``phi`` advances at ``phi_rate`` (rad/s),
+  ``A`` and ``nu`` stay as set.
+* :class:`CurvatureCompliance` (eq. 18, experiment IV-A): ``A_cmd = A_est + rho_A``; ``phi`` open loop at
+  ``phi_rate``; ``nu`` as set.
+* :class:`PositionCompliance` (eq. 18-19, experiment IV-B): ``A_cmd = A_est + rho_A`` and
+  ``phi_cmd = phi_est + rho_phi``; ``nu`` as set.
+
+Offsets are in rad (see :mod:`snake_gym.gait` for the paper's numbers in that unit).  Controllers are plain
+objects with ``reset(alpha0)`` and ``command(estimate, dt_s)``; the environments' baseline policies wrap them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from snake_gym.estimation.ekf import GaitEstimate
+from snake_gym.gait import PAPER_RHO_A_RAD
+
+
+class OpenLoop:
+    """Open-loop rolling at ``phi_rate`` (rad/s) with a fixed amplitude ``amplitude_offset`` above the start."""
+
+    def __init__(self, phi_rate: float = 1.0, amplitude_offset: float = PAPER_RHO_A_RAD):
+        self.phi_rate = float(phi_rate)
+        self.amplitude_offset = float(amplitude_offset)
+        self._alpha = None
+
+    def reset(self, alpha0) -> np.ndarray:
+        self._alpha = np.asarray(alpha0, dtype=float) + np.array([0.0, self.amplitude_offset, 0.0])
+        return self._alpha.copy()
+
+    def command(self, estimate: GaitEstimate, dt_s: float) -> np.ndarray:
+        self._alpha[0] += self.phi_rate * dt_s
+        return self._alpha.copy()
+
+
+class CurvatureCompliance:
+    """``A_cmd = A_est + rho_A`` with open-loop ``phi`` at ``phi_rate`` (rad/s)."""
+
+    def __init__(self, rho_a: float = PAPER_RHO_A_RAD, phi_rate: float = 1.0):
+        self.rho_a = float(rho_a)
+        self.phi_rate = float(phi_rate)
+        self._alpha = None
+
+    def reset(self, alpha0) -> np.ndarray:
+        self._alpha = np.asarray(alpha0, dtype=float).copy()
+        self._alpha[1] += self.rho_a
+        return self._alpha.copy()
+
+    def command(self, estimate: GaitEstimate, dt_s: float) -> np.ndarray:
+        self._alpha[0] += self.phi_rate * dt_s
+        self._alpha[1] = estimate.alpha[1] + self.rho_a
+        return self._alpha.copy()
+
+
+class PositionCompliance:
+    """``A_cmd = A_est + rho_A`` and ``phi_cmd = phi_est + rho_phi``."""
+
+    def __init__(self, rho_a: float = PAPER_RHO_A_RAD, rho_phi: float = 0.1):
+        self.rho_a = float(rho_a)
+        self.rho_phi = float(rho_phi)
+        self._alpha = None
+
+    def reset(self, alpha0) -> np.ndarray:
+        self._alpha = np.asarray(alpha0, dtype=float).copy()
+        self._alpha[1] += self.rho_a
+        return self._alpha.copy()
+
+    def command(self, estimate: GaitEstimate, dt_s: float) -> np.ndarray:
+        self._alpha[0] = estimate.alpha[0] + self.rho_phi
+        self._alpha[1] = estimate.alpha[1] + self.rho_a
+        return self._alpha.copy()

@@ -1,0 +1,98 @@
+"""Closed-loop rollouts of a gait-space controller on the simulated robot, and the paper's experiments.
+
+:func:`rollout` runs the loop the paper's robot runs at 20 Hz: measured joint angles -> :class:`GaitEKF` ->
+controller -> commanded gait -> servos, and records what a figure or a test needs.  :func:`climb_speed`
+and friends turn a record into the numbers the README reports.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from snake_gym.estimation.ekf import GaitEKF
+from snake_gym.estimation.fit import fit_gait
+from snake_gym.sim import SnakePoleSim
+
+
+@dataclass(frozen=True)
+class Rollout:
+    """A recorded closed-loop run; arrays are per control step (``K`` of them).
+
+    Attributes:
+        t: time (s), ``(K,)``.
+        com_height_m: ``(K,)``.
+        alpha_est: EKF estimate ``(K, 3)``; alpha_cmd: commanded gait ``(K, 3)``.
+        alpha_fit: gait fitted to the *true* joint angles ``(K, 3)`` (NaN where not computed).
+        nis: ``(K,)``.
+        hold_force_n, hold_torque_nm, contact_normal_force_n, mechanical_energy_j: ``(K,)``.
+        max_abs_torque_nm: largest motor torque of any joint, ``(K,)``.
+        max_penetration_m: ``(K,)``.
+        hold_displacement_m: how far the held point moved from where the hand closed, ``(K,)``.
+        wall_s: wall-clock time the rollout took (s).
+    """
+
+    t: np.ndarray
+    com_height_m: np.ndarray
+    alpha_est: np.ndarray
+    alpha_cmd: np.ndarray
+    alpha_fit: np.ndarray
+    nis: np.ndarray
+    hold_force_n: np.ndarray
+    contact_normal_force_n: np.ndarray
+    mechanical_energy_j: np.ndarray
+    max_abs_torque_nm: np.ndarray
+    max_penetration_m: np.ndarray
+    hold_displacement_m: np.ndarray
+    hold_torque_nm: np.ndarray
+    wall_s: float
+
+
+def rollout(sim: SnakePoleSim, controller, duration_s: float, *, ekf: GaitEKF | None = None,
+            seed: int | None = None, fit_every: int = 0) -> Rollout:
+    """Reset ``sim`` and run ``controller`` on the EKF's estimate for ``duration_s`` seconds.
+
+    The EKF is seeded with the placement gait (the commanded gait at the start) and the controller's first
+    command's phi rate.  ``fit_every = k > 0`` also fits the gait to the true joint angles every ``k`` steps (for
+    scoring the estimator; it costs about 3 ms a fit).
+    """
+    import time
+
+    wall0 = time.perf_counter()
+    dt = sim.config.control_dt_s
+    theta = sim.reset(seed=seed)
+    ekf = ekf if ekf is not None else GaitEKF(sim.gait)
+    alpha0 = sim.placement.alpha
+    ekf.reset(alpha0, [getattr(controller, "phi_rate", 0.0), 0.0, 0.0])
+    est = ekf.update(theta)
+    controller.reset(alpha0)
+    n = int(round(duration_s / dt))
+    rec = {k: np.full(n, np.nan) for k in ("t", "z", "nis", "hold", "normal", "energy", "torque", "pen", "slip", "hold_torque")}
+    a_est, a_cmd, a_fit = (np.full((n, 3), np.nan) for _ in range(3))
+    for k in range(n):
+        cmd = controller.command(est, dt)
+        theta = sim.step(cmd)
+        est = ekf.step(theta, dt)
+        truth = sim.truth()
+        rec["t"][k], rec["z"][k], rec["nis"][k] = truth.time_s, truth.com_height_m, est.nis
+        rec["hold"][k], rec["normal"][k] = truth.hold_force_n, truth.contact_normal_force_n
+        rec["energy"][k], rec["pen"][k] = truth.mechanical_energy_j, truth.max_penetration_m
+        rec["torque"][k] = np.abs(truth.joint_torque_nm).max()
+        rec["slip"][k], rec["hold_torque"][k] = truth.hold_displacement_m, truth.hold_torque_nm
+        a_est[k], a_cmd[k] = est.alpha, cmd
+        if fit_every and k % fit_every == 0:
+            a_fit[k] = fit_gait(sim.gait, truth.joint_angles_rad).alpha
+    return Rollout(t=rec["t"], com_height_m=rec["z"], alpha_est=a_est, alpha_cmd=a_cmd, alpha_fit=a_fit,
+                   nis=rec["nis"], hold_force_n=rec["hold"], contact_normal_force_n=rec["normal"],
+                   mechanical_energy_j=rec["energy"], max_abs_torque_nm=rec["torque"],
+                   max_penetration_m=rec["pen"], hold_displacement_m=rec["slip"],
+                   hold_torque_nm=rec["hold_torque"], wall_s=time.perf_counter() - wall0)
+
+
+def climb_speed(run: Rollout, t_from: float = 0.0, t_to: float = np.inf) -> float:
+    """Least-squares slope of the centre-of-mass height (m/s) between two times."""
+    window = (run.t >= t_from) & (run.t <= t_to)
+    if window.sum() < 2:
+        raise ValueError(f"no samples between {t_from} and {t_to} s")
+    return float(np.polyfit(run.t[window], run.com_height_m[window], 1)[0])

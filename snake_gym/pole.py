@@ -1,0 +1,91 @@
+"""The pole: a vertical cylinder standing on the ground at the origin, whose diameter follows a profile along
+its height.
+
+A :class:`PoleProfile` is piecewise linear in height: constant stretches become MuJoCo cylinders, changing
+stretches become frustum (truncated cone) meshes.  A frustum is convex, so MuJoCo's convex-mesh collision is
+exact for it.  Heights ``z`` are metres above the ground, diameters metres.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Height (m) of the conical shoulder of a step change, as on a pipe reducer.
+DEFAULT_SHOULDER_M = 0.02
+DEFAULT_POLE_HEIGHT_M = 2.5
+_MESH_SIDES = 48
+
+
+@dataclass(frozen=True)
+class PoleProfile:
+    """Pole diameter against height: ``diameter_m[i]`` at ``height_m[i]``, linear in between.
+
+    Use the constructors :meth:`constant`, :meth:`step` and :meth:`taper`.
+    """
+
+    height_m: tuple[float, ...]
+    diameter_m: tuple[float, ...]
+
+    def __post_init__(self):
+        z, d = np.asarray(self.height_m, dtype=float), np.asarray(self.diameter_m, dtype=float)
+        if z.ndim != 1 or z.shape != d.shape or z.size < 2:
+            raise ValueError("height_m and diameter_m must be equal-length sequences of at least 2 numbers")
+        if not (np.all(np.isfinite(z)) and np.all(np.isfinite(d))):
+            raise ValueError("pole heights and diameters must be finite")
+        if z[0] != 0.0 or np.any(np.diff(z) <= 0):
+            raise ValueError(f"pole heights must start at 0 and strictly increase, got {z.tolist()}")
+        if np.any(d <= 0):
+            raise ValueError(f"pole diameters must be positive, got {d.tolist()}")
+
+    @classmethod
+    def constant(cls, diameter_m: float, height_m: float = DEFAULT_POLE_HEIGHT_M) -> "PoleProfile":
+        return cls((0.0, float(height_m)), (float(diameter_m), float(diameter_m)))
+
+    @classmethod
+    def step(cls, diameter_below_m: float, diameter_above_m: float, step_height_m: float,
+             shoulder_m: float = DEFAULT_SHOULDER_M, height_m: float = DEFAULT_POLE_HEIGHT_M) -> "PoleProfile":
+        """A step from one diameter to another at ``step_height_m`` (narrowing or widening), over a conical
+        shoulder ``shoulder_m`` tall."""
+        if not 0 < step_height_m < step_height_m + shoulder_m < height_m:
+            raise ValueError(f"the step ({step_height_m} m, shoulder {shoulder_m} m) must lie inside the pole "
+                             f"(0-{height_m} m)")
+        z = (0.0, step_height_m, step_height_m + shoulder_m, height_m)
+        return cls(z, (diameter_below_m, diameter_below_m, diameter_above_m, diameter_above_m))
+
+    @classmethod
+    def taper(cls, diameter_below_m: float, diameter_above_m: float, start_m: float, end_m: float,
+              height_m: float = DEFAULT_POLE_HEIGHT_M) -> "PoleProfile":
+        """A gradual, linear change of diameter between ``start_m`` and ``end_m``."""
+        if not 0 < start_m < end_m < height_m:
+            raise ValueError(f"the taper ({start_m}-{end_m} m) must lie inside the pole (0-{height_m} m)")
+        z = (0.0, start_m, end_m, height_m)
+        return cls(z, (diameter_below_m, diameter_below_m, diameter_above_m, diameter_above_m))
+
+    @property
+    def top_m(self) -> float:
+        return float(self.height_m[-1])
+
+    def diameter_at(self, z_m):
+        """Diameter (m) at height(s) ``z_m``; the end values beyond the pole."""
+        return np.interp(z_m, self.height_m, self.diameter_m)
+
+    def mjcf(self) -> tuple[str, str]:
+        """``(assets, geoms)``: MJCF ``<asset>`` meshes and ``<worldbody>`` geoms of the pole."""
+        assets, geoms = [], []
+        angles = np.linspace(0.0, 2 * np.pi, _MESH_SIDES, endpoint=False)
+        ring = np.column_stack([np.cos(angles), np.sin(angles)])
+        for i, (z0, z1, d0, d1) in enumerate(zip(self.height_m[:-1], self.height_m[1:],
+                                                 self.diameter_m[:-1], self.diameter_m[1:])):
+            if d0 == d1:
+                geoms.append(f'<geom name="pole_{i}" class="pole" type="cylinder" size="{d0 / 2:.6g} '
+                             f'{(z1 - z0) / 2:.6g}" pos="0 0 {(z0 + z1) / 2:.6g}"/>')
+                continue
+            # The polygon circumscribes the circle at its flat sides' midpoints no closer than the radius.
+            scale = 1.0 / np.cos(np.pi / _MESH_SIDES)
+            verts = np.vstack([np.column_stack([ring * d0 / 2 * scale, np.full(_MESH_SIDES, z0)]),
+                               np.column_stack([ring * d1 / 2 * scale, np.full(_MESH_SIDES, z1)])])
+            assets.append(f'<mesh name="pole_mesh_{i}" vertex="{" ".join(f"{v:.6g}" for v in verts.ravel())}"/>')
+            geoms.append(f'<geom name="pole_{i}" class="pole" type="mesh" mesh="pole_mesh_{i}"/>')
+        return "\n".join(assets), "\n".join(geoms)

@@ -1,0 +1,386 @@
+"""The simulated snake on a pole: the MuJoCo world, placement at reset, the control loop and what it reports.
+
+:class:`SnakePoleSim` is what the environments wrap.  One :meth:`~SnakePoleSim.step` holds a joint-angle
+command (from a commanded gait or given directly) for one control period (20 Hz by default) while the physics
+runs at its own finer step, then returns the joint angles the robot's encoders report, with noise.  Privileged
+truth for scoring (centre-of-mass height, contact and holding forces, joint torques, mechanical energy) comes
+from :meth:`~SnakePoleSim.truth`.
+
+Physics (method.md sections 1 and 5).  Capsule links with condim 4 (sliding and torsional friction; rolling
+is free, as a round module rolls on a pole), an elliptic friction cone and ``impratio`` 10 so that a squeezed
+grip holds with little creep, the ``implicitfast`` integrator for the servo and back-EMF damping, gravity
+9.81 m/s^2.  Nothing pushes the robot along the pole: it climbs only if rolling inside a helix that squeezes
+the pole, with friction, makes it climb.
+
+The hold (:class:`HoldConfig`) is a hand: a soft ball-joint constraint (MuJoCo ``connect``) that pins one
+point of one link to where it was when the hold began, for a time window.  It resists translation only: a hand
+round a module does not stop it rolling.  Its force is the constraint force, reported as ``hold_force_n``.
+
+Placement: at reset the robot is put on the pole already wrapped, its joints at the helix gait that
+:func:`~snake_gym.kinematics.helix_for_pole` computes for the pole's diameter there, its helix axis on the
+pole's axis and every link touching or clear of the pole; then it settles under gravity for ``settle_s``
+while its servos squeeze by ``settle_squeeze_rad``.  Simulation time restarts at zero after settling.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from snake_gym.gait import HelixGait
+from snake_gym.kinematics import PoleWrap, forward_kinematics, helix_for_pole
+from snake_gym.pole import PoleProfile
+from snake_gym.robot import SnakeRobotConfig, robot_actuators_xml, robot_body_xml, robot_defaults_xml
+
+
+@dataclass(frozen=True)
+class HoldConfig:
+    """A hand that holds the robot: ``link`` is held from ``start_s`` for ``duration_s`` (s, simulation time
+    after reset).  ``timeconst_s`` sets the hand's softness (MuJoCo solref time constant)."""
+
+    link: int = 0
+    start_s: float = 3.0
+    duration_s: float = 3.0
+    timeconst_s: float = 0.01
+    grip: str = "full"
+
+    def __post_init__(self):
+        if self.start_s < 0 or self.duration_s <= 0 or self.timeconst_s <= 0:
+            raise ValueError("hold start_s must be >= 0 and duration_s, timeconst_s > 0")
+
+    def active(self, time_s: float) -> bool:
+        return self.start_s <= time_s < self.start_s + self.duration_s
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Everything that defines a simulation (SI units).
+
+    Attributes:
+        robot: the snake.
+        pole: the pole's diameter profile.
+        physics_dt_s: MuJoCo time step.
+        control_dt_s: command and feedback period (0.05 s: the paper's ~20 Hz); a multiple of the physics step.
+        encoder_noise_rad: standard deviation of the Gaussian noise on every reported joint angle.
+        nu: spatial frequency of the gait the robot is placed with (rad/joint); ``None`` solves it for the pole
+            at ``wrap_amplitude_rad``.
+        wrap_amplitude_rad: amplitude of the placement gait when ``nu`` is ``None``.
+        start_height_m: height of the robot's lowest point above the ground at placement.
+        settle_s: time to settle on the pole at reset, squeezing by ``settle_squeeze_rad``.
+        impratio: MuJoCo's frictional-to-normal impedance ratio (elliptic cones).
+        noslip_iterations: MuJoCo's noslip solver iterations (0: off); cuts the creep of a held grip.
+        hold: a hand holding the robot, or ``None``.
+    """
+
+    robot: SnakeRobotConfig = field(default_factory=SnakeRobotConfig)
+    pole: PoleProfile = field(default_factory=lambda: PoleProfile.constant(0.10))
+    physics_dt_s: float = 0.002
+    control_dt_s: float = 0.05
+    encoder_noise_rad: float = 0.01
+    nu: float | None = None
+    wrap_amplitude_rad: float = 1.0
+    start_height_m: float = 0.4
+    settle_s: float = 1.0
+    settle_squeeze_rad: float = 0.1
+    impratio: float = 10.0
+    noslip_iterations: int = 0
+    hold: HoldConfig | None = None
+
+    def __post_init__(self):
+        for name in ("physics_dt_s", "control_dt_s"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be positive, got {value!r}")
+        ratio = self.control_dt_s / self.physics_dt_s
+        if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+            raise ValueError(f"control_dt_s ({self.control_dt_s}) must be a whole multiple of physics_dt_s "
+                             f"({self.physics_dt_s})")
+        if not (self.encoder_noise_rad >= 0 and self.settle_s >= 0 and self.start_height_m >= 0
+                and self.impratio >= 1 and self.noslip_iterations >= 0):
+            raise ValueError("encoder_noise_rad, settle_s, start_height_m, noslip_iterations must be >= 0 and "
+                             "impratio >= 1")
+        if self.hold is not None and not 0 <= self.hold.link <= self.robot.n_joints:
+            raise ValueError(f"hold.link must name a link 0..{self.robot.n_joints}, got {self.hold.link}")
+
+    @property
+    def n_substeps(self) -> int:
+        return int(round(self.control_dt_s / self.physics_dt_s))
+
+
+@dataclass(frozen=True)
+class SimTruth:
+    """Privileged state for scoring, at the end of a control period (SI units).
+
+    Attributes:
+        time_s: simulation time since reset.
+        com_height_m: height of the robot's centre of mass.
+        com_radius_m: horizontal distance of the centre of mass from the pole axis.
+        joint_angles_rad: true joint angles, ``(n_joints,)``.
+        joint_velocity_rad_s: ``(n_joints,)``.
+        joint_torque_nm: torque the motors apply (servo torque less back-EMF), ``(n_joints,)``.
+        contact_normal_force_n: sum of the normal forces between the robot and the pole.
+        n_pole_contacts: number of robot-pole contacts.
+        max_penetration_m: deepest robot-pole or robot-robot penetration (0 if none).
+        hold_force_n: magnitude of the force the hand applies (0 when not holding).
+        hold_torque_nm: magnitude of the torque the hand applies (a ``"full"`` grip only).
+        hold_displacement_m: how far the held point has moved from where the hand closed (0 when not holding).
+        kinetic_energy_j, potential_energy_j: mechanical energy of the robot (potential from the ground).
+    """
+
+    time_s: float
+    com_height_m: float
+    com_radius_m: float
+    joint_angles_rad: np.ndarray
+    joint_velocity_rad_s: np.ndarray
+    joint_torque_nm: np.ndarray
+    contact_normal_force_n: float
+    n_pole_contacts: int
+    max_penetration_m: float
+    hold_force_n: float
+    hold_torque_nm: float
+    hold_displacement_m: float
+    kinetic_energy_j: float
+    potential_energy_j: float
+
+    @property
+    def mechanical_energy_j(self) -> float:
+        return self.kinetic_energy_j + self.potential_energy_j
+
+
+def _rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The smallest rotation taking unit vector ``a`` to unit vector ``b``."""
+    v, c = np.cross(a, b), float(a @ b)
+    if c < -1 + 1e-12:  # opposite: half a turn about any perpendicular axis
+        p = np.cross(a, [1.0, 0, 0] if abs(a[0]) < 0.9 else [0, 1.0, 0])
+        p /= np.linalg.norm(p)
+        return 2 * np.outer(p, p) - np.eye(3)
+    vx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    return np.eye(3) + vx + vx @ vx / (1 + c)
+
+
+class SnakePoleSim:
+    """A snake robot on a pole in MuJoCo.
+
+    Args:
+        config: the simulation's definition.
+        seed: seed of the generator for the encoder noise (re-seed with :meth:`reset`).
+
+    Raises:
+        ValueError: at construction, for bad configuration, including a pole the robot cannot wrap at its start.
+
+    Example:
+        >>> sim = SnakePoleSim(SimConfig(pole=PoleProfile.constant(0.10)), seed=0)
+        >>> theta = sim.reset()
+        >>> theta = sim.step(sim.placement.alpha + [0.05, 0.1, 0.0])
+        >>> sim.truth().com_height_m  # doctest: +SKIP
+    """
+
+    def __init__(self, config: SimConfig | None = None, seed: int | None = None):
+        self.config = config = config if config is not None else SimConfig()
+        robot = config.robot
+        self.gait = HelixGait(robot.n_joints)
+        start_diameter = float(config.pole.diameter_at(config.start_height_m))
+        #: The helix the robot is placed with: its ``alpha`` seeds an estimator as "the commanded gait".
+        self.placement: PoleWrap = helix_for_pole(
+            start_diameter, robot.module_length_m, robot.module_radius_m, n_joints=robot.n_joints,
+            nu=config.nu, amplitude=config.wrap_amplitude_rad)
+        self._head_pos, self._head_quat, span = self._place(self.placement)
+        #: Height range (m) the robot's backbone spans at placement.
+        self.placement_span_m = span
+        z_check = np.linspace(span[0], span[1], 50)
+        if np.ptp(config.pole.diameter_at(z_check)) > 0:
+            raise ValueError(f"the robot is placed across a change of pole diameter (it spans {span[0]:.3f}-"
+                             f"{span[1]:.3f} m); move the change above {span[1]:.3f} m or lower start_height_m")
+        if span[1] + robot.module_radius_m > config.pole.top_m:
+            raise ValueError(f"the robot reaches {span[1]:.3f} m, above the pole's top ({config.pole.top_m} m)")
+        self.model = mujoco.MjModel.from_xml_string(self.mjcf())
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self._qadr = np.array([m.jnt_qposadr[m.joint(f"joint_{j}").id] for j in range(robot.n_joints)])
+        self._dadr = np.array([m.jnt_dofadr[m.joint(f"joint_{j}").id] for j in range(robot.n_joints)])
+        self._root_body = m.body("link_0").id
+        self._pole_geoms = {i for i in range(m.ngeom) if m.geom(i).name.startswith("pole_")}
+        self._robot_geoms = {i for i in range(m.ngeom) if m.geom(i).name.startswith("link_")}
+        self._hold_eq = m.equality("hold").id if config.hold is not None else None
+        if self._hold_eq is not None:
+            # The hand grips the link frame where it is (the mocap pose is set when the hold begins), so the
+            # anchor is the same point in both frames.
+            self._hand_mocap = m.body_mocapid[m.body("hand").id]
+            self._hold_anchor_local = np.array([robot.module_length_m / 2, 0.0, 0.0])
+            if m.eq_type[self._hold_eq] == mujoco.mjtEq.mjEQ_CONNECT:
+                m.eq_data[self._hold_eq, 3:6] = self._hold_anchor_local
+        self._limit = robot.joint_limit_rad
+        self._rng = np.random.default_rng(seed)
+        self._force6 = np.zeros(6)
+        self.time_s = 0.0
+
+    # ------------------------------------------------------------------ model
+    def _place(self, wrap: PoleWrap) -> tuple[np.ndarray, np.ndarray, tuple[float, float]]:
+        """Head pose that puts the wrapped chain's helix axis on the pole axis (world z through the origin)."""
+        cfg = self.config
+        points, _ = forward_kinematics(self.gait.angles(wrap.alpha), cfg.robot.module_length_m)
+        # The head is at the bottom, the backbone running up the pole (head -> tail along +z): with the helix
+        # gait's handedness this makes a positive phi rate climb (checked in tests/test_sim.py).
+        rot = _rotation_between(wrap.fit.axis_dir, np.array([0.0, 0.0, 1.0]))
+        offset = -rot @ wrap.fit.axis_point
+        offset[2] = 0.0
+        world = points @ rot.T + offset
+        offset[2] = cfg.start_height_m + cfg.robot.module_radius_m - world[:, 2].min()
+        quat = np.empty(4)
+        mujoco.mju_mat2Quat(quat, rot.ravel())
+        z = world[:, 2] + offset[2]
+        return offset, quat, (float(z.min()), float(z.max()))
+
+    def mjcf(self) -> str:
+        """The whole world as MJCF (for inspection: ``print(sim.mjcf())``)."""
+        cfg, robot = self.config, self.config.robot
+        pole_assets, pole_geoms = cfg.pole.mjcf()
+        hold = ""
+        if cfg.hold is not None:
+            anchor = f"{robot.module_length_m / 2:.6g} 0 0"
+            # A weld keeps the link's frame on the hand's; a connect keeps one point (mid-link) on the hand's.
+            kind, extra = ("weld", ' anchor="0 0 0" relpose="0 0 0 1 0 0 0"') if cfg.hold.grip == "full" else (
+                "connect", f' anchor="{anchor}"')
+            hold = (f'<equality><{kind} name="hold" body1="link_{cfg.hold.link}" body2="hand"'
+                    f'{extra} active="false" solref="{cfg.hold.timeconst_s:.6g} 1" solimp="0.99 0.999 0.001"/>'
+                    '</equality>')
+        noslip = f' noslip_iterations="{cfg.noslip_iterations}"' if cfg.noslip_iterations else ""
+        return f"""<mujoco model="snake_on_pole">
+<compiler angle="radian" autolimits="true"/>
+<option timestep="{cfg.physics_dt_s:.9g}" integrator="implicitfast" cone="elliptic" impratio="{cfg.impratio:.6g}"
+        gravity="0 0 -9.81"{noslip}>
+  <flag energy="enable"/>
+</option>
+<default>
+{robot_defaults_xml(robot)}
+<default class="pole"><geom condim="4" friction="{robot.friction:.6g} 0.005 0.0001" rgba="0.8 0.8 0.75 1"/></default>
+</default>
+<asset>
+{pole_assets}
+</asset>
+<worldbody>
+<light pos="0 0 3" dir="0 0 -1" directional="true"/>
+<geom name="ground" type="plane" size="3 3 0.1" rgba="0.3 0.35 0.3 1"/>
+{pole_geoms}
+{'<body name="hand" mocap="true" pos="0 0 -1"/>' if cfg.hold is not None else ""}
+{robot_body_xml(robot, self._head_pos, self._head_quat)}
+</worldbody>
+{hold}
+<actuator>
+{robot_actuators_xml(robot)}
+</actuator>
+</mujoco>"""
+
+    # ------------------------------------------------------------------ loop
+    def reset(self, seed: int | None = None) -> np.ndarray:
+        """Place the robot wrapped on the pole, let it settle, and return the first measured joint angles."""
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        m, d, cfg = self.model, self.data, self.config
+        mujoco.mj_resetData(m, d)
+        theta0 = self.gait.angles(self.placement.alpha)
+        d.qpos[:3], d.qpos[3:7] = self._head_pos, self._head_quat
+        d.qpos[self._qadr] = theta0
+        if self._hold_eq is not None:
+            d.eq_active[self._hold_eq] = 0
+        squeeze = self.placement.alpha + np.array([0.0, cfg.settle_squeeze_rad, 0.0])
+        d.ctrl[:] = np.clip(self.gait.angles(squeeze), -self._limit, self._limit)
+        mujoco.mj_forward(m, d)
+        n_settle = int(round(cfg.settle_s / cfg.physics_dt_s))
+        if n_settle:
+            mujoco.mj_step(m, d, nstep=n_settle)
+        self.time_s = 0.0
+        return self.measure()
+
+    def step(self, alpha_command=None, *, joint_command=None) -> np.ndarray:
+        """Hold a command for one control period and return the measured joint angles (rad, ``(n_joints,)``).
+
+        Give either ``alpha_command = (phi, A, nu)``, turned into joint angles by the helix gait, or
+        ``joint_command`` (rad, ``(n_joints,)``).  Commands beyond the joint limits are clipped to them.
+        """
+        if (alpha_command is None) == (joint_command is None):
+            raise ValueError("give exactly one of alpha_command and joint_command")
+        if joint_command is None:
+            target = self.gait.angles(alpha_command)
+        else:
+            target = np.asarray(joint_command, dtype=float)
+            if target.shape != (self.gait.n_joints,):
+                raise ValueError(f"joint_command must have shape ({self.gait.n_joints},), got {target.shape}")
+        if not np.all(np.isfinite(target)):
+            raise ValueError("the command has non-finite joint angles")
+        d, hold = self.data, self.config.hold
+        np.clip(target, -self._limit, self._limit, out=d.ctrl)
+        if hold is not None:
+            self._update_hold(hold)
+        mujoco.mj_step(self.model, d, nstep=self.config.n_substeps)
+        self.time_s += self.config.control_dt_s
+        return self.measure()
+
+    def _update_hold(self, hold: HoldConfig) -> None:
+        d, m, eq = self.data, self.model, self._hold_eq
+        want = hold.active(self.time_s)
+        if want and not d.eq_active[eq]:  # the hand closes on the link where it is now
+            body = m.eq_obj1id[eq]
+            d.mocap_pos[self._hand_mocap] = d.xpos[body]
+            d.mocap_quat[self._hand_mocap] = d.xquat[body]
+        d.eq_active[eq] = int(want)
+
+    def _hold_slip_m(self) -> float:
+        """Distance between the held point of the link and the same point of the hand."""
+        m, d, eq = self.model, self.data, self._hold_eq
+        link = m.eq_obj1id[eq]
+        on_link = d.xpos[link] + d.xmat[link].reshape(3, 3) @ self._hold_anchor_local
+        rot = np.empty(9)
+        mujoco.mju_quat2Mat(rot, d.mocap_quat[self._hand_mocap])
+        on_hand = d.mocap_pos[self._hand_mocap] + rot.reshape(3, 3) @ self._hold_anchor_local
+        return float(np.linalg.norm(on_link - on_hand))
+
+    def measure(self) -> np.ndarray:
+        """Joint angles as the encoders report them: truth plus Gaussian noise (rad, ``(n_joints,)``)."""
+        theta = self.data.qpos[self._qadr]
+        noise = self.config.encoder_noise_rad
+        return theta + noise * self._rng.standard_normal(theta.shape) if noise > 0 else theta.copy()
+
+    # ------------------------------------------------------------------ truth
+    def truth(self) -> SimTruth:
+        """Privileged state for scoring (see :class:`SimTruth`)."""
+        m, d = self.model, self.data
+        com = d.subtree_com[self._root_body]
+        normal, n_contacts, penetration = 0.0, 0, 0.0
+        for i in range(d.ncon):
+            con = d.contact[i]
+            g1, g2 = con.geom1, con.geom2
+            robot1, robot2 = g1 in self._robot_geoms, g2 in self._robot_geoms
+            if not (robot1 or robot2):
+                continue
+            penetration = max(penetration, -con.dist)
+            if (g1 in self._pole_geoms and robot2) or (g2 in self._pole_geoms and robot1):
+                mujoco.mj_contactForce(m, d, i, self._force6)
+                normal += self._force6[0]
+                n_contacts += 1
+        hold_force, hold_torque, hold_slip = 0.0, 0.0, 0.0
+        if self._hold_eq is not None and d.eq_active[self._hold_eq]:
+            rows = (d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (d.efc_id == self._hold_eq)
+            force = d.efc_force[rows]
+            hold_force = float(np.linalg.norm(force[:3]))
+            hold_torque = float(np.linalg.norm(force[3:6]))
+            hold_slip = self._hold_slip_m()
+        qvel = d.qvel[self._dadr]
+        return SimTruth(
+            time_s=self.time_s,
+            com_height_m=float(com[2]),
+            com_radius_m=float(np.hypot(com[0], com[1])),
+            joint_angles_rad=d.qpos[self._qadr].copy(),
+            joint_velocity_rad_s=qvel.copy(),
+            joint_torque_nm=d.actuator_force.copy() + d.qfrc_damper[self._dadr],
+            contact_normal_force_n=float(normal),
+            n_pole_contacts=n_contacts,
+            max_penetration_m=float(max(penetration, 0.0)),
+            hold_force_n=hold_force,
+            hold_torque_nm=hold_torque,
+            hold_displacement_m=hold_slip,
+            kinetic_energy_j=float(d.energy[1]),
+            potential_energy_j=float(d.energy[0]),
+        )
