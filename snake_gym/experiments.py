@@ -1,4 +1,4 @@
-"""Closed-loop rollouts of a gait-space controller on the simulated robot, and the paper's experiments.
+"""Closed-loop rollouts of a gait-space controller on the simulated robot, and the paper's experiment set-ups.
 
 :func:`rollout` runs the loop the paper's robot runs at 20 Hz: measured joint angles -> :class:`GaitEKF` ->
 controller -> commanded gait -> servos, and records what a figure or a test needs.  :func:`climb_speed`
@@ -13,7 +13,8 @@ import numpy as np
 
 from snake_gym.estimation.ekf import GaitEKF
 from snake_gym.estimation.fit import fit_gait
-from snake_gym.sim import SnakePoleSim
+from snake_gym.pole import PoleProfile
+from snake_gym.sim import HoldConfig, SimConfig, SnakePoleSim
 
 
 @dataclass(frozen=True)
@@ -96,3 +97,45 @@ def climb_speed(run: Rollout, t_from: float = 0.0, t_to: float = np.inf) -> floa
     if window.sum() < 2:
         raise ValueError(f"no samples between {t_from} and {t_to} s")
     return float(np.polyfit(run.t[window], run.com_height_m[window], 1)[0])
+
+
+# ---------------------------------------------------------------------------------------------- the paper's set
+#: The pole diameters of the paper's experiment IV-A (m).
+PAPER_POLE_DIAMETERS_M = (0.05, 0.075, 0.10, 0.15)
+#: Spatial frequency (rad/joint) for the 10 cm -> 5 cm transition.  Curvature compliance changes only A, so one
+#: nu must wrap both diameters: with the default modules, helix_for_pole reaches the 5 cm pole within the
+#: +-pi/2 joint range only for nu >= 0.37 and the 10 cm pole only for nu <= 0.39 (printed by
+#: ``scripts/paper_experiments.py``); 0.38 sits in that window, wrapping 10 cm at A = 0.87 and 5 cm at 1.53.
+TRANSITION_NU = 0.38
+#: Height (m) of the narrowing step, above the robot's placement span.
+TRANSITION_STEP_M = 1.15
+#: When and how long the hand holds the robot in experiment IV-B (s).
+HOLD_START_S, HOLD_DURATION_S = 4.0, 3.0
+
+
+def climbing_sim(pole_diameter_m: float, seed: int = 0, **config) -> SnakePoleSim:
+    """The default robot on a constant pole; ``config`` overrides :class:`~snake_gym.sim.SimConfig` fields."""
+    return SnakePoleSim(SimConfig(pole=PoleProfile.constant(pole_diameter_m), **config), seed=seed)
+
+
+def transition_sim(diameter_below_m: float = 0.10, diameter_above_m: float = 0.05, seed: int = 0,
+                   **config) -> SnakePoleSim:
+    """The default robot below a step change of diameter at :data:`TRANSITION_STEP_M`, placed with
+    :data:`TRANSITION_NU`."""
+    config.setdefault("nu", TRANSITION_NU)
+    config.setdefault("start_height_m", 0.3)
+    pole = PoleProfile.step(diameter_below_m, diameter_above_m, TRANSITION_STEP_M)
+    return SnakePoleSim(SimConfig(pole=pole, **config), seed=seed)
+
+
+def hold_sim(pole_diameter_m: float = 0.10, seed: int = 0, **config) -> SnakePoleSim:
+    """The default robot on a constant pole, held by the hand (link 0, full grip) from :data:`HOLD_START_S`
+    for :data:`HOLD_DURATION_S`."""
+    hold = HoldConfig(start_s=HOLD_START_S, duration_s=HOLD_DURATION_S)
+    return SnakePoleSim(SimConfig(pole=PoleProfile.constant(pole_diameter_m), hold=hold, **config), seed=seed)
+
+
+def phase_rate(run: Rollout, t_from: float, t_to: float) -> float:
+    """Least-squares slope of the estimated temporal position (rad/s) between two times."""
+    window = (run.t >= t_from) & (run.t <= t_to)
+    return float(np.polyfit(run.t[window], run.alpha_est[window, 0], 1)[0])

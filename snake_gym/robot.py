@@ -89,14 +89,14 @@ def robot_body_xml(cfg: SnakeRobotConfig, pos, quat) -> str:
     """MJCF of the chain as nested bodies, the head at ``pos`` with orientation ``quat`` (w, x, y, z)."""
     L, r = cfg.module_length_m, cfg.module_radius_m
     lateral = lateral_mask(cfg.n_joints)
-    link_geom = (f'<geom name="link_{{i}}" class="snake" fromto="0 0 0 {L:.6g} 0 0" size="{r:.6g}" '
-                 f'mass="{cfg.link_mass_kg:.6g}"/>')
+    link_geom = (f'<geom name="link_{{i}}" class="snake" fromto="0 0 0 {L:.12g} 0 0" size="{r:.12g}" '
+                 f'mass="{cfg.link_mass_kg:.12g}"/>')
     opening = [f'<body name="link_0" pos="{pos[0]:.9g} {pos[1]:.9g} {pos[2]:.9g}" '
                f'quat="{quat[0]:.12g} {quat[1]:.12g} {quat[2]:.12g} {quat[3]:.12g}">',
                '<freejoint name="root"/>', link_geom.format(i=0)]
     for j in range(cfg.n_joints):
         axis = "0 0 1" if lateral[j] else "0 1 0"
-        opening += [f'<body name="link_{j + 1}" pos="{L:.6g} 0 0">',
+        opening += [f'<body name="link_{j + 1}" pos="{L:.12g} 0 0">',
                     f'<joint name="joint_{j}" class="servo" axis="{axis}"/>', link_geom.format(i=j + 1)]
     return "\n".join(opening + ["</body>"] * cfg.n_links)
 
@@ -104,11 +104,11 @@ def robot_body_xml(cfg: SnakeRobotConfig, pos, quat) -> str:
 def robot_defaults_xml(cfg: SnakeRobotConfig) -> str:
     """MJCF ``<default>`` classes for the links and servo joints."""
     lim = cfg.joint_limit_rad
-    return (f'<default class="snake"><geom type="capsule" condim="4" friction="{cfg.friction:.6g} 0.005 0.0001" '
+    return (f'<default class="snake"><geom type="capsule" condim="4" friction="{cfg.friction:.12g} 0.005 0.0001" '
             f'rgba="0.85 0.35 0.1 1"/></default>\n'
             f'<default class="servo"><joint type="hinge" range="{-lim:.9g} {lim:.9g}" '
-            f'damping="{cfg.joint_damping:.6g}" armature="{cfg.armature_kg_m2:.6g}"/>'
-            f'<position kp="{cfg.kp_nm_per_rad:.6g}" forcerange="{-cfg.peak_torque_nm:.6g} {cfg.peak_torque_nm:.6g}" '
+            f'damping="{cfg.joint_damping:.12g}" armature="{cfg.armature_kg_m2:.12g}"/>'
+            f'<position kp="{cfg.kp_nm_per_rad:.12g}" forcerange="{-cfg.peak_torque_nm:.12g} {cfg.peak_torque_nm:.12g}" '
             f'ctrlrange="{-lim:.9g} {lim:.9g}"/></default>')
 
 

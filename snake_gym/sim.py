@@ -38,7 +38,12 @@ from snake_gym.robot import SnakeRobotConfig, robot_actuators_xml, robot_body_xm
 @dataclass(frozen=True)
 class HoldConfig:
     """A hand that holds the robot: ``link`` is held from ``start_s`` for ``duration_s`` (s, simulation time
-    after reset).  ``timeconst_s`` sets the hand's softness (MuJoCo solref time constant)."""
+    after reset).
+
+    ``grip="full"`` holds the link's position and orientation (a firm grip round a module; MuJoCo ``weld``),
+    ``"translation"`` only its midpoint, leaving it free to turn (``connect``).  ``timeconst_s`` sets the
+    hand's softness (MuJoCo solref time constant).  The default holds link 0, the lowest module (the head is
+    at the bottom), as one holds a climbing snake back by its end."""
 
     link: int = 0
     start_s: float = 3.0
@@ -49,6 +54,8 @@ class HoldConfig:
     def __post_init__(self):
         if self.start_s < 0 or self.duration_s <= 0 or self.timeconst_s <= 0:
             raise ValueError("hold start_s must be >= 0 and duration_s, timeconst_s > 0")
+        if self.grip not in ("full", "translation"):
+            raise ValueError(f"hold grip must be 'full' or 'translation', got {self.grip!r}")
 
     def active(self, time_s: float) -> bool:
         return self.start_s <= time_s < self.start_s + self.duration_s

@@ -1,0 +1,213 @@
+"""Run the paper's experiments on the simulated robot, print the figures, and save plots like the paper's.
+
+    python scripts/paper_experiments.py [--out docs/figures] [--seeds 3]
+
+* Experiment IV-A: curvature compliance (rho_A = 0.1 rad, open-loop phi rate 1 rad/s) on 5, 7.5, 10 and 15 cm
+  poles; the same without squeeze (rho_A = 0); the creep of a still grip; the 10 cm -> 5 cm narrowing step
+  (``fig5_transition.png``: estimated and commanded amplitude through it).
+* Experiment IV-B: position compliance (rho_A = 0.1, rho_phi = 0.05 rad) held by the hand for 3 s, against open
+  loop and curvature compliance (``fig6_hold.png``: height, phase and holding force over time), and a sweep of
+  rho_phi.
+* Checks: the EKF against the gait fitted to the true joint angles, the physics step, wall time.
+
+Takes about two minutes on one core.  Every number it prints is measured in that run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from snake_gym.controllers import CurvatureCompliance, OpenLoop, PositionCompliance
+from snake_gym.experiments import (
+    HOLD_DURATION_S,
+    HOLD_START_S,
+    PAPER_POLE_DIAMETERS_M,
+    TRANSITION_NU,
+    TRANSITION_STEP_M,
+    climb_speed,
+    climbing_sim,
+    hold_sim,
+    phase_rate,
+    rollout,
+    transition_sim,
+)
+from snake_gym.gait import wrap_angle
+from snake_gym.kinematics import helix_for_pole
+from snake_gym.robot import SnakeRobotConfig
+
+
+def reachable(diameter: float, nu: float, robot: SnakeRobotConfig) -> float | None:
+    try:
+        return helix_for_pole(diameter, robot.module_length_m, robot.module_radius_m, nu=nu).amplitude
+    except ValueError:
+        return None
+
+
+def climbing_table(seeds) -> None:
+    print("\n## IV-A: curvature compliance on constant poles (8 s runs, speeds fitted over t > 2 s)\n")
+    print("| pole | wrap A, nu (rad, rad/joint) | climb, rho_A=0.1 (cm/s) | rho_A=0: height change (m) | "
+          "creep, phi rate 0 (mm/s) | median normal force (N) | max motor torque (N m) | real-time factor |")
+    print("|---|---|---|---|---|---|---|---|")
+    for d in PAPER_POLE_DIAMETERS_M:
+        sim = climbing_sim(d)
+        speeds, loose_dz, creeps = [], [], []
+        for seed in seeds:
+            run = rollout(sim, CurvatureCompliance(0.1, 1.0), 8.0, seed=seed)
+            speeds.append(climb_speed(run, 2.0))
+            loose = rollout(sim, CurvatureCompliance(0.0, 1.0), 8.0, seed=seed)
+            loose_dz.append(loose.com_height_m[-1] - loose.com_height_m[0])
+            still = rollout(sim, CurvatureCompliance(0.1, 0.0), 10.0, seed=seed)
+            creeps.append(climb_speed(still, 2.0))
+        a = sim.placement.alpha
+        print(f"| {d * 100:.1f} cm | {a[1]:.2f}, {a[2]:.3f} | {fmt(np.array(speeds) * 100)} | {fmt(loose_dz, 2)} | "
+              f"{fmt(np.array(creeps) * 1000, 3)} | {np.median(run.contact_normal_force_n):.0f} | "
+              f"{run.max_abs_torque_nm.max():.1f} | {8.0 / run.wall_s:.0f}x |")
+
+
+def fmt(values, digits=2) -> str:
+    values = np.asarray(values, dtype=float)
+    if values.size == 1:
+        return f"{values[0]:.{digits}f}"
+    return f"{values.mean():.{digits}f} [{values.min():.{digits}f}, {values.max():.{digits}f}]"
+
+
+def transition(out: Path | None, seeds, plt) -> None:
+    robot = SnakeRobotConfig()
+    window = [nu for nu in np.arange(0.30, 0.45, 0.005)
+              if reachable(0.10, nu, robot) is not None and reachable(0.05, nu, robot) is not None]
+    print(f"\n## IV-A: the 10 cm -> 5 cm step at {TRANSITION_STEP_M} m (40 s runs)\n")
+    print(f"nu at which both diameters can be wrapped within the joint range: {min(window):.3f}-{max(window):.3f} "
+          f"rad/joint; used: {TRANSITION_NU} (10 cm at A = {reachable(0.10, TRANSITION_NU, robot):.3f}, 5 cm at "
+          f"A = {reachable(0.05, TRANSITION_NU, robot):.3f})")
+    print("\n| seed | final height (m) | speed on 10 cm, 2-12 s (cm/s) | speed on 5 cm, 30-40 s (cm/s) | "
+          "A_est start -> end (rad) |")
+    print("|---|---|---|---|---|")
+    runs = []
+    for seed in seeds:
+        sim = transition_sim(0.10, 0.05)
+        run = rollout(sim, CurvatureCompliance(0.1, 1.0), 40.0, seed=seed)
+        runs.append(run)
+        a0 = np.mean(run.alpha_est[(run.t > 1) & (run.t < 5), 1])
+        a1 = np.mean(run.alpha_est[run.t > 35, 1])
+        print(f"| {seed} | {run.com_height_m[-1]:.2f} | {climb_speed(run, 2, 12) * 100:.2f} | "
+              f"{climb_speed(run, 30, 40) * 100:.2f} | {a0:.3f} -> {a1:.3f} |")
+    if plt is not None:
+        run = runs[0]
+        fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+        ax1.plot(run.t, run.alpha_est[:, 1], "r-", label="estimated A")
+        ax1.plot(run.t, run.alpha_cmd[:, 1], "g--", label="commanded A")
+        ax1.axhline(np.pi / 2, color="k", lw=0.5, ls=":", label="joint limit")
+        ax1.set_ylabel("amplitude (rad)")
+        ax1.legend(loc="lower right")
+        ax1.set_title("Curvature compliance through a 10 cm -> 5 cm step (cf. paper Fig. 5)")
+        ax2.plot(run.t, run.com_height_m, "b-", label="centre of mass")
+        ax2.axhline(TRANSITION_STEP_M, color="k", lw=0.8, ls="--", label="step")
+        ax2.set_ylabel("height (m)")
+        ax2.set_xlabel("time (s)")
+        ax2.legend(loc="lower right")
+        fig.tight_layout()
+        fig.savefig(out / "fig5_transition.png", dpi=110)
+        plt.close(fig)
+
+
+def hold(out: Path | None, seeds, plt) -> None:
+    t0, t1 = HOLD_START_S, HOLD_START_S + HOLD_DURATION_S
+    duration = t1 + 5.0
+    print(f"\n## IV-B: held by the hand (link 0, firm grip) from {t0:.0f} to {t1:.0f} s on a 10 cm pole\n")
+    print("| controller | seed | free phi rate (rad/s) | held phi rate (rad/s) | height change held (mm) | "
+          "hold force max (N) | hold torque max (N m) | after release |")
+    print("|---|---|---|---|---|---|---|---|")
+    controllers = {
+        "position, rho_phi = 0.05": lambda: PositionCompliance(0.1, 0.05),
+        "open loop": lambda: OpenLoop(1.0, 0.1),
+        "curvature, open-loop phi": lambda: CurvatureCompliance(0.1, 1.0),
+    }
+    first = {}
+    sim = hold_sim(0.10)
+    for name, make in controllers.items():
+        for seed in seeds:
+            run = rollout(sim, make(), duration, seed=seed)
+            first.setdefault(name, run)
+            held = (run.t >= t0) & (run.t < t1)
+            fell = run.com_height_m[-1] < run.com_height_m[0] - 0.2
+            after = "fell off" if fell else f"climbs {climb_speed(run, t1 + 1.0) * 100:.2f} cm/s"
+            print(f"| {name} | {seed} | {phase_rate(run, 1.0, t0):.2f} | {phase_rate(run, t0 + 0.5, t1):.3f} | "
+                  f"{np.ptp(run.com_height_m[held]) * 1000:.1f} | {run.hold_force_n.max():.0f} | "
+                  f"{np.nanmax(run.hold_torque_nm):.0f} | {after} |")
+    print("\nrho_phi sweep (seed 0): free climb, and the hand's force and torque while held\n")
+    print("| rho_phi (rad) | free climb (cm/s) | held phi rate (rad/s) | hold force median (N) | "
+          "hold torque median (N m) |")
+    print("|---|---|---|---|---|")
+    for rho in (0.02, 0.05, 0.1, 0.2, PositionCompliance(0.1, 0.314).rho_phi):
+        run = rollout(sim, PositionCompliance(0.1, rho), duration, seed=0)
+        held = (run.t >= t0 + 0.5) & (run.t < t1)
+        print(f"| {rho:.3f} | {climb_speed(run, 1.0, t0) * 100:.2f} | {phase_rate(run, t0 + 0.5, t1):.3f} | "
+              f"{np.median(run.hold_force_n[held]):.0f} | {np.median(run.hold_torque_nm[held]):.0f} |")
+    if plt is not None:
+        fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
+        for (name, run), style in zip(first.items(), ("b-", "r--", "m-.")):
+            axes[0].plot(run.t, run.com_height_m, style, label=name)
+            axes[1].plot(run.t, run.alpha_est[:, 0], style, label=name)
+            axes[2].plot(run.t, run.hold_force_n, style, label=name)
+        for ax in axes:
+            ax.axvspan(t0, t1, color="0.9")
+        axes[0].set_ylabel("height (m)")
+        axes[0].legend(loc="lower left", fontsize=8)
+        axes[0].set_title("Held by hand from 4 to 7 s (grey) (cf. paper Fig. 6)")
+        axes[1].set_ylabel("estimated phi (rad)")
+        axes[2].set_ylabel("holding force (N)")
+        axes[2].set_xlabel("time (s)")
+        fig.tight_layout()
+        fig.savefig(out / "fig6_hold.png", dpi=110)
+        plt.close(fig)
+
+
+def checks() -> None:
+    print("\n## Checks on a 10 cm pole, curvature compliance\n")
+    sim = climbing_sim(0.10)
+    run = rollout(sim, CurvatureCompliance(0.1, 1.0), 10.0, seed=0, fit_every=1)
+    ok = run.t > 1.0
+    err = run.alpha_est[ok] - run.alpha_fit[ok]
+    err[:, 0] = wrap_angle(err[:, 0])
+    rms, worst = np.sqrt(np.mean(err**2, axis=0)), np.abs(err).max(axis=0)
+    print(f"EKF against the gait fitted to the true joint angles (t > 1 s): rms phi {rms[0]:.4f} rad, "
+          f"A {rms[1]:.4f} rad, nu {rms[2]:.4f} rad/joint; max {worst[0]:.4f}, {worst[1]:.4f}, {worst[2]:.4f}; "
+          f"mean NIS {np.mean(run.nis[ok]):.0f} (16 for a shape that is exactly a helix gait)")
+    print("\n| physics step (ms) | climb speed (cm/s) | wall time per simulated second (s) |")
+    print("|---|---|---|")
+    for dt in (0.005, 0.0025, 0.002, 0.001):
+        sim = climbing_sim(0.10, physics_dt_s=dt)
+        run = rollout(sim, CurvatureCompliance(0.1, 1.0), 10.0, seed=0)
+        print(f"| {dt * 1000:g} | {climb_speed(run, 2.0) * 100:.3f} | {run.wall_s / 10.0:.3f} |")
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--out", default="docs/figures", help="folder for the plots")
+    parser.add_argument("--seeds", type=int, default=3, help="encoder-noise seeds per experiment")
+    parser.add_argument("--no-plots", action="store_true")
+    args = parser.parse_args(argv)
+    plt = None
+    out = Path(args.out)
+    if not args.no_plots:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt  # noqa: F811
+
+        out.mkdir(parents=True, exist_ok=True)
+    seeds = list(range(args.seeds))
+    wall = time.perf_counter()
+    climbing_table(seeds)
+    transition(out, seeds, plt)
+    hold(out, seeds, plt)
+    checks()
+    print(f"\n(total {time.perf_counter() - wall:.0f} s; plots in {out}/)" if plt else "")
+
+
+if __name__ == "__main__":
+    main()

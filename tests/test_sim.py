@@ -1,0 +1,124 @@
+"""The MuJoCo world: configuration errors, the model's units, placement, determinism and what it reports."""
+
+import numpy as np
+import pytest
+
+from snake_gym.pole import PoleProfile
+from snake_gym.robot import SnakeRobotConfig
+from snake_gym.sim import HoldConfig, SimConfig, SnakePoleSim
+
+
+@pytest.fixture(scope="module")
+def sim():
+    return SnakePoleSim(SimConfig(pole=PoleProfile.constant(0.10)), seed=0)
+
+
+@pytest.mark.parametrize("make, match", [
+    (lambda: PoleProfile.constant(-0.1), "diameters must be positive"),
+    (lambda: PoleProfile.constant(float("nan")), "finite"),
+    (lambda: PoleProfile.step(0.1, 0.05, 3.0), "inside the pole"),
+    (lambda: SnakeRobotConfig(n_joints=3), "n_joints must be an integer >= 4"),
+    (lambda: SnakeRobotConfig(module_radius_m=-0.01), "module_radius_m must be positive"),
+    (lambda: SimConfig(physics_dt_s=0.004), "whole multiple"),
+    (lambda: SimConfig(hold=HoldConfig(link=17)), "hold.link"),
+    (lambda: HoldConfig(grip="loose"), "grip"),
+    (lambda: SnakePoleSim(SimConfig(pole=PoleProfile.constant(0.40))), "reachable range"),
+    (lambda: SnakePoleSim(SimConfig(pole=PoleProfile.step(0.10, 0.05, 0.6))), "across a change of pole diameter"),
+    (lambda: SnakePoleSim(SimConfig(pole=PoleProfile.constant(0.10, height_m=0.5))), "above the pole's top"),
+])
+def test_bad_configuration_is_a_clear_error_at_construction(make, match):
+    with pytest.raises(ValueError, match=match):
+        make()
+
+
+def test_model_is_built_in_radians_and_si_units(sim):
+    m, robot = sim.model, sim.config.robot
+    hinge = m.jnt_type == 3  # mjJNT_HINGE
+    assert hinge.sum() == robot.n_joints
+    np.testing.assert_allclose(m.jnt_range[hinge], [[-np.pi / 2, np.pi / 2]] * robot.n_joints)
+    np.testing.assert_allclose(m.actuator_forcerange, [[-7.0, 7.0]] * robot.n_joints)
+    np.testing.assert_allclose(m.dof_damping[6:], 7.0 / 2.2)
+    assert m.body_subtreemass[m.body("link_0").id] == pytest.approx(16 * 0.205)
+    assert m.opt.timestep == pytest.approx(0.002)
+
+
+def test_placement_wraps_the_pole_without_interpenetration():
+    sim = SnakePoleSim(SimConfig(pole=PoleProfile.constant(0.075), settle_s=0.0), seed=0)
+    sim.reset()
+    truth = sim.truth()
+    assert truth.max_penetration_m < 5e-4
+    assert truth.n_pole_contacts >= 1  # the closest link touches; the squeeze of settling closes the rest
+    assert truth.com_radius_m < 0.02  # the helix axis is the pole axis
+    np.testing.assert_allclose(truth.joint_angles_rad, sim.gait.angles(sim.placement.alpha), atol=1e-9)
+
+
+def test_settling_is_calm_and_grips(sim):
+    sim.reset(seed=1)
+    truth = sim.truth()
+    assert truth.kinetic_energy_j < 0.05  # no explosion
+    assert truth.max_penetration_m < 3e-3
+    assert truth.n_pole_contacts >= 6
+    # Squeezing: friction (mu = 1) on the normal force must carry the weight, or it would slide.
+    assert truth.contact_normal_force_n * sim.config.robot.friction > sim.config.robot.total_mass_kg * 9.81
+
+
+def test_same_seed_same_run_and_noise_is_seeded():
+    runs = []
+    for seed in (3, 3, 4):
+        sim = SnakePoleSim(SimConfig(pole=PoleProfile.constant(0.10), settle_s=0.2), seed=0)
+        thetas = [sim.reset(seed=seed)]
+        alpha = sim.placement.alpha + [0.0, 0.1, 0.0]
+        for k in range(10):
+            alpha[0] += 0.05
+            thetas.append(sim.step(alpha))
+        runs.append(np.array(thetas))
+    np.testing.assert_array_equal(runs[0], runs[1])
+    assert np.abs(runs[0] - runs[2]).max() > 1e-4
+
+
+def test_encoder_noise_has_the_configured_spread(sim):
+    sim.reset(seed=5)
+    err = np.array([sim.measure() - sim.truth().joint_angles_rad for _ in range(400)])
+    assert err.std() == pytest.approx(sim.config.encoder_noise_rad, rel=0.05)
+    assert abs(err.mean()) < 1e-3
+
+
+def test_nothing_but_contacts_servos_gravity_and_the_hand_acts_on_the_robot(sim):
+    sim.reset(seed=0)
+    alpha = sim.placement.alpha + [0.0, 0.1, 0.0]
+    for _ in range(20):
+        alpha[0] += 0.05
+        sim.step(alpha)
+    assert not np.any(sim.data.xfrc_applied) and not np.any(sim.data.qfrc_applied)
+    # The free joint gets no actuator force: the servos act only on the hinges.
+    assert not np.any(sim.data.qfrc_actuator[:6])
+
+
+def test_commands_are_validated_and_clipped_to_the_joint_range(sim):
+    sim.reset(seed=0)
+    with pytest.raises(ValueError, match="exactly one"):
+        sim.step()
+    with pytest.raises(ValueError, match="shape"):
+        sim.step(joint_command=np.zeros(3))
+    with pytest.raises(ValueError, match="non-finite"):
+        sim.step(joint_command=np.full(16, np.nan))
+    sim.step(joint_command=np.full(16, 3.0))
+    np.testing.assert_allclose(sim.data.ctrl, np.pi / 2)
+
+
+def test_hold_pins_the_link_and_reports_its_force():
+    cfg = SimConfig(pole=PoleProfile.constant(0.10), hold=HoldConfig(link=0, start_s=0.2, duration_s=0.5))
+    sim = SnakePoleSim(cfg, seed=0)
+    sim.reset()
+    alpha = sim.placement.alpha + [0.0, 0.1, 0.0]
+    forces, slips, heights = [], [], []
+    for _ in range(20):
+        sim.step(alpha)
+        truth = sim.truth()
+        forces.append(truth.hold_force_n)
+        slips.append(truth.hold_displacement_m)
+        heights.append(sim.data.xpos[sim.model.body("link_0").id, 2])
+    forces, slips = np.array(forces), np.array(slips)
+    held = (np.arange(1, 21) * 0.05 > 0.2 + 1e-9) & (np.arange(1, 21) * 0.05 <= 0.7 + 1e-9)
+    assert np.all(forces[~held] == 0) and np.all(forces[held] > 0)
+    assert slips[held].max() < 1e-3  # a firm grip
