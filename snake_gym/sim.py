@@ -12,14 +12,18 @@ grip holds with little creep, the ``implicitfast`` integrator for the servo and 
 9.81 m/s^2.  Nothing pushes the robot along the pole: it climbs only if rolling inside a helix that squeezes
 the pole, with friction, makes it climb.
 
-The hold (:class:`HoldConfig`) is a hand: a soft ball-joint constraint (MuJoCo ``connect``) that pins one
-point of one link to where it was when the hold began, for a time window.  It resists translation only: a hand
-round a module does not stop it rolling.  Its force is the constraint force, reported as ``hold_force_n``.
+The hold (:class:`HoldConfig`) is a hand: an equality constraint between one link and a mocap "hand" body
+that closes on the link where it is when the hold begins and lets go when its time window ends.  A ``"full"``
+grip (the default; MuJoCo ``weld``) holds the link's position and orientation, a ``"translation"`` grip
+(``connect``) only its midpoint.  The constraint's force and torque are what the hand must supply, reported
+as ``hold_force_n`` and ``hold_torque_nm``.  It is stiff (``timeconst_s`` 0.01 s): the held point moves
+under a millimetre.
 
 Placement: at reset the robot is put on the pole already wrapped, its joints at the helix gait that
 :func:`~snake_gym.kinematics.helix_for_pole` computes for the pole's diameter there, its helix axis on the
-pole's axis and every link touching or clear of the pole; then it settles under gravity for ``settle_s``
-while its servos squeeze by ``settle_squeeze_rad``.  Simulation time restarts at zero after settling.
+pole's axis, the closest link touching the pole and none inside it, the head at the bottom; then it settles
+under gravity for ``settle_s`` while its servos squeeze by ``settle_squeeze_rad``.  Simulation time restarts
+at zero after settling.  With this placement a positive phi rate climbs and a negative one descends.
 """
 
 from __future__ import annotations
@@ -73,7 +77,8 @@ class SimConfig:
         encoder_noise_rad: standard deviation of the Gaussian noise on every reported joint angle.
         nu: spatial frequency of the gait the robot is placed with (rad/joint); ``None`` solves it for the pole
             at ``wrap_amplitude_rad``.
-        wrap_amplitude_rad: amplitude of the placement gait when ``nu`` is ``None``.
+        wrap_amplitude_rad: amplitude of the placement gait when ``nu`` is ``None``; 1.0 rad reaches every pole
+            from 5 to 15 cm with the default modules (1.2 rad no longer reaches 15 cm).
         start_height_m: height of the robot's lowest point above the ground at placement.
         settle_s: time to settle on the pole at reset, squeezing by ``settle_squeeze_rad``.
         impratio: MuJoCo's frictional-to-normal impedance ratio (elliptic cones).
