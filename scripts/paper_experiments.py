@@ -4,7 +4,8 @@
 
 * Experiment IV-A: curvature compliance (rho_A = 0.1 rad, open-loop phi rate 1 rad/s) on 5, 7.5, 10 and 15 cm
   poles; the same without squeeze (rho_A = 0); the creep of a still grip; the 10 cm -> 5 cm narrowing step
-  (``fig5_transition.png``: estimated and commanded amplitude through it).
+  (``fig5_transition.png``: estimated and commanded amplitude through it), the same as a gradual taper, and a
+  5 cm -> 10 cm widening step.
 * Experiment IV-B: position compliance (rho_A = 0.1, rho_phi = 0.05 rad) held by the hand for 3 s, against open
   loop and curvature compliance (``fig6_hold.png``: height, phase and holding force over time), and a sweep of
   rho_phi.
@@ -79,22 +80,26 @@ def transition(out: Path | None, seeds, plt) -> None:
     robot = SnakeRobotConfig()
     window = [nu for nu in np.arange(0.30, 0.45, 0.005)
               if reachable(0.10, nu, robot) is not None and reachable(0.05, nu, robot) is not None]
-    print(f"\n## IV-A: the 10 cm -> 5 cm step at {TRANSITION_STEP_M} m (40 s runs)\n")
+    print(f"\n## IV-A: changes of diameter starting at {TRANSITION_STEP_M} m (40 s runs)\n")
     print(f"nu at which both diameters can be wrapped within the joint range: {min(window):.3f}-{max(window):.3f} "
           f"rad/joint; used: {TRANSITION_NU} (10 cm at A = {reachable(0.10, TRANSITION_NU, robot):.3f}, 5 cm at "
           f"A = {reachable(0.05, TRANSITION_NU, robot):.3f})")
-    print("\n| seed | final height (m) | speed on 10 cm, 2-12 s (cm/s) | speed on 5 cm, 30-40 s (cm/s) | "
+    print("\n| pole | seed | final height (m) | highest (m) | speed 2-12 s (cm/s) | speed 30-40 s (cm/s) | "
           "A_est start -> end (rad) |")
-    print("|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|")
     runs = []
-    for seed in seeds:
-        sim = transition_sim(0.10, 0.05)
-        run = rollout(sim, CurvatureCompliance(0.1, 1.0), 40.0, seed=seed)
-        runs.append(run)
-        a0 = np.mean(run.alpha_est[(run.t > 1) & (run.t < 5), 1])
-        a1 = np.mean(run.alpha_est[run.t > 35, 1])
-        print(f"| {seed} | {run.com_height_m[-1]:.2f} | {climb_speed(run, 2, 12) * 100:.2f} | "
-              f"{climb_speed(run, 30, 40) * 100:.2f} | {a0:.3f} -> {a1:.3f} |")
+    cases = [("10 -> 5 cm step", 0.10, 0.05, "step", seeds), ("10 -> 5 cm taper", 0.10, 0.05, "taper", seeds[:1]),
+             ("5 -> 10 cm step", 0.05, 0.10, "step", seeds[:1])]
+    for label, below, above, profile, case_seeds in cases:
+        sim = transition_sim(below, above, profile=profile)
+        for seed in case_seeds:
+            run = rollout(sim, CurvatureCompliance(0.1, 1.0), 40.0, seed=seed)
+            runs.append(run)
+            a0 = np.mean(run.alpha_est[(run.t > 1) & (run.t < 5), 1])
+            a1 = np.mean(run.alpha_est[run.t > 35, 1])
+            print(f"| {label} | {seed} | {run.com_height_m[-1]:.2f} | {run.com_height_m.max():.2f} | "
+                  f"{climb_speed(run, 2, 12) * 100:.2f} | {climb_speed(run, 30, 40) * 100:.2f} | "
+                  f"{a0:.3f} -> {a1:.3f} |")
     if plt is not None:
         run = runs[0]
         fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)

@@ -107,8 +107,10 @@ PAPER_POLE_DIAMETERS_M = (0.05, 0.075, 0.10, 0.15)
 #: +-pi/2 joint range only for nu >= 0.37 and the 10 cm pole only for nu <= 0.39 (printed by
 #: ``scripts/paper_experiments.py``); 0.38 sits in that window, wrapping 10 cm at A = 0.87 and 5 cm at 1.53.
 TRANSITION_NU = 0.38
-#: Height (m) of the narrowing step, above the robot's placement span.
+#: Height (m) where the diameter starts to change, above the robot's placement span.
 TRANSITION_STEP_M = 1.15
+#: Length (m) of the gradual taper.
+TAPER_LENGTH_M = 0.5
 #: When and how long the hand holds the robot in experiment IV-B (s).
 HOLD_START_S, HOLD_DURATION_S = 4.0, 3.0
 
@@ -118,13 +120,19 @@ def climbing_sim(pole_diameter_m: float, seed: int = 0, **config) -> SnakePoleSi
     return SnakePoleSim(SimConfig(pole=PoleProfile.constant(pole_diameter_m), **config), seed=seed)
 
 
-def transition_sim(diameter_below_m: float = 0.10, diameter_above_m: float = 0.05, seed: int = 0,
-                   **config) -> SnakePoleSim:
-    """The default robot below a step change of diameter at :data:`TRANSITION_STEP_M`, placed with
-    :data:`TRANSITION_NU`."""
+def transition_sim(diameter_below_m: float = 0.10, diameter_above_m: float = 0.05, profile: str = "step",
+                   seed: int = 0, **config) -> SnakePoleSim:
+    """The default robot below a change of diameter starting at :data:`TRANSITION_STEP_M`, placed with
+    :data:`TRANSITION_NU`: a ``"step"`` (2 cm shoulder) or a ``"taper"`` over :data:`TAPER_LENGTH_M`."""
     config.setdefault("nu", TRANSITION_NU)
     config.setdefault("start_height_m", 0.3)
-    pole = PoleProfile.step(diameter_below_m, diameter_above_m, TRANSITION_STEP_M)
+    if profile == "step":
+        pole = PoleProfile.step(diameter_below_m, diameter_above_m, TRANSITION_STEP_M)
+    elif profile == "taper":
+        pole = PoleProfile.taper(diameter_below_m, diameter_above_m, TRANSITION_STEP_M,
+                                 TRANSITION_STEP_M + TAPER_LENGTH_M)
+    else:
+        raise ValueError(f"profile must be 'step' or 'taper', got {profile!r}")
     return SnakePoleSim(SimConfig(pole=pole, **config), seed=seed)
 
 

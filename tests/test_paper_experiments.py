@@ -55,11 +55,12 @@ def test_grip_creep_is_small_against_the_climbing_speed():
     assert abs(creep) < 0.02 * climb
 
 
-def test_narrowing_step_is_climbed_and_amplitude_rises_by_itself():
-    sim = transition_sim(0.10, 0.05)
+@pytest.mark.parametrize("profile", ["step", "taper"])
+def test_narrowing_is_climbed_and_amplitude_rises_by_itself(profile):
+    sim = transition_sim(0.10, 0.05, profile=profile)
     run = rollout(sim, CurvatureCompliance(rho_a=0.1, phi_rate=1.0), 40.0, seed=0)
     assert sim.placement_span_m[1] < TRANSITION_STEP_M  # it starts wholly on the 10 cm pole
-    assert run.com_height_m[-1] > 1.5  # the whole body is past the step at 1.15 m
+    assert run.com_height_m[-1] > 1.5  # the whole body is past the change, which starts at 1.15 m
     assert climb_speed(run, 30.0, 40.0) > 0.02  # still climbing, on the 5 cm pole
     start_amp = np.mean(run.alpha_est[(run.t > 1) & (run.t < 5), 1])
     end_amp = np.mean(run.alpha_est[run.t > 35, 1])
@@ -67,8 +68,18 @@ def test_narrowing_step_is_climbed_and_amplitude_rises_by_itself():
                             nu=TRANSITION_NU)
     assert end_amp - start_amp > 0.4
     assert end_amp == pytest.approx(narrow.amplitude, abs=0.12)
+    assert sim.config.pole.diameter_at(run.com_height_m[-1]) == pytest.approx(0.05)
     # The command rides a constant offset above the estimate throughout (paper Fig. 5).
     np.testing.assert_allclose(run.alpha_cmd[1:, 1] - run.alpha_est[:-1, 1], 0.1, atol=1e-12)
+
+
+def test_widening_step_is_beyond_curvature_compliance():
+    # A documented limit, as in the paper (its 5 -> 10 cm climb needed a richer gait, Fig. 1): squeezing harder
+    # cannot loosen the coil over the shoulder, and the robot falls back to the ground.
+    sim = transition_sim(0.05, 0.10)
+    run = rollout(sim, CurvatureCompliance(rho_a=0.1, phi_rate=1.0), 30.0, seed=0)
+    assert run.com_height_m.max() < TRANSITION_STEP_M
+    assert run.com_height_m.min() < run.com_height_m[0] - 0.05
 
 
 @pytest.fixture(scope="module")
