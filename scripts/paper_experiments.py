@@ -11,7 +11,9 @@
   rho_phi.
 * Checks: the EKF against the gait fitted to the true joint angles, the physics step, wall time.
 
-Takes about two minutes on one core.  Every number it prints is measured in that run.
+Takes about 45 s on one core.  Every number it prints is measured in that run.  The seeds change only the
+encoder noise (the physics is deterministic), so their spread measures the estimator's sensitivity to
+noise, not the robustness of the climb to other starts.
 """
 
 from __future__ import annotations

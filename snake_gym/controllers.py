@@ -11,6 +11,10 @@ Each controller maps the EKF's gait estimate to a commanded gait ``alpha_cmd = (
 
 Offsets are in rad (see :mod:`snake_gym.gait` for the paper's numbers in that unit).  Controllers are plain
 objects with ``reset(alpha0)`` and ``command(estimate, dt_s)``; the environments' baseline policies wrap them.
+Commands are not clamped: an amplitude beyond the joint range is clipped joint by joint by the servos (the
+simulator clips to the range), which flattens the crests of the commanded sine.  A controller that offsets
+``phi`` from the estimate should re-seed if the estimate reports ``twin_mapped``; on a climbing gait it never
+does.
 """
 
 from __future__ import annotations
@@ -58,9 +62,12 @@ class CurvatureCompliance:
 
 
 class PositionCompliance:
-    """``A_cmd = A_est + rho_A`` and ``phi_cmd = phi_est + rho_phi``."""
+    """``A_cmd = A_est + rho_A`` and ``phi_cmd = phi_est + rho_phi``.
 
-    def __init__(self, rho_a: float = PAPER_RHO_A_RAD, rho_phi: float = 0.1):
+    The default ``rho_phi = 0.05`` rad is the paper's number read in radians, the reading the simulated hold
+    supports (README); read in cycles it would be ``PAPER_RHO_PHI_RAD`` = 0.314 rad."""
+
+    def __init__(self, rho_a: float = PAPER_RHO_A_RAD, rho_phi: float = 0.05):
         self.rho_a = float(rho_a)
         self.rho_phi = float(rho_phi)
         self._alpha = None

@@ -54,8 +54,8 @@ def rollout(sim: SnakePoleSim, controller, duration_s: float, *, ekf: GaitEKF | 
             seed: int | None = None, fit_every: int = 0) -> Rollout:
     """Reset ``sim`` and run ``controller`` on the EKF's estimate for ``duration_s`` seconds.
 
-    The EKF is seeded with the placement gait (the commanded gait at the start) and the controller's first
-    command's phi rate.  ``fit_every = k > 0`` also fits the gait to the true joint angles every ``k`` steps (for
+    The EKF is seeded with the placement gait (the commanded gait at the start) and a phi rate equal to the
+    controller's ``phi_rate`` attribute where it has one (open-loop phase), zero otherwise.  ``fit_every = k > 0`` also fits the gait to the true joint angles every ``k`` steps (for
     scoring the estimator; it costs about 3 ms a fit).
     """
     import time
@@ -91,12 +91,16 @@ def rollout(sim: SnakePoleSim, controller, duration_s: float, *, ekf: GaitEKF | 
                    hold_torque_nm=rec["hold_torque"], wall_s=time.perf_counter() - wall0)
 
 
+def _slope(t: np.ndarray, y: np.ndarray, t_from: float, t_to: float) -> float:
+    window = (t >= t_from) & (t <= t_to)
+    if window.sum() < 2:
+        raise ValueError(f"fewer than two samples between {t_from} and {t_to} s")
+    return float(np.polyfit(t[window], y[window], 1)[0])
+
+
 def climb_speed(run: Rollout, t_from: float = 0.0, t_to: float = np.inf) -> float:
     """Least-squares slope of the centre-of-mass height (m/s) between two times."""
-    window = (run.t >= t_from) & (run.t <= t_to)
-    if window.sum() < 2:
-        raise ValueError(f"no samples between {t_from} and {t_to} s")
-    return float(np.polyfit(run.t[window], run.com_height_m[window], 1)[0])
+    return _slope(run.t, run.com_height_m, t_from, t_to)
 
 
 # ---------------------------------------------------------------------------------------------- the paper's set
@@ -104,7 +108,7 @@ def climb_speed(run: Rollout, t_from: float = 0.0, t_to: float = np.inf) -> floa
 PAPER_POLE_DIAMETERS_M = (0.05, 0.075, 0.10, 0.15)
 #: Spatial frequency (rad/joint) for the 10 cm -> 5 cm transition.  Curvature compliance changes only A, so one
 #: nu must wrap both diameters: with the default modules, helix_for_pole reaches the 5 cm pole within the
-#: +-pi/2 joint range only for nu >= 0.37 and the 10 cm pole only for nu <= 0.39 (printed by
+#: +-pi/2 joint range only for nu >= 0.36 and the 10 cm pole only for nu <= 0.39 (printed by
 #: ``scripts/paper_experiments.py``); 0.38 sits in that window, wrapping 10 cm at A = 0.87 and 5 cm at 1.53.
 TRANSITION_NU = 0.38
 #: Height (m) where the diameter starts to change, above the robot's placement span.
@@ -143,7 +147,6 @@ def hold_sim(pole_diameter_m: float = 0.10, seed: int = 0, **config) -> SnakePol
     return SnakePoleSim(SimConfig(pole=PoleProfile.constant(pole_diameter_m), hold=hold, **config), seed=seed)
 
 
-def phase_rate(run: Rollout, t_from: float, t_to: float) -> float:
+def phase_rate(run: Rollout, t_from: float, t_to: float = np.inf) -> float:
     """Least-squares slope of the estimated temporal position (rad/s) between two times."""
-    window = (run.t >= t_from) & (run.t <= t_to)
-    return float(np.polyfit(run.t[window], run.alpha_est[window, 0], 1)[0])
+    return _slope(run.t, run.alpha_est[:, 0], t_from, t_to)

@@ -112,20 +112,20 @@ def fit_helix(points) -> HelixFit:
     if pts.ndim != 2 or pts.shape[1] != 3 or pts.shape[0] < 6:
         raise ValueError(f"points must have shape (K, 3) with K >= 6, got {pts.shape}")
     chords = np.diff(pts, axis=0)
-    eigval, eigvec = np.linalg.eigh(np.cov(chords.T))
+    _, eigvec = np.linalg.eigh(np.cov(chords.T))
     u0 = eigvec[:, 0]
     if chords.sum(axis=0) @ u0 < 0:
         u0 = -u0
     e1, e2 = _perpendicular_basis(u0)
 
-    def circle_init(u, b1, b2):
+    def circle_init(b1, b2):
         xy = np.column_stack([pts @ b1, pts @ b2])
         # Kasa fit: x^2 + y^2 = 2 a x + 2 b y + c, linear in (a, b, c).
         lhs = np.column_stack([2 * xy, np.ones(len(xy))])
         (a, b, c), *_ = np.linalg.lstsq(lhs, (xy**2).sum(axis=1), rcond=None)
         return np.array([a, b]), float(np.sqrt(max(c + a * a + b * b, 0.0)))
 
-    centre0, radius0 = circle_init(u0, e1, e2)
+    centre0, radius0 = circle_init(e1, e2)
 
     def unpack(p):
         # Axis direction tilted from u0 by small angles (p0, p1) towards e1, e2; centre in the (e1, e2) plane.
@@ -214,10 +214,14 @@ def helix_for_pole(
     would; otherwise ``nu`` is solved at the given ``amplitude`` (rad).  The geometry is that of the exact
     discrete chain (:func:`forward_kinematics`), evaluated at temporal position ``phi``.
 
+    Search ranges: at fixed ``nu``, ``A`` on the branch where the radius falls as ``A`` rises, from
+    ``max(2 nu, 0.2)`` up to ``pi/2`` (below ``A = 2 nu`` the radius rises again: the same pole could be wrapped
+    twice, the looser way with little squeeze authority); at fixed ``A``, ``nu`` in ``[0.02, 1.2]``.
+
     Raises:
-        ValueError: a non-positive size, or a pole that no parameters in ``0 < A <= pi/2``, ``0 < nu < pi/2``
-            reach with these modules (the message gives the reachable range), or a helix whose coils would
-            overlap (pitch under one module diameter).
+        ValueError: a non-positive size, or a pole that no parameters in those ranges reach with these modules
+            (the message gives the reachable range), or a helix whose coils would overlap (pitch under one
+            module diameter).
     """
     for name, value in (("pole_diameter_m", pole_diameter_m), ("module_length_m", module_length_m),
                         ("module_radius_m", module_radius_m)):

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from snake_gym.gait import HALF_PI, lateral_mask
+from snake_gym.gait import HALF_PI, HelixGait, lateral_mask
 
 
 @dataclass(frozen=True)
@@ -53,9 +53,7 @@ class SnakeRobotConfig:
     friction: float = 1.0
 
     def __post_init__(self):
-        if int(self.n_joints) != self.n_joints or self.n_joints < 4:
-            raise ValueError(f"n_joints must be an integer >= 4 (3 gait parameters need more joints), got "
-                             f"{self.n_joints!r}")
+        HelixGait(self.n_joints)  # validates the joint count
         for name in ("module_length_m", "module_radius_m", "module_mass_kg", "joint_limit_rad",
                      "peak_torque_nm", "max_speed_rad_s", "kp_nm_per_rad", "friction"):
             value = getattr(self, name)

@@ -62,7 +62,8 @@ class HoldConfig:
             raise ValueError(f"hold grip must be 'full' or 'translation', got {self.grip!r}")
 
     def active(self, time_s: float) -> bool:
-        return self.start_s <= time_s < self.start_s + self.duration_s
+        eps = 1e-9  # time is a count of control periods times their length: allow its rounding
+        return self.start_s - eps <= time_s < self.start_s + self.duration_s - eps
 
 
 @dataclass(frozen=True)
@@ -125,6 +126,10 @@ class SimConfig:
 class SimTruth:
     """Privileged state for scoring, at the end of a control period (SI units).
 
+    Joint angles and velocities are those after the period's last physics step; quantities MuJoCo computes
+    inside a step (centre of mass, contacts and their forces, constraint forces, energy) are those of the start
+    of that last step, one physics step (2 ms) earlier.  Recomputing them would cost half a step per period.
+
     Attributes:
         time_s: simulation time since reset.
         com_height_m: height of the robot's centre of mass.
@@ -134,9 +139,11 @@ class SimTruth:
         joint_torque_nm: torque the motors apply (servo torque less back-EMF), ``(n_joints,)``.
         contact_normal_force_n: sum of the normal forces between the robot and the pole.
         n_pole_contacts: number of robot-pole contacts.
-        max_penetration_m: deepest robot-pole or robot-robot penetration (0 if none).
+        max_penetration_m: deepest penetration of any contact of the robot, with the pole, the ground or itself
+            (0 if none).
         hold_force_n: magnitude of the force the hand applies (0 when not holding).
-        hold_torque_nm: magnitude of the torque the hand applies (a ``"full"`` grip only).
+        hold_torque_nm: magnitude of the torque the hand applies about the held point (a ``"full"`` grip only;
+            the held point is the link's frame origin for a full grip, its midpoint for a translation grip).
         hold_displacement_m: how far the held point has moved from where the hand closed (0 when not holding).
         kinetic_energy_j, potential_energy_j: mechanical energy of the robot (potential from the ground).
     """
@@ -170,6 +177,23 @@ def _rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return 2 * np.outer(p, p) - np.eye(3)
     vx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
     return np.eye(3) + vx + vx @ vx / (1 + c)
+
+
+def equality_wrench(model: mujoco.MjModel, data: mujoco.MjData, eq_id: int, point) -> tuple[np.ndarray, np.ndarray]:
+    """Force (N) and torque (N m, about ``point``) that equality constraint ``eq_id`` applies to its first body.
+
+    Read from the constraint's generalised force ``J^T f`` rather than from ``efc_force`` itself, whose rows
+    are in MuJoCo's internal scaling (a weld's rotational rows carry a factor of two).  Exact whenever the body
+    has six degrees of freedom above it, as every link of the free-floating snake has.  Both in world axes.
+    """
+    rows = (data.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (data.efc_id == eq_id)
+    f = np.where(rows, data.efc_force, 0.0)
+    qfrc = np.zeros(model.nv)
+    mujoco.mj_mulJacTVec(model, data, qfrc, f)
+    jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+    mujoco.mj_jac(model, data, jacp, jacr, np.asarray(point, dtype=float), model.eq_obj1id[eq_id])
+    wrench, *_ = np.linalg.lstsq(np.vstack([jacp, jacr]).T, qfrc, rcond=None)
+    return wrench[:3], wrench[3:]
 
 
 class SnakePoleSim:
@@ -220,13 +244,15 @@ class SnakePoleSim:
             # The hand grips the link frame where it is (the mocap pose is set when the hold begins), so the
             # anchor is the same point in both frames.
             self._hand_mocap = m.body_mocapid[m.body("hand").id]
-            self._hold_anchor_local = np.array([robot.module_length_m / 2, 0.0, 0.0])
             if m.eq_type[self._hold_eq] == mujoco.mjtEq.mjEQ_CONNECT:
+                self._hold_anchor_local = np.array([robot.module_length_m / 2, 0.0, 0.0])  # mid-link
                 m.eq_data[self._hold_eq, 3:6] = self._hold_anchor_local
+            else:
+                self._hold_anchor_local = np.zeros(3)  # the weld holds the link's frame: its origin
         self._limit = robot.joint_limit_rad
         self._rng = np.random.default_rng(seed)
         self._force6 = np.zeros(6)
-        self.time_s = 0.0
+        self._n_steps = 0
 
     # ------------------------------------------------------------------ model
     def _place(self, wrap: PoleWrap) -> tuple[np.ndarray, np.ndarray, tuple[float, float]]:
@@ -285,6 +311,11 @@ class SnakePoleSim:
 </actuator>
 </mujoco>"""
 
+    @property
+    def time_s(self) -> float:
+        """Simulation time since reset (s): a whole number of control periods, counted, so it does not drift."""
+        return self._n_steps * self.config.control_dt_s
+
     # ------------------------------------------------------------------ loop
     def reset(self, seed: int | None = None) -> np.ndarray:
         """Place the robot wrapped on the pole, let it settle, and return the first measured joint angles."""
@@ -303,7 +334,7 @@ class SnakePoleSim:
         n_settle = int(round(cfg.settle_s / cfg.physics_dt_s))
         if n_settle:
             mujoco.mj_step(m, d, nstep=n_settle)
-        self.time_s = 0.0
+        self._n_steps = 0
         return self.measure()
 
     def step(self, alpha_command=None, *, joint_command=None) -> np.ndarray:
@@ -327,7 +358,7 @@ class SnakePoleSim:
         if hold is not None:
             self._update_hold(hold)
         mujoco.mj_step(self.model, d, nstep=self.config.n_substeps)
-        self.time_s += self.config.control_dt_s
+        self._n_steps += 1
         return self.measure()
 
     def _update_hold(self, hold: HoldConfig) -> None:
@@ -339,15 +370,15 @@ class SnakePoleSim:
             d.mocap_quat[self._hand_mocap] = d.xquat[body]
         d.eq_active[eq] = int(want)
 
-    def _hold_slip_m(self) -> float:
-        """Distance between the held point of the link and the same point of the hand."""
+    def _held_point(self) -> tuple[np.ndarray, np.ndarray]:
+        """World position of the held point on the link and of the same point on the hand."""
         m, d, eq = self.model, self.data, self._hold_eq
         link = m.eq_obj1id[eq]
         on_link = d.xpos[link] + d.xmat[link].reshape(3, 3) @ self._hold_anchor_local
         rot = np.empty(9)
         mujoco.mju_quat2Mat(rot, d.mocap_quat[self._hand_mocap])
         on_hand = d.mocap_pos[self._hand_mocap] + rot.reshape(3, 3) @ self._hold_anchor_local
-        return float(np.linalg.norm(on_link - on_hand))
+        return on_link, on_hand
 
     def measure(self) -> np.ndarray:
         """Joint angles as the encoders report them: truth plus Gaussian noise (rad, ``(n_joints,)``)."""
@@ -374,11 +405,10 @@ class SnakePoleSim:
                 n_contacts += 1
         hold_force, hold_torque, hold_slip = 0.0, 0.0, 0.0
         if self._hold_eq is not None and d.eq_active[self._hold_eq]:
-            rows = (d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (d.efc_id == self._hold_eq)
-            force = d.efc_force[rows]
-            hold_force = float(np.linalg.norm(force[:3]))
-            hold_torque = float(np.linalg.norm(force[3:6]))
-            hold_slip = self._hold_slip_m()
+            on_link, on_hand = self._held_point()
+            force, torque = equality_wrench(m, d, self._hold_eq, on_link)
+            hold_force, hold_torque = float(np.linalg.norm(force)), float(np.linalg.norm(torque))
+            hold_slip = float(np.linalg.norm(on_link - on_hand))
         qvel = d.qvel[self._dadr]
         return SimTruth(
             time_s=self.time_s,

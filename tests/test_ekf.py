@@ -140,33 +140,44 @@ def test_converges_within_2s_from_commanded_gait():
 
 
 def test_estimate_stays_off_the_amplitude_twin():
-    # Start at a small amplitude half a cycle out of phase: the unconstrained update would drive A negative,
-    # i.e. to (phi + pi, -A, nu); the filter must report the canonical twin with A > 0 instead.
+    # Start at a small amplitude half a cycle out of phase: the unconstrained update drives A negative, i.e. to
+    # (phi + pi, -A, nu); the filter must report the canonical twin with A > 0 instead, and say so.
     rng = np.random.default_rng(5)
     truth = np.array([np.pi, 0.4, 0.3])
     ekf = GaitEKF(GAIT)
     ekf.reset([0.0, 0.1, 0.3], P0=np.diag(np.square([0.2, 0.5, 0.05, 0.5, 0.5, 0.05])))
-    amps = []
+    amps, mapped = [], []
     for _ in range(40):
         est = ekf.step(GAIT.angles(truth) + 0.01 * rng.standard_normal(16), DT)
         amps.append(est.alpha[1])
+        mapped.append(est.twin_mapped)
         assert abs(est.alpha[2]) < np.pi / 2
+    assert any(mapped)
     assert min(amps) > 0
     assert est.alpha[1] == pytest.approx(0.4, abs=0.01)
+    assert abs(wrap_angle(est.alpha[0] - np.pi)) < 0.05
     assert np.abs(GAIT.angles(est.alpha) - GAIT.angles(truth)).max() < 0.02
 
 
 def test_estimate_stays_off_the_reflection_twin():
-    # A truth near nu = pi/2: updates that cross it are mapped back by the exact reflection.
+    # The filter starts near nu = pi/2 with its nu rate carrying the prediction across; measurements come from
+    # raw parameters beyond pi/2.  The reflection (pi - phi, A, pi - nu) must bring it back, rates reversed.
     rng = np.random.default_rng(6)
-    truth = np.array([0.2, 1.0, 1.55])
+    raw_truth = np.array([0.7, 1.0, 1.62])
+    truth = np.array([np.pi - 0.7, 1.0, np.pi - 1.62])  # its canonical twin
+    np.testing.assert_allclose(GAIT.angles(truth), GAIT.angles(raw_truth), atol=1e-12)
     ekf = GaitEKF(GAIT)
-    ekf.reset([0.2, 1.0, 1.5], P0=np.diag(np.square([0.1, 0.1, 0.1, 0.1, 0.1, 0.1])))
+    ekf.reset([0.7, 1.0, 1.56], [0.0, 0.0, 1.2], P0=np.diag(np.square([0.05, 0.05, 0.02, 0.1, 0.1, 0.5])))
+    mapped = []
     for _ in range(60):
-        est = ekf.step(GAIT.angles(truth) + 0.01 * rng.standard_normal(16), DT)
+        est = ekf.step(GAIT.angles(raw_truth) + 0.01 * rng.standard_normal(16), DT)
+        mapped.append(est.twin_mapped)
         assert abs(est.alpha[2]) <= np.pi / 2 and est.alpha[1] > 0
         np.linalg.cholesky(est.cov)
-    assert np.abs(GAIT.angles(est.alpha) - GAIT.angles(truth)).max() < 0.03
+    assert mapped[0], "the first prediction crosses nu = pi/2 and must be mapped back"
+    assert abs(wrap_angle(est.alpha[0] - truth[0])) < 0.02
+    assert est.alpha[1] == pytest.approx(truth[1], abs=0.01)
+    assert est.alpha[2] == pytest.approx(truth[2], abs=0.005)
 
 
 @pytest.mark.parametrize("alpha0, match", [([0.0, -1.2, 0.3], "amplitude A must be > 0"),
@@ -188,6 +199,19 @@ def test_straight_robot_keeps_the_filter_finite():
     assert np.all(np.isfinite(est.state)) and est.alpha[1] < 0.05
     assert np.all(np.linalg.eigvalsh(est.cov) > 0)
     assert abs(est.alpha[2]) < np.pi / 2
+
+
+def test_phi_and_nu_are_not_updated_below_min_amplitude():
+    theta = GAIT.angles([0.5, 0.3, 0.4])
+    for amp0, gated in ((0.02, True), (0.2, False)):
+        ekf = GaitEKF(GAIT, min_amplitude=0.05)
+        before = ekf.reset([0.0, amp0, 0.3], [0.1, 0.0, 0.01])
+        after = ekf.update(theta)
+        assert after.alpha[1] != before.alpha[1]  # A is always updated
+        if gated:  # neither phi, nu nor their rates move
+            np.testing.assert_array_equal(after.state[[0, 2, 3, 5]], before.state[[0, 2, 3, 5]])
+        else:
+            assert np.all(after.alpha[[0, 2]] != before.alpha[[0, 2]])
 
 
 def test_covariance_symmetric_positive_definite_over_a_long_run():

@@ -66,8 +66,7 @@ def test_helix_for_pole_wraps_without_penetrating(pole_diameter_m, nu):
     s = np.linspace(0, 1, 101)[:, None, None]
     samples = (pts[:-1] + s * (pts[1:] - pts[:-1])).reshape(-1, 3)
     dist = wrap.fit.distance_to_axis(samples)
-    assert dist.min() == pytest.approx(target, abs=2e-4)  # touches the pole...
-    assert dist.min() >= target - 2e-4  # ...and nowhere inside it
+    assert dist.min() == pytest.approx(target, abs=2e-4)  # touches the pole, nowhere inside it
     # Wrapped, not merely touching at one point: every module's closest point is within 1.5 cm of the pole.
     closest = wrap.fit.segment_distance_to_axis(pts)
     assert closest.max() - target < 0.015

@@ -77,6 +77,10 @@ def test_bad_logs_give_clear_errors(tmp_path, log, capsys):
     ragged.write_text("t,a,b,c,d\n0,1,2,3,4\n0.1,1,2,3\n")
     with pytest.raises(ValueError, match="ragged.csv:3: 4 columns"):
         load_joint_log(ragged)
+    typo = tmp_path / "typo.csv"
+    typo.write_text("0.0,1,2,x,4\n0.1,1,2,3,4\n")  # a bad first data row is not a header
+    with pytest.raises(ValueError, match="typo.csv:1: not a number"):
+        load_joint_log(typo)
     np.savez(tmp_path / "keys.npz", time=log.t, angles=log.theta)
     with pytest.raises(ValueError, match="needs arrays 't' and 'theta'"):
         load_joint_log(tmp_path / "keys.npz")

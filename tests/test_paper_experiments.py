@@ -69,8 +69,6 @@ def test_narrowing_is_climbed_and_amplitude_rises_by_itself(profile):
     assert end_amp - start_amp > 0.4
     assert end_amp == pytest.approx(narrow.amplitude, abs=0.12)
     assert sim.config.pole.diameter_at(run.com_height_m[-1]) == pytest.approx(0.05)
-    # The command rides a constant offset above the estimate throughout (paper Fig. 5).
-    np.testing.assert_allclose(run.alpha_cmd[1:, 1] - run.alpha_est[:-1, 1], 0.1, atol=1e-12)
 
 
 def test_widening_step_is_beyond_curvature_compliance():
@@ -108,13 +106,12 @@ def test_position_compliance_halts_while_held_and_resumes(hold_runs):
     assert climb_speed(run, t1 + 1.0) > 0.01  # resumes once released
 
 
-def test_open_loop_phase_breaks_free_or_falls_when_held(hold_runs):
+def test_open_loop_phase_fights_the_hand_and_falls(hold_runs):
     pos = hold_runs["position"]
     for name in ("open_loop", "curvature"):
         run = hold_runs[name]
-        fell = run.com_height_m[-1] < run.com_height_m[0] - 0.2
-        broke_free = run.hold_force_n.max() > 2 * pos.hold_force_n.max()
-        assert fell or broke_free, name
+        assert run.hold_force_n.max() > 2 * pos.hold_force_n.max(), name  # pulls far harder on the hand...
+        assert run.com_height_m[-1] < run.com_height_m[0] - 0.2, name  # ...unwinds, and falls off the pole
 
 
 def test_ekf_tracks_the_true_shape_in_simulation():

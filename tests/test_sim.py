@@ -1,11 +1,12 @@
 """The MuJoCo world: configuration errors, the model's units, placement, determinism and what it reports."""
 
+import mujoco
 import numpy as np
 import pytest
 
 from snake_gym.pole import PoleProfile
 from snake_gym.robot import SnakeRobotConfig
-from snake_gym.sim import HoldConfig, SimConfig, SnakePoleSim
+from snake_gym.sim import HoldConfig, SimConfig, SnakePoleSim, equality_wrench
 
 
 @pytest.fixture(scope="module")
@@ -84,6 +85,11 @@ def test_encoder_noise_has_the_configured_spread(sim):
 
 
 def test_nothing_but_contacts_servos_gravity_and_the_hand_acts_on_the_robot(sim):
+    m = sim.model
+    np.testing.assert_allclose(m.opt.gravity, [0, 0, -9.81])
+    assert m.opt.density == 0 and m.opt.viscosity == 0 and not np.any(m.opt.wind)  # no fluid forces
+    assert not np.any(m.body_gravcomp) and not np.any(m.jnt_stiffness)  # no lift, no springs
+    assert m.nu == sim.config.robot.n_joints and np.all(m.actuator_trntype == 0)  # only the joint servos
     sim.reset(seed=0)
     alpha = sim.placement.alpha + [0.0, 0.1, 0.0]
     for _ in range(20):
@@ -106,19 +112,49 @@ def test_commands_are_validated_and_clipped_to_the_joint_range(sim):
     np.testing.assert_allclose(sim.data.ctrl, np.pi / 2)
 
 
-def test_hold_pins_the_link_and_reports_its_force():
-    cfg = SimConfig(pole=PoleProfile.constant(0.10), hold=HoldConfig(link=0, start_s=0.2, duration_s=0.5))
+@pytest.mark.parametrize("grip", ["full", "translation"])
+def test_hold_pins_the_link_and_reports_its_force(grip):
+    cfg = SimConfig(pole=PoleProfile.constant(0.10),
+                    hold=HoldConfig(link=0, start_s=0.2, duration_s=0.5, grip=grip))
     sim = SnakePoleSim(cfg, seed=0)
     sim.reset()
     alpha = sim.placement.alpha + [0.0, 0.1, 0.0]
-    forces, slips, heights = [], [], []
+    forces, torques, slips, held = [], [], [], []
     for _ in range(20):
+        held.append(cfg.hold.active(sim.time_s))  # the hand acts during the period that starts now
+        alpha[0] += 0.05
         sim.step(alpha)
         truth = sim.truth()
         forces.append(truth.hold_force_n)
+        torques.append(truth.hold_torque_nm)
         slips.append(truth.hold_displacement_m)
-        heights.append(sim.data.xpos[sim.model.body("link_0").id, 2])
-    forces, slips = np.array(forces), np.array(slips)
-    held = (np.arange(1, 21) * 0.05 > 0.2 + 1e-9) & (np.arange(1, 21) * 0.05 <= 0.7 + 1e-9)
+    forces, torques, slips, held = map(np.array, (forces, torques, slips, held))
+    assert held.sum() == 10  # 0.5 s of 50 ms periods: the clock does not drift
     assert np.all(forces[~held] == 0) and np.all(forces[held] > 0)
     assert slips[held].max() < 1e-3  # a firm grip
+    if grip == "full":
+        assert np.all(torques[held] > 0)
+    else:
+        assert np.all(torques < 1e-6)  # a ball joint transmits no torque
+
+
+@pytest.mark.parametrize("kind", ["weld", "connect"])
+def test_equality_wrench_recovers_a_known_load(kind):
+    # A free box held by a hand, loaded by a known force and torque: the hand's wrench must cancel them.
+    anchor = 'anchor="0 0 0" relpose="0 0 0 1 0 0 0"' if kind == "weld" else 'anchor="0 0 0"'
+    xml = f"""<mujoco><option gravity="0 0 0"/><worldbody>
+      <body name="hand" mocap="true" pos="0.1 0.2 0.3"/>
+      <body name="box" pos="0.1 0.2 0.3"><freejoint/><geom type="box" size="0.05 0.03 0.02" mass="0.5"/></body>
+      </worldbody><equality><{kind} body1="box" body2="hand" {anchor} solref="0.01 1"/></equality></mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    box = m.body("box").id
+    applied_force, applied_torque = np.array([3.0, -2.0, 5.0]), np.array([0.4, 0.7, -0.2])
+    d.xfrc_applied[box] = np.r_[applied_force, applied_torque if kind == "weld" else np.zeros(3)]
+    mujoco.mj_step(m, d, nstep=2000)
+    force, torque = equality_wrench(m, d, 0, d.xpos[box])
+    np.testing.assert_allclose(force, -applied_force, rtol=1e-3, atol=1e-3)
+    if kind == "weld":
+        np.testing.assert_allclose(torque, -applied_torque, rtol=1e-3, atol=1e-3)
+    else:
+        np.testing.assert_allclose(torque, 0.0, atol=1e-6)

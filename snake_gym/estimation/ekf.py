@@ -4,7 +4,8 @@ State ``x = (phi, A, nu, phi_dot, A_dot, nu_dot)`` (rad, rad, rad/joint and thei
 
 * **Process model** (eq. 8-10): ``alpha += alpha_dot dt`` then ``alpha_dot *= lam``, so
   ``F = [[I, dt I], [0, lam I]]``.  ``lam`` (the paper's lambda, 0.95; it reports 0.5-1.0 all working) pulls
-  the rates towards zero, which steadies the estimate when the world suddenly reshapes the robot.
+  the rates towards zero, which steadies the estimate when the world suddenly reshapes the robot.  As in the
+  paper it is a decay *per step*: at another feedback rate the decay per second changes with it.
 * **Process noise** (eq. 11-12): white noise of intensity ``psi_i`` (rad^2/s^3 for phi and A, (rad/joint)^2/s^3
   for nu) drives each rate and reaches its parameter by integration, giving per parameter the block
   ``psi_i [[dt^3/3, dt^2/2], [dt^2/2, dt]]``.  F and Q are rebuilt from every step's measured ``dt``.
@@ -15,11 +16,13 @@ State ``x = (phi, A, nu, phi_dot, A_dot, nu_dot)`` (rad, rad, rad/joint and thei
 
 Numerical care: the gain comes from a linear solve with the innovation covariance (never an explicit
 inverse); the covariance update is the Joseph form, which stays symmetric positive definite for any gain,
-so the low-amplitude gate below is safe; ``phi`` is kept unwrapped.  After each update the state is mapped to
+so the low-amplitude gate below is safe; ``phi`` is kept unwrapped.  The state is mapped to
 the canonical domain ``A > 0``, ``|nu| < pi/2`` by the gait's exact symmetries
-(:func:`~snake_gym.gait.canonical_alpha`), so the filter cannot settle on a twin of the true shape.  Below
+(:func:`~snake_gym.gait.canonical_alpha`), after predictions as after updates, so the filter cannot settle on a
+twin of the true shape; :attr:`GaitEstimate.twin_mapped` says when that happened.  Below
 ``min_amplitude`` the robot is nearly straight and ``phi`` and ``nu`` are unobservable (their best standard
-deviation grows as 1/A), so their update is switched off there; ``A`` is still updated.
+deviation grows as 1/A), so their update is switched off while the predicted ``|A|`` is below it; ``A`` is
+still updated.
 
 Every public method validates its input before touching the state and commits only a result that is finite
 and positive definite: a :class:`ValueError` leaves the filter exactly as it was.
@@ -60,12 +63,17 @@ class GaitEstimate:
         cov: covariance of ``(alpha, alpha_dot)``, shape ``(6, 6)``.
         nis: normalised innovation squared of the last update (chi-square with ``n_joints`` degrees of freedom
             when the filter is consistent); ``nan`` if the estimate has not seen a measurement.
+        twin_mapped: True if the last step left the canonical domain and was mapped back to the twin inside
+            it.  The shape is unchanged but ``phi`` jumps (by pi, or to ``pi - phi`` with its rate reversed):
+            a controller that commands offsets from ``phi`` should re-seed its own phase when this is set.  It
+            happens only near ``A = 0`` or ``|nu| = pi/2``, far from any climbing gait.
     """
 
     alpha: np.ndarray
     alpha_dot: np.ndarray
     cov: np.ndarray
     nis: float
+    twin_mapped: bool = False
 
     @property
     def state(self) -> np.ndarray:
@@ -122,14 +130,20 @@ class GaitEKF:
         self.gait = gait
         self.lam = float(lam)
         self.psi = _as_psi(psi)
-        self.sigma = float(sigma)
+        self._sigma = float(sigma)
         self.min_amplitude = float(min_amplitude)
         self._eye6 = np.eye(6)
-        self._R = self.sigma * np.eye(gait.n_joints)
+        self._R = self._sigma * np.eye(gait.n_joints)
         self._diag3 = (np.arange(3), np.arange(3, 6))  # indices of the parameters and of their rates
         self._x: np.ndarray | None = None
         self._P: np.ndarray | None = None
         self._nis = float("nan")
+        self._twin_mapped = False
+
+    @property
+    def sigma(self) -> float:
+        """Encoder variance (rad^2) on R's diagonal; fixed at construction (R is built from it once)."""
+        return self._sigma
 
     @classmethod
     def from_encoder_std(cls, gait: HelixGait, encoder_std_rad: float, **kwargs) -> "GaitEKF":
@@ -163,13 +177,14 @@ class GaitEKF:
         self._x = np.concatenate([alpha0, alpha_dot0])
         self._P = 0.5 * (P0 + P0.T)
         self._nis = float("nan")
+        self._twin_mapped = False
         return self.estimate
 
     @property
     def estimate(self) -> GaitEstimate:
         """The current estimate (a copy)."""
         self._require_reset()
-        return GaitEstimate(self._x[:3].copy(), self._x[3:].copy(), self._P.copy(), self._nis)
+        return GaitEstimate(self._x[:3].copy(), self._x[3:].copy(), self._P.copy(), self._nis, self._twin_mapped)
 
     # ------------------------------------------------------------------ model
     def transition(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -184,6 +199,7 @@ class GaitEKF:
         Q[p, r] = Q[r, p] = self.psi * (dt**2 / 2.0)
         Q[r, r] = self.psi * dt
         return F, Q
+
 
     def predict(self, dt: float) -> GaitEstimate:
         """Advance the state ``dt`` seconds without a measurement (e.g. a dropped sample)."""
@@ -223,22 +239,21 @@ class GaitEKF:
             raise ValueError(f"innovation covariance is singular: {exc}") from None
         K = solved[:, :6].T  # P H^T S^-1, (6, n)
         nis = float(innovation @ solved[:, 6])
-        if x[1] < self.min_amplitude:
+        if abs(x[1]) < self.min_amplitude:
             K[_OBSERVABLE_ONLY_AT_AMPLITUDE] = 0.0
         x_new = x + K @ innovation
         IKH = self._eye6.copy()
         IKH[:, :3] -= K @ J
-        P_new = IKH @ P @ IKH.T + self.sigma * (K @ K.T)  # Joseph form
-        alpha_c, sign = canonical_alpha(x_new[:3])
-        if np.any(sign < 0):
-            d = np.concatenate([sign, sign])
-            x_new = np.concatenate([alpha_c, sign * x_new[3:]])
-            P_new = d[:, None] * P_new * d[None, :]
-        else:
-            x_new[:3] = alpha_c
+        P_new = IKH @ P @ IKH.T + self._sigma * (K @ K.T)  # Joseph form, R = sigma I
         return x_new, P_new, nis
 
     def _commit(self, x: np.ndarray, P: np.ndarray, nis: float) -> None:
+        twin = not (x[1] >= 0.0 and abs(x[2]) <= HALF_PI)
+        if twin:  # map to the canonical twin: same shape; rates and covariance follow the map's signs
+            alpha_c, sign = canonical_alpha(x[:3])
+            d = np.concatenate([sign, sign])
+            x = np.concatenate([alpha_c, sign * x[3:]])
+            P = d[:, None] * P * d[None, :]
         P = 0.5 * (P + P.T)
         if not np.isfinite(x).all():
             raise ValueError(f"the update produced a non-finite state {x}; the filter state is unchanged")
@@ -247,7 +262,7 @@ class GaitEKF:
         except np.linalg.LinAlgError:
             raise ValueError("the updated covariance is not positive definite or not finite; the filter "
                              "state is unchanged") from None
-        self._x, self._P, self._nis = x, P, nis
+        self._x, self._P, self._nis, self._twin_mapped = x, P, nis, twin
 
     # ------------------------------------------------------------------ checks
     def _require_reset(self) -> None:

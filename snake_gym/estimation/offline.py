@@ -3,8 +3,8 @@
 Log formats (read by :func:`load_joint_log`):
 
 * **CSV**: one row per sample, the time stamp (s) first, then one column per joint, head first (joint 0 is
-  lateral, see :mod:`snake_gym.gait`).  A first row that is not numeric is taken as a header.  ``#`` starts a
-  comment.
+  lateral, see :mod:`snake_gym.gait`).  The first line may be a header (no field of it a number); any other
+  non-numeric field is an error naming its line.  ``#`` starts a comment; an empty field is a missing angle.
 * **.npz**: arrays ``t`` (shape ``(K,)``, s) and ``theta`` (shape ``(K, n_joints)``).
 
 Angles are radians unless ``angle_unit="deg"``.  Time stamps must be strictly increasing; the filter uses the
@@ -67,8 +67,16 @@ def load_joint_log(path, angle_unit: str = "rad") -> tuple[np.ndarray, np.ndarra
     return t, theta
 
 
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def _read_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    rows = []
+    rows, first = [], True
     with open(path, encoding="utf-8") as handle:
         for line_no, line in enumerate(handle, start=1):
             line = line.split("#", 1)[0].strip()
@@ -78,9 +86,11 @@ def _read_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
             try:
                 values = [float(f) if f else float("nan") for f in fields]
             except ValueError:
-                if not rows:
-                    continue  # a header
+                if first and not any(_is_number(f) for f in fields):
+                    first = False
+                    continue  # the header: only the first line, and only if nothing in it is a number
                 raise ValueError(f"{path}:{line_no}: not a number in {line!r}") from None
+            first = False
             if rows and len(values) != len(rows[0]):
                 raise ValueError(f"{path}:{line_no}: {len(values)} columns, earlier rows have {len(rows[0])}")
             rows.append(values)
