@@ -4,16 +4,17 @@
 
 * Experiment IV-A: curvature compliance (rho_A = 0.1 rad, open-loop phi rate 1 rad/s) on 5, 7.5, 10 and 15 cm
   poles; the same without squeeze (rho_A = 0); the creep of a still grip; the 10 cm -> 5 cm narrowing step
-  (``fig5_transition.png``: estimated and commanded amplitude through it), the same as a gradual taper, and a
-  5 cm -> 10 cm widening step.
+  (``fig5_transition.png``: estimated and commanded amplitude through it), the same as a gradual taper, and
+  the widening 5 cm -> 10 cm step and taper.
 * Experiment IV-B: position compliance (rho_A = 0.1, rho_phi = 0.05 rad) held by the hand for 3 s, against open
   loop and curvature compliance (``fig6_hold.png``: height, phase and holding force over time), and a sweep of
   rho_phi.
 * Checks: the EKF against the gait fitted to the true joint angles, the physics step, wall time.
 
-Takes about 45 s on one core.  Every number it prints is measured in that run.  The seeds change only the
-encoder noise (the physics is deterministic), so their spread measures the estimator's sensitivity to
-noise, not the robustness of the climb to other starts.
+Takes about 70 s on one core.  Every number it prints is measured in that run.  Start ``k`` (``--seeds``)
+places the robot at temporal position ``k pi/3`` with encoder-noise seed ``k``: the physics is deterministic,
+so the spread over starts shows how much the result depends on where the modules sit on the helix at the
+start, and on the noise.
 """
 
 from __future__ import annotations
@@ -51,24 +52,29 @@ def reachable(diameter: float, nu: float, robot: SnakeRobotConfig) -> float | No
 
 
 def climbing_table(seeds) -> None:
-    print("\n## IV-A: curvature compliance on constant poles (8 s runs, speeds fitted over t > 2 s)\n")
+    print("\n## IV-A: curvature compliance on constant poles (8 s runs, speeds fitted over t > 2 s; mean [min, max] over starts)\n")
     print("| pole | wrap A, nu (rad, rad/joint) | climb, rho_A=0.1 (cm/s) | rho_A=0: height change (m) | "
           "creep, phi rate 0 (mm/s) | median normal force (N) | max motor torque (N m) | real-time factor |")
     print("|---|---|---|---|---|---|---|---|")
     for d in PAPER_POLE_DIAMETERS_M:
-        sim = climbing_sim(d)
         speeds, loose_dz, creeps = [], [], []
         for seed in seeds:
+            sim = climbing_sim(d, phi0=start_phase(seed))
             run = rollout(sim, CurvatureCompliance(0.1, 1.0), 8.0, seed=seed)
             speeds.append(climb_speed(run, 2.0))
             loose = rollout(sim, CurvatureCompliance(0.0, 1.0), 8.0, seed=seed)
             loose_dz.append(loose.com_height_m[-1] - loose.com_height_m[0])
             still = rollout(sim, CurvatureCompliance(0.1, 0.0), 10.0, seed=seed)
             creeps.append(climb_speed(still, 2.0))
-        a = sim.placement.alpha
+        a = climbing_sim(d).placement.alpha
         print(f"| {d * 100:.1f} cm | {a[1]:.2f}, {a[2]:.3f} | {fmt(np.array(speeds) * 100)} | {fmt(loose_dz, 2)} | "
               f"{fmt(np.array(creeps) * 1000, 3)} | {np.median(run.contact_normal_force_n):.0f} | "
               f"{run.max_abs_torque_nm.max():.1f} | {8.0 / run.wall_s:.0f}x |")
+
+
+def start_phase(seed: int) -> float:
+    """Placement phase of start ``seed``: 0, pi/3, 2 pi/3, ... (the motion repeats with period pi in phi0)."""
+    return seed * np.pi / 3
 
 
 def fmt(values, digits=2) -> str:
@@ -86,15 +92,15 @@ def transition(out: Path | None, seeds, plt) -> None:
     print(f"nu at which both diameters can be wrapped within the joint range: {min(window):.3f}-{max(window):.3f} "
           f"rad/joint; used: {TRANSITION_NU} (10 cm at A = {reachable(0.10, TRANSITION_NU, robot):.3f}, 5 cm at "
           f"A = {reachable(0.05, TRANSITION_NU, robot):.3f})")
-    print("\n| pole | seed | final height (m) | highest (m) | speed 2-12 s (cm/s) | speed 30-40 s (cm/s) | "
+    print("\n| pole | start | final height (m) | highest (m) | speed 2-12 s (cm/s) | speed 30-40 s (cm/s) | "
           "A_est start -> end (rad) |")
     print("|---|---|---|---|---|---|---|")
     runs = []
-    cases = [("10 -> 5 cm step", 0.10, 0.05, "step", seeds), ("10 -> 5 cm taper", 0.10, 0.05, "taper", seeds[:1]),
-             ("5 -> 10 cm step", 0.05, 0.10, "step", seeds[:1])]
+    cases = [("10 -> 5 cm step", 0.10, 0.05, "step", seeds), ("10 -> 5 cm taper", 0.10, 0.05, "taper", seeds),
+             ("5 -> 10 cm step", 0.05, 0.10, "step", seeds), ("5 -> 10 cm taper", 0.05, 0.10, "taper", seeds)]
     for label, below, above, profile, case_seeds in cases:
-        sim = transition_sim(below, above, profile=profile)
         for seed in case_seeds:
+            sim = transition_sim(below, above, profile=profile, phi0=start_phase(seed))
             run = rollout(sim, CurvatureCompliance(0.1, 1.0), 40.0, seed=seed)
             runs.append(run)
             a0 = np.mean(run.alpha_est[(run.t > 1) & (run.t < 5), 1])
@@ -125,7 +131,7 @@ def hold(out: Path | None, seeds, plt) -> None:
     t0, t1 = HOLD_START_S, HOLD_START_S + HOLD_DURATION_S
     duration = t1 + 5.0
     print(f"\n## IV-B: held by the hand (link 0, firm grip) from {t0:.0f} to {t1:.0f} s on a 10 cm pole\n")
-    print("| controller | seed | free phi rate (rad/s) | held phi rate (rad/s) | height change held (mm) | "
+    print("| controller | start | free phi rate (rad/s) | held phi rate (rad/s) | height change held (mm) | "
           "hold force max (N) | hold torque max (N m) | after release |")
     print("|---|---|---|---|---|---|---|---|")
     controllers = {
@@ -134,9 +140,9 @@ def hold(out: Path | None, seeds, plt) -> None:
         "curvature, open-loop phi": lambda: CurvatureCompliance(0.1, 1.0),
     }
     first = {}
-    sim = hold_sim(0.10)
     for name, make in controllers.items():
         for seed in seeds:
+            sim = hold_sim(0.10, phi0=start_phase(seed))
             run = rollout(sim, make(), duration, seed=seed)
             first.setdefault(name, run)
             held = (run.t >= t0) & (run.t < t1)
@@ -145,15 +151,28 @@ def hold(out: Path | None, seeds, plt) -> None:
             print(f"| {name} | {seed} | {phase_rate(run, 1.0, t0):.2f} | {phase_rate(run, t0 + 0.5, t1):.3f} | "
                   f"{np.ptp(run.com_height_m[held]) * 1000:.1f} | {run.hold_force_n.max():.0f} | "
                   f"{np.nanmax(run.hold_torque_nm):.0f} | {after} |")
-    print("\nrho_phi sweep (seed 0): free climb, and the hand's force and torque while held\n")
+    print("\nrho_phi sweep (start 0): free climb, and the hand's force and torque while held\n")
     print("| rho_phi (rad) | free climb (cm/s) | held phi rate (rad/s) | hold force median (N) | "
           "hold torque median (N m) |")
     print("|---|---|---|---|---|")
-    for rho in (0.02, 0.05, 0.1, 0.2, PositionCompliance(0.1, 0.314).rho_phi):
+    sim = hold_sim(0.10)
+    for rho in (0.02, 0.05, 0.1, 0.2, 0.314):
         run = rollout(sim, PositionCompliance(0.1, rho), duration, seed=0)
         held = (run.t >= t0 + 0.5) & (run.t < t1)
         print(f"| {rho:.3f} | {climb_speed(run, 1.0, t0) * 100:.2f} | {phase_rate(run, t0 + 0.5, t1):.3f} | "
               f"{np.median(run.hold_force_n[held]):.0f} | {np.median(run.hold_torque_nm[held]):.0f} |")
+    print("\nWhere and how the hand holds (start 0, position compliance rho_phi = 0.05 against open loop)\n")
+    print("| held link, grip | controller | held phi rate (rad/s) | height change held (mm) | hold force max (N) | "
+          "end height (m, start {:.2f}) |".format(rollout(hold_sim(0.10), OpenLoop(0.0, 0.1), 0.1).com_height_m[0]))
+    print("|---|---|---|---|---|---|")
+    for link, grip in ((0, "full"), (8, "full"), (16, "full"), (0, "translation"), (8, "translation")):
+        variant = hold_sim(0.10, link=link, grip=grip)
+        for name, make in (("position", lambda: PositionCompliance(0.1, 0.05)), ("open loop", lambda: OpenLoop(1.0, 0.1))):
+            run = rollout(variant, make(), duration, seed=0)
+            held = (run.t >= t0) & (run.t < t1)
+            print(f"| {link}, {grip} | {name} | {phase_rate(run, t0 + 0.5, t1):.3f} | "
+                  f"{np.ptp(run.com_height_m[held]) * 1000:.1f} | {run.hold_force_n.max():.0f} | "
+                  f"{run.com_height_m[-1]:.2f} |")
     if plt is not None:
         fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
         for (name, run), style in zip(first.items(), ("b-", "r--", "m-.")):
@@ -195,7 +214,8 @@ def checks() -> None:
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", default="docs/figures", help="folder for the plots")
-    parser.add_argument("--seeds", type=int, default=3, help="encoder-noise seeds per experiment")
+    parser.add_argument("--seeds", type=int, default=3,
+                        help="starts per experiment: start k has encoder-noise seed k and placement phase k pi/3")
     parser.add_argument("--no-plots", action="store_true")
     args = parser.parse_args(argv)
     plt = None

@@ -140,10 +140,11 @@ def transition_sim(diameter_below_m: float = 0.10, diameter_above_m: float = 0.0
     return SnakePoleSim(SimConfig(pole=pole, **config), seed=seed)
 
 
-def hold_sim(pole_diameter_m: float = 0.10, seed: int = 0, **config) -> SnakePoleSim:
-    """The default robot on a constant pole, held by the hand (link 0, full grip) from :data:`HOLD_START_S`
-    for :data:`HOLD_DURATION_S`."""
-    hold = HoldConfig(start_s=HOLD_START_S, duration_s=HOLD_DURATION_S)
+def hold_sim(pole_diameter_m: float = 0.10, seed: int = 0, link: int = 0, grip: str = "full",
+             **config) -> SnakePoleSim:
+    """The default robot on a constant pole, held by the hand (by default link 0, full grip) from
+    :data:`HOLD_START_S` for :data:`HOLD_DURATION_S`."""
+    hold = HoldConfig(link=link, grip=grip, start_s=HOLD_START_S, duration_s=HOLD_DURATION_S)
     return SnakePoleSim(SimConfig(pole=PoleProfile.constant(pole_diameter_m), hold=hold, **config), seed=seed)
 
 

@@ -22,7 +22,9 @@ Conventions (stated once for the whole package)
   unit: ``nu = 0.015`` cycles/module = 0.0942 rad/joint and ``rho_phi = 0.05`` cycles = 0.314 rad.  Read as
   radians, ``nu = 0.015`` would twist the whole 16-joint body by only 0.24 rad: no helix wraps a pole with
   that.  The amplitude offset ``rho_A = 0.1`` is an angle and stays 0.1 rad.  The constants below carry
-  both forms; which reading reproduces the paper's experiments is for the simulation to show.
+  both forms.  What the simulation shows (README, "The paper's units"): only the cycles reading of ``nu``
+  makes a helix, though the paper's value belongs to its own robot; for ``rho_phi`` the radian reading
+  (0.05 rad) climbs and is held with the least force, while 0.314 rad pushes a hand with about 490 N.
 * **Canonical domain.**  The helix gait has exact twins (same joint angles, different parameters), derived
   for this numbering and checked in ``tests/test_gait.py``:
 

@@ -66,6 +66,7 @@ class HelixFit:
         radius_m: cylinder radius through the points (m).
         pitch_m: axial advance per turn (m), positive for a right-handed helix about ``axis_dir``.
         rms_m: root-mean-square distance of the points from the cylinder (m): how helical the chain is.
+        turns: how many times the points go round the axis, first to last.
     """
 
     axis_point: np.ndarray
@@ -73,6 +74,7 @@ class HelixFit:
     radius_m: float
     pitch_m: float
     rms_m: float
+    turns: float
 
     def distance_to_axis(self, points) -> np.ndarray:
         """Distance (m) of points ``(..., 3)`` from the axis."""
@@ -154,6 +156,7 @@ def fit_helix(points) -> HelixFit:
         radius_m=radius,
         pitch_m=float(2.0 * np.pi * slope),
         rms_m=float(np.sqrt(np.mean(sol.fun**2))),
+        turns=float(abs(azimuth[-1] - azimuth[0]) / (2.0 * np.pi)),
     )
 
 
@@ -184,11 +187,16 @@ class PoleWrap:
         return np.array([self.phi, self.amplitude, self.nu])
 
 
+#: Fewest turns round the pole the map accepts: less than a full turn does not enclose the pole.
+MIN_WRAP_TURNS = 1.0
 #: Largest amplitude the map will return (rad): the joints' +-pi/2 range.
 MAX_WRAP_AMPLITUDE = HALF_PI
-#: Default amplitude (rad) the map wraps at when ``nu`` is not given: leaves room below the joint limit for a
-#: curvature-compliance squeeze (rho_A = 0.1 rad) and for narrower poles.
-DEFAULT_WRAP_AMPLITUDE = 1.2
+#: Default shape rule of the map when neither ``nu`` nor ``amplitude`` is given: ``A = 3 nu``.  A tighter
+#: amplitude only tightens the coil while ``A`` is well above ``2 nu`` (continuous helix:
+#: ``R = L (A/2) / ((A/2)^2 + nu^2)`` peaks at ``A = 2 nu``); below, squeezing *loosens* the coil and the robot
+#: falls off (seen on a 5 cm pole wrapped at A = 1.0, nu = 0.53).  At ``A = 3 nu`` a 0.1 rad squeeze shrinks the
+#: contact radius by 3.5-6.6 mm on 5-15 cm poles at every phase (tests/test_kinematics.py).
+DEFAULT_AMPLITUDE_PER_NU = 3.0
 
 
 def _wrap_geometry(gait: HelixGait, alpha, module_length_m: float) -> tuple[float, HelixFit]:
@@ -204,24 +212,28 @@ def helix_for_pole(
     *,
     n_joints: int = 16,
     nu: float | None = None,
-    amplitude: float = DEFAULT_WRAP_AMPLITUDE,
+    amplitude: float | None = None,
+    amplitude_per_nu: float = DEFAULT_AMPLITUDE_PER_NU,
     phi: float = 0.0,
 ) -> PoleWrap:
     """Helix gait parameters whose chain wraps a pole of diameter ``pole_diameter_m`` with every module touching.
 
     The target is a contact radius (pole axis to module centreline) of ``pole_diameter_m / 2 + module_radius_m``.
-    Give ``nu`` (rad/joint) to solve for the amplitude, as a curvature-compliant controller with fixed torsion
-    would; otherwise ``nu`` is solved at the given ``amplitude`` (rad).  The geometry is that of the exact
-    discrete chain (:func:`forward_kinematics`), evaluated at temporal position ``phi``.
+    Three ways to pick the one free parameter: give ``nu`` (rad/joint) to solve for the amplitude, as a
+    curvature-compliant controller with fixed torsion would; or give ``amplitude`` (rad) to solve for ``nu``;
+    or give neither to solve both along ``A = amplitude_per_nu * nu`` (default 3, see
+    :data:`DEFAULT_AMPLITUDE_PER_NU`: the shape then squeezes when its amplitude rises).  The geometry is that
+    of the exact discrete chain (:func:`forward_kinematics`), evaluated at temporal position ``phi``.
 
     Search ranges: at fixed ``nu``, ``A`` on the branch where the radius falls as ``A`` rises, from
     ``max(2 nu, 0.2)`` up to ``pi/2`` (below ``A = 2 nu`` the radius rises again: the same pole could be wrapped
-    twice, the looser way with little squeeze authority); at fixed ``A``, ``nu`` in ``[0.02, 1.2]``.
+    twice, the looser way with no squeeze authority); at fixed ``A``, ``nu`` in ``[0.02, 1.2]``; along the ray,
+    ``nu`` from 0.02 to where ``A`` reaches ``pi/2``.
 
     Raises:
         ValueError: a non-positive size, or a pole that no parameters in those ranges reach with these modules
-            (the message gives the reachable range), or a helix whose coils would overlap (pitch under one
-            module diameter).
+            (the message gives the reachable range), or a chain that would not go once round the pole, or a
+            helix whose coils would overlap (pitch under one module diameter).
     """
     for name, value in (("pole_diameter_m", pole_diameter_m), ("module_length_m", module_length_m),
                         ("module_radius_m", module_radius_m)):
@@ -238,12 +250,20 @@ def helix_for_pole(
         lo, hi = min(max(2.0 * nu, 0.2), 0.9 * MAX_WRAP_AMPLITUDE), MAX_WRAP_AMPLITUDE
         f = lambda a: _wrap_geometry(gait, (phi, a, nu), module_length_m)[0] - target  # noqa: E731
         what, fixed = "amplitude", f"nu = {nu:.3f} rad/joint"
-    else:
+    elif amplitude is not None:
         if not 0.0 < amplitude <= MAX_WRAP_AMPLITUDE:
             raise ValueError(f"amplitude must lie in (0, pi/2] rad, got {amplitude!r}")
         lo, hi = 0.02, 1.2  # contact radius falls as the torsion rises (at fixed amplitude)
         f = lambda n: _wrap_geometry(gait, (phi, amplitude, n), module_length_m)[0] - target  # noqa: E731
         what, fixed = "nu", f"A = {amplitude:.3f} rad"
+    else:
+        k = float(amplitude_per_nu)
+        if not (np.isfinite(k) and k > 2.0):
+            raise ValueError(f"amplitude_per_nu must exceed 2 (the coil tightens with A only above A = 2 nu), "
+                             f"got {amplitude_per_nu!r}")
+        lo, hi = 0.02, MAX_WRAP_AMPLITUDE / k  # both curvature and torsion rise along the ray: radius falls
+        f = lambda n: _wrap_geometry(gait, (phi, k * n, n), module_length_m)[0] - target  # noqa: E731
+        what, fixed = "nu and A", f"A = {k:g} nu"
     f_lo, f_hi = f(lo), f(hi)
     if f_lo * f_hi > 0:
         r_lo, r_hi = sorted((f_lo + target, f_hi + target))
@@ -252,8 +272,17 @@ def helix_for_pole(
             f"{module_length_m * 100:.1f} cm modules and {fixed} the reachable range is "
             f"{r_lo * 100:.2f}-{r_hi * 100:.2f} cm")
     solution = optimize.brentq(f, lo, hi, xtol=1e-10)
-    amp, nu_sol = (solution, nu) if nu is not None else (amplitude, solution)
+    if nu is not None:
+        amp, nu_sol = solution, nu
+    elif amplitude is not None:
+        amp, nu_sol = amplitude, solution
+    else:
+        amp, nu_sol = k * solution, solution
     contact, fit = _wrap_geometry(gait, (phi, amp, nu_sol), module_length_m)
+    if fit.turns < MIN_WRAP_TURNS:
+        raise ValueError(
+            f"the chain would go only {fit.turns:.2f} times round a {pole_diameter_m * 100:.1f} cm pole ({what} "
+            f"solved, {fixed}): too wide for {n_joints + 1} links of {module_length_m * 100:.1f} cm to wrap")
     if abs(fit.pitch_m) < 2.0 * module_radius_m:
         raise ValueError(
             f"the helix that wraps a {pole_diameter_m * 100:.1f} cm pole ({what} solved, {fixed}) has a pitch of "

@@ -28,6 +28,7 @@ at zero after settling.  With this placement a positive phi rate climbs and a ne
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import mujoco
@@ -37,6 +38,10 @@ from snake_gym.gait import HelixGait
 from snake_gym.kinematics import PoleWrap, forward_kinematics, helix_for_pole
 from snake_gym.pole import PoleProfile
 from snake_gym.robot import SnakeRobotConfig, robot_actuators_xml, robot_body_xml, robot_defaults_xml
+
+
+#: A slide while settling beyond this (m) means the placement does not grip: :meth:`SnakePoleSim.reset` warns.
+SETTLE_DROP_WARN_M = 0.02
 
 
 @dataclass(frozen=True)
@@ -76,12 +81,18 @@ class SimConfig:
         physics_dt_s: MuJoCo time step.
         control_dt_s: command and feedback period (0.05 s: the paper's ~20 Hz); a multiple of the physics step.
         encoder_noise_rad: standard deviation of the Gaussian noise on every reported joint angle.
-        nu: spatial frequency of the gait the robot is placed with (rad/joint); ``None`` solves it for the pole
-            at ``wrap_amplitude_rad``.
-        wrap_amplitude_rad: amplitude of the placement gait when ``nu`` is ``None``; 1.0 rad reaches every pole
-            from 5 to 15 cm with the default modules (1.2 rad no longer reaches 15 cm).
+        nu: spatial frequency of the gait the robot is placed with (rad/joint), its amplitude solved for the
+            pole; ``None`` lets :func:`~snake_gym.kinematics.helix_for_pole` choose both.
+        wrap_amplitude_rad: with ``nu = None``, fixes the placement amplitude and solves ``nu``; ``None`` (the
+            default) solves both along ``A = 3 nu``, which keeps a squeeze tightening the coil.
+        phi0: temporal position (rad) of the placement gait: where the modules sit along the helix at the start.
         start_height_m: height of the robot's lowest point above the ground at placement.
-        settle_s: time to settle on the pole at reset, squeezing by ``settle_squeeze_rad``.
+        settle_s: time to settle on the pole at reset, squeezing by ``settle_squeeze_rad``: the first half with
+            the robot's weight carried (as a hand places it), the second hanging on by friction.
+        settle_squeeze_rad: amplitude above the placement gait held while settling.  0.2 rad, twice the
+            paper's rho_A: the discrete chain's coil is uneven (at placement its links sit 0-12 mm off the
+            pole), and at some phases 0.1 rad did not close the gap on a 5 cm pole; 0.2 grips at every one of
+            12 phases on 5-15 cm poles (``tests/test_sim.py``).
         impratio: MuJoCo's frictional-to-normal impedance ratio (elliptic cones).
         noslip_iterations: MuJoCo's noslip solver iterations (0: off); cuts the creep of a held grip.
         hold: a hand holding the robot, or ``None``.
@@ -93,10 +104,11 @@ class SimConfig:
     control_dt_s: float = 0.05
     encoder_noise_rad: float = 0.01
     nu: float | None = None
-    wrap_amplitude_rad: float = 1.0
+    wrap_amplitude_rad: float | None = None
+    phi0: float = 0.0
     start_height_m: float = 0.4
     settle_s: float = 1.0
-    settle_squeeze_rad: float = 0.1
+    settle_squeeze_rad: float = 0.2
     impratio: float = 10.0
     noslip_iterations: int = 0
     hold: HoldConfig | None = None
@@ -221,7 +233,7 @@ class SnakePoleSim:
         #: The helix the robot is placed with: its ``alpha`` seeds an estimator as "the commanded gait".
         self.placement: PoleWrap = helix_for_pole(
             start_diameter, robot.module_length_m, robot.module_radius_m, n_joints=robot.n_joints,
-            nu=config.nu, amplitude=config.wrap_amplitude_rad)
+            nu=config.nu, amplitude=config.wrap_amplitude_rad, phi=config.phi0)
         self._head_pos, self._head_quat, span = self._place(self.placement)
         #: Height range (m) the robot's backbone spans at placement.
         self.placement_span_m = span
@@ -331,9 +343,26 @@ class SnakePoleSim:
         squeeze = self.placement.alpha + np.array([0.0, cfg.settle_squeeze_rad, 0.0])
         d.ctrl[:] = np.clip(self.gait.angles(squeeze), -self._limit, self._limit)
         mujoco.mj_forward(m, d)
+        # Settle as one puts a robot on a pole by hand: it squeezes first, with its weight carried (gravity
+        # off), then is let go for the second half and must hold on by friction alone.
         n_settle = int(round(cfg.settle_s / cfg.physics_dt_s))
         if n_settle:
-            mujoco.mj_step(m, d, nstep=n_settle)
+            gravity = m.opt.gravity.copy()
+            m.opt.gravity[:] = 0.0
+            try:
+                mujoco.mj_step(m, d, nstep=n_settle // 2)
+            finally:
+                m.opt.gravity[:] = gravity
+            z_released = float(d.subtree_com[self._root_body, 2])
+            mujoco.mj_step(m, d, nstep=n_settle - n_settle // 2)
+            mujoco.mj_forward(m, d)
+            #: How far the centre of mass slid (m) between letting go and the end of settling (> 0: down).
+            self.settle_drop_m = z_released - float(d.subtree_com[self._root_body, 2])
+            if self.settle_drop_m > SETTLE_DROP_WARN_M:
+                warnings.warn(f"the robot slid {self.settle_drop_m:.3f} m while settling: it does not grip the pole "
+                              "from this placement (try a larger settle_squeeze_rad)", RuntimeWarning, stacklevel=2)
+        else:
+            self.settle_drop_m = 0.0
         self._n_steps = 0
         return self.measure()
 

@@ -55,10 +55,19 @@ def test_chain_geometry_matches_independent_prototype(nu, amp, r_over_l, pitch_o
     assert abs(fit.pitch_m) == pytest.approx(pitch_over_l, rel=0.10)
 
 
-@pytest.mark.parametrize("pole_diameter_m, nu", [(0.05, None), (0.075, None), (0.10, None), (0.075, 0.34),
-                                                  (0.10, 0.34), (0.15, 0.2)])
-def test_helix_for_pole_wraps_without_penetrating(pole_diameter_m, nu):
-    wrap = helix_for_pole(pole_diameter_m, L_SEA, R_SEA, nu=nu)
+@pytest.mark.parametrize("pole_diameter_m, kwargs", [
+    (0.05, {}), (0.075, {}), (0.10, {}), (0.15, {}),  # the default rule, A = 3 nu
+    (0.075, {"nu": 0.34}), (0.10, {"nu": 0.34}), (0.15, {"nu": 0.2}),  # amplitude solved at fixed nu
+    (0.05, {"amplitude": 1.2}), (0.10, {"amplitude": 1.0}),  # nu solved at fixed amplitude
+])
+def test_helix_for_pole_wraps_without_penetrating(pole_diameter_m, kwargs):
+    wrap = helix_for_pole(pole_diameter_m, L_SEA, R_SEA, **kwargs)
+    if "nu" in kwargs:
+        assert wrap.nu == kwargs["nu"]
+    elif "amplitude" in kwargs:
+        assert wrap.amplitude == kwargs["amplitude"]
+    else:
+        assert wrap.amplitude == pytest.approx(3 * wrap.nu)
     target = pole_diameter_m / 2 + R_SEA
     assert 0 < wrap.amplitude <= np.pi / 2 and 0 < wrap.nu < np.pi / 2
     # Independent of the map's own closed-form segment distance: sample every module's centreline.
@@ -71,6 +80,31 @@ def test_helix_for_pole_wraps_without_penetrating(pole_diameter_m, nu):
     closest = wrap.fit.segment_distance_to_axis(pts)
     assert closest.max() - target < 0.015
     assert abs(wrap.pitch_m) >= 2 * R_SEA
+
+
+def squeezed_contact_radius(wrap, squeeze=0.1):
+    """Largest, over six phases, of the contact radius of the wrap's shape with its amplitude raised."""
+    gait, radii = HelixGait(16), []
+    for phi in np.linspace(0, np.pi, 6, endpoint=False):
+        pts, _ = forward_kinematics(gait.angles([phi, wrap.amplitude + squeeze, wrap.nu]), L_SEA)
+        radii.append(fit_helix(pts).segment_distance_to_axis(pts).min())
+    return max(radii)
+
+
+@pytest.mark.parametrize("pole_diameter_m", [0.05, 0.075, 0.10, 0.15])
+def test_default_wrap_tightens_when_squeezed(pole_diameter_m):
+    # Curvature compliance grips by commanding A + rho_A: at the default wrap that must shrink the coil at every
+    # phase, or the squeeze lets go.
+    wrap = helix_for_pole(pole_diameter_m, L_SEA, R_SEA)
+    assert squeezed_contact_radius(wrap) < pole_diameter_m / 2 + R_SEA - 0.003
+
+
+def test_wrap_below_a_equals_2nu_loosens_when_squeezed():
+    # The trap the default rule avoids: a 5 cm pole wrapped at A = 1.0 rad needs nu = 0.53 > A / 2, and there a
+    # tighter amplitude opens the coil (the robot fell off when placed so).
+    wrap = helix_for_pole(0.05, L_SEA, R_SEA, amplitude=1.0)
+    assert wrap.amplitude < 2 * wrap.nu
+    assert squeezed_contact_radius(wrap) > 0.05 / 2 + R_SEA
 
 
 def test_helix_for_pole_solves_amplitude_at_fixed_nu_monotonically():

@@ -71,13 +71,15 @@ def test_narrowing_is_climbed_and_amplitude_rises_by_itself(profile):
     assert sim.config.pole.diameter_at(run.com_height_m[-1]) == pytest.approx(0.05)
 
 
-def test_widening_step_is_beyond_curvature_compliance():
-    # A documented limit, as in the paper (its 5 -> 10 cm climb needed a richer gait, Fig. 1): squeezing harder
-    # cannot loosen the coil over the shoulder, and the robot falls back to the ground.
-    sim = transition_sim(0.05, 0.10)
-    run = rollout(sim, CurvatureCompliance(rho_a=0.1, phi_rate=1.0), 30.0, seed=0)
-    assert run.com_height_m.max() < TRANSITION_STEP_M
-    assert run.com_height_m.min() < run.com_height_m[0] - 0.05
+def test_widening_step_is_not_reliably_climbed():
+    # A documented limit, as in the paper (its 5 -> 10 cm climb used a richer gait, Fig. 1): squeezing cannot
+    # open the coil over the shoulder.  From one start of six (phi0 = 0) it gets through; from these it climbs
+    # onto the shoulder and falls back to the ground.
+    for phi0 in (np.pi / 2, 5 * np.pi / 6):
+        sim = transition_sim(0.05, 0.10, phi0=phi0)
+        run = rollout(sim, CurvatureCompliance(rho_a=0.1, phi_rate=1.0), 40.0, seed=0)
+        assert run.com_height_m.max() > TRANSITION_STEP_M  # it does reach the shoulder...
+        assert run.com_height_m[-1] < 0.3  # ...and ends on the ground
 
 
 @pytest.fixture(scope="module")

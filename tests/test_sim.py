@@ -23,7 +23,8 @@ def sim():
     (lambda: SimConfig(physics_dt_s=0.004), "whole multiple"),
     (lambda: SimConfig(hold=HoldConfig(link=17)), "hold.link"),
     (lambda: HoldConfig(grip="loose"), "grip"),
-    (lambda: SnakePoleSim(SimConfig(pole=PoleProfile.constant(0.40))), "reachable range"),
+    (lambda: SnakePoleSim(SimConfig(pole=PoleProfile.constant(0.40))), "would go only 0.6. times round"),
+    (lambda: SnakePoleSim(SimConfig(pole=PoleProfile.constant(0.01))), "reachable range"),
     (lambda: SnakePoleSim(SimConfig(pole=PoleProfile.step(0.10, 0.05, 0.6))), "across a change of pole diameter"),
     (lambda: SnakePoleSim(SimConfig(pole=PoleProfile.constant(0.10, height_m=0.5))), "above the pole's top"),
 ])
@@ -47,8 +48,12 @@ def test_placement_wraps_the_pole_without_interpenetration():
     sim = SnakePoleSim(SimConfig(pole=PoleProfile.constant(0.075), settle_s=0.0), seed=0)
     sim.reset()
     truth = sim.truth()
+    m, d = sim.model, sim.data
+    pole = m.geom("pole_0").id
+    gaps = np.array([mujoco.mj_geomDistance(m, d, m.geom(f"link_{i}").id, pole, 0.1, None) for i in range(17)])
+    assert abs(gaps.min()) < 2e-4  # the closest link touches the pole; settling's squeeze closes the rest
+    assert np.all(gaps > -2e-4) and gaps.max() < 0.015  # none inside it, all within 1.5 cm of it
     assert truth.max_penetration_m < 5e-4
-    assert truth.n_pole_contacts >= 1  # the closest link touches; the squeeze of settling closes the rest
     assert truth.com_radius_m < 0.02  # the helix axis is the pole axis
     np.testing.assert_allclose(truth.joint_angles_rad, sim.gait.angles(sim.placement.alpha), atol=1e-9)
 
@@ -61,6 +66,23 @@ def test_settling_is_calm_and_grips(sim):
     assert truth.n_pole_contacts >= 6
     # Squeezing: friction (mu = 1) on the normal force must carry the weight, or it would slide.
     assert truth.contact_normal_force_n * sim.config.robot.friction > sim.config.robot.total_mass_kg * 9.81
+
+
+@pytest.mark.parametrize("diameter", [0.05, 0.075, 0.10, 0.15])
+def test_the_robot_grips_from_every_placement_phase(diameter):
+    # Placed at any temporal position, squeezed with its weight carried, then let go: it must hold on.
+    for phi0 in np.linspace(0, np.pi, 6, endpoint=False) + 0.3:  # the motion repeats with period pi in phi0
+        sim = SnakePoleSim(SimConfig(pole=PoleProfile.constant(diameter), phi0=phi0), seed=0)
+        sim.reset()
+        assert sim.settle_drop_m < 0.01, (diameter, phi0)
+        assert sim.truth().n_pole_contacts >= 6
+
+
+def test_a_placement_that_does_not_grip_warns():
+    sim = SnakePoleSim(SimConfig(pole=PoleProfile.constant(0.05), phi0=2.1, settle_squeeze_rad=0.1), seed=0)
+    with pytest.warns(RuntimeWarning, match="does not grip"):
+        sim.reset()
+    assert sim.settle_drop_m > 0.1
 
 
 def test_same_seed_same_run_and_noise_is_seeded():
