@@ -25,35 +25,42 @@ from snake_gym.estimation.ekf import GaitEstimate
 from snake_gym.gait import PAPER_RHO_A_RAD
 
 
-class OpenLoop:
+class _GaitOffsetController:
+    """Shared state: the commanded gait, starting at the placement gait plus ``amplitude_offset``."""
+
+    def __init__(self, amplitude_offset: float):
+        self.amplitude_offset = float(amplitude_offset)
+        self._alpha: np.ndarray | None = None
+
+    def reset(self, alpha0) -> np.ndarray:
+        """Start from ``alpha0`` (the gait the robot was placed with); returns the first command."""
+        self._alpha = np.asarray(alpha0, dtype=float) + np.array([0.0, self.amplitude_offset, 0.0])
+        return self._alpha.copy()
+
+    def command(self, estimate: GaitEstimate, dt_s: float) -> np.ndarray:
+        """The commanded gait ``(phi, A, nu)`` for the next control period of ``dt_s`` seconds."""
+        raise NotImplementedError
+
+
+class OpenLoop(_GaitOffsetController):
     """Open-loop rolling at ``phi_rate`` (rad/s) with a fixed amplitude ``amplitude_offset`` above the start."""
 
     def __init__(self, phi_rate: float = 1.0, amplitude_offset: float = PAPER_RHO_A_RAD):
+        super().__init__(amplitude_offset)
         self.phi_rate = float(phi_rate)
-        self.amplitude_offset = float(amplitude_offset)
-        self._alpha = None
-
-    def reset(self, alpha0) -> np.ndarray:
-        self._alpha = np.asarray(alpha0, dtype=float) + np.array([0.0, self.amplitude_offset, 0.0])
-        return self._alpha.copy()
 
     def command(self, estimate: GaitEstimate, dt_s: float) -> np.ndarray:
         self._alpha[0] += self.phi_rate * dt_s
         return self._alpha.copy()
 
 
-class CurvatureCompliance:
+class CurvatureCompliance(_GaitOffsetController):
     """``A_cmd = A_est + rho_A`` with open-loop ``phi`` at ``phi_rate`` (rad/s)."""
 
     def __init__(self, rho_a: float = PAPER_RHO_A_RAD, phi_rate: float = 1.0):
+        super().__init__(rho_a)
         self.rho_a = float(rho_a)
         self.phi_rate = float(phi_rate)
-        self._alpha = None
-
-    def reset(self, alpha0) -> np.ndarray:
-        self._alpha = np.asarray(alpha0, dtype=float).copy()
-        self._alpha[1] += self.rho_a
-        return self._alpha.copy()
 
     def command(self, estimate: GaitEstimate, dt_s: float) -> np.ndarray:
         self._alpha[0] += self.phi_rate * dt_s
@@ -61,21 +68,16 @@ class CurvatureCompliance:
         return self._alpha.copy()
 
 
-class PositionCompliance:
+class PositionCompliance(_GaitOffsetController):
     """``A_cmd = A_est + rho_A`` and ``phi_cmd = phi_est + rho_phi``.
 
     The default ``rho_phi = 0.05`` rad is the paper's number read in radians, the reading the simulated hold
     supports (README); read in cycles it would be ``PAPER_RHO_PHI_RAD`` = 0.314 rad."""
 
     def __init__(self, rho_a: float = PAPER_RHO_A_RAD, rho_phi: float = 0.05):
+        super().__init__(rho_a)
         self.rho_a = float(rho_a)
         self.rho_phi = float(rho_phi)
-        self._alpha = None
-
-    def reset(self, alpha0) -> np.ndarray:
-        self._alpha = np.asarray(alpha0, dtype=float).copy()
-        self._alpha[1] += self.rho_a
-        return self._alpha.copy()
 
     def command(self, estimate: GaitEstimate, dt_s: float) -> np.ndarray:
         self._alpha[0] = estimate.alpha[0] + self.rho_phi

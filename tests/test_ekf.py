@@ -44,33 +44,32 @@ def consistent_run():
     return run_model_monte_carlo(seed=1)
 
 
+def fraction_in_band(values, dof):
+    """Fraction of time steps whose mean over runs (values: runs x steps) lies in the 99% chi-square band."""
+    lo, hi = band(dof * values.shape[0], values.shape[0])
+    mean = values.mean(axis=0)
+    return np.mean((mean > lo) & (mean < hi))
+
+
 def test_nees_inside_chi_square_band(consistent_run):
     nees, _ = consistent_run
-    n_runs = nees.shape[0]
-    lo, hi = band(6 * n_runs, n_runs)
-    anees = nees.mean(axis=0)
-    inside = np.mean((anees > lo) & (anees < hi))
-    assert inside >= 0.9, f"ANEES inside the 99% band on {inside:.0%} of steps (band {lo:.2f}-{hi:.2f})"
+    inside = fraction_in_band(nees, 6)
+    assert inside >= 0.9, f"ANEES inside the 99% band on {inside:.0%} of steps"
     lo_all, hi_all = band(6 * nees.size, nees.size)
     assert lo_all < nees.mean() < hi_all
 
 
 def test_nis_inside_chi_square_band(consistent_run):
     _, nis = consistent_run
-    n_runs = nis.shape[0]
-    lo, hi = band(16 * n_runs, n_runs)
-    anis = nis.mean(axis=0)
-    inside = np.mean((anis > lo) & (anis < hi))
-    assert inside >= 0.9, f"ANIS inside the 99% band on {inside:.0%} of steps (band {lo:.2f}-{hi:.2f})"
+    inside = fraction_in_band(nis, 16)
+    assert inside >= 0.9, f"ANIS inside the 99% band on {inside:.0%} of steps"
 
 
 @pytest.mark.parametrize("true_over_filter", [4.0, 0.25])
 def test_mis_scaled_R_pushes_nis_out_of_band(true_over_filter):
     # The encoder noise is 4x (or 1/4 of) the variance the filter assumes.
     _, nis = run_model_monte_carlo(seed=2, n_runs=20, n_steps=40, true_sigma=DEFAULT_SIGMA * true_over_filter)
-    lo, hi = band(16 * nis.shape[0], nis.shape[0])
-    anis = nis.mean(axis=0)
-    inside = np.mean((anis > lo) & (anis < hi))
+    inside = fraction_in_band(nis, 16)
     assert inside < 0.1, f"mis-scaled R still left ANIS in band on {inside:.0%} of steps"
 
 
