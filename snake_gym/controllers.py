@@ -12,9 +12,10 @@ Each controller maps the EKF's gait estimate to a commanded gait ``alpha_cmd = (
 Offsets are in rad (see :mod:`snake_gym.gait` for the paper's numbers in that unit).  Controllers are plain
 objects with ``reset(alpha0)`` and ``command(estimate, dt_s)``; the environments' baseline policies wrap them.
 Commands are not clamped: an amplitude beyond the joint range is clipped joint by joint by the servos (the
-simulator clips to the range), which flattens the crests of the commanded sine.  A controller that offsets
-``phi`` from the estimate should re-seed if the estimate reports ``twin_mapped``; on a climbing gait it never
-does.
+simulator clips to the range), which flattens the crests of the commanded sine.  These controllers keep the
+placement ``nu`` and ignore ``GaitEstimate.twin_mapped``: a climbing gait stays far from ``A = 0`` and
+``|nu| = pi/2``, where the estimate can be mapped to its twin, and the flag is there for controllers that go
+near them.
 """
 
 from __future__ import annotations

@@ -226,7 +226,7 @@ def helix_for_pole(
     of the exact discrete chain (:func:`forward_kinematics`), evaluated at temporal position ``phi``.
 
     Search ranges: at fixed ``nu``, ``A`` on the branch where the radius falls as ``A`` rises, from
-    ``max(2 nu, 0.2)`` up to ``pi/2`` (below ``A = 2 nu`` the radius rises again: the same pole could be wrapped
+    ``max(2 nu, 0.2)`` (at most ``0.9 pi/2``) up to ``pi/2`` (below ``A = 2 nu`` the radius rises again: the same pole could be wrapped
     twice, the looser way with no squeeze authority); at fixed ``A``, ``nu`` in ``[0.02, 1.2]``; along the ray,
     ``nu`` from 0.02 to where ``A`` reaches ``pi/2``.
 

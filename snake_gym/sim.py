@@ -22,8 +22,10 @@ under a millimetre.
 Placement: at reset the robot is put on the pole already wrapped, its joints at the helix gait that
 :func:`~snake_gym.kinematics.helix_for_pole` computes for the pole's diameter there, its helix axis on the
 pole's axis, the closest link touching the pole and none inside it, the head at the bottom; then it settles
-under gravity for ``settle_s`` while its servos squeeze by ``settle_squeeze_rad``.  Simulation time restarts
-at zero after settling.  With this placement a positive phi rate climbs and a negative one descends.
+for ``settle_s`` while its servos squeeze by ``settle_squeeze_rad``: the first half with its weight carried
+(gravity off, as a hand places a robot), the second hanging on by friction.  Time (``time_s`` and MuJoCo's
+``data.time``) restarts at zero after settling.  With this placement a positive phi rate climbs and a
+negative one descends.
 """
 
 from __future__ import annotations
@@ -91,8 +93,8 @@ class SimConfig:
             the robot's weight carried (as a hand places it), the second hanging on by friction.
         settle_squeeze_rad: amplitude above the placement gait held while settling.  0.2 rad, twice the
             paper's rho_A: the discrete chain's coil is uneven (at placement its links sit 0-12 mm off the
-            pole), and at some phases 0.1 rad did not close the gap on a 5 cm pole; 0.2 grips at every one of
-            12 phases on 5-15 cm poles (``tests/test_sim.py``).
+            pole), and at some phases 0.1 rad did not close the gap on a 5 cm pole; 0.2 gripped at every one
+            of 12 phases tried on 5-15 cm poles, 6 of which ``tests/test_sim.py`` checks.
         impratio: MuJoCo's frictional-to-normal impedance ratio (elliptic cones).
         noslip_iterations: MuJoCo's noslip solver iterations (0: off); cuts the creep of a held grip.
         hold: a hand holding the robot, or ``None``.
@@ -204,7 +206,11 @@ def equality_wrench(model: mujoco.MjModel, data: mujoco.MjData, eq_id: int, poin
     mujoco.mj_mulJacTVec(model, data, qfrc, f)
     jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
     mujoco.mj_jac(model, data, jacp, jacr, np.asarray(point, dtype=float), model.eq_obj1id[eq_id])
-    wrench, *_ = np.linalg.lstsq(np.vstack([jacp, jacr]).T, qfrc, rcond=None)
+    jac_t = np.vstack([jacp, jacr]).T
+    wrench, *_ = np.linalg.lstsq(jac_t, qfrc, rcond=None)
+    if np.linalg.norm(jac_t @ wrench - qfrc) > 1e-8 * max(np.linalg.norm(qfrc), 1e-12):
+        raise ValueError("the constraint force is not a wrench on the body (does it have six degrees of freedom "
+                         "above it?)")
     return wrench[:3], wrench[3:]
 
 
@@ -265,6 +271,9 @@ class SnakePoleSim:
         self._rng = np.random.default_rng(seed)
         self._force6 = np.zeros(6)
         self._n_steps = 0
+        #: How far the centre of mass slid (m) between letting go and the end of settling (> 0: down); NaN
+        #: before the first :meth:`reset`.
+        self.settle_drop_m = float("nan")
 
     # ------------------------------------------------------------------ model
     def _place(self, wrap: PoleWrap) -> tuple[np.ndarray, np.ndarray, tuple[float, float]]:
@@ -353,18 +362,20 @@ class SnakePoleSim:
                 mujoco.mj_step(m, d, nstep=n_settle // 2)
             finally:
                 m.opt.gravity[:] = gravity
+            mujoco.mj_kinematics(m, d)
             z_released = float(d.subtree_com[self._root_body, 2])
             mujoco.mj_step(m, d, nstep=n_settle - n_settle // 2)
             mujoco.mj_forward(m, d)
-            #: How far the centre of mass slid (m) between letting go and the end of settling (> 0: down).
             self.settle_drop_m = z_released - float(d.subtree_com[self._root_body, 2])
-            if self.settle_drop_m > SETTLE_DROP_WARN_M:
-                warnings.warn(f"the robot slid {self.settle_drop_m:.3f} m while settling: it does not grip the pole "
-                              "from this placement (try a larger settle_squeeze_rad)", RuntimeWarning, stacklevel=2)
         else:
             self.settle_drop_m = 0.0
+        d.time = 0.0
         self._n_steps = 0
-        return self.measure()
+        theta = self.measure()
+        if self.settle_drop_m > SETTLE_DROP_WARN_M:  # last, so that an error-raising filter leaves a clean reset
+            warnings.warn(f"the robot slid {self.settle_drop_m:.3f} m while settling: it does not grip the pole "
+                          "from this placement (try a larger settle_squeeze_rad)", RuntimeWarning, stacklevel=2)
+        return theta
 
     def step(self, alpha_command=None, *, joint_command=None) -> np.ndarray:
         """Hold a command for one control period and return the measured joint angles (rad, ``(n_joints,)``).
@@ -394,6 +405,7 @@ class SnakePoleSim:
         d, m, eq = self.data, self.model, self._hold_eq
         want = hold.active(self.time_s)
         if want and not d.eq_active[eq]:  # the hand closes on the link where it is now
+            mujoco.mj_kinematics(m, d)  # poses after mj_step are one physics step old
             body = m.eq_obj1id[eq]
             d.mocap_pos[self._hand_mocap] = d.xpos[body]
             d.mocap_quat[self._hand_mocap] = d.xquat[body]

@@ -211,6 +211,13 @@ def test_phi_and_nu_are_not_updated_below_min_amplitude():
             np.testing.assert_array_equal(after.state[[0, 2, 3, 5]], before.state[[0, 2, 3, 5]])
         else:
             assert np.all(after.alpha[[0, 2]] != before.alpha[[0, 2]])
+    # The gate looks at |A|: a prediction carried to A = -0.3 is as observable as +0.3 and is updated.
+    ekf = GaitEKF(GAIT, min_amplitude=0.05)
+    ekf.reset([0.0, 0.2, 0.3], [0.5, -10.0, 0.0])  # A_dot drives the predicted A to 0.2 - 0.5 = -0.3
+    est = ekf.step(GAIT.angles([np.pi + 0.1, 0.3, 0.3]), DT)
+    assert est.twin_mapped  # mapped back to A > 0 ...
+    assert est.alpha[1] == pytest.approx(0.3, abs=0.05)  # ... and fitted, phi included
+    assert abs(wrap_angle(est.alpha[0] - (np.pi + 0.1))) < 0.1
 
 
 def test_covariance_symmetric_positive_definite_over_a_long_run():

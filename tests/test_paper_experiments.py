@@ -69,12 +69,16 @@ def test_narrowing_is_climbed_and_amplitude_rises_by_itself(profile):
     assert end_amp - start_amp > 0.4
     assert end_amp == pytest.approx(narrow.amplitude, abs=0.12)
     assert sim.config.pole.diameter_at(run.com_height_m[-1]) == pytest.approx(0.05)
+    # The command rides rho_A above the estimate it was computed from (paper Fig. 5): true by the
+    # controller's definition, checked here so that the rollout's record is known to pair them right.
+    np.testing.assert_allclose(run.alpha_cmd[1:, 1] - run.alpha_est[:-1, 1], 0.1, atol=1e-12)
 
 
 def test_widening_step_is_not_reliably_climbed():
     # A documented limit, as in the paper (its 5 -> 10 cm climb used a richer gait, Fig. 1): squeezing cannot
-    # open the coil over the shoulder.  From one start of six (phi0 = 0) it gets through; from these it climbs
-    # onto the shoulder and falls back to the ground.
+    # open the coil over the shoulder.  In a sweep of six placement phases k pi/6 only phi0 = 0 got through
+    # (the README's three starts k pi/3: one); from these two it climbs onto the shoulder and falls back to the
+    # ground.  If the physics improves so that it passes, update the README's account and this test.
     for phi0 in (np.pi / 2, 5 * np.pi / 6):
         sim = transition_sim(0.05, 0.10, phi0=phi0)
         run = rollout(sim, CurvatureCompliance(rho_a=0.1, phi_rate=1.0), 40.0, seed=0)

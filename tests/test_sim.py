@@ -74,7 +74,7 @@ def test_the_robot_grips_from_every_placement_phase(diameter):
     for phi0 in np.linspace(0, np.pi, 6, endpoint=False) + 0.3:  # the motion repeats with period pi in phi0
         sim = SnakePoleSim(SimConfig(pole=PoleProfile.constant(diameter), phi0=phi0), seed=0)
         sim.reset()
-        assert sim.settle_drop_m < 0.01, (diameter, phi0)
+        assert sim.settle_drop_m < 0.005, (diameter, phi0)
         assert sim.truth().n_pole_contacts >= 6
 
 
@@ -108,7 +108,8 @@ def test_encoder_noise_has_the_configured_spread(sim):
 
 def test_nothing_but_contacts_servos_gravity_and_the_hand_acts_on_the_robot(sim):
     m = sim.model
-    np.testing.assert_allclose(m.opt.gravity, [0, 0, -9.81])
+    sim.reset(seed=0)
+    np.testing.assert_allclose(m.opt.gravity, [0, 0, -9.81])  # restored after the weightless half of settling
     assert m.opt.density == 0 and m.opt.viscosity == 0 and not np.any(m.opt.wind)  # no fluid forces
     assert not np.any(m.body_gravcomp) and not np.any(m.jnt_stiffness)  # no lift, no springs
     assert m.nu == sim.config.robot.n_joints and np.all(m.actuator_trntype == 0)  # only the joint servos
@@ -141,16 +142,17 @@ def test_hold_pins_the_link_and_reports_its_force(grip):
     sim = SnakePoleSim(cfg, seed=0)
     sim.reset()
     alpha = sim.placement.alpha + [0.0, 0.1, 0.0]
-    forces, torques, slips, held = [], [], [], []
+    forces, torques, slips = [], [], []
+    # Period k (1-based) starts at (k - 1) * 50 ms: the hand acts in the periods starting in [0.2, 0.7) s.
+    held = np.array([0.2 - 1e-9 <= (k - 1) * 0.05 < 0.7 - 1e-9 for k in range(1, 21)])
     for _ in range(20):
-        held.append(cfg.hold.active(sim.time_s))  # the hand acts during the period that starts now
         alpha[0] += 0.05
         sim.step(alpha)
         truth = sim.truth()
         forces.append(truth.hold_force_n)
         torques.append(truth.hold_torque_nm)
         slips.append(truth.hold_displacement_m)
-    forces, torques, slips, held = map(np.array, (forces, torques, slips, held))
+    forces, torques, slips = map(np.array, (forces, torques, slips))
     assert held.sum() == 10  # 0.5 s of 50 ms periods: the clock does not drift
     assert np.all(forces[~held] == 0) and np.all(forces[held] > 0)
     assert slips[held].max() < 1e-3  # a firm grip
@@ -162,21 +164,31 @@ def test_hold_pins_the_link_and_reports_its_force(grip):
 
 @pytest.mark.parametrize("kind", ["weld", "connect"])
 def test_equality_wrench_recovers_a_known_load(kind):
-    # A free box held by a hand, loaded by a known force and torque: the hand's wrench must cancel them.
-    anchor = 'anchor="0 0 0" relpose="0 0 0 1 0 0 0"' if kind == "weld" else 'anchor="0 0 0"'
+    # A rotated free box with a second body on a ball joint, held by a hand and loaded by a known force and
+    # torque at its centre: the hand's wrench must cancel the load, about whatever point it is asked for.
+    hold = ('<weld body1="box" body2="hand" anchor="0 0 0" relpose="0 0 0 1 0 0 0" solref="0.01 1"/>'
+            if kind == "weld" else '<connect body1="box" body2="hand" anchor="0 0 0" solref="0.01 1"/>')
     xml = f"""<mujoco><option gravity="0 0 0"/><worldbody>
-      <body name="hand" mocap="true" pos="0.1 0.2 0.3"/>
-      <body name="box" pos="0.1 0.2 0.3"><freejoint/><geom type="box" size="0.05 0.03 0.02" mass="0.5"/></body>
-      </worldbody><equality><{kind} body1="box" body2="hand" {anchor} solref="0.01 1"/></equality></mujoco>"""
+      <body name="hand" mocap="true" pos="0.1 0.2 0.3" euler="0.4 -0.3 1.1"/>
+      <body name="box" pos="0.1 0.2 0.3" euler="0.4 -0.3 1.1"><freejoint/>
+        <geom type="box" size="0.05 0.03 0.02" mass="0.5"/>
+        <body name="tail" pos="0.08 0 0"><joint type="ball" damping="0.1"/>
+          <geom type="capsule" fromto="0 0 0 0.1 0 0" size="0.01" mass="0.2"/></body>
+      </body></worldbody><equality>{hold}</equality></mujoco>"""
     m = mujoco.MjModel.from_xml_string(xml)
+    if kind == "connect":
+        m.eq_data[0, 3:6] = 0.0  # the box's origin, in the hand's frame, which starts on the box's
     d = mujoco.MjData(m)
     box = m.body("box").id
-    applied_force, applied_torque = np.array([3.0, -2.0, 5.0]), np.array([0.4, 0.7, -0.2])
-    d.xfrc_applied[box] = np.r_[applied_force, applied_torque if kind == "weld" else np.zeros(3)]
-    mujoco.mj_step(m, d, nstep=2000)
-    force, torque = equality_wrench(m, d, 0, d.xpos[box])
-    np.testing.assert_allclose(force, -applied_force, rtol=1e-3, atol=1e-3)
-    if kind == "weld":
-        np.testing.assert_allclose(torque, -applied_torque, rtol=1e-3, atol=1e-3)
-    else:
-        np.testing.assert_allclose(torque, 0.0, atol=1e-6)
+    force = np.array([3.0, -2.0, 5.0])
+    torque = np.array([0.4, 0.7, -0.2]) if kind == "weld" else np.zeros(3)  # a ball joint holds no torque
+    d.xfrc_applied[box] = np.r_[force, torque]  # at the box's centre, which is its frame's origin
+    mujoco.mj_step(m, d, nstep=3000)
+    centre = d.xpos[box].copy()
+    got_force, got_torque = equality_wrench(m, d, 0, centre)
+    np.testing.assert_allclose(got_force, -force, atol=2e-3)
+    np.testing.assert_allclose(got_torque, -torque, atol=2e-3)
+    # About another point the same wrench has the moment of its force added.
+    point = centre + d.xmat[box].reshape(3, 3) @ np.array([0.02, -0.01, 0.015])
+    _, about_point = equality_wrench(m, d, 0, point)
+    np.testing.assert_allclose(about_point, -torque + np.cross(centre - point, -force), atol=2e-3)
