@@ -24,7 +24,7 @@ Conventions (stated once for the whole package)
   that.  The amplitude offset ``rho_A = 0.1`` is an angle and stays 0.1 rad.  The constants below carry
   both forms.  What the simulation shows (README, "The paper's units"): only the cycles reading of ``nu``
   makes a helix, though the paper's value belongs to its own robot; for ``rho_phi`` the radian reading
-  (0.05 rad) climbs and is held with the least force, while 0.314 rad pushes a hand with about 490 N.
+  (0.05 rad) climbs and is held with the least force, while 0.314 rad pushes a hand with about 500 N.
 * **Canonical domain.**  The helix gait has exact twins (same joint angles, different parameters), derived
   for this numbering and checked in ``tests/test_gait.py``:
 

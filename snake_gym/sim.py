@@ -281,7 +281,7 @@ class SnakePoleSim:
         cfg = self.config
         points, _ = forward_kinematics(self.gait.angles(wrap.alpha), cfg.robot.module_length_m)
         # The head is at the bottom, the backbone running up the pole (head -> tail along +z): with the helix
-        # gait's handedness this makes a positive phi rate climb (checked in tests/test_sim.py).
+        # gait's handedness this makes a positive phi rate climb (checked in tests/test_paper_experiments.py).
         rot = _rotation_between(wrap.fit.axis_dir, np.array([0.0, 0.0, 1.0]))
         offset = -rot @ wrap.fit.axis_point
         offset[2] = 0.0
