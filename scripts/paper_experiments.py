@@ -161,6 +161,18 @@ def hold(out: Path | None, seeds, plt) -> None:
         held = (run.t >= t0 + 0.5) & (run.t < t1)
         print(f"| {rho:.3f} | {climb_speed(run, 1.0, t0) * 100:.2f} | {phase_rate(run, t0 + 0.5, t1):.3f} | "
               f"{np.median(run.hold_force_n[held]):.0f} | {np.median(run.hold_torque_nm[held]):.0f} |")
+    print("\nServo gain (start 0): a softer servo pushes the hand less, and climbs slower\n")
+    print("| kp (N m/rad) | curvature compliance climb (cm/s) | position compliance climb (cm/s) | "
+          "held phi rate (rad/s) | hold force median (N) | hold torque median (N m) |")
+    print("|---|---|---|---|---|---|")
+    for kp in (5.0, 10.0, 20.0):
+        robot = SnakeRobotConfig(kp_nm_per_rad=kp)
+        free = rollout(climbing_sim(0.10, robot=robot), CurvatureCompliance(0.1, 1.0), 8.0, seed=0)
+        run = rollout(hold_sim(0.10, robot=robot), PositionCompliance(0.1, 0.05), duration, seed=0)
+        held = (run.t >= t0 + 0.5) & (run.t < t1)
+        print(f"| {kp:g} | {climb_speed(free, 2.0) * 100:.2f} | {climb_speed(run, 1.0, t0) * 100:.2f} | "
+              f"{phase_rate(run, t0 + 0.5, t1):.3f} | {np.median(run.hold_force_n[held]):.0f} | "
+              f"{np.median(run.hold_torque_nm[held]):.0f} |")
     print("\nWhere and how the hand holds (start 0, position compliance rho_phi = 0.05 against open loop)\n")
     print("| held link, grip | controller | held phi rate (rad/s) | height change held (mm) | hold force max (N) | "
           "end height (m, start {:.2f}) |".format(rollout(hold_sim(0.10), OpenLoop(0.0, 0.1), 0.1).com_height_m[0]))

@@ -22,7 +22,9 @@ peak_torque_nm            7.0        peak torque 7 N m
 max_speed_rad_s           2.2        2.2 rad/s
 kp_nm_per_rad             20.0       *tuned*: the paper's squeeze rho_A = 0.1 rad then asks ~2 N m, under
                                      a third of peak ("enough squeeze to grip the pole, without straining
-                                     the modules", paper IV-A); SnakeLib's "gain 5" has no published unit
+                                     the modules", paper IV-A); SnakeLib's "gain 5" has no published unit.
+                                     5 barely climbs, 10 climbs but halves position compliance's speed
+                                     (README, servo gain table)
 armature_kg_m2            0.01       *estimate*: a small motor's rotor inertia through a ~300:1 gearbox
 friction                  1.0        *assumed*: rubber-skinned modules on PVC; configurable
 ========================  =========  ==========================================================
