@@ -195,7 +195,7 @@ MAX_WRAP_AMPLITUDE = HALF_PI
 #: amplitude only tightens the coil while ``A`` is well above ``2 nu`` (continuous helix:
 #: ``R = L (A/2) / ((A/2)^2 + nu^2)`` peaks at ``A = 2 nu``); below, squeezing *loosens* the coil and the robot
 #: falls off (seen on a 5 cm pole wrapped at A = 1.0, nu = 0.53).  At ``A = 3 nu`` a 0.1 rad squeeze shrinks the
-#: contact radius by 3.5-6.6 mm on 5-15 cm poles at every phase (tests/test_kinematics.py).
+#: contact radius by more than 3 mm on 5-15 cm poles at every phase (tests/test_kinematics.py).
 DEFAULT_AMPLITUDE_PER_NU = 3.0
 
 
