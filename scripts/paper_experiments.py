@@ -54,7 +54,8 @@ def reachable(diameter: float, nu: float, robot: SnakeRobotConfig) -> float | No
 def climbing_table(seeds) -> None:
     print("\n## IV-A: curvature compliance on constant poles (8 s runs, speeds fitted over t > 2 s; mean [min, max] over starts)\n")
     print("| pole | wrap A, nu (rad, rad/joint) | climb, rho_A=0.1 (cm/s) | rho_A=0: height change (m) | "
-          "creep, phi rate 0 (mm/s) | median normal force (N) | max motor torque (N m) | real-time factor |")
+          "creep, phi rate 0 (mm/s) | median normal force, last start (N) | max motor torque, last start (N m) | "
+          "real-time factor |")
     print("|---|---|---|---|---|---|---|---|")
     for d in PAPER_POLE_DIAMETERS_M:
         speeds, loose_dz, creeps = [], [], []
@@ -70,6 +71,11 @@ def climbing_table(seeds) -> None:
         print(f"| {d * 100:.1f} cm | {a[1]:.2f}, {a[2]:.3f} | {fmt(np.array(speeds) * 100)} | {fmt(loose_dz, 2)} | "
               f"{fmt(np.array(creeps) * 1000, 3)} | {np.median(run.contact_normal_force_n):.0f} | "
               f"{run.max_abs_torque_nm.max():.1f} | {8.0 / run.wall_s:.0f}x |")
+
+
+def held(run, margin_s: float = 0.0) -> np.ndarray:
+    """Samples while the hand holds (from ``margin_s`` after it closes)."""
+    return (run.t >= HOLD_START_S + margin_s) & (run.t < HOLD_START_S + HOLD_DURATION_S)
 
 
 def start_phase(seed: int) -> float:
@@ -145,11 +151,10 @@ def hold(out: Path | None, seeds, plt) -> None:
             sim = hold_sim(0.10, phi0=start_phase(seed))
             run = rollout(sim, make(), duration, seed=seed)
             first.setdefault(name, run)
-            held = (run.t >= t0) & (run.t < t1)
             fell = run.com_height_m[-1] < run.com_height_m[0] - 0.2
             after = "fell off" if fell else f"climbs {climb_speed(run, t1 + 1.0) * 100:.2f} cm/s"
             print(f"| {name} | {seed} | {phase_rate(run, 1.0, t0):.2f} | {phase_rate(run, t0 + 0.5, t1):.3f} | "
-                  f"{np.ptp(run.com_height_m[held]) * 1000:.1f} | {run.hold_force_n.max():.0f} | "
+                  f"{np.ptp(run.com_height_m[held(run)]) * 1000:.1f} | {run.hold_force_n.max():.0f} | "
                   f"{np.nanmax(run.hold_torque_nm):.0f} | {after} |")
     print("\nrho_phi sweep (start 0): free climb, and the hand's force and torque while held\n")
     print("| rho_phi (rad) | free climb (cm/s) | held phi rate (rad/s) | hold force median (N) | "
@@ -158,9 +163,9 @@ def hold(out: Path | None, seeds, plt) -> None:
     sim = hold_sim(0.10)
     for rho in (0.02, 0.05, 0.1, 0.2, 0.314):
         run = rollout(sim, PositionCompliance(0.1, rho), duration, seed=0)
-        held = (run.t >= t0 + 0.5) & (run.t < t1)
+        window = held(run, 0.5)
         print(f"| {rho:.3f} | {climb_speed(run, 1.0, t0) * 100:.2f} | {phase_rate(run, t0 + 0.5, t1):.3f} | "
-              f"{np.median(run.hold_force_n[held]):.0f} | {np.median(run.hold_torque_nm[held]):.0f} |")
+              f"{np.median(run.hold_force_n[window]):.0f} | {np.median(run.hold_torque_nm[window]):.0f} |")
     print("\nServo gain (start 0): a softer servo pushes the hand less, and climbs slower\n")
     print("| kp (N m/rad) | curvature compliance climb (cm/s) | position compliance climb (cm/s) | "
           "held phi rate (rad/s) | hold force median (N) | hold torque median (N m) |")
@@ -169,22 +174,21 @@ def hold(out: Path | None, seeds, plt) -> None:
         robot = SnakeRobotConfig(kp_nm_per_rad=kp)
         free = rollout(climbing_sim(0.10, robot=robot), CurvatureCompliance(0.1, 1.0), 8.0, seed=0)
         run = rollout(hold_sim(0.10, robot=robot), PositionCompliance(0.1, 0.05), duration, seed=0)
-        held = (run.t >= t0 + 0.5) & (run.t < t1)
+        window = held(run, 0.5)
         print(f"| {kp:g} | {climb_speed(free, 2.0) * 100:.2f} | {climb_speed(run, 1.0, t0) * 100:.2f} | "
-              f"{phase_rate(run, t0 + 0.5, t1):.3f} | {np.median(run.hold_force_n[held]):.0f} | "
-              f"{np.median(run.hold_torque_nm[held]):.0f} |")
+              f"{phase_rate(run, t0 + 0.5, t1):.3f} | {np.median(run.hold_force_n[window]):.0f} | "
+              f"{np.median(run.hold_torque_nm[window]):.0f} |")
     print("\nWhere and how the hand holds (start 0, position compliance rho_phi = 0.05 against open loop)\n")
     print("| held link, grip | controller | held phi rate (rad/s) | height change held (mm) | hold force max (N) | "
-          "end height (m, start {:.2f}) |".format(rollout(hold_sim(0.10), OpenLoop(0.0, 0.1), 0.1).com_height_m[0]))
+          "height start -> end (m) |")
     print("|---|---|---|---|---|---|")
     for link, grip in ((0, "full"), (8, "full"), (16, "full"), (0, "translation"), (8, "translation")):
         variant = hold_sim(0.10, link=link, grip=grip)
         for name, make in (("position", lambda: PositionCompliance(0.1, 0.05)), ("open loop", lambda: OpenLoop(1.0, 0.1))):
             run = rollout(variant, make(), duration, seed=0)
-            held = (run.t >= t0) & (run.t < t1)
             print(f"| {link}, {grip} | {name} | {phase_rate(run, t0 + 0.5, t1):.3f} | "
-                  f"{np.ptp(run.com_height_m[held]) * 1000:.1f} | {run.hold_force_n.max():.0f} | "
-                  f"{run.com_height_m[-1]:.2f} |")
+                  f"{np.ptp(run.com_height_m[held(run)]) * 1000:.1f} | {run.hold_force_n.max():.0f} | "
+                  f"{run.com_height_m[0]:.2f} -> {run.com_height_m[-1]:.2f} |")
     if plt is not None:
         fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
         for (name, run), style in zip(first.items(), ("b-", "r--", "m-.")):

@@ -7,6 +7,7 @@ and friends turn a record into the numbers the README reports.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,11 +56,10 @@ def rollout(sim: SnakePoleSim, controller, duration_s: float, *, ekf: GaitEKF | 
     """Reset ``sim`` and run ``controller`` on the EKF's estimate for ``duration_s`` seconds.
 
     The EKF is seeded with the placement gait (the commanded gait at the start) and a phi rate equal to the
-    controller's ``phi_rate`` attribute where it has one (open-loop phase), zero otherwise.  ``fit_every = k > 0`` also fits the gait to the true joint angles every ``k`` steps (for
-    scoring the estimator; it costs about 3 ms a fit).
+    controller's ``phi_rate`` attribute where it has one (open-loop phase), zero otherwise.  ``fit_every = k > 0``
+    also fits the gait to the true joint angles every ``k`` steps (for scoring the estimator; it costs about
+    3 ms a fit).
     """
-    import time
-
     wall0 = time.perf_counter()
     dt = sim.config.control_dt_s
     theta = sim.reset(seed=seed)
@@ -69,26 +69,28 @@ def rollout(sim: SnakePoleSim, controller, duration_s: float, *, ekf: GaitEKF | 
     est = ekf.update(theta)
     controller.reset(alpha0)
     n = int(round(duration_s / dt))
-    rec = {k: np.full(n, np.nan) for k in ("t", "z", "nis", "hold", "normal", "energy", "torque", "pen", "slip", "hold_torque")}
-    a_est, a_cmd, a_fit = (np.full((n, 3), np.nan) for _ in range(3))
+    rec = {name: np.full(n, np.nan) for name in _SCALAR_SERIES}
+    rec.update({name: np.full((n, 3), np.nan) for name in ("alpha_est", "alpha_cmd", "alpha_fit")})
     for k in range(n):
         cmd = controller.command(est, dt)
         theta = sim.step(cmd)
         est = ekf.step(theta, dt)
         truth = sim.truth()
-        rec["t"][k], rec["z"][k], rec["nis"][k] = truth.time_s, truth.com_height_m, est.nis
-        rec["hold"][k], rec["normal"][k] = truth.hold_force_n, truth.contact_normal_force_n
-        rec["energy"][k], rec["pen"][k] = truth.mechanical_energy_j, truth.max_penetration_m
-        rec["torque"][k] = np.abs(truth.joint_torque_nm).max()
-        rec["slip"][k], rec["hold_torque"][k] = truth.hold_displacement_m, truth.hold_torque_nm
-        a_est[k], a_cmd[k] = est.alpha, cmd
+        for name in _TRUTH_SERIES:
+            rec[name][k] = getattr(truth, name)
+        rec["t"][k], rec["com_height_m"][k], rec["nis"][k] = truth.time_s, truth.com_height_m, est.nis
+        rec["max_abs_torque_nm"][k] = np.abs(truth.joint_torque_nm).max()
+        rec["mechanical_energy_j"][k] = truth.mechanical_energy_j
+        rec["alpha_est"][k], rec["alpha_cmd"][k] = est.alpha, cmd
         if fit_every and k % fit_every == 0:
-            a_fit[k] = fit_gait(sim.gait, truth.joint_angles_rad).alpha
-    return Rollout(t=rec["t"], com_height_m=rec["z"], alpha_est=a_est, alpha_cmd=a_cmd, alpha_fit=a_fit,
-                   nis=rec["nis"], hold_force_n=rec["hold"], contact_normal_force_n=rec["normal"],
-                   mechanical_energy_j=rec["energy"], max_abs_torque_nm=rec["torque"],
-                   max_penetration_m=rec["pen"], hold_displacement_m=rec["slip"],
-                   hold_torque_nm=rec["hold_torque"], wall_s=time.perf_counter() - wall0)
+            rec["alpha_fit"][k] = fit_gait(sim.gait, truth.joint_angles_rad).alpha
+    return Rollout(**rec, wall_s=time.perf_counter() - wall0)
+
+
+#: SimTruth fields a Rollout records as they are.
+_TRUTH_SERIES = ("hold_force_n", "hold_torque_nm", "hold_displacement_m", "contact_normal_force_n",
+                 "max_penetration_m")
+_SCALAR_SERIES = ("t", "com_height_m", "nis", "max_abs_torque_nm", "mechanical_energy_j") + _TRUTH_SERIES
 
 
 def _slope(t: np.ndarray, y: np.ndarray, t_from: float, t_to: float) -> float:

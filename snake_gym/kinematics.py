@@ -226,9 +226,9 @@ def helix_for_pole(
     of the exact discrete chain (:func:`forward_kinematics`), evaluated at temporal position ``phi``.
 
     Search ranges: at fixed ``nu``, ``A`` on the branch where the radius falls as ``A`` rises, from
-    ``max(2 nu, 0.2)`` (at most ``0.9 pi/2``) up to ``pi/2`` (below ``A = 2 nu`` the radius rises again: the same pole could be wrapped
-    twice, the looser way with no squeeze authority); at fixed ``A``, ``nu`` in ``[0.02, 1.2]``; along the ray,
-    ``nu`` from 0.02 to where ``A`` reaches ``pi/2``.
+    ``max(2 nu, 0.2)`` (at most ``0.9 pi/2``) up to ``pi/2`` (below ``A = 2 nu`` the radius rises again: the
+    same pole could be wrapped twice, the looser way with no squeeze authority); at fixed ``A``, ``nu`` in
+    ``[0.02, 1.2]``; along the ray, ``nu`` from 0.02 to where ``A`` reaches ``pi/2``.
 
     Raises:
         ValueError: a non-positive size, or a pole that no parameters in those ranges reach with these modules
@@ -242,19 +242,20 @@ def helix_for_pole(
     gait = HelixGait(n_joints)
     target = 0.5 * pole_diameter_m + module_radius_m
 
+    # Each mode is a one-parameter family of shapes x -> (A, nu), searched over [lo, hi] for the target radius.
     if nu is not None:
         if not 0.0 < nu < HALF_PI:
             raise ValueError(f"nu must lie in (0, pi/2) rad/joint, got {nu!r}")
         # At fixed torsion the radius peaks near A = 2 nu (continuous helix: R = L (A/2) / ((A/2)^2 + nu^2))
         # and falls as the amplitude (curvature) rises beyond it: search that falling branch.
         lo, hi = min(max(2.0 * nu, 0.2), 0.9 * MAX_WRAP_AMPLITUDE), MAX_WRAP_AMPLITUDE
-        f = lambda a: _wrap_geometry(gait, (phi, a, nu), module_length_m)[0] - target  # noqa: E731
+        shape = lambda x: (x, nu)  # noqa: E731
         what, fixed = "amplitude", f"nu = {nu:.3f} rad/joint"
     elif amplitude is not None:
         if not 0.0 < amplitude <= MAX_WRAP_AMPLITUDE:
             raise ValueError(f"amplitude must lie in (0, pi/2] rad, got {amplitude!r}")
         lo, hi = 0.02, 1.2  # contact radius falls as the torsion rises (at fixed amplitude)
-        f = lambda n: _wrap_geometry(gait, (phi, amplitude, n), module_length_m)[0] - target  # noqa: E731
+        shape = lambda x: (amplitude, x)  # noqa: E731
         what, fixed = "nu", f"A = {amplitude:.3f} rad"
     else:
         k = float(amplitude_per_nu)
@@ -262,8 +263,12 @@ def helix_for_pole(
             raise ValueError(f"amplitude_per_nu must exceed 2 (the coil tightens with A only above A = 2 nu), "
                              f"got {amplitude_per_nu!r}")
         lo, hi = 0.02, MAX_WRAP_AMPLITUDE / k  # both curvature and torsion rise along the ray: radius falls
-        f = lambda n: _wrap_geometry(gait, (phi, k * n, n), module_length_m)[0] - target  # noqa: E731
+        shape = lambda x: (k * x, x)  # noqa: E731
         what, fixed = "nu and A", f"A = {k:g} nu"
+
+    def f(x):
+        return _wrap_geometry(gait, (phi, *shape(x)), module_length_m)[0] - target
+
     f_lo, f_hi = f(lo), f(hi)
     if f_lo * f_hi > 0:
         r_lo, r_hi = sorted((f_lo + target, f_hi + target))
@@ -271,13 +276,7 @@ def helix_for_pole(
             f"a {pole_diameter_m * 100:.1f} cm pole needs a contact radius of {target * 100:.2f} cm, but with "
             f"{module_length_m * 100:.1f} cm modules and {fixed} the reachable range is "
             f"{r_lo * 100:.2f}-{r_hi * 100:.2f} cm")
-    solution = optimize.brentq(f, lo, hi, xtol=1e-10)
-    if nu is not None:
-        amp, nu_sol = solution, nu
-    elif amplitude is not None:
-        amp, nu_sol = amplitude, solution
-    else:
-        amp, nu_sol = k * solution, solution
+    amp, nu_sol = shape(optimize.brentq(f, lo, hi, xtol=1e-10))
     contact, fit = _wrap_geometry(gait, (phi, amp, nu_sol), module_length_m)
     if fit.turns < MIN_WRAP_TURNS:
         raise ValueError(

@@ -241,6 +241,12 @@ class SnakePoleSim:
             start_diameter, robot.module_length_m, robot.module_radius_m, n_joints=robot.n_joints,
             nu=config.nu, amplitude=config.wrap_amplitude_rad, phi=config.phi0)
         self._head_pos, self._head_quat, span = self._place(self.placement)
+        # The held point, in the link's frame: a weld holds the link's frame (its origin), a connect one point,
+        # mid-link.  The hand's mocap frame is put on the link's when the hold begins, so it is the same point
+        # in the hand's frame.
+        self._hold_anchor_local = np.zeros(3)
+        if config.hold is not None and config.hold.grip == "translation":
+            self._hold_anchor_local = np.array([robot.module_length_m / 2, 0.0, 0.0])
         #: Height range (m) the robot's backbone spans at placement.
         self.placement_span_m = span
         z_check = np.linspace(span[0], span[1], 50)
@@ -259,14 +265,9 @@ class SnakePoleSim:
         self._robot_geoms = {i for i in range(m.ngeom) if m.geom(i).name.startswith("link_")}
         self._hold_eq = m.equality("hold").id if config.hold is not None else None
         if self._hold_eq is not None:
-            # The hand grips the link frame where it is (the mocap pose is set when the hold begins), so the
-            # anchor is the same point in both frames.
             self._hand_mocap = m.body_mocapid[m.body("hand").id]
             if m.eq_type[self._hold_eq] == mujoco.mjtEq.mjEQ_CONNECT:
-                self._hold_anchor_local = np.array([robot.module_length_m / 2, 0.0, 0.0])  # mid-link
-                m.eq_data[self._hold_eq, 3:6] = self._hold_anchor_local
-            else:
-                self._hold_anchor_local = np.zeros(3)  # the weld holds the link's frame: its origin
+                m.eq_data[self._hold_eq, 3:6] = self._hold_anchor_local  # MuJoCo computed it from qpos0
         self._limit = robot.joint_limit_rad
         self._rng = np.random.default_rng(seed)
         self._force6 = np.zeros(6)
@@ -298,9 +299,8 @@ class SnakePoleSim:
         pole_assets, pole_geoms = cfg.pole.mjcf()
         hold = ""
         if cfg.hold is not None:
-            anchor = f"{robot.module_length_m / 2:.6g} 0 0"
-            # A weld keeps the link's frame on the hand's; a connect keeps one point (mid-link) on the hand's.
-            kind, extra = ("weld", ' anchor="0 0 0" relpose="0 0 0 1 0 0 0"') if cfg.hold.grip == "full" else (
+            anchor = " ".join(f"{v:.12g}" for v in self._hold_anchor_local)
+            kind, extra = ("weld", f' anchor="{anchor}" relpose="0 0 0 1 0 0 0"') if cfg.hold.grip == "full" else (
                 "connect", f' anchor="{anchor}"')
             hold = (f'<equality><{kind} name="hold" body1="link_{cfg.hold.link}" body2="hand"'
                     f'{extra} active="false" solref="{cfg.hold.timeconst_s:.6g} 1" solimp="0.99 0.999 0.001"/>'

@@ -200,7 +200,6 @@ class GaitEKF:
         Q[r, r] = self.psi * dt
         return F, Q
 
-
     def predict(self, dt: float) -> GaitEstimate:
         """Advance the state ``dt`` seconds without a measurement (e.g. a dropped sample)."""
         self._require_reset()
