@@ -7,14 +7,31 @@ Package map:
 * :mod:`snake_gym.estimation`: the gait-parameter EKF and running it over recorded logs (no MuJoCo needed).
 * :mod:`snake_gym.robot`, :mod:`snake_gym.pole`: the robot's parameters and the pole's profile, as MJCF.
 * :mod:`snake_gym.sim`: :class:`~snake_gym.sim.SnakePoleSim`, the MuJoCo world the environments wrap.
+* :mod:`snake_gym.envs`: the Gymnasium environments (registered here: ``SnakeGym/PoleClimb-v0``,
+  ``SnakeGym/PoleTransition-v0``, ``SnakeGym/PoleTaper-v0``, ``SnakeGym/PoleHeld-v0``).
 * :mod:`snake_gym.controllers`: the paper's gait-space controllers.
 * :mod:`snake_gym.experiments`: closed-loop rollouts and the paper's experiment set-ups.
 
-Importing the package does not import MuJoCo.
+Importing the package does not import MuJoCo: the environments are registered by name and built on
+``gym.make``.  ``PAPER_RHO_A`` and ``PAPER_RHO_PHI`` are the project's reading of the paper's controller
+offsets, in radians (0.1 and 0.05; see :mod:`snake_gym.gait`).
 """
 
-from snake_gym.gait import CompoundSerpenoid, HelixGait
+from gymnasium.envs.registration import register
+
+from snake_gym.gait import PAPER_RHO_A, PAPER_RHO_PHI, CompoundSerpenoid, HelixGait
 
 __version__ = "0.1.0"
 
-__all__ = ["CompoundSerpenoid", "HelixGait", "__version__"]
+#: The registered environment ids, with their classes (module:Class).
+ENV_IDS = {
+    "SnakeGym/PoleClimb-v0": "snake_gym.envs.pole_climb:PoleClimbEnv",
+    "SnakeGym/PoleTransition-v0": "snake_gym.envs.pole_transition:PoleTransitionEnv",
+    "SnakeGym/PoleTaper-v0": "snake_gym.envs.pole_taper:PoleTaperEnv",
+    "SnakeGym/PoleHeld-v0": "snake_gym.envs.pole_held:PoleHeldEnv",
+}
+for _env_id, _entry_point in ENV_IDS.items():
+    # The time limit is the environments' own (episode_duration, in simulated seconds), so no TimeLimit.
+    register(id=_env_id, entry_point=_entry_point)
+
+__all__ = ["CompoundSerpenoid", "ENV_IDS", "HelixGait", "PAPER_RHO_A", "PAPER_RHO_PHI", "__version__"]

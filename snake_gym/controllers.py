@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from snake_gym.estimation.ekf import GaitEstimate
-from snake_gym.gait import PAPER_RHO_A_RAD
+from snake_gym.gait import PAPER_RHO_A_RAD, PAPER_RHO_PHI
 
 
 class _GaitOffsetController:
@@ -72,10 +72,11 @@ class CurvatureCompliance(_GaitOffsetController):
 class PositionCompliance(_GaitOffsetController):
     """``A_cmd = A_est + rho_A`` and ``phi_cmd = phi_est + rho_phi``.
 
-    The default ``rho_phi = 0.05`` rad is the paper's number read in radians, the reading the simulated hold
-    supports (README); read in cycles it would be ``PAPER_RHO_PHI_RAD`` = 0.314 rad."""
+    The default ``rho_phi`` = :data:`~snake_gym.gait.PAPER_RHO_PHI` = 0.05 rad is the paper's number read in
+    radians, the reading the simulated hold supports (README); read in cycles it would be
+    ``PAPER_RHO_PHI_RAD`` = 0.314 rad."""
 
-    def __init__(self, rho_a: float = PAPER_RHO_A_RAD, rho_phi: float = 0.05):
+    def __init__(self, rho_a: float = PAPER_RHO_A_RAD, rho_phi: float = PAPER_RHO_PHI):
         super().__init__(rho_a)
         self.rho_a = float(rho_a)
         self.rho_phi = float(rho_phi)

@@ -63,6 +63,13 @@ PAPER_NU_RAD = float(cycles_to_rad(PAPER_NU_CYCLES))
 #: ``PAPER_RHO_PHI_CYCLES`` in this package's unit: 0.314 rad.
 PAPER_RHO_PHI_RAD = float(cycles_to_rad(PAPER_RHO_PHI_CYCLES))
 
+#: The project's reading of the paper's controller offsets, in radians, used as the defaults of its controllers
+#: and environments: ``rho_A = 0.1`` rad, and ``rho_phi = 0.05`` read as radians, the reading under which the
+#: simulated hold halts with the least force (README, "The paper's units"); the cycles reading is
+#: :data:`PAPER_RHO_PHI_RAD`.
+PAPER_RHO_A = PAPER_RHO_A_RAD
+PAPER_RHO_PHI = 0.05
+
 
 def wrap_angle(angle):
     """Wrap angles to ``[-pi, pi)``; for display and comparison only, never inside the filter."""

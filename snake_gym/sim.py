@@ -30,6 +30,7 @@ negative one descends.
 
 from __future__ import annotations
 
+import functools
 import warnings
 from dataclasses import dataclass, field
 
@@ -44,6 +45,15 @@ from snake_gym.robot import SnakeRobotConfig, robot_actuators_xml, robot_body_xm
 
 #: A slide while settling beyond this (m) means the placement does not grip: :meth:`SnakePoleSim.reset` warns.
 SETTLE_DROP_WARN_M = 0.02
+
+#: :func:`~snake_gym.kinematics.helix_for_pole`, remembered: it costs about 0.1 s (a root search over helix
+#: fits) and depends only on the pole's diameter, the modules' size and the placement gait, so simulations
+#: rebuilt with other servo gains, masses or rates (domain randomisation) or re-placed at a phase seen before
+#: reuse it.  The returned :class:`~snake_gym.kinematics.PoleWrap` is frozen; nothing mutates its arrays.
+_wrap_for_pole = functools.lru_cache(maxsize=1024)(helix_for_pole)
+#: MuJoCo's warnings that the state diverged (it resets the data when it issues them).
+_DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                        mujoco.mjtWarning.mjWARN_BADQACC)
 
 
 @dataclass(frozen=True)
@@ -83,6 +93,8 @@ class SimConfig:
         physics_dt_s: MuJoCo time step.
         control_dt_s: command and feedback period (0.05 s: the paper's ~20 Hz); a multiple of the physics step.
         encoder_noise_rad: standard deviation of the Gaussian noise on every reported joint angle.
+        feedback_latency_s: age of the reported joint angles at the end of a control period (s): the encoders
+            are read this long before the period ends (a whole number of physics steps, less than a period).
         nu: spatial frequency of the gait the robot is placed with (rad/joint), its amplitude solved for the
             pole; ``None`` lets :func:`~snake_gym.kinematics.helix_for_pole` choose both.
         wrap_amplitude_rad: with ``nu = None``, fixes the placement amplitude and solves ``nu``; ``None`` (the
@@ -105,6 +117,7 @@ class SimConfig:
     physics_dt_s: float = 0.002
     control_dt_s: float = 0.05
     encoder_noise_rad: float = 0.01
+    feedback_latency_s: float = 0.0
     nu: float | None = None
     wrap_amplitude_rad: float | None = None
     phi0: float = 0.0
@@ -124,6 +137,11 @@ class SimConfig:
         if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
             raise ValueError(f"control_dt_s ({self.control_dt_s}) must be a whole multiple of physics_dt_s "
                              f"({self.physics_dt_s})")
+        latency = self.feedback_latency_s / self.physics_dt_s
+        if not (0 <= self.feedback_latency_s < self.control_dt_s and abs(latency - round(latency)) < 1e-6):
+            raise ValueError(f"feedback_latency_s ({self.feedback_latency_s}) must be a whole number of physics "
+                             f"steps ({self.physics_dt_s} s), at least 0 and under control_dt_s "
+                             f"({self.control_dt_s})")
         if not (self.encoder_noise_rad >= 0 and self.settle_s >= 0 and self.start_height_m >= 0
                 and self.impratio >= 1 and self.noslip_iterations >= 0):
             raise ValueError("encoder_noise_rad, settle_s, start_height_m, noslip_iterations must be >= 0 and "
@@ -134,6 +152,10 @@ class SimConfig:
     @property
     def n_substeps(self) -> int:
         return int(round(self.control_dt_s / self.physics_dt_s))
+
+    @property
+    def n_latency_steps(self) -> int:
+        return int(round(self.feedback_latency_s / self.physics_dt_s))
 
 
 @dataclass(frozen=True)
@@ -151,8 +173,11 @@ class SimTruth:
         joint_angles_rad: true joint angles, ``(n_joints,)``.
         joint_velocity_rad_s: ``(n_joints,)``.
         joint_torque_nm: torque the motors apply (servo torque less back-EMF), ``(n_joints,)``.
+        servo_torque_nm: the servos' torque command before back-EMF, ``clip(kp e, +-peak_torque_nm)``,
+            ``(n_joints,)``: at ``+-peak_torque_nm`` a servo is saturated.
         contact_normal_force_n: sum of the normal forces between the robot and the pole.
         n_pole_contacts: number of robot-pole contacts.
+        n_ground_contacts: number of robot-ground contacts.
         max_penetration_m: deepest penetration of any contact of the robot, with the pole, the ground or itself
             (0 if none).
         hold_force_n: magnitude of the force the hand applies (0 when not holding).
@@ -168,8 +193,10 @@ class SimTruth:
     joint_angles_rad: np.ndarray
     joint_velocity_rad_s: np.ndarray
     joint_torque_nm: np.ndarray
+    servo_torque_nm: np.ndarray
     contact_normal_force_n: float
     n_pole_contacts: int
+    n_ground_contacts: int
     max_penetration_m: float
     hold_force_n: float
     hold_torque_nm: float
@@ -235,26 +262,13 @@ class SnakePoleSim:
         self.config = config = config if config is not None else SimConfig()
         robot = config.robot
         self.gait = HelixGait(robot.n_joints)
-        start_diameter = float(config.pole.diameter_at(config.start_height_m))
-        #: The helix the robot is placed with: its ``alpha`` seeds an estimator as "the commanded gait".
-        self.placement: PoleWrap = helix_for_pole(
-            start_diameter, robot.module_length_m, robot.module_radius_m, n_joints=robot.n_joints,
-            nu=config.nu, amplitude=config.wrap_amplitude_rad, phi=config.phi0)
-        self._head_pos, self._head_quat, span = self._place(self.placement)
+        self._set_placement(config.phi0)
         # The held point, in the link's frame: a weld holds the link's frame (its origin), a connect one point,
         # mid-link.  The hand's mocap frame is put on the link's when the hold begins, so it is the same point
         # in the hand's frame.
         self._hold_anchor_local = np.zeros(3)
         if config.hold is not None and config.hold.grip == "translation":
             self._hold_anchor_local = np.array([robot.module_length_m / 2, 0.0, 0.0])
-        #: Height range (m) the robot's backbone spans at placement.
-        self.placement_span_m = span
-        z_check = np.linspace(span[0], span[1], 50)
-        if np.ptp(config.pole.diameter_at(z_check)) > 0:
-            raise ValueError(f"the robot is placed across a change of pole diameter (it spans {span[0]:.3f}-"
-                             f"{span[1]:.3f} m); move the change above {span[1]:.3f} m or lower start_height_m")
-        if span[1] + robot.module_radius_m > config.pole.top_m:
-            raise ValueError(f"the robot reaches {span[1]:.3f} m, above the pole's top ({config.pole.top_m} m)")
         self.model = mujoco.MjModel.from_xml_string(self.mjcf())
         self.data = mujoco.MjData(self.model)
         m = self.model
@@ -263,6 +277,7 @@ class SnakePoleSim:
         self._root_body = m.body("link_0").id
         self._pole_geoms = {i for i in range(m.ngeom) if m.geom(i).name.startswith("pole_")}
         self._robot_geoms = {i for i in range(m.ngeom) if m.geom(i).name.startswith("link_")}
+        self._ground_geom = m.geom("ground").id
         self._hold_eq = m.equality("hold").id if config.hold is not None else None
         if self._hold_eq is not None:
             self._hand_mocap = m.body_mocapid[m.body("hand").id]
@@ -272,11 +287,32 @@ class SnakePoleSim:
         self._rng = np.random.default_rng(seed)
         self._force6 = np.zeros(6)
         self._n_steps = 0
+        self._divergence_warnings = 0
         #: How far the centre of mass slid (m) between letting go and the end of settling (> 0: down); NaN
         #: before the first :meth:`reset`.
         self.settle_drop_m = float("nan")
 
     # ------------------------------------------------------------------ model
+    def _set_placement(self, phi0: float) -> None:
+        """Wrap the robot round the pole at temporal position ``phi0``; raises (changing nothing) if it cannot."""
+        config, robot = self.config, self.config.robot
+        start_diameter = float(config.pole.diameter_at(config.start_height_m))
+        wrap = _wrap_for_pole(start_diameter, robot.module_length_m, robot.module_radius_m,
+                              n_joints=robot.n_joints, nu=config.nu, amplitude=config.wrap_amplitude_rad,
+                              phi=float(phi0))
+        head_pos, head_quat, span = self._place(wrap)
+        z_check = np.linspace(span[0], span[1], 50)
+        if np.ptp(config.pole.diameter_at(z_check)) > 0:
+            raise ValueError(f"the robot is placed across a change of pole diameter (it spans {span[0]:.3f}-"
+                             f"{span[1]:.3f} m); move the change above {span[1]:.3f} m or lower start_height_m")
+        if span[1] + robot.module_radius_m > config.pole.top_m:
+            raise ValueError(f"the robot reaches {span[1]:.3f} m, above the pole's top ({config.pole.top_m} m)")
+        #: The helix the robot is placed with: its ``alpha`` seeds an estimator as "the commanded gait".
+        self.placement: PoleWrap = wrap
+        #: Height range (m) the robot's backbone spans at placement.
+        self.placement_span_m = span
+        self._head_pos, self._head_quat = head_pos, head_quat
+
     def _place(self, wrap: PoleWrap) -> tuple[np.ndarray, np.ndarray, tuple[float, float]]:
         """Head pose that puts the wrapped chain's helix axis on the pole axis (world z through the origin)."""
         cfg = self.config
@@ -338,8 +374,20 @@ class SnakePoleSim:
         return self._n_steps * self.config.control_dt_s
 
     # ------------------------------------------------------------------ loop
-    def reset(self, seed: int | None = None) -> np.ndarray:
-        """Place the robot wrapped on the pole, let it settle, and return the first measured joint angles."""
+    def reset(self, seed: int | None = None, phi0: float | None = None) -> np.ndarray:
+        """Place the robot wrapped on the pole, let it settle, and return the first measured joint angles.
+
+        ``seed`` re-seeds the encoder noise; ``phi0`` (rad) places the robot at that temporal position from now
+        on (by default the last placement's, at first ``config.phi0``).  Placements are remembered, so
+        re-placing at a phase seen before costs nothing extra.
+
+        Raises:
+            ValueError: ``phi0`` is not finite, or the robot cannot be placed there (left as it was).
+        """
+        if phi0 is not None and phi0 != self.placement.phi:
+            if not np.isfinite(phi0):
+                raise ValueError(f"phi0 must be finite, got {phi0!r}")
+            self._set_placement(phi0)
         if seed is not None:
             self._rng = np.random.default_rng(seed)
         m, d, cfg = self.model, self.data, self.config
@@ -371,6 +419,7 @@ class SnakePoleSim:
             self.settle_drop_m = 0.0
         d.time = 0.0
         self._n_steps = 0
+        self._divergence_warnings = self._count_divergence_warnings()
         theta = self.measure()
         if self.settle_drop_m > SETTLE_DROP_WARN_M:  # last, so that an error-raising filter leaves a clean reset
             warnings.warn(f"the robot slid {self.settle_drop_m:.3f} m while settling: it does not grip the pole "
@@ -397,9 +446,35 @@ class SnakePoleSim:
         np.clip(target, -self._limit, self._limit, out=d.ctrl)
         if hold is not None:
             self._update_hold(hold)
-        mujoco.mj_step(self.model, d, nstep=self.config.n_substeps)
+        cfg = self.config
+        latency = cfg.n_latency_steps
+        if latency:
+            mujoco.mj_step(self.model, d, nstep=cfg.n_substeps - latency)
+            theta = self.measure()
+            mujoco.mj_step(self.model, d, nstep=latency)
+        else:
+            mujoco.mj_step(self.model, d, nstep=cfg.n_substeps)
+            theta = self.measure()
         self._n_steps += 1
-        return self.measure()
+        return theta
+
+    @property
+    def hand_closed(self) -> bool:
+        """True while the hand holds the robot."""
+        return self._hold_eq is not None and bool(self.data.eq_active[self._hold_eq])
+
+    def _count_divergence_warnings(self) -> int:
+        w = self.data.warning
+        return sum(int(w[k].number) for k in _DIVERGENCE_WARNINGS)
+
+    @property
+    def unstable(self) -> bool:
+        """True if the physics has diverged since the last :meth:`reset`: a non-finite state, or one of MuJoCo's
+        bad position, velocity or acceleration warnings (MuJoCo then resets the data itself, so the state is no
+        longer the robot's)."""
+        d = self.data
+        return (self._count_divergence_warnings() != self._divergence_warnings
+                or not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))))
 
     def _update_hold(self, hold: HoldConfig) -> None:
         d, m, eq = self.data, self.model, self._hold_eq
@@ -432,7 +507,7 @@ class SnakePoleSim:
         """Privileged state for scoring (see :class:`SimTruth`)."""
         m, d = self.model, self.data
         com = d.subtree_com[self._root_body]
-        normal, n_contacts, penetration = 0.0, 0, 0.0
+        normal, n_contacts, n_ground, penetration = 0.0, 0, 0, 0.0
         for i in range(d.ncon):
             con = d.contact[i]
             g1, g2 = con.geom1, con.geom2
@@ -444,6 +519,8 @@ class SnakePoleSim:
                 mujoco.mj_contactForce(m, d, i, self._force6)
                 normal += self._force6[0]
                 n_contacts += 1
+            elif g1 == self._ground_geom or g2 == self._ground_geom:
+                n_ground += 1
         hold_force, hold_torque, hold_slip = 0.0, 0.0, 0.0
         if self._hold_eq is not None and d.eq_active[self._hold_eq]:
             on_link, on_hand = self._held_point()
@@ -457,9 +534,11 @@ class SnakePoleSim:
             com_radius_m=float(np.hypot(com[0], com[1])),
             joint_angles_rad=d.qpos[self._qadr].copy(),
             joint_velocity_rad_s=qvel.copy(),
-            joint_torque_nm=d.actuator_force.copy() + d.qfrc_damper[self._dadr],
+            joint_torque_nm=d.actuator_force + d.qfrc_damper[self._dadr],
+            servo_torque_nm=d.actuator_force.copy(),
             contact_normal_force_n=float(normal),
             n_pole_contacts=n_contacts,
+            n_ground_contacts=n_ground,
             max_penetration_m=float(max(penetration, 0.0)),
             hold_force_n=hold_force,
             hold_torque_nm=hold_torque,

@@ -192,3 +192,30 @@ def test_equality_wrench_recovers_a_known_load(kind):
     point = centre + d.xmat[box].reshape(3, 3) @ np.array([0.02, -0.01, 0.015])
     _, about_point = equality_wrench(m, d, 0, point)
     np.testing.assert_allclose(about_point, -torque + np.cross(centre - point, -force), atol=2e-3)
+
+
+def test_feedback_latency_reports_the_angles_of_that_long_ago():
+    """With 10 ms latency a 50 ms period reports the angles at 40 ms: those a 40 ms period ends with."""
+    common = dict(pole=PoleProfile.constant(0.10), encoder_noise_rad=0.0, settle_s=0.2)
+    late = SnakePoleSim(SimConfig(control_dt_s=0.05, feedback_latency_s=0.01, **common), seed=0)
+    early = SnakePoleSim(SimConfig(control_dt_s=0.04, **common), seed=0)
+    late.reset()
+    early.reset()
+    command = late.placement.alpha + [0.5, 0.1, 0.0]  # a sudden command: the joints move fast
+    theta_late, theta_early = late.step(command), early.step(command)
+    np.testing.assert_array_equal(theta_late, theta_early)
+    assert np.abs(late.truth().joint_angles_rad - theta_late).max() > 1e-3
+    with pytest.raises(ValueError, match="feedback_latency_s"):
+        SimConfig(control_dt_s=0.05, feedback_latency_s=0.05)
+
+
+def test_reset_can_re_place_the_robot_at_another_phase():
+    sim = SnakePoleSim(SimConfig(pole=PoleProfile.constant(0.10), settle_s=0.0), seed=0)
+    first = sim.reset(phi0=0.0)
+    fresh = SnakePoleSim(SimConfig(pole=PoleProfile.constant(0.10), settle_s=0.0, phi0=1.0), seed=0)
+    np.testing.assert_array_equal(sim.reset(seed=0, phi0=1.0), fresh.reset(seed=0))
+    np.testing.assert_array_equal(sim.data.qpos, fresh.data.qpos)
+    assert sim.placement.phi == 1.0 and not np.array_equal(first, sim.measure())
+    with pytest.raises(ValueError, match="phi0"):
+        sim.reset(phi0=float("nan"))
+    assert sim.placement.phi == 1.0

@@ -1,0 +1,26 @@
+"""Gymnasium environments: the snake on a pole, observed through its gait EKF, acting by gait offsets.
+
+=============================  ==============================================  =========================
+id                             class                                            task
+=============================  ==============================================  =========================
+``SnakeGym/PoleClimb-v0``      :class:`~snake_gym.envs.pole_climb.PoleClimbEnv`       climb a constant pole
+``SnakeGym/PoleTransition-v0`` :class:`~snake_gym.envs.pole_transition.PoleTransitionEnv`  over a step of diameter
+``SnakeGym/PoleTaper-v0``      :class:`~snake_gym.envs.pole_taper.PoleTaperEnv`       over a taper
+``SnakeGym/PoleHeld-v0``       :class:`~snake_gym.envs.pole_held.PoleHeldEnv`         held by a hand mid-climb
+=============================  ==============================================  =========================
+
+The ids are registered when :mod:`snake_gym` is imported; ``gym.make("snake_gym:SnakeGym/PoleClimb-v0")``
+imports it first.  The interface they share (observation, action, reward, episode end) is documented on
+:class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`.
+"""
+
+from snake_gym.envs.pole_climb import PoleClimbEnv
+from snake_gym.envs.pole_held import PoleHeldEnv
+from snake_gym.envs.pole_taper import PoleTaperEnv
+from snake_gym.envs.pole_transition import PoleTransitionEnv
+from snake_gym.envs.randomization import DomainRandomization
+from snake_gym.envs.reward import REWARD_TERMS, RewardWeights
+from snake_gym.envs.snake_pole_env import SnakePoleEnv
+
+__all__ = ["DomainRandomization", "PoleClimbEnv", "PoleHeldEnv", "PoleTaperEnv", "PoleTransitionEnv",
+           "REWARD_TERMS", "RewardWeights", "SnakePoleEnv"]

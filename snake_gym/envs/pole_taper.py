@@ -1,0 +1,55 @@
+"""``SnakeGym/PoleTaper-v0``: climb a pole whose diameter changes gradually."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from snake_gym.envs.pole_transition import POLE_ABOVE_CHANGE_M, _check_diameters, _DiameterChangeEnv
+from snake_gym.experiments import TAPER_LENGTH_M, TRANSITION_NU
+from snake_gym.pole import PoleProfile
+
+
+class PoleTaperEnv(_DiameterChangeEnv):
+    """Climb a pole whose diameter changes linearly from ``diameters[0]`` to ``diameters[1]`` over
+    ``taper_length`` metres, starting at ``transition_height``.
+
+    ## Description
+
+    The gradual counterpart of :class:`~snake_gym.envs.pole_transition.PoleTransitionEnv` (same start, same
+    single ``nu``): a 10 cm -> 5 cm taper over 0.5 m by default.  Actions, observations, reward terms and
+    episode end are those of :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`.
+
+    ## Success
+
+    ``info["is_success"]``: the centre of mass is ``success_margin`` (m) above the top of the taper, and the
+    robot has not fallen.
+
+    ## Arguments
+
+    | name | type | default | meaning |
+    |---|---|---|---|
+    | ``diameters`` | (float, float) | (0.10, 0.05) | diameter below and above the taper (m) |
+    | ``transition_height`` | float | 1.15 | height where the taper begins (m) |
+    | ``taper_length`` | float | 0.5 | height over which the diameter changes (m) |
+    | ``nu`` | float | 0.38 | spatial frequency (rad/joint) the robot is placed with and keeps |
+    | ``episode_duration`` | float | 40.0 | time limit (s) |
+    | ``success_margin`` | float | 0.0 | how far past the taper the centre of mass must be (m) |
+
+    and every argument of :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`.
+
+    ## Version History
+
+    * v0: initial release.
+    """
+
+    def __init__(self, diameters=(0.10, 0.05), transition_height: float = 1.15, *,
+                 taper_length: float = TAPER_LENGTH_M, nu: float = TRANSITION_NU, episode_duration: float = 40.0,
+                 success_margin: float = 0.0, **kwargs):
+        self.diameters, self.transition_height, self.success_margin = _check_diameters(
+            diameters, transition_height, success_margin)
+        if not (np.isfinite(taper_length) and taper_length > 0):
+            raise ValueError(f"taper_length must be positive and finite (m), got {taper_length!r}")
+        self.taper_length = float(taper_length)
+        top = self.transition_height + self.taper_length
+        pole = PoleProfile.taper(*self.diameters, self.transition_height, top, height_m=top + POLE_ABOVE_CHANGE_M)
+        self._build(pole, top, nu, episode_duration, kwargs)

@@ -1,0 +1,87 @@
+"""``SnakeGym/PoleTransition-v0``: climb over a step change of pole diameter, narrowing or widening."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from snake_gym.envs.snake_pole_env import SnakePoleEnv
+from snake_gym.experiments import TRANSITION_NU
+from snake_gym.pole import DEFAULT_SHOULDER_M, PoleProfile
+
+#: Height of the pole above the change (m): more than any gait can climb in the default episode.
+POLE_ABOVE_CHANGE_M = 3.0
+
+
+def _check_diameters(diameters, transition_height, success_margin) -> tuple[tuple[float, float], float, float]:
+    try:
+        bottom, top = (float(d) for d in diameters)
+    except (TypeError, ValueError):
+        raise ValueError(f"diameters must be a pair (bottom, top) of diameters (m), got {diameters!r}") from None
+    if not (np.isfinite(bottom) and np.isfinite(top) and bottom > 0 and top > 0 and bottom != top):
+        raise ValueError(f"diameters must be two different positive diameters (m), got {diameters!r}")
+    if not (np.isfinite(transition_height) and transition_height > 0):
+        raise ValueError(f"transition_height must be positive and finite (m), got {transition_height!r}")
+    if not (np.isfinite(success_margin) and success_margin >= 0):
+        raise ValueError(f"success_margin must be finite and >= 0 (m), got {success_margin!r}")
+    return (bottom, top), float(transition_height), float(success_margin)
+
+
+class _DiameterChangeEnv(SnakePoleEnv):
+    """Shared by the step and the taper: a change of diameter above the robot, success past it."""
+
+    def _build(self, pole: PoleProfile, change_top: float, nu: float, episode_duration: float, kwargs) -> None:
+        self.change_top = change_top
+        kwargs.setdefault("start_height", 0.3)
+        try:
+            super().__init__(pole, episode_duration=episode_duration, nu=nu, **kwargs)
+        except ValueError as err:
+            raise ValueError(f"{type(self).__name__}(diameters={self.diameters}, transition_height="
+                             f"{self.transition_height}, nu={nu}): {err}.  Both diameters must be wrapped at one "
+                             "nu (curvature compliance changes only A): for 10 and 5 cm that is nu = 0.36-0.39 "
+                             "rad/joint; the change must start above the robot's placement") from None
+
+    def _task_step(self, truth, info: dict) -> bool:
+        return truth.com_height_m >= self.change_top + self.success_margin
+
+
+class PoleTransitionEnv(_DiameterChangeEnv):
+    """Climb a pole whose diameter steps from ``diameters[0]`` to ``diameters[1]`` at ``transition_height``.
+
+    ## Description
+
+    The paper's 10 cm -> 5 cm transition (experiment IV-A, Fig. 5) by default; pass ``diameters=(0.05, 0.10)``
+    for a widening step, which the paper climbed only with a richer gait (its Fig. 1).  The step is a conical
+    shoulder 2 cm tall, as on a pipe reducer.  The robot starts 0.3 m above the ground, wholly below the step,
+    wrapped at one spatial frequency ``nu`` that can wrap both diameters (the commanded ``nu`` stays there; only
+    the amplitude adapts).  Actions, observations, reward terms and episode end are those of
+    :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`.
+
+    ## Success
+
+    ``info["is_success"]``: the centre of mass is ``success_margin`` (m) above the top of the shoulder, and the
+    robot has not fallen.
+
+    ## Arguments
+
+    | name | type | default | meaning |
+    |---|---|---|---|
+    | ``diameters`` | (float, float) | (0.10, 0.05) | diameter below and above the step (m) |
+    | ``transition_height`` | float | 1.15 | height where the step begins (m); above the robot's placement |
+    | ``nu`` | float | 0.38 | spatial frequency (rad/joint) the robot is placed with and keeps |
+    | ``episode_duration`` | float | 30.0 | time limit (s) |
+    | ``success_margin`` | float | 0.0 | how far past the change the centre of mass must be (m) |
+
+    and every argument of :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`.
+
+    ## Version History
+
+    * v0: initial release.
+    """
+
+    def __init__(self, diameters=(0.10, 0.05), transition_height: float = 1.15, *, nu: float = TRANSITION_NU,
+                 episode_duration: float = 30.0, success_margin: float = 0.0, **kwargs):
+        self.diameters, self.transition_height, self.success_margin = _check_diameters(
+            diameters, transition_height, success_margin)
+        pole = PoleProfile.step(*self.diameters, self.transition_height,
+                                height_m=self.transition_height + POLE_ABOVE_CHANGE_M)
+        self._build(pole, self.transition_height + DEFAULT_SHOULDER_M, nu, episode_duration, kwargs)

@@ -1,0 +1,91 @@
+"""Domain randomisation: a new robot and world drawn at every reset, from the environment's own generator.
+
+Each field of :class:`DomainRandomization` is a ``(low, high)`` range drawn uniformly per episode, or ``None``
+to keep the environment's nominal value.  The ranges are assumptions, not measurements of a real robot: they
+are meant to cover what the simulation leaves uncertain (method.md section 1; ``snake_gym/robot.py`` marks
+which nominal values are tuned or assumed).
+
+==========================  ===============  ================================================================
+field                       default range    what it changes
+==========================  ===============  ================================================================
+``friction``                0.7 - 1.3        sliding friction of modules and pole (nominal 1.0 is assumed)
+``servo_gain_scale``        0.75 - 1.25      servo stiffness kp (nominal 20 N m/rad is tuned)
+``module_mass_scale``       0.9 - 1.1        mass of every module
+``encoder_noise_rad``       0.005 - 0.02     standard deviation of the encoder noise (the filter still
+                                             assumes the nominal value, as on a robot)
+``feedback_rate_hz``        16 - 25          command and feedback rate (the paper's "about 20 Hz"); the
+                                             period is rounded to whole physics steps
+``feedback_latency_s``      0 - 0.01         age of the joint angles when they reach the filter; rounded to
+                                             whole physics steps
+``pole_diameter``           ``None``         the pole's diameter (m); PoleClimb only
+==========================  ===============  ================================================================
+
+Drawing a pole diameter never seen before costs about 0.1 s (the helix that wraps it is solved anew);
+everything else rebuilds the MuJoCo model, about 2 ms.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from snake_gym.sim import SimConfig
+
+
+@dataclass(frozen=True)
+class DomainRandomization:
+    """Ranges to draw per episode (``None``: keep the nominal value); see the module docstring."""
+
+    friction: tuple[float, float] | None = (0.7, 1.3)
+    servo_gain_scale: tuple[float, float] | None = (0.75, 1.25)
+    module_mass_scale: tuple[float, float] | None = (0.9, 1.1)
+    encoder_noise_rad: tuple[float, float] | None = (0.005, 0.02)
+    feedback_rate_hz: tuple[float, float] | None = (16.0, 25.0)
+    feedback_latency_s: tuple[float, float] | None = (0.0, 0.01)
+    pole_diameter: tuple[float, float] | None = None
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            bounds = getattr(self, f.name)
+            if bounds is None:
+                continue
+            lo, hi = (float(v) for v in bounds)
+            if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
+                raise ValueError(f"domain randomisation {f.name} must be a (low, high) range with low <= high, "
+                                 f"got {bounds!r}")
+            minimum = 0.0 if f.name in ("encoder_noise_rad", "feedback_latency_s") else None
+            if (minimum is not None and lo < minimum) or (minimum is None and lo <= 0):
+                raise ValueError(f"domain randomisation {f.name} must be "
+                                 f"{'>= 0' if minimum is not None else 'positive'}, got {bounds!r}")
+
+    def sample(self, rng: np.random.Generator, config: SimConfig) -> tuple[SimConfig, float | None]:
+        """Draw one world from ``config``: ``(new config, drawn pole diameter or None)``.
+
+        The pole diameter is returned rather than applied, because only the task knows how to build its pole.
+        Every range is drawn, in field order, whether or not it is used, so a change of one range does not
+        change the draws of the others.
+        """
+        draws = {f.name: (None if getattr(self, f.name) is None else float(rng.uniform(*getattr(self, f.name))))
+                 for f in dataclasses.fields(self)}
+        robot = config.robot
+        robot_changes = {}
+        if draws["friction"] is not None:
+            robot_changes["friction"] = draws["friction"]
+        if draws["servo_gain_scale"] is not None:
+            robot_changes["kp_nm_per_rad"] = robot.kp_nm_per_rad * draws["servo_gain_scale"]
+        if draws["module_mass_scale"] is not None:
+            robot_changes["module_mass_kg"] = robot.module_mass_kg * draws["module_mass_scale"]
+        changes = {"robot": dataclasses.replace(robot, **robot_changes)}
+        if draws["encoder_noise_rad"] is not None:
+            changes["encoder_noise_rad"] = draws["encoder_noise_rad"]
+        dt = config.physics_dt_s
+        control_dt = config.control_dt_s
+        if draws["feedback_rate_hz"] is not None:
+            control_dt = max(1, round(1.0 / draws["feedback_rate_hz"] / dt)) * dt
+            changes["control_dt_s"] = control_dt
+        latency = config.feedback_latency_s if draws["feedback_latency_s"] is None else draws["feedback_latency_s"]
+        # Under a period in any case (a faster rate may have shortened it below the nominal latency).
+        changes["feedback_latency_s"] = min(round(latency / dt), round(control_dt / dt) - 1) * dt
+        return dataclasses.replace(config, **changes), draws["pole_diameter"]

@@ -1,0 +1,442 @@
+"""The gait-space interface every snake_gym environment shares: EKF estimate in, gait offsets out.
+
+:class:`SnakePoleEnv` wraps a :class:`~snake_gym.sim.SnakePoleSim` and a :class:`~snake_gym.estimation.GaitEKF`
+into a Gymnasium environment.  Each step is one control period (20 Hz by default), exactly the loop the
+paper's robot runs: the action's offsets are added to the filter's current estimate to make the commanded
+gait, the servos hold it for a period, the encoders report the joint angles, the filter updates, and the
+observation is the new estimate.  The paper's controllers are constant actions of this interface
+(:meth:`SnakePoleEnv.action_from_offsets`), so they and learned policies are compared on equal terms.
+
+The tasks (pole, hold, success, time limit) are subclasses, one file each: ``pole_climb.py``,
+``pole_transition.py``, ``pole_taper.py``, ``pole_held.py``; their docstrings are the manuals.  The reward is
+in ``reward.py``, domain randomisation in ``randomization.py``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import sys
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from snake_gym.envs.randomization import DomainRandomization
+from snake_gym.envs.reward import REWARD_TERMS, RewardWeights, reward_terms
+from snake_gym.estimation.ekf import GaitEKF, GaitEstimate
+from snake_gym.pole import PoleProfile
+from snake_gym.robot import SnakeRobotConfig
+from snake_gym.sim import HoldConfig, SimConfig, SnakePoleSim
+
+#: Default bounds of the offsets the normalised action maps to (rad).  They contain the paper's values in both
+#: readings (rho_A = 0.1; rho_phi = 0.05 and 0.314) and, for ``phase_reference="command"``, phase steps up to
+#: 8 rad/s at 20 Hz, beyond what the 2.2 rad/s servos can follow.
+DEFAULT_MAX_RHO_A = 0.3
+DEFAULT_MAX_RHO_PHI = 0.4
+#: Placement phases an episode starts from, by default: ``k pi / n`` for a ``k`` drawn per reset (the motion
+#: repeats with period pi in phi).  A finite set, so that each placement is solved once and then remembered.
+DEFAULT_START_PHASES = 12
+#: A robot with no pole contact for this long has let go (s).
+LOST_GRIP_S = 0.25
+#: Observation layout: ``(name, unit)`` per element, in order (the class docstring has the table).
+OBSERVATION_ELEMENTS = (
+    ("sin(phi_est)", "-"), ("cos(phi_est)", "-"), ("A_est", "rad"), ("nu_est", "rad/joint"),
+    ("phi_dot_est", "rad/s"), ("A_dot_est", "rad/s"), ("nu_dot_est", "rad/joint/s"),
+    ("std phi", "rad"), ("std A", "rad"), ("std nu", "rad/joint"),
+    ("std phi_dot", "rad/s"), ("std A_dot", "rad/s"), ("std nu_dot", "rad/joint/s"),
+    ("phi_cmd - phi_est", "rad"), ("A_cmd - A_est", "rad"),
+    ("last action[0]", "-"), ("last action[1]", "-"),
+)
+
+
+def _check(name: str, value, ok: bool, valid: str):
+    if not ok:
+        raise ValueError(f"{name} must be {valid}, got {value!r}")
+
+
+class SnakePoleEnv(gym.Env):
+    """A snake robot on a pole, controlled in gait space (base of the snake_gym tasks).
+
+    ## Action Space
+
+    ``Box(-1, 1, (2,), float32)``, mapped linearly to gait offsets (rad) added to the filter's estimate:
+
+    | index | meaning | min | max | unit |
+    |---|---|---|---|---|
+    | 0 | amplitude offset ``rho_A``: commanded ``A = A_est + rho_A`` (> 0 squeezes the pole) | -max_rho_a | max_rho_a | rad |
+    | 1 | phase offset ``rho_phi``: commanded ``phi = phi_ref + rho_phi`` (> 0 rolls up) | -max_rho_phi | max_rho_phi | rad |
+
+    ``phi_ref`` is set by ``phase_reference``: ``"estimate"`` (default) is the filter's ``phi_est``, the
+    paper's position compliance (eq. 19): the robot pushes only as far ahead of where it is as the offset says,
+    and stops when held.  ``"command"`` is the previous commanded phase: the phase then advances
+    ``rho_phi`` per step whatever the world does, the paper's open-loop phase velocity of experiment IV-A
+    (``rate = rho_phi / dt``; 1 rad/s is ``rho_phi = 0.05`` at 20 Hz).  ``nu`` is held at the placement
+    gait's.  Use :meth:`action_from_offsets` and :meth:`offsets_from_action` to work in radians; the paper's
+    controllers are constant actions:
+
+    * curvature compliance + open-loop phase (IV-A): ``phase_reference="command"``,
+      ``action_from_offsets(PAPER_RHO_A, 1.0 * env.dt)``;
+    * curvature + position compliance (IV-B): ``phase_reference="estimate"``,
+      ``action_from_offsets(PAPER_RHO_A, PAPER_RHO_PHI)``.
+
+    An action outside ``[-1, 1]`` is clipped (``info["action_clipped"]`` counts the clipped elements); a NaN
+    or infinite one raises ``ValueError``.
+
+    ## Observation Space
+
+    ``Box(-inf, inf, (17,), float64)``, all from the robot's own joint encoders through the gait EKF (nothing
+    privileged; simulator truth is in ``info``):
+
+    | index | meaning | unit |
+    |---|---|---|
+    | 0, 1 | sin, cos of the estimated temporal position ``phi_est`` (it grows without bound) | - |
+    | 2 | estimated amplitude ``A_est`` | rad |
+    | 3 | estimated spatial frequency ``nu_est`` | rad/joint |
+    | 4, 5, 6 | estimated rates of ``phi``, ``A``, ``nu`` | per s |
+    | 7 - 12 | the filter's standard deviation of each of the six above (``phi, A, nu`` and rates) | as above |
+    | 13 | ``phi_cmd - phi_est``: how far the last commanded phase leads the estimate | rad |
+    | 14 | ``A_cmd - A_est``: the last commanded squeeze, against the updated estimate | rad |
+    | 15, 16 | the last action (normalised; zeros after reset) | - |
+
+    ## Rewards
+
+    Five terms, each in ``info`` and summing to the reward: climb, grip, energy, torque, hold (formulas,
+    units and weights: :mod:`snake_gym.envs.reward`).
+
+    ## Starting State
+
+    The robot is placed wrapped round the pole at a temporal position ``k pi / n_start_phases``, ``k`` drawn
+    from ``self.np_random`` (or ``start_phase``, or ``options={"start_phase": phi0}`` for one reset), with its
+    head at the bottom, and settles for 1 s (:class:`~snake_gym.sim.SnakePoleSim`).  The filter starts at the
+    placement gait with zero rates.  The encoder noise is seeded from ``self.np_random``; with
+    ``domain_randomization`` the world is drawn anew, also from it.
+
+    ## Episode End
+
+    Terminated when the robot has fallen (a link touches the ground, or no link has touched the pole for
+    0.25 s; ``info["fell"]``), when the physics diverged (``info["sim_unstable"]``) or when the filter failed
+    (``info["estimator_failed"]``), never by an exception.  Truncated when the simulated time reaches
+    ``episode_duration`` (s; a time, not a step count, so that it means the same at every feedback rate).
+    ``info["is_success"]`` is the task's criterion (see each task).
+
+    ## Info
+
+    ``time`` (s), ``com_height`` (m above the ground), ``climb_height`` (m since reset), ``holding_force``
+    (N, 0 when not held), ``holding_torque`` (N m), ``held`` (the hand is closed), ``contact_normal_force``
+    (N), ``max_motor_torque`` (N m), ``rho_a``, ``rho_phi`` (rad, applied offsets), ``alpha_cmd``
+    (commanded gait), ``nis`` (the filter's normalised innovation), ``action_clipped`` (int), ``is_success``,
+    ``fell``, ``sim_unstable``, ``estimator_failed``, and the reward terms.
+
+    ## Arguments (common to every task)
+
+    | name | type | default | meaning |
+    |---|---|---|---|
+    | ``friction`` | float | 1.0 | sliding friction of modules on the pole (> 0) |
+    | ``episode_duration`` | float | per task | time limit (s) |
+    | ``phase_reference`` | str | ``"estimate"`` | what the phase offset is added to: ``"estimate"`` or ``"command"`` |
+    | ``max_rho_a``, ``max_rho_phi`` | float | 0.3, 0.4 | offsets (rad) at action +-1 |
+    | ``climb_reward_weight``, ``grip_reward``, ``energy_cost_weight``, ``torque_cost_weight``, ``hold_force_cost_weight`` | float | see :class:`~snake_gym.envs.reward.RewardWeights` | reward weights |
+    | ``domain_randomization`` | bool or :class:`~snake_gym.envs.randomization.DomainRandomization` | False | ``True``: the default ranges |
+    | ``start_phase`` | float or None | None | fixed placement phase (rad); None draws one of ``n_start_phases`` |
+    | ``n_start_phases`` | int | 12 | placement phases ``k pi / n`` to draw from |
+    | ``encoder_noise`` | float | 0.01 | encoder noise standard deviation (rad, > 0; the filter assumes it) |
+    | ``control_dt`` | float | 0.05 | control period (s), a multiple of 2 ms |
+    | ``robot`` | :class:`~snake_gym.robot.SnakeRobotConfig` | default | the robot (``friction`` overrides its own) |
+    | ``render_mode`` | str or None | None | ``"rgb_array"`` (headless with ``MUJOCO_GL=egl``) or ``"human"`` |
+    | ``width``, ``height`` | int | 480, 480 | frame size (pixels) |
+
+    ``env.unwrapped.model`` and ``env.unwrapped.data`` are the MuJoCo model and data (rebuilt at each reset
+    when the world is randomised), ``env.unwrapped.sim`` the :class:`~snake_gym.sim.SnakePoleSim`,
+    ``env.unwrapped.dt`` the control period (s).
+
+    ## Version History
+
+    * v0: initial release.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
+
+    def __init__(self, pole: PoleProfile, *, episode_duration: float, start_height: float = 0.4,
+                 nu: float | None = None, hold: HoldConfig | None = None, friction: float = 1.0,
+                 phase_reference: str = "estimate", max_rho_a: float = DEFAULT_MAX_RHO_A,
+                 max_rho_phi: float = DEFAULT_MAX_RHO_PHI, climb_reward_weight: float | None = None,
+                 grip_reward: float | None = None, energy_cost_weight: float | None = None,
+                 torque_cost_weight: float | None = None, hold_force_cost_weight: float | None = None,
+                 domain_randomization: bool | DomainRandomization = False, start_phase: float | None = None,
+                 n_start_phases: int = DEFAULT_START_PHASES, encoder_noise: float = 0.01,
+                 control_dt: float = 0.05, robot: SnakeRobotConfig | None = None,
+                 render_mode: str | None = None, width: int = 480, height: int = 480):
+        _check("friction", friction, np.isfinite(friction) and friction > 0, "positive and finite")
+        _check("episode_duration", episode_duration, np.isfinite(episode_duration) and episode_duration > 0,
+               "positive and finite (s)")
+        _check("phase_reference", phase_reference, phase_reference in ("estimate", "command"),
+               "'estimate' or 'command'")
+        _check("max_rho_a", max_rho_a, np.isfinite(max_rho_a) and 0 < max_rho_a <= 1.0, "in (0, 1] rad")
+        _check("max_rho_phi", max_rho_phi, np.isfinite(max_rho_phi) and 0 < max_rho_phi <= np.pi,
+               "in (0, pi] rad")
+        _check("encoder_noise", encoder_noise, np.isfinite(encoder_noise) and 0 < encoder_noise <= 0.2,
+               "in (0, 0.2] rad")
+        _check("n_start_phases", n_start_phases, isinstance(n_start_phases, (int, np.integer))
+               and n_start_phases >= 1, "a positive integer")
+        _check("start_phase", start_phase, start_phase is None or np.isfinite(start_phase), "None or finite (rad)")
+        _check("render_mode", render_mode, render_mode is None or render_mode in self.metadata["render_modes"],
+               f"None or one of {self.metadata['render_modes']}")
+        _check("width", width, isinstance(width, (int, np.integer)) and width > 0, "a positive integer")
+        _check("height", height, isinstance(height, (int, np.integer)) and height > 0, "a positive integer")
+        if domain_randomization is True:
+            domain_randomization = DomainRandomization()
+        _check("domain_randomization", domain_randomization,
+               domain_randomization is False or domain_randomization is None
+               or isinstance(domain_randomization, DomainRandomization), "a bool or a DomainRandomization")
+        self.randomization: DomainRandomization | None = domain_randomization or None
+        if self.randomization is not None and self.randomization.pole_diameter is not None:
+            self._check_pole_randomization()
+        weights = {k: v for k, v in dict(climb_reward_weight=climb_reward_weight, grip_reward=grip_reward,
+                                         energy_cost_weight=energy_cost_weight,
+                                         torque_cost_weight=torque_cost_weight,
+                                         hold_force_cost_weight=hold_force_cost_weight).items() if v is not None}
+        self.reward_weights = RewardWeights(**weights)
+        robot = robot if robot is not None else SnakeRobotConfig()
+        try:
+            self._nominal = SimConfig(robot=dataclasses.replace(robot, friction=float(friction)), pole=pole,
+                                      control_dt_s=float(control_dt), encoder_noise_rad=float(encoder_noise),
+                                      nu=nu, phi0=0.0 if start_phase is None else float(start_phase),
+                                      start_height_m=float(start_height), hold=hold)
+            self.sim = SnakePoleSim(self._nominal)
+        except ValueError as err:
+            raise ValueError(f"cannot build this task: {err}") from err
+        self.episode_duration = float(episode_duration)
+        self.phase_reference = phase_reference
+        self.max_rho_a, self.max_rho_phi = float(max_rho_a), float(max_rho_phi)
+        self.start_phase, self.n_start_phases = start_phase, int(n_start_phases)
+        self.ekf = GaitEKF.from_encoder_std(self.sim.gait, float(encoder_noise))
+        self.render_mode, self.width, self.height = render_mode, int(width), int(height)
+        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.sim.config.control_dt_s))}
+
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        # Bounds where they are exact (sin, cos; A >= 0 and |nu| <= pi/2 in the filter's canonical domain;
+        # standard deviations >= 0; the last action), none on rates and leads.
+        low = np.full(len(OBSERVATION_ELEMENTS), -np.inf)
+        high = np.full(len(OBSERVATION_ELEMENTS), np.inf)
+        low[[0, 1, 15, 16]], high[[0, 1, 15, 16]] = -1.0, 1.0
+        low[2], low[3], high[3] = 0.0, -np.pi / 2, np.pi / 2
+        low[7:13] = 0.0
+        self.observation_space = spaces.Box(low, high, dtype=np.float64)
+
+        self._renderer = None
+        self._viewer = None
+        self._camera = None
+        self._estimate: GaitEstimate | None = None
+        self._alpha_cmd = np.zeros(3)
+        self._last_action = np.zeros(2)
+        self._obs = np.zeros(self.observation_space.shape)
+
+    # ---------------------------------------------------------------------------------------- user helpers
+    @property
+    def model(self) -> mujoco.MjModel:
+        return self.sim.model
+
+    @property
+    def data(self) -> mujoco.MjData:
+        return self.sim.data
+
+    @property
+    def dt(self) -> float:
+        """Control period (s): the simulated time one step covers."""
+        return self.sim.config.control_dt_s
+
+    def action_from_offsets(self, rho_a: float, rho_phi: float) -> np.ndarray:
+        """The normalised action (float32, ``(2,)``) that applies offsets ``rho_a``, ``rho_phi`` (rad).
+
+        Raises:
+            ValueError: an offset beyond ``max_rho_a`` / ``max_rho_phi`` or not finite.
+        """
+        offsets = np.array([rho_a, rho_phi], dtype=float)
+        bounds = np.array([self.max_rho_a, self.max_rho_phi])
+        if not np.all(np.isfinite(offsets)) or np.any(np.abs(offsets) > bounds * (1 + 1e-9)):
+            raise ValueError(f"offsets (rho_a, rho_phi) = {tuple(offsets)} rad must be finite and within "
+                             f"+-{self.max_rho_a} and +-{self.max_rho_phi} rad")
+        return np.clip(offsets / bounds, -1.0, 1.0).astype(np.float32)
+
+    def offsets_from_action(self, action) -> tuple[float, float]:
+        """The offsets ``(rho_a, rho_phi)`` (rad) a normalised action applies (after clipping to [-1, 1])."""
+        a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
+        return float(a[0] * self.max_rho_a), float(a[1] * self.max_rho_phi)
+
+    # ---------------------------------------------------------------------------------------- task hooks
+    def _check_pole_randomization(self) -> None:
+        raise ValueError("domain_randomization.pole_diameter applies to PoleClimb only (this task's pole has "
+                         "fixed diameters)")
+
+    def _pole_with_diameter(self, diameter: float) -> PoleProfile:
+        raise NotImplementedError
+
+    def _task_reset(self, truth) -> None:
+        """Record what the success criterion needs at the start of an episode."""
+
+    def _task_step(self, truth, info: dict) -> bool:
+        """Update the task's record for one step; return whether the episode counts as a success so far."""
+        raise NotImplementedError
+
+    # ---------------------------------------------------------------------------------------- gym API
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        rng = self.np_random
+        options = options or {}
+        unknown = set(options) - {"start_phase"}
+        if unknown:
+            raise ValueError(f"unknown reset options {sorted(unknown)}; the only one is 'start_phase'")
+        if self.randomization is not None:
+            config, diameter = self.randomization.sample(rng, self._nominal)
+            if diameter is not None:
+                config = dataclasses.replace(config, pole=self._pole_with_diameter(diameter))
+            self._rebuild(config)
+        phi0 = options.get("start_phase", self.start_phase)
+        if phi0 is None:
+            phi0 = float(rng.integers(self.n_start_phases)) * np.pi / self.n_start_phases
+        _check("start_phase", phi0, np.isfinite(phi0), "finite (rad)")
+        theta = self.sim.reset(seed=int(rng.integers(2**63)), phi0=float(phi0))
+        alpha0 = self.sim.placement.alpha
+        self.ekf.reset(alpha0, np.zeros(3))
+        self._estimate = self.ekf.update(theta)
+        self._alpha_cmd = alpha0.copy()
+        self._last_action = np.zeros(2)
+        self._lost_grip_steps = 0
+        truth = self.sim.truth()
+        self._height0 = self._height = truth.com_height_m
+        self._task_reset(truth)
+        self._obs = self._observation()
+        info = {"time": 0.0, "com_height": truth.com_height_m, "climb_height": 0.0, "holding_force": 0.0,
+                "is_success": False, "sim_unstable": False, "action_clipped": 0}
+        if self.render_mode == "human":
+            self.render()
+        return self._obs.copy(), info
+
+    def step(self, action):
+        if self._estimate is None:
+            raise gym.error.ResetNeeded("call reset() before step()")
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (2,):
+            raise ValueError(f"action must have shape (2,), got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {a.tolist()}")
+        clipped = np.clip(a, -1.0, 1.0)
+        n_clipped = int(np.count_nonzero(clipped != a))
+        rho_a, rho_phi = clipped[0] * self.max_rho_a, clipped[1] * self.max_rho_phi
+        est = self._estimate
+        phi_ref = est.alpha[0] if self.phase_reference == "estimate" else self._alpha_cmd[0]
+        self._alpha_cmd = np.array([phi_ref + rho_phi, est.alpha[1] + rho_a, self.sim.placement.nu])
+        self._last_action = clipped
+        dt = self.dt
+
+        theta = self.sim.step(self._alpha_cmd)
+        unstable, estimator_failed = self.sim.unstable, False
+        if not unstable:
+            try:
+                new = self.ekf.step(theta, dt)
+            except ValueError:
+                estimator_failed = True
+            else:
+                if new.twin_mapped:  # the estimate's phi jumped to its twin: keep the command's lead over it
+                    self._alpha_cmd[0] = new.alpha[0] + (self._alpha_cmd[0] - est.alpha[0])
+                self._estimate = new
+        info = {"time": self.sim.time_s, "action_clipped": n_clipped, "rho_a": float(rho_a),
+                "rho_phi": float(rho_phi), "alpha_cmd": self._alpha_cmd.copy(), "sim_unstable": unstable,
+                "estimator_failed": estimator_failed}
+        if unstable or estimator_failed:  # the state is not the robot's any more: report, score nothing
+            info.update({name: 0.0 for name in REWARD_TERMS})
+            info.update(com_height=self._height, climb_height=self._height - self._height0, holding_force=0.0,
+                        fell=False, is_success=False)
+            return self._obs.copy(), 0.0, True, False, info
+
+        truth = self.sim.truth()
+        self._lost_grip_steps = 0 if truth.n_pole_contacts else self._lost_grip_steps + 1
+        fell = truth.n_ground_contacts > 0 or self._lost_grip_steps * dt >= LOST_GRIP_S - 1e-9
+        held = self.sim.hand_closed
+        terms = reward_terms(self.reward_weights, height_gain_m=truth.com_height_m - self._height, dt_s=dt,
+                             on_pole=not fell, motor_torque_nm=truth.joint_torque_nm,
+                             servo_torque_nm=truth.servo_torque_nm,
+                             peak_torque_nm=self.sim.config.robot.peak_torque_nm, hold_force_n=truth.hold_force_n)
+        self._height = truth.com_height_m
+        info.update(terms)
+        info.update(com_height=truth.com_height_m, climb_height=truth.com_height_m - self._height0,
+                    holding_force=truth.hold_force_n, holding_torque=truth.hold_torque_nm, held=held,
+                    contact_normal_force=truth.contact_normal_force_n,
+                    max_motor_torque=float(np.abs(truth.joint_torque_nm).max()), nis=self._estimate.nis,
+                    fell=fell)
+        info["is_success"] = bool(self._task_step(truth, info) and not fell)
+        reward = float(sum(terms[name] for name in REWARD_TERMS))
+        truncated = self.sim.time_s >= self.episode_duration - 1e-9
+        self._obs = self._observation()
+        if self.render_mode == "human":
+            self.render()
+        return self._obs.copy(), reward, bool(fell), bool(truncated and not fell), info
+
+    def _observation(self) -> np.ndarray:
+        est = self._estimate
+        phi, amplitude = est.alpha[0], est.alpha[1]
+        return np.concatenate([
+            [np.sin(phi), np.cos(phi), amplitude, est.alpha[2]], est.alpha_dot, est.std,
+            [self._alpha_cmd[0] - phi, self._alpha_cmd[1] - amplitude], self._last_action,
+        ])
+
+    # ---------------------------------------------------------------------------------------- world
+    def _rebuild(self, config: SimConfig) -> None:
+        """A new simulation for a drawn world (the renderer is bound to the old model: drop it)."""
+        self.sim = SnakePoleSim(config)
+        self._close_renderers()
+
+    # ---------------------------------------------------------------------------------------- rendering
+    def _tracking_camera(self) -> mujoco.MjvCamera:
+        cam = mujoco.MjvCamera()
+        cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+        cam.trackbodyid = self.model.body("link_0").id  # the robot's whole subtree: follows its centre of mass
+        cam.distance, cam.azimuth, cam.elevation = 1.6, 60.0, -15.0
+        return cam
+
+    def render(self):
+        """A frame from a camera that follows the robot (``rgb_array``: ``(height, width, 3)`` uint8), or an
+        update of the interactive viewer (``human``)."""
+        if self.render_mode is None:
+            gym.logger.warn("render() was called with render_mode=None: pass render_mode to gym.make")
+            return None
+        if self.render_mode == "rgb_array":
+            if self._renderer is None:
+                self._renderer = mujoco.Renderer(self.model, height=self.height, width=self.width)
+                self._camera = self._tracking_camera()
+            self._renderer.update_scene(self.data, camera=self._camera)
+            return self._renderer.render()
+        if self._viewer is None:
+            if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY")
+                                                         or os.environ.get("WAYLAND_DISPLAY")):
+                # Checked here: without a display MuJoCo's viewer ends the whole process.
+                raise gym.error.DependencyNotInstalled(
+                    "render_mode='human' needs a display (DISPLAY is not set); render headless with "
+                    "render_mode='rgb_array' and MUJOCO_GL=egl")
+            from mujoco import viewer  # imported only when asked for
+
+            self._viewer = viewer.launch_passive(self.model, self.data)
+            cam = self._tracking_camera()
+            self._viewer.cam.type, self._viewer.cam.trackbodyid = cam.type, cam.trackbodyid
+            self._viewer.cam.distance, self._viewer.cam.azimuth = cam.distance, cam.azimuth
+            self._viewer.cam.elevation = cam.elevation
+        self._viewer.sync()
+        return None
+
+    def _close_renderers(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+
+    def close(self):
+        self._close_renderers()
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_renderer"] = state["_viewer"] = state["_camera"] = None  # GL contexts and windows do not pickle
+        return state

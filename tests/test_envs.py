@@ -1,0 +1,398 @@
+"""The Gymnasium environments: API conformance, determinism, the interface's contract, and the paper's
+behaviour surviving the wrapping (climb; halt when held) with its counterpart that must fail (open loop)."""
+
+import pickle
+import subprocess
+import sys
+import warnings
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+
+import snake_gym
+from snake_gym.envs import REWARD_TERMS, DomainRandomization, PoleClimbEnv, PoleHeldEnv
+from snake_gym.gait import PAPER_RHO_PHI_RAD
+
+IDS = list(snake_gym.ENV_IDS)
+# Short episodes keep the API tests quick; the behaviour tests below use the registered defaults.
+SHORT = {"episode_duration": 1.0}
+SHORT_HOLD = {"hold_start": 0.3, "hold_duration": 0.4, "episode_duration": 1.0}
+
+
+def short(env_id):
+    return SHORT_HOLD if "Held" in env_id else SHORT
+
+
+def make(env_id, **kwargs):
+    return gym.make(env_id, **kwargs)
+
+
+def paper_action(env):
+    """The paper's curvature + position compliance (IV-B) as a constant action."""
+    return env.unwrapped.action_from_offsets(snake_gym.PAPER_RHO_A, snake_gym.PAPER_RHO_PHI)
+
+
+def run_constant(env, action, seed, n_steps=None):
+    """Roll out a constant action; returns stacked observations, rewards, infos and the end flags."""
+    obs, _ = env.reset(seed=seed)
+    observations, rewards, infos = [obs], [], []
+    k = 0
+    while n_steps is None or k < n_steps:
+        obs, reward, terminated, truncated, info = env.step(action)
+        observations.append(obs)
+        rewards.append(reward)
+        infos.append(info)
+        k += 1
+        if terminated or truncated:
+            break
+    return np.array(observations), np.array(rewards), infos, terminated, truncated
+
+
+# ------------------------------------------------------------------------------------------- conformance
+@pytest.mark.parametrize("env_id", IDS)
+def test_gymnasium_env_checker_passes(env_id):
+    from gymnasium.utils.env_checker import check_env
+
+    env = make(env_id, **short(env_id))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the checker reports problems as warnings: make them fail
+        # ... except the note that some bounds are infinite: the filter's rates have no bound (as in
+        # Gymnasium's own MuJoCo environments, whose velocities have none).
+        warnings.filterwarnings("ignore", message=".*observation space (minimum|maximum) value is -?infinity")
+        check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_sb3_env_checker_passes(env_id):
+    from stable_baselines3.common.env_checker import check_env
+
+    env = make(env_id, **short(env_id))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped, warn=True)
+    env.close()
+
+
+def test_make_works_in_a_fresh_interpreter():
+    code = ("import gymnasium as gym; env = gym.make('snake_gym:SnakeGym/PoleClimb-v0'); "
+            "obs, info = env.reset(seed=0); print(obs.shape, type(env.unwrapped).__name__)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "(17,) PoleClimbEnv"
+
+
+def test_model_and_data_are_mujocos():
+    env = make("SnakeGym/PoleClimb-v0")
+    assert isinstance(env.unwrapped.model, mujoco.MjModel) and isinstance(env.unwrapped.data, mujoco.MjData)
+    assert env.unwrapped.model.nu == 16
+    assert env.unwrapped.dt == pytest.approx(0.05)
+
+
+def test_task_arguments_reach_the_world():
+    climb = make("SnakeGym/PoleClimb-v0", pole_diameter=0.05, friction=0.8).unwrapped
+    assert climb.sim.config.pole.diameter_at(0.5) == pytest.approx(0.05)
+    assert climb.model.geom_friction[climb.model.geom("link_3").id, 0] == pytest.approx(0.8)
+    step = make("SnakeGym/PoleTransition-v0", diameters=(0.10, 0.05), transition_height=1.3).unwrapped
+    assert step.sim.config.pole.diameter_at([1.0, 1.4]) == pytest.approx([0.10, 0.05])
+    taper = make("SnakeGym/PoleTaper-v0", transition_height=1.2, taper_length=0.4).unwrapped
+    assert taper.sim.config.pole.diameter_at(1.4) == pytest.approx(0.075)
+    held = make("SnakeGym/PoleHeld-v0", hold_start=2.0, hold_duration=1.5).unwrapped
+    assert (held.sim.config.hold.start_s, held.sim.config.hold.duration_s) == (2.0, 1.5)
+
+
+# ------------------------------------------------------------------------------------------- determinism
+@pytest.mark.parametrize("env_id", ["SnakeGym/PoleClimb-v0", "SnakeGym/PoleHeld-v0"])
+def test_same_seed_gives_bit_identical_rollouts_and_another_seed_does_not(env_id):
+    kwargs = short(env_id)
+    rng = np.random.default_rng(3)
+    actions = rng.uniform(-1, 1, size=(40, 2)).astype(np.float32)
+
+    def rollout(seed):
+        env = make(env_id, **kwargs)
+        obs, _ = env.reset(seed=seed)
+        out = [obs]
+        for a in actions:
+            obs, reward, terminated, truncated, info = env.step(a)
+            out.append(np.concatenate([obs, [reward, info["com_height"], info["holding_force"]]]))
+            if terminated or truncated:
+                break
+        return np.concatenate(out), env.unwrapped.data.qpos.copy()
+
+    a, qa = rollout(7)
+    b, qb = rollout(7)
+    c, _ = rollout(8)
+    assert np.array_equal(a, b) and np.array_equal(qa, qb)
+    assert a.shape != c.shape or not np.array_equal(a, c)
+
+
+def test_reset_restores_the_full_physics_state():
+    env = make("SnakeGym/PoleHeld-v0", hold_start=0.2, hold_duration=0.3, episode_duration=1.0)
+    u = env.unwrapped
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+    def state():
+        s = np.empty(mujoco.mj_stateSize(u.model, spec))
+        mujoco.mj_getState(u.model, u.data, s, spec)
+        return s
+
+    obs0, _ = env.reset(seed=11)
+    s0 = state()
+    for _ in range(15):  # through the hold, so the hand's constraint and mocap have moved
+        env.step(env.action_space.sample())
+    assert not np.array_equal(state(), s0)
+    obs1, _ = env.reset(seed=11)
+    assert np.array_equal(state(), s0) and np.array_equal(obs1, obs0)
+    assert not u.data.eq_active.any()
+
+
+def test_a_pickled_environment_carries_on_identically():
+    env = PoleClimbEnv(**SHORT)
+    env.reset(seed=2)
+    for _ in range(5):
+        env.step(paper_action(env))
+    clone = pickle.loads(pickle.dumps(env))
+    for _ in range(5):
+        a = env.np_random.uniform(-1, 1, 2).astype(np.float32)
+        assert clone.np_random.uniform(-1, 1, 2).astype(np.float32).tolist() == a.tolist()
+        o1, r1, *_ = env.step(a)
+        o2, r2, *_ = clone.step(a)
+        assert np.array_equal(o1, o2) and r1 == r2
+
+
+def test_subproc_vec_env_runs():
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    vec = make_vec_env("snake_gym:SnakeGym/PoleClimb-v0", n_envs=2, seed=0, vec_env_cls=SubprocVecEnv,
+                       env_kwargs=SHORT)
+    try:
+        obs = vec.reset()
+        assert obs.shape == (2, 17)
+        for _ in range(25):  # past the 20-step episode: the workers reset themselves
+            obs, rewards, dones, infos = vec.step(np.zeros((2, 2), dtype=np.float32))
+        assert np.all(np.isfinite(obs)) and rewards.shape == (2,)
+        assert not np.array_equal(obs[0], obs[1])  # two seeds, two worlds
+    finally:
+        vec.close()
+
+
+# ------------------------------------------------------------------------------------------- the interface
+@pytest.mark.parametrize("env_id", IDS)
+def test_reward_is_the_sum_of_its_info_terms(env_id):
+    env = make(env_id, **short(env_id))
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    held_terms = []
+    for _ in range(20):
+        _, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        assert set(REWARD_TERMS) <= set(info)
+        assert reward == pytest.approx(sum(info[name] for name in REWARD_TERMS), abs=1e-12)
+        assert isinstance(reward, float)
+        held_terms.append(info["reward_hold"])
+        if terminated or truncated:
+            break
+    if "Held" in env_id:
+        assert min(held_terms) < 0  # the hold costs while held
+
+
+def test_info_reports_truth_and_observation_is_the_estimate():
+    env = make("SnakeGym/PoleClimb-v0", **SHORT)
+    env.reset(seed=0)
+    obs, _, _, _, info = env.step(paper_action(env))
+    u = env.unwrapped
+    est = u.ekf.estimate
+    np.testing.assert_array_equal(obs[:7], np.concatenate([[np.sin(est.alpha[0]), np.cos(est.alpha[0])],
+                                                           est.alpha[1:], est.alpha_dot]))
+    np.testing.assert_array_equal(obs[7:13], est.std)
+    lead = info["alpha_cmd"][:2] - est.alpha[:2]  # the command against the estimate it has moved
+    np.testing.assert_array_equal(obs[13:15], lead)
+    assert 0 < lead[0] < snake_gym.PAPER_RHO_PHI and np.array_equal(obs[15:], paper_action(env))
+    truth = u.sim.truth()
+    assert info["com_height"] == truth.com_height_m and info["holding_force"] == 0.0
+    for key in ("is_success", "sim_unstable", "action_clipped", "fell", "time"):
+        assert key in info
+
+
+def test_offsets_and_actions_convert_both_ways_and_cover_the_papers_values():
+    env = make("SnakeGym/PoleClimb-v0").unwrapped
+    for rho_a, rho_phi in [(snake_gym.PAPER_RHO_A, snake_gym.PAPER_RHO_PHI), (0.1, PAPER_RHO_PHI_RAD),
+                           (-0.2, -0.3), (0.0, 0.0)]:
+        action = env.action_from_offsets(rho_a, rho_phi)
+        assert env.action_space.contains(action)
+        assert env.offsets_from_action(action) == pytest.approx((rho_a, rho_phi), abs=1e-7)
+    with pytest.raises(ValueError, match="within"):
+        env.action_from_offsets(0.5, 0.0)
+    assert (snake_gym.PAPER_RHO_A, snake_gym.PAPER_RHO_PHI) == (0.1, 0.05)
+
+
+def test_bad_actions_raise_and_out_of_range_ones_are_clipped_and_counted():
+    env = make("SnakeGym/PoleClimb-v0", **SHORT)
+    env.reset(seed=0)
+    for bad in ([np.nan, 0.0], [0.0, np.inf]):
+        with pytest.raises(ValueError, match="finite"):
+            env.step(np.array(bad, dtype=np.float32))
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(3, dtype=np.float32))
+    _, _, _, _, info = env.step(np.array([3.0, -0.5], dtype=np.float32))
+    assert info["action_clipped"] == 1
+    assert info["rho_a"] == pytest.approx(env.unwrapped.max_rho_a) and info["rho_phi"] == pytest.approx(-0.2)
+    _, _, _, _, info = env.step(np.array([0.2, -0.5], dtype=np.float32))
+    assert info["action_clipped"] == 0
+
+
+@pytest.mark.parametrize("env_id, kwargs, name", [
+    ("SnakeGym/PoleClimb-v0", {"pole_diameter": -0.1}, "pole_diameter"),
+    ("SnakeGym/PoleClimb-v0", {"pole_diameter": 0.6}, "pole"),
+    ("SnakeGym/PoleClimb-v0", {"friction": 0.0}, "friction"),
+    ("SnakeGym/PoleClimb-v0", {"episode_duration": float("nan")}, "episode_duration"),
+    ("SnakeGym/PoleClimb-v0", {"phase_reference": "open"}, "phase_reference"),
+    ("SnakeGym/PoleClimb-v0", {"max_rho_a": 0.0}, "max_rho_a"),
+    ("SnakeGym/PoleClimb-v0", {"render_mode": "ascii"}, "render_mode"),
+    ("SnakeGym/PoleClimb-v0", {"encoder_noise": 0.0}, "encoder_noise"),
+    ("SnakeGym/PoleClimb-v0", {"grip_reward": -1.0}, "grip_reward"),
+    ("SnakeGym/PoleTransition-v0", {"diameters": (0.10,)}, "diameters"),
+    ("SnakeGym/PoleTransition-v0", {"diameters": (0.10, 0.10)}, "diameters"),
+    ("SnakeGym/PoleTransition-v0", {"transition_height": 0.8}, "transition_height"),
+    ("SnakeGym/PoleTransition-v0", {"diameters": (0.15, 0.05)}, "nu"),
+    ("SnakeGym/PoleTaper-v0", {"taper_length": 0.0}, "taper_length"),
+    ("SnakeGym/PoleHeld-v0", {"hold_duration": 0.0}, "hold_duration"),
+    ("SnakeGym/PoleHeld-v0", {"hold_start": 8.0}, "episode_duration"),
+    ("SnakeGym/PoleHeld-v0", {"hold_link": 17}, "hold_link"),
+    ("SnakeGym/PoleHeld-v0", {"hold_grip": "soft"}, "hold_grip"),
+    ("SnakeGym/PoleHeld-v0", {"domain_randomization": DomainRandomization(pole_diameter=(0.05, 0.1))},
+     "pole_diameter"),
+])
+@pytest.mark.filterwarnings("ignore:.*render_mode='ascii'")  # gym.make's own note before the env refuses it
+def test_bad_arguments_raise_naming_the_argument(env_id, kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        make(env_id, **kwargs)
+
+
+def test_command_reference_is_the_papers_open_loop_phase_velocity():
+    env = make("SnakeGym/PoleClimb-v0", phase_reference="command", **SHORT)
+    env.reset(seed=0)
+    rate = 1.0  # rad/s, experiment IV-A
+    action = env.unwrapped.action_from_offsets(snake_gym.PAPER_RHO_A, rate * env.unwrapped.dt)
+    phases = [env.step(action)[4]["alpha_cmd"][0] for _ in range(10)]
+    np.testing.assert_allclose(np.diff(phases), rate * env.unwrapped.dt, rtol=1e-9)
+
+
+def test_falling_terminates_without_an_exception():
+    env = make("SnakeGym/PoleClimb-v0")  # zero action: no squeeze, no push; the robot slides to the ground
+    _, rewards, infos, terminated, truncated = run_constant(env, np.zeros(2, dtype=np.float32), seed=0)
+    assert terminated and not truncated and infos[-1]["fell"] and not infos[-1]["is_success"]
+    assert infos[-1]["climb_height"] < -0.3 and len(rewards) < 100
+    assert infos[-1]["reward_grip"] == 0.0
+
+
+def test_an_unstable_simulation_terminates_and_is_flagged():
+    env = make("SnakeGym/PoleClimb-v0", **SHORT)
+    obs, _ = env.reset(seed=0)
+    env.unwrapped.data.qvel[:] = np.nan
+    obs2, reward, terminated, truncated, info = env.step(np.zeros(2, dtype=np.float32))
+    assert terminated and info["sim_unstable"] and reward == 0.0 and np.all(np.isfinite(obs2))
+
+
+def test_truncation_comes_from_the_time_limit():
+    env = make("SnakeGym/PoleClimb-v0", episode_duration=0.5)
+    _, _, infos, terminated, truncated = run_constant(env, paper_action(env), seed=0)
+    assert truncated and not terminated and len(infos) == 10 and infos[-1]["time"] == pytest.approx(0.5)
+
+
+def test_rgb_array_renders_a_frame_of_the_robot():
+    env = make("SnakeGym/PoleClimb-v0", render_mode="rgb_array", width=160, height=120)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (120, 160, 3) and frame.dtype == np.uint8
+    orange = (frame[..., 0] > 150) & (frame[..., 1] < 120) & (frame[..., 2] < 80)  # the modules' colour
+    assert orange.sum() > 50 and frame.std() > 10
+    env.close()
+
+
+# ------------------------------------------------------------------------------------------- randomisation
+def test_domain_randomisation_is_off_by_default_seeded_and_within_its_ranges():
+    nominal = PoleClimbEnv(**SHORT)
+    nominal.reset(seed=0)
+    model = nominal.model
+    nominal.reset(seed=1)
+    assert nominal.model is model and nominal.sim.config.robot.friction == 1.0
+
+    ranges = DomainRandomization(pole_diameter=(0.06, 0.12))
+
+    def drawn(seed):
+        env = PoleClimbEnv(domain_randomization=ranges, **SHORT)
+        env.reset(seed=seed)
+        cfg = env.sim.config
+        return (cfg.robot.friction, cfg.robot.kp_nm_per_rad, cfg.robot.module_mass_kg, cfg.encoder_noise_rad,
+                cfg.control_dt_s, cfg.feedback_latency_s, float(cfg.pole.diameter_at(0.5)))
+
+    a, b, c = drawn(4), drawn(4), drawn(5)
+    assert a == b and a != c
+    draws = np.array([drawn(s) for s in range(6)])
+    lo = [0.7, 15.0, 0.9 * 0.205, 0.005, 1 / 25 - 0.002, 0.0, 0.06]
+    hi = [1.3, 25.0, 1.1 * 0.205, 0.02, 1 / 16 + 0.002, 0.01, 0.12]
+    assert np.all(draws >= np.array(lo) - 1e-12) and np.all(draws <= np.array(hi) + 1e-12)
+    assert np.all(np.ptp(draws, axis=0) > 0)
+
+
+def test_a_randomised_world_steps_at_its_drawn_rate():
+    env = PoleClimbEnv(domain_randomization=True, episode_duration=1.0)
+    env.reset(seed=0)
+    _, _, infos, _, truncated = run_constant(env, paper_action(env), seed=0)
+    assert truncated and infos[-1]["time"] == pytest.approx(len(infos) * env.dt)
+    assert env.metadata["render_fps"] == 20  # class metadata is not changed by a drawn rate
+
+
+# ------------------------------------------------------------------------------------------- behaviour
+def test_the_papers_constant_policy_climbs_and_zero_squeeze_does_not():
+    env = make("SnakeGym/PoleClimb-v0")
+    _, _, infos, terminated, truncated = run_constant(env, paper_action(env), seed=0)
+    assert truncated and not terminated
+    assert infos[-1]["climb_height"] > 0.15 and infos[-1]["is_success"]  # measured 0.18 m in 10 s
+    assert max(i["action_clipped"] for i in infos) == 0
+
+
+def test_the_papers_constant_policy_halts_when_held_and_open_loop_does_not():
+    env = make("SnakeGym/PoleHeld-v0")  # hand closes 4-7 s on the lowest link
+    hold = env.unwrapped.sim.config.hold
+    _, _, infos, terminated, _ = run_constant(env, paper_action(env), seed=0)
+    t = np.array([i["time"] for i in infos])
+    h = np.array([i["com_height"] for i in infos])
+    during = (t > hold.start_s + 0.5) & (t < hold.start_s + hold.duration_s)
+    after = t > hold.start_s + hold.duration_s + 0.5
+    assert not terminated and infos[-1]["is_success"]
+    assert np.ptp(h[during]) < 0.01  # halted against the hand (measured 3 mm)
+    assert h[after][-1] - h[after][0] > 0.02  # and climbs on once released
+    peak = max(i["holding_force"] for i in infos)
+    assert 0 < peak < 300  # measured 198 N
+
+    # The open-loop phase of experiment IV-A fights the hand and falls off: the same test fails for it.
+    loop = make("SnakeGym/PoleHeld-v0", phase_reference="command")
+    _, _, infos, terminated, _ = run_constant(loop, loop.unwrapped.action_from_offsets(0.1, 0.05), seed=0)
+    assert terminated and infos[-1]["fell"] and not infos[-1]["is_success"]
+    assert max(i["holding_force"] for i in infos) > 300
+
+
+def test_ppo_smoke_trains_end_to_end():
+    from stable_baselines3 import PPO
+
+    env = make("SnakeGym/PoleClimb-v0", episode_duration=2.0)
+    model = PPO("MlpPolicy", env, n_steps=512, batch_size=128, n_epochs=2, seed=0, device="cpu", verbose=0)
+    model.learn(total_timesteps=2048)
+    assert model.num_timesteps >= 2048
+    obs, _ = env.reset(seed=0)
+    action, _ = model.predict(obs, deterministic=True)
+    assert env.action_space.contains(action)
+    assert env.step(action)[0].shape == (17,)
+
+
+def test_human_rendering_without_a_display_is_a_clear_error(monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr(sys, "platform", "linux")
+    env = make("SnakeGym/PoleClimb-v0", render_mode="human", **SHORT)
+    with pytest.raises(gym.error.DependencyNotInstalled, match="display"):
+        env.reset(seed=0)
