@@ -9,6 +9,8 @@ On the wrapped robot on a 10 cm pole, climbing under curvature compliance, print
 * ``SnakePoleSim.step`` with a fixed gait command (MuJoCo plus our control period, clipping, noise),
 * ``SnakePoleSim.truth`` once per control period (contact forces, energy, ...),
 * the whole paper loop: sim + EKF + controller + truth (``snake_gym.experiments.rollout``),
+* the Gymnasium environment ``SnakeGym/PoleClimb-v0`` under the paper's constant action (``env.step``:
+  sim + EKF + truth + reward + observation), unwrapped and through ``gym.make``'s wrappers,
 
 and the real-time factor of each.  Figures are machine dependent.
 """
@@ -18,8 +20,11 @@ from __future__ import annotations
 import argparse
 import time
 
+import gymnasium as gym
 import mujoco
 import numpy as np
+
+import snake_gym
 
 from snake_gym.controllers import CurvatureCompliance
 from snake_gym.experiments import climbing_sim, rollout
@@ -65,6 +70,15 @@ def main(argv=None) -> None:
             for _ in range(n_ctrl):
                 sim.truth()
 
+        env = gym.make("SnakeGym/PoleClimb-v0", episode_duration=args.seconds + 1.0)
+        env.unwrapped.sim = sim  # the same world at this physics step
+        action = env.unwrapped.action_from_offsets(snake_gym.PAPER_RHO_A, snake_gym.PAPER_RHO_PHI)
+
+        def env_steps(e):
+            e.reset(seed=0, options={"start_phase": 0.0})
+            for _ in range(n_ctrl):
+                e.step(action)
+
         settle = median_time(lambda: sim.reset(seed=0), args.repeats)
         rows = [
             ("raw mujoco.mj_step", median_time(raw, args.repeats) - settle),
@@ -73,6 +87,8 @@ def main(argv=None) -> None:
             ("closed loop: sim + EKF + controller + truth",
              median_time(lambda: rollout(sim, CurvatureCompliance(0.1, 1.0), args.seconds, seed=0), args.repeats)
              - settle),
+            ("env.step, unwrapped", median_time(lambda: env_steps(env.unwrapped), args.repeats) - settle),
+            ("env.step through gym.make's wrappers", median_time(lambda: env_steps(env), args.repeats) - settle),
         ]
         for name, wall in rows:
             per = wall / args.seconds

@@ -46,11 +46,11 @@ from snake_gym.robot import SnakeRobotConfig, robot_actuators_xml, robot_body_xm
 #: A slide while settling beyond this (m) means the placement does not grip: :meth:`SnakePoleSim.reset` warns.
 SETTLE_DROP_WARN_M = 0.02
 
-#: :func:`~snake_gym.kinematics.helix_for_pole`, remembered: it costs about 0.1 s (a root search over helix
+#: :func:`~snake_gym.kinematics.helix_for_pole`, remembered (same arguments): it costs about 0.1 s (a root search over helix
 #: fits) and depends only on the pole's diameter, the modules' size and the placement gait, so simulations
 #: rebuilt with other servo gains, masses or rates (domain randomisation) or re-placed at a phase seen before
 #: reuse it.  The returned :class:`~snake_gym.kinematics.PoleWrap` is frozen; nothing mutates its arrays.
-_wrap_for_pole = functools.lru_cache(maxsize=1024)(helix_for_pole)
+wrap_for_pole = functools.lru_cache(maxsize=1024)(helix_for_pole)
 #: MuJoCo's warnings that the state diverged (it resets the data when it issues them).
 _DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
                         mujoco.mjtWarning.mjWARN_BADQACC)
@@ -293,11 +293,26 @@ class SnakePoleSim:
         self.settle_drop_m = float("nan")
 
     # ------------------------------------------------------------------ model
+    def check_placement(self, phi0: float) -> None:
+        """Raise ``ValueError`` if the robot cannot be placed at temporal position ``phi0`` (rad); the
+        placement is remembered, so a later ``reset(phi0=phi0)`` costs nothing extra."""
+        self._placement_at(phi0)
+
     def _set_placement(self, phi0: float) -> None:
         """Wrap the robot round the pole at temporal position ``phi0``; raises (changing nothing) if it cannot."""
+        wrap, head_pos, head_quat, span = self._placement_at(phi0)
+        #: The helix the robot is placed with: its ``alpha`` seeds an estimator as "the commanded gait".
+        self.placement: PoleWrap = wrap
+        #: Height range (m) the robot's backbone spans at placement.
+        self.placement_span_m = span
+        self._head_pos, self._head_quat = head_pos, head_quat
+
+    def _placement_at(self, phi0: float) -> tuple[PoleWrap, np.ndarray, np.ndarray, tuple[float, float]]:
+        if not np.isfinite(phi0):
+            raise ValueError(f"phi0 must be finite, got {phi0!r}")
         config, robot = self.config, self.config.robot
         start_diameter = float(config.pole.diameter_at(config.start_height_m))
-        wrap = _wrap_for_pole(start_diameter, robot.module_length_m, robot.module_radius_m,
+        wrap = wrap_for_pole(start_diameter, robot.module_length_m, robot.module_radius_m,
                               n_joints=robot.n_joints, nu=config.nu, amplitude=config.wrap_amplitude_rad,
                               phi=float(phi0))
         head_pos, head_quat, span = self._place(wrap)
@@ -307,11 +322,7 @@ class SnakePoleSim:
                              f"{span[1]:.3f} m); move the change above {span[1]:.3f} m or lower start_height_m")
         if span[1] + robot.module_radius_m > config.pole.top_m:
             raise ValueError(f"the robot reaches {span[1]:.3f} m, above the pole's top ({config.pole.top_m} m)")
-        #: The helix the robot is placed with: its ``alpha`` seeds an estimator as "the commanded gait".
-        self.placement: PoleWrap = wrap
-        #: Height range (m) the robot's backbone spans at placement.
-        self.placement_span_m = span
-        self._head_pos, self._head_quat = head_pos, head_quat
+        return wrap, head_pos, head_quat, span
 
     def _place(self, wrap: PoleWrap) -> tuple[np.ndarray, np.ndarray, tuple[float, float]]:
         """Head pose that puts the wrapped chain's helix axis on the pole axis (world z through the origin)."""
@@ -385,13 +396,12 @@ class SnakePoleSim:
             ValueError: ``phi0`` is not finite, or the robot cannot be placed there (left as it was).
         """
         if phi0 is not None and phi0 != self.placement.phi:
-            if not np.isfinite(phi0):
-                raise ValueError(f"phi0 must be finite, got {phi0!r}")
             self._set_placement(phi0)
         if seed is not None:
             self._rng = np.random.default_rng(seed)
         m, d, cfg = self.model, self.data, self.config
         mujoco.mj_resetData(m, d)
+        self._divergence_warnings = self._count_divergence_warnings()  # a divergence while settling counts
         theta0 = self.gait.angles(self.placement.alpha)
         d.qpos[:3], d.qpos[3:7] = self._head_pos, self._head_quat
         d.qpos[self._qadr] = theta0
@@ -419,7 +429,6 @@ class SnakePoleSim:
             self.settle_drop_m = 0.0
         d.time = 0.0
         self._n_steps = 0
-        self._divergence_warnings = self._count_divergence_warnings()
         theta = self.measure()
         if self.settle_drop_m > SETTLE_DROP_WARN_M:  # last, so that an error-raising filter leaves a clean reset
             warnings.warn(f"the robot slid {self.settle_drop_m:.3f} m while settling: it does not grip the pole "

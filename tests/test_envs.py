@@ -171,9 +171,11 @@ def test_subproc_vec_env_runs():
     try:
         obs = vec.reset()
         assert obs.shape == (2, 17)
+        ends = 0
         for _ in range(25):  # past the 20-step episode: the workers reset themselves
             obs, rewards, dones, infos = vec.step(np.zeros((2, 2), dtype=np.float32))
-        assert np.all(np.isfinite(obs)) and rewards.shape == (2,)
+            ends += int(dones.sum())
+        assert ends >= 2 and np.all(np.isfinite(obs)) and rewards.shape == (2,)
         assert not np.array_equal(obs[0], obs[1])  # two seeds, two worlds
     finally:
         vec.close()
@@ -245,8 +247,16 @@ def test_bad_actions_raise_and_out_of_range_ones_are_clipped_and_counted():
 
 @pytest.mark.parametrize("env_id, kwargs, name", [
     ("SnakeGym/PoleClimb-v0", {"pole_diameter": -0.1}, "pole_diameter"),
-    ("SnakeGym/PoleClimb-v0", {"pole_diameter": 0.6}, "pole"),
-    ("SnakeGym/PoleClimb-v0", {"friction": 0.0}, "friction"),
+    ("SnakeGym/PoleClimb-v0", {"pole_diameter": 0.6}, "pole_diameter = 0.6"),
+    ("SnakeGym/PoleClimb-v0", {"friction": 0.0}, "friction must be"),
+    ("SnakeGym/PoleClimb-v0", {"friction": None}, "friction must be"),
+    ("SnakeGym/PoleClimb-v0", {"start_phase": "a"}, "start_phase must be"),
+    ("SnakeGym/PoleClimb-v0", {"n_start_phases": True}, "n_start_phases must be"),
+    ("SnakeGym/PoleClimb-v0", {"width": True}, "width must be"),
+    ("SnakeGym/PoleClimb-v0", {"control_dt": 0.003}, "control_dt must be"),
+    ("SnakeGym/PoleClimb-v0", {"start_height": -1.0}, "start_height must be"),
+    ("SnakeGym/PoleClimb-v0", {"domain_randomization": DomainRandomization(pole_diameter=(0.05, 0.6))},
+     "domain_randomization.pole_diameter"),
     ("SnakeGym/PoleClimb-v0", {"episode_duration": float("nan")}, "episode_duration"),
     ("SnakeGym/PoleClimb-v0", {"phase_reference": "open"}, "phase_reference"),
     ("SnakeGym/PoleClimb-v0", {"max_rho_a": 0.0}, "max_rho_a"),
@@ -255,12 +265,15 @@ def test_bad_actions_raise_and_out_of_range_ones_are_clipped_and_counted():
     ("SnakeGym/PoleClimb-v0", {"grip_reward": -1.0}, "grip_reward"),
     ("SnakeGym/PoleTransition-v0", {"diameters": (0.10,)}, "diameters"),
     ("SnakeGym/PoleTransition-v0", {"diameters": (0.10, 0.10)}, "diameters"),
-    ("SnakeGym/PoleTransition-v0", {"transition_height": 0.8}, "transition_height"),
-    ("SnakeGym/PoleTransition-v0", {"diameters": (0.15, 0.05)}, "nu"),
+    ("SnakeGym/PoleTransition-v0", {"transition_height": 0.8}, "transition_height must be above"),
+    # Builds at phase 0 but not at every start phase: caught at construction, not at some seed's reset.
+    ("SnakeGym/PoleTransition-v0", {"transition_height": 1.045}, "transition_height must be above"),
+    ("SnakeGym/PoleTransition-v0", {"diameters": (0.15, 0.05)}, "cannot both be wrapped at nu"),
     ("SnakeGym/PoleTaper-v0", {"taper_length": 0.0}, "taper_length"),
     ("SnakeGym/PoleHeld-v0", {"hold_duration": 0.0}, "hold_duration"),
-    ("SnakeGym/PoleHeld-v0", {"hold_start": 8.0}, "episode_duration"),
-    ("SnakeGym/PoleHeld-v0", {"hold_link": 17}, "hold_link"),
+    ("SnakeGym/PoleHeld-v0", {"hold_start": 8.0}, "episode_duration must be"),
+    ("SnakeGym/PoleHeld-v0", {"hold_link": 17}, "hold_link must be"),
+    ("SnakeGym/PoleHeld-v0", {"hold_link": True}, "hold_link must be"),
     ("SnakeGym/PoleHeld-v0", {"hold_grip": "soft"}, "hold_grip"),
     ("SnakeGym/PoleHeld-v0", {"domain_randomization": DomainRandomization(pole_diameter=(0.05, 0.1))},
      "pole_diameter"),
@@ -307,8 +320,14 @@ def test_rgb_array_renders_a_frame_of_the_robot():
     env.reset(seed=0)
     frame = env.render()
     assert frame.shape == (120, 160, 3) and frame.dtype == np.uint8
-    orange = (frame[..., 0] > 150) & (frame[..., 1] < 120) & (frame[..., 2] < 80)  # the modules' colour
-    assert orange.sum() > 50 and frame.std() > 10
+    def orange(f):  # pixels of the modules' colour
+        return int(((f[..., 0] > 150) & (f[..., 1] < 120) & (f[..., 2] < 80)).sum())
+
+    assert orange(frame) > 50 and frame.std() > 10
+    for _ in range(100):  # 5 s of climbing, about 10 cm: the camera follows, the robot stays in view
+        env.step(paper_action(env))
+    later = env.render()
+    assert orange(later) > 50 and not np.array_equal(later, frame)
     env.close()
 
 
@@ -343,7 +362,8 @@ def test_a_randomised_world_steps_at_its_drawn_rate():
     env.reset(seed=0)
     _, _, infos, _, truncated = run_constant(env, paper_action(env), seed=0)
     assert truncated and infos[-1]["time"] == pytest.approx(len(infos) * env.dt)
-    assert env.metadata["render_fps"] == 20  # class metadata is not changed by a drawn rate
+    assert env.dt != 0.05 and env.metadata["render_fps"] == round(1 / env.dt)  # videos play at the drawn rate
+    assert type(env).metadata["render_fps"] == 20  # the class's own is untouched
 
 
 # ------------------------------------------------------------------------------------------- behaviour
@@ -396,3 +416,87 @@ def test_human_rendering_without_a_display_is_a_clear_error(monkeypatch):
     env = make("SnakeGym/PoleClimb-v0", render_mode="human", **SHORT)
     with pytest.raises(gym.error.DependencyNotInstalled, match="display"):
         env.reset(seed=0)
+
+
+def test_bad_reset_options_raise():
+    env = make("SnakeGym/PoleClimb-v0", **SHORT)
+    with pytest.raises(ValueError, match="start_phase"):
+        env.reset(seed=0, options={"start_phase": "x"})
+    with pytest.raises(ValueError, match="unknown reset options"):
+        env.reset(seed=0, options={"phase": 0.0})
+
+
+def test_offsets_from_action_rejects_bad_actions():
+    env = make("SnakeGym/PoleClimb-v0").unwrapped
+    for bad in ([np.nan, 0.0], [0.0, 0.0, 0.0]):
+        with pytest.raises(ValueError):
+            env.offsets_from_action(bad)
+
+
+@pytest.mark.parametrize("bad, match", [
+    ({"friction": (1.0,)}, "friction"), ({"friction": (1.3, 0.7)}, "low <= high"),
+    ({"encoder_noise_rad": (0.01, 0.5)}, "encoder_noise_rad"), ({"servo_gain_scale": (0.0, 1.0)}, "above 0"),
+])
+def test_bad_randomisation_ranges_raise(bad, match):
+    with pytest.raises(ValueError, match=match):
+        DomainRandomization(**bad)
+
+
+def test_switching_one_range_off_leaves_the_other_draws_alone():
+    rng_a, rng_b = np.random.default_rng(0), np.random.default_rng(0)
+    base = PoleClimbEnv(**SHORT)._nominal
+    a, _ = DomainRandomization().sample(rng_a, base)
+    b, _ = DomainRandomization(friction=None).sample(rng_b, base)
+    assert b.robot.friction == base.robot.friction != a.robot.friction
+    assert (a.robot.kp_nm_per_rad, a.control_dt_s, a.encoder_noise_rad) == (
+        b.robot.kp_nm_per_rad, b.control_dt_s, b.encoder_noise_rad)
+
+
+@pytest.mark.parametrize("env_id, kwargs", [
+    ("SnakeGym/PoleTransition-v0", SHORT),
+    ("SnakeGym/PoleClimb-v0", dict(SHORT, domain_randomization=DomainRandomization(pole_diameter=(0.06, 0.12)))),
+])
+def test_determinism_across_tasks_randomisation_and_reuse(env_id, kwargs):
+    """Two instances agree bit for bit, and a used instance re-seeded mid-episode starts over exactly."""
+    actions = np.random.default_rng(1).uniform(-1, 1, size=(12, 2)).astype(np.float32)
+
+    def episode(env, seed):
+        out = [env.reset(seed=seed)[0]]
+        for a in actions:
+            obs, reward, *_ = env.step(a)
+            out.append(np.append(obs, reward))
+        return np.concatenate(out)
+
+    first, second = make(env_id, **kwargs), make(env_id, **kwargs)
+    reference = episode(first, 5)
+    assert np.array_equal(episode(second, 5), reference)
+    second.reset(seed=9)
+    for a in actions[:5]:  # part of another episode, then re-seeded
+        second.step(a)
+    assert np.array_equal(episode(second, 5), reference)
+
+
+def test_a_failing_estimator_terminates_and_is_flagged(monkeypatch):
+    env = make("SnakeGym/PoleClimb-v0", **SHORT)
+    obs, _ = env.reset(seed=0)
+
+    def broken(theta, dt):
+        raise ValueError("not positive definite")
+
+    monkeypatch.setattr(env.unwrapped.ekf, "step", broken)
+    obs2, reward, terminated, truncated, info = env.step(paper_action(env))
+    assert terminated and info["estimator_failed"] and not info["sim_unstable"] and reward == 0.0
+    assert np.array_equal(obs2, obs)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_info_has_the_same_keys_at_reset_at_every_step_and_on_failure(env_id):
+    env = make(env_id, **short(env_id))
+    _, info0 = env.reset(seed=0)
+    _, _, _, _, info1 = env.step(paper_action(env))
+    env.unwrapped.data.qvel[:] = np.nan
+    _, _, terminated, _, info2 = env.step(paper_action(env))
+    assert terminated and info2["sim_unstable"]
+    assert set(info0) == set(info1) == set(info2)
+    for key in ("com_height", "holding_force", "is_success", "sim_unstable", "action_clipped"):
+        assert key in info0

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-import numpy as np
+import dataclasses
 
-from snake_gym.envs.snake_pole_env import SnakePoleEnv
+from snake_gym.envs.snake_pole_env import SnakePoleEnv, real_arg
 from snake_gym.pole import PoleProfile
+from snake_gym.sim import SnakePoleSim
 
 
 class PoleClimbEnv(SnakePoleEnv):
@@ -42,18 +43,25 @@ class PoleClimbEnv(SnakePoleEnv):
 
     def __init__(self, pole_diameter: float = 0.10, *, episode_duration: float = 10.0,
                  success_climb: float = 0.15, **kwargs):
-        if not (np.isfinite(pole_diameter) and pole_diameter > 0):
-            raise ValueError(f"pole_diameter must be positive and finite (m), got {pole_diameter!r}")
-        if not (np.isfinite(success_climb) and success_climb > 0):
-            raise ValueError(f"success_climb must be positive and finite (m), got {success_climb!r}")
-        self.pole_diameter, self.success_climb = float(pole_diameter), float(success_climb)
-        super().__init__(PoleProfile.constant(self.pole_diameter), episode_duration=episode_duration, **kwargs)
+        self.pole_diameter = real_arg("pole_diameter", pole_diameter, lambda v: v > 0, "a positive diameter (m)")
+        self.success_climb = real_arg("success_climb", success_climb, lambda v: v > 0, "a positive height (m)")
+        try:
+            super().__init__(PoleProfile.constant(self.pole_diameter), episode_duration=episode_duration, **kwargs)
+        except ValueError as err:
+            if "must be" in str(err):  # an argument's own message: it names itself
+                raise
+            raise ValueError(f"pole_diameter = {self.pole_diameter} m: {err}") from None
 
-    def _check_pole_randomization(self) -> None:
-        pass  # the ends of the range are checked when the first world is drawn; see _pole_with_diameter
+    def _check_pole_randomization(self, bounds) -> None:
+        for diameter in bounds:  # both ends must be wrapped (at the nominal placement phase)
+            try:
+                SnakePoleSim(dataclasses.replace(self._nominal, pole=self._pole_with_diameter(diameter)))
+            except ValueError as err:
+                raise ValueError(f"domain_randomization.pole_diameter = {bounds}: {diameter} m cannot be "
+                                 f"wrapped: {err}") from None
 
     def _pole_with_diameter(self, diameter: float) -> PoleProfile:
         return PoleProfile.constant(diameter)
 
-    def _task_step(self, truth, info: dict) -> bool:
-        return info["climb_height"] >= self.success_climb
+    def _task_step(self, truth) -> bool:
+        return truth.com_height_m - self._height0 >= self.success_climb

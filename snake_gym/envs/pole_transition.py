@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from snake_gym.envs.snake_pole_env import SnakePoleEnv
+from snake_gym.envs.snake_pole_env import SnakePoleEnv, real_arg
 from snake_gym.experiments import TRANSITION_NU
 from snake_gym.pole import DEFAULT_SHOULDER_M, PoleProfile
+from snake_gym.robot import SnakeRobotConfig
+from snake_gym.sim import wrap_for_pole
 
 #: Height of the pole above the change (m): more than any gait can climb in the default episode.
 POLE_ABOVE_CHANGE_M = 3.0
@@ -19,11 +21,9 @@ def _check_diameters(diameters, transition_height, success_margin) -> tuple[tupl
         raise ValueError(f"diameters must be a pair (bottom, top) of diameters (m), got {diameters!r}") from None
     if not (np.isfinite(bottom) and np.isfinite(top) and bottom > 0 and top > 0 and bottom != top):
         raise ValueError(f"diameters must be two different positive diameters (m), got {diameters!r}")
-    if not (np.isfinite(transition_height) and transition_height > 0):
-        raise ValueError(f"transition_height must be positive and finite (m), got {transition_height!r}")
-    if not (np.isfinite(success_margin) and success_margin >= 0):
-        raise ValueError(f"success_margin must be finite and >= 0 (m), got {success_margin!r}")
-    return (bottom, top), float(transition_height), float(success_margin)
+    transition_height = real_arg("transition_height", transition_height, lambda v: v > 0, "a positive height (m)")
+    success_margin = real_arg("success_margin", success_margin, lambda v: v >= 0, "a height >= 0 (m)")
+    return (bottom, top), transition_height, success_margin
 
 
 class _DiameterChangeEnv(SnakePoleEnv):
@@ -32,15 +32,23 @@ class _DiameterChangeEnv(SnakePoleEnv):
     def _build(self, pole: PoleProfile, change_top: float, nu: float, episode_duration: float, kwargs) -> None:
         self.change_top = change_top
         kwargs.setdefault("start_height", 0.3)
+        nu = real_arg("nu", nu, lambda v: 0 < v < np.pi / 2, "in (0, pi/2) rad/joint")
+        for diameter in self.diameters:  # both diameters must be wrapped at the one nu the robot keeps
+            try:
+                robot = kwargs.get("robot") or SnakeRobotConfig()
+                wrap_for_pole(diameter, robot.module_length_m, robot.module_radius_m, n_joints=robot.n_joints,
+                              nu=nu)
+            except ValueError as err:
+                raise ValueError(f"diameters {self.diameters} cannot both be wrapped at nu = {nu} rad/joint (only A "
+                                 f"adapts, so one nu must wrap both; for 10 and 5 cm nu = 0.36-0.39): {err}") from None
         try:
             super().__init__(pole, episode_duration=episode_duration, nu=nu, **kwargs)
         except ValueError as err:
-            raise ValueError(f"{type(self).__name__}(diameters={self.diameters}, transition_height="
-                             f"{self.transition_height}, nu={nu}): {err}.  Both diameters must be wrapped at one "
-                             "nu (curvature compliance changes only A): for 10 and 5 cm that is nu = 0.36-0.39 "
-                             "rad/joint; the change must start above the robot's placement") from None
+            if "across a change" not in str(err):
+                raise
+            raise ValueError(f"transition_height must be above the robot's placement: {err}") from None
 
-    def _task_step(self, truth, info: dict) -> bool:
+    def _task_step(self, truth) -> bool:
         return truth.com_height_m >= self.change_top + self.success_margin
 
 

@@ -34,6 +34,18 @@ import numpy as np
 from snake_gym.sim import SimConfig
 
 
+#: What each range must lie within: (test, in words).
+_VALID = {
+    "friction": (lambda v: v > 0, "above 0"),
+    "servo_gain_scale": (lambda v: v > 0, "above 0"),
+    "module_mass_scale": (lambda v: v > 0, "above 0"),
+    "encoder_noise_rad": (lambda v: 0 < v <= 0.2, "in (0, 0.2] rad"),
+    "feedback_rate_hz": (lambda v: 0 < v <= 500, "in (0, 500] Hz (a period of at least one 2 ms physics step)"),
+    "feedback_latency_s": (lambda v: v >= 0, "at or above 0 s"),
+    "pole_diameter": (lambda v: v > 0, "above 0 m"),
+}
+
+
 @dataclass(frozen=True)
 class DomainRandomization:
     """Ranges to draw per episode (``None``: keep the nominal value); see the module docstring."""
@@ -51,24 +63,30 @@ class DomainRandomization:
             bounds = getattr(self, f.name)
             if bounds is None:
                 continue
-            lo, hi = (float(v) for v in bounds)
+            try:
+                lo, hi = (float(v) for v in bounds)
+            except (TypeError, ValueError):
+                raise ValueError(f"domain_randomization.{f.name} must be None or a (low, high) pair of numbers, "
+                                 f"got {bounds!r}") from None
             if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
-                raise ValueError(f"domain randomisation {f.name} must be a (low, high) range with low <= high, "
-                                 f"got {bounds!r}")
-            minimum = 0.0 if f.name in ("encoder_noise_rad", "feedback_latency_s") else None
-            if (minimum is not None and lo < minimum) or (minimum is None and lo <= 0):
-                raise ValueError(f"domain randomisation {f.name} must be "
-                                 f"{'>= 0' if minimum is not None else 'positive'}, got {bounds!r}")
+                raise ValueError(f"domain_randomization.{f.name} must be a finite (low, high) range with "
+                                 f"low <= high, got {bounds!r}")
+            ok, valid = _VALID[f.name]
+            if not (ok(lo) and ok(hi)):
+                raise ValueError(f"domain_randomization.{f.name} must lie {valid}, got {bounds!r}")
 
     def sample(self, rng: np.random.Generator, config: SimConfig) -> tuple[SimConfig, float | None]:
         """Draw one world from ``config``: ``(new config, drawn pole diameter or None)``.
 
         The pole diameter is returned rather than applied, because only the task knows how to build its pole.
-        Every range is drawn, in field order, whether or not it is used, so a change of one range does not
-        change the draws of the others.
+        One uniform number is drawn per field, in field order, even for a field that is ``None``, so that
+        changing or switching off one range does not change what the others draw.
         """
-        draws = {f.name: (None if getattr(self, f.name) is None else float(rng.uniform(*getattr(self, f.name))))
-                 for f in dataclasses.fields(self)}
+        u = rng.random(len(dataclasses.fields(self)))
+        draws = {}
+        for f, u_i in zip(dataclasses.fields(self), u):
+            bounds = getattr(self, f.name)
+            draws[f.name] = None if bounds is None else float(bounds[0] + (bounds[1] - bounds[0]) * u_i)
         robot = config.robot
         robot_changes = {}
         if draws["friction"] is not None:

@@ -1,29 +1,32 @@
 """The environments' reward: what a user of a pole-climbing snake wants, term by term.
 
 Every control step of ``dt`` seconds pays the sum of five terms, each returned on its own in ``info`` under
-the name given here (they sum to the reward exactly):
+the name given here (they sum to the reward exactly).  Each is a physical quantity accumulated over the step,
+so an episode's return does not depend on the control rate (which domain randomisation may change):
 
-=================  ==============================================================  =========================
-``reward_climb``   ``climb_reward_weight * (h_t - h_{t-1}) / dt``: rise of the      climb (telescopes to the
-                   centre of mass (m/s)                                             net height gained)
-``reward_grip``    ``grip_reward`` while the robot is on the pole, 0 on the step    keep the grip
-                   it falls
-``reward_energy``  ``-energy_cost_weight * sum_j tau_j^2 * dt``, ``tau_j`` the       spend little energy
-                   motor torque (N m): the copper loss of a DC motor goes as its
-                   current squared, which is proportional to its torque; holding a
-                   squeeze costs it even when nothing moves ("most of the energy
-                   is used to keep the grip", method.md section 4)
-``reward_torque``  ``-torque_cost_weight * mean_j s_j`` with ``s_j =                stay within the torque
-                   clip((|u_j| / u_peak - 0.8) / 0.2, 0, 1)``, ``u_j`` the servo's  limits
-                   torque command: 0 below 80 % of peak, 1 when saturated
-``reward_hold``    ``-hold_force_cost_weight * F_hand`` (N) while a hand holds the  push gently when held
-                   robot, else 0                                                    (the paper's "safe for
-                                                                                    human contact")
-=================  ==============================================================  =========================
+=================  ===================================================================  ====================
+``reward_climb``   ``climb_reward_weight * (h_t - h_{t-1})``: rise of the centre of       climb
+                   mass (m); over an episode, the net height gained
+``reward_grip``    ``grip_reward * dt`` while the robot is on the pole (s), 0 on the      keep the grip
+                   step it falls
+``reward_energy``  ``-energy_cost_weight * sum_j tau_j^2 * dt``, ``tau_j`` the motor      spend little energy
+                   torque (N m): a DC motor's copper loss goes as its current squared,
+                   and its current as its torque, so holding a squeeze costs even when
+                   nothing moves ("most of the energy is used to keep the grip",
+                   method.md section 4)
+``reward_torque``  ``-torque_cost_weight * dt * mean_j s_j`` with                        stay within the
+                   ``s_j = clip((|u_j| / u_peak - 0.8) / 0.2, 0, 1)``, ``u_j`` the        torque limits
+                   servo's torque command: 0 below 80 % of peak, 1 when saturated
+``reward_hold``    ``-hold_force_cost_weight * F_hand * dt`` while a hand holds the       push gently when
+                   robot (N s, the impulse the hand supplies), else 0                     held (the paper's
+                                                                                          "safe for human
+                                                                                          contact")
+=================  ===================================================================  ====================
 
-The default weights make the terms comparable for the paper's controllers on a 10 cm pole (measured with
-``python scripts/bench_env.py --reward``): a 3 cm/s climb earns 0.3 a step, the grip 0.1, the squeeze costs
-about 0.01-0.02, and a hand holding against 200 N costs 0.4 a step (the open loop's 500-750 N costs 1-1.5).
+Default weights, per step at the default 20 Hz, for the paper's controllers on a 10 cm pole (measured with
+``python scripts/constant_policies.py``): climbing 2-3 cm/s earns 0.19-0.31, the grip 0.1, the squeeze costs
+about 0.025 and torque saturation up to 0.015; while a hand holds the robot, position compliance's
+~200 N cost about 0.4 a step and open loop's 500-700 N more than 1.
 """
 
 from __future__ import annotations
@@ -34,37 +37,46 @@ import numpy as np
 
 #: Names of the terms, in the order they are summed.
 REWARD_TERMS = ("reward_climb", "reward_grip", "reward_energy", "reward_torque", "reward_hold")
-#: Fraction of the peak servo torque above which :data:`REWARD_TERMS`' torque term starts to cost.
+#: Fraction of the peak servo torque above which the torque term starts to cost.
 TORQUE_SOFT_LIMIT = 0.8
 
 
 @dataclass(frozen=True)
 class RewardWeights:
-    """Weights of the reward terms (see the module docstring for the formulas and units)."""
+    """Weights of the reward terms (formulas in the module docstring).
 
-    climb_reward_weight: float = 10.0
-    grip_reward: float = 0.1
-    energy_cost_weight: float = 0.002
-    torque_cost_weight: float = 0.5
-    hold_force_cost_weight: float = 0.002
+    Attributes:
+        climb_reward_weight: per metre climbed.
+        grip_reward: per second on the pole.
+        energy_cost_weight: per N^2 m^2 s of summed squared motor torque.
+        torque_cost_weight: per second of every servo saturated.
+        hold_force_cost_weight: per N s of holding impulse.
+    """
+
+    climb_reward_weight: float = 200.0
+    grip_reward: float = 2.0
+    energy_cost_weight: float = 0.01
+    torque_cost_weight: float = 10.0
+    hold_force_cost_weight: float = 0.04
 
     def __post_init__(self):
         for f in fields(self):
             value = getattr(self, f.name)
-            if not (np.isfinite(value) and value >= 0):
-                raise ValueError(f"{f.name} must be finite and >= 0, got {value!r}")
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) or not (
+                    np.isfinite(value) and value >= 0):
+                raise ValueError(f"{f.name} must be a finite number >= 0, got {value!r}")
 
 
 def reward_terms(weights: RewardWeights, *, height_gain_m: float, dt_s: float, on_pole: bool,
                  motor_torque_nm: np.ndarray, servo_torque_nm: np.ndarray, peak_torque_nm: float,
                  hold_force_n: float) -> dict[str, float]:
-    """The reward's terms for one control step, keyed by :data:`REWARD_TERMS` (Python floats)."""
+    """The reward's terms for one control step of ``dt_s`` seconds, keyed by :data:`REWARD_TERMS` (floats)."""
     saturation = np.clip((np.abs(servo_torque_nm) / peak_torque_nm - TORQUE_SOFT_LIMIT) / (1 - TORQUE_SOFT_LIMIT),
                          0.0, 1.0)
     return {
-        "reward_climb": float(weights.climb_reward_weight * height_gain_m / dt_s),
-        "reward_grip": float(weights.grip_reward) if on_pole else 0.0,
+        "reward_climb": float(weights.climb_reward_weight * height_gain_m),
+        "reward_grip": float(weights.grip_reward * dt_s) if on_pole else 0.0,
         "reward_energy": float(-weights.energy_cost_weight * np.dot(motor_torque_nm, motor_torque_nm) * dt_s),
-        "reward_torque": float(-weights.torque_cost_weight * saturation.mean()),
-        "reward_hold": float(-weights.hold_force_cost_weight * hold_force_n),
+        "reward_torque": float(-weights.torque_cost_weight * saturation.mean() * dt_s),
+        "reward_hold": float(-weights.hold_force_cost_weight * hold_force_n * dt_s),
     }

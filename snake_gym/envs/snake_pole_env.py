@@ -51,9 +51,26 @@ OBSERVATION_ELEMENTS = (
 )
 
 
-def _check(name: str, value, ok: bool, valid: str):
-    if not ok:
+def real_arg(name: str, value, ok, valid: str) -> float:
+    """``value`` as a float if it is a finite real number (not a bool) with ``ok(value)``; else a
+    ``ValueError`` naming the argument and its valid range."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise ValueError(f"{name} must be {valid}, got {value!r}")
+    v = float(value)
+    if not (np.isfinite(v) and ok(v)):
+        raise ValueError(f"{name} must be {valid}, got {value!r}")
+    return v
+
+
+def int_arg(name: str, value, ok, valid: str) -> int:
+    """``value`` as an int if it is an integer (not a bool) with ``ok(value)``; else a ``ValueError``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or not ok(int(value)):
+        raise ValueError(f"{name} must be {valid}, got {value!r}")
+    return int(value)
+
+
+#: The physics step the environments run at (s); ``control_dt`` must be a multiple of it.
+PHYSICS_DT_S = SimConfig.__dataclass_fields__["physics_dt_s"].default
 
 
 class SnakePoleEnv(gym.Env):
@@ -82,7 +99,9 @@ class SnakePoleEnv(gym.Env):
       ``action_from_offsets(PAPER_RHO_A, PAPER_RHO_PHI)``.
 
     An action outside ``[-1, 1]`` is clipped (``info["action_clipped"]`` counts the clipped elements); a NaN
-    or infinite one raises ``ValueError``.
+    or infinite one raises ``ValueError``.  The commanded amplitude always follows the latest estimate; should
+    the filter map its estimate to a twin of the shape (only near ``A = 0`` or ``|nu| = pi/2``, a robot that
+    has straightened or let go; ``info["twin_mapped"]``), the commands simply go on from the new estimate.
 
     ## Observation Space
 
@@ -118,16 +137,20 @@ class SnakePoleEnv(gym.Env):
     Terminated when the robot has fallen (a link touches the ground, or no link has touched the pole for
     0.25 s; ``info["fell"]``), when the physics diverged (``info["sim_unstable"]``) or when the filter failed
     (``info["estimator_failed"]``), never by an exception.  Truncated when the simulated time reaches
-    ``episode_duration`` (s; a time, not a step count, so that it means the same at every feedback rate).
+    ``episode_duration`` (s): the environment keeps its own time limit, in simulated seconds rather than steps,
+    so that it means the same at every feedback rate; the registered ids have no ``max_episode_steps``.
     ``info["is_success"]`` is the task's criterion (see each task).
 
     ## Info
 
+    The same keys at reset and at every step (simulator truth and bookkeeping, never in the observation):
     ``time`` (s), ``com_height`` (m above the ground), ``climb_height`` (m since reset), ``holding_force``
     (N, 0 when not held), ``holding_torque`` (N m), ``held`` (the hand is closed), ``contact_normal_force``
-    (N), ``max_motor_torque`` (N m), ``rho_a``, ``rho_phi`` (rad, applied offsets), ``alpha_cmd``
-    (commanded gait), ``nis`` (the filter's normalised innovation), ``action_clipped`` (int), ``is_success``,
-    ``fell``, ``sim_unstable``, ``estimator_failed``, and the reward terms.
+    (N, robot on pole), ``max_motor_torque`` (N m), ``rho_a``, ``rho_phi`` (rad, the offsets applied),
+    ``alpha_cmd`` (the commanded gait), ``nis`` (the filter's normalised innovation squared), ``twin_mapped``,
+    ``action_clipped`` (int), ``is_success``, ``fell``, ``sim_unstable``, ``estimator_failed``, the reward
+    terms (0 at reset and on a step that ends in ``sim_unstable`` or ``estimator_failed``), and the task's own
+    keys.  On a ``sim_unstable`` or ``estimator_failed`` step the truth entries are those of the step before.
 
     ## Arguments (common to every task)
 
@@ -143,6 +166,9 @@ class SnakePoleEnv(gym.Env):
     | ``n_start_phases`` | int | 12 | placement phases ``k pi / n`` to draw from |
     | ``encoder_noise`` | float | 0.01 | encoder noise standard deviation (rad, > 0; the filter assumes it) |
     | ``control_dt`` | float | 0.05 | control period (s), a multiple of 2 ms |
+    | ``start_height`` | float | per task (0.4) | height of the robot's lowest point at placement (m) |
+    | ``nu`` | float or None | per task | spatial frequency of the placement gait (rad/joint), kept by the commands; None solves it with the amplitude |
+    | ``hold`` | :class:`~snake_gym.sim.HoldConfig` or None | per task | the hand (PoleHeld sets it) |
     | ``robot`` | :class:`~snake_gym.robot.SnakeRobotConfig` | default | the robot (``friction`` overrides its own) |
     | ``render_mode`` | str or None | None | ``"rgb_array"`` (headless with ``MUJOCO_GL=egl``) or ``"human"`` |
     | ``width``, ``height`` | int | 480, 480 | frame size (pixels) |
@@ -168,52 +194,63 @@ class SnakePoleEnv(gym.Env):
                  n_start_phases: int = DEFAULT_START_PHASES, encoder_noise: float = 0.01,
                  control_dt: float = 0.05, robot: SnakeRobotConfig | None = None,
                  render_mode: str | None = None, width: int = 480, height: int = 480):
-        _check("friction", friction, np.isfinite(friction) and friction > 0, "positive and finite")
-        _check("episode_duration", episode_duration, np.isfinite(episode_duration) and episode_duration > 0,
-               "positive and finite (s)")
-        _check("phase_reference", phase_reference, phase_reference in ("estimate", "command"),
-               "'estimate' or 'command'")
-        _check("max_rho_a", max_rho_a, np.isfinite(max_rho_a) and 0 < max_rho_a <= 1.0, "in (0, 1] rad")
-        _check("max_rho_phi", max_rho_phi, np.isfinite(max_rho_phi) and 0 < max_rho_phi <= np.pi,
-               "in (0, pi] rad")
-        _check("encoder_noise", encoder_noise, np.isfinite(encoder_noise) and 0 < encoder_noise <= 0.2,
-               "in (0, 0.2] rad")
-        _check("n_start_phases", n_start_phases, isinstance(n_start_phases, (int, np.integer))
-               and n_start_phases >= 1, "a positive integer")
-        _check("start_phase", start_phase, start_phase is None or np.isfinite(start_phase), "None or finite (rad)")
-        _check("render_mode", render_mode, render_mode is None or render_mode in self.metadata["render_modes"],
-               f"None or one of {self.metadata['render_modes']}")
-        _check("width", width, isinstance(width, (int, np.integer)) and width > 0, "a positive integer")
-        _check("height", height, isinstance(height, (int, np.integer)) and height > 0, "a positive integer")
+        friction = real_arg("friction", friction, lambda v: v > 0, "a positive number")
+        self.episode_duration = real_arg("episode_duration", episode_duration, lambda v: v > 0,
+                                         "a positive time (s)")
+        if phase_reference not in ("estimate", "command"):
+            raise ValueError(f"phase_reference must be 'estimate' or 'command', got {phase_reference!r}")
+        self.phase_reference = phase_reference
+        self.max_rho_a = real_arg("max_rho_a", max_rho_a, lambda v: 0 < v <= 1.0, "in (0, 1] rad")
+        self.max_rho_phi = real_arg("max_rho_phi", max_rho_phi, lambda v: 0 < v <= np.pi, "in (0, pi] rad")
+        encoder_noise = real_arg("encoder_noise", encoder_noise, lambda v: 0 < v <= 0.2, "in (0, 0.2] rad")
+        control_dt = real_arg("control_dt", control_dt,
+                              lambda v: v > 0 and abs(v / PHYSICS_DT_S - round(v / PHYSICS_DT_S)) < 1e-6,
+                              f"a positive multiple of the {PHYSICS_DT_S} s physics step (s)")
+        start_height = real_arg("start_height", start_height, lambda v: v >= 0, "a height >= 0 (m)")
+        if nu is not None:
+            nu = real_arg("nu", nu, lambda v: 0 < v < np.pi / 2, "None or in (0, pi/2) rad/joint")
+        self.n_start_phases = int_arg("n_start_phases", n_start_phases, lambda v: v >= 1, "a positive integer")
+        if start_phase is not None:
+            start_phase = real_arg("start_phase", start_phase, lambda v: True, "None or a finite phase (rad)")
+        self.start_phase = start_phase
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, "
+                             f"got {render_mode!r}")
+        self.render_mode = render_mode
+        self.width = int_arg("width", width, lambda v: v > 0, "a positive number of pixels")
+        self.height = int_arg("height", height, lambda v: v > 0, "a positive number of pixels")
         if domain_randomization is True:
             domain_randomization = DomainRandomization()
-        _check("domain_randomization", domain_randomization,
-               domain_randomization is False or domain_randomization is None
-               or isinstance(domain_randomization, DomainRandomization), "a bool or a DomainRandomization")
+        if not (domain_randomization is False or domain_randomization is None
+                or isinstance(domain_randomization, DomainRandomization)):
+            raise ValueError(f"domain_randomization must be a bool or a DomainRandomization, "
+                             f"got {domain_randomization!r}")
         self.randomization: DomainRandomization | None = domain_randomization or None
-        if self.randomization is not None and self.randomization.pole_diameter is not None:
-            self._check_pole_randomization()
+        if robot is not None and not isinstance(robot, SnakeRobotConfig):
+            raise ValueError(f"robot must be a SnakeRobotConfig or None, got {robot!r}")
         weights = {k: v for k, v in dict(climb_reward_weight=climb_reward_weight, grip_reward=grip_reward,
                                          energy_cost_weight=energy_cost_weight,
                                          torque_cost_weight=torque_cost_weight,
                                          hold_force_cost_weight=hold_force_cost_weight).items() if v is not None}
         self.reward_weights = RewardWeights(**weights)
+
         robot = robot if robot is not None else SnakeRobotConfig()
-        try:
-            self._nominal = SimConfig(robot=dataclasses.replace(robot, friction=float(friction)), pole=pole,
-                                      control_dt_s=float(control_dt), encoder_noise_rad=float(encoder_noise),
-                                      nu=nu, phi0=0.0 if start_phase is None else float(start_phase),
-                                      start_height_m=float(start_height), hold=hold)
-            self.sim = SnakePoleSim(self._nominal)
-        except ValueError as err:
-            raise ValueError(f"cannot build this task: {err}") from err
-        self.episode_duration = float(episode_duration)
-        self.phase_reference = phase_reference
-        self.max_rho_a, self.max_rho_phi = float(max_rho_a), float(max_rho_phi)
-        self.start_phase, self.n_start_phases = start_phase, int(n_start_phases)
-        self.ekf = GaitEKF.from_encoder_std(self.sim.gait, float(encoder_noise))
-        self.render_mode, self.width, self.height = render_mode, int(width), int(height)
-        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.sim.config.control_dt_s))}
+        self._nominal = SimConfig(robot=dataclasses.replace(robot, friction=friction), pole=pole,
+                                  control_dt_s=control_dt, encoder_noise_rad=encoder_noise, nu=nu,
+                                  phi0=0.0 if start_phase is None else start_phase,
+                                  start_height_m=start_height, hold=hold)
+        self.sim = SnakePoleSim(self._nominal)
+        # Every phase a reset may start from is solved now, so that no seed can make reset() fail later (and
+        # each placement is then remembered).
+        for phi0 in self._start_phases():
+            try:
+                self.sim.check_placement(phi0)
+            except ValueError as err:
+                raise ValueError(f"the robot cannot be placed at start phase {phi0:.3f} rad: {err}") from None
+        if self.randomization is not None and self.randomization.pole_diameter is not None:
+            self._check_pole_randomization(self.randomization.pole_diameter)
+        self.ekf = GaitEKF.from_encoder_std(self.sim.gait, encoder_noise)
+        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
 
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         # Bounds where they are exact (sin, cos; A >= 0 and |nu| <= pi/2 in the filter's canonical domain;
@@ -232,6 +269,7 @@ class SnakePoleEnv(gym.Env):
         self._alpha_cmd = np.zeros(3)
         self._last_action = np.zeros(2)
         self._obs = np.zeros(self.observation_space.shape)
+        self._info: dict = {}
 
     # ---------------------------------------------------------------------------------------- user helpers
     @property
@@ -261,12 +299,25 @@ class SnakePoleEnv(gym.Env):
         return np.clip(offsets / bounds, -1.0, 1.0).astype(np.float32)
 
     def offsets_from_action(self, action) -> tuple[float, float]:
-        """The offsets ``(rho_a, rho_phi)`` (rad) a normalised action applies (after clipping to [-1, 1])."""
-        a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
+        """The offsets ``(rho_a, rho_phi)`` (rad) a normalised action applies (after clipping to [-1, 1]).
+
+        Raises:
+            ValueError: an action that is not two finite numbers.
+        """
+        a = np.clip(self._checked_action(action), -1.0, 1.0)
         return float(a[0] * self.max_rho_a), float(a[1] * self.max_rho_phi)
 
+    @staticmethod
+    def _checked_action(action) -> np.ndarray:
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (2,):
+            raise ValueError(f"action must have shape (2,), got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {a.tolist()}")
+        return a
+
     # ---------------------------------------------------------------------------------------- task hooks
-    def _check_pole_randomization(self) -> None:
+    def _check_pole_randomization(self, bounds) -> None:
         raise ValueError("domain_randomization.pole_diameter applies to PoleClimb only (this task's pole has "
                          "fixed diameters)")
 
@@ -276,9 +327,18 @@ class SnakePoleEnv(gym.Env):
     def _task_reset(self, truth) -> None:
         """Record what the success criterion needs at the start of an episode."""
 
-    def _task_step(self, truth, info: dict) -> bool:
+    def _task_step(self, truth) -> bool:
         """Update the task's record for one step; return whether the episode counts as a success so far."""
         raise NotImplementedError
+
+    def _task_info(self) -> dict:
+        """Task-specific ``info`` entries (the same keys at every step and reset)."""
+        return {}
+
+    def _start_phases(self) -> list[float]:
+        if self.start_phase is not None:
+            return [self.start_phase]
+        return [k * np.pi / self.n_start_phases for k in range(self.n_start_phases)]
 
     # ---------------------------------------------------------------------------------------- gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -293,11 +353,12 @@ class SnakePoleEnv(gym.Env):
             if diameter is not None:
                 config = dataclasses.replace(config, pole=self._pole_with_diameter(diameter))
             self._rebuild(config)
-        phi0 = options.get("start_phase", self.start_phase)
-        if phi0 is None:
-            phi0 = float(rng.integers(self.n_start_phases)) * np.pi / self.n_start_phases
-        _check("start_phase", phi0, np.isfinite(phi0), "finite (rad)")
-        theta = self.sim.reset(seed=int(rng.integers(2**63)), phi0=float(phi0))
+        if "start_phase" in options:
+            phi0 = real_arg("options['start_phase']", options["start_phase"], lambda v: True, "a finite phase (rad)")
+        else:
+            phases = self._start_phases()
+            phi0 = phases[int(rng.integers(len(phases)))] if len(phases) > 1 else phases[0]
+        theta = self.sim.reset(seed=int(rng.integers(2**63)), phi0=phi0)
         alpha0 = self.sim.placement.alpha
         self.ekf.reset(alpha0, np.zeros(3))
         self._estimate = self.ekf.update(theta)
@@ -308,20 +369,18 @@ class SnakePoleEnv(gym.Env):
         self._height0 = self._height = truth.com_height_m
         self._task_reset(truth)
         self._obs = self._observation()
-        info = {"time": 0.0, "com_height": truth.com_height_m, "climb_height": 0.0, "holding_force": 0.0,
-                "is_success": False, "sim_unstable": False, "action_clipped": 0}
+        # A divergence while settling (a drawn world that does not hold together) ends the episode at the
+        # first step; reset reports it rather than raising.
+        self._info = self._make_info(truth, dict.fromkeys(REWARD_TERMS, 0.0), rho=(0.0, 0.0), n_clipped=0,
+                                     fell=False, success=False, twin_mapped=False)
         if self.render_mode == "human":
             self.render()
-        return self._obs.copy(), info
+        return self._obs.copy(), dict(self._info)
 
     def step(self, action):
         if self._estimate is None:
             raise gym.error.ResetNeeded("call reset() before step()")
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != (2,):
-            raise ValueError(f"action must have shape (2,), got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action must be finite, got {a.tolist()}")
+        a = self._checked_action(action)
         clipped = np.clip(a, -1.0, 1.0)
         n_clipped = int(np.count_nonzero(clipped != a))
         rho_a, rho_phi = clipped[0] * self.max_rho_a, clipped[1] * self.max_rho_phi
@@ -332,47 +391,49 @@ class SnakePoleEnv(gym.Env):
         dt = self.dt
 
         theta = self.sim.step(self._alpha_cmd)
-        unstable, estimator_failed = self.sim.unstable, False
-        if not unstable:
+        estimator_failed = False
+        if not self.sim.unstable:
             try:
-                new = self.ekf.step(theta, dt)
+                self._estimate = self.ekf.step(theta, dt)
             except ValueError:
                 estimator_failed = True
-            else:
-                if new.twin_mapped:  # the estimate's phi jumped to its twin: keep the command's lead over it
-                    self._alpha_cmd[0] = new.alpha[0] + (self._alpha_cmd[0] - est.alpha[0])
-                self._estimate = new
-        info = {"time": self.sim.time_s, "action_clipped": n_clipped, "rho_a": float(rho_a),
-                "rho_phi": float(rho_phi), "alpha_cmd": self._alpha_cmd.copy(), "sim_unstable": unstable,
-                "estimator_failed": estimator_failed}
-        if unstable or estimator_failed:  # the state is not the robot's any more: report, score nothing
-            info.update({name: 0.0 for name in REWARD_TERMS})
-            info.update(com_height=self._height, climb_height=self._height - self._height0, holding_force=0.0,
-                        fell=False, is_success=False)
-            return self._obs.copy(), 0.0, True, False, info
+        if self.sim.unstable or estimator_failed:  # the state is not the robot's any more: report, score nothing
+            info = dict(self._info, **dict.fromkeys(REWARD_TERMS, 0.0), time=self.sim.time_s, rho_a=float(rho_a),
+                        rho_phi=float(rho_phi), alpha_cmd=self._alpha_cmd.copy(), action_clipped=n_clipped,
+                        is_success=False, sim_unstable=self.sim.unstable, estimator_failed=estimator_failed)
+            self._info = info
+            return self._obs.copy(), 0.0, True, False, dict(info)
 
         truth = self.sim.truth()
         self._lost_grip_steps = 0 if truth.n_pole_contacts else self._lost_grip_steps + 1
         fell = truth.n_ground_contacts > 0 or self._lost_grip_steps * dt >= LOST_GRIP_S - 1e-9
-        held = self.sim.hand_closed
         terms = reward_terms(self.reward_weights, height_gain_m=truth.com_height_m - self._height, dt_s=dt,
                              on_pole=not fell, motor_torque_nm=truth.joint_torque_nm,
                              servo_torque_nm=truth.servo_torque_nm,
                              peak_torque_nm=self.sim.config.robot.peak_torque_nm, hold_force_n=truth.hold_force_n)
         self._height = truth.com_height_m
-        info.update(terms)
-        info.update(com_height=truth.com_height_m, climb_height=truth.com_height_m - self._height0,
-                    holding_force=truth.hold_force_n, holding_torque=truth.hold_torque_nm, held=held,
-                    contact_normal_force=truth.contact_normal_force_n,
-                    max_motor_torque=float(np.abs(truth.joint_torque_nm).max()), nis=self._estimate.nis,
-                    fell=fell)
-        info["is_success"] = bool(self._task_step(truth, info) and not fell)
+        success = self._task_step(truth) and not fell
+        self._info = self._make_info(truth, terms, rho=(rho_a, rho_phi), n_clipped=n_clipped, fell=fell,
+                                     success=success, twin_mapped=self._estimate.twin_mapped)
         reward = float(sum(terms[name] for name in REWARD_TERMS))
         truncated = self.sim.time_s >= self.episode_duration - 1e-9
         self._obs = self._observation()
         if self.render_mode == "human":
             self.render()
-        return self._obs.copy(), reward, bool(fell), bool(truncated and not fell), info
+        return self._obs.copy(), reward, bool(fell), bool(truncated and not fell), dict(self._info)
+
+    def _make_info(self, truth, terms: dict, *, rho, n_clipped: int, fell: bool, success: bool,
+                   twin_mapped: bool) -> dict:
+        return {
+            "time": truth.time_s, "com_height": truth.com_height_m, "climb_height": truth.com_height_m - self._height0,
+            "holding_force": truth.hold_force_n, "holding_torque": truth.hold_torque_nm,
+            "held": self.sim.hand_closed, "contact_normal_force": truth.contact_normal_force_n,
+            "max_motor_torque": float(np.abs(truth.joint_torque_nm).max()), "rho_a": float(rho[0]),
+            "rho_phi": float(rho[1]), "alpha_cmd": self._alpha_cmd.copy(), "nis": float(self._estimate.nis),
+            "twin_mapped": bool(twin_mapped), "action_clipped": n_clipped, "is_success": bool(success),
+            "fell": bool(fell), "sim_unstable": self.sim.unstable, "estimator_failed": False,
+            **terms, **self._task_info(),
+        }
 
     def _observation(self) -> np.ndarray:
         est = self._estimate
@@ -387,6 +448,7 @@ class SnakePoleEnv(gym.Env):
         """A new simulation for a drawn world (the renderer is bound to the old model: drop it)."""
         self.sim = SnakePoleSim(config)
         self._close_renderers()
+        self.metadata["render_fps"] = int(round(1.0 / self.dt))
 
     # ---------------------------------------------------------------------------------------- rendering
     def _tracking_camera(self) -> mujoco.MjvCamera:

@@ -1,0 +1,77 @@
+"""The paper's controllers as constant actions on every registered task: returns, successes, reward terms.
+
+    python scripts/constant_policies.py [--seeds 3]
+
+Each policy is a fixed action of the environments' gait-offset interface, so these are the numbers a learned
+policy has to beat on the same tasks and seeds:
+
+* ``no squeeze, no push``: ``rho_A = rho_phi = 0`` (the shape only follows the world);
+* ``IV-A open loop``: curvature compliance ``rho_A = 0.1`` with an open-loop phase at 1 rad/s
+  (``phase_reference="command"``, ``rho_phi = 1 rad/s * dt``);
+* ``IV-B position``: curvature and position compliance, ``rho_A = 0.1``, ``rho_phi = 0.05``
+  (``phase_reference="estimate"``).
+
+Per task and policy it prints the mean over seeds (reset seeds 0, 1, ...; each draws its own start phase) of
+the return, the climb, the peak holding force, the success rate, and each reward term per step.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import gymnasium as gym
+import numpy as np
+
+import snake_gym
+from snake_gym.envs import REWARD_TERMS
+
+POLICIES = {
+    "no squeeze, no push": ("estimate", 0.0, 0.0),
+    "IV-A open loop": ("command", snake_gym.PAPER_RHO_A, None),  # None: 1 rad/s at the env's rate
+    "IV-B position": ("estimate", snake_gym.PAPER_RHO_A, snake_gym.PAPER_RHO_PHI),
+}
+
+
+def episode(env_id: str, policy: str, seed: int) -> dict:
+    reference, rho_a, rho_phi = POLICIES[policy]
+    env = gym.make(env_id, phase_reference=reference)
+    u = env.unwrapped
+    env.reset(seed=seed)
+    action = u.action_from_offsets(rho_a, 1.0 * u.dt if rho_phi is None else rho_phi)
+    ret, n, terms, peak = 0.0, 0, dict.fromkeys(REWARD_TERMS, 0.0), 0.0
+    while True:
+        _, reward, terminated, truncated, info = env.step(action)
+        ret, n = ret + reward, n + 1
+        for name in REWARD_TERMS:
+            terms[name] += info[name]
+        peak = max(peak, info["holding_force"])
+        if terminated or truncated:
+            break
+    env.close()
+    return {"return": ret, "climb": info["climb_height"], "peak": peak, "success": info["is_success"],
+            "fell": info["fell"], "time": info["time"], **{k: v / n for k, v in terms.items()}}
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--seeds", type=int, default=3)
+    args = parser.parse_args(argv)
+    wall = time.perf_counter()
+    short = [name.removeprefix("reward_") for name in REWARD_TERMS]
+    print("| task | policy | return | climb (m) | peak holding force (N) | success | fell | "
+          + " | ".join(f"{s} /step" for s in short) + " |")
+    print("|---|---|---|---|---|---|---|" + "---|" * len(short))
+    for env_id in snake_gym.ENV_IDS:
+        for policy in POLICIES:
+            runs = [episode(env_id, policy, seed) for seed in range(args.seeds)]
+            mean = {k: float(np.mean([r[k] for r in runs])) for k in runs[0]}
+            print(f"| {env_id.split('/')[1]} | {policy} | {mean['return']:.1f} | {mean['climb']:.2f} | "
+                  f"{mean['peak']:.0f} | {sum(r['success'] for r in runs)}/{len(runs)} | "
+                  f"{sum(r['fell'] for r in runs)}/{len(runs)} | "
+                  + " | ".join(f"{mean[name]:.3f}" for name in REWARD_TERMS) + " |")
+    print(f"\n({args.seeds} seeds per row; {time.perf_counter() - wall:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()
