@@ -11,8 +11,9 @@ policy has to beat on the same tasks and seeds:
 * ``IV-B position``: curvature and position compliance, ``rho_A = 0.1``, ``rho_phi = 0.05``
   (``phase_reference="estimate"``).
 
-Per task and policy it prints the mean over seeds (reset seeds 0, 1, ...; each draws its own start phase) of
-the return, the climb, the peak holding force, the success rate, and each reward term per step.
+Per task and policy it prints, over reset seeds 0, 1, ... (each draws its own start phase), the return (mean
+[min, max]), and the means of the climb, the peak holding force and each reward term per step, with the
+counts of successes and falls.
 """
 
 from __future__ import annotations
@@ -59,14 +60,16 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     wall = time.perf_counter()
     short = [name.removeprefix("reward_") for name in REWARD_TERMS]
-    print("| task | policy | return | climb (m) | peak holding force (N) | success | fell | "
+    print("| task | policy | return, mean [min, max] | climb (m) | peak holding force (N) | success | fell | "
           + " | ".join(f"{s} /step" for s in short) + " |")
     print("|---|---|---|---|---|---|---|" + "---|" * len(short))
     for env_id in snake_gym.ENV_IDS:
         for policy in POLICIES:
             runs = [episode(env_id, policy, seed) for seed in range(args.seeds)]
             mean = {k: float(np.mean([r[k] for r in runs])) for k in runs[0]}
-            print(f"| {env_id.split('/')[1]} | {policy} | {mean['return']:.1f} | {mean['climb']:.2f} | "
+            returns = [r["return"] for r in runs]
+            print(f"| {env_id.split('/')[1]} | {policy} | {mean['return']:.1f} [{min(returns):.1f}, "
+                  f"{max(returns):.1f}] | {mean['climb']:.2f} | "
                   f"{mean['peak']:.0f} | {sum(r['success'] for r in runs)}/{len(runs)} | "
                   f"{sum(r['fell'] for r in runs)}/{len(runs)} | "
                   + " | ".join(f"{mean[name]:.3f}" for name in REWARD_TERMS) + " |")

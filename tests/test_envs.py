@@ -331,6 +331,20 @@ def test_rgb_array_renders_a_frame_of_the_robot():
     env.close()
 
 
+def test_gymnasium_env_checker_passes_with_rendering(monkeypatch):
+    from gymnasium.utils.env_checker import check_env
+
+    # The checker also builds an environment for every declared render mode; "human" needs a display, which
+    # a headless test machine has not (its clear error is tested below), so only rgb_array is declared here.
+    monkeypatch.setattr(PoleClimbEnv, "metadata", {**PoleClimbEnv.metadata, "render_modes": ["rgb_array"]})
+    env = make("SnakeGym/PoleClimb-v0", render_mode="rgb_array", width=64, height=48, **SHORT)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        warnings.filterwarnings("ignore", message=".*observation space (minimum|maximum) value is -?infinity")
+        check_env(env.unwrapped)
+    env.close()
+
+
 # ------------------------------------------------------------------------------------------- randomisation
 def test_domain_randomisation_is_off_by_default_seeded_and_within_its_ranges():
     nominal = PoleClimbEnv(**SHORT)

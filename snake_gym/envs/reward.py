@@ -26,7 +26,7 @@ so an episode's return does not depend on the control rate (which domain randomi
 Default weights, per step at the default 20 Hz, for the paper's controllers on a 10 cm pole (measured with
 ``python scripts/constant_policies.py``): climbing 2-3 cm/s earns 0.19-0.31, the grip 0.1, the squeeze costs
 about 0.025 and torque saturation up to 0.015; while a hand holds the robot, position compliance's
-~200 N cost about 0.4 a step and open loop's 500-700 N more than 1.
+~200 N cost about 0.4 a step and open loop's peaks of 500-700 N 1.0-1.4.
 """
 
 from __future__ import annotations
