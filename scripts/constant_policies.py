@@ -39,7 +39,7 @@ def episode(env_id: str, policy: str, seed: int) -> dict:
     env = gym.make(env_id, phase_reference=reference)
     u = env.unwrapped
     env.reset(seed=seed)
-    action = u.action_from_offsets(rho_a, 1.0 * u.dt if rho_phi is None else rho_phi)
+    action = u.action_from_offsets(rho_a, 1.0 * u.control_dt if rho_phi is None else rho_phi)
     ret, n, terms, peak = 0.0, 0, dict.fromkeys(REWARD_TERMS, 0.0), 0.0
     while True:
         _, reward, terminated, truncated, info = env.step(action)

@@ -131,7 +131,7 @@ def test_same_seed_gives_bit_identical_rollouts_and_another_seed_does_not(env_id
 def test_reset_restores_the_full_physics_state():
     env = make("SnakeGym/PoleHeld-v0", hold_start=0.2, hold_duration=0.3, episode_duration=1.0)
     u = env.unwrapped
-    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION  # physics plus mocap poses, equality activation, controls
 
     def state():
         s = np.empty(mujoco.mj_stateSize(u.model, spec))
@@ -257,6 +257,10 @@ def test_bad_actions_raise_and_out_of_range_ones_are_clipped_and_counted():
     ("SnakeGym/PoleClimb-v0", {"start_height": -1.0}, "start_height must be"),
     ("SnakeGym/PoleClimb-v0", {"domain_randomization": DomainRandomization(pole_diameter=(0.05, 0.6))},
      "domain_randomization.pole_diameter"),
+    # 3 cm wraps at phase 0 but not at every start phase: refused at construction, not at some seed's reset.
+    ("SnakeGym/PoleClimb-v0", {"domain_randomization": DomainRandomization(pole_diameter=(0.03, 0.031))},
+     "domain_randomization.pole_diameter"),
+    ("SnakeGym/PoleClimb-v0", {"start_height": 2.4}, "start_height = 2.4"),
     ("SnakeGym/PoleClimb-v0", {"episode_duration": float("nan")}, "episode_duration"),
     ("SnakeGym/PoleClimb-v0", {"phase_reference": "open"}, "phase_reference"),
     ("SnakeGym/PoleClimb-v0", {"max_rho_a": 0.0}, "max_rho_a"),
@@ -275,6 +279,8 @@ def test_bad_actions_raise_and_out_of_range_ones_are_clipped_and_counted():
     ("SnakeGym/PoleHeld-v0", {"hold_link": 17}, "hold_link must be"),
     ("SnakeGym/PoleHeld-v0", {"hold_link": True}, "hold_link must be"),
     ("SnakeGym/PoleHeld-v0", {"hold_grip": "soft"}, "hold_grip"),
+    ("SnakeGym/PoleHeld-v0", {"hold": None}, "hold is set from"),
+    ("SnakeGym/PoleClimb-v0", {"hold": "hand"}, "hold must be"),
     ("SnakeGym/PoleHeld-v0", {"domain_randomization": DomainRandomization(pole_diameter=(0.05, 0.1))},
      "pole_diameter"),
 ])
@@ -288,9 +294,15 @@ def test_command_reference_is_the_papers_open_loop_phase_velocity():
     env = make("SnakeGym/PoleClimb-v0", phase_reference="command", **SHORT)
     env.reset(seed=0)
     rate = 1.0  # rad/s, experiment IV-A
-    action = env.unwrapped.action_from_offsets(snake_gym.PAPER_RHO_A, rate * env.unwrapped.dt)
+    action = env.unwrapped.action_from_offsets(snake_gym.PAPER_RHO_A, rate * env.unwrapped.control_dt)
     phases = [env.step(action)[4]["alpha_cmd"][0] for _ in range(10)]
     np.testing.assert_allclose(np.diff(phases), rate * env.unwrapped.dt, rtol=1e-9)
+    # A drawn feedback rate changes the period, not the phase velocity.
+    drawn = make("SnakeGym/PoleClimb-v0", phase_reference="command", domain_randomization=True, **SHORT)
+    drawn.reset(seed=3)
+    assert drawn.unwrapped.dt != drawn.unwrapped.control_dt
+    phases = [drawn.step(action)[4]["alpha_cmd"][0] for _ in range(10)]
+    np.testing.assert_allclose(np.diff(phases), rate * drawn.unwrapped.dt, rtol=1e-9)
 
 
 def test_falling_terminates_without_an_exception():
@@ -381,7 +393,7 @@ def test_a_randomised_world_steps_at_its_drawn_rate():
 
 
 # ------------------------------------------------------------------------------------------- behaviour
-def test_the_papers_constant_policy_climbs_and_zero_squeeze_does_not():
+def test_the_papers_constant_policy_climbs():
     env = make("SnakeGym/PoleClimb-v0")
     _, _, infos, terminated, truncated = run_constant(env, paper_action(env), seed=0)
     assert truncated and not terminated
@@ -514,3 +526,21 @@ def test_info_has_the_same_keys_at_reset_at_every_step_and_on_failure(env_id):
     assert set(info0) == set(info1) == set(info2)
     for key in ("com_height", "holding_force", "is_success", "sim_unstable", "action_clipped"):
         assert key in info0
+
+
+def test_an_error_names_the_argument_at_fault_only():
+    with pytest.raises(ValueError) as err:
+        make("SnakeGym/PoleClimb-v0", start_height=2.4)
+    assert "pole_diameter" not in str(err.value)
+
+
+@pytest.mark.parametrize("control_dt", [0.04, 0.05])
+def test_the_return_counts_physical_quantities_whatever_the_control_rate(control_dt):
+    """Climb pays per metre and grip per second: their episode sums do not depend on the step length."""
+    env = make("SnakeGym/PoleClimb-v0", control_dt=control_dt, episode_duration=2.0)
+    _, _, infos, _, truncated = run_constant(env, paper_action(env), seed=0)
+    weights = env.unwrapped.reward_weights
+    assert truncated
+    assert sum(i["reward_grip"] for i in infos) == pytest.approx(weights.grip_reward * 2.0, rel=1e-9)
+    assert sum(i["reward_climb"] for i in infos) == pytest.approx(
+        weights.climb_reward_weight * infos[-1]["climb_height"], rel=1e-9)

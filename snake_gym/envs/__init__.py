@@ -1,13 +1,11 @@
 """Gymnasium environments: the snake on a pole, observed through its gait EKF, acting by gait offsets.
 
-=============================  ==============================================  =========================
-id                             class                                            task
-=============================  ==============================================  =========================
-``SnakeGym/PoleClimb-v0``      :class:`~snake_gym.envs.pole_climb.PoleClimbEnv`       climb a constant pole
-``SnakeGym/PoleTransition-v0`` :class:`~snake_gym.envs.pole_transition.PoleTransitionEnv`  over a step of diameter
-``SnakeGym/PoleTaper-v0``      :class:`~snake_gym.envs.pole_taper.PoleTaperEnv`       over a taper
-``SnakeGym/PoleHeld-v0``       :class:`~snake_gym.envs.pole_held.PoleHeldEnv`         held by a hand mid-climb
-=============================  ==============================================  =========================
+* ``SnakeGym/PoleClimb-v0``: :class:`~snake_gym.envs.pole_climb.PoleClimbEnv`, climb a constant pole;
+* ``SnakeGym/PoleTransition-v0``: :class:`~snake_gym.envs.pole_transition.PoleTransitionEnv`, climb over a
+  step change of diameter;
+* ``SnakeGym/PoleTaper-v0``: :class:`~snake_gym.envs.pole_taper.PoleTaperEnv`, climb over a taper;
+* ``SnakeGym/PoleHeld-v0``: :class:`~snake_gym.envs.pole_held.PoleHeldEnv`, climb while a hand holds the
+  robot for a while.
 
 The ids are registered when :mod:`snake_gym` is imported; ``gym.make("snake_gym:SnakeGym/PoleClimb-v0")``
 imports it first.  The interface they share (observation, action, reward, episode end) is documented on

@@ -34,7 +34,8 @@ class PoleClimbEnv(SnakePoleEnv):
     | ``success_climb`` | float | 0.15 | climb (m) that counts as success |
 
     and every argument of :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`.  With
-    ``domain_randomization=DomainRandomization(pole_diameter=(low, high))`` the diameter is drawn per episode.
+    ``domain_randomization=DomainRandomization(pole_diameter=(low, high))`` the diameter is drawn per episode
+    (both ends are checked at every start phase when the environment is built, about 2 s).
 
     ## Version History
 
@@ -45,20 +46,22 @@ class PoleClimbEnv(SnakePoleEnv):
                  success_climb: float = 0.15, **kwargs):
         self.pole_diameter = real_arg("pole_diameter", pole_diameter, lambda v: v > 0, "a positive diameter (m)")
         self.success_climb = real_arg("success_climb", success_climb, lambda v: v > 0, "a positive height (m)")
-        try:
-            super().__init__(PoleProfile.constant(self.pole_diameter), episode_duration=episode_duration, **kwargs)
-        except ValueError as err:
-            if "must be" in str(err):  # an argument's own message: it names itself
-                raise
-            raise ValueError(f"pole_diameter = {self.pole_diameter} m: {err}") from None
+        super().__init__(PoleProfile.constant(self.pole_diameter), episode_duration=episode_duration, **kwargs)
+
+    def _placement_error(self, err: ValueError) -> str:
+        return f"pole_diameter = {self.pole_diameter} m cannot be wrapped: {err}"
 
     def _check_pole_randomization(self, bounds) -> None:
-        for diameter in bounds:  # both ends must be wrapped (at the nominal placement phase)
+        # Both ends of the range, at every start phase (whether a diameter can be wrapped depends on the phase;
+        # within one phase the reachable diameters form one interval, so the ends stand for the range).
+        for diameter in bounds:
             try:
-                SnakePoleSim(dataclasses.replace(self._nominal, pole=self._pole_with_diameter(diameter)))
+                sim = SnakePoleSim(dataclasses.replace(self._nominal, pole=self._pole_with_diameter(diameter)))
+                for phi0 in self._start_phases():
+                    sim.check_placement(phi0)
             except ValueError as err:
                 raise ValueError(f"domain_randomization.pole_diameter = {bounds}: {diameter} m cannot be "
-                                 f"wrapped: {err}") from None
+                                 f"wrapped at every start phase: {err}") from None
 
     def _pole_with_diameter(self, diameter: float) -> PoleProfile:
         return PoleProfile.constant(diameter)

@@ -54,6 +54,8 @@ class PoleHeldEnv(SnakePoleEnv):
         hold_duration = real_arg("hold_duration", hold_duration, lambda v: v > 0, "a positive time (s)")
         real_arg("episode_duration", episode_duration, lambda v: v > hold_start + hold_duration,
                  f"longer than hold_start + hold_duration ({hold_start + hold_duration} s)")
+        if "hold" in kwargs:
+            raise ValueError("hold is set from hold_start, hold_duration, hold_link and hold_grip; do not pass it")
         if hold_grip not in ("full", "translation"):
             raise ValueError(f"hold_grip must be 'full' or 'translation', got {hold_grip!r}")
         n_joints = (kwargs.get("robot") or SnakeRobotConfig()).n_joints

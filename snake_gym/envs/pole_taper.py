@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from snake_gym.envs.pole_transition import POLE_ABOVE_CHANGE_M, _check_diameters, _DiameterChangeEnv
+from snake_gym.envs.snake_pole_env import real_arg
 from snake_gym.experiments import TAPER_LENGTH_M, TRANSITION_NU
 from snake_gym.pole import PoleProfile
 
@@ -47,9 +46,7 @@ class PoleTaperEnv(_DiameterChangeEnv):
                  success_margin: float = 0.0, **kwargs):
         self.diameters, self.transition_height, self.success_margin = _check_diameters(
             diameters, transition_height, success_margin)
-        if not (np.isfinite(taper_length) and taper_length > 0):
-            raise ValueError(f"taper_length must be positive and finite (m), got {taper_length!r}")
-        self.taper_length = float(taper_length)
+        self.taper_length = real_arg("taper_length", taper_length, lambda v: v > 0, "a positive length (m)")
         top = self.transition_height + self.taper_length
         pole = PoleProfile.taper(*self.diameters, self.transition_height, top, height_m=top + POLE_ABOVE_CHANGE_M)
         self._build(pole, top, nu, episode_duration, kwargs)

@@ -20,8 +20,10 @@ field                       default range    what it changes
 ``pole_diameter``           ``None``         the pole's diameter (m); PoleClimb only
 ==========================  ===============  ================================================================
 
-Drawing a pole diameter never seen before costs about 0.1 s (the helix that wraps it is solved anew);
-everything else rebuilds the MuJoCo model, about 2 ms.
+A reset of a randomised world rebuilds the MuJoCo model: it takes about 0.04 s against 0.033 s (mostly the
+1 s settle), and 0.06-0.11 s when it draws a pole diameter, whose wrapping helix is then solved anew
+(measured on this project's machine).  The drawn values replace the environment's ``friction``,
+``encoder_noise`` and ``control_dt``: the ranges are absolute, not scale factors of those.
 """
 
 from __future__ import annotations

@@ -7,8 +7,9 @@ so an episode's return does not depend on the control rate (which domain randomi
 =================  ===================================================================  ====================
 ``reward_climb``   ``climb_reward_weight * (h_t - h_{t-1})``: rise of the centre of       climb
                    mass (m); over an episode, the net height gained
-``reward_grip``    ``grip_reward * dt`` while the robot is on the pole (s), 0 on the      keep the grip
-                   step it falls
+``reward_grip``    ``grip_reward * dt`` while the robot has not fallen (s; fallen:        keep the grip
+                   a link on the ground, or 0.25 s without touching the pole), 0 on
+                   the step it falls
 ``reward_energy``  ``-energy_cost_weight * sum_j tau_j^2 * dt``, ``tau_j`` the motor      spend little energy
                    torque (N m): a DC motor's copper loss goes as its current squared,
                    and its current as its torque, so holding a squeeze costs even when
@@ -47,7 +48,7 @@ class RewardWeights:
 
     Attributes:
         climb_reward_weight: per metre climbed.
-        grip_reward: per second on the pole.
+        grip_reward: per second not fallen.
         energy_cost_weight: per N^2 m^2 s of summed squared motor torque.
         torque_cost_weight: per second of every servo saturated.
         hold_force_cost_weight: per N s of holding impulse.

@@ -87,14 +87,15 @@ class SnakePoleEnv(gym.Env):
 
     ``phi_ref`` is set by ``phase_reference``: ``"estimate"`` (default) is the filter's ``phi_est``, the
     paper's position compliance (eq. 19): the robot pushes only as far ahead of where it is as the offset says,
-    and stops when held.  ``"command"`` is the previous commanded phase: the phase then advances
-    ``rho_phi`` per step whatever the world does, the paper's open-loop phase velocity of experiment IV-A
-    (``rate = rho_phi / dt``; 1 rad/s is ``rho_phi = 0.05`` at 20 Hz).  ``nu`` is held at the placement
-    gait's.  Use :meth:`action_from_offsets` and :meth:`offsets_from_action` to work in radians; the paper's
+    and stops when held.  ``"command"`` is the previous commanded phase: the phase then advances whatever the
+    world does, at the velocity ``rho_phi / control_dt`` (the ``control_dt`` argument: ``rho_phi`` per step,
+    scaled by ``dt / control_dt`` when a drawn feedback rate changes the period), the paper's open-loop phase
+    velocity of experiment IV-A (1 rad/s is ``rho_phi = 0.05`` at the default 20 Hz).  ``nu`` is held at the
+    placement gait's.  Use :meth:`action_from_offsets` and :meth:`offsets_from_action` to work in radians; the paper's
     controllers are constant actions:
 
     * curvature compliance + open-loop phase (IV-A): ``phase_reference="command"``,
-      ``action_from_offsets(PAPER_RHO_A, 1.0 * env.dt)``;
+      ``action_from_offsets(PAPER_RHO_A, 1.0 * env.control_dt)``;
     * curvature + position compliance (IV-B): ``phase_reference="estimate"``,
       ``action_from_offsets(PAPER_RHO_A, PAPER_RHO_PHI)``.
 
@@ -105,8 +106,10 @@ class SnakePoleEnv(gym.Env):
 
     ## Observation Space
 
-    ``Box(-inf, inf, (17,), float64)``, all from the robot's own joint encoders through the gait EKF (nothing
-    privileged; simulator truth is in ``info``):
+    ``Box(low, high, (17,), float64)``, all from the robot's own joint encoders through the gait EKF (nothing
+    privileged; simulator truth is in ``info``).  Bounds where they are exact: [-1, 1] for 0, 1, 15, 16;
+    ``A_est >= 0`` and ``|nu_est| <= pi/2`` (the filter's canonical domain); standard deviations >= 0; none on
+    the rates and leads:
 
     | index | meaning | unit |
     |---|---|---|
@@ -145,7 +148,8 @@ class SnakePoleEnv(gym.Env):
 
     The same keys at reset and at every step (simulator truth and bookkeeping, never in the observation):
     ``time`` (s), ``com_height`` (m above the ground), ``climb_height`` (m since reset), ``holding_force``
-    (N, 0 when not held), ``holding_torque`` (N m), ``held`` (the hand is closed), ``contact_normal_force``
+    (N, 0 when not held), ``holding_torque`` (N m), ``held`` (the hand held the robot during this step;
+    still True on the step that ends at the release time), ``contact_normal_force``
     (N, robot on pole), ``max_motor_torque`` (N m), ``rho_a``, ``rho_phi`` (rad, the offsets applied),
     ``alpha_cmd`` (the commanded gait), ``nis`` (the filter's normalised innovation squared), ``twin_mapped``,
     ``action_clipped`` (int), ``is_success``, ``fell``, ``sim_unstable``, ``estimator_failed``, the reward
@@ -161,21 +165,24 @@ class SnakePoleEnv(gym.Env):
     | ``phase_reference`` | str | ``"estimate"`` | what the phase offset is added to: ``"estimate"`` or ``"command"`` |
     | ``max_rho_a``, ``max_rho_phi`` | float | 0.3, 0.4 | offsets (rad) at action +-1 |
     | ``climb_reward_weight``, ``grip_reward``, ``energy_cost_weight``, ``torque_cost_weight``, ``hold_force_cost_weight`` | float | see :class:`~snake_gym.envs.reward.RewardWeights` | reward weights |
-    | ``domain_randomization`` | bool or :class:`~snake_gym.envs.randomization.DomainRandomization` | False | ``True``: the default ranges |
+    | ``domain_randomization`` | bool or :class:`~snake_gym.envs.randomization.DomainRandomization` | False | ``True``: the default ranges; a drawn value replaces ``friction``, ``encoder_noise``, ``control_dt`` (its absolute ranges, not scale factors) |
     | ``start_phase`` | float or None | None | fixed placement phase (rad); None draws one of ``n_start_phases`` |
     | ``n_start_phases`` | int | 12 | placement phases ``k pi / n`` to draw from |
     | ``encoder_noise`` | float | 0.01 | encoder noise standard deviation (rad, > 0; the filter assumes it) |
     | ``control_dt`` | float | 0.05 | control period (s), a multiple of 2 ms |
     | ``start_height`` | float | per task (0.4) | height of the robot's lowest point at placement (m) |
     | ``nu`` | float or None | per task | spatial frequency of the placement gait (rad/joint), kept by the commands; None solves it with the amplitude |
-    | ``hold`` | :class:`~snake_gym.sim.HoldConfig` or None | per task | the hand (PoleHeld sets it) |
+    | ``hold`` | :class:`~snake_gym.sim.HoldConfig` or None | None | a hand (PoleHeld sets it from its own arguments and refuses this one) |
     | ``robot`` | :class:`~snake_gym.robot.SnakeRobotConfig` | default | the robot (``friction`` overrides its own) |
     | ``render_mode`` | str or None | None | ``"rgb_array"`` (headless with ``MUJOCO_GL=egl``) or ``"human"`` |
     | ``width``, ``height`` | int | 480, 480 | frame size (pixels) |
 
     ``env.unwrapped.model`` and ``env.unwrapped.data`` are the MuJoCo model and data (rebuilt at each reset
     when the world is randomised), ``env.unwrapped.sim`` the :class:`~snake_gym.sim.SnakePoleSim`,
-    ``env.unwrapped.dt`` the control period (s).
+    ``env.unwrapped.dt`` the current control period (s) and ``env.unwrapped.control_dt`` the one asked for.
+    ``metadata["render_fps"]`` follows the current period; a video recorder that reads it once (Gymnasium's
+    ``RecordVideo``) keeps the first episode's rate, and the ``"human"`` viewer reopens when a drawn world
+    rebuilds the model.
 
     ## Version History
 
@@ -228,6 +235,8 @@ class SnakePoleEnv(gym.Env):
         self.randomization: DomainRandomization | None = domain_randomization or None
         if robot is not None and not isinstance(robot, SnakeRobotConfig):
             raise ValueError(f"robot must be a SnakeRobotConfig or None, got {robot!r}")
+        if hold is not None and not isinstance(hold, HoldConfig):
+            raise ValueError(f"hold must be a HoldConfig or None, got {hold!r}")
         weights = {k: v for k, v in dict(climb_reward_weight=climb_reward_weight, grip_reward=grip_reward,
                                          energy_cost_weight=energy_cost_weight,
                                          torque_cost_weight=torque_cost_weight,
@@ -239,7 +248,14 @@ class SnakePoleEnv(gym.Env):
                                   control_dt_s=control_dt, encoder_noise_rad=encoder_noise, nu=nu,
                                   phi0=0.0 if start_phase is None else start_phase,
                                   start_height_m=start_height, hold=hold)
-        self.sim = SnakePoleSim(self._nominal)
+        #: The control period asked for (s); :attr:`dt` is the current one, which a drawn feedback rate changes.
+        self.control_dt = control_dt
+        try:
+            self.sim = SnakePoleSim(self._nominal)
+        except ValueError as err:
+            if "above the pole's top" in str(err):
+                raise ValueError(f"start_height = {start_height} m puts the robot above the pole: {err}") from None
+            raise ValueError(self._placement_error(err)) from None
         # Every phase a reset may start from is solved now, so that no seed can make reset() fail later (and
         # each placement is then remembered).
         for phi0 in self._start_phases():
@@ -317,6 +333,10 @@ class SnakePoleEnv(gym.Env):
         return a
 
     # ---------------------------------------------------------------------------------------- task hooks
+    def _placement_error(self, err: ValueError) -> str:
+        """The message for a pole the robot cannot be placed on (the task names its own argument)."""
+        return f"the robot cannot be placed on this pole: {err}"
+
     def _check_pole_randomization(self, bounds) -> None:
         raise ValueError("domain_randomization.pole_diameter applies to PoleClimb only (this task's pole has "
                          "fixed diameters)")
@@ -348,16 +368,19 @@ class SnakePoleEnv(gym.Env):
         unknown = set(options) - {"start_phase"}
         if unknown:
             raise ValueError(f"unknown reset options {sorted(unknown)}; the only one is 'start_phase'")
+        config = diameter = None
         if self.randomization is not None:
             config, diameter = self.randomization.sample(rng, self._nominal)
-            if diameter is not None:
-                config = dataclasses.replace(config, pole=self._pole_with_diameter(diameter))
-            self._rebuild(config)
         if "start_phase" in options:
             phi0 = real_arg("options['start_phase']", options["start_phase"], lambda v: True, "a finite phase (rad)")
         else:
             phases = self._start_phases()
             phi0 = phases[int(rng.integers(len(phases)))] if len(phases) > 1 else phases[0]
+        if config is not None:  # a drawn world, placed straight at the drawn phase
+            config = dataclasses.replace(config, phi0=phi0)
+            if diameter is not None:
+                config = dataclasses.replace(config, pole=self._pole_with_diameter(diameter))
+            self._rebuild(config)
         theta = self.sim.reset(seed=int(rng.integers(2**63)), phi0=phi0)
         alpha0 = self.sim.placement.alpha
         self.ekf.reset(alpha0, np.zeros(3))
@@ -385,10 +408,13 @@ class SnakePoleEnv(gym.Env):
         n_clipped = int(np.count_nonzero(clipped != a))
         rho_a, rho_phi = clipped[0] * self.max_rho_a, clipped[1] * self.max_rho_phi
         est = self._estimate
-        phi_ref = est.alpha[0] if self.phase_reference == "estimate" else self._alpha_cmd[0]
-        self._alpha_cmd = np.array([phi_ref + rho_phi, est.alpha[1] + rho_a, self.sim.placement.nu])
-        self._last_action = clipped
         dt = self.dt
+        if self.phase_reference == "estimate":
+            phi_cmd = est.alpha[0] + rho_phi
+        else:  # a phase velocity rho_phi / control_dt, the same whatever period a drawn rate gives this step
+            phi_cmd = self._alpha_cmd[0] + rho_phi * (dt / self.control_dt)
+        self._alpha_cmd = np.array([phi_cmd, est.alpha[1] + rho_a, self.sim.placement.nu])
+        self._last_action = clipped
 
         theta = self.sim.step(self._alpha_cmd)
         estimator_failed = False
