@@ -97,6 +97,10 @@ def test_task_arguments_reach_the_world():
     assert climb.model.geom_friction[climb.model.geom("link_3").id, 0] == pytest.approx(0.8)
     step = make("SnakeGym/PoleTransition-v0", diameters=(0.10, 0.05), transition_height=1.3).unwrapped
     assert step.sim.config.pole.diameter_at([1.0, 1.4]) == pytest.approx([0.10, 0.05])
+    widening = make("SnakeGym/PoleTransition-v0", diameters=(0.05, 0.10)).unwrapped
+    widening.reset(seed=0)
+    assert widening.sim.config.pole.diameter_at([1.0, 1.3]) == pytest.approx([0.05, 0.10])
+    assert widening.sim.placement.nu == pytest.approx(0.38) and widening.sim.placement.amplitude > 1.4
     taper = make("SnakeGym/PoleTaper-v0", transition_height=1.2, taper_length=0.4).unwrapped
     assert taper.sim.config.pole.diameter_at(1.4) == pytest.approx(0.075)
     held = make("SnakeGym/PoleHeld-v0", hold_start=2.0, hold_duration=1.5).unwrapped
