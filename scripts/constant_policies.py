@@ -2,7 +2,8 @@
 
     python scripts/constant_policies.py [--seeds 3]
 
-Each policy is a fixed action of the environments' gait-offset interface, so these are the numbers a learned
+The tasks are the registered ids at their defaults, and the widening (5 -> 10 cm) step and taper.  Each
+policy is a fixed action of the environments' gait-offset interface, so these are the numbers a learned
 policy has to beat on the same tasks and seeds:
 
 * ``no squeeze, no push``: ``rho_A = rho_phi = 0`` (the shape only follows the world);
@@ -27,6 +28,12 @@ import numpy as np
 import snake_gym
 from snake_gym.envs import REWARD_TERMS
 
+#: The registered tasks at their defaults, and the widening step and taper.
+TASKS = [(env_id, {}, env_id.split("/")[1]) for env_id in snake_gym.ENV_IDS] + [
+    ("SnakeGym/PoleTransition-v0", {"diameters": (0.05, 0.10)}, "PoleTransition-v0, 5 -> 10 cm"),
+    ("SnakeGym/PoleTaper-v0", {"diameters": (0.05, 0.10)}, "PoleTaper-v0, 5 -> 10 cm"),
+]
+
 POLICIES = {
     "no squeeze, no push": ("estimate", 0.0, 0.0),
     "IV-A open loop": ("command", snake_gym.PAPER_RHO_A, None),  # None: 1 rad/s at the env's rate
@@ -34,9 +41,9 @@ POLICIES = {
 }
 
 
-def episode(env_id: str, policy: str, seed: int) -> dict:
+def episode(env_id: str, kwargs: dict, policy: str, seed: int) -> dict:
     reference, rho_a, rho_phi = POLICIES[policy]
-    env = gym.make(env_id, phase_reference=reference)
+    env = gym.make(env_id, phase_reference=reference, **kwargs)
     u = env.unwrapped
     env.reset(seed=seed)
     action = u.action_from_offsets(rho_a, 1.0 * u.control_dt if rho_phi is None else rho_phi)
@@ -63,12 +70,12 @@ def main(argv=None) -> None:
     print("| task | policy | return, mean [min, max] | climb (m) | peak holding force (N) | success | fell | "
           + " | ".join(f"{s} /step" for s in short) + " |")
     print("|---|---|---|---|---|---|---|" + "---|" * len(short))
-    for env_id in snake_gym.ENV_IDS:
+    for env_id, kwargs, label in TASKS:
         for policy in POLICIES:
-            runs = [episode(env_id, policy, seed) for seed in range(args.seeds)]
+            runs = [episode(env_id, kwargs, policy, seed) for seed in range(args.seeds)]
             mean = {k: float(np.mean([r[k] for r in runs])) for k in runs[0]}
             returns = [r["return"] for r in runs]
-            print(f"| {env_id.split('/')[1]} | {policy} | {mean['return']:.1f} [{min(returns):.1f}, "
+            print(f"| {label} | {policy} | {mean['return']:.1f} [{min(returns):.1f}, "
                   f"{max(returns):.1f}] | {mean['climb']:.2f} | "
                   f"{mean['peak']:.0f} | {sum(r['success'] for r in runs)}/{len(runs)} | "
                   f"{sum(r['fell'] for r in runs)}/{len(runs)} | "

@@ -100,7 +100,7 @@ def test_task_arguments_reach_the_world():
     widening = make("SnakeGym/PoleTransition-v0", diameters=(0.05, 0.10)).unwrapped
     widening.reset(seed=0)
     assert widening.sim.config.pole.diameter_at([1.0, 1.3]) == pytest.approx([0.05, 0.10])
-    assert widening.sim.placement.nu == pytest.approx(0.38) and widening.sim.placement.amplitude > 1.4
+    assert widening.sim.placement.nu == pytest.approx(0.385) and widening.sim.placement.amplitude > 1.4
     taper = make("SnakeGym/PoleTaper-v0", transition_height=1.2, taper_length=0.4).unwrapped
     assert taper.sim.config.pole.diameter_at(1.4) == pytest.approx(0.075)
     held = make("SnakeGym/PoleHeld-v0", hold_start=2.0, hold_duration=1.5).unwrapped
@@ -315,6 +315,21 @@ def test_falling_terminates_without_an_exception():
     assert terminated and not truncated and infos[-1]["fell"] and not infos[-1]["is_success"]
     assert infos[-1]["climb_height"] < -0.3 and len(rewards) < 100
     assert infos[-1]["reward_grip"] == 0.0
+    weight = env.unwrapped.reward_weights.climb_reward_weight
+    assert sum(i["reward_climb"] for i in infos) == pytest.approx(weight * infos[-1]["climb_height"], rel=1e-9)
+
+
+def test_a_fall_from_high_up_forfeits_the_height_climbed():
+    """Open loop over the widening taper climbs about a metre, then lets go of the pole (scripts/
+    constant_policies.py): the fall gives back what the climb earned."""
+    env = make("SnakeGym/PoleTaper-v0", diameters=(0.05, 0.10), phase_reference="command")
+    action = env.unwrapped.action_from_offsets(snake_gym.PAPER_RHO_A, 0.05)
+    _, _, infos, terminated, _ = run_constant(env, action, seed=0)
+    assert terminated and infos[-1]["fell"]
+    assert max(i["climb_height"] for i in infos) > 0.5 and infos[-1]["climb_height"] > 0.2  # let go high up
+    weight = env.unwrapped.reward_weights.climb_reward_weight
+    assert sum(i["reward_climb"] for i in infos) == pytest.approx(0.0, abs=1e-9)
+    assert infos[-1]["reward_climb"] < -weight * 0.2
 
 
 def test_an_unstable_simulation_terminates_and_is_flagged():

@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
-from snake_gym.envs.pole_transition import POLE_ABOVE_CHANGE_M, _check_diameters, _DiameterChangeEnv
+from snake_gym.envs.pole_transition import (
+    DEFAULT_CHANGE_NU,
+    POLE_ABOVE_CHANGE_M,
+    _check_diameters,
+    _DiameterChangeEnv,
+)
 from snake_gym.envs.snake_pole_env import real_arg
-from snake_gym.experiments import TAPER_LENGTH_M, TRANSITION_NU
+from snake_gym.experiments import TAPER_LENGTH_M
 from snake_gym.pole import PoleProfile
 
 
@@ -30,7 +35,7 @@ class PoleTaperEnv(_DiameterChangeEnv):
     | ``diameters`` | (float, float) | (0.10, 0.05) | diameter below and above the taper (m) |
     | ``transition_height`` | float | 1.15 | height where the taper begins (m) |
     | ``taper_length`` | float | 0.5 | height over which the diameter changes (m) |
-    | ``nu`` | float | 0.38 | spatial frequency (rad/joint) the robot is placed with and keeps |
+    | ``nu`` | float | 0.385 | spatial frequency (rad/joint) the robot is placed with and keeps |
     | ``episode_duration`` | float | 40.0 | time limit (s) |
     | ``success_margin`` | float | 0.0 | how far past the taper the centre of mass must be (m) |
 
@@ -42,7 +47,7 @@ class PoleTaperEnv(_DiameterChangeEnv):
     """
 
     def __init__(self, diameters=(0.10, 0.05), transition_height: float = 1.15, *,
-                 taper_length: float = TAPER_LENGTH_M, nu: float = TRANSITION_NU, episode_duration: float = 40.0,
+                 taper_length: float = TAPER_LENGTH_M, nu: float = DEFAULT_CHANGE_NU, episode_duration: float = 40.0,
                  success_margin: float = 0.0, **kwargs):
         self.diameters, self.transition_height, self.success_margin = _check_diameters(
             diameters, transition_height, success_margin)

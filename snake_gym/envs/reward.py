@@ -6,7 +6,10 @@ so an episode's return does not depend on the control rate (which domain randomi
 
 =================  ===================================================================  ====================
 ``reward_climb``   ``climb_reward_weight * (h_t - h_{t-1})``: rise of the centre of       climb
-                   mass (m); over an episode, the net height gained
+                   mass (m); over an episode, the net height gained.  On the step
+                   the robot falls it also gives back the net height gained since
+                   reset, if any (a robot that lets go ends on the ground: falling
+                   from high up must not pay more than holding on)
 ``reward_grip``    ``grip_reward * dt`` while the robot has not fallen (s; fallen:        keep the grip
                    a link on the ground, or 0.25 s without touching the pole), 0 on
                    the step it falls
@@ -70,8 +73,13 @@ class RewardWeights:
 
 def reward_terms(weights: RewardWeights, *, height_gain_m: float, dt_s: float, on_pole: bool,
                  motor_torque_nm: np.ndarray, servo_torque_nm: np.ndarray, peak_torque_nm: float,
-                 hold_force_n: float) -> dict[str, float]:
-    """The reward's terms for one control step of ``dt_s`` seconds, keyed by :data:`REWARD_TERMS` (floats)."""
+                 hold_force_n: float, climbed_m: float = 0.0) -> dict[str, float]:
+    """The reward's terms for one control step of ``dt_s`` seconds, keyed by :data:`REWARD_TERMS` (floats).
+
+    ``height_gain_m`` is this step's rise of the centre of mass, ``climbed_m`` the net rise since reset (given
+    back when ``on_pole`` is False)."""
+    if not on_pole:
+        height_gain_m -= max(climbed_m, 0.0)
     saturation = np.clip((np.abs(servo_torque_nm) / peak_torque_nm - TORQUE_SOFT_LIMIT) / (1 - TORQUE_SOFT_LIMIT),
                          0.0, 1.0)
     return {

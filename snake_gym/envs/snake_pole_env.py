@@ -436,7 +436,8 @@ class SnakePoleEnv(gym.Env):
         terms = reward_terms(self.reward_weights, height_gain_m=truth.com_height_m - self._height, dt_s=dt,
                              on_pole=not fell, motor_torque_nm=truth.joint_torque_nm,
                              servo_torque_nm=truth.servo_torque_nm,
-                             peak_torque_nm=self.sim.config.robot.peak_torque_nm, hold_force_n=truth.hold_force_n)
+                             peak_torque_nm=self.sim.config.robot.peak_torque_nm, hold_force_n=truth.hold_force_n,
+                             climbed_m=truth.com_height_m - self._height0)
         self._height = truth.com_height_m
         success = self._task_step(truth) and not fell
         self._info = self._make_info(truth, terms, rho=(rho_a, rho_phi), n_clipped=n_clipped, fell=fell,
