@@ -24,7 +24,10 @@ class PoleHeldEnv(SnakePoleEnv):
 
     ``info["is_success"]``, decided once the hand has let go: the robot has not fallen, the largest holding
     force was at most ``max_safe_hold_force`` (N), and since the release the centre of mass has climbed at
-    least ``resume_climb`` (m).  ``info["peak_holding_force"]`` is the largest holding force so far (N).
+    least ``resume_climb`` (m).  ``info["peak_holding_force"]`` is the largest holding force so far (N).  The
+    default 300 N lies between what position compliance needs to be held here (about 220 N at most) and what
+    open loop pulls (480-750 N; README); it is not a figure for what a human hand can safely take.  The
+    modelled hand also resists the roll with tens of N m, far more than a hand round a module could.
 
     ## Arguments
 
