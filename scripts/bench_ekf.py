@@ -18,9 +18,12 @@ from snake_gym.estimation.synthetic import rolling_helix
 from snake_gym.gait import HelixGait, wrap_angle
 
 
-def per_call_us(fn, n: int, repeats: int) -> float:
+def per_call_us(fn, n: int, repeats: int, setup=None) -> float:
+    """Median over ``repeats`` of the time per call of ``fn(i)``, ``i < n``; ``setup()`` (untimed) before each."""
     times = []
     for _ in range(repeats):
+        if setup is not None:
+            setup()
         t0 = time.perf_counter()
         for i in range(n):
             fn(i)
@@ -39,13 +42,18 @@ def main(argv=None) -> None:
     log = rolling_helix(gait, np.random.default_rng(0), duration_s=20.0)
     thetas, k = log.theta, log.theta.shape[0]
     ekf = GaitEKF(gait)
-    ekf.reset(log.alpha[0], log.alpha_dot[0])
     alpha = log.alpha[0]
 
+    def fresh():  # every timing starts from a filter on the log's first state, not one the last row left
+        ekf.reset(log.alpha[0], log.alpha_dot[0])
+
+    def timed(fn):
+        return per_call_us(fn, args.steps, args.repeats, setup=fresh)
+
     rows = [
-        ("GaitEKF.step (predict + update)", per_call_us(lambda i: ekf.step(thetas[i % k], 0.05), args.steps, args.repeats)),
-        ("GaitEKF.predict", per_call_us(lambda i: ekf.predict(0.05), args.steps, args.repeats)),
-        ("GaitEKF.update", per_call_us(lambda i: ekf.update(thetas[i % k]), args.steps, args.repeats)),
+        ("GaitEKF.step (predict + update)", timed(lambda i: ekf.step(thetas[i % k], 0.05))),
+        ("GaitEKF.predict", timed(lambda i: ekf.predict(0.05))),
+        ("GaitEKF.update", timed(lambda i: ekf.update(thetas[i % k]))),
         ("HelixGait.angles_and_jacobian", per_call_us(lambda i: gait.angles_and_jacobian(alpha), args.steps, args.repeats)),
         ("fit_gait (one-off grid + refine)", per_call_us(lambda i: fit_gait(gait, thetas[i % k]), 200, args.repeats)),
     ]
@@ -55,7 +63,7 @@ def main(argv=None) -> None:
     print(f"EKF step uses {rows[0][1] / 50e3:.3%} of a 20 Hz control period")
 
     if args.lag:
-        print(f"\nphase lag at phi rate 1 rad/s (mean over t > 3 s of a 20 s run), psi_A = 1e-2, psi_nu = 1e-3:")
+        print("\nphase lag at phi rate 1 rad/s (mean over t > 3 s of a 20 s run), psi_A = 1e-2, psi_nu = 1e-3:")
         print(f"{'psi_phi':>10s} {'lag (rad)':>10s} {'rms (rad)':>10s} {'mean NIS':>9s}")
         for psi_phi in (1e-4, 1e-3, 1e-2, 1e-1, 1.0):
             f = GaitEKF(gait, psi=(psi_phi, 1e-2, 1e-3))

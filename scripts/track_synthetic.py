@@ -45,6 +45,10 @@ def main(argv=None) -> None:
     err[:, 0] = wrap_angle(err[:, 0])
     tol = np.array([0.03, 0.01, 0.005])
     outside = np.any(np.abs(err) > tol, axis=1)
+    if outside[-1]:
+        print(f"EKF on a synthetic rolling helix: not converged within {log.t[-1]:.2f} s "
+              f"(|err| < {tol[0]} rad, {tol[1]} rad, {tol[2]} rad/joint); try a longer --duration")
+        return
     converged_at = log.t[np.flatnonzero(outside)[-1] + 1] if outside.any() else log.t[0]
     settled = log.t > converged_at
     rms = np.sqrt(np.mean(err[settled] ** 2, axis=0))

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from snake_gym.estimation.ekf import GaitEstimate
-from snake_gym.gait import PAPER_RHO_A_RAD, PAPER_RHO_PHI
+from snake_gym.gait import PAPER_RHO_A, PAPER_RHO_PHI
 
 
 class _GaitOffsetController:
@@ -46,7 +46,7 @@ class _GaitOffsetController:
 class OpenLoop(_GaitOffsetController):
     """Open-loop rolling at ``phi_rate`` (rad/s) with a fixed amplitude ``amplitude_offset`` above the start."""
 
-    def __init__(self, phi_rate: float = 1.0, amplitude_offset: float = PAPER_RHO_A_RAD):
+    def __init__(self, phi_rate: float = 1.0, amplitude_offset: float = PAPER_RHO_A):
         super().__init__(amplitude_offset)
         self.phi_rate = float(phi_rate)
 
@@ -58,7 +58,7 @@ class OpenLoop(_GaitOffsetController):
 class CurvatureCompliance(_GaitOffsetController):
     """``A_cmd = A_est + rho_A`` with open-loop ``phi`` at ``phi_rate`` (rad/s)."""
 
-    def __init__(self, rho_a: float = PAPER_RHO_A_RAD, phi_rate: float = 1.0):
+    def __init__(self, rho_a: float = PAPER_RHO_A, phi_rate: float = 1.0):
         super().__init__(rho_a)
         self.rho_a = float(rho_a)
         self.phi_rate = float(phi_rate)
@@ -76,7 +76,7 @@ class PositionCompliance(_GaitOffsetController):
     radians, the reading the simulated hold supports (README); read in cycles it would be
     ``PAPER_RHO_PHI_RAD`` = 0.314 rad."""
 
-    def __init__(self, rho_a: float = PAPER_RHO_A_RAD, rho_phi: float = PAPER_RHO_PHI):
+    def __init__(self, rho_a: float = PAPER_RHO_A, rho_phi: float = PAPER_RHO_PHI):
         super().__init__(rho_a)
         self.rho_a = float(rho_a)
         self.rho_phi = float(rho_phi)

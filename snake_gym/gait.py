@@ -32,8 +32,8 @@ Conventions (stated once for the whole package)
   - ``(phi, A, nu) -> (pi - phi, A, pi - nu)``   (a reflection about ``nu = pi/2``)
   - ``nu -> nu + 2 pi``
 
-  so every shape has exactly one representative with ``A > 0`` and ``|nu| < pi/2``; :func:`canonical_alpha`
-  maps any parameters there.  ``phi`` is never wrapped: wrap only to display or compare (:func:`wrap_angle`).
+  so every shape has a representative with ``A >= 0`` and ``|nu| <= pi/2``, unique inside (``A > 0``,
+  ``|nu| < pi/2``; on the boundary the twins meet); :func:`canonical_alpha` maps any parameters there.  ``phi`` is never wrapped: wrap only to display or compare (:func:`wrap_angle`).
 """
 
 from __future__ import annotations
@@ -49,8 +49,6 @@ HALF_PI = 0.5 * np.pi
 PAPER_NU_CYCLES = 0.015
 #: The paper's position-compliance offset, read in cycles.
 PAPER_RHO_PHI_CYCLES = 0.05
-#: The paper's curvature-compliance offset (an amplitude, so an angle in radians).
-PAPER_RHO_A_RAD = 0.1
 
 
 def cycles_to_rad(cycles):
@@ -67,7 +65,7 @@ PAPER_RHO_PHI_RAD = float(cycles_to_rad(PAPER_RHO_PHI_CYCLES))
 #: and environments: ``rho_A = 0.1`` rad, and ``rho_phi = 0.05`` read as radians, the reading under which the
 #: simulated hold halts with the least force (README, "The paper's units"); the cycles reading is
 #: :data:`PAPER_RHO_PHI_RAD`.
-PAPER_RHO_A = PAPER_RHO_A_RAD
+PAPER_RHO_A = 0.1  # an amplitude, so an angle in radians in either reading
 PAPER_RHO_PHI = 0.05
 
 
@@ -121,8 +119,6 @@ class HelixGait:
         >>> J = gait.jacobian([[0.0, 1.2, 0.3]] * 5)       # (5, 16, 3)
     """
 
-    n_params = 3
-
     def __init__(self, n_joints: int = 16):
         if int(n_joints) != n_joints or n_joints < 4:
             raise ValueError(f"n_joints must be an integer >= 4 (3 gait parameters need more joints), got {n_joints!r}")
@@ -143,15 +139,18 @@ class HelixGait:
             raise ValueError(f"alpha must have shape (3,) or (..., 3) as (phi, A, nu), got shape {alpha.shape}")
         return alpha[..., 0:1], alpha[..., 1:2], alpha[..., 2:3]
 
+    def _phase(self, phi, nu) -> np.ndarray:
+        return phi + nu * self.joint_index + self._phase_offset
+
     def phase(self, alpha) -> np.ndarray:
         """Phase argument of each joint's sine, ``phi + nu n (+ pi/2 on dorsal joints)``, shape ``(..., n)``."""
         phi, _, nu = self._split(alpha)
-        return phi + nu * self.joint_index + self._phase_offset
+        return self._phase(phi, nu)
 
     def angles(self, alpha) -> np.ndarray:
         """Joint angles (rad), shape ``(..., n_joints)``."""
-        _, amp, _ = self._split(alpha)
-        return amp * np.sin(self.phase(alpha))
+        phi, amp, nu = self._split(alpha)
+        return amp * np.sin(self._phase(phi, nu))
 
     def jacobian(self, alpha) -> np.ndarray:
         """Analytic ``d theta / d alpha``, shape ``(..., n_joints, 3)``; columns are ``phi, A, nu``."""
@@ -159,11 +158,13 @@ class HelixGait:
 
     def angles_and_jacobian(self, alpha) -> tuple[np.ndarray, np.ndarray]:
         """Angles and Jacobian together, sharing one sin/cos evaluation (the estimator's hot path)."""
-        _, amp, _ = self._split(alpha)
-        arg = self.phase(alpha)
-        s, c = np.sin(arg), np.cos(arg)
-        a_cos = amp * c
-        jac = np.stack([a_cos, s, a_cos * self.joint_index], axis=-1)
+        phi, amp, nu = self._split(alpha)
+        arg = self._phase(phi, nu)
+        s = np.sin(arg)
+        jac = np.empty(arg.shape + (3,))  # columns d/dphi = A cos, d/dA = sin, d/dnu = A cos n
+        np.multiply(amp, np.cos(arg), out=jac[..., 0])
+        jac[..., 1] = s
+        np.multiply(jac[..., 0], self.joint_index, out=jac[..., 2])
         return amp * s, jac
 
     def as_serpenoid(self, amplitude: float, nu: float, phi_rate: float = 1.0) -> "CompoundSerpenoid":

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize
 
-from snake_gym.gait import HALF_PI, HelixGait, lateral_mask
+from snake_gym.gait import HALF_PI, TWO_PI, HelixGait, lateral_mask
 
 
 def _rot_z(a: float) -> np.ndarray:
@@ -79,7 +79,7 @@ class HelixFit:
     def distance_to_axis(self, points) -> np.ndarray:
         """Distance (m) of points ``(..., 3)`` from the axis."""
         rel = np.asarray(points, dtype=float) - self.axis_point
-        return np.linalg.norm(rel - (rel @ self.axis_dir)[..., None] * self.axis_dir, axis=-1)
+        return np.linalg.norm(_perpendicular_part(rel, self.axis_dir), axis=-1)
 
     def segment_distance_to_axis(self, points) -> np.ndarray:
         """Closest distance (m) from the axis to each segment between consecutive ``points``; shape ``(K-1,)``.
@@ -88,11 +88,16 @@ class HelixFit:
         ``r_p + r``, and equals it where the module touches.
         """
         rel = np.asarray(points, dtype=float) - self.axis_point
-        perp = rel - (rel @ self.axis_dir)[:, None] * self.axis_dir
+        perp = _perpendicular_part(rel, self.axis_dir)
         a, d = perp[:-1], perp[1:] - perp[:-1]
         dd = np.einsum("ij,ij->i", d, d)
         s = np.clip(-np.einsum("ij,ij->i", a, d) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
         return np.linalg.norm(a + s[:, None] * d, axis=1)
+
+
+def _perpendicular_part(rel: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """The part of vectors ``rel`` ``(..., 3)`` perpendicular to unit vector ``u``."""
+    return rel - (rel @ u)[..., None] * u
 
 
 def _perpendicular_basis(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -138,7 +143,7 @@ def fit_helix(points) -> HelixFit:
     def residual(p):
         u, c = unpack(p)
         rel = pts - c
-        return np.linalg.norm(rel - (rel @ u)[:, None] * u, axis=1) - p[4]
+        return np.linalg.norm(_perpendicular_part(rel, u), axis=1) - p[4]
 
     sol = optimize.least_squares(residual, np.array([0.0, 0.0, *centre0, radius0]), method="lm")
     u, centre = unpack(sol.x)
@@ -154,9 +159,9 @@ def fit_helix(points) -> HelixFit:
         axis_point=centre,
         axis_dir=u,
         radius_m=radius,
-        pitch_m=float(2.0 * np.pi * slope),
+        pitch_m=float(TWO_PI * slope),
         rms_m=float(np.sqrt(np.mean(sol.fun**2))),
-        turns=float(abs(azimuth[-1] - azimuth[0]) / (2.0 * np.pi)),
+        turns=float(abs(azimuth[-1] - azimuth[0]) / TWO_PI),
     )
 
 

@@ -51,8 +51,7 @@ class PoleProfile:
         if not 0 < step_height_m < step_height_m + shoulder_m < height_m:
             raise ValueError(f"the step ({step_height_m} m, shoulder {shoulder_m} m) must lie inside the pole "
                              f"(0-{height_m} m)")
-        z = (0.0, step_height_m, step_height_m + shoulder_m, height_m)
-        return cls(z, (diameter_below_m, diameter_below_m, diameter_above_m, diameter_above_m))
+        return cls.taper(diameter_below_m, diameter_above_m, step_height_m, step_height_m + shoulder_m, height_m)
 
     @classmethod
     def taper(cls, diameter_below_m: float, diameter_above_m: float, start_m: float, end_m: float,
@@ -76,14 +75,14 @@ class PoleProfile:
         assets, geoms = [], []
         angles = np.linspace(0.0, 2 * np.pi, _MESH_SIDES, endpoint=False)
         ring = np.column_stack([np.cos(angles), np.sin(angles)])
+        # The polygon circumscribes the circle at its flat sides' midpoints no closer than the radius.
+        scale = 1.0 / np.cos(np.pi / _MESH_SIDES)
         for i, (z0, z1, d0, d1) in enumerate(zip(self.height_m[:-1], self.height_m[1:],
                                                  self.diameter_m[:-1], self.diameter_m[1:])):
             if d0 == d1:
                 geoms.append(f'<geom name="pole_{i}" class="pole" type="cylinder" size="{d0 / 2:.6g} '
                              f'{(z1 - z0) / 2:.6g}" pos="0 0 {(z0 + z1) / 2:.6g}"/>')
                 continue
-            # The polygon circumscribes the circle at its flat sides' midpoints no closer than the radius.
-            scale = 1.0 / np.cos(np.pi / _MESH_SIDES)
             verts = np.vstack([np.column_stack([ring * d0 / 2 * scale, np.full(_MESH_SIDES, z0)]),
                                np.column_stack([ring * d1 / 2 * scale, np.full(_MESH_SIDES, z1)])])
             assets.append(f'<mesh name="pole_mesh_{i}" vertex="{" ".join(f"{v:.6g}" for v in verts.ravel())}"/>')

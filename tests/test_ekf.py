@@ -6,7 +6,7 @@ from scipy import integrate, stats
 
 from snake_gym.estimation.ekf import DEFAULT_SIGMA, GaitEKF
 from snake_gym.estimation.synthetic import rolling_helix
-from snake_gym.gait import PAPER_RHO_PHI_RAD, HelixGait, wrap_angle
+from snake_gym.gait import HelixGait, wrap_angle
 
 GAIT = HelixGait(16)
 DT = 0.05  # 20 Hz feedback, as the paper's robot
@@ -105,8 +105,8 @@ def test_tracks_rolling_narrowing_truth_with_small_phase_lag():
     est = track(log, GaitEKF(GAIT), [0.0, 1.1, 0.3], [1.0, 0.0, 0.0])
     settled = log.t > 3.0
     lag = np.mean(wrap_angle(log.alpha[settled, 0] - est[settled, 0]))
-    # Well below the paper's phase offset in either reading of its unit (0.05 rad or 0.314 rad).
-    assert abs(lag) < 0.2 * 0.05 < 0.2 * PAPER_RHO_PHI_RAD
+    # A fifth of the paper's phase offset read in radians (0.05 rad), the smaller of its two readings.
+    assert abs(lag) < 0.2 * 0.05
     assert np.abs(est[settled, 1] - log.alpha[settled, 1]).max() < 0.02  # through the amplitude change
     assert np.sqrt(np.mean((est[settled, 2] - log.alpha[settled, 2]) ** 2)) < 0.005
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import snake_gym
-from snake_gym.envs import REWARD_TERMS, DomainRandomization, PoleClimbEnv, PoleHeldEnv
+from snake_gym.envs import REWARD_TERMS, DomainRandomization, PoleClimbEnv
 from snake_gym.gait import PAPER_RHO_PHI_RAD
 
 IDS = list(snake_gym.ENV_IDS)

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import dataclasses
 
-from snake_gym.envs.snake_pole_env import SnakePoleEnv, real_arg
+from snake_gym.envs.arguments import real_arg
+from snake_gym.envs.snake_pole_env import SnakePoleEnv
 from snake_gym.pole import PoleProfile
 from snake_gym.sim import SnakePoleSim
 

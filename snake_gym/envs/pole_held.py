@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from snake_gym.envs.snake_pole_env import SnakePoleEnv, int_arg, real_arg
+from snake_gym.envs.arguments import int_arg, real_arg
+from snake_gym.envs.snake_pole_env import SnakePoleEnv
 from snake_gym.pole import PoleProfile
 from snake_gym.robot import SnakeRobotConfig
 from snake_gym.sim import HoldConfig

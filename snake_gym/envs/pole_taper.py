@@ -8,7 +8,7 @@ from snake_gym.envs.pole_transition import (
     _check_diameters,
     _DiameterChangeEnv,
 )
-from snake_gym.envs.snake_pole_env import real_arg
+from snake_gym.envs.arguments import real_arg
 from snake_gym.experiments import TAPER_LENGTH_M
 from snake_gym.pole import PoleProfile
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from snake_gym.envs.snake_pole_env import SnakePoleEnv, real_arg
+from snake_gym.envs.arguments import real_arg
+from snake_gym.envs.snake_pole_env import SnakePoleEnv
 from snake_gym.pole import DEFAULT_SHOULDER_M, PoleProfile
 from snake_gym.robot import SnakeRobotConfig
 from snake_gym.sim import wrap_for_pole

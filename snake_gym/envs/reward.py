@@ -39,6 +39,8 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from snake_gym.envs.arguments import real_arg
+
 #: Names of the terms, in the order they are summed.
 REWARD_TERMS = ("reward_climb", "reward_grip", "reward_energy", "reward_torque", "reward_hold")
 #: Fraction of the peak servo torque above which the torque term starts to cost.
@@ -65,10 +67,7 @@ class RewardWeights:
 
     def __post_init__(self):
         for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) or not (
-                    np.isfinite(value) and value >= 0):
-                raise ValueError(f"{f.name} must be a finite number >= 0, got {value!r}")
+            real_arg(f.name, getattr(self, f.name), lambda v: v >= 0, "a finite number >= 0")
 
 
 def reward_terms(weights: RewardWeights, *, height_gain_m: float, dt_s: float, on_pole: bool,

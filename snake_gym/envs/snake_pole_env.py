@@ -23,6 +23,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from snake_gym.envs.arguments import int_arg, real_arg
 from snake_gym.envs.randomization import DomainRandomization
 from snake_gym.envs.reward import REWARD_TERMS, RewardWeights, reward_terms
 from snake_gym.estimation.ekf import GaitEKF, GaitEstimate
@@ -49,24 +50,6 @@ OBSERVATION_ELEMENTS = (
     ("phi_cmd - phi_est", "rad"), ("A_cmd - A_est", "rad"),
     ("last action[0]", "-"), ("last action[1]", "-"),
 )
-
-
-def real_arg(name: str, value, ok, valid: str) -> float:
-    """``value`` as a float if it is a finite real number (not a bool) with ``ok(value)``; else a
-    ``ValueError`` naming the argument and its valid range."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name} must be {valid}, got {value!r}")
-    v = float(value)
-    if not (np.isfinite(v) and ok(v)):
-        raise ValueError(f"{name} must be {valid}, got {value!r}")
-    return v
-
-
-def int_arg(name: str, value, ok, valid: str) -> int:
-    """``value`` as an int if it is an integer (not a bool) with ``ok(value)``; else a ``ValueError``."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or not ok(int(value)):
-        raise ValueError(f"{name} must be {valid}, got {value!r}")
-    return int(value)
 
 
 #: The physics step the environments run at (s); ``control_dt`` must be a multiple of it.
@@ -395,7 +378,7 @@ class SnakePoleEnv(gym.Env):
         # A divergence while settling (a drawn world that does not hold together) ends the episode at the
         # first step; reset reports it rather than raising.
         self._info = self._make_info(truth, dict.fromkeys(REWARD_TERMS, 0.0), rho=(0.0, 0.0), n_clipped=0,
-                                     fell=False, success=False, twin_mapped=False)
+                                     fell=False, success=False, twin_mapped=False, unstable=self.sim.unstable)
         if self.render_mode == "human":
             self.render()
         return self._obs.copy(), dict(self._info)
@@ -417,16 +400,16 @@ class SnakePoleEnv(gym.Env):
         self._last_action = clipped
 
         theta = self.sim.step(self._alpha_cmd)
-        estimator_failed = False
-        if not self.sim.unstable:
+        unstable, estimator_failed = self.sim.unstable, False
+        if not unstable:
             try:
                 self._estimate = self.ekf.step(theta, dt)
             except ValueError:
                 estimator_failed = True
-        if self.sim.unstable or estimator_failed:  # the state is not the robot's any more: report, score nothing
+        if unstable or estimator_failed:  # the state is not the robot's any more: report, score nothing
             info = dict(self._info, **dict.fromkeys(REWARD_TERMS, 0.0), time=self.sim.time_s, rho_a=float(rho_a),
                         rho_phi=float(rho_phi), alpha_cmd=self._alpha_cmd.copy(), action_clipped=n_clipped,
-                        is_success=False, sim_unstable=self.sim.unstable, estimator_failed=estimator_failed)
+                        is_success=False, sim_unstable=unstable, estimator_failed=estimator_failed)
             self._info = info
             return self._obs.copy(), 0.0, True, False, dict(info)
 
@@ -441,7 +424,7 @@ class SnakePoleEnv(gym.Env):
         self._height = truth.com_height_m
         success = self._task_step(truth) and not fell
         self._info = self._make_info(truth, terms, rho=(rho_a, rho_phi), n_clipped=n_clipped, fell=fell,
-                                     success=success, twin_mapped=self._estimate.twin_mapped)
+                                     success=success, twin_mapped=self._estimate.twin_mapped, unstable=False)
         reward = float(sum(terms[name] for name in REWARD_TERMS))
         truncated = self.sim.time_s >= self.episode_duration - 1e-9
         self._obs = self._observation()
@@ -450,7 +433,7 @@ class SnakePoleEnv(gym.Env):
         return self._obs.copy(), reward, bool(fell), bool(truncated and not fell), dict(self._info)
 
     def _make_info(self, truth, terms: dict, *, rho, n_clipped: int, fell: bool, success: bool,
-                   twin_mapped: bool) -> dict:
+                   twin_mapped: bool, unstable: bool) -> dict:
         return {
             "time": truth.time_s, "com_height": truth.com_height_m, "climb_height": truth.com_height_m - self._height0,
             "holding_force": truth.hold_force_n, "holding_torque": truth.hold_torque_nm,
@@ -458,7 +441,7 @@ class SnakePoleEnv(gym.Env):
             "max_motor_torque": float(np.abs(truth.joint_torque_nm).max()), "rho_a": float(rho[0]),
             "rho_phi": float(rho[1]), "alpha_cmd": self._alpha_cmd.copy(), "nis": float(self._estimate.nis),
             "twin_mapped": bool(twin_mapped), "action_clipped": n_clipped, "is_success": bool(success),
-            "fell": bool(fell), "sim_unstable": self.sim.unstable, "estimator_failed": False,
+            "fell": bool(fell), "sim_unstable": unstable, "estimator_failed": False,
             **terms, **self._task_info(),
         }
 

@@ -133,8 +133,16 @@ class GaitEKF:
         self._sigma = float(sigma)
         self.min_amplitude = float(min_amplitude)
         self._eye6 = np.eye(6)
-        self._R = self._sigma * np.eye(gait.n_joints)
-        self._diag3 = (np.arange(3), np.arange(3, 6))  # indices of the parameters and of their rates
+        self._diag_n = np.diag_indices(gait.n_joints)  # R = sigma I is added on S's diagonal
+        # F = F0 + dt F1 and Q = dt^3/3 Q3 + dt^2/2 Q2 + dt Q1 (eq. 8-12): the parts that do not depend on dt.
+        p, r = np.arange(3), np.arange(3, 6)  # indices of the parameters and of their rates
+        self._F0, self._F1 = self._eye6.copy(), np.zeros((6, 6))
+        self._F0[r, r] = self.lam
+        self._F1[p, r] = 1.0
+        self._Q3, self._Q2, self._Q1 = np.zeros((6, 6)), np.zeros((6, 6)), np.zeros((6, 6))
+        self._Q3[p, p] = self.psi
+        self._Q2[p, r] = self._Q2[r, p] = self.psi
+        self._Q1[r, r] = self.psi
         self._x: np.ndarray | None = None
         self._P: np.ndarray | None = None
         self._nis = float("nan")
@@ -142,7 +150,7 @@ class GaitEKF:
 
     @property
     def sigma(self) -> float:
-        """Encoder variance (rad^2) on R's diagonal; fixed at construction (R is built from it once)."""
+        """Encoder variance (rad^2) on R's diagonal; fixed at construction."""
         return self._sigma
 
     @classmethod
@@ -190,14 +198,8 @@ class GaitEKF:
     def transition(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """Process Jacobian ``F`` and process noise ``Q`` (both ``(6, 6)``) for a step of ``dt`` seconds."""
         dt = self._check_dt(dt)
-        p, r = self._diag3
-        F = self._eye6.copy()
-        F[p, r] = dt
-        F[r, r] = self.lam
-        Q = np.zeros((6, 6))
-        Q[p, p] = self.psi * (dt**3 / 3.0)
-        Q[p, r] = Q[r, p] = self.psi * (dt**2 / 2.0)
-        Q[r, r] = self.psi * dt
+        F = self._F0 + dt * self._F1
+        Q = (dt**3 / 3.0) * self._Q3 + (dt**2 / 2.0) * self._Q2 + dt * self._Q1
         return F, Q
 
     def predict(self, dt: float) -> GaitEstimate:
@@ -231,7 +233,8 @@ class GaitEKF:
         innovation = theta - predicted
         # H = [J, 0]: only the first three columns of P take part.
         PHt = P[:, :3] @ J.T  # (6, n)
-        S = J @ PHt[:3] + self._R
+        S = J @ PHt[:3]
+        S[self._diag_n] += self._sigma
         try:
             solved = np.linalg.solve(S, np.column_stack([PHt.T, innovation]))  # S^-1 [H P, y]
         except np.linalg.LinAlgError as exc:
@@ -276,10 +279,10 @@ class GaitEKF:
         arr = np.asarray(value, dtype=float)
         if arr.shape != (length,):
             raise ValueError(f"{name} must have shape ({length},), got {arr.shape}")
-        bad = np.flatnonzero(~np.isfinite(arr))
-        if bad.size:
+        if not np.isfinite(arr).all():
+            bad = np.flatnonzero(~np.isfinite(arr))
             raise ValueError(f"{name} has non-finite entries at indices {bad.tolist()}: {arr[bad].tolist()}")
-        return arr.copy()
+        return arr  # callers never keep it: the state is built by concatenation
 
     @staticmethod
     def _check_dt(dt) -> float:
