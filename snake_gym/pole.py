@@ -1,9 +1,23 @@
 """The pole: a vertical cylinder standing on the ground at the origin, whose diameter follows a profile along
 its height.
 
-A :class:`PoleProfile` is piecewise linear in height: constant stretches become MuJoCo cylinders, changing
-stretches become frustum (truncated cone) meshes.  A frustum is convex, so MuJoCo's convex-mesh collision is
-exact for it.  Heights ``z`` are metres above the ground, diameters metres.
+A :class:`PoleProfile` is piecewise linear in height: changing stretches become frustum (truncated cone)
+meshes, convex, so MuJoCo's convex-mesh collision is exact for them; constant stretches become capsules (the
+default) or cylinders.  Heights ``z`` are metres above the ground, diameters metres.
+
+Why capsules: the side of a capsule is exactly a cylinder, and MuJoCo collides a capsule with the robot's
+capsule links analytically (segment to segment), where a cylinder goes through its general convex collider,
+about five times slower (method.md section 5, measured on this project's machine).  A capsule's rounded cap
+must not change the pole, so each end of a constant stretch is either
+
+* the pole's foot (the cap is under the ground, where no link can reach it without having fallen), or
+* open into a neighbour at least as wide for one radius (a widening frustum or a wider stretch), which swallows
+  the cap, or
+* neither (the top of the pole, or a narrowing above or below): there a cylinder one radius long ends the
+  stretch, and the capsule's side stops where that cylinder starts, so the cap lies inside it.
+
+The union of the pieces is the same solid as one cylinder; ``scripts/physics_settings.py`` and
+``tests/test_pole.py`` show the surfaces and the climbs agree.  ``primitive="cylinder"`` builds the old one.
 """
 
 from __future__ import annotations
@@ -16,6 +30,8 @@ import numpy as np
 DEFAULT_SHOULDER_M = 0.02
 DEFAULT_POLE_HEIGHT_M = 2.5
 _MESH_SIDES = 48
+#: Shapes a constant stretch of pole can be built from (see the module docstring).
+POLE_PRIMITIVES = ("capsule", "cylinder")
 
 
 @dataclass(frozen=True)
@@ -70,18 +86,49 @@ class PoleProfile:
         """Diameter (m) at height(s) ``z_m``; the end values beyond the pole."""
         return np.interp(z_m, self.height_m, self.diameter_m)
 
-    def mjcf(self) -> tuple[str, str]:
-        """``(assets, geoms)``: MJCF ``<asset>`` meshes and ``<worldbody>`` geoms of the pole."""
+    def _covers(self, z_from: float, z_to: float, diameter: float) -> bool:
+        """True if the pole is at least ``diameter`` wide everywhere between two heights inside it."""
+        lo, hi = min(z_from, z_to), max(z_from, z_to)
+        if lo < 0 or hi > self.top_m:
+            return False
+        knots = [z for z in self.height_m if lo <= z <= hi]
+        return bool(np.all(self.diameter_at(np.array([lo, hi, *knots])) >= diameter))
+
+    def mjcf(self, primitive: str = "capsule") -> tuple[str, str]:
+        """``(assets, geoms)``: MJCF ``<asset>`` meshes and ``<worldbody>`` geoms of the pole.
+
+        ``primitive`` builds the constant stretches from capsules (with cylinder end pieces where a cap would
+        show; the module docstring) or from plain cylinders.  Geom ``pole_i`` is stretch ``i``'s main piece,
+        ``pole_i_top`` / ``pole_i_bottom`` its end pieces; every pole geom's name starts with ``pole_``."""
+        if primitive not in POLE_PRIMITIVES:
+            raise ValueError(f"primitive must be one of {POLE_PRIMITIVES}, got {primitive!r}")
         assets, geoms = [], []
         angles = np.linspace(0.0, 2 * np.pi, _MESH_SIDES, endpoint=False)
         ring = np.column_stack([np.cos(angles), np.sin(angles)])
         # The polygon circumscribes the circle at its flat sides' midpoints no closer than the radius.
         scale = 1.0 / np.cos(np.pi / _MESH_SIDES)
+
+        def cylinder(name: str, r: float, z0: float, z1: float) -> str:
+            return (f'<geom name="{name}" class="pole" type="cylinder" size="{r:.6g} {(z1 - z0) / 2:.6g}" '
+                    f'pos="0 0 {(z0 + z1) / 2:.6g}"/>')
+
         for i, (z0, z1, d0, d1) in enumerate(zip(self.height_m[:-1], self.height_m[1:],
                                                  self.diameter_m[:-1], self.diameter_m[1:])):
             if d0 == d1:
-                geoms.append(f'<geom name="pole_{i}" class="pole" type="cylinder" size="{d0 / 2:.6g} '
-                             f'{(z1 - z0) / 2:.6g}" pos="0 0 {(z0 + z1) / 2:.6g}"/>')
+                r = d0 / 2
+                # An end needs a cylinder piece unless it is the foot or a neighbour as wide swallows the cap.
+                cap_bottom = 0.0 if z0 == 0.0 or self._covers(z0 - r, z0, d0) else r
+                cap_top = 0.0 if self._covers(z1, z1 + r, d0) else r
+                if primitive == "cylinder" or z1 - z0 <= cap_bottom + cap_top:
+                    geoms.append(cylinder(f"pole_{i}", r, z0, z1))
+                    continue
+                lo, hi = z0 + cap_bottom, z1 - cap_top
+                geoms.append(f'<geom name="pole_{i}" class="pole" type="capsule" size="{r:.6g} '
+                             f'{(hi - lo) / 2:.6g}" pos="0 0 {(lo + hi) / 2:.6g}"/>')
+                if cap_bottom:
+                    geoms.append(cylinder(f"pole_{i}_bottom", r, z0, lo))
+                if cap_top:
+                    geoms.append(cylinder(f"pole_{i}_top", r, hi, z1))
                 continue
             verts = np.vstack([np.column_stack([ring * d0 / 2 * scale, np.full(_MESH_SIDES, z0)]),
                                np.column_stack([ring * d1 / 2 * scale, np.full(_MESH_SIDES, z1)])])

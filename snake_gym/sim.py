@@ -39,7 +39,7 @@ import numpy as np
 
 from snake_gym.gait import HelixGait
 from snake_gym.kinematics import PoleWrap, forward_kinematics, helix_for_pole
-from snake_gym.pole import PoleProfile
+from snake_gym.pole import POLE_PRIMITIVES, PoleProfile
 from snake_gym.robot import SnakeRobotConfig, robot_actuators_xml, robot_body_xml, robot_defaults_xml
 
 
@@ -54,6 +54,10 @@ wrap_for_pole = functools.lru_cache(maxsize=1024)(helix_for_pole)
 #: MuJoCo's warnings that the state diverged (it resets the data when it issues them).
 _DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
                         mujoco.mjtWarning.mjWARN_BADQACC)
+#: What :meth:`SnakePoleSim.reset` keeps of a settled robot: everything the next physics step reads (positions,
+#: velocities, controls, the solver's warm start, mocap and equality state, time), from which ``mj_forward``
+#: recomputes the rest exactly.
+_SETTLED_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
 @dataclass(frozen=True)
@@ -90,7 +94,8 @@ class SimConfig:
     Attributes:
         robot: the snake.
         pole: the pole's diameter profile.
-        physics_dt_s: MuJoCo time step.
+        physics_dt_s: MuJoCo time step.  2.5 ms, the coarsest step dividing the 50 ms period whose results
+            stay within 2 % (climb speeds) and 5 % (held forces) of a 1 ms step (``scripts/physics_settings.py``).
         control_dt_s: command and feedback period (0.05 s: the paper's ~20 Hz); a multiple of the physics step.
         encoder_noise_rad: standard deviation of the Gaussian noise on every reported joint angle.
         feedback_latency_s: age of the reported joint angles at the end of a control period (s): the encoders
@@ -110,11 +115,14 @@ class SimConfig:
         impratio: MuJoCo's frictional-to-normal impedance ratio (elliptic cones).
         noslip_iterations: MuJoCo's noslip solver iterations (0: off); cuts the creep of a held grip.
         hold: a hand holding the robot, or ``None``.
+        pole_primitive: what the pole's constant stretches are built from, ``"capsule"`` (the default: exact
+            and analytic against the capsule links) or ``"cylinder"`` (MuJoCo's general convex collider, about
+            five times slower in the narrow phase); see :mod:`snake_gym.pole`.
     """
 
     robot: SnakeRobotConfig = field(default_factory=SnakeRobotConfig)
     pole: PoleProfile = field(default_factory=lambda: PoleProfile.constant(0.10))
-    physics_dt_s: float = 0.002
+    physics_dt_s: float = 0.0025
     control_dt_s: float = 0.05
     encoder_noise_rad: float = 0.01
     feedback_latency_s: float = 0.0
@@ -127,6 +135,7 @@ class SimConfig:
     impratio: float = 10.0
     noslip_iterations: int = 0
     hold: HoldConfig | None = None
+    pole_primitive: str = "capsule"
 
     def __post_init__(self):
         for name in ("physics_dt_s", "control_dt_s"):
@@ -146,6 +155,8 @@ class SimConfig:
                 and self.impratio >= 1 and self.noslip_iterations >= 0):
             raise ValueError("encoder_noise_rad, settle_s, start_height_m, noslip_iterations must be >= 0 and "
                              "impratio >= 1")
+        if self.pole_primitive not in POLE_PRIMITIVES:
+            raise ValueError(f"pole_primitive must be one of {POLE_PRIMITIVES}, got {self.pole_primitive!r}")
         if self.hold is not None and not 0 <= self.hold.link <= self.robot.n_joints:
             raise ValueError(f"hold.link must name a link 0..{self.robot.n_joints}, got {self.hold.link}")
 
@@ -164,7 +175,7 @@ class SimTruth:
 
     Joint angles and velocities are those after the period's last physics step; quantities MuJoCo computes
     inside a step (centre of mass, contacts and their forces, constraint forces, energy) are those of the start
-    of that last step, one physics step (2 ms) earlier.  Recomputing them would cost half a step per period.
+    of that last step, one physics step (2.5 ms by default) earlier.  Recomputing them would cost half a step per period.
 
     Attributes:
         time_s: simulation time since reset.
@@ -291,6 +302,11 @@ class SnakePoleSim:
         #: How far the centre of mass slid (m) between letting go and the end of settling (> 0: down); NaN
         #: before the first :meth:`reset`.
         self.settle_drop_m = float("nan")
+        #: Whether :meth:`reset` remembers the settled state per placement phase and restores it next time
+        #: (bit-identical to settling again: the settle has no noise and the world is fixed for the life of
+        #: this object).  Set False to settle afresh at every reset.
+        self.cache_settled = True
+        self._settled: dict[float, tuple[np.ndarray, float]] = {}
 
     # ------------------------------------------------------------------ model
     def check_placement(self, phi0: float) -> None:
@@ -343,7 +359,7 @@ class SnakePoleSim:
     def mjcf(self) -> str:
         """The whole world as MJCF (for inspection: ``print(sim.mjcf())``)."""
         cfg, robot = self.config, self.config.robot
-        pole_assets, pole_geoms = cfg.pole.mjcf()
+        pole_assets, pole_geoms = cfg.pole.mjcf(cfg.pole_primitive)
         hold = ""
         if cfg.hold is not None:
             anchor = " ".join(f"{v:.12g}" for v in self._hold_anchor_local)
@@ -356,9 +372,7 @@ class SnakePoleSim:
         return f"""<mujoco model="snake_on_pole">
 <compiler angle="radian" autolimits="true"/>
 <option timestep="{cfg.physics_dt_s:.9g}" integrator="implicitfast" cone="elliptic" impratio="{cfg.impratio:.6g}"
-        gravity="0 0 -9.81"{noslip}>
-  <flag energy="enable"/>
-</option>
+        gravity="0 0 -9.81" jacobian="sparse"{noslip}/>
 <default>
 {robot_defaults_xml(robot)}
 <default class="pole"><geom condim="4" friction="{robot.friction:.6g} 0.005 0.0001" rgba="0.8 0.8 0.75 1"/></default>
@@ -390,7 +404,9 @@ class SnakePoleSim:
 
         ``seed`` re-seeds the encoder noise; ``phi0`` (rad) places the robot at that temporal position from now
         on (by default the last placement's, at first ``config.phi0``).  Placements are remembered, so
-        re-placing at a phase seen before costs nothing extra.
+        re-placing at a phase seen before costs nothing extra; so are settled states (:attr:`cache_settled`):
+        the first reset at a phase runs the settle (``settle_s`` of physics), later ones restore its end state,
+        with identical results, in well under a millisecond.
 
         Raises:
             ValueError: ``phi0`` is not finite, or the robot cannot be placed there (left as it was).
@@ -402,6 +418,28 @@ class SnakePoleSim:
         m, d, cfg = self.model, self.data, self.config
         mujoco.mj_resetData(m, d)
         self._divergence_warnings = self._count_divergence_warnings()  # a divergence while settling counts
+        settled = self._settled.get(self.placement.phi) if self.cache_settled else None
+        if settled is not None:  # the same world, placement and settle as before: its end state, restored
+            state, self.settle_drop_m = settled
+            mujoco.mj_setState(m, d, state, _SETTLED_STATE)
+            mujoco.mj_forward(m, d)
+        else:
+            self._settle()
+            if self.cache_settled and not self.unstable:
+                state = np.empty(mujoco.mj_stateSize(m, _SETTLED_STATE))
+                mujoco.mj_getState(m, d, state, _SETTLED_STATE)
+                self._settled[self.placement.phi] = (state, self.settle_drop_m)
+        d.time = 0.0
+        self._n_steps = 0
+        theta = self.measure()
+        if self.settle_drop_m > SETTLE_DROP_WARN_M:  # last, so that an error-raising filter leaves a clean reset
+            warnings.warn(f"the robot slid {self.settle_drop_m:.3f} m while settling: it does not grip the pole "
+                          "from this placement (try a larger settle_squeeze_rad)", RuntimeWarning, stacklevel=2)
+        return theta
+
+    def _settle(self) -> None:
+        """Put the robot on the pole at the current placement and let it settle (from reset data)."""
+        m, d, cfg = self.model, self.data, self.config
         theta0 = self.gait.angles(self.placement.alpha)
         d.qpos[:3], d.qpos[3:7] = self._head_pos, self._head_quat
         d.qpos[self._qadr] = theta0
@@ -427,13 +465,6 @@ class SnakePoleSim:
             self.settle_drop_m = z_released - float(d.subtree_com[self._root_body, 2])
         else:
             self.settle_drop_m = 0.0
-        d.time = 0.0
-        self._n_steps = 0
-        theta = self.measure()
-        if self.settle_drop_m > SETTLE_DROP_WARN_M:  # last, so that an error-raising filter leaves a clean reset
-            warnings.warn(f"the robot slid {self.settle_drop_m:.3f} m while settling: it does not grip the pole "
-                          "from this placement (try a larger settle_squeeze_rad)", RuntimeWarning, stacklevel=2)
-        return theta
 
     def step(self, alpha_command=None, *, joint_command=None) -> np.ndarray:
         """Hold a command for one control period and return the measured joint angles (rad, ``(n_joints,)``).
@@ -537,6 +568,10 @@ class SnakePoleSim:
             hold_force, hold_torque = float(np.linalg.norm(force)), float(np.linalg.norm(torque))
             hold_slip = float(np.linalg.norm(on_link - on_hand))
         qvel = d.qvel[self._dadr]
+        # Energy on demand, not MuJoCo's energy flag, which would compute it at every physics step.
+        mujoco.mj_energyPos(m, d)
+        mujoco.mj_energyVel(m, d)
+        potential, kinetic = float(d.energy[0]), float(d.energy[1])
         return SimTruth(
             time_s=self.time_s,
             com_height_m=float(com[2]),
@@ -552,6 +587,6 @@ class SnakePoleSim:
             hold_force_n=hold_force,
             hold_torque_nm=hold_torque,
             hold_displacement_m=hold_slip,
-            kinetic_energy_j=float(d.energy[1]),
-            potential_energy_j=float(d.energy[0]),
+            kinetic_energy_j=kinetic,
+            potential_energy_j=potential,
         )

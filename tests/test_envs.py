@@ -13,6 +13,7 @@ import pytest
 
 import snake_gym
 from snake_gym.envs import REWARD_TERMS, DomainRandomization, PoleClimbEnv
+from snake_gym.envs.snake_pole_env import PHYSICS_DT_S
 from snake_gym.gait import PAPER_RHO_PHI_RAD
 
 IDS = list(snake_gym.ENV_IDS)
@@ -130,6 +131,35 @@ def test_same_seed_gives_bit_identical_rollouts_and_another_seed_does_not(env_id
     c, _ = rollout(8)
     assert np.array_equal(a, b) and np.array_equal(qa, qb)
     assert a.shape != c.shape or not np.array_equal(a, c)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_cached_and_uncached_resets_give_identical_episodes(env_id):
+    """The settled state a reset restores (the second reset at a phase) against settling afresh every time."""
+    rng = np.random.default_rng(5)
+    actions = rng.uniform(-1, 1, size=(25, 2)).astype(np.float32)
+
+    def episodes(cache):
+        env = make(env_id, **short(env_id), start_phase=np.pi / 4)
+        env.unwrapped.sim.cache_settled = cache
+        out = []
+        for seed in (3, 4, 3):  # one phase: the first reset settles, the later ones restore when caching
+            obs, _ = env.reset(seed=seed)
+            rows = [obs]
+            for a in actions:
+                obs, reward, terminated, truncated, info = env.step(a)
+                rows.append(np.concatenate([obs, [reward, info["com_height"], info["holding_force"]]]))
+                if terminated or truncated:
+                    break
+            out.append(np.concatenate(rows))
+        return out, env.unwrapped.sim._settled
+
+    cached, store = episodes(True)
+    fresh, empty = episodes(False)
+    assert len(store) == 1 and not empty
+    for a, b in zip(cached, fresh):
+        assert np.array_equal(a, b)
+    assert np.array_equal(cached[0], cached[2]) and not np.array_equal(cached[0], cached[1])
 
 
 def test_reset_restores_the_full_physics_state():
@@ -396,8 +426,9 @@ def test_domain_randomisation_is_off_by_default_seeded_and_within_its_ranges():
     a, b, c = drawn(4), drawn(4), drawn(5)
     assert a == b and a != c
     draws = np.array([drawn(s) for s in range(6)])
-    lo = [0.7, 15.0, 0.9 * 0.205, 0.005, 1 / 25 - 0.002, 0.0, 0.06]
-    hi = [1.3, 25.0, 1.1 * 0.205, 0.02, 1 / 16 + 0.002, 0.01, 0.12]
+    step = PHYSICS_DT_S  # periods are rounded to whole physics steps
+    lo = [0.7, 15.0, 0.9 * 0.205, 0.005, 1 / 25 - step / 2, 0.0, 0.06]
+    hi = [1.3, 25.0, 1.1 * 0.205, 0.02, 1 / 16 + step / 2, 0.01, 0.12]
     assert np.all(draws >= np.array(lo) - 1e-12) and np.all(draws <= np.array(hi) + 1e-12)
     assert np.all(np.ptp(draws, axis=0) > 0)
 

@@ -24,6 +24,7 @@ from snake_gym.experiments import (
 )
 from snake_gym.gait import wrap_angle
 from snake_gym.kinematics import helix_for_pole
+from snake_gym.sim import SimConfig
 
 CLIMB_S = 8.0
 
@@ -131,9 +132,12 @@ def test_ekf_tracks_the_true_shape_in_simulation():
 
 
 def test_physics_step_is_converged():
-    speeds = []
-    for dt in (0.002, 0.001):
-        sim = climbing_sim(0.10, physics_dt_s=dt)
-        speeds.append(climb_speed(rollout(sim, CurvatureCompliance(rho_a=0.1, phi_rate=1.0), CLIMB_S, seed=0), 2.0))
-    assert speeds[0] > 0.02
-    assert abs(speeds[1] - speeds[0]) < 0.05 * speeds[0]
+    """The default step against a 1 ms reference, under both paper controllers (the speed issue's limit is 2 %;
+    ``scripts/physics_settings.py`` measures it over three starts)."""
+    for controller in (CurvatureCompliance(rho_a=0.1, phi_rate=1.0), PositionCompliance(0.1, 0.05)):
+        speeds = []
+        for dt in (SimConfig().physics_dt_s, 0.001):
+            sim = climbing_sim(0.10, physics_dt_s=dt)
+            speeds.append(climb_speed(rollout(sim, controller, CLIMB_S, seed=0), 2.0))
+        assert speeds[0] > 0.01
+        assert abs(speeds[1] - speeds[0]) < 0.02 * speeds[1]

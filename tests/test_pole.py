@@ -7,9 +7,10 @@ import pytest
 from snake_gym.pole import PoleProfile
 
 
-def surface_radius(profile: PoleProfile, heights, n_dirs=7):
-    """Radius of the built pole at each height: rays cast horizontally from 1 m out towards the axis."""
-    pole_assets, pole_geoms = profile.mjcf()
+def surface_radius(profile: PoleProfile, heights, n_dirs=7, primitive="capsule"):
+    """Radius of the built pole at each height: rays cast horizontally from 1 m out towards the axis (0 where
+    a ray hits nothing)."""
+    pole_assets, pole_geoms = profile.mjcf(primitive)
     xml = (f'<mujoco><default><default class="pole"><geom/></default></default><asset>{pole_assets}</asset>'
            f'<worldbody>{pole_geoms}</worldbody></mujoco>')
     m = mujoco.MjModel.from_xml_string(xml)
@@ -22,7 +23,7 @@ def surface_radius(profile: PoleProfile, heights, n_dirs=7):
         for a in np.linspace(0, 2 * np.pi, n_dirs, endpoint=False) + 0.1:  # not exactly at a mesh vertex
             direction = np.array([np.cos(a), np.sin(a), 0.0])
             dist = mujoco.mj_ray(m, d, np.array([0, 0, z]) + direction, -direction, None, 1, -1, geomid)
-            radii.append(1.0 - dist)
+            radii.append(1.0 - dist if dist >= 0 else 0.0)
         out.append(radii)
     return np.array(out)
 
@@ -50,3 +51,42 @@ def test_profile_interpolates_and_validates():
         PoleProfile((0.0, 1.0, 1.0), (0.1, 0.1, 0.1))
     with pytest.raises(ValueError, match="inside the pole"):
         PoleProfile.taper(0.1, 0.05, 2.0, 3.0)
+
+
+PROFILES = [PoleProfile.constant(0.10), PoleProfile.step(0.10, 0.05, 1.0), PoleProfile.step(0.05, 0.10, 1.0),
+            PoleProfile.taper(0.15, 0.05, 0.5, 1.5), PoleProfile((0.0, 0.6, 0.62, 0.64, 2.5), (0.1, 0.1, 0.12, 0.1, 0.1))]
+
+
+@pytest.mark.parametrize("profile", PROFILES, ids=["constant", "narrowing", "widening", "taper", "bump"])
+def test_capsule_and_cylinder_poles_are_the_same_solid(profile):
+    """Capsules' caps are hidden (under the ground, in a wider neighbour, or in a cylinder end piece): rays
+    from the side and from above and below find the same surface as the all-cylinder pole."""
+    heights = np.concatenate([np.linspace(0.001, profile.top_m - 0.001, 400), [profile.top_m + 0.01]])
+    for z0, z1 in zip(profile.height_m[:-1], profile.height_m[1:]):  # both sides of every knot, and its caps
+        # (not exactly at a knot, where a horizontal ray grazes the edges of two pieces and may miss both)
+        heights = np.concatenate([heights, [z0 + 1e-4, z1 - 1e-4, z0 + 0.0123, z1 - 0.0123, z1 + 0.0123]])
+    heights = np.clip(heights, 1e-4, profile.top_m + 0.01)
+    np.testing.assert_allclose(surface_radius(profile, heights),
+                               surface_radius(profile, heights, primitive="cylinder"), atol=1e-9)
+    xml = {p: '<mujoco><default><default class="pole"><geom/></default></default><asset>{}</asset>'
+              '<worldbody>{}</worldbody></mujoco>'.format(*profile.mjcf(p)) for p in ("capsule", "cylinder")}
+    tops = []
+    for p in ("capsule", "cylinder"):  # vertical rays down onto the top, at several radii
+        m = mujoco.MjModel.from_xml_string(xml[p])
+        d = mujoco.MjData(m)
+        mujoco.mj_forward(m, d)
+        tops.append([mujoco.mj_ray(m, d, np.array([x, 0.0, 3.0]), np.array([0.0, 0, -1]), None, 1, -1,
+                                   np.zeros(1, dtype=np.int32)) for x in np.linspace(0.0, 0.08, 17)])
+    np.testing.assert_allclose(tops[0], tops[1], atol=1e-9)
+
+
+def test_constant_stretches_are_capsules_where_nothing_else_is_needed():
+    types = {}
+    for p in ("capsule", "cylinder"):
+        assets, geoms = PoleProfile.step(0.10, 0.05, 1.0).mjcf(p)
+        types[p] = [g.split('type="')[1].split('"')[0] for g in geoms.splitlines()]
+    assert types["cylinder"] == ["cylinder", "mesh", "cylinder"]
+    # 10 cm: capsule + end piece under the narrowing shoulder; 5 cm: capsule (cap inside the shoulder) + top piece
+    assert types["capsule"] == ["capsule", "cylinder", "mesh", "capsule", "cylinder"]
+    with pytest.raises(ValueError, match="primitive"):
+        PoleProfile.constant(0.1).mjcf("box")

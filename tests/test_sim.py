@@ -4,6 +4,8 @@ import mujoco
 import numpy as np
 import pytest
 
+from snake_gym.controllers import CurvatureCompliance
+from snake_gym.experiments import TRANSITION_STEP_M, rollout, transition_sim
 from snake_gym.pole import PoleProfile
 from snake_gym.robot import SnakeRobotConfig
 from snake_gym.sim import HoldConfig, SimConfig, SnakePoleSim, equality_wrench
@@ -41,7 +43,7 @@ def test_model_is_built_in_radians_and_si_units(sim):
     np.testing.assert_allclose(m.actuator_forcerange, [[-7.0, 7.0]] * robot.n_joints)
     np.testing.assert_allclose(m.dof_damping[6:], 7.0 / 2.2)
     assert m.body_subtreemass[m.body("link_0").id] == pytest.approx(16 * 0.205)
-    assert m.opt.timestep == pytest.approx(0.002)
+    assert m.opt.timestep == pytest.approx(0.0025)
 
 
 def test_placement_wraps_the_pole_without_interpenetration():
@@ -219,3 +221,64 @@ def test_reset_can_re_place_the_robot_at_another_phase():
     with pytest.raises(ValueError, match="phi0"):
         sim.reset(phi0=float("nan"))
     assert sim.placement.phi == 1.0
+
+
+def _contact_record(sim, n_steps=60):
+    """Per control step: centre-of-mass height, pole contact count and summed normal force, deepest penetration."""
+    sim.reset(seed=0)
+    alpha = sim.placement.alpha + np.array([0.0, 0.1, 0.0])
+    rows = []
+    for _ in range(n_steps):
+        alpha[0] += 0.05  # the paper's open-loop 1 rad/s
+        sim.step(alpha)
+        t = sim.truth()
+        rows.append((t.com_height_m, t.n_pole_contacts, t.contact_normal_force_n, t.max_penetration_m))
+    return np.array(rows)
+
+
+def test_capsule_and_cylinder_poles_give_the_same_contacts():
+    """The capsule pole is the cylinder pole's solid (tests/test_pole.py); here its contacts.  The two colliders
+    find the same contacts to within micrometres of depth, so a link that only grazes the pole (depth near 0)
+    may count in one and not the other, and the runs drift apart by a fraction of a millimetre: the climb, the
+    contact count and the squeeze agree to the tolerances below over 3 s (scripts/physics_settings.py: whole
+    runs agree to 5 digits in climb speed and 0.65 % in median contact force)."""
+    runs = [_contact_record(SnakePoleSim(SimConfig(pole_primitive=p), seed=0)) for p in ("capsule", "cylinder")]
+    (capsule_z, capsule_n, capsule_f, capsule_pen), (cyl_z, cyl_n, cyl_f, cyl_pen) = (r.T for r in runs)
+    np.testing.assert_allclose(capsule_z, cyl_z, atol=2e-4)  # height within 0.2 mm at every step
+    assert capsule_z[-1] - capsule_z[0] > 0.05  # and it did climb
+    assert np.all(np.abs(capsule_n - cyl_n) <= 1)  # at most one grazing contact more or less
+    assert abs(capsule_n.mean() - cyl_n.mean()) < 0.05 * cyl_n.mean()
+    assert abs(capsule_f.mean() - cyl_f.mean()) < 0.03 * cyl_f.mean()  # squeeze (N), averaged over the run
+    np.testing.assert_allclose(capsule_pen, cyl_pen, atol=5e-5)  # deepest penetration within 0.05 mm
+
+
+def test_capsule_and_cylinder_poles_pass_a_narrowing_step_alike():
+    """Through the 10 -> 5 cm step, where the capsule pole has a cylinder end piece under the shoulder (two
+    more junctions than the cylinder pole): the same climb, 40 s of curvature compliance."""
+    final = []
+    for p in ("capsule", "cylinder"):
+        run = rollout(transition_sim(pole_primitive=p), CurvatureCompliance(0.1, 1.0), 40.0, seed=0)
+        final.append(run.com_height_m[-1])
+    assert final[1] > TRANSITION_STEP_M + 0.5  # it passed the step
+    assert final[0] == pytest.approx(final[1], rel=0.01)
+
+
+def test_a_cached_reset_gives_the_same_episode_as_settling_afresh():
+    hold = HoldConfig(link=0, start_s=0.5, duration_s=0.5)
+    fresh = SnakePoleSim(SimConfig(pole=PoleProfile.constant(0.10), hold=hold), seed=0)
+    fresh.cache_settled = False
+    cached = SnakePoleSim(SimConfig(pole=PoleProfile.constant(0.10), hold=hold), seed=0)
+    cached.reset(seed=5)  # fills the cache at this phase
+    for phase in (0.0, np.pi / 3):  # the second is a new phase: settled, then remembered
+        runs = []
+        for s in (fresh, cached, cached):  # the second cached run restores what the first one stored
+            s.reset(phi0=phase)  # re-placed here; _contact_record resets again, at this phase
+            runs.append(_contact_record(s, 30))
+        np.testing.assert_array_equal(runs[0], runs[1])
+        np.testing.assert_array_equal(runs[0], runs[2])
+    assert len(cached._settled) == 2 and not fresh._settled
+    # restoring really skips the settle: MuJoCo's step counter of the reset is a control period's, not 1 s's
+    cached.reset(seed=0)
+    assert cached.data.timer[mujoco.mjtTimer.mjTIMER_STEP].number == 0
+    fresh.reset(seed=0)
+    assert fresh.data.timer[mujoco.mjtTimer.mjTIMER_STEP].number == int(round(1.0 / fresh.config.physics_dt_s))

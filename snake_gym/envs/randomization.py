@@ -42,7 +42,7 @@ _VALID = {
     "servo_gain_scale": (lambda v: v > 0, "above 0"),
     "module_mass_scale": (lambda v: v > 0, "above 0"),
     "encoder_noise_rad": (lambda v: 0 < v <= 0.2, "in (0, 0.2] rad"),
-    "feedback_rate_hz": (lambda v: 0 < v <= 500, "in (0, 500] Hz (a period of at least one 2 ms physics step)"),
+    "feedback_rate_hz": (lambda v: 0 < v <= 500, "in (0, 500] Hz (a period of at least one physics step)"),
     "feedback_latency_s": (lambda v: v >= 0, "at or above 0 s"),
     "pole_diameter": (lambda v: v > 0, "above 0 m"),
 }

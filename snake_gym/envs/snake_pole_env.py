@@ -152,7 +152,7 @@ class SnakePoleEnv(gym.Env):
     | ``start_phase`` | float or None | None | fixed placement phase (rad); None draws one of ``n_start_phases`` |
     | ``n_start_phases`` | int | 12 | placement phases ``k pi / n`` to draw from |
     | ``encoder_noise`` | float | 0.01 | encoder noise standard deviation (rad, > 0; the filter assumes it) |
-    | ``control_dt`` | float | 0.05 | control period (s), a multiple of 2 ms |
+    | ``control_dt`` | float | 0.05 | control period (s), a multiple of the 2.5 ms physics step |
     | ``start_height`` | float | per task (0.4) | height of the robot's lowest point at placement (m) |
     | ``nu`` | float or None | per task | spatial frequency of the placement gait (rad/joint), kept by the commands; None solves it with the amplitude |
     | ``hold`` | :class:`~snake_gym.sim.HoldConfig` or None | None | a hand (PoleHeld sets it from its own arguments and refuses this one) |

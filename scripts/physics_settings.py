@@ -1,0 +1,116 @@
+"""Which physics settings keep the simulation's results, and what each costs: the evidence behind the defaults.
+
+    python scripts/physics_settings.py [--starts 3] [--json out.json]
+
+Two tables, each run from the same placements and noise seeds (start ``k``: phase ``k pi/3``, seed ``k``):
+
+1. Options that should not change the physics, at a 2 ms step: the pole's constant stretches as cylinders
+   or capsules (:mod:`snake_gym.pole`), MuJoCo's dense or sparse Jacobian, the energy flag on or off.
+2. The physics step, with the chosen options: 1 ms (the reference) to 5 ms, steps that divide the 50 ms
+   control period.
+
+Each row gives the paper's two controllers' climb speeds on a 10 cm pole (IV-A: curvature compliance at an
+open-loop 1 rad/s; IV-B: position compliance, rho_phi = 0.05 rad; 8 s, fitted over t > 2 s), the hand's peak
+and median force while IV-B is held (``hold_sim``: link 0 from 4 to 7 s; median from 0.5 s after it closes),
+the median pole contact force under IV-A, and the wall time of one physics step (median over the rows' IV-A
+runs, including the control loop's Python).  Deviations are against the first row of each table.  The
+acceptance limits of the speed issue: climb speeds within 2 % of the 1 ms reference, hold forces within 5 %.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+import mujoco
+import numpy as np
+
+from snake_gym.controllers import CurvatureCompliance, PositionCompliance
+from snake_gym.experiments import HOLD_DURATION_S, HOLD_START_S, climb_speed, climbing_sim, hold_sim, rollout
+
+
+def configure(sim, *, sparse: bool, energy: bool):
+    """Set the Jacobian and the energy flag on a built simulation (its pole was chosen when it was built)."""
+    opt = sim.model.opt
+    opt.jacobian = mujoco.mjtJacobian.mjJAC_SPARSE if sparse else mujoco.mjtJacobian.mjJAC_DENSE
+    if energy:
+        opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_ENERGY)
+    else:
+        opt.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_ENERGY)
+    return sim
+
+
+def measure(starts, *, dt: float, primitive: str, sparse: bool, energy: bool) -> dict:
+    iv_a, iv_b, peak, median, normal, step_us = [], [], [], [], [], []
+    for k in starts:
+        kw = dict(physics_dt_s=dt, pole_primitive=primitive, phi0=k * np.pi / 3)
+        sim = configure(climbing_sim(0.10, **kw), sparse=sparse, energy=energy)
+        t0 = time.perf_counter()
+        run = rollout(sim, CurvatureCompliance(0.1, 1.0), 8.0, seed=k)
+        # Wall time per physics step, the 1 s settle included (it is physics steps too).
+        step_us.append((time.perf_counter() - t0) / ((8.0 + sim.config.settle_s) / dt) * 1e6)
+        iv_a.append(climb_speed(run, 2.0))
+        normal.append(np.median(run.contact_normal_force_n[run.t > 2.0]))
+        iv_b.append(climb_speed(rollout(sim, PositionCompliance(0.1, 0.05), 8.0, seed=k), 2.0))
+        held = configure(hold_sim(0.10, **kw), sparse=sparse, energy=energy)
+        run = rollout(held, PositionCompliance(0.1, 0.05), HOLD_START_S + HOLD_DURATION_S + 1.0, seed=k)
+        window = (run.t >= HOLD_START_S) & (run.t < HOLD_START_S + HOLD_DURATION_S)
+        peak.append(run.hold_force_n[window].max())
+        median.append(np.median(run.hold_force_n[window & (run.t >= HOLD_START_S + 0.5)]))
+    return {"iv_a_cm_s": list(np.array(iv_a) * 100), "iv_b_cm_s": list(np.array(iv_b) * 100),
+            "hold_peak_n": peak, "hold_median_n": median, "normal_force_n": normal,
+            "step_us": float(np.median(step_us))}
+
+
+def table(title: str, rows: list[tuple[str, dict]]) -> list[str]:
+    """Markdown: means over starts, and the largest per-start deviation from the first row (%)."""
+    ref = rows[0][1]
+    keys = ("iv_a_cm_s", "iv_b_cm_s", "hold_peak_n", "hold_median_n", "normal_force_n")
+
+    def cell(values, base):
+        dev = 100 * np.max(np.abs(np.array(values) / np.array(base) - 1))
+        return f"{np.mean(values):.3f} ({dev:.2f} %)"
+
+    lines = [f"\n### {title}\n",
+             "| setting | IV-A climb (cm/s) | IV-B climb (cm/s) | held peak force (N) | held median force (N) | "
+             "median contact force, IV-A (N) | physics step (us) | speed-up |",
+             "|---|---|---|---|---|---|---|---|"]
+    for name, r in rows:
+        cells = " | ".join(cell(r[k], ref[k]) for k in keys)
+        lines.append(f"| {name} | {cells} | {r['step_us']:.0f} | {ref['step_us'] / r['step_us']:.2f}x |")
+    lines.append("\n(in brackets: the largest deviation of any start from the first row's same start)")
+    return lines
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--starts", type=int, default=3, help="placements (phase k pi/3, noise seed k)")
+    parser.add_argument("--json", help="also write the figures to this JSON file")
+    args = parser.parse_args(argv)
+    starts = range(args.starts)
+    wall = time.perf_counter()
+    options = [
+        ("cylinder, dense, energy on (before)", dict(primitive="cylinder", sparse=False, energy=True)),
+        ("cylinder, sparse, energy off", dict(primitive="cylinder", sparse=True, energy=False)),
+        ("capsule, dense, energy on", dict(primitive="capsule", sparse=False, energy=True)),
+        ("capsule, sparse, energy off (chosen)", dict(primitive="capsule", sparse=True, energy=False)),
+    ]
+    rows1 = [(name, measure(starts, dt=0.002, **kw)) for name, kw in options]
+    chosen = dict(primitive="capsule", sparse=True, energy=False)
+    rows2 = [(f"{dt * 1000:g} ms", measure(starts, dt=dt, **chosen)) for dt in (0.001, 0.002, 0.0025, 0.003125,
+                                                                                   0.005)]
+    load = os.getloadavg()[0]
+    lines = table("Options at a 2 ms step (the same physics?)", rows1)
+    lines += table("Physics step, capsule pole, sparse Jacobian, energy off (converged?)", rows2)
+    lines.append(f"\n{args.starts} starts; load average {load:.2f} on {os.cpu_count()} cores; "
+                 f"{time.perf_counter() - wall:.0f} s")
+    print("\n".join(lines))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"options_2ms": dict(rows1), "timestep": dict(rows2), "load_average": load}, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
