@@ -149,8 +149,19 @@ class HelixGait:
 
     def angles(self, alpha) -> np.ndarray:
         """Joint angles (rad), shape ``(..., n_joints)``."""
+        single = self._single(alpha)
+        if single is not None:  # the control loop's case, in as few array operations as possible
+            phi, amp, nu = single
+            return amp * np.sin(phi + nu * self.joint_index + self._phase_offset)
         phi, amp, nu = self._split(alpha)
         return amp * np.sin(self._phase(phi, nu))
+
+    @staticmethod
+    def _single(alpha) -> list[float] | None:
+        """``[phi, A, nu]`` as floats if ``alpha`` is one parameter vector (a ``(3,)`` array), else None."""
+        if isinstance(alpha, np.ndarray) and alpha.shape == (3,):
+            return alpha.tolist()
+        return None
 
     def jacobian(self, alpha) -> np.ndarray:
         """Analytic ``d theta / d alpha``, shape ``(..., n_joints, 3)``; columns are ``phi, A, nu``."""
@@ -158,8 +169,13 @@ class HelixGait:
 
     def angles_and_jacobian(self, alpha) -> tuple[np.ndarray, np.ndarray]:
         """Angles and Jacobian together, sharing one sin/cos evaluation (the estimator's hot path)."""
-        phi, amp, nu = self._split(alpha)
-        arg = self._phase(phi, nu)
+        single = self._single(alpha)
+        if single is not None:
+            phi, amp, nu = single
+            arg = phi + nu * self.joint_index + self._phase_offset
+        else:
+            phi, amp, nu = self._split(alpha)
+            arg = self._phase(phi, nu)
         s = np.sin(arg)
         jac = np.empty(arg.shape + (3,))  # columns d/dphi = A cos, d/dA = sin, d/dnu = A cos n
         np.multiply(amp, np.cos(arg), out=jac[..., 0])

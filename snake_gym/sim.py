@@ -31,6 +31,7 @@ negative one descends.
 from __future__ import annotations
 
 import functools
+import math
 import warnings
 from dataclasses import dataclass, field
 
@@ -52,8 +53,10 @@ SETTLE_DROP_WARN_M = 0.02
 #: reuse it.  The returned :class:`~snake_gym.kinematics.PoleWrap` is frozen; nothing mutates its arrays.
 wrap_for_pole = functools.lru_cache(maxsize=1024)(helix_for_pole)
 #: MuJoCo's warnings that the state diverged (it resets the data when it issues them).
-_DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
-                        mujoco.mjtWarning.mjWARN_BADQACC)
+_DIVERGENCE_WARNINGS = np.array([mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                                 mujoco.mjtWarning.mjWARN_BADQACC], dtype=int)
+#: Kinds of geom, as :meth:`SnakePoleSim.truth` sorts contacts.
+_ROBOT, _POLE, _GROUND = 1, 2, 3
 #: What :meth:`SnakePoleSim.reset` keeps of a settled robot: everything the next physics step reads (positions,
 #: velocities, controls, the solver's warm start, mocap and equality state, time), from which ``mj_forward``
 #: recomputes the rest exactly.
@@ -286,9 +289,14 @@ class SnakePoleSim:
         self._qadr = np.array([m.jnt_qposadr[m.joint(f"joint_{j}").id] for j in range(robot.n_joints)])
         self._dadr = np.array([m.jnt_dofadr[m.joint(f"joint_{j}").id] for j in range(robot.n_joints)])
         self._root_body = m.body("link_0").id
-        self._pole_geoms = {i for i in range(m.ngeom) if m.geom(i).name.startswith("pole_")}
-        self._robot_geoms = {i for i in range(m.ngeom) if m.geom(i).name.startswith("link_")}
-        self._ground_geom = m.geom("ground").id
+        # What each geom is, for sorting contacts in truth(): robot link, pole piece, ground or other.
+        self._geom_kind = np.zeros(m.ngeom, dtype=np.int8)
+        for i in range(m.ngeom):
+            name = m.geom(i).name
+            self._geom_kind[i] = _ROBOT if name.startswith("link_") else _POLE if name.startswith("pole_") else 0
+        self._geom_kind[m.geom("ground").id] = _GROUND
+        if m.opt.cone != mujoco.mjtCone.mjCONE_ELLIPTIC:
+            raise AssertionError("truth() reads normal forces as an elliptic cone stores them")
         self._hold_eq = m.equality("hold").id if config.hold is not None else None
         if self._hold_eq is not None:
             self._hand_mocap = m.body_mocapid[m.body("hand").id]
@@ -296,7 +304,6 @@ class SnakePoleSim:
                 m.eq_data[self._hold_eq, 3:6] = self._hold_anchor_local  # MuJoCo computed it from qpos0
         self._limit = robot.joint_limit_rad
         self._rng = np.random.default_rng(seed)
-        self._force6 = np.zeros(6)
         self._n_steps = 0
         self._divergence_warnings = 0
         #: How far the centre of mass slid (m) between letting go and the end of settling (> 0: down); NaN
@@ -480,7 +487,7 @@ class SnakePoleSim:
             target = np.asarray(joint_command, dtype=float)
             if target.shape != (self.gait.n_joints,):
                 raise ValueError(f"joint_command must have shape ({self.gait.n_joints},), got {target.shape}")
-        if not np.all(np.isfinite(target)):
+        if not math.isfinite(target.sum()):  # a sum is finite only if every angle is
             raise ValueError("the command has non-finite joint angles")
         d, hold = self.data, self.config.hold
         np.clip(target, -self._limit, self._limit, out=d.ctrl)
@@ -504,8 +511,7 @@ class SnakePoleSim:
         return self._hold_eq is not None and bool(self.data.eq_active[self._hold_eq])
 
     def _count_divergence_warnings(self) -> int:
-        w = self.data.warning
-        return sum(int(w[k].number) for k in _DIVERGENCE_WARNINGS)
+        return int(self.data.warning.number[_DIVERGENCE_WARNINGS].sum())
 
     @property
     def unstable(self) -> bool:
@@ -514,7 +520,7 @@ class SnakePoleSim:
         longer the robot's)."""
         d = self.data
         return (self._count_divergence_warnings() != self._divergence_warnings
-                or not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))))
+                or not math.isfinite(d.qpos.sum() + d.qvel.sum()))
 
     def _update_hold(self, hold: HoldConfig) -> None:
         d, m, eq = self.data, self.model, self._hold_eq
@@ -548,19 +554,21 @@ class SnakePoleSim:
         m, d = self.model, self.data
         com = d.subtree_com[self._root_body]
         normal, n_contacts, n_ground, penetration = 0.0, 0, 0, 0.0
-        for i in range(d.ncon):
-            con = d.contact[i]
-            g1, g2 = con.geom1, con.geom2
-            robot1, robot2 = g1 in self._robot_geoms, g2 in self._robot_geoms
-            if not (robot1 or robot2):
-                continue
-            penetration = max(penetration, -con.dist)
-            if (g1 in self._pole_geoms and robot2) or (g2 in self._pole_geoms and robot1):
-                mujoco.mj_contactForce(m, d, i, self._force6)
-                normal += self._force6[0]
-                n_contacts += 1
-            elif g1 == self._ground_geom or g2 == self._ground_geom:
-                n_ground += 1
+        if d.ncon:
+            contacts = d.contact
+            kind = self._geom_kind[contacts.geom]  # (ncon, 2)
+            robot = kind == _ROBOT
+            with_robot = robot.any(axis=1)
+            if with_robot.any():
+                penetration = float(-contacts.dist[with_robot].min())
+            other = np.where(robot[:, 0], kind[:, 1], kind[:, 0])  # what a robot geom touches
+            on_pole = with_robot & (other == _POLE)
+            # With an elliptic cone a contact's first constraint row is its normal force (what
+            # mj_contactForce reads); a contact outside the solver (efc_address -1) carries none.
+            rows = contacts.efc_address[on_pole]
+            normal = float(d.efc_force[rows[rows >= 0]].sum())
+            n_contacts = int(on_pole.sum())
+            n_ground = int((with_robot & (other == _GROUND)).sum())
         hold_force, hold_torque, hold_slip = 0.0, 0.0, 0.0
         if self._hold_eq is not None and d.eq_active[self._hold_eq]:
             on_link, on_hand = self._held_point()

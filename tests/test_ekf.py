@@ -73,6 +73,37 @@ def test_mis_scaled_R_pushes_nis_out_of_band(true_over_filter):
     assert inside < 0.1, f"mis-scaled R still left ANIS in band on {inside:.0%} of steps"
 
 
+def textbook_update(x, P, theta, sigma, min_amplitude):
+    """The EKF update written out in joint space (n x n innovation covariance), as eq. 13-16 read."""
+    h, J = GAIT.angles(x[:3]), GAIT.jacobian(x[:3])
+    H = np.hstack([J, np.zeros_like(J)])
+    S = H @ P @ H.T + sigma * np.eye(GAIT.n_joints)
+    K = P @ H.T @ np.linalg.inv(S)
+    y = theta - h
+    nis = y @ np.linalg.inv(S) @ y
+    if abs(x[1]) < min_amplitude:
+        K[[0, 2, 3, 5]] = 0.0
+    IKH = np.eye(6) - K @ H
+    return x + K @ y, IKH @ P @ IKH.T + sigma * K @ K.T, nis
+
+
+@pytest.mark.parametrize("amplitude", [1.2, 0.5, 0.02])  # the last is under the gate's 0.05 rad
+def test_update_equals_the_textbook_joint_space_update(amplitude):
+    """The filter computes its update in the parameters' 3-space; it must equal the n x n form."""
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        x = np.array([rng.uniform(-3, 3), amplitude, rng.uniform(0.05, 0.6), *rng.normal(0, 0.5, 3)])
+        L = rng.normal(0, 0.05, (6, 6))
+        P = L @ L.T + np.diag(rng.uniform(1e-6, 1e-2, 6))
+        theta = GAIT.angles(x[:3] + rng.normal(0, 0.02, 3)) + rng.normal(0, 0.01, GAIT.n_joints)
+        ekf = GaitEKF(GAIT)
+        x_new, P_new, nis = ekf._updated(x, P, theta)
+        x_ref, P_ref, nis_ref = textbook_update(x, P, theta, ekf.sigma, ekf.min_amplitude)
+        np.testing.assert_allclose(x_new, x_ref, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(P_new, P_ref, rtol=1e-7, atol=1e-13)
+        assert nis == pytest.approx(nis_ref, rel=1e-8)
+
+
 def test_process_noise_is_the_integral_of_eq_11():
     ekf = GaitEKF(GAIT, lam=1.0, psi=(0.3, 0.02, 0.004))
     dt = 0.037

@@ -594,3 +594,22 @@ def test_the_return_counts_physical_quantities_whatever_the_control_rate(control
     assert sum(i["reward_grip"] for i in infos) == pytest.approx(weights.grip_reward * 2.0, rel=1e-9)
     assert sum(i["reward_climb"] for i in infos) == pytest.approx(
         weights.climb_reward_weight * infos[-1]["climb_height"], rel=1e-9)
+
+
+def test_reward_terms_follow_their_formulas():
+    """Each term against its formula in snake_gym/envs/reward.py, on numbers worked by hand."""
+    from snake_gym.envs.reward import RewardWeights, reward_terms
+
+    servo = np.array([0.0, 5.6, -6.3, 7.0, -7.0, 8.0])  # of a 7 N m peak: 0.8 -> 0, 0.9 -> 0.5, >= 1 -> 1
+    motor = np.array([1.0, -2.0, 2.0])
+    w = RewardWeights()
+    terms = reward_terms(w, height_gain_m=0.01, dt_s=0.05, on_pole=True, motor_torque_nm=motor,
+                         servo_torque_nm=servo, peak_torque_nm=7.0, hold_force_n=100.0, climbed_m=0.3)
+    assert terms["reward_torque"] == pytest.approx(-10.0 * (0.5 + 1 + 1 + 1) / 6 * 0.05)
+    assert terms["reward_energy"] == pytest.approx(-0.01 * 9.0 * 0.05)
+    assert terms["reward_climb"] == pytest.approx(200 * 0.01) and terms["reward_grip"] == pytest.approx(0.1)
+    assert terms["reward_hold"] == pytest.approx(-0.04 * 100 * 0.05)
+    fell = reward_terms(w, height_gain_m=-0.05, dt_s=0.05, on_pole=False, motor_torque_nm=motor,
+                        servo_torque_nm=servo, peak_torque_nm=7.0, hold_force_n=0.0, climbed_m=0.3)
+    assert fell["reward_climb"] == pytest.approx(200 * (-0.05 - 0.3)) and fell["reward_grip"] == 0.0
+    assert all(isinstance(v, float) for v in terms.values())

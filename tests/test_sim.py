@@ -282,3 +282,26 @@ def test_a_cached_reset_gives_the_same_episode_as_settling_afresh():
     assert cached.data.timer[mujoco.mjtTimer.mjTIMER_STEP].number == 0
     fresh.reset(seed=0)
     assert fresh.data.timer[mujoco.mjtTimer.mjTIMER_STEP].number == int(round(1.0 / fresh.config.physics_dt_s))
+
+
+def test_truth_sorts_contacts_as_mujoco_reports_them(sim):
+    """truth() reads contacts in bulk; here one at a time, with mj_contactForce and the geoms' names."""
+    sim.reset(seed=0)
+    alpha = sim.placement.alpha + np.array([0.0, 0.1, 0.0])
+    m, d = sim.model, sim.data
+    for _ in range(10):
+        alpha[0] += 0.05
+        sim.step(alpha)
+        force, normal, n_pole, deepest = np.zeros(6), 0.0, 0, 0.0
+        for i in range(d.ncon):
+            names = {m.geom(d.contact[i].geom1).name, m.geom(d.contact[i].geom2).name}
+            if any(n.startswith("link_") for n in names):
+                deepest = max(deepest, -d.contact[i].dist)
+                if any(n.startswith("pole_") for n in names):
+                    mujoco.mj_contactForce(m, d, i, force)
+                    normal += force[0]
+                    n_pole += 1
+        truth = sim.truth()
+        assert truth.n_pole_contacts == n_pole >= 4 and truth.n_ground_contacts == 0
+        assert truth.contact_normal_force_n == pytest.approx(normal, rel=1e-12)
+        assert truth.max_penetration_m == pytest.approx(deepest, rel=1e-12)

@@ -79,12 +79,15 @@ def reward_terms(weights: RewardWeights, *, height_gain_m: float, dt_s: float, o
     back when ``on_pole`` is False)."""
     if not on_pole:
         height_gain_m -= max(climbed_m, 0.0)
-    saturation = np.clip((np.abs(servo_torque_nm) / peak_torque_nm - TORQUE_SOFT_LIMIT) / (1 - TORQUE_SOFT_LIMIT),
-                         0.0, 1.0)
+    # s_j * 0.2 u_peak = clip(|u_j| - 0.8 u_peak, 0, 0.2 u_peak): the same clip in torque units, fewer operations
+    # (the environment calls this every step).
+    band = (1 - TORQUE_SOFT_LIMIT) * peak_torque_nm
+    excess = np.abs(servo_torque_nm) - TORQUE_SOFT_LIMIT * peak_torque_nm
+    saturation = float(np.minimum(np.maximum(excess, 0.0), band).sum()) / (band * excess.size)
     return {
         "reward_climb": float(weights.climb_reward_weight * height_gain_m),
         "reward_grip": float(weights.grip_reward * dt_s) if on_pole else 0.0,
         "reward_energy": float(-weights.energy_cost_weight * np.dot(motor_torque_nm, motor_torque_nm) * dt_s),
-        "reward_torque": float(-weights.torque_cost_weight * saturation.mean() * dt_s),
+        "reward_torque": -weights.torque_cost_weight * saturation * dt_s,
         "reward_hold": float(-weights.hold_force_cost_weight * hold_force_n * dt_s),
     }

@@ -15,6 +15,7 @@ in ``reward.py``, domain randomisation in ``randomization.py``.
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import sys
 
@@ -386,18 +387,18 @@ class SnakePoleEnv(gym.Env):
     def step(self, action):
         if self._estimate is None:
             raise gym.error.ResetNeeded("call reset() before step()")
-        a = self._checked_action(action)
-        clipped = np.clip(a, -1.0, 1.0)
-        n_clipped = int(np.count_nonzero(clipped != a))
-        rho_a, rho_phi = clipped[0] * self.max_rho_a, clipped[1] * self.max_rho_phi
-        est = self._estimate
+        a0, a1 = self._checked_action(action).tolist()  # plain floats from here: this runs every step
+        c0, c1 = min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)
+        n_clipped = (c0 != a0) + (c1 != a1)
+        rho_a, rho_phi = c0 * self.max_rho_a, c1 * self.max_rho_phi
+        phi_est, amplitude_est = self._estimate.alpha[:2].tolist()
         dt = self.dt
         if self.phase_reference == "estimate":
-            phi_cmd = est.alpha[0] + rho_phi
+            phi_cmd = phi_est + rho_phi
         else:  # a phase velocity rho_phi / control_dt, the same whatever period a drawn rate gives this step
-            phi_cmd = self._alpha_cmd[0] + rho_phi * (dt / self.control_dt)
-        self._alpha_cmd = np.array([phi_cmd, est.alpha[1] + rho_a, self.sim.placement.nu])
-        self._last_action = clipped
+            phi_cmd = float(self._alpha_cmd[0]) + rho_phi * (dt / self.control_dt)
+        self._alpha_cmd = np.array([phi_cmd, amplitude_est + rho_a, self.sim.placement.nu])
+        self._last_action = np.array([c0, c1])
 
         theta = self.sim.step(self._alpha_cmd)
         unstable, estimator_failed = self.sim.unstable, False
@@ -446,12 +447,17 @@ class SnakePoleEnv(gym.Env):
         }
 
     def _observation(self) -> np.ndarray:
+        """A new observation array, in :data:`OBSERVATION_ELEMENTS`' order."""
         est = self._estimate
-        phi, amplitude = est.alpha[0], est.alpha[1]
-        return np.concatenate([
-            [np.sin(phi), np.cos(phi), amplitude, est.alpha[2]], est.alpha_dot, est.std,
-            [self._alpha_cmd[0] - phi, self._alpha_cmd[1] - amplitude], self._last_action,
-        ])
+        phi, amplitude, nu = est.alpha.tolist()
+        phi_cmd, amplitude_cmd, _ = self._alpha_cmd.tolist()
+        obs = np.empty(len(OBSERVATION_ELEMENTS))
+        obs[:4] = math.sin(phi), math.cos(phi), amplitude, nu
+        obs[4:7] = est.alpha_dot
+        np.sqrt(est.cov.diagonal(), out=obs[7:13])  # the standard deviations, as GaitEstimate.std
+        obs[13:15] = phi_cmd - phi, amplitude_cmd - amplitude
+        obs[15:] = self._last_action
+        return obs
 
     # ---------------------------------------------------------------------------------------- world
     def _rebuild(self, config: SimConfig) -> None:

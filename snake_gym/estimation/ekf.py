@@ -33,6 +33,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import lapack
 
 from snake_gym.gait import HALF_PI, HelixGait, canonical_alpha
 
@@ -133,7 +134,6 @@ class GaitEKF:
         self._sigma = float(sigma)
         self.min_amplitude = float(min_amplitude)
         self._eye6 = np.eye(6)
-        self._diag_n = np.diag_indices(gait.n_joints)  # R = sigma I is added on S's diagonal
         # F = F0 + dt F1 and Q = dt^3/3 Q3 + dt^2/2 Q2 + dt Q1 (eq. 8-12): the parts that do not depend on dt.
         p, r = np.arange(3), np.arange(3, 6)  # indices of the parameters and of their rates
         self._F0, self._F1 = self._eye6.copy(), np.zeros((6, 6))
@@ -143,6 +143,10 @@ class GaitEKF:
         self._Q3[p, p] = self.psi
         self._Q2[p, r] = self._Q2[r, p] = self.psi
         self._Q1[r, r] = self.psi
+        self._diag3 = np.diag_indices(3)
+        self._rhs = np.zeros((3, 7))  # right-hand sides of the update's solve: [b, A, I]
+        self._rhs[:, 4:] = np.eye(3)
+        self._last_dt, self._last_FQ = None, None
         self._x: np.ndarray | None = None
         self._P: np.ndarray | None = None
         self._nis = float("nan")
@@ -225,28 +229,44 @@ class GaitEKF:
         return self.estimate
 
     def _predicted(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        F, Q = self.transition(dt)
+        if dt != self._last_dt:  # a feedback loop runs at one period: build F and Q once for it
+            self._last_FQ, self._last_dt = self.transition(dt), dt
+        F, Q = self._last_FQ
         return F @ self._x, F @ self._P @ F.T + Q
 
     def _updated(self, x: np.ndarray, P: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """The EKF update (eq. 13-16), computed in the three gait parameters' space instead of the joints'.
+
+        With ``H = [J, 0]`` and ``R = sigma I`` the textbook update needs ``S = J P_aa J^T + sigma I`` (n x n)
+        and its solve.  The push-through identity ``J^T S^-1 = B^-1 J^T`` with ``B = J^T J P_aa + sigma I``
+        (3 x 3) gives every term from ``A = J^T J`` and ``b = J^T y`` alone:
+        ``K y = P_xa B^-1 b``, ``K J = P_xa B^-1 A``, ``K K^T = P_xa B^-1 A B^-T P_xa^T`` and
+        ``y^T S^-1 y = (y.y - b^T P_aa B^-1 b) / sigma``.  Exact algebra (tests/test_ekf.py checks it against
+        the n x n form); it costs a third as much at 16 joints.  ``B``'s eigenvalues are those of
+        ``P_aa^1/2 A P_aa^1/2 + sigma I``, at least ``sigma``, so the solve is always defined.
+        """
         predicted, J = self.gait.angles_and_jacobian(x[:3])
         innovation = theta - predicted
-        # H = [J, 0]: only the first three columns of P take part.
-        PHt = P[:, :3] @ J.T  # (6, n)
-        S = J @ PHt[:3]
-        S[self._diag_n] += self._sigma
-        try:
-            solved = np.linalg.solve(S, np.column_stack([PHt.T, innovation]))  # S^-1 [H P, y]
-        except np.linalg.LinAlgError as exc:
-            raise ValueError(f"innovation covariance is singular: {exc}") from None
-        K = solved[:, :6].T  # P H^T S^-1, (6, n)
-        nis = float(innovation @ solved[:, 6])
+        A = J.T @ J
+        b = J.T @ innovation
+        P_xa = P[:, :3]  # (6, 3): only the parameters' columns take part, H = [J, 0]
+        B = A @ P_xa[:3]
+        B[self._diag3] += self._sigma
+        rhs = self._rhs
+        rhs[:, 0], rhs[:, 1:4] = b, A
+        *_, solved, info = lapack.dgesv(B, rhs)  # B^-1 [b, A, I]; LAPACK directly: numpy's solve costs 4x
+        if info != 0:
+            raise ValueError(f"innovation covariance is singular (LAPACK dgesv info {info})")
+        Binv_b, Binv_A, Binv = solved[:, 0], solved[:, 1:4], solved[:, 4:]
+        nis = float((innovation @ innovation - b @ (P_xa[:3] @ Binv_b)) / self._sigma)
         if abs(x[1]) < self.min_amplitude:
-            K[_OBSERVABLE_ONLY_AT_AMPLITUDE] = 0.0
-        x_new = x + K @ innovation
+            P_xa = P_xa.copy()
+            P_xa[_OBSERVABLE_ONLY_AT_AMPLITUDE] = 0.0  # the gain's rows for phi, nu and their rates
+        x_new = x + P_xa @ Binv_b
         IKH = self._eye6.copy()
-        IKH[:, :3] -= K @ J
-        P_new = IKH @ P @ IKH.T + self._sigma * (K @ K.T)  # Joseph form, R = sigma I
+        IKH[:, :3] -= P_xa @ Binv_A
+        KKt = P_xa @ (Binv_A @ Binv.T) @ P_xa.T
+        P_new = IKH @ P @ IKH.T + self._sigma * KKt  # Joseph form, R = sigma I
         return x_new, P_new, nis
 
     def _commit(self, x: np.ndarray, P: np.ndarray, nis: float) -> None:
@@ -259,11 +279,9 @@ class GaitEKF:
         P = 0.5 * (P + P.T)
         if not np.isfinite(x).all():
             raise ValueError(f"the update produced a non-finite state {x}; the filter state is unchanged")
-        try:
-            np.linalg.cholesky(P)  # also fails on NaN/inf
-        except np.linalg.LinAlgError:
+        if not (np.isfinite(P).all() and lapack.dpotrf(P)[1] == 0):  # Cholesky succeeds: positive definite
             raise ValueError("the updated covariance is not positive definite or not finite; the filter "
-                             "state is unchanged") from None
+                             "state is unchanged")
         self._x, self._P, self._nis, self._twin_mapped = x, P, nis, twin
 
     # ------------------------------------------------------------------ checks
