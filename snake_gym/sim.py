@@ -56,7 +56,7 @@ wrap_for_pole = functools.lru_cache(maxsize=1024)(helix_for_pole)
 _DIVERGENCE_WARNINGS = np.array([mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
                                  mujoco.mjtWarning.mjWARN_BADQACC], dtype=int)
 #: Kinds of geom, as :meth:`SnakePoleSim.truth` sorts contacts.
-_ROBOT, _POLE, _GROUND = 1, 2, 3
+_ROBOT, _POLE, _GROUND, _NOT_ROBOT = 1, 2, 3, -1
 #: What :meth:`SnakePoleSim.reset` keeps of a settled robot: everything the next physics step reads (positions,
 #: velocities, controls, the solver's warm start, mocap and equality state, time), from which ``mj_forward``
 #: recomputes the rest exactly.
@@ -289,12 +289,16 @@ class SnakePoleSim:
         self._qadr = np.array([m.jnt_qposadr[m.joint(f"joint_{j}").id] for j in range(robot.n_joints)])
         self._dadr = np.array([m.jnt_dofadr[m.joint(f"joint_{j}").id] for j in range(robot.n_joints)])
         self._root_body = m.body("link_0").id
-        # What each geom is, for sorting contacts in truth(): robot link, pole piece, ground or other.
-        self._geom_kind = np.zeros(m.ngeom, dtype=np.int8)
+        # For sorting contacts in truth(): for each pair of geoms, what the robot touches (_ROBOT for itself,
+        # _POLE, _GROUND, 0 for anything else), or _NOT_ROBOT if neither geom is a link.
+        kind = np.zeros(m.ngeom, dtype=np.int8)
         for i in range(m.ngeom):
             name = m.geom(i).name
-            self._geom_kind[i] = _ROBOT if name.startswith("link_") else _POLE if name.startswith("pole_") else 0
-        self._geom_kind[m.geom("ground").id] = _GROUND
+            kind[i] = _ROBOT if name.startswith("link_") else _POLE if name.startswith("pole_") else 0
+        kind[m.geom("ground").id] = _GROUND
+        is_link = kind == _ROBOT
+        self._pair_kind = np.where(is_link[:, None], kind[None, :], np.where(is_link[None, :], kind[:, None],
+                                                                           _NOT_ROBOT)).astype(np.int8)
         if m.opt.cone != mujoco.mjtCone.mjCONE_ELLIPTIC:
             raise AssertionError("truth() reads normal forces as an elliptic cone stores them")
         self._hold_eq = m.equality("hold").id if config.hold is not None else None
@@ -487,7 +491,7 @@ class SnakePoleSim:
             target = np.asarray(joint_command, dtype=float)
             if target.shape != (self.gait.n_joints,):
                 raise ValueError(f"joint_command must have shape ({self.gait.n_joints},), got {target.shape}")
-        if not math.isfinite(target.sum()):  # a sum is finite only if every angle is
+        if not math.isfinite(target.sum()) and not np.isfinite(target).all():  # a finite sum: all are finite
             raise ValueError("the command has non-finite joint angles")
         d, hold = self.data, self.config.hold
         np.clip(target, -self._limit, self._limit, out=d.ctrl)
@@ -520,7 +524,8 @@ class SnakePoleSim:
         longer the robot's)."""
         d = self.data
         return (self._count_divergence_warnings() != self._divergence_warnings
-                or not math.isfinite(d.qpos.sum() + d.qvel.sum()))
+                or not (math.isfinite(d.qpos.sum() + d.qvel.sum())
+                        or (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all())))
 
     def _update_hold(self, hold: HoldConfig) -> None:
         d, m, eq = self.data, self.model, self._hold_eq
@@ -556,19 +561,18 @@ class SnakePoleSim:
         normal, n_contacts, n_ground, penetration = 0.0, 0, 0, 0.0
         if d.ncon:
             contacts = d.contact
-            kind = self._geom_kind[contacts.geom]  # (ncon, 2)
-            robot = kind == _ROBOT
-            with_robot = robot.any(axis=1)
+            geom = contacts.geom
+            pair = self._pair_kind[geom[:, 0], geom[:, 1]]  # what touches the robot, if it is one of the two
+            with_robot = pair != _NOT_ROBOT
             if with_robot.any():
                 penetration = float(-contacts.dist[with_robot].min())
-            other = np.where(robot[:, 0], kind[:, 1], kind[:, 0])  # what a robot geom touches
-            on_pole = with_robot & (other == _POLE)
+            on_pole = pair == _POLE
             # With an elliptic cone a contact's first constraint row is its normal force (what
             # mj_contactForce reads); a contact outside the solver (efc_address -1) carries none.
             rows = contacts.efc_address[on_pole]
             normal = float(d.efc_force[rows[rows >= 0]].sum())
-            n_contacts = int(on_pole.sum())
-            n_ground = int((with_robot & (other == _GROUND)).sum())
+            n_contacts = int(np.count_nonzero(on_pole))
+            n_ground = int(np.count_nonzero(pair == _GROUND))
         hold_force, hold_torque, hold_slip = 0.0, 0.0, 0.0
         if self._hold_eq is not None and d.eq_active[self._hold_eq]:
             on_link, on_hand = self._held_point()

@@ -30,6 +30,7 @@ and positive definite: a :class:`ValueError` leaves the filter exactly as it was
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -277,9 +278,10 @@ class GaitEKF:
             x = np.concatenate([alpha_c, sign * x[3:]])
             P = d[:, None] * P * d[None, :]
         P = 0.5 * (P + P.T)
-        if not np.isfinite(x).all():
+        if not math.isfinite(x.sum()) and not np.isfinite(x).all():  # a finite sum means all are finite
             raise ValueError(f"the update produced a non-finite state {x}; the filter state is unchanged")
-        if not (np.isfinite(P).all() and lapack.dpotrf(P)[1] == 0):  # Cholesky succeeds: positive definite
+        finite = math.isfinite(P.sum()) or np.isfinite(P).all()
+        if not (finite and lapack.dpotrf(P)[1] == 0):  # Cholesky succeeds: positive definite
             raise ValueError("the updated covariance is not positive definite or not finite; the filter "
                              "state is unchanged")
         self._x, self._P, self._nis, self._twin_mapped = x, P, nis, twin
@@ -297,7 +299,7 @@ class GaitEKF:
         arr = np.asarray(value, dtype=float)
         if arr.shape != (length,):
             raise ValueError(f"{name} must have shape ({length},), got {arr.shape}")
-        if not np.isfinite(arr).all():
+        if not math.isfinite(arr.sum()) and not np.isfinite(arr).all():  # a finite sum means all are finite
             bad = np.flatnonzero(~np.isfinite(arr))
             raise ValueError(f"{name} has non-finite entries at indices {bad.tolist()}: {arr[bad].tolist()}")
         return arr  # callers never keep it: the state is built by concatenation
