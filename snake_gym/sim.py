@@ -31,13 +31,13 @@ negative one descends.
 from __future__ import annotations
 
 import functools
-import math
 import warnings
 from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 
+from snake_gym._fast import all_finite
 from snake_gym.gait import HelixGait
 from snake_gym.kinematics import PoleWrap, forward_kinematics, helix_for_pole
 from snake_gym.pole import POLE_PRIMITIVES, PoleProfile
@@ -286,8 +286,13 @@ class SnakePoleSim:
         self.model = mujoco.MjModel.from_xml_string(self.mjcf())
         self.data = mujoco.MjData(self.model)
         m = self.model
-        self._qadr = np.array([m.jnt_qposadr[m.joint(f"joint_{j}").id] for j in range(robot.n_joints)])
-        self._dadr = np.array([m.jnt_dofadr[m.joint(f"joint_{j}").id] for j in range(robot.n_joints)])
+        # Where the joints sit in qpos and qvel: consecutive after the free joint, so slices (views, not copies).
+        qadr = [m.jnt_qposadr[m.joint(f"joint_{j}").id] for j in range(robot.n_joints)]
+        dadr = [m.jnt_dofadr[m.joint(f"joint_{j}").id] for j in range(robot.n_joints)]
+        if qadr != list(range(qadr[0], qadr[0] + robot.n_joints)) or dadr != list(range(dadr[0], dadr[0] + robot.n_joints)):
+            raise AssertionError("the servo joints are expected consecutive in qpos and qvel")
+        self._qadr = slice(qadr[0], qadr[0] + robot.n_joints)
+        self._dadr = slice(dadr[0], dadr[0] + robot.n_joints)
         self._root_body = m.body("link_0").id
         # For sorting contacts in truth(): for each pair of geoms, what the robot touches (_ROBOT for itself,
         # _POLE, _GROUND, 0 for anything else), or _NOT_ROBOT if neither geom is a link.
@@ -426,7 +431,7 @@ class SnakePoleSim:
             self._set_placement(phi0)
         if seed is not None:
             self._rng = np.random.default_rng(seed)
-        m, d, cfg = self.model, self.data, self.config
+        m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         self._divergence_warnings = self._count_divergence_warnings()  # a divergence while settling counts
         settled = self._settled.get(self.placement.phi) if self.cache_settled else None
@@ -491,10 +496,10 @@ class SnakePoleSim:
             target = np.asarray(joint_command, dtype=float)
             if target.shape != (self.gait.n_joints,):
                 raise ValueError(f"joint_command must have shape ({self.gait.n_joints},), got {target.shape}")
-        if not math.isfinite(target.sum()) and not np.isfinite(target).all():  # a finite sum: all are finite
+        if not all_finite(target):
             raise ValueError("the command has non-finite joint angles")
         d, hold = self.data, self.config.hold
-        np.clip(target, -self._limit, self._limit, out=d.ctrl)
+        np.maximum(np.minimum(target, self._limit, out=d.ctrl), -self._limit, out=d.ctrl)  # np.clip, cheaper
         if hold is not None:
             self._update_hold(hold)
         cfg = self.config
@@ -515,7 +520,7 @@ class SnakePoleSim:
         return self._hold_eq is not None and bool(self.data.eq_active[self._hold_eq])
 
     def _count_divergence_warnings(self) -> int:
-        return int(self.data.warning.number[_DIVERGENCE_WARNINGS].sum())
+        return int(np.add.reduce(self.data.warning.number[_DIVERGENCE_WARNINGS]))
 
     @property
     def unstable(self) -> bool:
@@ -524,8 +529,7 @@ class SnakePoleSim:
         longer the robot's)."""
         d = self.data
         return (self._count_divergence_warnings() != self._divergence_warnings
-                or not (math.isfinite(d.qpos.sum() + d.qvel.sum())
-                        or (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all())))
+                or not (all_finite(d.qpos) and all_finite(d.qvel)))
 
     def _update_hold(self, hold: HoldConfig) -> None:
         d, m, eq = self.data, self.model, self._hold_eq
@@ -570,7 +574,7 @@ class SnakePoleSim:
             # With an elliptic cone a contact's first constraint row is its normal force (what
             # mj_contactForce reads); a contact outside the solver (efc_address -1) carries none.
             rows = contacts.efc_address[on_pole]
-            normal = float(d.efc_force[rows[rows >= 0]].sum())
+            normal = float(np.add.reduce(d.efc_force[rows[rows >= 0]]))
             n_contacts = int(np.count_nonzero(on_pole))
             n_ground = int(np.count_nonzero(pair == _GROUND))
         hold_force, hold_torque, hold_slip = 0.0, 0.0, 0.0

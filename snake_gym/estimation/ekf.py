@@ -30,12 +30,12 @@ and positive definite: a :class:`ValueError` leaves the filter exactly as it was
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import lapack
 
+from snake_gym._fast import all_finite
 from snake_gym.gait import HALF_PI, HelixGait, canonical_alpha
 
 #: Process noise intensities (psi_phi, psi_A, psi_nu).  psi_phi is ten times the paper's upper value 1e-2 so
@@ -145,7 +145,8 @@ class GaitEKF:
         self._Q2[p, r] = self._Q2[r, p] = self.psi
         self._Q1[r, r] = self.psi
         self._diag3 = np.diag_indices(3)
-        self._rhs = np.zeros((3, 7))  # right-hand sides of the update's solve: [b, A, I]
+        self._Jy = np.empty((gait.n_joints, 4))
+        self._rhs = np.zeros((3, 7))  # right-hand sides of the update's solve: [A, b, I]
         self._rhs[:, 4:] = np.eye(3)
         self._last_dt, self._last_FQ = None, None
         self._x: np.ndarray | None = None
@@ -247,19 +248,21 @@ class GaitEKF:
         ``P_aa^1/2 A P_aa^1/2 + sigma I``, at least ``sigma``, so the solve is always defined.
         """
         predicted, J = self.gait.angles_and_jacobian(x[:3])
-        innovation = theta - predicted
-        A = J.T @ J
-        b = J.T @ innovation
+        Jy = self._Jy  # [J, y]: one product gives A = J^T J, b = J^T y and y.y
+        Jy[:, :3] = J
+        np.subtract(theta, predicted, out=Jy[:, 3])
+        G = Jy.T @ Jy
         P_xa = P[:, :3]  # (6, 3): only the parameters' columns take part, H = [J, 0]
-        B = A @ P_xa[:3]
-        B[self._diag3] += self._sigma
+        P_aa = P_xa[:3]
+        B = G[:3, :3] @ P_aa
+        B.flat[::4] += self._sigma
         rhs = self._rhs
-        rhs[:, 0], rhs[:, 1:4] = b, A
-        *_, solved, info = lapack.dgesv(B, rhs)  # B^-1 [b, A, I]; LAPACK directly: numpy's solve costs 4x
+        rhs[:, :4] = G[:3]
+        *_, solved, info = lapack.dgesv(B, rhs)  # B^-1 [A, b, I]; LAPACK directly: numpy's solve costs 4x
         if info != 0:
             raise ValueError(f"innovation covariance is singular (LAPACK dgesv info {info})")
-        Binv_b, Binv_A, Binv = solved[:, 0], solved[:, 1:4], solved[:, 4:]
-        nis = float((innovation @ innovation - b @ (P_xa[:3] @ Binv_b)) / self._sigma)
+        Binv_A, Binv_b, Binv = solved[:, :3], solved[:, 3], solved[:, 4:]
+        nis = float((G[3, 3] - G[3, :3] @ (P_aa @ Binv_b)) / self._sigma)
         if abs(x[1]) < self.min_amplitude:
             P_xa = P_xa.copy()
             P_xa[_OBSERVABLE_ONLY_AT_AMPLITUDE] = 0.0  # the gain's rows for phi, nu and their rates
@@ -278,10 +281,9 @@ class GaitEKF:
             x = np.concatenate([alpha_c, sign * x[3:]])
             P = d[:, None] * P * d[None, :]
         P = 0.5 * (P + P.T)
-        if not math.isfinite(x.sum()) and not np.isfinite(x).all():  # a finite sum means all are finite
+        if not all_finite(x):
             raise ValueError(f"the update produced a non-finite state {x}; the filter state is unchanged")
-        finite = math.isfinite(P.sum()) or np.isfinite(P).all()
-        if not (finite and lapack.dpotrf(P)[1] == 0):  # Cholesky succeeds: positive definite
+        if not (all_finite(P) and lapack.dpotrf(P)[1] == 0):  # Cholesky succeeds: positive definite
             raise ValueError("the updated covariance is not positive definite or not finite; the filter "
                              "state is unchanged")
         self._x, self._P, self._nis, self._twin_mapped = x, P, nis, twin
@@ -299,7 +301,7 @@ class GaitEKF:
         arr = np.asarray(value, dtype=float)
         if arr.shape != (length,):
             raise ValueError(f"{name} must have shape ({length},), got {arr.shape}")
-        if not math.isfinite(arr.sum()) and not np.isfinite(arr).all():  # a finite sum means all are finite
+        if not all_finite(arr):
             bad = np.flatnonzero(~np.isfinite(arr))
             raise ValueError(f"{name} has non-finite entries at indices {bad.tolist()}: {arr[bad].tolist()}")
         return arr  # callers never keep it: the state is built by concatenation
