@@ -53,8 +53,8 @@ SETTLE_DROP_WARN_M = 0.02
 #: reuse it.  The returned :class:`~snake_gym.kinematics.PoleWrap` is frozen; nothing mutates its arrays.
 wrap_for_pole = functools.lru_cache(maxsize=1024)(helix_for_pole)
 #: MuJoCo's warnings that the state diverged (it resets the data when it issues them).
-_DIVERGENCE_WARNINGS = np.array([mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
-                                 mujoco.mjtWarning.mjWARN_BADQACC], dtype=int)
+_BADQPOS, _BADQVEL, _BADQACC = (int(mujoco.mjtWarning.mjWARN_BADQPOS), int(mujoco.mjtWarning.mjWARN_BADQVEL),
+                                int(mujoco.mjtWarning.mjWARN_BADQACC))
 #: Kinds of geom, as :meth:`SnakePoleSim.truth` sorts contacts.
 _ROBOT, _POLE, _GROUND, _NOT_ROBOT = 1, 2, 3, -1
 #: What :meth:`SnakePoleSim.reset` keeps of a settled robot: everything the next physics step reads (positions,
@@ -285,6 +285,7 @@ class SnakePoleSim:
             self._hold_anchor_local = np.array([robot.module_length_m / 2, 0.0, 0.0])
         self.model = mujoco.MjModel.from_xml_string(self.mjcf())
         self.data = mujoco.MjData(self.model)
+        self._warning_counts = self.data.warning.number
         m = self.model
         # Where the joints sit in qpos and qvel: consecutive after the free joint, so slices (views, not copies).
         qadr = [m.jnt_qposadr[m.joint(f"joint_{j}").id] for j in range(robot.n_joints)]
@@ -323,6 +324,15 @@ class SnakePoleSim:
         #: this object).  Set False to settle afresh at every reset.
         self.cache_settled = True
         self._settled: dict[float, tuple[np.ndarray, float]] = {}
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        del state["_warning_counts"]  # a view into self.data: rebuilt on the unpickled data
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._warning_counts = self.data.warning.number
 
     # ------------------------------------------------------------------ model
     def check_placement(self, phi0: float) -> None:
@@ -520,7 +530,8 @@ class SnakePoleSim:
         return self._hold_eq is not None and bool(self.data.eq_active[self._hold_eq])
 
     def _count_divergence_warnings(self) -> int:
-        return int(np.add.reduce(self.data.warning.number[_DIVERGENCE_WARNINGS]))
+        counts = self._warning_counts  # a view of MuJoCo's own counters (np.take would copy them)
+        return int(counts[_BADQPOS]) + int(counts[_BADQVEL]) + int(counts[_BADQACC])
 
     @property
     def unstable(self) -> bool:
@@ -555,7 +566,7 @@ class SnakePoleSim:
         """Joint angles as the encoders report them: truth plus Gaussian noise (rad, ``(n_joints,)``)."""
         theta = self.data.qpos[self._qadr]
         noise = self.config.encoder_noise_rad
-        return theta + noise * self._rng.standard_normal(theta.shape) if noise > 0 else theta.copy()
+        return theta + noise * self._rng.standard_normal(theta.size) if noise > 0 else theta.copy()
 
     # ------------------------------------------------------------------ truth
     def truth(self) -> SimTruth:
