@@ -579,8 +579,9 @@ class SnakePoleSim:
             geom = contacts.geom
             pair = self._pair_kind[geom[:, 0], geom[:, 1]]  # what touches the robot, if it is one of the two
             with_robot = pair != _NOT_ROBOT
-            if with_robot.any():
-                penetration = float(-contacts.dist[with_robot].min())
+            touching = contacts.dist[with_robot]
+            if touching.size:
+                penetration = -float(np.minimum.reduce(touching))
             on_pole = pair == _POLE
             # With an elliptic cone a contact's first constraint row is its normal force (what
             # mj_contactForce reads); a contact outside the solver (efc_address -1) carries none.

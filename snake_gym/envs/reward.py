@@ -83,7 +83,7 @@ def reward_terms(weights: RewardWeights, *, height_gain_m: float, dt_s: float, o
     # (the environment calls this every step).
     band = (1 - TORQUE_SOFT_LIMIT) * peak_torque_nm
     excess = np.abs(servo_torque_nm) - TORQUE_SOFT_LIMIT * peak_torque_nm
-    saturation = float(np.minimum(np.maximum(excess, 0.0), band).sum()) / (band * excess.size)
+    saturation = float(np.add.reduce(np.minimum(np.maximum(excess, 0.0), band))) / (band * excess.size)
     return {
         "reward_climb": float(weights.climb_reward_weight * height_gain_m),
         "reward_grip": float(weights.grip_reward * dt_s) if on_pole else 0.0,

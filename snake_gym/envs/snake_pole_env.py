@@ -439,7 +439,7 @@ class SnakePoleEnv(gym.Env):
             "time": truth.time_s, "com_height": truth.com_height_m, "climb_height": truth.com_height_m - self._height0,
             "holding_force": truth.hold_force_n, "holding_torque": truth.hold_torque_nm,
             "held": self.sim.hand_closed, "contact_normal_force": truth.contact_normal_force_n,
-            "max_motor_torque": float(np.abs(truth.joint_torque_nm).max()), "rho_a": float(rho[0]),
+            "max_motor_torque": float(np.maximum.reduce(np.abs(truth.joint_torque_nm))), "rho_a": float(rho[0]),
             "rho_phi": float(rho[1]), "alpha_cmd": self._alpha_cmd.copy(), "nis": float(self._estimate.nis),
             "twin_mapped": bool(twin_mapped), "action_clipped": n_clipped, "is_success": bool(success),
             "fell": bool(fell), "sim_unstable": unstable, "estimator_failed": False,

@@ -1,0 +1,30 @@
+"""scripts/benchmark.py runs end to end and writes its table and JSON (figures are not checked: speed is a
+benchmark's business, not a test's)."""
+
+import importlib.util
+import json
+import math
+from pathlib import Path
+
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "benchmark.py"
+
+
+def test_benchmark_writes_every_figure(tmp_path):
+    spec = importlib.util.spec_from_file_location("benchmark", SCRIPT)
+    benchmark = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(benchmark)
+    benchmark.main(["--seconds", "0.5", "--repeats", "1", "--out", str(tmp_path)])
+    results = json.loads((tmp_path / "benchmark.json").read_text())
+    table = (tmp_path / "benchmark.md").read_text()
+    for key in ("raw_mj_step", "env_step", "env_step_unwrapped", "ekf_step", "reset", "random_policy", "ant_v5",
+                "subproc_vec_env", "peak_rss_mb", "mujoco_timers_us_per_physics_step"):
+        assert key in results
+    positive = [results["raw_mj_step"]["real_time_factor"], results["env_step"]["over_raw"],
+                results["reset"]["cached_ms"], results["reset"]["first_at_phase_ms"],
+                results["random_policy"]["steps_per_s"], results["subproc_vec_env"]["2_workers_steps_per_s"],
+                results["peak_rss_mb"]["one_env"], results["ant_v5"]["steps_per_s"],
+                results["mujoco_timers_us_per_physics_step"]["constraint"]]
+    assert all(math.isfinite(v) and v > 0 for v in positive)
+    # the settle is 1 s of physics (400 steps); restoring it is one forward pass
+    assert results["reset"]["cached_ms"] < results["reset"]["first_at_phase_ms"]
+    assert table.count("\n| ") >= 14 and "Ant-v5" in table
