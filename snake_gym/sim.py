@@ -31,6 +31,7 @@ negative one descends.
 from __future__ import annotations
 
 import functools
+import math
 import warnings
 from dataclasses import dataclass, field
 
@@ -572,7 +573,7 @@ class SnakePoleSim:
     def truth(self) -> SimTruth:
         """Privileged state for scoring (see :class:`SimTruth`)."""
         m, d = self.model, self.data
-        com = d.subtree_com[self._root_body]
+        com_x, com_y, com_z = d.subtree_com[self._root_body].tolist()
         normal, n_contacts, n_ground, penetration = 0.0, 0, 0, 0.0
         if d.ncon:
             contacts = d.contact
@@ -595,23 +596,22 @@ class SnakePoleSim:
             force, torque = equality_wrench(m, d, self._hold_eq, on_link)
             hold_force, hold_torque = float(np.linalg.norm(force)), float(np.linalg.norm(torque))
             hold_slip = float(np.linalg.norm(on_link - on_hand))
-        qvel = d.qvel[self._dadr]
         # Energy on demand, not MuJoCo's energy flag, which would compute it at every physics step.
         mujoco.mj_energyPos(m, d)
         mujoco.mj_energyVel(m, d)
         potential, kinetic = float(d.energy[0]), float(d.energy[1])
         return SimTruth(
             time_s=self.time_s,
-            com_height_m=float(com[2]),
-            com_radius_m=float(np.hypot(com[0], com[1])),
+            com_height_m=com_z,
+            com_radius_m=math.hypot(com_x, com_y),
             joint_angles_rad=d.qpos[self._qadr].copy(),
-            joint_velocity_rad_s=qvel.copy(),
+            joint_velocity_rad_s=d.qvel[self._dadr].copy(),
             joint_torque_nm=d.actuator_force + d.qfrc_damper[self._dadr],
             servo_torque_nm=d.actuator_force.copy(),
-            contact_normal_force_n=float(normal),
+            contact_normal_force_n=normal,
             n_pole_contacts=n_contacts,
             n_ground_contacts=n_ground,
-            max_penetration_m=float(max(penetration, 0.0)),
+            max_penetration_m=max(penetration, 0.0),
             hold_force_n=hold_force,
             hold_torque_nm=hold_torque,
             hold_displacement_m=hold_slip,
