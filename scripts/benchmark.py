@@ -16,7 +16,8 @@ pole) it measures:
 * steps/s under a uniformly random policy, its resets included, against the constant action's;
 * one EKF step (us, and as a share of ``env.step``);
 * Gymnasium's ``Ant-v5`` under a random policy, as a reference (needs ``pip install 'snake_gym[bench]'``);
-* ``SubprocVecEnv`` throughput with 1 and 2 workers;
+* ``SubprocVecEnv`` throughput with 1 and 2 workers, and what bounds it: two processes stepping an env each
+  with no traffic between them, and the round trip of a small message through a pipe;
 * peak memory (RSS) of a process running one environment, and of one running a 2-worker vector env (its
   own and its workers' peaks, summed: shared pages count once per process);
 * MuJoCo's own per-stage timers (``data.timer``) per physics step during the raw replay.
@@ -30,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing as mp
 import os
 import platform
 import subprocess
@@ -206,6 +208,54 @@ def vec_throughput(n_steps: int, repeats: int) -> dict:
     return {"1_worker_steps_per_s": one, "2_workers_steps_per_s": two, "2_over_1": two / one}
 
 
+def _alone(queue, n_steps: int) -> None:
+    """A subprocess stepping one env by itself (no inter-process traffic): its steps/s go to ``queue``."""
+    env = gym.make(TASK_IMPORTING, episode_duration=1e6)
+    action = paper_action(env)
+    env.reset(seed=0)
+    for _ in range(20):
+        env.step(action)
+    t0 = time.perf_counter()
+    for _ in range(n_steps):
+        env.step(action)
+    queue.put(n_steps / (time.perf_counter() - t0))
+
+
+def _echo(conn) -> None:
+    while (message := conn.recv()) is not None:
+        conn.send(message)
+
+
+def vec_bounds(n_steps: int) -> dict:
+    """What bounds SubprocVecEnv's scaling: two processes stepping an env each with no traffic between them
+    (their summed steps/s against one's), and the round trip of a small array through a forkserver pipe."""
+    ctx = mp.get_context("forkserver")  # SubprocVecEnv's default
+    queue = ctx.Queue()
+    rates = {}
+    for n in (1, 2):
+        procs = [ctx.Process(target=_alone, args=(queue, n_steps)) for _ in range(n)]
+        for p in procs:
+            p.start()
+        rates[n] = sum(queue.get() for _ in procs)
+        for p in procs:
+            p.join()
+    here, there = ctx.Pipe()
+    echo = ctx.Process(target=_echo, args=(there,))
+    echo.start()
+    message = np.zeros(17)
+    here.send(message)
+    here.recv()
+    t0 = time.perf_counter()
+    for _ in range(1000):
+        here.send(message)
+        here.recv()
+    round_trip_us = (time.perf_counter() - t0) / 1000 * 1e6
+    here.send(None)
+    echo.join()
+    return {"processes_1_steps_per_s": rates[1], "processes_2_steps_per_s": rates[2],
+            "processes_2_over_1": rates[2] / rates[1], "pipe_round_trip_us": round_trip_us}
+
+
 # ------------------------------------------------------------------------------------------- memory (children)
 def child_memory(kind: str) -> None:
     """Run in a fresh interpreter: one env, or a 2-worker SubprocVecEnv, for 200 steps; print peak RSS (MB)."""
@@ -295,7 +345,7 @@ def run(seconds: float, repeats: int) -> dict:
     rnd = random_policy(lambda: gym.make(TASK), 5 * n_steps, repeats)
     results["random_policy"] = {**rnd, "over_constant": rnd["steps_per_s"] / constant_rate}
     results["ant_v5"] = ant_reference(5 * n_steps, repeats)
-    results["subproc_vec_env"] = vec_throughput(n_steps, repeats)
+    results["subproc_vec_env"] = {**vec_throughput(n_steps, repeats), **vec_bounds(n_steps)}
     results["peak_rss_mb"] = {"one_env": memory("one")["total_mb"], "vec_env_2_workers": memory("vec")}
     results["machine"]["load_average_after"] = os.getloadavg()[0]
     results["wall_s"] = time.perf_counter() - wall0
@@ -340,6 +390,9 @@ def markdown(r: dict) -> str:
         ("`SubprocVecEnv`, 1 worker", f"{vec['1_worker_steps_per_s']:.0f} steps/s", ""),
         ("`SubprocVecEnv`, 2 workers", f"{vec['2_workers_steps_per_s']:.0f} steps/s, {vec['2_over_1']:.2f}x one",
          goal(vec["2_over_1"] >= GOALS["vec2_over_vec1"], f">= {GOALS['vec2_over_vec1']}x")),
+        ("bound: 2 processes, an env each, no traffic", f"{vec['processes_2_steps_per_s']:.0f} steps/s, "
+         f"{vec['processes_2_over_1']:.2f}x one process ({vec['processes_1_steps_per_s']:.0f})", ""),
+        ("bound: pipe round trip (forkserver, 17 floats)", f"{vec['pipe_round_trip_us']:.0f} us", ""),
         ("peak RSS, one env", f"{mem['one_env']:.0f} MB", ""),
         ("peak RSS, 2-worker vector env", f"{mem['vec_env_2_workers']['total_mb']:.0f} MB (main "
          f"{mem['vec_env_2_workers']['main_mb']:.0f} + workers "

@@ -58,7 +58,7 @@ def rollout(sim: SnakePoleSim, controller, duration_s: float, *, ekf: GaitEKF | 
     The EKF is seeded with the placement gait (the commanded gait at the start) and a phi rate equal to the
     controller's ``phi_rate`` attribute where it has one (open-loop phase), zero otherwise.  ``fit_every = k > 0``
     also fits the gait to the true joint angles every ``k`` steps (for scoring the estimator; it costs about
-    1.4 ms a fit, ``scripts/bench_ekf.py``).
+    1.2 ms a fit, ``scripts/bench_ekf.py``).
     """
     wall0 = time.perf_counter()
     dt = sim.config.control_dt_s

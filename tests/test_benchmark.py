@@ -1,7 +1,7 @@
 """scripts/benchmark.py runs end to end and writes its table and JSON (figures are not checked: speed is a
 benchmark's business, not a test's)."""
 
-import importlib.util
+import importlib
 import json
 import math
 from pathlib import Path
@@ -9,10 +9,9 @@ from pathlib import Path
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "benchmark.py"
 
 
-def test_benchmark_writes_every_figure(tmp_path):
-    spec = importlib.util.spec_from_file_location("benchmark", SCRIPT)
-    benchmark = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(benchmark)
+def test_benchmark_writes_every_figure(tmp_path, monkeypatch):
+    monkeypatch.syspath_prepend(str(SCRIPT.parent))  # importable by name: its subprocesses import it again
+    benchmark = importlib.import_module("benchmark")
     benchmark.main(["--seconds", "0.5", "--repeats", "1", "--out", str(tmp_path)])
     results = json.loads((tmp_path / "benchmark.json").read_text())
     table = (tmp_path / "benchmark.md").read_text()
@@ -27,4 +26,4 @@ def test_benchmark_writes_every_figure(tmp_path):
     assert all(math.isfinite(v) and v > 0 for v in positive)
     # the settle is 1 s of physics (400 steps); restoring it is one forward pass
     assert results["reset"]["cached_ms"] < results["reset"]["first_at_phase_ms"]
-    assert table.count("\n| ") >= 14 and "Ant-v5" in table
+    assert table.count("\n| ") >= 16 and "Ant-v5" in table and results["subproc_vec_env"]["pipe_round_trip_us"] > 0
