@@ -9,7 +9,9 @@ from :meth:`~SnakePoleSim.truth`.
 Physics (method.md sections 1 and 5).  Capsule links with condim 4 (sliding and torsional friction; rolling
 is free, as a round module rolls on a pole), an elliptic friction cone and ``impratio`` 10 so that a squeezed
 grip holds with little creep, the ``implicitfast`` integrator for the servo and back-EMF damping, gravity
-9.81 m/s^2.  Nothing pushes the robot along the pole: it climbs only if rolling inside a helix that squeezes
+9.81 m/s^2, a 2.5 ms step, MuJoCo's sparse Jacobian (the same results as dense, faster), and the pole's
+constant stretches built from capsules (:mod:`snake_gym.pole`).  ``scripts/physics_settings.py`` is the
+evidence for the step and the options.  Nothing pushes the robot along the pole: it climbs only if rolling inside a helix that squeezes
 the pole, with friction, makes it climb.
 
 The hold (:class:`HoldConfig`) is a hand: an equality constraint between one link and a mocap "hand" body
@@ -178,8 +180,10 @@ class SimTruth:
     """Privileged state for scoring, at the end of a control period (SI units).
 
     Joint angles and velocities are those after the period's last physics step; quantities MuJoCo computes
-    inside a step (centre of mass, contacts and their forces, constraint forces, energy) are those of the start
-    of that last step, one physics step (2.5 ms by default) earlier.  Recomputing them would cost half a step per period.
+    inside a step (centre of mass, contacts and their forces, constraint forces) are those of the start of that
+    last step, one physics step (2.5 ms by default) earlier.  Recomputing them would cost half a step per
+    period.  The potential energy is that of the start of the last step too; the kinetic energy is computed
+    from the final velocities (with the mass matrix of the start of the step).
 
     Attributes:
         time_s: simulation time since reset.

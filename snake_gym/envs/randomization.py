@@ -20,9 +20,10 @@ field                       default range    what it changes
 ``pole_diameter``           ``None``         the pole's diameter (m); PoleClimb only
 ==========================  ===============  ================================================================
 
-A reset of a randomised world rebuilds the MuJoCo model: it takes about 0.04 s against 0.033 s (mostly the
-1 s settle), and 0.06-0.11 s when it draws a pole diameter, whose wrapping helix is then solved anew
-(measured on this project's machine).  The drawn values replace the environment's ``friction``,
+A reset of a randomised world rebuilds the MuJoCo model and settles it afresh: it takes about 20-30 ms, against
+0.2 ms for a nominal world's reset that restores a remembered settled state, and 0.07-0.26 s when it draws a
+pole diameter, whose wrapping helix is then solved anew (measured on this project's machine;
+``scripts/benchmark.py`` times the first two).  The drawn values replace the environment's ``friction``,
 ``encoder_noise`` and ``control_dt``: the ranges are absolute, not scale factors of those.
 """
 

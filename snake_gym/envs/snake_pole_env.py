@@ -115,7 +115,8 @@ class SnakePoleEnv(gym.Env):
 
     The robot is placed wrapped round the pole at a temporal position ``k pi / n_start_phases``, ``k`` drawn
     from ``self.np_random`` (or ``start_phase``, or ``options={"start_phase": phi0}`` for one reset), with its
-    head at the bottom, and settles for 1 s (:class:`~snake_gym.sim.SnakePoleSim`).  The filter starts at the
+    head at the bottom, and settles for 1 s (:class:`~snake_gym.sim.SnakePoleSim`; the settled state is
+    remembered per phase, so later resets at that phase restore it, with identical results).  The filter starts at the
     placement gait with zero rates.  The encoder noise is seeded from ``self.np_random``; with
     ``domain_randomization`` the world is drawn anew, also from it.
 

@@ -14,8 +14,10 @@ State ``x = (phi, A, nu, phi_dot, A_dot, nu_dot)`` (rad, rad, rad/joint and thei
   of each joint encoder's error, as the paper's "uncertainty of our joint angle encoders": its 1e-4 means a
   standard deviation of 0.01 rad.  Use :meth:`GaitEKF.from_encoder_std` to give a standard deviation instead.
 
-Numerical care: the gain comes from a linear solve with the innovation covariance (never an explicit
-inverse); the covariance update is the Joseph form, which stays symmetric positive definite for any gain,
+Numerical care: the update is computed in the three gait parameters' space, not the joints' (the push-through
+identity, :meth:`GaitEKF._updated`): one 3 x 3 LU solve whose matrix has every eigenvalue at least ``sigma``,
+instead of a solve with the n x n innovation covariance, with the same result; the covariance update is the
+Joseph form, which stays symmetric positive definite for any gain,
 so the low-amplitude gate below is safe; ``phi`` is kept unwrapped.  The state is mapped to
 the canonical domain ``A > 0``, ``|nu| < pi/2`` by the gait's exact symmetries
 (:func:`~snake_gym.gait.canonical_alpha`), after predictions as after updates, so the filter cannot settle on a
