@@ -1,6 +1,6 @@
 """Which physics settings keep the simulation's results, and what each costs: the evidence behind the defaults.
 
-    python scripts/physics_settings.py [--starts 3] [--json out.json]
+    python scripts/physics_settings.py [--starts 3] [--json out.json] [--widening]
 
 Two tables, each run from the same placements and noise seeds (start ``k``: phase ``k pi/3``, seed ``k``):
 
@@ -15,6 +15,11 @@ and median force while IV-B is held (``hold_sim``: link 0 from 4 to 7 s; median 
 the median pole contact force under IV-A, and the wall time of one physics step (median over the rows' IV-A
 runs, including the control loop's Python).  Deviations are against the first row of each table.  The
 acceptance limits of the speed issue: climb speeds within 2 % of the 1 ms reference, hold forces within 5 %.
+
+``--widening`` adds a third table (about a minute and a half): curvature compliance up the 5 -> 10 cm step and
+taper for 40 s at 1, 2 and 2.5 ms on both pole builds, final and highest centre-of-mass height per start.
+Which start gets past the change differs between settings that agree everywhere else: the widening outcome
+is not converged in the physics step.
 """
 
 from __future__ import annotations
@@ -28,7 +33,8 @@ import mujoco
 import numpy as np
 
 from snake_gym.controllers import CurvatureCompliance, PositionCompliance
-from snake_gym.experiments import HOLD_DURATION_S, HOLD_START_S, climb_speed, climbing_sim, hold_sim, rollout
+from snake_gym.experiments import (HOLD_DURATION_S, HOLD_START_S, climb_speed, climbing_sim, hold_sim, rollout,
+                                   transition_sim)
 
 
 def configure(sim, *, sparse: bool, energy: bool):
@@ -64,6 +70,24 @@ def measure(starts, *, dt: float, primitive: str, sparse: bool, energy: bool) ->
             "step_us": float(np.median(step_us))}
 
 
+def widening(starts) -> list[str]:
+    """Final / highest centre-of-mass height (m) per start, curvature compliance over a widening for 40 s."""
+    lines = ["\n### Widening 5 -> 10 cm at 1.15 m, curvature compliance, 40 s: final / highest height (m) per "
+             "start\n", "| profile | physics step | pole | " + " | ".join(f"start {k}" for k in starts) + " |",
+             "|---|---|---|" + "---|" * len(starts)]
+    for profile in ("step", "taper"):
+        for dt in (0.001, 0.002, 0.0025):
+            for primitive in ("capsule", "cylinder"):
+                cells = []
+                for k in starts:
+                    sim = transition_sim(0.05, 0.10, profile=profile, pole_primitive=primitive,
+                                         phi0=k * np.pi / 3, physics_dt_s=dt)
+                    run = rollout(sim, CurvatureCompliance(0.1, 1.0), 40.0, seed=k)
+                    cells.append(f"{run.com_height_m[-1]:.2f} / {run.com_height_m.max():.2f}")
+                lines.append(f"| {profile} | {dt * 1000:g} ms | {primitive} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def table(title: str, rows: list[tuple[str, dict]]) -> list[str]:
     """Markdown: means over starts, and the largest per-start deviation from the first row (%)."""
     ref = rows[0][1]
@@ -88,6 +112,7 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--starts", type=int, default=3, help="placements (phase k pi/3, noise seed k)")
     parser.add_argument("--json", help="also write the figures to this JSON file")
+    parser.add_argument("--widening", action="store_true", help="add the widening table (about 90 s more)")
     args = parser.parse_args(argv)
     starts = range(args.starts)
     wall = time.perf_counter()
@@ -104,6 +129,8 @@ def main(argv=None) -> None:
     load = os.getloadavg()[0]
     lines = table("Options at a 2 ms step (the same physics?)", rows1)
     lines += table("Physics step, capsule pole, sparse Jacobian, energy off (converged?)", rows2)
+    if args.widening:
+        lines += widening(starts)
     lines.append(f"\n{args.starts} starts; load average {load:.2f} on {os.cpu_count()} cores; "
                  f"{time.perf_counter() - wall:.0f} s")
     print("\n".join(lines))

@@ -51,6 +51,19 @@ def run_constant(env, action, seed, n_steps=None):
     return np.array(observations), np.array(rewards), infos, terminated, truncated
 
 
+def record_actions(env, actions, seed):
+    """Reset with ``seed`` and play ``actions`` until the episode ends: observations, rewards, heights and hand
+    forces, concatenated into one array for exact comparison."""
+    obs, _ = env.reset(seed=seed)
+    rows = [obs]
+    for a in actions:
+        obs, reward, terminated, truncated, info = env.step(a)
+        rows.append(np.concatenate([obs, [reward, info["com_height"], info["holding_force"]]]))
+        if terminated or truncated:
+            break
+    return np.concatenate(rows)
+
+
 # ------------------------------------------------------------------------------------------- conformance
 @pytest.mark.parametrize("env_id", IDS)
 def test_gymnasium_env_checker_passes(env_id):
@@ -117,14 +130,7 @@ def test_same_seed_gives_bit_identical_rollouts_and_another_seed_does_not(env_id
 
     def rollout(seed):
         env = make(env_id, **kwargs)
-        obs, _ = env.reset(seed=seed)
-        out = [obs]
-        for a in actions:
-            obs, reward, terminated, truncated, info = env.step(a)
-            out.append(np.concatenate([obs, [reward, info["com_height"], info["holding_force"]]]))
-            if terminated or truncated:
-                break
-        return np.concatenate(out), env.unwrapped.data.qpos.copy()
+        return record_actions(env, actions, seed), env.unwrapped.data.qpos.copy()
 
     a, qa = rollout(7)
     b, qb = rollout(7)
@@ -142,16 +148,8 @@ def test_cached_and_uncached_resets_give_identical_episodes(env_id):
     def episodes(cache):
         env = make(env_id, **short(env_id), start_phase=np.pi / 4)
         env.unwrapped.sim.cache_settled = cache
-        out = []
-        for seed in (3, 4, 3):  # one phase: the first reset settles, the later ones restore when caching
-            obs, _ = env.reset(seed=seed)
-            rows = [obs]
-            for a in actions:
-                obs, reward, terminated, truncated, info = env.step(a)
-                rows.append(np.concatenate([obs, [reward, info["com_height"], info["holding_force"]]]))
-                if terminated or truncated:
-                    break
-            out.append(np.concatenate(rows))
+        # One phase: the first reset settles, the later ones restore when caching.
+        out = [record_actions(env, actions, seed) for seed in (3, 4, 3)]
         return out, env.unwrapped.sim._settled
 
     cached, store = episodes(True)
