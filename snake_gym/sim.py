@@ -11,8 +11,8 @@ is free, as a round module rolls on a pole), an elliptic friction cone and ``imp
 grip holds with little creep, the ``implicitfast`` integrator for the servo and back-EMF damping, gravity
 9.81 m/s^2, a 2.5 ms step, MuJoCo's sparse Jacobian (the same results as dense, faster), and the pole's
 constant stretches built from capsules (:mod:`snake_gym.pole`).  ``scripts/physics_settings.py`` is the
-evidence for the step and the options.  Nothing pushes the robot along the pole: it climbs only if rolling inside a helix that squeezes
-the pole, with friction, makes it climb.
+evidence for the step and the options.  Nothing pushes the robot along the pole: it climbs only if rolling
+inside a helix that squeezes the pole, with friction, makes it climb.
 
 The hold (:class:`HoldConfig`) is a hand: an equality constraint between one link and a mocap "hand" body
 that closes on the link where it is when the hold begins and lets go when its time window ends.  A ``"full"``
@@ -295,7 +295,8 @@ class SnakePoleSim:
         # Where the joints sit in qpos and qvel: consecutive after the free joint, so slices (views, not copies).
         qadr = [m.jnt_qposadr[m.joint(f"joint_{j}").id] for j in range(robot.n_joints)]
         dadr = [m.jnt_dofadr[m.joint(f"joint_{j}").id] for j in range(robot.n_joints)]
-        if qadr != list(range(qadr[0], qadr[0] + robot.n_joints)) or dadr != list(range(dadr[0], dadr[0] + robot.n_joints)):
+        n = robot.n_joints
+        if qadr != list(range(qadr[0], qadr[0] + n)) or dadr != list(range(dadr[0], dadr[0] + n)):
             raise AssertionError("the servo joints are expected consecutive in qpos and qvel")
         self._qadr = slice(qadr[0], qadr[0] + robot.n_joints)
         self._dadr = slice(dadr[0], dadr[0] + robot.n_joints)
@@ -326,9 +327,14 @@ class SnakePoleSim:
         self.settle_drop_m = float("nan")
         #: Whether :meth:`reset` remembers the settled state per placement phase and restores it next time
         #: (bit-identical to settling again: the settle has no noise and the world is fixed for the life of
-        #: this object).  Set False to settle afresh at every reset.
+        #: this object).  Set False to settle afresh at every reset.  Whoever edits :attr:`model` after a
+        #: reset must call :meth:`forget_settled`, or resets would restore states settled in the old world.
         self.cache_settled = True
         self._settled: dict[float, tuple[np.ndarray, float]] = {}
+
+    def forget_settled(self) -> None:
+        """Drop the remembered settled states: the next reset at each phase settles again."""
+        self._settled.clear()
 
     def __getstate__(self):
         state = self.__dict__.copy()

@@ -54,7 +54,8 @@ def test_profile_interpolates_and_validates():
 
 
 PROFILES = [PoleProfile.constant(0.10), PoleProfile.step(0.10, 0.05, 1.0), PoleProfile.step(0.05, 0.10, 1.0),
-            PoleProfile.taper(0.15, 0.05, 0.5, 1.5), PoleProfile((0.0, 0.6, 0.62, 0.64, 2.5), (0.1, 0.1, 0.12, 0.1, 0.1))]
+            PoleProfile.taper(0.15, 0.05, 0.5, 1.5),
+            PoleProfile((0.0, 0.6, 0.62, 0.64, 2.5), (0.1, 0.1, 0.12, 0.1, 0.1))]  # a bump: widens, then narrows
 
 
 @pytest.mark.parametrize("profile", PROFILES, ids=["constant", "narrowing", "widening", "taper", "bump"])

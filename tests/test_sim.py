@@ -277,11 +277,15 @@ def test_a_cached_reset_gives_the_same_episode_as_settling_afresh():
         np.testing.assert_array_equal(runs[0], runs[1])
         np.testing.assert_array_equal(runs[0], runs[2])
     assert len(cached._settled) == 2 and not fresh._settled
-    # restoring really skips the settle: MuJoCo's step counter of the reset is a control period's, not 1 s's
+    # Restoring really skips the settle: MuJoCo's step counter after a reset is the settle's 400 steps, or 0.
+    settle_steps = int(round(1.0 / fresh.config.physics_dt_s))
+    cached.forget_settled()
+    cached.reset(seed=0)  # forgotten: settles again
+    assert cached.data.timer[mujoco.mjtTimer.mjTIMER_STEP].number == settle_steps
     cached.reset(seed=0)
     assert cached.data.timer[mujoco.mjtTimer.mjTIMER_STEP].number == 0
     fresh.reset(seed=0)
-    assert fresh.data.timer[mujoco.mjtTimer.mjTIMER_STEP].number == int(round(1.0 / fresh.config.physics_dt_s))
+    assert fresh.data.timer[mujoco.mjtTimer.mjTIMER_STEP].number == settle_steps
 
 
 def test_truth_sorts_contacts_as_mujoco_reports_them(sim):
