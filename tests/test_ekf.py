@@ -311,3 +311,17 @@ def test_bad_constructor_arguments_and_use_before_reset():
     with pytest.raises(RuntimeError, match="reset"):
         GaitEKF(GAIT).step(np.zeros(16), DT)
     assert GaitEKF.from_encoder_std(GAIT, 0.02).sigma == pytest.approx(4e-4)
+
+
+def test_an_estimate_is_read_only_and_never_changes_afterwards():
+    ekf = GaitEKF(GAIT)
+    est = ekf.reset([0.0, 1.2, 0.3])
+    est = ekf.step(GAIT.angles([0.05, 1.2, 0.3]), DT)
+    kept = (est.alpha.copy(), est.alpha_dot.copy(), est.cov.copy())
+    for _ in range(5):
+        ekf.step(GAIT.angles([0.2, 1.25, 0.31]), DT)
+    assert all(np.array_equal(a, b) for a, b in zip((est.alpha, est.alpha_dot, est.cov), kept))
+    with pytest.raises(ValueError, match="read-only"):
+        est.alpha[0] = 1.0
+    with pytest.raises(ValueError, match="read-only"):
+        est.cov[0, 0] = 1.0

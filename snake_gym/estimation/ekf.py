@@ -57,9 +57,15 @@ DEFAULT_MIN_AMPLITUDE = 0.05
 _OBSERVABLE_ONLY_AT_AMPLITUDE = np.array([0, 2, 3, 5])  # phi, nu and their rates
 
 
+def _frozen(a: np.ndarray) -> np.ndarray:
+    """``a`` made read-only (a new array the filter owns), so that estimates can share it without copies."""
+    a.flags.writeable = False
+    return a
+
+
 @dataclass(frozen=True)
 class GaitEstimate:
-    """One estimate of the gait state.
+    """One estimate of the gait state (its arrays are read-only).
 
     Attributes:
         alpha: ``(phi, A, nu)`` (rad, rad, rad/joint), shape ``(3,)``; ``phi`` unwrapped.
@@ -190,17 +196,18 @@ class GaitEKF:
             if P0.shape != (6, 6):
                 raise ValueError(f"P0 must have shape (6, 6), got {P0.shape}")
             self._check_covariance(P0, "P0")
-        self._x = np.concatenate([alpha0, alpha_dot0])
-        self._P = 0.5 * (P0 + P0.T)
+        self._x = _frozen(np.concatenate([alpha0, alpha_dot0]))
+        self._P = _frozen(0.5 * (P0 + P0.T))
         self._nis = float("nan")
         self._twin_mapped = False
         return self.estimate
 
     @property
     def estimate(self) -> GaitEstimate:
-        """The current estimate (a copy)."""
+        """The current estimate: read-only views of the filter's state, which every step replaces rather than
+        changes, so an estimate never changes after it is returned (copy its arrays to modify them)."""
         self._require_reset()
-        return GaitEstimate(self._x[:3].copy(), self._x[3:].copy(), self._P.copy(), self._nis, self._twin_mapped)
+        return GaitEstimate(self._x[:3], self._x[3:], self._P, self._nis, self._twin_mapped)
 
     # ------------------------------------------------------------------ model
     def transition(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -288,7 +295,7 @@ class GaitEKF:
         if not (all_finite(P) and lapack.dpotrf(P)[1] == 0):  # Cholesky succeeds: positive definite
             raise ValueError("the updated covariance is not positive definite or not finite; the filter "
                              "state is unchanged")
-        self._x, self._P, self._nis, self._twin_mapped = x, P, nis, twin
+        self._x, self._P, self._nis, self._twin_mapped = _frozen(x), _frozen(P), nis, twin
 
     # ------------------------------------------------------------------ checks
     def _require_reset(self) -> None:
