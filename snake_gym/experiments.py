@@ -32,6 +32,8 @@ class Rollout:
         max_abs_torque_nm: largest motor torque of any joint, ``(K,)``.
         max_penetration_m: ``(K,)``.
         hold_displacement_m: how far the held point moved from where the hand closed, ``(K,)``.
+        hold_slip_m, hold_twist_rad, arm_displacement_m: slip of the module in a ``"hand"`` grip along and about
+            its axis, and how far the person's palm was pushed, ``(K,)`` (0 for a vise).
         wall_s: wall-clock time the rollout took (s).
     """
 
@@ -48,6 +50,9 @@ class Rollout:
     max_penetration_m: np.ndarray
     hold_displacement_m: np.ndarray
     hold_torque_nm: np.ndarray
+    hold_slip_m: np.ndarray
+    hold_twist_rad: np.ndarray
+    arm_displacement_m: np.ndarray
     wall_s: float
 
 
@@ -89,7 +94,7 @@ def rollout(sim: SnakePoleSim, controller, duration_s: float, *, ekf: GaitEKF | 
 
 #: SimTruth fields a Rollout records as they are.
 _TRUTH_SERIES = ("hold_force_n", "hold_torque_nm", "hold_displacement_m", "contact_normal_force_n",
-                 "max_penetration_m")
+                 "max_penetration_m", "hold_slip_m", "hold_twist_rad", "arm_displacement_m")
 _SCALAR_SERIES = ("t", "com_height_m", "nis", "max_abs_torque_nm", "mechanical_energy_j") + _TRUTH_SERIES
 
 

@@ -42,6 +42,7 @@ import numpy as np
 
 from snake_gym._fast import all_finite
 from snake_gym.gait import HelixGait
+from snake_gym.hand import ARM_SLIDES, SLIP_ABOUT, SLIP_ALONG, WRIST, HumanHand, hand_body_xml
 from snake_gym.kinematics import PoleWrap, forward_kinematics, helix_for_pole
 from snake_gym.pole import POLE_PRIMITIVES, PoleProfile
 from snake_gym.robot import SnakeRobotConfig, robot_actuators_xml, robot_body_xml, robot_defaults_xml
@@ -66,27 +67,37 @@ _ROBOT, _POLE, _GROUND, _NOT_ROBOT = 1, 2, 3, -1
 _SETTLED_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
+#: How a hold grips: a vise of position and orientation, a vise of position only, a person's hand.
+HOLD_GRIPS = ("full", "translation", "hand")
+
+
 @dataclass(frozen=True)
 class HoldConfig:
     """A hand that holds the robot: ``link`` is held from ``start_s`` for ``duration_s`` (s, simulation time
     after reset).
 
-    ``grip="full"`` holds the link's position and orientation (a firm grip round a module; MuJoCo ``weld``),
-    ``"translation"`` only its midpoint, leaving it free to turn (``connect``).  ``timeconst_s`` sets the
-    hand's softness (MuJoCo solref time constant).  The default holds link 0, the lowest module (the head is
-    at the bottom), as one holds a climbing snake back by its end."""
+    ``grip="full"`` is a vise: it holds the link's position and orientation rigidly (MuJoCo ``weld`` to a fixed
+    point), ``"translation"`` only its midpoint, leaving it free to turn (``connect``).  ``timeconst_s`` sets
+    their softness (MuJoCo solref time constant; for ``"hand"`` that of the grip's hold across the module).
+    ``grip="hand"`` is a person's hand, ``hand`` (:class:`~snake_gym.hand.HumanHand`): a compliant arm and a
+    friction grip of finite squeeze that closes over time and lets the module slip (:mod:`snake_gym.hand`).
+    The default holds link 0, the lowest module (the head is at the bottom), as one holds a climbing snake
+    back by its end."""
 
     link: int = 0
     start_s: float = 3.0
     duration_s: float = 3.0
     timeconst_s: float = 0.01
     grip: str = "full"
+    hand: HumanHand = field(default_factory=HumanHand)
 
     def __post_init__(self):
         if self.start_s < 0 or self.duration_s <= 0 or self.timeconst_s <= 0:
             raise ValueError("hold start_s must be >= 0 and duration_s, timeconst_s > 0")
-        if self.grip not in ("full", "translation"):
-            raise ValueError(f"hold grip must be 'full' or 'translation', got {self.grip!r}")
+        if self.grip not in HOLD_GRIPS:
+            raise ValueError(f"hold grip must be one of {HOLD_GRIPS}, got {self.grip!r}")
+        if not isinstance(self.hand, HumanHand):
+            raise ValueError(f"hold hand must be a HumanHand, got {self.hand!r}")
 
     def active(self, time_s: float) -> bool:
         eps = 1e-9  # time is a count of control periods times their length: allow its rounding
@@ -199,10 +210,16 @@ class SimTruth:
         n_ground_contacts: number of robot-ground contacts.
         max_penetration_m: deepest penetration of any contact of the robot, with the pole, the ground or itself
             (0 if none).
-        hold_force_n: magnitude of the force the hand applies (0 when not holding).
-        hold_torque_nm: magnitude of the torque the hand applies about the held point (a ``"full"`` grip only;
-            the held point is the link's frame origin for a full grip, its midpoint for a translation grip).
+        hold_force_n: magnitude of the force the hand applies (0 when not holding); for a ``"hand"`` grip, the
+            force the person's arm supplies (its springs and dampers), which is what the person feels.
+        hold_torque_nm: magnitude of the torque the hand applies about the held point (a ``"full"`` grip, the
+            link's frame origin; a translation grip applies none); for a ``"hand"`` grip the torque the
+            person's wrist supplies.
         hold_displacement_m: how far the held point has moved from where the hand closed (0 when not holding).
+        hold_slip_m, hold_twist_rad: how far the module has slipped along and turned about its axis in the grip
+            since the hand closed (a ``"hand"`` grip; 0 otherwise).
+        arm_displacement_m: how far the person's palm has been pushed from where it closed (``"hand"``).
+        hold_squeeze_n: the grip's normal force now (``"hand"``; it rises over ``close_time_s``).
         kinetic_energy_j, potential_energy_j: mechanical energy of the robot (potential from the ground).
     """
 
@@ -220,6 +237,10 @@ class SimTruth:
     hold_force_n: float
     hold_torque_nm: float
     hold_displacement_m: float
+    hold_slip_m: float
+    hold_twist_rad: float
+    arm_displacement_m: float
+    hold_squeeze_n: float
     kinetic_energy_j: float
     potential_energy_j: float
 
@@ -314,6 +335,21 @@ class SnakePoleSim:
         if m.opt.cone != mujoco.mjtCone.mjCONE_ELLIPTIC:
             raise AssertionError("truth() reads normal forces as an elliptic cone stores them")
         self._hold_eq = m.equality("hold").id if config.hold is not None else None
+        self._hand = config.hold.hand if config.hold is not None and config.hold.grip == "hand" else None
+        if self._hand is not None:
+            jnt = {name: m.joint(name).id for name in (*ARM_SLIDES, WRIST, SLIP_ALONG, SLIP_ABOUT)}
+            self._arm_dofs = np.array([m.jnt_dofadr[jnt[n]] for n in ARM_SLIDES])
+            self._wrist_dofs = m.jnt_dofadr[jnt[WRIST]] + np.arange(3)
+            self._slip_dofs = np.array([m.jnt_dofadr[jnt[SLIP_ALONG]], m.jnt_dofadr[jnt[SLIP_ABOUT]]])
+            self._arm_qpos = np.array([m.jnt_qposadr[jnt[n]] for n in ARM_SLIDES])
+            self._slip_qpos = np.array([m.jnt_qposadr[jnt[SLIP_ALONG]], m.jnt_qposadr[jnt[SLIP_ABOUT]]])
+            first, last = m.jnt_qposadr[jnt[ARM_SLIDES[0]]], m.jnt_qposadr[jnt[SLIP_ABOUT]] + 1
+            self._hand_qpos = slice(first, last)  # the hand's joints, in model order
+            self._hand_qpos0 = m.qpos0[first:last].copy()
+            dof0, dof1 = m.jnt_dofadr[jnt[ARM_SLIDES[0]]], m.jnt_dofadr[jnt[SLIP_ABOUT]] + 1
+            self._hand_dofs = slice(dof0, dof1)
+            self._grip_limits = np.array([self._hand.axial_grip_n(), self._hand.twist_grip_nm(robot.module_radius_m)])
+        self._hand_closed_at, self._squeeze_n = None, 0.0
         if self._hold_eq is not None:
             self._hand_mocap = m.body_mocapid[m.body("hand").id]
             if m.eq_type[self._hold_eq] == mujoco.mjtEq.mjEQ_CONNECT:
@@ -397,14 +433,17 @@ class SnakePoleSim:
         """The whole world as MJCF (for inspection: ``print(sim.mjcf())``)."""
         cfg, robot = self.config, self.config.robot
         pole_assets, pole_geoms = cfg.pole.mjcf(cfg.pole_primitive)
-        hold = ""
+        hold, hand = "", ""
         if cfg.hold is not None:
             anchor = " ".join(f"{v:.12g}" for v in self._hold_anchor_local)
-            kind, extra = ("weld", f' anchor="{anchor}" relpose="0 0 0 1 0 0 0"') if cfg.hold.grip == "full" else (
-                "connect", f' anchor="{anchor}"')
-            hold = (f'<equality><{kind} name="hold" body1="link_{cfg.hold.link}" body2="hand"'
+            kind, extra = ("weld", f' anchor="{anchor}" relpose="0 0 0 1 0 0 0"') if cfg.hold.grip != "translation" \
+                else ("connect", f' anchor="{anchor}"')
+            held_by = "hand_grip" if cfg.hold.grip == "hand" else "hand"
+            hold = (f'<equality><{kind} name="hold" body1="link_{cfg.hold.link}" body2="{held_by}"'
                     f'{extra} active="false" solref="{cfg.hold.timeconst_s:.6g} 1" solimp="0.99 0.999 0.001"/>'
                     '</equality>')
+            hand = (hand_body_xml(cfg.hold.hand, robot.link_mass_kg, robot.module_radius_m)
+                    if cfg.hold.grip == "hand" else '<body name="hand" mocap="true" pos="0 0 -1"/>')
         noslip = f' noslip_iterations="{cfg.noslip_iterations}"' if cfg.noslip_iterations else ""
         return f"""<mujoco model="snake_on_pole">
 <compiler angle="radian" autolimits="true"/>
@@ -421,7 +460,7 @@ class SnakePoleSim:
 <light pos="0 0 3" dir="0 0 -1" directional="true"/>
 <geom name="ground" type="plane" size="3 3 0.1" rgba="0.3 0.35 0.3 1"/>
 {pole_geoms}
-{'<body name="hand" mocap="true" pos="0 0 -1"/>' if cfg.hold is not None else ""}
+{hand}
 {robot_body_xml(robot, self._head_pos, self._head_quat)}
 </worldbody>
 {hold}
@@ -454,6 +493,9 @@ class SnakePoleSim:
             self._rng = np.random.default_rng(seed)
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
+        if self._hand is not None:  # the hand open, as it is until the hold begins
+            self._set_squeeze(0.0)
+            self._hand_closed_at = None
         self._divergence_warnings = self._count_divergence_warnings()  # a divergence while settling counts
         settled = self._settled.get(self.placement.phi) if self.cache_settled else None
         if settled is not None:  # the same world, placement and settle as before: its end state, restored
@@ -561,7 +603,25 @@ class SnakePoleSim:
             body = m.eq_obj1id[eq]
             d.mocap_pos[self._hand_mocap] = d.xpos[body]
             d.mocap_quat[self._hand_mocap] = d.xquat[body]
+            if self._hand is not None:  # the arm relaxed, the palm on the module
+                d.qpos[self._hand_qpos] = self._hand_qpos0
+                d.qvel[self._hand_dofs] = 0.0
+                self._hand_closed_at = self.time_s
         d.eq_active[eq] = int(want)
+        if self._hand is not None:
+            self._set_squeeze(self._squeeze_fraction() if want else 0.0)
+
+    def _squeeze_fraction(self) -> float:
+        """How far the grasp has closed by the end of the coming control period (0 to 1)."""
+        close = self._hand.close_time_s
+        if close == 0:
+            return 1.0
+        return min(1.0, (self.time_s - self._hand_closed_at + self.config.control_dt_s) / close)
+
+    def _set_squeeze(self, fraction: float) -> None:
+        """The grip's friction limits for a squeeze of ``fraction`` of the hand's (along, about the axis)."""
+        self.model.dof_frictionloss[self._slip_dofs] = fraction * self._grip_limits
+        self._squeeze_n = fraction * self._hand.squeeze_n
 
     def _held_point(self) -> tuple[np.ndarray, np.ndarray]:
         """World position of the held point on the link and of the same point on the hand."""
@@ -600,12 +660,20 @@ class SnakePoleSim:
             normal = float(np.add.reduce(d.efc_force[rows[rows >= 0]]))
             n_contacts = int(np.count_nonzero(on_pole))
             n_ground = int(np.count_nonzero(pair == _GROUND))
-        hold_force, hold_torque, hold_slip = 0.0, 0.0, 0.0
+        hold_force, hold_torque, hold_moved = 0.0, 0.0, 0.0
+        slip, twist, arm, squeeze = 0.0, 0.0, 0.0, 0.0
         if self._hold_eq is not None and d.eq_active[self._hold_eq]:
             on_link, on_hand = self._held_point()
-            force, torque = equality_wrench(m, d, self._hold_eq, on_link)
+            hold_moved = float(np.linalg.norm(on_link - on_hand))
+            if self._hand is None:
+                force, torque = equality_wrench(m, d, self._hold_eq, on_link)
+            else:  # what the person's arm and wrist supply: their springs and dampers
+                force = d.qfrc_spring[self._arm_dofs] + d.qfrc_damper[self._arm_dofs]
+                torque = d.qfrc_spring[self._wrist_dofs] + d.qfrc_damper[self._wrist_dofs]
+                slip, twist = d.qpos[self._slip_qpos].tolist()
+                arm = float(np.linalg.norm(d.qpos[self._arm_qpos]))
+                squeeze = self._squeeze_n
             hold_force, hold_torque = float(np.linalg.norm(force)), float(np.linalg.norm(torque))
-            hold_slip = float(np.linalg.norm(on_link - on_hand))
         # Energy on demand, not MuJoCo's energy flag, which would compute it at every physics step.
         mujoco.mj_energyPos(m, d)
         mujoco.mj_energyVel(m, d)
@@ -624,7 +692,11 @@ class SnakePoleSim:
             max_penetration_m=max(penetration, 0.0),
             hold_force_n=hold_force,
             hold_torque_nm=hold_torque,
-            hold_displacement_m=hold_slip,
+            hold_displacement_m=hold_moved,
+            hold_slip_m=slip,
+            hold_twist_rad=twist,
+            arm_displacement_m=arm,
+            hold_squeeze_n=squeeze,
             kinetic_energy_j=kinetic,
             potential_energy_j=potential,
         )
