@@ -40,6 +40,7 @@ from snake_gym.experiments import (
     transition_sim,
 )
 from snake_gym.gait import wrap_angle
+from snake_gym.hand import HumanHand
 from snake_gym.kinematics import helix_for_pole
 from snake_gym.robot import SnakeRobotConfig
 
@@ -190,22 +191,100 @@ def hold(out: Path | None, seeds, plt) -> None:
                   f"{np.ptp(run.com_height_m[held(run)]) * 1000:.1f} | {run.hold_force_n.max():.0f} | "
                   f"{run.com_height_m[0]:.2f} -> {run.com_height_m[-1]:.2f} |")
     if plt is not None:
-        fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
-        for (name, run), style in zip(first.items(), ("b-", "r--", "m-.")):
-            axes[0].plot(run.t, run.com_height_m, style, label=name)
-            axes[1].plot(run.t, run.alpha_est[:, 0], style, label=name)
-            axes[2].plot(run.t, run.hold_force_n, style, label=name)
-        for ax in axes:
-            ax.axvspan(t0, t1, color="0.9")
-        axes[0].set_ylabel("height (m)")
-        axes[0].legend(loc="lower left", fontsize=8)
-        axes[0].set_title("Held by hand from 4 to 7 s (grey) (cf. paper Fig. 6)")
-        axes[1].set_ylabel("estimated phi (rad)")
-        axes[2].set_ylabel("holding force (N)")
-        axes[2].set_xlabel("time (s)")
-        fig.tight_layout()
-        fig.savefig(out / "fig6_hold.png", dpi=110)
-        plt.close(fig)
+        fig6(plt, first, out / "fig6_hold.png", "Held by a vise from 4 to 7 s (grey) (cf. paper Fig. 6)",
+             twist=False)
+
+
+#: ISO/TS 15066:2016, Annex A: the largest quasi-static contact force (N) its body model allows on the hand
+#: and fingers, for collaborative robots (as tabulated in the standard's body-region table).
+ISO_TS_15066_HAND_N = 140.0
+#: What "stopped by hand" is taken to mean here: while held the robot advances under 1 cm and its phase under
+#: 0.05 rad/s (the free climb is 0.3-1.0 rad/s), and the module neither slips 1 cm nor turns 0.2 rad in the grip.
+STOPPED_CLIMB_M, STOPPED_PHI_RATE, STOPPED_SLIP_M, STOPPED_TWIST_RAD = 0.01, 0.05, 0.01, 0.2
+
+
+def stopped(run) -> bool:
+    window = held(run, 0.5)
+    return bool(np.ptp(run.com_height_m[held(run)]) < STOPPED_CLIMB_M
+                and abs(phase_rate(run, HOLD_START_S + 0.5, HOLD_START_S + HOLD_DURATION_S)) < STOPPED_PHI_RATE
+                and np.abs(run.hold_slip_m[window]).max() < STOPPED_SLIP_M
+                and np.abs(run.hold_twist_rad[window]).max() < STOPPED_TWIST_RAD)
+
+
+def human_hand(out: Path | None, seeds, plt) -> None:
+    """Experiment IV-B against a person's hand (snake_gym/hand.py) instead of the vise."""
+    t0, t1 = HOLD_START_S, HOLD_START_S + HOLD_DURATION_S
+    duration = t1 + 5.0
+    hand = HumanHand()
+    print(f"\n## IV-B against a person's hand (link 0, {hand.squeeze_n:g} N squeeze, skin friction "
+          f"{hand.skin_friction:g}, arm {hand.arm_stiffness_n_per_m:g} N/m) from {t0:.0f} to {t1:.0f} s\n")
+    print(f"Stopped: while held the robot climbs under {STOPPED_CLIMB_M * 100:g} cm, its phase moves under "
+          f"{STOPPED_PHI_RATE} rad/s, and the module slips under {STOPPED_SLIP_M * 100:g} cm and turns under "
+          f"{STOPPED_TWIST_RAD} rad in the grip.  The hand can hold {hand.axial_grip_n():.0f} N along the module "
+          f"and {hand.twist_grip_nm(0.0254):.2f} N m about it.\n")
+    print("| controller | start | held phi rate (rad/s) | height change held (mm) | turned in grip (rad) | "
+          "slipped in grip (mm) | force felt max / median (N) | torque felt max (N m) | stopped | after release |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    controllers = {
+        "position, rho_phi = 0.05": lambda: PositionCompliance(0.1, 0.05),
+        "open loop": lambda: OpenLoop(1.0, 0.1),
+        "curvature, open-loop phi": lambda: CurvatureCompliance(0.1, 1.0),
+    }
+    first = {}
+    for name, make in controllers.items():
+        for seed in seeds:
+            run = rollout(hold_sim(0.10, grip="hand", phi0=start_phase(seed)), make(), duration, seed=seed)
+            first.setdefault(name, run)
+            window = held(run)
+            fell = run.com_height_m[-1] < run.com_height_m[0] - 0.2
+            after = "fell off" if fell else f"climbs {climb_speed(run, t1 + 1.0) * 100:.2f} cm/s"
+            print(f"| {name} | {seed} | {phase_rate(run, t0 + 0.5, t1):.3f} | "
+                  f"{np.ptp(run.com_height_m[window]) * 1000:.1f} | {np.abs(run.hold_twist_rad[window]).max():.2f} | "
+                  f"{np.abs(run.hold_slip_m[window]).max() * 1000:.1f} | {run.hold_force_n[window].max():.0f} / "
+                  f"{np.median(run.hold_force_n[held(run, 0.5)]):.0f} | {run.hold_torque_nm[window].max():.1f} | "
+                  f"{'yes' if stopped(run) else 'no'} | {after} |")
+    print("\nrho_phi and squeeze (start 0, position compliance): what it takes to stop the robot by hand\n")
+    print("| squeeze (N) | wrist (N m/rad) | rho_phi (rad) | held phi rate (rad/s) | height change held (mm) | "
+          "turned in grip (rad) | force felt max (N) | torque felt max (N m) | arm pushed (mm) | stopped |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    # The default hand; a near-maximal squeeze; and that squeeze with a braced wrist (an assumption, 5x).
+    for squeeze, wrist in ((100.0, 10.0), (300.0, 10.0), (300.0, 50.0)):
+        for rho in (0.02, 0.05, 0.1, 0.314):
+            sim = hold_sim(0.10, grip="hand", hand=HumanHand(squeeze_n=squeeze, wrist_stiffness_nm_per_rad=wrist))
+            run = rollout(sim, PositionCompliance(0.1, rho), duration, seed=0)
+            window = held(run)
+            print(f"| {squeeze:g} | {wrist:g} | {rho:.3f} | {phase_rate(run, t0 + 0.5, t1):.3f} | "
+                  f"{np.ptp(run.com_height_m[window]) * 1000:.1f} | {np.abs(run.hold_twist_rad[window]).max():.2f} | "
+                  f"{run.hold_force_n[window].max():.0f} | {run.hold_torque_nm[window].max():.1f} | "
+                  f"{run.arm_displacement_m[window].max() * 1000:.0f} | {'yes' if stopped(run) else 'no'} |")
+    if plt is not None:
+        fig6(plt, first, out / "fig6_hold_hand.png",
+             f"Held by a person's hand ({hand.squeeze_n:g} N squeeze) from 4 to 7 s (grey)", twist=True)
+
+
+def fig6(plt, runs: dict, path: Path, title: str, twist: bool) -> None:
+    """Height, phase and the force on the hand over time for each controller (paper Fig. 6); with ``twist``
+    also how far the module turned in the grip."""
+    fig, axes = plt.subplots(3 + twist, 1, figsize=(7, 7 + 2 * twist), sharex=True)
+    for (name, run), style in zip(runs.items(), ("b-", "r--", "m-.")):
+        axes[0].plot(run.t, run.com_height_m, style, label=name)
+        axes[1].plot(run.t, run.alpha_est[:, 0], style, label=name)
+        axes[2].plot(run.t, run.hold_force_n, style, label=name)
+        if twist:
+            axes[3].plot(run.t, run.hold_twist_rad, style, label=name)
+    for ax in axes:
+        ax.axvspan(HOLD_START_S, HOLD_START_S + HOLD_DURATION_S, color="0.9")
+    axes[0].set_ylabel("height (m)")
+    axes[0].legend(loc="lower left", fontsize=8)
+    axes[0].set_title(title)
+    axes[1].set_ylabel("estimated phi (rad)")
+    axes[2].set_ylabel("force on the hand (N)")
+    if twist:
+        axes[3].set_ylabel("turned in the grip (rad)")
+    axes[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def checks() -> None:
@@ -248,6 +327,7 @@ def main(argv=None) -> None:
     climbing_table(seeds)
     transition(out, seeds, plt)
     hold(out, seeds, plt)
+    human_hand(out, seeds, plt)
     checks()
     print(f"\n(total {time.perf_counter() - wall:.0f} s; plots in {out}/)" if plt else "")
 

@@ -14,6 +14,7 @@ import numpy as np
 
 from snake_gym.estimation.ekf import GaitEKF
 from snake_gym.estimation.fit import fit_gait
+from snake_gym.hand import HumanHand
 from snake_gym.pole import PoleProfile
 from snake_gym.sim import HoldConfig, SimConfig, SnakePoleSim
 
@@ -148,10 +149,12 @@ def transition_sim(diameter_below_m: float = 0.10, diameter_above_m: float = 0.0
 
 
 def hold_sim(pole_diameter_m: float = 0.10, seed: int = 0, link: int = 0, grip: str = "full",
-             **config) -> SnakePoleSim:
-    """The default robot on a constant pole, held by the hand (by default link 0, full grip) from
-    :data:`HOLD_START_S` for :data:`HOLD_DURATION_S`."""
-    hold = HoldConfig(link=link, grip=grip, start_s=HOLD_START_S, duration_s=HOLD_DURATION_S)
+             hand: HumanHand | None = None, **config) -> SnakePoleSim:
+    """The default robot on a constant pole, held (by default at link 0, by the vise) from
+    :data:`HOLD_START_S` for :data:`HOLD_DURATION_S`; ``grip="hand"`` holds it with ``hand`` (default
+    :class:`~snake_gym.hand.HumanHand`)."""
+    hold = HoldConfig(link=link, grip=grip, start_s=HOLD_START_S, duration_s=HOLD_DURATION_S,
+                      hand=hand if hand is not None else HumanHand())
     return SnakePoleSim(SimConfig(pole=PoleProfile.constant(pole_diameter_m), hold=hold, **config), seed=seed)
 
 
