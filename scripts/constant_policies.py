@@ -10,7 +10,10 @@ policy has to beat on the same tasks and seeds:
 * ``IV-A open loop``: curvature compliance ``rho_A = 0.1`` with an open-loop phase at 1 rad/s
   (``phase_reference="command"``, ``rho_phi = 1 rad/s * dt``);
 * ``IV-B position``: curvature and position compliance, ``rho_A = 0.1``, ``rho_phi = 0.05``
-  (``phase_reference="estimate"``).
+  (``phase_reference="estimate"``);
+* ``position, rho_phi 0.314``: the same pushing harder (the paper's 0.05 read in cycles), which climbs faster.
+
+PoleHeld runs with its default person's hand and with the vise of the paper experiments.
 
 Per task and policy it prints, over reset seeds 0, 1, ... (each draws its own start phase), the return (mean
 [min, max]), and the means of the climb, the peak holding force and each reward term per step, with the
@@ -28,8 +31,9 @@ import numpy as np
 import snake_gym
 from snake_gym.envs import REWARD_TERMS
 
-#: The registered tasks at their defaults, and the widening step and taper.
+#: The registered tasks at their defaults, PoleHeld also with the vise, and the widening step and taper.
 TASKS = [(env_id, {}, env_id.split("/")[1]) for env_id in snake_gym.ENV_IDS] + [
+    ("SnakeGym/PoleHeld-v0", {"hold_grip": "full", "hold_start": 4.0}, "PoleHeld-v0, vise at 4 s"),
     ("SnakeGym/PoleTransition-v0", {"diameters": (0.05, 0.10)}, "PoleTransition-v0, 5 -> 10 cm"),
     ("SnakeGym/PoleTaper-v0", {"diameters": (0.05, 0.10)}, "PoleTaper-v0, 5 -> 10 cm"),
 ]
@@ -38,6 +42,7 @@ POLICIES = {
     "no squeeze, no push": ("estimate", 0.0, 0.0),
     "IV-A open loop": ("command", snake_gym.PAPER_RHO_A, None),  # None: 1 rad/s at the env's rate
     "IV-B position": ("estimate", snake_gym.PAPER_RHO_A, snake_gym.PAPER_RHO_PHI),
+    "position, rho_phi 0.314": ("estimate", snake_gym.PAPER_RHO_A, 0.314),
 }
 
 
@@ -67,7 +72,7 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     wall = time.perf_counter()
     short = [name.removeprefix("reward_") for name in REWARD_TERMS]
-    print("| task | policy | return, mean [min, max] | climb (m) | peak holding force (N) | success | fell | "
+    print("| task | policy | return, mean [min, max] | climb (m) | peak force on the hand (N) | success | fell | "
           + " | ".join(f"{s} /step" for s in short) + " |")
     print("|---|---|---|---|---|---|---|" + "---|" * len(short))
     for env_id, kwargs, label in TASKS:

@@ -99,9 +99,11 @@ class HoldConfig:
         if not isinstance(self.hand, HumanHand):
             raise ValueError(f"hold hand must be a HumanHand, got {self.hand!r}")
 
-    def active(self, time_s: float) -> bool:
+    def active(self, time_s: float, start_s: float | None = None) -> bool:
+        """Whether the hand holds at ``time_s`` (s), for a hold starting at ``start_s`` (default ``self.start_s``)."""
+        start = self.start_s if start_s is None else start_s
         eps = 1e-9  # time is a count of control periods times their length: allow its rounding
-        return self.start_s - eps <= time_s < self.start_s + self.duration_s - eps
+        return start - eps <= time_s < start + self.duration_s - eps
 
 
 @dataclass(frozen=True)
@@ -220,6 +222,10 @@ class SimTruth:
             since the hand closed (a ``"hand"`` grip; 0 otherwise).
         arm_displacement_m: how far the person's palm has been pushed from where it closed (``"hand"``).
         hold_squeeze_n: the grip's normal force now (``"hand"``; it rises over ``close_time_s``).
+        grip_work_j: the work the module's slipping and turning has done against the grip's friction since the
+            hand closed (J): the rubbing the person's skin takes.  Summed per control period from the friction
+            limit and how far the module moved in the grip, so motion back and forth within one period counts
+            only its net.
         kinetic_energy_j, potential_energy_j: mechanical energy of the robot (potential from the ground).
     """
 
@@ -241,6 +247,7 @@ class SimTruth:
     hold_twist_rad: float
     arm_displacement_m: float
     hold_squeeze_n: float
+    grip_work_j: float
     kinetic_energy_j: float
     potential_energy_j: float
 
@@ -322,6 +329,7 @@ class SnakePoleSim:
         self._qadr = slice(qadr[0], qadr[0] + robot.n_joints)
         self._dadr = slice(dadr[0], dadr[0] + robot.n_joints)
         self._root_body = m.body("link_0").id
+        self._root_qpos = m.jnt_qposadr[m.joint("root").id]
         # For sorting contacts in truth(): for each pair of geoms, what the robot touches (_ROBOT for itself,
         # _POLE, _GROUND, 0 for anything else), or _NOT_ROBOT if neither geom is a link.
         kind = np.zeros(m.ngeom, dtype=np.int8)
@@ -349,7 +357,9 @@ class SnakePoleSim:
             dof0, dof1 = m.jnt_dofadr[jnt[ARM_SLIDES[0]]], m.jnt_dofadr[jnt[SLIP_ABOUT]] + 1
             self._hand_dofs = slice(dof0, dof1)
             self._grip_limits = np.array([self._hand.axial_grip_n(), self._hand.twist_grip_nm(robot.module_radius_m)])
-        self._hand_closed_at, self._squeeze_n = None, 0.0
+        self._hand_closed_at, self._squeeze_n, self._grip_work_j = None, 0.0, 0.0
+        #: When this episode's hold starts (s; see :meth:`reset`).
+        self.hold_start_s = config.hold.start_s if config.hold is not None else None
         if self._hold_eq is not None:
             self._hand_mocap = m.body_mocapid[m.body("hand").id]
             if m.eq_type[self._hold_eq] == mujoco.mjtEq.mjEQ_CONNECT:
@@ -460,8 +470,8 @@ class SnakePoleSim:
 <light pos="0 0 3" dir="0 0 -1" directional="true"/>
 <geom name="ground" type="plane" size="3 3 0.1" rgba="0.3 0.35 0.3 1"/>
 {pole_geoms}
-{hand}
 {robot_body_xml(robot, self._head_pos, self._head_quat)}
+{hand}
 </worldbody>
 {hold}
 <actuator>
@@ -475,7 +485,8 @@ class SnakePoleSim:
         return self._n_steps * self.config.control_dt_s
 
     # ------------------------------------------------------------------ loop
-    def reset(self, seed: int | None = None, phi0: float | None = None) -> np.ndarray:
+    def reset(self, seed: int | None = None, phi0: float | None = None,
+              hold_start_s: float | None = None) -> np.ndarray:
         """Place the robot wrapped on the pole, let it settle, and return the first measured joint angles.
 
         ``seed`` re-seeds the encoder noise; ``phi0`` (rad) places the robot at that temporal position from now
@@ -484,18 +495,26 @@ class SnakePoleSim:
         the first reset at a phase runs the settle (``settle_s`` of physics), later ones restore its end state,
         with identical results, in well under a millisecond.
 
+        ``hold_start_s`` moves this episode's hold to start then (s; default ``config.hold.start_s``), for a
+        task that draws it.
+
         Raises:
-            ValueError: ``phi0`` is not finite, or the robot cannot be placed there (left as it was).
+            ValueError: ``phi0`` or ``hold_start_s`` is not finite (or negative), or the robot cannot be placed
+                at ``phi0`` (left as it was).
         """
+        if hold_start_s is not None and not (np.isfinite(hold_start_s) and hold_start_s >= 0):
+            raise ValueError(f"hold_start_s must be a finite time >= 0, got {hold_start_s!r}")
         if phi0 is not None and phi0 != self.placement.phi:
             self._set_placement(phi0)
         if seed is not None:
             self._rng = np.random.default_rng(seed)
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
+        if self.config.hold is not None:
+            self.hold_start_s = self.config.hold.start_s if hold_start_s is None else float(hold_start_s)
         if self._hand is not None:  # the hand open, as it is until the hold begins
             self._set_squeeze(0.0)
-            self._hand_closed_at = None
+            self._hand_closed_at, self._grip_work_j = None, 0.0
         self._divergence_warnings = self._count_divergence_warnings()  # a divergence while settling counts
         settled = self._settled.get(self.placement.phi) if self.cache_settled else None
         if settled is not None:  # the same world, placement and settle as before: its end state, restored
@@ -520,7 +539,8 @@ class SnakePoleSim:
         """Put the robot on the pole at the current placement and let it settle (from reset data)."""
         m, d, cfg = self.model, self.data, self.config
         theta0 = self.gait.angles(self.placement.alpha)
-        d.qpos[:3], d.qpos[3:7] = self._head_pos, self._head_quat
+        root = self._root_qpos
+        d.qpos[root:root + 3], d.qpos[root + 3:root + 7] = self._head_pos, self._head_quat
         d.qpos[self._qadr] = theta0
         if self._hold_eq is not None:
             d.eq_active[self._hold_eq] = 0
@@ -566,6 +586,9 @@ class SnakePoleSim:
         if hold is not None:
             self._update_hold(hold)
         cfg = self.config
+        holding = self._hand is not None and d.eq_active[self._hold_eq]
+        if holding:
+            slip_before = d.qpos[self._slip_qpos]  # a copy (fancy index)
         latency = cfg.n_latency_steps
         if latency:
             mujoco.mj_step(self.model, d, nstep=cfg.n_substeps - latency)
@@ -574,6 +597,9 @@ class SnakePoleSim:
         else:
             mujoco.mj_step(self.model, d, nstep=cfg.n_substeps)
             theta = self.measure()
+        if holding:  # the grip's friction times how far the module slid and turned in it this period
+            moved = np.abs(d.qpos[self._slip_qpos] - slip_before)
+            self._grip_work_j += float(self.model.dof_frictionloss[self._slip_dofs] @ moved)
         self._n_steps += 1
         return theta
 
@@ -597,7 +623,7 @@ class SnakePoleSim:
 
     def _update_hold(self, hold: HoldConfig) -> None:
         d, m, eq = self.data, self.model, self._hold_eq
-        want = hold.active(self.time_s)
+        want = hold.active(self.time_s, self.hold_start_s)
         if want and not d.eq_active[eq]:  # the hand closes on the link where it is now
             mujoco.mj_kinematics(m, d)  # poses after mj_step are one physics step old
             body = m.eq_obj1id[eq]
@@ -606,7 +632,7 @@ class SnakePoleSim:
             if self._hand is not None:  # the arm relaxed, the palm on the module
                 d.qpos[self._hand_qpos] = self._hand_qpos0
                 d.qvel[self._hand_dofs] = 0.0
-                self._hand_closed_at = self.time_s
+                self._hand_closed_at, self._grip_work_j = self.time_s, 0.0
         d.eq_active[eq] = int(want)
         if self._hand is not None:
             self._set_squeeze(self._squeeze_fraction() if want else 0.0)
@@ -661,7 +687,7 @@ class SnakePoleSim:
             n_contacts = int(np.count_nonzero(on_pole))
             n_ground = int(np.count_nonzero(pair == _GROUND))
         hold_force, hold_torque, hold_moved = 0.0, 0.0, 0.0
-        slip, twist, arm, squeeze = 0.0, 0.0, 0.0, 0.0
+        slip, twist, arm, squeeze, work = 0.0, 0.0, 0.0, 0.0, 0.0
         if self._hold_eq is not None and d.eq_active[self._hold_eq]:
             on_link, on_hand = self._held_point()
             hold_moved = float(np.linalg.norm(on_link - on_hand))
@@ -672,7 +698,7 @@ class SnakePoleSim:
                 torque = d.qfrc_spring[self._wrist_dofs] + d.qfrc_damper[self._wrist_dofs]
                 slip, twist = d.qpos[self._slip_qpos].tolist()
                 arm = float(np.linalg.norm(d.qpos[self._arm_qpos]))
-                squeeze = self._squeeze_n
+                squeeze, work = self._squeeze_n, self._grip_work_j
             hold_force, hold_torque = float(np.linalg.norm(force)), float(np.linalg.norm(torque))
         # Energy on demand, not MuJoCo's energy flag, which would compute it at every physics step.
         mujoco.mj_energyPos(m, d)
@@ -697,6 +723,7 @@ class SnakePoleSim:
             hold_twist_rad=twist,
             arm_displacement_m=arm,
             hold_squeeze_n=squeeze,
+            grip_work_j=work,
             kinetic_energy_j=kinetic,
             potential_energy_j=potential,
         )

@@ -449,8 +449,11 @@ def test_the_papers_constant_policy_climbs():
     assert max(i["action_clipped"] for i in infos) == 0
 
 
+VISE = {"hold_grip": "full", "hold_start": 4.0}  # the paper's experiment against a rigid hold, 4-7 s
+
+
 def test_the_papers_constant_policy_halts_when_held_and_open_loop_does_not():
-    env = make("SnakeGym/PoleHeld-v0")  # hand closes 4-7 s on the lowest link
+    env = make("SnakeGym/PoleHeld-v0", **VISE)  # the vise closes 4-7 s on the lowest link
     hold = env.unwrapped.sim.config.hold
     _, _, infos, terminated, _ = run_constant(env, paper_action(env), seed=0)
     t = np.array([i["time"] for i in infos])
@@ -464,7 +467,7 @@ def test_the_papers_constant_policy_halts_when_held_and_open_loop_does_not():
     assert 0 < peak < 300  # measured 198 N
 
     # The open-loop phase of experiment IV-A fights the hand and falls off: the same test fails for it.
-    loop = make("SnakeGym/PoleHeld-v0", phase_reference="command")
+    loop = make("SnakeGym/PoleHeld-v0", phase_reference="command", **VISE)
     _, _, infos, terminated, _ = run_constant(loop, loop.unwrapped.action_from_offsets(0.1, 0.05), seed=0)
     assert terminated and infos[-1]["fell"] and not infos[-1]["is_success"]
     assert max(i["holding_force"] for i in infos) > 300
@@ -611,3 +614,42 @@ def test_reward_terms_follow_their_formulas():
                         servo_torque_nm=servo, peak_torque_nm=7.0, hold_force_n=0.0, climbed_m=0.3)
     assert fell["reward_climb"] == pytest.approx(200 * (-0.05 - 0.3)) and fell["reward_grip"] == 0.0
     assert all(isinstance(v, float) for v in terms.values())
+
+
+def held_return(phase_reference, rho_phi, seed):
+    env = make("SnakeGym/PoleHeld-v0", phase_reference=phase_reference)
+    action = env.unwrapped.action_from_offsets(snake_gym.PAPER_RHO_A, rho_phi)
+    _, rewards, infos, _, _ = run_constant(env, action, seed=seed)
+    return rewards.sum(), infos
+
+
+def test_a_person_holding_the_robot_prices_gentleness_above_climb():
+    """On the default PoleHeld (a person's hand), the paper's position compliance outscores curvature
+    compliance with an open-loop phase and a harder position push, although both climb further: the hand's
+    terms (peak force felt, rubbing in the grip) outweigh the climb they buy."""
+    for seed in (0, 1):
+        gentle, g_info = held_return("estimate", snake_gym.PAPER_RHO_PHI, seed)
+        open_phase, o_info = held_return("command", 0.05, seed)  # 1 rad/s open loop, as IV-A
+        hard, h_info = held_return("estimate", 0.314, seed)
+        assert o_info[-1]["climb_height"] > g_info[-1]["climb_height"] < h_info[-1]["climb_height"]
+        assert gentle > open_phase and gentle > hard
+        assert all(i["reward_hold_peak"] <= 0 and i["reward_grip_slip"] <= 0 for i in g_info + o_info + h_info)
+        assert sum(i["reward_grip_slip"] for i in h_info) < sum(i["reward_grip_slip"] for i in g_info) < 0
+        assert g_info[-1]["is_success"] and not g_info[-1]["fell"]
+
+
+def test_the_hold_start_is_drawn_per_episode_within_its_range():
+    env = make("SnakeGym/PoleHeld-v0", hold_start=(3.0, 5.0), episode_duration=9.0)
+    starts = []
+    for seed in range(6):
+        _, info = env.reset(seed=seed)
+        starts.append(info["hold_start"])
+    assert all(3.0 <= s <= 5.0 for s in starts) and len(set(starts)) == 6
+    _, info = env.reset(seed=2)
+    assert info["hold_start"] == starts[2]  # from the env's seed
+    fixed = make("SnakeGym/PoleHeld-v0", hold_start=4.0)
+    assert fixed.reset(seed=0)[1]["hold_start"] == fixed.reset(seed=1)[1]["hold_start"] == 4.0
+    with pytest.raises(ValueError, match="hold_start"):
+        make("SnakeGym/PoleHeld-v0", hold_start=(5.0, 3.0))
+    with pytest.raises(ValueError, match="episode_duration"):
+        make("SnakeGym/PoleHeld-v0", hold_start=(3.0, 8.0))

@@ -6,84 +6,129 @@ from snake_gym.envs.arguments import int_arg, real_arg
 from snake_gym.envs.snake_pole_env import SnakePoleEnv
 from snake_gym.pole import PoleProfile
 from snake_gym.robot import SnakeRobotConfig
-from snake_gym.sim import HoldConfig
+from snake_gym.hand import HumanHand
+from snake_gym.sim import HOLD_GRIPS, HoldConfig
+
+#: ISO/TS 15066:2016 (collaborative robots), Annex A: the largest quasi-static contact force its body model
+#: allows on the hand and fingers (N), the success limit on the force a person's hand feels.
+ISO_TS_15066_HAND_N = 140.0
+#: The vise's success limit (N): between what position compliance needs to be held by it (about 220 N at
+#: most) and what open loop pulls (480-750 N; README).  Not a figure for what a person can take.
+VISE_MAX_HOLD_FORCE_N = 300.0
 
 
 class PoleHeldEnv(SnakePoleEnv):
-    """Climb a constant pole while a hand holds the robot mid-climb (Rollinson & Choset 2013, experiment IV-B).
+    """Climb a constant pole while a person's hand holds the robot mid-climb (Rollinson & Choset 2013,
+    experiment IV-B).
 
     ## Description
 
-    As :class:`~snake_gym.envs.pole_climb.PoleClimbEnv`, but from ``hold_start`` for ``hold_duration``
-    seconds a hand grips link ``hold_link`` (by default link 0, the lowest module) where it is, and then lets
-    go.  A compliant robot comes to a halt against the hand, pushing gently, and climbs on once released; an
-    open-loop one fights the hand and unwinds (paper Fig. 6).  While held, ``reward_hold`` charges the force
-    the hand must supply (``info["holding_force"]``, N).  The hand is stiff: the held point moves under a
-    millimetre (``snake_gym.sim.HoldConfig``).
+    As :class:`~snake_gym.envs.pole_climb.PoleClimbEnv`, but for ``hold_duration`` seconds from a start drawn
+    per episode from ``hold_start`` (``self.np_random``; ``info["hold_start"]``), a hand grips link
+    ``hold_link`` (by default link 0, the lowest module) where it is, then lets go.  By default the hand is a
+    person's (``hold_grip="hand"``, :mod:`snake_gym.hand`): a compliant arm and a friction grip of finite
+    squeeze, in which the module can slip and turn.  The task is priced on what the person feels
+    (:mod:`snake_gym.envs.reward`): the force the arm supplies over time (``reward_hold``), the largest force
+    felt (``reward_hold_peak``) and the rubbing of the module slipping and turning in the grip
+    (``reward_grip_slip``).  A robot that pushes gently when held and climbs when free scores best: measured
+    on the default hand (README), the paper's position compliance (rho_phi = 0.05 rad) returns more than
+    curvature compliance with an open-loop phase and than position compliance at 0.314 rad, though both
+    climb further.  ``hold_grip="full"`` is the vise of the paper experiments (a weld to a fixed point),
+    against which position compliance halts and open loop falls.
 
     ## Success
 
-    ``info["is_success"]``, decided once the hand has let go: the robot has not fallen, the largest holding
-    force was at most ``max_safe_hold_force`` (N), and since the release the centre of mass has climbed at
-    least ``resume_climb`` (m).  ``info["peak_holding_force"]`` is the largest holding force so far (N).  The
-    default 300 N lies between what position compliance needs to be held here (about 220 N at most) and what
-    open loop pulls (480-750 N; README); it is not a figure for what a human hand can safely take.  The
-    modelled hand also resists the roll with tens of N m, far more than a hand round a module could.
+    ``info["is_success"]``, decided once the hand has let go: the robot has not fallen, the largest force the
+    hand felt was at most ``max_safe_hold_force`` (N), the module never slipped more than ``max_grip_slip`` (m)
+    along its axis in the grip (out of the palm), and since the release the centre of mass has climbed at
+    least ``resume_climb`` (m).  ``info["peak_holding_force"]`` is the largest force felt so far (N),
+    ``info["grip_slip"]`` the largest slip (m).  The default force limit for a hand is 140 N, ISO/TS 15066's
+    quasi-static limit for the hand and fingers; for a vise it is 300 N, which lies between what position
+    compliance needs to be held by it (about 220 N) and what open loop pulls (480-750 N), and is not a figure
+    for a person.  No torque limit is checked: no standard gives one for a hand turning a cylinder, and the
+    grip itself limits the torque felt (the reward prices the turning instead).  The default ``max_grip_slip``
+    of 3 cm (half a palm's width) is an assumption.
 
     ## Arguments
 
     | name | type | default | meaning |
     |---|---|---|---|
     | ``pole_diameter`` | float | 0.10 | pole diameter (m) |
-    | ``hold_start`` | float | 4.0 | when the hand closes (s after reset) |
+    | ``hold_start`` | float or (low, high) | (3.0, 5.0) | when the hand closes (s after reset), or the range it is drawn from |
     | ``hold_duration`` | float | 3.0 | how long it holds (s) |
     | ``hold_link`` | int | 0 | the link it holds (0 = head, at the bottom; up to ``n_joints``, 16) |
-    | ``hold_grip`` | str | ``"full"`` | ``"full"`` (position and orientation) or ``"translation"`` (a point) |
-    | ``episode_duration`` | float | 10.0 | time limit (s); must leave time after the hold |
-    | ``max_safe_hold_force`` | float | 300.0 | largest holding force (N) a success allows |
+    | ``hold_grip`` | str | ``"hand"`` | ``"hand"`` (a person's), ``"full"`` (a vise of position and orientation) or ``"translation"`` (of a point) |
+    | ``hand`` | :class:`~snake_gym.hand.HumanHand` or None | None | the hand's parameters (None: the defaults) |
+    | ``episode_duration`` | float | 10.0 | time limit (s); must leave time after the latest hold |
+    | ``max_safe_hold_force`` | float or None | None | largest force felt (N) a success allows; None: 140 for a hand, 300 for a vise |
+    | ``max_grip_slip`` | float | 0.03 | largest slip of the module along its axis in the grip (m) a success allows |
     | ``resume_climb`` | float | 0.02 | climb after release (m) a success needs |
 
     and every argument of :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`.
 
     ## Version History
 
-    * v0: initial release.
+    * v0: initial release; the person's hand, the drawn hold start and the hand's reward terms came later in
+      v0 (the vise and a fixed 4 s start are ``hold_grip="full", hold_start=4.0``).
     """
 
-    def __init__(self, pole_diameter: float = 0.10, *, hold_start: float = 4.0, hold_duration: float = 3.0,
-                 hold_link: int = 0, hold_grip: str = "full", episode_duration: float = 10.0,
-                 max_safe_hold_force: float = 300.0, resume_climb: float = 0.02, **kwargs):
+    def __init__(self, pole_diameter: float = 0.10, *, hold_start: float | tuple[float, float] = (3.0, 5.0),
+                 hold_duration: float = 3.0, hold_link: int = 0, hold_grip: str = "hand",
+                 hand: HumanHand | None = None, episode_duration: float = 10.0,
+                 max_safe_hold_force: float | None = None, max_grip_slip: float = 0.03,
+                 resume_climb: float = 0.02, **kwargs):
         self.pole_diameter = real_arg("pole_diameter", pole_diameter, lambda v: v > 0, "a positive diameter (m)")
-        hold_start = real_arg("hold_start", hold_start, lambda v: v >= 0, "a time >= 0 (s)")
+        if isinstance(hold_start, (tuple, list)):
+            if len(hold_start) != 2:
+                raise ValueError(f"hold_start must be a time or a (low, high) range (s), got {hold_start!r}")
+            low = real_arg("hold_start", hold_start[0], lambda v: v >= 0, "a time or range >= 0 (s)")
+            high = real_arg("hold_start", hold_start[1], lambda v: v >= low, "a range (low, high) with low <= high")
+        else:
+            low = high = real_arg("hold_start", hold_start, lambda v: v >= 0, "a time >= 0 (s)")
+        self.hold_start_range = (low, high)
         hold_duration = real_arg("hold_duration", hold_duration, lambda v: v > 0, "a positive time (s)")
-        real_arg("episode_duration", episode_duration, lambda v: v > hold_start + hold_duration,
-                 f"longer than hold_start + hold_duration ({hold_start + hold_duration} s)")
+        real_arg("episode_duration", episode_duration, lambda v: v > high + hold_duration,
+                 f"longer than the latest hold_start + hold_duration ({high + hold_duration} s)")
         if "hold" in kwargs:
-            raise ValueError("hold is set from hold_start, hold_duration, hold_link and hold_grip; do not pass it")
-        if hold_grip not in ("full", "translation"):
-            raise ValueError(f"hold_grip must be 'full' or 'translation', got {hold_grip!r}")
+            raise ValueError("hold is set from hold_start, hold_duration, hold_link, hold_grip and hand; "
+                             "do not pass it")
+        if hold_grip not in HOLD_GRIPS:
+            raise ValueError(f"hold_grip must be one of {HOLD_GRIPS}, got {hold_grip!r}")
+        if hand is not None and not isinstance(hand, HumanHand):
+            raise ValueError(f"hand must be a HumanHand or None, got {hand!r}")
         n_joints = (kwargs.get("robot") or SnakeRobotConfig()).n_joints
         hold_link = int_arg("hold_link", hold_link, lambda v: 0 <= v <= n_joints,
                             f"an integer link index 0-{n_joints}")
+        if max_safe_hold_force is None:
+            max_safe_hold_force = ISO_TS_15066_HAND_N if hold_grip == "hand" else VISE_MAX_HOLD_FORCE_N
         self.max_safe_hold_force = real_arg("max_safe_hold_force", max_safe_hold_force, lambda v: v > 0,
                                             "a positive force (N)")
+        self.max_grip_slip = real_arg("max_grip_slip", max_grip_slip, lambda v: v > 0, "a positive length (m)")
         self.resume_climb = real_arg("resume_climb", resume_climb, lambda v: v > 0, "a positive height (m)")
-        hold = HoldConfig(link=hold_link, grip=hold_grip, start_s=hold_start, duration_s=hold_duration)
-        self._peak_hold_force = 0.0
+        hold = HoldConfig(link=hold_link, grip=hold_grip, start_s=low, duration_s=hold_duration,
+                          hand=hand if hand is not None else HumanHand())
+        self._peak_hold_force = self._worst_slip = 0.0
         super().__init__(PoleProfile.constant(self.pole_diameter), episode_duration=episode_duration, hold=hold,
                          **kwargs)
 
+    def _draw_hold_start(self, rng) -> float:
+        low, high = self.hold_start_range
+        return low if high == low else float(low + (high - low) * rng.random())
+
     def _task_reset(self, truth) -> None:
-        self._peak_hold_force = 0.0
+        self._peak_hold_force = self._worst_slip = 0.0
         self._height_at_release = None
 
     def _task_info(self) -> dict:
-        return {"peak_holding_force": self._peak_hold_force}
+        return {"peak_holding_force": self._peak_hold_force, "hold_start": self.sim.hold_start_s,
+                "grip_slip": self._worst_slip}
 
     def _task_step(self, truth) -> bool:
         self._peak_hold_force = max(self._peak_hold_force, truth.hold_force_n)
-        hold = self.sim.config.hold
-        if self._height_at_release is None and truth.time_s >= hold.start_s + hold.duration_s - 1e-9:
+        self._worst_slip = max(self._worst_slip, abs(truth.hold_slip_m))
+        release = self.sim.hold_start_s + self.sim.config.hold.duration_s
+        if self._height_at_release is None and truth.time_s >= release - 1e-9:
             self._height_at_release = truth.com_height_m
         return (self._height_at_release is not None and self._peak_hold_force <= self.max_safe_hold_force
+                and self._worst_slip <= self.max_grip_slip
                 and truth.com_height_m - self._height_at_release >= self.resume_climb)

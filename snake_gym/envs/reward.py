@@ -1,6 +1,6 @@
 """The environments' reward: what a user of a pole-climbing snake wants, term by term.
 
-Every control step of ``dt`` seconds pays the sum of five terms, each returned on its own in ``info`` under
+Every control step of ``dt`` seconds pays the sum of seven terms, each returned on its own in ``info`` under
 the name given here (they sum to the reward exactly).  Each is a physical quantity accumulated over the step,
 so an episode's return does not depend on the control rate (which domain randomisation may change):
 
@@ -25,11 +25,26 @@ so an episode's return does not depend on the control rate (which domain randomi
                    robot (N s, the impulse the hand supplies), else 0                     held (the paper's
                                                                                           "safe for human
                                                                                           contact")
+``reward_hold_     ``-hold_peak_cost_weight * (P_t - P_{t-1})``, ``P`` the largest        no hard shove
+peak``             force the hand has felt this episode (N): over an episode, the
+                   peak itself
+``reward_grip_     ``-grip_slip_cost_weight * dW``, ``dW`` the work this step's           do not twist in
+slip``             slipping and turning of the module does against a person's grip        the person's
+                   (J, :attr:`~snake_gym.sim.SimTruth.grip_work_j`): the rubbing the      hand
+                   skin takes; 0 for a vise
 =================  ===================================================================  ====================
+
+The hand's weights are an exchange rate, chosen here, not measured: 1 N of peak force costs as much as
+2.5 mm of climb, 1 J of rubbing (2 N m turned through half a radian) as much as 7.5 cm.  With them,
+measured on ``SnakeGym/PoleHeld-v0`` with the default hand (``scripts/constant_policies.py``, README), the
+paper's position compliance (rho_phi = 0.05 rad) outscores curvature compliance with an open-loop phase and
+position compliance at 0.314 rad, which climb two and three times as far but turn 2.6 and 4.7 rad in the
+grip.  At 5 per J the same runs would return 25, 21 and 20: too close to stop an agent from buying climb
+with the person's comfort, which is what PPO did under the earlier pricing (the hand issue's probe).
 
 Default weights, per step at the default 20 Hz, for the paper's controllers on a 10 cm pole (measured with
 ``python scripts/constant_policies.py``): climbing 2-3 cm/s earns 0.19-0.31, the grip 0.1, the squeeze costs
-about 0.025 and torque saturation up to 0.015; while a hand holds the robot, position compliance's
+about 0.025 and torque saturation up to 0.015; while a vise holds the robot, position compliance's
 ~200 N cost about 0.4 a step and open loop's peaks of 500-700 N 1.0-1.4.
 """
 
@@ -42,7 +57,8 @@ import numpy as np
 from snake_gym.envs.arguments import real_arg
 
 #: Names of the terms, in the order they are summed.
-REWARD_TERMS = ("reward_climb", "reward_grip", "reward_energy", "reward_torque", "reward_hold")
+REWARD_TERMS = ("reward_climb", "reward_grip", "reward_energy", "reward_torque", "reward_hold", "reward_hold_peak",
+                "reward_grip_slip")
 #: Fraction of the peak servo torque above which the torque term starts to cost.
 TORQUE_SOFT_LIMIT = 0.8
 
@@ -57,6 +73,8 @@ class RewardWeights:
         energy_cost_weight: per N^2 m^2 s of summed squared motor torque.
         torque_cost_weight: per second of every servo saturated.
         hold_force_cost_weight: per N s of holding impulse.
+        hold_peak_cost_weight: per N of the largest force the person has felt this episode.
+        grip_slip_cost_weight: per J of work the module's slipping and turning does against the grip.
     """
 
     climb_reward_weight: float = 200.0
@@ -64,6 +82,8 @@ class RewardWeights:
     energy_cost_weight: float = 0.01
     torque_cost_weight: float = 10.0
     hold_force_cost_weight: float = 0.04
+    hold_peak_cost_weight: float = 0.5
+    grip_slip_cost_weight: float = 15.0
 
     def __post_init__(self):
         for f in fields(self):
@@ -72,11 +92,13 @@ class RewardWeights:
 
 def reward_terms(weights: RewardWeights, *, height_gain_m: float, dt_s: float, on_pole: bool,
                  motor_torque_nm: np.ndarray, servo_torque_nm: np.ndarray, peak_torque_nm: float,
-                 hold_force_n: float, climbed_m: float = 0.0) -> dict[str, float]:
+                 hold_force_n: float, climbed_m: float = 0.0, hold_peak_rise_n: float = 0.0,
+                 grip_work_j: float = 0.0) -> dict[str, float]:
     """The reward's terms for one control step of ``dt_s`` seconds, keyed by :data:`REWARD_TERMS` (floats).
 
     ``height_gain_m`` is this step's rise of the centre of mass, ``climbed_m`` the net rise since reset (given
-    back when ``on_pole`` is False)."""
+    back when ``on_pole`` is False); ``hold_peak_rise_n`` is how much this step raised the episode's largest
+    force felt, ``grip_work_j`` the work done against the grip in this step."""
     if not on_pole:
         height_gain_m -= max(climbed_m, 0.0)
     # s_j * 0.2 u_peak = clip(|u_j| - 0.8 u_peak, 0, 0.2 u_peak): the same clip in torque units, fewer operations
@@ -90,4 +112,6 @@ def reward_terms(weights: RewardWeights, *, height_gain_m: float, dt_s: float, o
         "reward_energy": float(-weights.energy_cost_weight * np.dot(motor_torque_nm, motor_torque_nm) * dt_s),
         "reward_torque": -weights.torque_cost_weight * saturation * dt_s,
         "reward_hold": float(-weights.hold_force_cost_weight * hold_force_n * dt_s),
+        "reward_hold_peak": float(-weights.hold_peak_cost_weight * hold_peak_rise_n),
+        "reward_grip_slip": float(-weights.grip_slip_cost_weight * grip_work_j),
     }

@@ -149,7 +149,7 @@ class SnakePoleEnv(gym.Env):
     | ``episode_duration`` | float | per task | time limit (s) |
     | ``phase_reference`` | str | ``"estimate"`` | what the phase offset is added to: ``"estimate"`` or ``"command"`` |
     | ``max_rho_a``, ``max_rho_phi`` | float | 0.3, 0.4 | offsets (rad) at action +-1 |
-    | ``climb_reward_weight``, ``grip_reward``, ``energy_cost_weight``, ``torque_cost_weight``, ``hold_force_cost_weight`` | float | see :class:`~snake_gym.envs.reward.RewardWeights` | reward weights |
+    | ``climb_reward_weight``, ``grip_reward``, ``energy_cost_weight``, ``torque_cost_weight``, ``hold_force_cost_weight``, ``hold_peak_cost_weight``, ``grip_slip_cost_weight`` | float | see :class:`~snake_gym.envs.reward.RewardWeights` | reward weights |
     | ``domain_randomization`` | bool or :class:`~snake_gym.envs.randomization.DomainRandomization` | False | ``True``: the default ranges; a drawn value replaces ``friction``, ``encoder_noise``, ``control_dt`` (its absolute ranges, not scale factors) |
     | ``start_phase`` | float or None | None | fixed placement phase (rad); None draws one of ``n_start_phases`` |
     | ``n_start_phases`` | int | 12 | placement phases ``k pi / n`` to draw from |
@@ -182,6 +182,7 @@ class SnakePoleEnv(gym.Env):
                  max_rho_phi: float = DEFAULT_MAX_RHO_PHI, climb_reward_weight: float | None = None,
                  grip_reward: float | None = None, energy_cost_weight: float | None = None,
                  torque_cost_weight: float | None = None, hold_force_cost_weight: float | None = None,
+                 hold_peak_cost_weight: float | None = None, grip_slip_cost_weight: float | None = None,
                  domain_randomization: bool | DomainRandomization = False, start_phase: float | None = None,
                  n_start_phases: int = DEFAULT_START_PHASES, encoder_noise: float = 0.01,
                  control_dt: float = 0.05, robot: SnakeRobotConfig | None = None,
@@ -225,7 +226,9 @@ class SnakePoleEnv(gym.Env):
         weights = {k: v for k, v in dict(climb_reward_weight=climb_reward_weight, grip_reward=grip_reward,
                                          energy_cost_weight=energy_cost_weight,
                                          torque_cost_weight=torque_cost_weight,
-                                         hold_force_cost_weight=hold_force_cost_weight).items() if v is not None}
+                                         hold_force_cost_weight=hold_force_cost_weight,
+                                         hold_peak_cost_weight=hold_peak_cost_weight,
+                                         grip_slip_cost_weight=grip_slip_cost_weight).items() if v is not None}
         self.reward_weights = RewardWeights(**weights)
 
         robot = robot if robot is not None else SnakeRobotConfig()
@@ -329,6 +332,11 @@ class SnakePoleEnv(gym.Env):
     def _pole_with_diameter(self, diameter: float) -> PoleProfile:
         raise NotImplementedError
 
+    def _draw_hold_start(self, rng) -> float | None:
+        """This episode's hold start (s), drawn from ``rng`` by a task that has a hold; None keeps the
+        configured one (and draws nothing)."""
+        return None
+
     def _task_reset(self, truth) -> None:
         """Record what the success criterion needs at the start of an episode."""
 
@@ -366,13 +374,14 @@ class SnakePoleEnv(gym.Env):
             if diameter is not None:
                 config = dataclasses.replace(config, pole=self._pole_with_diameter(diameter))
             self._rebuild(config)
-        theta = self.sim.reset(seed=int(rng.integers(2**63)), phi0=phi0)
+        theta = self.sim.reset(seed=int(rng.integers(2**63)), phi0=phi0, hold_start_s=self._draw_hold_start(rng))
         alpha0 = self.sim.placement.alpha
         self.ekf.reset(alpha0, np.zeros(3))
         self._estimate = self.ekf.update(theta)
         self._alpha_cmd = alpha0.copy()
         self._last_action = np.zeros(2)
         self._lost_grip_steps = 0
+        self._peak_felt, self._grip_work = 0.0, 0.0
         truth = self.sim.truth()
         self._height0 = self._height = truth.com_height_m
         self._task_reset(truth)
@@ -422,8 +431,13 @@ class SnakePoleEnv(gym.Env):
                              on_pole=not fell, motor_torque_nm=truth.joint_torque_nm,
                              servo_torque_nm=truth.servo_torque_nm,
                              peak_torque_nm=self.sim.config.robot.peak_torque_nm, hold_force_n=truth.hold_force_n,
-                             climbed_m=truth.com_height_m - self._height0)
+                             climbed_m=truth.com_height_m - self._height0,
+                             hold_peak_rise_n=max(truth.hold_force_n - self._peak_felt, 0.0),
+                             grip_work_j=truth.grip_work_j - (self._grip_work if truth.grip_work_j >= self._grip_work
+                                                              else 0.0))  # a new hold restarts the count
         self._height = truth.com_height_m
+        self._peak_felt = max(self._peak_felt, truth.hold_force_n)
+        self._grip_work = truth.grip_work_j
         success = self._task_step(truth) and not fell
         self._info = self._make_info(truth, terms, rho=(rho_a, rho_phi), n_clipped=n_clipped, fell=fell,
                                      success=success, twin_mapped=self._estimate.twin_mapped, unstable=False)
