@@ -368,6 +368,7 @@ class SnakePoleSim:
         self._rng = np.random.default_rng(seed)
         self._n_steps = 0
         self._divergence_warnings = 0
+        self.joint_targets_clipped = 0
         #: How far the centre of mass slid (m) between letting go and the end of settling (> 0: down); NaN
         #: before the first :meth:`reset`.
         self.settle_drop_m = float("nan")
@@ -583,6 +584,8 @@ class SnakePoleSim:
             raise ValueError("the command has non-finite joint angles")
         d, hold = self.data, self.config.hold
         np.maximum(np.minimum(target, self._limit, out=d.ctrl), -self._limit, out=d.ctrl)  # np.clip, cheaper
+        #: How many joint targets of the last command lay beyond the joint range and were clipped to it.
+        self.joint_targets_clipped = int(np.count_nonzero(d.ctrl != target))
         if hold is not None:
             self._update_hold(hold)
         cfg = self.config

@@ -605,7 +605,10 @@ def test_reward_terms_follow_their_formulas():
     motor = np.array([1.0, -2.0, 2.0])
     w = RewardWeights()
     terms = reward_terms(w, height_gain_m=0.01, dt_s=0.05, on_pole=True, motor_torque_nm=motor,
-                         servo_torque_nm=servo, peak_torque_nm=7.0, hold_force_n=100.0, climbed_m=0.3)
+                         servo_torque_nm=servo, peak_torque_nm=7.0, hold_force_n=100.0, climbed_m=0.3,
+                         hold_peak_rise_n=12.0, grip_work_j=0.2)
+    assert terms["reward_hold_peak"] == pytest.approx(-0.5 * 12.0)
+    assert terms["reward_grip_slip"] == pytest.approx(-15.0 * 0.2)
     assert terms["reward_torque"] == pytest.approx(-10.0 * (0.5 + 1 + 1 + 1) / 6 * 0.05)
     assert terms["reward_energy"] == pytest.approx(-0.01 * 9.0 * 0.05)
     assert terms["reward_climb"] == pytest.approx(200 * 0.01) and terms["reward_grip"] == pytest.approx(0.1)
@@ -653,3 +656,31 @@ def test_the_hold_start_is_drawn_per_episode_within_its_range():
         make("SnakeGym/PoleHeld-v0", hold_start=(5.0, 3.0))
     with pytest.raises(ValueError, match="episode_duration"):
         make("SnakeGym/PoleHeld-v0", hold_start=(3.0, 8.0))
+
+
+def test_joint_targets_beyond_the_range_are_counted():
+    """Past the 10 -> 5 cm step the open-loop phase's amplitude command (estimate + 0.1) exceeds pi/2: the count
+    in info is the number of joints whose gait angle lies beyond the range."""
+    env = make("SnakeGym/PoleTransition-v0", phase_reference="command", episode_duration=30.0)
+    action = env.unwrapped.action_from_offsets(snake_gym.PAPER_RHO_A, 0.05)
+    env.reset(seed=0)
+    counts = []
+    for _ in range(600):
+        _, _, terminated, truncated, info = env.step(action)
+        expected = np.count_nonzero(np.abs(env.unwrapped.sim.gait.angles(info["alpha_cmd"])) > np.pi / 2)
+        assert info["joint_targets_clipped"] == expected
+        counts.append(expected)
+        if terminated or truncated:
+            break
+    assert counts[0] == 0 and max(counts) >= 3
+
+
+def test_a_robot_that_slides_to_the_ground_while_settling_is_reported():
+    with pytest.warns(RuntimeWarning, match="slid"):
+        env = make("SnakeGym/PoleClimb-v0", friction=0.05)
+        _, info = env.reset(seed=0)
+    assert info["on_ground_at_start"] and info["settle_drop"] > 0.2
+    _, _, terminated, _, info = env.step(np.zeros(2, dtype=np.float32))
+    assert terminated and info["fell"] and info["on_ground_at_start"]
+    _, info = make("SnakeGym/PoleClimb-v0").reset(seed=0)
+    assert not info["on_ground_at_start"] and info["settle_drop"] < 0.02

@@ -137,7 +137,12 @@ class SnakePoleEnv(gym.Env):
     still True on the step that ends at the release time), ``contact_normal_force``
     (N, robot on pole), ``max_motor_torque`` (N m), ``rho_a``, ``rho_phi`` (rad, the offsets applied),
     ``alpha_cmd`` (the commanded gait), ``nis`` (the filter's normalised innovation squared), ``twin_mapped``,
-    ``action_clipped`` (int), ``is_success``, ``fell``, ``sim_unstable``, ``estimator_failed``, the reward
+    ``action_clipped`` (int), ``joint_targets_clipped`` (int: joints whose commanded angle lay beyond the +-pi/2
+    range and was clipped to it; the command law does not clamp the amplitude, so a command past the range
+    flattens the crests of the sine joint by joint, as the servos would), ``settle_drop`` (m the robot slid
+    while settling; ``reset`` also warns above 2 cm), ``on_ground_at_start`` (it slid to the ground while
+    settling, for instance at too low a friction: the first step then ends the episode as fallen),
+    ``is_success``, ``fell``, ``sim_unstable``, ``estimator_failed``, the reward
     terms (0 at reset and on a step that ends in ``sim_unstable`` or ``estimator_failed``), and the task's own
     keys.  On a ``sim_unstable`` or ``estimator_failed`` step the truth entries are those of the step before.
 
@@ -274,6 +279,7 @@ class SnakePoleEnv(gym.Env):
         self._last_action = np.zeros(2)
         self._obs = np.zeros(self.observation_space.shape)
         self._info: dict = {}
+        self._on_ground_at_start = False
 
     # ---------------------------------------------------------------------------------------- user helpers
     @property
@@ -383,6 +389,7 @@ class SnakePoleEnv(gym.Env):
         self._lost_grip_steps = 0
         self._peak_felt, self._grip_work = 0.0, 0.0
         truth = self.sim.truth()
+        self._on_ground_at_start = truth.n_ground_contacts > 0  # slid down while settling: the first step ends it
         self._height0 = self._height = truth.com_height_m
         self._task_reset(truth)
         self._obs = self._observation()
@@ -458,6 +465,8 @@ class SnakePoleEnv(gym.Env):
             "rho_phi": float(rho[1]), "alpha_cmd": self._alpha_cmd.copy(), "nis": float(self._estimate.nis),
             "twin_mapped": bool(twin_mapped), "action_clipped": n_clipped, "is_success": bool(success),
             "fell": bool(fell), "sim_unstable": unstable, "estimator_failed": False,
+            "joint_targets_clipped": self.sim.joint_targets_clipped, "settle_drop": self.sim.settle_drop_m,
+            "on_ground_at_start": self._on_ground_at_start,
             **terms, **self._task_info(),
         }
 
