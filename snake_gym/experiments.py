@@ -16,6 +16,15 @@ from snake_gym.estimation.ekf import GaitEKF
 from snake_gym.estimation.fit import fit_gait
 from snake_gym.hand import HumanHand
 from snake_gym.pole import PoleProfile
+from snake_gym.setups import (  # noqa: F401  (re-exported for the experiment scripts)
+    HOLD_DURATION_S,
+    HOLD_START_S,
+    PAPER_POLE_DIAMETERS_M,
+    TAPER_LENGTH_M,
+    TRANSITION_NU,
+    TRANSITION_START_HEIGHT_M,
+    TRANSITION_STEP_M,
+)
 from snake_gym.sim import HoldConfig, SimConfig, SnakePoleSim
 
 
@@ -112,19 +121,8 @@ def climb_speed(run: Rollout, t_from: float = 0.0, t_to: float = np.inf) -> floa
 
 
 # ---------------------------------------------------------------------------------------------- the paper's set
-#: The pole diameters of the paper's experiment IV-A (m).
-PAPER_POLE_DIAMETERS_M = (0.05, 0.075, 0.10, 0.15)
-#: Spatial frequency (rad/joint) for the 10 cm -> 5 cm transition.  Curvature compliance changes only A, so one
-#: nu must wrap both diameters: with the default modules, helix_for_pole reaches the 5 cm pole within the
-#: +-pi/2 joint range only for nu >= 0.36 and the 10 cm pole only for nu <= 0.39 (printed by
-#: ``scripts/paper_experiments.py``); 0.38 sits in that window, wrapping 10 cm at A = 0.87 and 5 cm at 1.53.
-TRANSITION_NU = 0.38
-#: Height (m) where the diameter starts to change, above the robot's placement span.
-TRANSITION_STEP_M = 1.15
-#: Length (m) of the gradual taper.
-TAPER_LENGTH_M = 0.5
-#: When and how long the hand holds the robot in experiment IV-B (s).
-HOLD_START_S, HOLD_DURATION_S = 4.0, 3.0
+# The set-ups' numbers live in snake_gym.setups (the environments build the same ones); imported here so that
+# the experiments' users find them beside the builders below.
 
 
 def climbing_sim(pole_diameter_m: float, seed: int = 0, **config) -> SnakePoleSim:
@@ -137,7 +135,7 @@ def transition_sim(diameter_below_m: float = 0.10, diameter_above_m: float = 0.0
     """The default robot below a change of diameter starting at :data:`TRANSITION_STEP_M`, placed with
     :data:`TRANSITION_NU`: a ``"step"`` (2 cm shoulder) or a ``"taper"`` over :data:`TAPER_LENGTH_M`."""
     config.setdefault("nu", TRANSITION_NU)
-    config.setdefault("start_height_m", 0.3)
+    config.setdefault("start_height_m", TRANSITION_START_HEIGHT_M)
     if profile == "step":
         pole = PoleProfile.step(diameter_below_m, diameter_above_m, TRANSITION_STEP_M)
     elif profile == "taper":

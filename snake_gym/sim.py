@@ -45,6 +45,7 @@ from snake_gym.gait import HelixGait
 from snake_gym.hand import ARM_SLIDES, SLIP_ABOUT, SLIP_ALONG, WRIST, HumanHand, hand_body_xml
 from snake_gym.kinematics import PoleWrap, forward_kinematics, helix_for_pole
 from snake_gym.pole import POLE_PRIMITIVES, PoleProfile
+from snake_gym.setups import HOLD_DURATION_S, HOLD_START_S
 from snake_gym.robot import SnakeRobotConfig, robot_actuators_xml, robot_body_xml, robot_defaults_xml
 
 
@@ -85,8 +86,8 @@ class HoldConfig:
     back by its end."""
 
     link: int = 0
-    start_s: float = 3.0
-    duration_s: float = 3.0
+    start_s: float = HOLD_START_S
+    duration_s: float = HOLD_DURATION_S
     timeconst_s: float = 0.01
     grip: str = "full"
     hand: HumanHand = field(default_factory=HumanHand)

@@ -9,7 +9,7 @@ from snake_gym.envs.pole_transition import (
     _DiameterChangeEnv,
 )
 from snake_gym.envs.arguments import real_arg
-from snake_gym.experiments import TAPER_LENGTH_M
+from snake_gym.setups import TAPER_LENGTH_M, TRANSITION_STEP_M
 from snake_gym.pole import PoleProfile
 
 
@@ -46,7 +46,7 @@ class PoleTaperEnv(_DiameterChangeEnv):
     * v0: initial release.
     """
 
-    def __init__(self, diameters=(0.10, 0.05), transition_height: float = 1.15, *,
+    def __init__(self, diameters=(0.10, 0.05), transition_height: float = TRANSITION_STEP_M, *,
                  taper_length: float = TAPER_LENGTH_M, nu: float = DEFAULT_CHANGE_NU, episode_duration: float = 40.0,
                  success_margin: float = 0.0, **kwargs):
         self.diameters, self.transition_height, self.success_margin = _check_diameters(

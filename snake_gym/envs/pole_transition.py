@@ -8,17 +8,14 @@ from snake_gym.envs.arguments import real_arg
 from snake_gym.envs.snake_pole_env import SnakePoleEnv
 from snake_gym.pole import DEFAULT_SHOULDER_M, PoleProfile
 from snake_gym.robot import SnakeRobotConfig
+from snake_gym.setups import TRANSITION_NU, TRANSITION_START_HEIGHT_M, TRANSITION_STEP_M
 from snake_gym.sim import wrap_for_pole
 
 #: Height of the pole above the change (m): more than any gait can climb in the default episode.
 POLE_ABOVE_CHANGE_M = 3.0
-#: Spatial frequency (rad/joint) the diameter-change tasks place the robot with and keep by default.  One nu
-#: must wrap both 10 and 5 cm (only A adapts): at phase 0 that is 0.36-0.39 (``scripts/paper_experiments.py``),
-#: and the experiments use 0.38.  But at 0.38 the 5 cm pole cannot be wrapped within the +-pi/2 joint range at
-#: 2 of the 12 start phases (it would need A > pi/2), so a widening task could not start there; at 0.385 both
-#: diameters are wrapped at all 12 (10 cm at A = 0.815-0.851, 5 cm at 1.48-1.57).  Narrowing under the paper's
-#: controllers is the same at 0.385 as at 0.38 (final heights within 0.01 m, ``scripts/constant_policies.py``).
-DEFAULT_CHANGE_NU = 0.385
+#: Spatial frequency (rad/joint) the diameter-change tasks place the robot with and keep by default: the paper
+#: set-up's (:data:`snake_gym.setups.TRANSITION_NU`, where the choice is explained).
+DEFAULT_CHANGE_NU = TRANSITION_NU
 
 
 def _check_diameters(diameters, transition_height, success_margin) -> tuple[tuple[float, float], float, float]:
@@ -38,7 +35,7 @@ class _DiameterChangeEnv(SnakePoleEnv):
 
     def _build(self, pole: PoleProfile, change_top: float, nu: float, episode_duration: float, kwargs) -> None:
         self.change_top = change_top
-        kwargs.setdefault("start_height", 0.3)
+        kwargs.setdefault("start_height", TRANSITION_START_HEIGHT_M)
         nu = real_arg("nu", nu, lambda v: 0 < v < np.pi / 2, "in (0, pi/2) rad/joint")
         for diameter in self.diameters:  # both diameters must be wrapped at the one nu the robot keeps
             try:
@@ -93,7 +90,8 @@ class PoleTransitionEnv(_DiameterChangeEnv):
     * v0: initial release.
     """
 
-    def __init__(self, diameters=(0.10, 0.05), transition_height: float = 1.15, *, nu: float = DEFAULT_CHANGE_NU,
+    def __init__(self, diameters=(0.10, 0.05), transition_height: float = TRANSITION_STEP_M, *,
+                 nu: float = DEFAULT_CHANGE_NU,
                  episode_duration: float = 30.0, success_margin: float = 0.0, **kwargs):
         self.diameters, self.transition_height, self.success_margin = _check_diameters(
             diameters, transition_height, success_margin)
