@@ -304,7 +304,8 @@ def test_bad_actions_raise_and_out_of_range_ones_are_clipped_and_counted():
     ("SnakeGym/PoleTransition-v0", {"transition_height": 0.8}, "transition_height must be above"),
     # Builds at phase 0 but not at every start phase: caught at construction, not at some seed's reset.
     ("SnakeGym/PoleTransition-v0", {"transition_height": 1.045}, "transition_height must be above"),
-    ("SnakeGym/PoleTransition-v0", {"diameters": (0.15, 0.05)}, "cannot both be wrapped at nu"),
+    ("SnakeGym/PoleTransition-v0", {"diameters": (0.15, 0.05), "nu": 0.385}, "cannot both be wrapped at nu"),
+    ("SnakeGym/PoleTransition-v0", {"diameters": (0.15, 0.05)}, "no single nu wraps both"),
     ("SnakeGym/PoleTaper-v0", {"taper_length": 0.0}, "taper_length"),
     ("SnakeGym/PoleHeld-v0", {"hold_duration": 0.0}, "hold_duration"),
     ("SnakeGym/PoleHeld-v0", {"hold_start": 8.0}, "episode_duration must be"),
@@ -684,3 +685,27 @@ def test_a_robot_that_slides_to_the_ground_while_settling_is_reported():
     assert terminated and info["fell"] and info["on_ground_at_start"]
     _, info = make("SnakeGym/PoleClimb-v0").reset(seed=0)
     assert not info["on_ground_at_start"] and info["settle_drop"] < 0.02
+
+
+@pytest.mark.parametrize("diameters", [(0.10, 0.05), (0.15, 0.10), (0.06, 0.12), (0.075, 0.05)])
+def test_diameter_change_tasks_choose_a_nu_that_wraps_both_diameters(diameters):
+    from snake_gym.envs import PoleTransitionEnv
+    from snake_gym.setups import TRANSITION_NU
+    from snake_gym.sim import wrap_for_pole
+
+    env = PoleTransitionEnv(diameters=diameters, episode_duration=1.0)
+    nu, robot = env.sim.config.nu, env.sim.config.robot
+    for d in diameters:  # both wrapped at the one nu the robot keeps (wrap_for_pole raises otherwise)
+        assert wrap_for_pole(d, robot.module_length_m, robot.module_radius_m, n_joints=16, nu=nu).amplitude > 0
+    if sorted(diameters) == [0.05, 0.10]:
+        assert nu == TRANSITION_NU  # the paper set-up's, shared with the experiments
+    _, info = env.reset(seed=0)
+    assert not info["on_ground_at_start"]
+
+
+def test_an_impossible_pair_of_diameters_is_a_clear_error():
+    from snake_gym.envs import PoleTaperEnv, PoleTransitionEnv
+
+    for make_env in (PoleTransitionEnv, PoleTaperEnv):
+        with pytest.raises(ValueError, match="no single nu wraps both"):
+            make_env(diameters=(0.20, 0.05))

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from snake_gym.envs.pole_transition import (
-    DEFAULT_CHANGE_NU,
     POLE_ABOVE_CHANGE_M,
     _check_diameters,
     _DiameterChangeEnv,
@@ -35,7 +34,7 @@ class PoleTaperEnv(_DiameterChangeEnv):
     | ``diameters`` | (float, float) | (0.10, 0.05) | diameter below and above the taper (m) |
     | ``transition_height`` | float | 1.15 | height where the taper begins (m) |
     | ``taper_length`` | float | 0.5 | height over which the diameter changes (m) |
-    | ``nu`` | float | 0.385 | spatial frequency (rad/joint) the robot is placed with and keeps |
+    | ``nu`` | float or None | None | spatial frequency (rad/joint) the robot is placed with and keeps; None: :func:`~snake_gym.envs.pole_transition.common_nu` of the diameters |
     | ``episode_duration`` | float | 40.0 | time limit (s) |
     | ``success_margin`` | float | 0.0 | how far past the taper the centre of mass must be (m) |
 
@@ -47,7 +46,7 @@ class PoleTaperEnv(_DiameterChangeEnv):
     """
 
     def __init__(self, diameters=(0.10, 0.05), transition_height: float = TRANSITION_STEP_M, *,
-                 taper_length: float = TAPER_LENGTH_M, nu: float = DEFAULT_CHANGE_NU, episode_duration: float = 40.0,
+                 taper_length: float = TAPER_LENGTH_M, nu: float | None = None, episode_duration: float = 40.0,
                  success_margin: float = 0.0, **kwargs):
         self.diameters, self.transition_height, self.success_margin = _check_diameters(
             diameters, transition_height, success_margin)

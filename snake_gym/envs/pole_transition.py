@@ -13,9 +13,59 @@ from snake_gym.sim import wrap_for_pole
 
 #: Height of the pole above the change (m): more than any gait can climb in the default episode.
 POLE_ABOVE_CHANGE_M = 3.0
-#: Spatial frequency (rad/joint) the diameter-change tasks place the robot with and keep by default: the paper
-#: set-up's (:data:`snake_gym.setups.TRANSITION_NU`, where the choice is explained).
-DEFAULT_CHANGE_NU = TRANSITION_NU
+#: Where in the window of nu that wraps both diameters :func:`common_nu` chooses (0: the narrow pole's limit,
+#: 1: the wide pole's).  The narrow pole's limit moves with the placement phase (at 10 -> 5 cm, 0.38 failed at
+#: 2 of 12 phases while 0.385, 0.83 of the way up the 0.36-0.39 window, wrapped all 12), so stay near the top.
+WINDOW_FRACTION = 0.8
+
+
+def _wraps(diameter: float, nu: float, robot: SnakeRobotConfig) -> bool:
+    try:
+        wrap_for_pole(diameter, robot.module_length_m, robot.module_radius_m, n_joints=robot.n_joints, nu=nu)
+    except ValueError:
+        return False
+    return True
+
+
+def common_nu(diameters, robot: SnakeRobotConfig | None = None) -> float:
+    """A spatial frequency (rad/joint) at which the robot can wrap both ``diameters`` (m), for a task whose
+    gait keeps one ``nu`` while only ``A`` adapts.
+
+    The paper set-up's :data:`~snake_gym.setups.TRANSITION_NU` if it wraps both; otherwise a point
+    :data:`WINDOW_FRACTION` of the way up the window of nu that does, found by bisection between the two
+    poles' own placement nu (each pole's ``helix_for_pole`` placement along ``A = 3 nu``): the narrow pole
+    needs nu above the window's bottom (else A would pass the joint range), the wide pole below its top (else
+    the chain would not go round).  The window is searched at placement phase 0; the environment then checks
+    every start phase.
+
+    Raises:
+        ValueError: no nu wraps both (the message gives each pole's limit).
+    """
+    robot = robot or SnakeRobotConfig()
+    narrow, wide = sorted(float(d) for d in diameters)
+    if _wraps(narrow, TRANSITION_NU, robot) and _wraps(wide, TRANSITION_NU, robot):
+        return TRANSITION_NU
+    own = [wrap_for_pole(d, robot.module_length_m, robot.module_radius_m, n_joints=robot.n_joints).nu
+           for d in (narrow, wide)]
+    low_end, high_end = min(own), max(own)
+
+    def edge(diameter: float, feasible_at: float, infeasible_at: float) -> float:
+        """The last feasible nu from ``feasible_at`` towards ``infeasible_at`` (to 1e-4 rad/joint)."""
+        if _wraps(diameter, infeasible_at, robot):
+            return infeasible_at
+        good, bad = feasible_at, infeasible_at
+        while abs(bad - good) > 1e-4:
+            mid = 0.5 * (good + bad)
+            good, bad = (mid, bad) if _wraps(diameter, mid, robot) else (good, mid)
+        return good
+
+    bottom = edge(narrow, high_end, low_end)  # the narrow pole wraps at its own (larger) nu
+    top = edge(wide, low_end, high_end)  # the wide pole at its own (smaller) nu
+    if bottom > top:
+        raise ValueError(f"no single nu wraps both {narrow} m and {wide} m poles with these modules: the "
+                         f"{narrow} m pole needs nu >= {bottom:.3f} rad/joint and the {wide} m pole nu <= "
+                         f"{top:.3f} (only A adapts, so one nu must wrap both); choose closer diameters")
+    return bottom + WINDOW_FRACTION * (top - bottom)
 
 
 def _check_diameters(diameters, transition_height, success_margin) -> tuple[tuple[float, float], float, float]:
@@ -36,7 +86,9 @@ class _DiameterChangeEnv(SnakePoleEnv):
     def _build(self, pole: PoleProfile, change_top: float, nu: float, episode_duration: float, kwargs) -> None:
         self.change_top = change_top
         kwargs.setdefault("start_height", TRANSITION_START_HEIGHT_M)
-        nu = real_arg("nu", nu, lambda v: 0 < v < np.pi / 2, "in (0, pi/2) rad/joint")
+        if nu is None:
+            nu = common_nu(self.diameters, kwargs.get("robot"))
+        nu = real_arg("nu", nu, lambda v: 0 < v < np.pi / 2, "None or in (0, pi/2) rad/joint")
         for diameter in self.diameters:  # both diameters must be wrapped at the one nu the robot keeps
             try:
                 robot = kwargs.get("robot") or SnakeRobotConfig()
@@ -79,7 +131,7 @@ class PoleTransitionEnv(_DiameterChangeEnv):
     |---|---|---|---|
     | ``diameters`` | (float, float) | (0.10, 0.05) | diameter below and above the step (m) |
     | ``transition_height`` | float | 1.15 | height where the step begins (m); above the robot's placement |
-    | ``nu`` | float | 0.385 | spatial frequency (rad/joint) the robot is placed with and keeps (:data:`DEFAULT_CHANGE_NU`) |
+    | ``nu`` | float or None | None | spatial frequency (rad/joint) the robot is placed with and keeps; None: :func:`common_nu` of the diameters (0.385 for 10 and 5 cm) |
     | ``episode_duration`` | float | 30.0 | time limit (s) |
     | ``success_margin`` | float | 0.0 | how far past the change the centre of mass must be (m) |
 
@@ -91,7 +143,7 @@ class PoleTransitionEnv(_DiameterChangeEnv):
     """
 
     def __init__(self, diameters=(0.10, 0.05), transition_height: float = TRANSITION_STEP_M, *,
-                 nu: float = DEFAULT_CHANGE_NU,
+                 nu: float | None = None,
                  episode_duration: float = 30.0, success_margin: float = 0.0, **kwargs):
         self.diameters, self.transition_height, self.success_margin = _check_diameters(
             diameters, transition_height, success_margin)
