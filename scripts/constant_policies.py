@@ -2,7 +2,8 @@
 
     python scripts/constant_policies.py [--seeds 3]
 
-The tasks are the registered ids at their defaults, and the widening (5 -> 10 cm) step and taper.  Each
+The tasks are the registered ids at their defaults, and the widening (5 -> 10 cm) step and taper over longer
+episodes (60 and 80 s).  Each
 policy is a fixed action of the environments' gait-offset interface, so these are the numbers a learned
 policy has to beat on the same tasks and seeds:
 
@@ -33,9 +34,12 @@ from snake_gym.envs import REWARD_TERMS
 
 #: The registered tasks at their defaults, PoleHeld also with the vise, and the widening step and taper.
 TASKS = [(env_id, {}, env_id.split("/")[1]) for env_id in snake_gym.ENV_IDS] + [
-    ("SnakeGym/PoleHeld-v0", {"hold_grip": "full", "hold_start": 4.0}, "PoleHeld-v0, vise at 4 s"),
-    ("SnakeGym/PoleTransition-v0", {"diameters": (0.05, 0.10)}, "PoleTransition-v0, 5 -> 10 cm"),
-    ("SnakeGym/PoleTaper-v0", {"diameters": (0.05, 0.10)}, "PoleTaper-v0, 5 -> 10 cm"),
+    ("SnakeGym/PoleHeld-v0", {"hold_grip": "vise", "hold_start": 4.0}, "PoleHeld-v0, vise at 4 s"),
+    # Widening runs longer than the narrowing defaults: position compliance needs about 55 s to get over the
+    # step and 75 s over the taper, and open loop passes both and lets go later (README).
+    ("SnakeGym/PoleTransition-v0", {"diameters": (0.05, 0.10), "episode_duration": 60.0},
+     "PoleTransition-v0, 5 -> 10 cm, 60 s"),
+    ("SnakeGym/PoleTaper-v0", {"diameters": (0.05, 0.10), "episode_duration": 80.0}, "PoleTaper-v0, 5 -> 10 cm, 80 s"),
 ]
 
 POLICIES = {

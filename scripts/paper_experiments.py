@@ -137,7 +137,7 @@ def transition(out: Path | None, seeds, plt) -> None:
 def hold(out: Path | None, seeds, plt) -> None:
     t0, t1 = HOLD_START_S, HOLD_START_S + HOLD_DURATION_S
     duration = t1 + 5.0
-    print(f"\n## IV-B: held by the hand (link 0, firm grip) from {t0:.0f} to {t1:.0f} s on a 10 cm pole\n")
+    print(f"\n## IV-B: held by a vise (link 0, position and orientation) from {t0:.0f} to {t1:.0f} s on a 10 cm pole\n")
     print("| controller | start | free phi rate (rad/s) | held phi rate (rad/s) | height change held (mm) | "
           "hold force max (N) | hold torque max (N m) | after release |")
     print("|---|---|---|---|---|---|---|---|")
@@ -183,7 +183,7 @@ def hold(out: Path | None, seeds, plt) -> None:
     print("| held link, grip | controller | held phi rate (rad/s) | height change held (mm) | hold force max (N) | "
           "height start -> end (m) |")
     print("|---|---|---|---|---|---|")
-    for link, grip in ((0, "full"), (8, "full"), (16, "full"), (0, "translation"), (8, "translation")):
+    for link, grip in ((0, "vise"), (8, "vise"), (16, "vise"), (0, "translation"), (8, "translation")):
         variant = hold_sim(0.10, link=link, grip=grip)
         for name, make in (("position", lambda: PositionCompliance(0.1, 0.05)), ("open loop", lambda: OpenLoop(1.0, 0.1))):
             run = rollout(variant, make(), duration, seed=0)

@@ -146,7 +146,7 @@ def transition_sim(diameter_below_m: float = 0.10, diameter_above_m: float = 0.0
     return SnakePoleSim(SimConfig(pole=pole, **config), seed=seed)
 
 
-def hold_sim(pole_diameter_m: float = 0.10, seed: int = 0, link: int = 0, grip: str = "full",
+def hold_sim(pole_diameter_m: float = 0.10, seed: int = 0, link: int = 0, grip: str = "vise",
              hand: HumanHand | None = None, **config) -> SnakePoleSim:
     """The default robot on a constant pole, held (by default at link 0, by the vise) from
     :data:`HOLD_START_S` for :data:`HOLD_DURATION_S`; ``grip="hand"`` holds it with ``hand`` (default

@@ -1,6 +1,6 @@
 """A human hand that holds the robot: a compliant arm, a friction grip of finite squeeze, a grasp that closes.
 
-The vise (:class:`~snake_gym.sim.HoldConfig` ``grip="full"``) welds a link to a fixed point: whatever the robot
+The vise (:class:`~snake_gym.sim.HoldConfig` ``grip="vise"``) welds a link to a fixed point: whatever the robot
 does, it stops, and the force it takes is whatever the weld must supply.  A person's hand is not that.  This
 hand (``grip="hand"``) is, from the person's shoulder to the robot's module:
 

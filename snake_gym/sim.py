@@ -15,7 +15,7 @@ evidence for the step and the options.  Nothing pushes the robot along the pole:
 inside a helix that squeezes the pole, with friction, makes it climb.
 
 The hold (:class:`HoldConfig`) is a hand: an equality constraint between one link and a mocap "hand" body
-that closes on the link where it is when the hold begins and lets go when its time window ends.  A ``"full"``
+that closes on the link where it is when the hold begins and lets go when its time window ends.  A ``"vise"``
 grip (the default; MuJoCo ``weld``) holds the link's position and orientation, a ``"translation"`` grip
 (``connect``) only its midpoint.  The constraint's force and torque are what the hand must supply, reported
 as ``hold_force_n`` and ``hold_torque_nm``.  It is stiff (``timeconst_s`` 0.01 s): the held point moves
@@ -69,7 +69,7 @@ _SETTLED_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
 #: How a hold grips: a vise of position and orientation, a vise of position only, a person's hand.
-HOLD_GRIPS = ("full", "translation", "hand")
+HOLD_GRIPS = ("vise", "translation", "hand")
 
 
 @dataclass(frozen=True)
@@ -77,7 +77,7 @@ class HoldConfig:
     """A hand that holds the robot: ``link`` is held from ``start_s`` for ``duration_s`` (s, simulation time
     after reset).
 
-    ``grip="full"`` is a vise: it holds the link's position and orientation rigidly (MuJoCo ``weld`` to a fixed
+    ``grip="vise"`` is a vise: it holds the link's position and orientation rigidly (MuJoCo ``weld`` to a fixed
     point), ``"translation"`` only its midpoint, leaving it free to turn (``connect``).  ``timeconst_s`` sets
     their softness (MuJoCo solref time constant; for ``"hand"`` that of the grip's hold across the module).
     ``grip="hand"`` is a person's hand, ``hand`` (:class:`~snake_gym.hand.HumanHand`): a compliant arm and a
@@ -89,7 +89,7 @@ class HoldConfig:
     start_s: float = HOLD_START_S
     duration_s: float = HOLD_DURATION_S
     timeconst_s: float = 0.01
-    grip: str = "full"
+    grip: str = "vise"
     hand: HumanHand = field(default_factory=HumanHand)
 
     def __post_init__(self):
@@ -215,7 +215,7 @@ class SimTruth:
             (0 if none).
         hold_force_n: magnitude of the force the hand applies (0 when not holding); for a ``"hand"`` grip, the
             force the person's arm supplies (its springs and dampers), which is what the person feels.
-        hold_torque_nm: magnitude of the torque the hand applies about the held point (a ``"full"`` grip, the
+        hold_torque_nm: magnitude of the torque the hand applies about the held point (a ``"vise"`` grip, the
             link's frame origin; a translation grip applies none); for a ``"hand"`` grip the torque the
             person's wrist supplies.
         hold_displacement_m: how far the held point has moved from where the hand closed (0 when not holding).

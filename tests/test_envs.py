@@ -450,7 +450,7 @@ def test_the_papers_constant_policy_climbs():
     assert max(i["action_clipped"] for i in infos) == 0
 
 
-VISE = {"hold_grip": "full", "hold_start": 4.0}  # the paper's experiment against a rigid hold, 4-7 s
+VISE = {"hold_grip": "vise", "hold_start": 4.0}  # the paper's experiment against a rigid hold, 4-7 s
 
 
 def test_the_papers_constant_policy_halts_when_held_and_open_loop_does_not():

@@ -120,7 +120,7 @@ def test_the_hand_reports_what_the_person_feels():
 
 
 def test_the_vise_is_a_weld_to_a_fixed_point_and_has_no_hand():
-    vise = SnakePoleSim(SimConfig(hold=HoldConfig(grip="full")))
+    vise = SnakePoleSim(SimConfig(hold=HoldConfig(grip="vise")))
     hand = hand_sim()
     assert vise.model.nv == 6 + 16 and hand.model.nv == 6 + 16 + 3 + 3 + 2
     eq = vise.model.equality("hold")

@@ -137,7 +137,7 @@ def test_commands_are_validated_and_clipped_to_the_joint_range(sim):
     np.testing.assert_allclose(sim.data.ctrl, np.pi / 2)
 
 
-@pytest.mark.parametrize("grip", ["full", "translation"])
+@pytest.mark.parametrize("grip", ["vise", "translation"])
 def test_hold_pins_the_link_and_reports_its_force(grip):
     cfg = SimConfig(pole=PoleProfile.constant(0.10),
                     hold=HoldConfig(link=0, start_s=0.2, duration_s=0.5, grip=grip))
@@ -158,7 +158,7 @@ def test_hold_pins_the_link_and_reports_its_force(grip):
     assert held.sum() == 10  # 0.5 s of 50 ms periods: the clock does not drift
     assert np.all(forces[~held] == 0) and np.all(forces[held] > 0)
     assert slips[held].max() < 1e-3  # a firm grip
-    if grip == "full":
+    if grip == "vise":
         assert np.all(torques[held] > 0)
     else:
         assert np.all(torques < 1e-6)  # a ball joint transmits no torque

@@ -33,7 +33,7 @@ class PoleHeldEnv(SnakePoleEnv):
     (``reward_grip_slip``).  A robot that pushes gently when held and climbs when free scores best: measured
     on the default hand (README), the paper's position compliance (rho_phi = 0.05 rad) returns more than
     curvature compliance with an open-loop phase and than position compliance at 0.314 rad, though both
-    climb further.  ``hold_grip="full"`` is the vise of the paper experiments (a weld to a fixed point),
+    climb further.  ``hold_grip="vise"`` is the vise of the paper experiments (a weld to a fixed point),
     against which position compliance halts and open loop falls.
 
     ## Success
@@ -57,7 +57,7 @@ class PoleHeldEnv(SnakePoleEnv):
     | ``hold_start`` | float or (low, high) | (3.0, 5.0) | when the hand closes (s after reset), or the range it is drawn from |
     | ``hold_duration`` | float | 3.0 | how long it holds (s) |
     | ``hold_link`` | int | 0 | the link it holds (0 = head, at the bottom; up to ``n_joints``, 16) |
-    | ``hold_grip`` | str | ``"hand"`` | ``"hand"`` (a person's), ``"full"`` (a vise of position and orientation) or ``"translation"`` (of a point) |
+    | ``hold_grip`` | str | ``"hand"`` | ``"hand"`` (a person's), ``"vise"`` (position and orientation held rigidly) or ``"translation"`` (of a point) |
     | ``hand`` | :class:`~snake_gym.hand.HumanHand` or None | None | the hand's parameters (None: the defaults) |
     | ``episode_duration`` | float | 10.0 | time limit (s); must leave time after the latest hold |
     | ``max_safe_hold_force`` | float or None | None | largest force felt (N) a success allows; None: 140 for a hand, 300 for a vise |
@@ -69,7 +69,7 @@ class PoleHeldEnv(SnakePoleEnv):
     ## Version History
 
     * v0: initial release; the person's hand, the drawn hold start and the hand's reward terms came later in
-      v0 (the vise and a fixed 4 s start are ``hold_grip="full", hold_start=4.0``).
+      v0 (the vise and a fixed 4 s start are ``hold_grip="vise", hold_start=4.0``).
     """
 
     def __init__(self, pole_diameter: float = 0.10, *, hold_start: float | tuple[float, float] = (3.0, 5.0),
