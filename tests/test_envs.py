@@ -640,6 +640,9 @@ def test_a_person_holding_the_robot_prices_gentleness_above_climb():
         assert all(i["reward_hold_peak"] <= 0 and i["reward_grip_slip"] <= 0 for i in g_info + o_info + h_info)
         assert sum(i["reward_grip_slip"] for i in h_info) < sum(i["reward_grip_slip"] for i in g_info) < 0
         assert g_info[-1]["is_success"] and not g_info[-1]["fell"]
+        held = [i for i in g_info if i["held"]]  # what the person feels is in info while held, and only then
+        assert held and all(i["arm_displacement"] > 0 for i in held[2:]) and max(abs(i["hold_twist"]) for i in held) > 0.1
+        assert all(i["hold_twist"] == i["arm_displacement"] == i["holding_force"] == 0 for i in g_info if not i["held"])
 
 
 def test_the_hold_start_is_drawn_per_episode_within_its_range():

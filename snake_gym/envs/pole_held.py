@@ -42,7 +42,7 @@ class PoleHeldEnv(SnakePoleEnv):
     hand felt was at most ``max_safe_hold_force`` (N), the module never slipped more than ``max_grip_slip`` (m)
     along its axis in the grip (out of the palm), and since the release the centre of mass has climbed at
     least ``resume_climb`` (m).  ``info["peak_holding_force"]`` is the largest force felt so far (N),
-    ``info["grip_slip"]`` the largest slip (m).  The default force limit for a hand is 140 N, ISO/TS 15066's
+    ``info["peak_grip_slip"]`` the largest slip (m).  The default force limit for a hand is 140 N, ISO/TS 15066's
     quasi-static limit for the hand and fingers; for a vise it is 300 N, which lies between what position
     compliance needs to be held by it (about 220 N) and what open loop pulls (480-750 N), and is not a figure
     for a person.  No torque limit is checked: no standard gives one for a hand turning a cylinder, and the
@@ -121,7 +121,7 @@ class PoleHeldEnv(SnakePoleEnv):
 
     def _task_info(self) -> dict:
         return {"peak_holding_force": self._peak_hold_force, "hold_start": self.sim.hold_start_s,
-                "grip_slip": self._worst_slip}
+                "peak_grip_slip": self._worst_slip}
 
     def _task_step(self, truth) -> bool:
         self._peak_hold_force = max(self._peak_hold_force, truth.hold_force_n)

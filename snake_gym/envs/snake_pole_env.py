@@ -133,7 +133,10 @@ class SnakePoleEnv(gym.Env):
 
     The same keys at reset and at every step (simulator truth and bookkeeping, never in the observation):
     ``time`` (s), ``com_height`` (m above the ground), ``climb_height`` (m since reset), ``holding_force``
-    (N, 0 when not held), ``holding_torque`` (N m), ``held`` (the hand held the robot during this step;
+    (N, 0 when not held; for a person's hand the force the arm supplies, which the person feels),
+    ``holding_torque`` (N m), ``hold_slip`` and ``hold_twist`` (m and rad the module has slipped along and
+    turned about its axis in a person's grip since it closed; 0 for a vise), ``arm_displacement`` (m the
+    person's palm has been pushed), ``held`` (the hand held the robot during this step;
     still True on the step that ends at the release time), ``contact_normal_force``
     (N, robot on pole), ``max_motor_torque`` (N m), ``rho_a``, ``rho_phi`` (rad, the offsets applied),
     ``alpha_cmd`` (the commanded gait), ``nis`` (the filter's normalised innovation squared), ``twin_mapped``,
@@ -461,6 +464,8 @@ class SnakePoleEnv(gym.Env):
             "time": truth.time_s, "com_height": truth.com_height_m, "climb_height": truth.com_height_m - self._height0,
             "holding_force": truth.hold_force_n, "holding_torque": truth.hold_torque_nm,
             "held": self.sim.hand_closed, "contact_normal_force": truth.contact_normal_force_n,
+            "hold_slip": truth.hold_slip_m, "hold_twist": truth.hold_twist_rad,
+            "arm_displacement": truth.arm_displacement_m,
             "max_motor_torque": float(np.maximum.reduce(np.abs(truth.joint_torque_nm))), "rho_a": float(rho[0]),
             "rho_phi": float(rho[1]), "alpha_cmd": self._alpha_cmd.copy(), "nis": float(self._estimate.nis),
             "twin_mapped": bool(twin_mapped), "action_clipped": n_clipped, "is_success": bool(success),
