@@ -134,6 +134,14 @@ def transition(out: Path | None, seeds, plt) -> None:
         plt.close(fig)
 
 
+#: The controllers held in experiment IV-B, against the vise and the hand.
+HOLD_CONTROLLERS = {
+    "position, rho_phi = 0.05": lambda: PositionCompliance(0.1, 0.05),
+    "open loop": lambda: OpenLoop(1.0, 0.1),
+    "curvature, open-loop phi": lambda: CurvatureCompliance(0.1, 1.0),
+}
+
+
 def hold(out: Path | None, seeds, plt) -> None:
     t0, t1 = HOLD_START_S, HOLD_START_S + HOLD_DURATION_S
     duration = t1 + 5.0
@@ -141,13 +149,8 @@ def hold(out: Path | None, seeds, plt) -> None:
     print("| controller | start | free phi rate (rad/s) | held phi rate (rad/s) | height change held (mm) | "
           "hold force max (N) | hold torque max (N m) | after release |")
     print("|---|---|---|---|---|---|---|---|")
-    controllers = {
-        "position, rho_phi = 0.05": lambda: PositionCompliance(0.1, 0.05),
-        "open loop": lambda: OpenLoop(1.0, 0.1),
-        "curvature, open-loop phi": lambda: CurvatureCompliance(0.1, 1.0),
-    }
     first = {}
-    for name, make in controllers.items():
+    for name, make in HOLD_CONTROLLERS.items():
         for seed in seeds:
             sim = hold_sim(0.10, phi0=start_phase(seed))
             run = rollout(sim, make(), duration, seed=seed)
@@ -221,17 +224,12 @@ def human_hand(out: Path | None, seeds, plt) -> None:
     print(f"Stopped: while held the robot climbs under {STOPPED_CLIMB_M * 100:g} cm, its phase moves under "
           f"{STOPPED_PHI_RATE} rad/s, and the module slips under {STOPPED_SLIP_M * 100:g} cm and turns under "
           f"{STOPPED_TWIST_RAD} rad in the grip.  The hand can hold {hand.axial_grip_n():.0f} N along the module "
-          f"and {hand.twist_grip_nm(0.0254):.2f} N m about it.\n")
+          f"and {hand.twist_grip_nm(SnakeRobotConfig().module_radius_m):.2f} N m about it.\n")
     print("| controller | start | held phi rate (rad/s) | height change held (mm) | turned in grip (rad) | "
           "slipped in grip (mm) | force felt max / median (N) | torque felt max (N m) | stopped | after release |")
     print("|---|---|---|---|---|---|---|---|---|---|")
-    controllers = {
-        "position, rho_phi = 0.05": lambda: PositionCompliance(0.1, 0.05),
-        "open loop": lambda: OpenLoop(1.0, 0.1),
-        "curvature, open-loop phi": lambda: CurvatureCompliance(0.1, 1.0),
-    }
     first = {}
-    for name, make in controllers.items():
+    for name, make in HOLD_CONTROLLERS.items():
         for seed in seeds:
             run = rollout(hold_sim(0.10, grip="hand", phi0=start_phase(seed)), make(), duration, seed=seed)
             first.setdefault(name, run)
