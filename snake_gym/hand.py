@@ -45,8 +45,9 @@ close_time_s                   0.3      a grasp closing on an object (assumption
 Numerics: a frictionloss joint between light bodies creeps, because MuJoCo regularises it by the joint's
 inverse inertia.  The grip's slide and hinge therefore carry the held module's own mass and axial inertia
 as armature (the module moves with the grip while it sticks), and their friction constraints are stiff
-(``solreffriction`` 2.5 ms, ``solimpfriction`` 0.9999): below the limit the grip creeps under 0.1 mm/s
-along and 0.01 rad/s about the axis (``tests/test_hand.py``).
+(``solreffriction`` 2.5 ms, ``solimpfriction`` 0.9999): below the limit the grip crept under 0.1 mm/s along
+and 0.01 rad/s about the axis on a free module while this model was built, and ``tests/test_hand.py`` checks
+that the slip starts at the predicted loads.
 """
 
 from __future__ import annotations
