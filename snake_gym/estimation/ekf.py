@@ -152,7 +152,6 @@ class GaitEKF:
         self._Q3[p, p] = self.psi
         self._Q2[p, r] = self._Q2[r, p] = self.psi
         self._Q1[r, r] = self.psi
-        self._diag3 = np.diag_indices(3)
         self._Jy = np.empty((gait.n_joints, 4))
         self._rhs = np.zeros((3, 7))  # right-hand sides of the update's solve: [A, b, I]
         self._rhs[:, 4:] = np.eye(3)
