@@ -18,7 +18,13 @@ hand (``grip="hand"``) is, from the person's shoulder to the robot's module:
   under both loads at once slips earlier (its friction is shared).  Slip is reported as
   ``SimTruth.hold_slip_m`` and ``hold_twist_rad``;
 * **a grasp that closes**: the squeeze rises linearly from 0 to ``squeeze_n`` over ``close_time_s`` after the
-  hand closes (updated once per control period), and drops to 0 when it lets go.
+  hand closes (updated once per control period, to its value at the period's end), and drops to 0 when it
+  lets go.
+
+The hand holds the link at its frame origin, the module's end at the joint below it, with the grip's axes on
+the module's axis: slip and turn do not depend on where along the module it holds, the lever arm of the
+wrist's torque does a little.  The grip's joints carry the module's mass and axial inertia as armature (next
+paragraph), which slows the module a little while it slips.
 
 Parameters, SI units (each an assumption inside the published range it cites; all exposed):
 
@@ -45,7 +51,8 @@ close_time_s                   0.3      a grasp closing on an object (assumption
 Numerics: a frictionloss joint between light bodies creeps, because MuJoCo regularises it by the joint's
 inverse inertia.  The grip's slide and hinge therefore carry the held module's own mass and axial inertia
 as armature (the module moves with the grip while it sticks), and their friction constraints are stiff
-(``solreffriction`` 2.5 ms, ``solimpfriction`` 0.9999): below the limit the grip crept under 0.1 mm/s along
+(``solreffriction`` 5 ms, twice the default 2.5 ms physics step, the stiffest MuJoCo allows there without
+switching off its safety limit; ``solimpfriction`` 0.9999): below the limit the grip crept under 0.1 mm/s along
 and 0.01 rad/s about the axis on a free module while this model was built, and ``tests/test_hand.py`` checks
 that the slip starts at the predicted loads.
 """
@@ -62,7 +69,7 @@ ARM_SLIDES = ("hand_arm_x", "hand_arm_y", "hand_arm_z")
 WRIST = "hand_wrist"
 SLIP_ALONG, SLIP_ABOUT = "hand_slip_along", "hand_slip_about"
 #: The grip's friction constraints: stiff, so that a grip below its limit holds (see the module docstring).
-_FRICTION_SOLREF, _FRICTION_SOLIMP = "0.0025 1", "0.9999 0.9999 0.001"
+_FRICTION_SOLREF, _FRICTION_SOLIMP = "0.005 1", "0.9999 0.9999 0.001"
 
 
 @dataclass(frozen=True)
@@ -83,9 +90,9 @@ class HumanHand:
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
                 raise ValueError(f"hand.{f.name} must be a finite number, got {value!r}")
-            if value < 0 or (value == 0 and f.name in ("arm_stiffness_n_per_m", "arm_mass_kg",
-                                                       "wrist_stiffness_nm_per_rad")):
-                raise ValueError(f"hand.{f.name} must be {'positive' if value == 0 else '>= 0'}, got {value!r}")
+            positive = f.name in ("arm_stiffness_n_per_m", "arm_mass_kg", "wrist_stiffness_nm_per_rad")
+            if value < 0 or (positive and value == 0):
+                raise ValueError(f"hand.{f.name} must be {'positive' if positive else '>= 0'}, got {value!r}")
 
     def axial_grip_n(self, squeeze_fraction: float = 1.0) -> float:
         """Largest force along the module's axis the grip holds by friction (N)."""

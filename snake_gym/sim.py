@@ -14,12 +14,13 @@ constant stretches built from capsules (:mod:`snake_gym.pole`).  ``scripts/physi
 evidence for the step and the options.  Nothing pushes the robot along the pole: it climbs only if rolling
 inside a helix that squeezes the pole, with friction, makes it climb.
 
-The hold (:class:`HoldConfig`) is a hand: an equality constraint between one link and a mocap "hand" body
-that closes on the link where it is when the hold begins and lets go when its time window ends.  A ``"vise"``
-grip (the default; MuJoCo ``weld``) holds the link's position and orientation, a ``"translation"`` grip
-(``connect``) only its midpoint.  The constraint's force and torque are what the hand must supply, reported
-as ``hold_force_n`` and ``hold_torque_nm``.  It is stiff (``timeconst_s`` 0.01 s): the held point moves
-under a millimetre.
+The hold (:class:`HoldConfig`) closes on one link where it is when the hold begins (at the first control
+period starting at or after its start time) and lets go when its time window ends.  A ``"vise"`` grip (the
+default; a MuJoCo ``weld`` to a mocap body) holds the link's position and orientation, a ``"translation"``
+grip (``connect``) only its midpoint; their constraint's force and torque are what the vise must supply
+(``hold_force_n``, ``hold_torque_nm``), and they are stiff (``timeconst_s`` 0.01 s): the held point moves
+under a millimetre.  A ``"hand"`` grip is a person's (:mod:`snake_gym.hand`): the force and torque reported
+are what the person's arm and wrist supply, and the arm gives way by centimetres.
 
 Placement: at reset the robot is put on the pole already wrapped, its joints at the helix gait that
 :func:`~snake_gym.kinematics.helix_for_pole` computes for the pole's diameter there, its helix axis on the
@@ -227,7 +228,9 @@ class SimTruth:
             hand closed (J): the rubbing the person's skin takes.  Summed per control period from the friction
             limit and how far the module moved in the grip, so motion back and forth within one period counts
             only its net.
-        kinetic_energy_j, potential_energy_j: mechanical energy of the robot (potential from the ground).
+        kinetic_energy_j, potential_energy_j: mechanical energy of the world (potential from the ground): the
+            robot's, and for a ``"hand"`` grip also the hand's (its palm's weight, parked 1 m below the ground
+            until it closes, and its arm's springs), which jumps when the hand closes.
     """
 
     time_s: float
@@ -353,9 +356,11 @@ class SnakePoleSim:
             self._arm_qpos = np.array([m.jnt_qposadr[jnt[n]] for n in ARM_SLIDES])
             self._slip_qpos = np.array([m.jnt_qposadr[jnt[SLIP_ALONG]], m.jnt_qposadr[jnt[SLIP_ABOUT]]])
             first, last = m.jnt_qposadr[jnt[ARM_SLIDES[0]]], m.jnt_qposadr[jnt[SLIP_ABOUT]] + 1
+            dof0, dof1 = m.jnt_dofadr[jnt[ARM_SLIDES[0]]], m.jnt_dofadr[jnt[SLIP_ABOUT]] + 1
+            if (last - first, dof1 - dof0) != (3 + 4 + 2, 3 + 3 + 2):  # slides, ball, slip slide and hinge
+                raise AssertionError("the hand's joints are expected consecutive in qpos and qvel")
             self._hand_qpos = slice(first, last)  # the hand's joints, in model order
             self._hand_qpos0 = m.qpos0[first:last].copy()
-            dof0, dof1 = m.jnt_dofadr[jnt[ARM_SLIDES[0]]], m.jnt_dofadr[jnt[SLIP_ABOUT]] + 1
             self._hand_dofs = slice(dof0, dof1)
             self._grip_limits = np.array([self._hand.axial_grip_n(), self._hand.twist_grip_nm(robot.module_radius_m)])
         self._hand_closed_at, self._squeeze_n, self._grip_work_j = None, 0.0, 0.0

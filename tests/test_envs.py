@@ -712,3 +712,24 @@ def test_an_impossible_pair_of_diameters_is_a_clear_error():
     for make_env in (PoleTransitionEnv, PoleTaperEnv):
         with pytest.raises(ValueError, match="no single nu wraps both"):
             make_env(diameters=(0.20, 0.05))
+
+
+def test_a_held_environment_pickled_mid_hold_carries_on_identically():
+    """The person's hand changes the model while it holds (the grip's friction): a pickle taken mid-hold, and
+    a reset after a hold, must both carry on exactly."""
+    env = make("SnakeGym/PoleHeld-v0", hold_start=(0.3, 0.5), hold_duration=0.4, episode_duration=1.5)
+    action = paper_action(env)
+    env.reset(seed=4)
+    for _ in range(12):  # 0.6 s: the hand has closed (it closes by 0.5 s)
+        env.step(action)
+    assert env.unwrapped.sim.hand_closed
+    twin = pickle.loads(pickle.dumps(env))
+    rows = [[], []]
+    for k, e in enumerate((env, twin)):
+        for _ in range(15):  # through the release
+            obs, reward, terminated, truncated, info = e.step(action)
+            rows[k].append(np.concatenate([obs, [reward, info["holding_force"], info["hold_twist"]]]))
+    assert np.array_equal(np.array(rows[0]), np.array(rows[1]))
+    first = record_actions(env, [action] * 20, seed=6)  # after a hold: a fresh episode, the same as a new env's
+    assert np.array_equal(first, record_actions(make("SnakeGym/PoleHeld-v0", hold_start=(0.3, 0.5),
+                                                     hold_duration=0.4, episode_duration=1.5), [action] * 20, seed=6))

@@ -24,7 +24,8 @@ class PoleHeldEnv(SnakePoleEnv):
     ## Description
 
     As :class:`~snake_gym.envs.pole_climb.PoleClimbEnv`, but for ``hold_duration`` seconds from a start drawn
-    per episode from ``hold_start`` (``self.np_random``; ``info["hold_start"]``), a hand grips link
+    per episode from ``hold_start`` (``self.np_random``; ``info["hold_start"]``; the hand closes at the first
+    control period starting at or after it), a hand grips link
     ``hold_link`` (by default link 0, the lowest module) where it is, then lets go.  By default the hand is a
     person's (``hold_grip="hand"``, :mod:`snake_gym.hand`): a compliant arm and a friction grip of finite
     squeeze, in which the module can slip and turn.  The task is priced on what the person feels
@@ -87,8 +88,11 @@ class PoleHeldEnv(SnakePoleEnv):
             low = high = real_arg("hold_start", hold_start, lambda v: v >= 0, "a time >= 0 (s)")
         self.hold_start_range = (low, high)
         hold_duration = real_arg("hold_duration", hold_duration, lambda v: v > 0, "a positive time (s)")
-        real_arg("episode_duration", episode_duration, lambda v: v > high + hold_duration,
-                 f"longer than the latest hold_start + hold_duration ({high + hold_duration} s)")
+        # The hand closes, and so lets go, at a control period's boundary: allow one period (the longest a
+        # drawn feedback rate can give, 1/16 s) after the latest release.
+        latest_release = high + hold_duration + 1.0 / 16.0
+        real_arg("episode_duration", episode_duration, lambda v: v > latest_release,
+                 f"longer than the latest hold_start + hold_duration + one control period ({latest_release:g} s)")
         if "hold" in kwargs:
             raise ValueError("hold is set from hold_start, hold_duration, hold_link, hold_grip and hand; "
                              "do not pass it")

@@ -2,7 +2,9 @@
 
 Every control step of ``dt`` seconds pays the sum of seven terms, each returned on its own in ``info`` under
 the name given here (they sum to the reward exactly).  Each is a physical quantity accumulated over the step,
-so an episode's return does not depend on the control rate (which domain randomisation may change):
+so an episode's return does not depend on the control rate (which domain randomisation may change), up to
+sampling: the hand's peak force is read at the end of each control period, and the grip's rubbing counts
+each period's net slip and turn, so a faster back-and-forth within one period is missed:
 
 =================  ===================================================================  ====================
 ``reward_climb``   ``climb_reward_weight * (h_t - h_{t-1})``: rise of the centre of       climb
