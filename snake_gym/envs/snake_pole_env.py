@@ -66,7 +66,7 @@ class SnakePoleEnv(gym.Env):
 
     | index | meaning | min | max | unit |
     |---|---|---|---|---|
-    | 0 | amplitude offset ``rho_A``: commanded ``A = A_est + rho_A`` (> 0 squeezes the pole) | -max_rho_a | max_rho_a | rad |
+    | 0 | amplitude offset ``rho_A``: commanded ``A = A_ref + rho_A`` (> 0 squeezes the pole) | -max_rho_a | max_rho_a | rad |
     | 1 | phase offset ``rho_phi``: commanded ``phi = phi_ref + rho_phi`` (> 0 rolls up) | -max_rho_phi | max_rho_phi | rad |
 
     ``phi_ref`` is set by ``phase_reference``: ``"estimate"`` (default) is the filter's ``phi_est``, the
@@ -75,8 +75,11 @@ class SnakePoleEnv(gym.Env):
     world does, at the velocity ``rho_phi / control_dt`` (the ``control_dt`` argument: ``rho_phi`` per step,
     scaled by ``dt / control_dt`` when a drawn feedback rate changes the period), the paper's open-loop phase
     velocity of experiment IV-A (1 rad/s is ``rho_phi = 0.05`` at the default 20 Hz).  ``nu`` is held at the
-    placement gait's.  Use :meth:`action_from_offsets` and :meth:`offsets_from_action` to work in radians; the paper's
-    controllers are constant actions:
+    placement gait's.  ``A_ref`` is set by ``amplitude_reference``: ``"estimate"`` (default) is the filter's
+    ``A_est``, the paper's curvature compliance (eq. 18); ``"placement"`` is the amplitude the robot was placed
+    with, so the commanded amplitude is fixed whatever the world does (true open loop, with
+    ``phase_reference="command"``).  Use :meth:`action_from_offsets` and :meth:`offsets_from_action` to work in
+    radians; the paper's controllers are constant actions:
 
     * curvature compliance + open-loop phase (IV-A): ``phase_reference="command"``,
       ``action_from_offsets(PAPER_RHO_A, 1.0 * env.control_dt)``;
@@ -156,6 +159,7 @@ class SnakePoleEnv(gym.Env):
     | ``friction`` | float | 1.0 | sliding friction of modules on the pole (> 0) |
     | ``episode_duration`` | float | per task | time limit (s) |
     | ``phase_reference`` | str | ``"estimate"`` | what the phase offset is added to: ``"estimate"`` or ``"command"`` |
+    | ``amplitude_reference`` | str | ``"estimate"`` | what the amplitude offset is added to: ``"estimate"`` or ``"placement"`` |
     | ``max_rho_a``, ``max_rho_phi`` | float | 0.3, 0.4 | offsets (rad) at action +-1 |
     | ``climb_reward_weight``, ``grip_reward``, ``energy_cost_weight``, ``torque_cost_weight``, ``hold_force_cost_weight``, ``hold_peak_cost_weight``, ``grip_slip_cost_weight`` | float | see :class:`~snake_gym.envs.reward.RewardWeights` | reward weights |
     | ``domain_randomization`` | bool or :class:`~snake_gym.envs.randomization.DomainRandomization` | False | ``True``: the default ranges; a drawn value replaces ``friction``, ``encoder_noise``, ``control_dt`` (its absolute ranges, not scale factors) |
@@ -186,7 +190,8 @@ class SnakePoleEnv(gym.Env):
 
     def __init__(self, pole: PoleProfile, *, episode_duration: float, start_height: float = 0.4,
                  nu: float | None = None, hold: HoldConfig | None = None, friction: float = 1.0,
-                 phase_reference: str = "estimate", max_rho_a: float = DEFAULT_MAX_RHO_A,
+                 phase_reference: str = "estimate", amplitude_reference: str = "estimate",
+                 max_rho_a: float = DEFAULT_MAX_RHO_A,
                  max_rho_phi: float = DEFAULT_MAX_RHO_PHI, climb_reward_weight: float | None = None,
                  grip_reward: float | None = None, energy_cost_weight: float | None = None,
                  torque_cost_weight: float | None = None, hold_force_cost_weight: float | None = None,
@@ -201,6 +206,9 @@ class SnakePoleEnv(gym.Env):
         if phase_reference not in ("estimate", "command"):
             raise ValueError(f"phase_reference must be 'estimate' or 'command', got {phase_reference!r}")
         self.phase_reference = phase_reference
+        if amplitude_reference not in ("estimate", "placement"):
+            raise ValueError(f"amplitude_reference must be 'estimate' or 'placement', got {amplitude_reference!r}")
+        self.amplitude_reference = amplitude_reference
         self.max_rho_a = real_arg("max_rho_a", max_rho_a, lambda v: 0 < v <= 1.0, "in (0, 1] rad")
         self.max_rho_phi = real_arg("max_rho_phi", max_rho_phi, lambda v: 0 < v <= np.pi, "in (0, pi] rad")
         encoder_noise = real_arg("encoder_noise", encoder_noise, lambda v: 0 < v <= 0.2, "in (0, 0.2] rad")
@@ -417,7 +425,8 @@ class SnakePoleEnv(gym.Env):
             phi_cmd = phi_est + rho_phi
         else:  # a phase velocity rho_phi / control_dt, the same whatever period a drawn rate gives this step
             phi_cmd = float(self._alpha_cmd[0]) + rho_phi * (dt / self.control_dt)
-        self._alpha_cmd = np.array([phi_cmd, amplitude_est + rho_a, self.sim.placement.nu])
+        amplitude_ref = amplitude_est if self.amplitude_reference == "estimate" else self.sim.placement.amplitude
+        self._alpha_cmd = np.array([phi_cmd, amplitude_ref + rho_a, self.sim.placement.nu])
         self._last_action = np.array([c0, c1])
 
         theta = self.sim.step(self._alpha_cmd)

@@ -1,0 +1,104 @@
+"""The paper's gait-offset controllers as policies an evaluation runs exactly like a learned one.
+
+Each policy here is a constant action of the environments' gait-offset interface
+(:class:`snake_gym.envs.snake_pole_env.SnakePoleEnv`), with stable-baselines3's
+``predict(observation, state=None, episode_start=None, deterministic=False)``, and carries the environment
+arguments it needs in ``env_kwargs``: ``gym.make(task_id, **policy.env_kwargs)`` sets any task up for it.
+
+=============================  =========================  =====================  =================================
+policy                         phase                      amplitude              the paper
+=============================  =========================  =====================  =================================
+:class:`OpenLoopPolicy`        rolls at ``phi_rate``      fixed: placement +     open loop (the controller of
+                               whatever the world does    ``rho_a``              Fig. 6 that breaks free or falls)
+:class:`CurvatureCompliance`   rolls at ``phi_rate``      ``A_est + rho_a``      experiment IV-A (eq. 18)
+:class:`PositionCompliance`    ``phi_est + rho_phi``      ``A_est + rho_a``      experiment IV-B (eq. 18-19)
+:class:`FixedOffsets`          any fixed ``rho_phi``, either reference         any fixed rho
+=============================  =========================  =====================  =================================
+
+Offsets are in rad, phase rates in rad/s (:mod:`snake_gym.gait` has the paper's numbers in these units).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from snake_gym.envs.arguments import real_arg
+from snake_gym.envs.snake_pole_env import DEFAULT_MAX_RHO_A, DEFAULT_MAX_RHO_PHI
+from snake_gym.gait import PAPER_RHO_A, PAPER_RHO_PHI
+
+#: The environments' default control period (s): a phase rate becomes a phase step per period with it.
+DEFAULT_CONTROL_DT = 0.05
+
+
+class FixedOffsets:
+    """Apply the same offsets ``rho_a``, ``rho_phi`` (rad) at every step.
+
+    Args:
+        rho_a: amplitude offset, added to ``amplitude_reference`` (``"estimate"`` or ``"placement"``).
+        rho_phi: phase offset, added to ``phase_reference`` (``"estimate"``; or ``"command"``, where it is the
+            phase step per control period, ``phi_rate * control_dt``).
+        max_rho_a, max_rho_phi: the environment's action bounds (rad), passed to it in ``env_kwargs``.
+        control_dt: the environment's control period (s), passed to it as well.
+
+    Raises:
+        ValueError: an offset beyond its bound, a bound or period out of range, or an unknown reference.
+    """
+
+    def __init__(self, rho_a: float, rho_phi: float, *, phase_reference: str = "estimate",
+                 amplitude_reference: str = "estimate", max_rho_a: float = DEFAULT_MAX_RHO_A,
+                 max_rho_phi: float = DEFAULT_MAX_RHO_PHI, control_dt: float = DEFAULT_CONTROL_DT):
+        if phase_reference not in ("estimate", "command"):
+            raise ValueError(f"phase_reference must be 'estimate' or 'command', got {phase_reference!r}")
+        if amplitude_reference not in ("estimate", "placement"):
+            raise ValueError(f"amplitude_reference must be 'estimate' or 'placement', got {amplitude_reference!r}")
+        max_rho_a = real_arg("max_rho_a", max_rho_a, lambda v: 0 < v <= 1.0, "in (0, 1] rad")
+        max_rho_phi = real_arg("max_rho_phi", max_rho_phi, lambda v: 0 < v <= np.pi, "in (0, pi] rad")
+        control_dt = real_arg("control_dt", control_dt, lambda v: v > 0, "a positive period (s)")
+        self.rho_a = real_arg("rho_a", rho_a, lambda v: abs(v) <= max_rho_a, f"within +-{max_rho_a} rad")
+        self.rho_phi = real_arg("rho_phi", rho_phi, lambda v: abs(v) <= max_rho_phi, f"within +-{max_rho_phi} rad")
+        #: The environment arguments this policy is meant for: ``gym.make(task_id, **policy.env_kwargs)``.
+        self.env_kwargs = {"phase_reference": phase_reference, "amplitude_reference": amplitude_reference,
+                           "max_rho_a": max_rho_a, "max_rho_phi": max_rho_phi, "control_dt": control_dt}
+        #: The normalised action it applies, float32 ``(2,)``.
+        self.action = np.array([self.rho_a / max_rho_a, self.rho_phi / max_rho_phi], dtype=np.float32)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = False):
+        """The action for ``observation`` (``(17,)``, or ``(n_envs, 17)`` from a vector env): ``(action, state)``
+        as stable-baselines3 returns them; ``state`` is passed through (these policies have none)."""
+        obs = np.asarray(observation)
+        if obs.ndim == 1:
+            return self.action.copy(), state
+        if obs.ndim != 2:
+            raise ValueError(f"observation must be (obs_dim,) or (n_envs, obs_dim), got shape {obs.shape}")
+        return np.tile(self.action, (obs.shape[0], 1)), state
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.env_kwargs.items())
+        return f"{type(self).__name__}(rho_a={self.rho_a!r}, rho_phi={self.rho_phi!r}, {args})"
+
+
+class OpenLoopPolicy(FixedOffsets):
+    """Open loop: the phase rolls at ``phi_rate`` (rad/s) and the amplitude stays ``rho_a`` above the placement
+    gait's, whatever the robot feels."""
+
+    def __init__(self, phi_rate: float = 1.0, rho_a: float = PAPER_RHO_A, control_dt: float = DEFAULT_CONTROL_DT,
+                 **bounds):
+        super().__init__(rho_a, phi_rate * control_dt, phase_reference="command", amplitude_reference="placement",
+                         control_dt=control_dt, **bounds)
+        self.phi_rate = float(phi_rate)
+
+
+class CurvatureCompliance(FixedOffsets):
+    """Experiment IV-A: ``A_cmd = A_est + rho_a`` with the phase rolling open loop at ``phi_rate`` (rad/s)."""
+
+    def __init__(self, rho_a: float = PAPER_RHO_A, phi_rate: float = 1.0, control_dt: float = DEFAULT_CONTROL_DT,
+                 **bounds):
+        super().__init__(rho_a, phi_rate * control_dt, phase_reference="command", control_dt=control_dt, **bounds)
+        self.phi_rate = float(phi_rate)
+
+
+class PositionCompliance(FixedOffsets):
+    """Experiment IV-B: ``A_cmd = A_est + rho_a`` and ``phi_cmd = phi_est + rho_phi``."""
+
+    def __init__(self, rho_a: float = PAPER_RHO_A, rho_phi: float = PAPER_RHO_PHI, **bounds):
+        super().__init__(rho_a, rho_phi, phase_reference="estimate", **bounds)

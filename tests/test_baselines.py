@@ -1,0 +1,73 @@
+"""The paper's controllers as SB3-style baseline policies (baselines/policies.py)."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+import snake_gym
+from baselines import PAPER_BASELINES, CurvatureCompliance, FixedOffsets, OpenLoopPolicy, PositionCompliance
+
+SHORT = {"episode_duration": 1.0}
+
+
+@pytest.mark.parametrize("name", list(PAPER_BASELINES))
+def test_a_baseline_is_the_constant_action_of_its_offsets(name):
+    policy = PAPER_BASELINES[name]()
+    env = gym.make("SnakeGym/PoleClimb-v0", **policy.env_kwargs, **SHORT)
+    obs, _ = env.reset(seed=0)
+    action, state = policy.predict(obs)
+    assert action.shape == (2,) and action.dtype == np.float32 and state is None
+    expected = env.unwrapped.action_from_offsets(policy.rho_a, policy.rho_phi)
+    np.testing.assert_allclose(action, expected, atol=1e-7)
+    batch, _ = policy.predict(np.stack([obs, obs, obs]))
+    assert batch.shape == (3, 2) and np.array_equal(batch, np.tile(action, (3, 1)))
+    assert env.action_space.contains(action)
+
+
+def test_the_papers_numbers_are_the_defaults():
+    assert PositionCompliance().rho_a == snake_gym.PAPER_RHO_A == 0.1
+    assert PositionCompliance().rho_phi == snake_gym.PAPER_RHO_PHI == 0.05
+    iv_a = CurvatureCompliance()
+    assert iv_a.rho_phi == pytest.approx(1.0 * 0.05) and iv_a.env_kwargs["phase_reference"] == "command"
+    assert OpenLoopPolicy().env_kwargs["amplitude_reference"] == "placement"
+
+
+def test_open_loop_commands_a_fixed_amplitude_and_curvature_compliance_follows_the_estimate():
+    amplitudes = {}
+    for policy in (OpenLoopPolicy(), CurvatureCompliance()):
+        env = gym.make("SnakeGym/PoleClimb-v0", **policy.env_kwargs, episode_duration=2.0)
+        obs, _ = env.reset(seed=1)
+        placed = env.unwrapped.sim.placement.amplitude
+        a_cmd, phi_cmd = [], []
+        for _ in range(40):
+            obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+            a_cmd.append(info["alpha_cmd"][1])
+            phi_cmd.append(info["alpha_cmd"][0])
+        amplitudes[type(policy).__name__] = np.array(a_cmd)
+        assert np.allclose(np.diff(phi_cmd), 0.05)  # 1 rad/s at 20 Hz, whatever the robot does
+    assert np.allclose(amplitudes["OpenLoopPolicy"], placed + 0.1)
+    assert np.ptp(amplitudes["CurvatureCompliance"]) > 0.005  # rides on the estimate
+
+
+def test_baselines_run_through_sb3s_evaluate_policy_on_a_vector_env():
+    policy = PositionCompliance()
+    vec = DummyVecEnv([lambda: Monitor(gym.make("SnakeGym/PoleClimb-v0", **policy.env_kwargs, **SHORT))] * 2)
+    rewards, lengths = evaluate_policy(policy, vec, n_eval_episodes=2, return_episode_rewards=True)
+    assert len(rewards) == 2 and all(n == 20 for n in lengths)  # 1 s at 20 Hz, nobody falls
+    assert all(r > 0 for r in rewards)  # it climbs and grips
+
+
+def test_bad_offsets_and_references_are_clear_errors():
+    with pytest.raises(ValueError, match="rho_phi"):
+        FixedOffsets(0.1, 0.5)  # beyond the default 0.4 rad bound
+    with pytest.raises(ValueError, match="phase_reference"):
+        FixedOffsets(0.1, 0.05, phase_reference="clock")
+    with pytest.raises(ValueError, match="amplitude_reference"):
+        FixedOffsets(0.1, 0.05, amplitude_reference="clock")
+    with pytest.raises(ValueError, match="amplitude_reference"):
+        gym.make("SnakeGym/PoleClimb-v0", amplitude_reference="clock")
+    with pytest.raises(ValueError, match="observation"):
+        FixedOffsets(0.1, 0.05).predict(np.zeros((2, 3, 17)))
