@@ -27,10 +27,11 @@ import argparse
 import time
 
 import gymnasium as gym
-import numpy as np
 
-import snake_gym
+import snake_gym  # noqa: F401  (registers the tasks)
+from baselines import CurvatureCompliance, FixedOffsets, PositionCompliance
 from snake_gym.envs import REWARD_TERMS
+from snake_gym.evaluation import mean_record, run_episode
 
 #: The registered tasks at their defaults, PoleHeld also with the vise, and the widening step and taper.
 TASKS = [(env_id, {}, env_id.split("/")[1]) for env_id in snake_gym.ENV_IDS] + [
@@ -42,32 +43,19 @@ TASKS = [(env_id, {}, env_id.split("/")[1]) for env_id in snake_gym.ENV_IDS] + [
     ("SnakeGym/PoleTaper-v0", {"diameters": (0.05, 0.10), "episode_duration": 80.0}, "PoleTaper-v0, 5 -> 10 cm, 80 s"),
 ]
 
+#: The policies: the paper's controllers from ``baselines``, and the same pushing harder (rho_phi 0.314 rad).
 POLICIES = {
-    "no squeeze, no push": ("estimate", 0.0, 0.0),
-    "IV-A open loop": ("command", snake_gym.PAPER_RHO_A, None),  # None: 1 rad/s at the env's rate
-    "IV-B position": ("estimate", snake_gym.PAPER_RHO_A, snake_gym.PAPER_RHO_PHI),
-    "position, rho_phi 0.314": ("estimate", snake_gym.PAPER_RHO_A, 0.314),
+    "no squeeze, no push": lambda: FixedOffsets(0.0, 0.0),
+    "IV-A open loop": lambda: CurvatureCompliance(),  # the paper's IV-A: an open-loop phase at 1 rad/s
+    "IV-B position": lambda: PositionCompliance(),
+    "position, rho_phi 0.314": lambda: PositionCompliance(rho_phi=0.314),
 }
 
 
-def episode(env_id: str, kwargs: dict, policy: str, seed: int) -> dict:
-    reference, rho_a, rho_phi = POLICIES[policy]
-    env = gym.make(env_id, phase_reference=reference, **kwargs)
-    u = env.unwrapped
-    env.reset(seed=seed)
-    action = u.action_from_offsets(rho_a, 1.0 * u.control_dt if rho_phi is None else rho_phi)
-    ret, n, terms, peak = 0.0, 0, dict.fromkeys(REWARD_TERMS, 0.0), 0.0
-    while True:
-        _, reward, terminated, truncated, info = env.step(action)
-        ret, n = ret + reward, n + 1
-        for name in REWARD_TERMS:
-            terms[name] += info[name]
-        peak = max(peak, info["holding_force"])
-        if terminated or truncated:
-            break
-    env.close()
-    return {"return": ret, "climb": info["climb_height"], "peak": peak, "success": info["is_success"],
-            "fell": info["fell"], "time": info["time"], **{k: v / n for k, v in terms.items()}}
+def episodes(env_id: str, kwargs: dict, policy_name: str, seeds) -> list:
+    policy = POLICIES[policy_name]()
+    env = gym.make(env_id, **policy.env_kwargs, **kwargs)
+    return [run_episode(env, policy, seed) for seed in seeds]
 
 
 def main(argv=None) -> None:
@@ -81,14 +69,14 @@ def main(argv=None) -> None:
     print("|---|---|---|---|---|---|---|" + "---|" * len(short))
     for env_id, kwargs, label in TASKS:
         for policy in POLICIES:
-            runs = [episode(env_id, kwargs, policy, seed) for seed in range(args.seeds)]
-            mean = {k: float(np.mean([r[k] for r in runs])) for k in runs[0]}
-            returns = [r["return"] for r in runs]
-            print(f"| {label} | {policy} | {mean['return']:.1f} [{min(returns):.1f}, "
-                  f"{max(returns):.1f}] | {mean['climb']:.2f} | "
-                  f"{mean['peak']:.0f} | {sum(r['success'] for r in runs)}/{len(runs)} | "
-                  f"{sum(r['fell'] for r in runs)}/{len(runs)} | "
-                  + " | ".join(f"{mean[name]:.3f}" for name in REWARD_TERMS) + " |")
+            runs = episodes(env_id, kwargs, policy, range(args.seeds))
+            mean = mean_record(runs)
+            returns = [r.episode_return for r in runs]
+            per_step = [sum(r.reward_terms[name] / r.steps for r in runs) / len(runs) for name in REWARD_TERMS]
+            print(f"| {label} | {policy} | {mean['episode_return']:.1f} [{min(returns):.1f}, "
+                  f"{max(returns):.1f}] | {mean['climbed_m']:.2f} | {mean['peak_hold_force_n']:.0f} | "
+                  f"{mean['success']}/{len(runs)} | {mean['fell']}/{len(runs)} | "
+                  + " | ".join(f"{v:.3f}" for v in per_step) + " |")
     print(f"\n({args.seeds} seeds per row; {time.perf_counter() - wall:.0f} s)")
 
 
