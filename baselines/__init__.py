@@ -9,7 +9,14 @@ stable-baselines3's ``predict`` (``baselines/policies.py`` is the manual).
     >>> action, _ = policy.predict(obs)
 """
 
+import json
+from functools import lru_cache
+from pathlib import Path
+
 from baselines.policies import CurvatureCompliance, FixedOffsets, OpenLoopPolicy, PositionCompliance
+
+#: The grid search's result (``scripts/tune_fixed_offsets.py``), shipped with the package.
+TUNED_FIXED_OFFSETS = Path(__file__).with_name("fixed_offsets.json")
 
 #: The paper's three controllers at their defaults, by name.
 PAPER_BASELINES = {
@@ -18,4 +25,27 @@ PAPER_BASELINES = {
     "IV-B position compliance": PositionCompliance,
 }
 
-__all__ = ["PAPER_BASELINES", "CurvatureCompliance", "FixedOffsets", "OpenLoopPolicy", "PositionCompliance"]
+
+
+@lru_cache(maxsize=1)
+def tuned_fixed_offsets() -> dict:
+    """The grid search's record: every grid point's mean return per task, the winners, seeds, command, commit."""
+    return json.loads(TUNED_FIXED_OFFSETS.read_text())
+
+
+def best_fixed_offsets(task_id: str) -> FixedOffsets:
+    """The fixed-offset policy of the highest mean return on ``task_id`` (a registered id at its defaults),
+    from the shipped grid search; the policy's ``env_kwargs`` set the task up for it.
+
+    Raises:
+        KeyError: a task the search did not cover (the message lists those it did).
+    """
+    tasks = tuned_fixed_offsets()["tasks"]
+    if task_id not in tasks:
+        raise KeyError(f"no tuned fixed offsets for {task_id!r}; tuned: {sorted(tasks)}")
+    best = tasks[task_id]["best"]
+    return FixedOffsets(best["rho_a"], best["rho_phi"], phase_reference=best["phase_reference"])
+
+
+__all__ = ["PAPER_BASELINES", "CurvatureCompliance", "FixedOffsets", "OpenLoopPolicy", "PositionCompliance",
+           "best_fixed_offsets", "tuned_fixed_offsets"]

@@ -71,3 +71,27 @@ def test_bad_offsets_and_references_are_clear_errors():
         gym.make("SnakeGym/PoleClimb-v0", amplitude_reference="clock")
     with pytest.raises(ValueError, match="observation"):
         FixedOffsets(0.1, 0.05).predict(np.zeros((2, 3, 17)))
+
+
+def test_the_tuned_fixed_offsets_load_and_reproduce_their_own_score():
+    """The shipped grid search names a winner per task and, rerun on its own seeds for one task, scores what
+    it recorded (the physics is deterministic)."""
+    from baselines import best_fixed_offsets, tuned_fixed_offsets
+    from snake_gym.evaluation import run_episode
+
+    record = tuned_fixed_offsets()
+    assert set(record["tasks"]) == set(snake_gym.ENV_IDS) and record["seeds"] and record["commit"]
+    for task, entry in record["tasks"].items():
+        best = entry["best"]
+        assert best["mean_return"] == max(row["mean_return"] for row in entry["grid"])
+        assert len(entry["grid"]) == 50
+    policy = best_fixed_offsets("SnakeGym/PoleClimb-v0")
+    env = gym.make("SnakeGym/PoleClimb-v0", **policy.env_kwargs)
+    returns = [run_episode(env, policy, seed).episode_return for seed in record["seeds"]]
+    assert np.mean(returns) == pytest.approx(record["tasks"]["SnakeGym/PoleClimb-v0"]["best"]["mean_return"],
+                                              rel=1e-9)
+    paper = PositionCompliance()  # the tuned winner is at least as good as the paper's choice on its seeds
+    assert np.mean(returns) >= np.mean([run_episode(gym.make("SnakeGym/PoleClimb-v0", **paper.env_kwargs),
+                                                    paper, seed).episode_return for seed in record["seeds"]])
+    with pytest.raises(KeyError, match="no tuned"):
+        best_fixed_offsets("SnakeGym/Unknown-v0")

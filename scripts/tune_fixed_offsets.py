@@ -1,0 +1,84 @@
+"""The strongest fixed-offset baseline per task: a grid search over (rho_A, rho_phi) and both phase references.
+
+    python scripts/tune_fixed_offsets.py [--seeds 2] [--out baselines/fixed_offsets.json]
+
+A learned policy must beat the best fixed rho, not only the paper's choice.  For every registered task at its
+defaults this runs :class:`baselines.FixedOffsets` at every grid point (``rho_phi`` is a phase offset with
+``phase_reference="estimate"``, a phase step per 50 ms period with ``"command"``: 0.5-4 rad/s) on tuning seeds
+1000, 1001, ... (disjoint from the evaluation seeds, which start at 0), keeps the grid point of the highest
+mean return, and writes every grid point's mean return, the winners, the seeds, the command and the commit to
+a JSON file that :func:`baselines.best_fixed_offsets` loads by task id.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import itertools
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import snake_gym
+from baselines import FixedOffsets
+from snake_gym.evaluation import run_episode
+
+RHO_A = (0.0, 0.05, 0.1, 0.2, 0.3)
+RHO_PHI = {"estimate": (0.02, 0.05, 0.1, 0.2, 0.314, 0.4), "command": (0.025, 0.05, 0.1, 0.2)}
+#: Tuning seeds start here; evaluation seeds start at 0.
+FIRST_TUNING_SEED = 1000
+
+
+def grid():
+    for reference, values in RHO_PHI.items():
+        for rho_a, rho_phi in itertools.product(RHO_A, values):
+            yield reference, rho_a, rho_phi
+
+
+def _commit() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True,
+                              cwd=Path(__file__).resolve().parent).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--seeds", type=int, default=2, help="tuning seeds per grid point")
+    parser.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "baselines" / "fixed_offsets.json"))
+    args = parser.parse_args(argv)
+    seeds = list(range(FIRST_TUNING_SEED, FIRST_TUNING_SEED + args.seeds))
+    wall = time.perf_counter()
+    result = {"command": " ".join(["python", "scripts/tune_fixed_offsets.py", *(argv or sys.argv[1:])]),
+              "commit": _commit(), "date": datetime.date.today().isoformat(), "seeds": seeds,
+              "grid": {"rho_a": RHO_A, "rho_phi": RHO_PHI}, "tasks": {}}
+    for task in snake_gym.ENV_IDS:
+        rows = []
+        for reference, rho_a, rho_phi in grid():
+            policy = FixedOffsets(rho_a, rho_phi, phase_reference=reference)
+            env = gym.make(task, **policy.env_kwargs)
+            returns = [run_episode(env, policy, seed).episode_return for seed in seeds]
+            rows.append({"phase_reference": reference, "rho_a": rho_a, "rho_phi": rho_phi,
+                         "returns": returns, "mean_return": float(np.mean(returns))})
+        best = max(rows, key=lambda r: r["mean_return"])
+        result["tasks"][task] = {"best": best, "grid": rows}
+        print(f"{task}: best {best['phase_reference']} rho_a = {best['rho_a']}, rho_phi = {best['rho_phi']}, "
+              f"mean return {best['mean_return']:.1f} ({time.perf_counter() - wall:.0f} s)", flush=True)
+    result["wall_s"] = time.perf_counter() - wall
+    result["cpu_count"] = os.cpu_count()
+    out = Path(args.out)
+    tmp = out.with_suffix(".tmp")
+    tmp.write_text(json.dumps(result, indent=1) + "\n")
+    tmp.replace(out)  # never half-written
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
