@@ -34,6 +34,7 @@ from snake_gym.experiments import (
     TRANSITION_STEP_M,
     climb_speed,
     climbing_sim,
+    fell_at,
     hold_sim,
     phase_rate,
     rollout,
@@ -155,8 +156,8 @@ def hold(out: Path | None, seeds, plt) -> None:
             sim = hold_sim(0.10, phi0=start_phase(seed))
             run = rollout(sim, make(), duration, seed=seed)
             first.setdefault(name, run)
-            fell = run.com_height_m[-1] < run.com_height_m[0] - 0.2
-            after = "fell off" if fell else f"climbs {climb_speed(run, t1 + 1.0) * 100:.2f} cm/s"
+            after = (f"fell off at {fell_at(run):.1f} s" if run.fell.any()
+                     else f"climbs {climb_speed(run, t1 + 1.0) * 100:.2f} cm/s")
             print(f"| {name} | {seed} | {phase_rate(run, 1.0, t0):.2f} | {phase_rate(run, t0 + 0.5, t1):.3f} | "
                   f"{np.ptp(run.com_height_m[held(run)]) * 1000:.1f} | {run.hold_force_n.max():.0f} | "
                   f"{np.nanmax(run.hold_torque_nm):.0f} | {after} |")
@@ -234,8 +235,8 @@ def human_hand(out: Path | None, seeds, plt) -> None:
             run = rollout(hold_sim(0.10, grip="hand", phi0=start_phase(seed)), make(), duration, seed=seed)
             first.setdefault(name, run)
             window = held(run)
-            fell = run.com_height_m[-1] < run.com_height_m[0] - 0.2
-            after = "fell off" if fell else f"climbs {climb_speed(run, t1 + 1.0) * 100:.2f} cm/s"
+            after = (f"fell off at {fell_at(run):.1f} s" if run.fell.any()
+                     else f"climbs {climb_speed(run, t1 + 1.0) * 100:.2f} cm/s")
             print(f"| {name} | {seed} | {phase_rate(run, t0 + 0.5, t1):.3f} | "
                   f"{np.ptp(run.com_height_m[window]) * 1000:.1f} | {np.abs(run.hold_twist_rad[window]).max():.2f} | "
                   f"{np.abs(run.hold_slip_m[window]).max() * 1000:.1f} | {run.hold_force_n[window].max():.0f} / "

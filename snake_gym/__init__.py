@@ -9,7 +9,8 @@ Package map:
 * :mod:`snake_gym.sim`: :class:`~snake_gym.sim.SnakePoleSim`, the MuJoCo world the environments wrap.
 * :mod:`snake_gym.envs`: the Gymnasium environments (registered here: ``SnakeGym/PoleClimb-v0``,
   ``SnakeGym/PoleTransition-v0``, ``SnakeGym/PoleTaper-v0``, ``SnakeGym/PoleHeld-v0``).
-* :mod:`snake_gym.controllers`: the paper's gait-space controllers.
+* :mod:`snake_gym.control_loop`: the control loop and command law the environments and experiments share.
+* :mod:`snake_gym.controllers`: the paper's gait-space controllers, as offset laws for that loop.
 * :mod:`snake_gym.experiments`: closed-loop rollouts and the paper's experiment set-ups.
 
 Importing the package does not import MuJoCo: the environments are registered by name and built on

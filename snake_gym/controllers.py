@@ -1,75 +1,77 @@
-"""The paper's gait-space controllers (Rollinson & Choset 2013, section III-C and IV).
+"""The paper's gait-space controllers (Rollinson & Choset 2013, section III-C and IV), as offset laws.
 
-Each controller maps the EKF's gait estimate to a commanded gait ``alpha_cmd = (phi, A, nu)``:
+A controller here says which offsets ``(rho_A, rho_phi)`` it commands each control period and what they are
+added to (``phase_reference``, ``amplitude_reference``); :func:`snake_gym.control_loop.commanded_gait`, the
+one command law, turns them into the commanded gait.  So these controllers, the :mod:`baselines` policies
+and a learned policy in an environment all command the robot through the same code.
 
-* :class:`OpenLoop`: the commanded gait ignores the estimate: ``phi`` advances at ``phi_rate`` (rad/s),
-  ``A`` and ``nu`` stay as set.
+* :class:`OpenLoop`: ``phi`` advances at ``phi_rate`` (rad/s) and ``A`` stays ``amplitude_offset`` above the
+  placement amplitude, whatever the robot feels; ``nu`` as placed.
 * :class:`CurvatureCompliance` (eq. 18, experiment IV-A): ``A_cmd = A_est + rho_A``; ``phi`` open loop at
-  ``phi_rate``; ``nu`` as set.
+  ``phi_rate``; ``nu`` as placed.
 * :class:`PositionCompliance` (eq. 18-19, experiment IV-B): ``A_cmd = A_est + rho_A`` and
-  ``phi_cmd = phi_est + rho_phi``; ``nu`` as set.
+  ``phi_cmd = phi_est + rho_phi``; ``nu`` as placed.
 
-Offsets are in rad (see :mod:`snake_gym.gait` for the paper's numbers in that unit).  Controllers are plain
-objects with ``reset(alpha0)`` and ``command(estimate, dt_s)``; the environments' baseline policies wrap them.
-Commands are not clamped: an amplitude beyond the joint range is clipped joint by joint by the servos (the
-simulator clips to the range), which flattens the crests of the commanded sine.  These controllers keep the
-placement ``nu`` and ignore ``GaitEstimate.twin_mapped``: a climbing gait stays far from ``A = 0`` and
-``|nu| = pi/2``, where the estimate can be mapped to its twin, and the flag is there for controllers that go
-near them.
+Offsets are in rad (see :mod:`snake_gym.gait` for the paper's numbers in that unit).  Commands are not
+clamped (:mod:`snake_gym.control_loop`).  These controllers keep the placement ``nu`` and ignore
+``GaitEstimate.twin_mapped``: a climbing gait stays far from ``A = 0`` and ``|nu| = pi/2``, where the estimate
+can be mapped to its twin.
 """
 
 from __future__ import annotations
-
-import numpy as np
 
 from snake_gym.estimation.ekf import GaitEstimate
 from snake_gym.gait import PAPER_RHO_A, PAPER_RHO_PHI
 
 
-class _GaitOffsetController:
-    """Shared state: the commanded gait, starting at the placement gait plus ``amplitude_offset``."""
+class GaitOffsetController:
+    """Constant offsets: ``rho_a`` (rad) on the amplitude reference, ``rho_phi`` (rad; with
+    ``phase_reference="command"``, ``phi_rate`` rad/s times the period) on the phase reference.
 
-    def __init__(self, amplitude_offset: float):
-        self.amplitude_offset = float(amplitude_offset)
-        self._alpha: np.ndarray | None = None
+    Attributes:
+        phase_reference, amplitude_reference: what the offsets are added to (:mod:`snake_gym.control_loop`).
+    """
 
-    def reset(self, alpha0) -> np.ndarray:
-        """Start from ``alpha0`` (the gait the robot was placed with); returns the first command."""
-        self._alpha = np.asarray(alpha0, dtype=float) + np.array([0.0, self.amplitude_offset, 0.0])
-        return self._alpha.copy()
+    phase_reference = "estimate"
+    amplitude_reference = "estimate"
 
-    def command(self, estimate: GaitEstimate, dt_s: float) -> np.ndarray:
-        """The commanded gait ``(phi, A, nu)`` for the next control period of ``dt_s`` seconds."""
-        raise NotImplementedError
+    def __init__(self, rho_a: float, rho_phi: float = 0.0, phi_rate: float = 0.0):
+        self.rho_a = float(rho_a)
+        self.rho_phi = float(rho_phi)
+        self.phi_rate = float(phi_rate)
+
+    def offsets(self, estimate: GaitEstimate, dt_s: float) -> tuple[float, float]:
+        """``(rho_a, rho_phi)`` (rad) for the next control period of ``dt_s`` seconds, from the latest estimate."""
+        if self.phase_reference == "command":
+            return self.rho_a, self.phi_rate * dt_s
+        return self.rho_a, self.rho_phi
+
+    def __repr__(self) -> str:
+        return (f"{type(self).__name__}(rho_a={self.rho_a!r}, rho_phi={self.rho_phi!r}, phi_rate={self.phi_rate!r}, "
+                f"phase_reference={self.phase_reference!r}, amplitude_reference={self.amplitude_reference!r})")
 
 
-class OpenLoop(_GaitOffsetController):
-    """Open-loop rolling at ``phi_rate`` (rad/s) with a fixed amplitude ``amplitude_offset`` above the start."""
+class OpenLoop(GaitOffsetController):
+    """Open-loop rolling at ``phi_rate`` (rad/s) with a fixed amplitude ``amplitude_offset`` above the placement."""
+
+    phase_reference = "command"
+    amplitude_reference = "placement"
 
     def __init__(self, phi_rate: float = 1.0, amplitude_offset: float = PAPER_RHO_A):
-        super().__init__(amplitude_offset)
-        self.phi_rate = float(phi_rate)
-
-    def command(self, estimate: GaitEstimate, dt_s: float) -> np.ndarray:
-        self._alpha[0] += self.phi_rate * dt_s
-        return self._alpha.copy()
+        super().__init__(amplitude_offset, phi_rate=phi_rate)
+        self.amplitude_offset = self.rho_a
 
 
-class CurvatureCompliance(_GaitOffsetController):
+class CurvatureCompliance(GaitOffsetController):
     """``A_cmd = A_est + rho_A`` with open-loop ``phi`` at ``phi_rate`` (rad/s)."""
 
+    phase_reference = "command"
+
     def __init__(self, rho_a: float = PAPER_RHO_A, phi_rate: float = 1.0):
-        super().__init__(rho_a)
-        self.rho_a = float(rho_a)
-        self.phi_rate = float(phi_rate)
-
-    def command(self, estimate: GaitEstimate, dt_s: float) -> np.ndarray:
-        self._alpha[0] += self.phi_rate * dt_s
-        self._alpha[1] = estimate.alpha[1] + self.rho_a
-        return self._alpha.copy()
+        super().__init__(rho_a, phi_rate=phi_rate)
 
 
-class PositionCompliance(_GaitOffsetController):
+class PositionCompliance(GaitOffsetController):
     """``A_cmd = A_est + rho_A`` and ``phi_cmd = phi_est + rho_phi``.
 
     The default ``rho_phi`` = :data:`~snake_gym.gait.PAPER_RHO_PHI` = 0.05 rad is the paper's number read in
@@ -77,11 +79,4 @@ class PositionCompliance(_GaitOffsetController):
     ``PAPER_RHO_PHI_RAD`` = 0.314 rad."""
 
     def __init__(self, rho_a: float = PAPER_RHO_A, rho_phi: float = PAPER_RHO_PHI):
-        super().__init__(rho_a)
-        self.rho_a = float(rho_a)
-        self.rho_phi = float(rho_phi)
-
-    def command(self, estimate: GaitEstimate, dt_s: float) -> np.ndarray:
-        self._alpha[0] = estimate.alpha[0] + self.rho_phi
-        self._alpha[1] = estimate.alpha[1] + self.rho_a
-        return self._alpha.copy()
+        super().__init__(rho_a, rho_phi=rho_phi)

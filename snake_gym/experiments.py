@@ -1,7 +1,8 @@
 """Closed-loop rollouts of a gait-space controller on the simulated robot, and the paper's experiment set-ups.
 
-:func:`rollout` runs the loop the paper's robot runs at 20 Hz: measured joint angles -> :class:`GaitEKF` ->
-controller -> commanded gait -> servos, and records what a figure or a test needs.  :func:`climb_speed`
+:func:`rollout` runs the loop the paper's robot runs at 20 Hz (measured joint angles -> :class:`GaitEKF` ->
+controller's offsets -> commanded gait -> servos; :mod:`snake_gym.control_loop`, the environments' loop too)
+and records what a figure or a test needs.  :func:`climb_speed`
 and friends turn a record into the numbers the README reports.
 """
 
@@ -12,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from snake_gym.control_loop import GaitControlLoop
 from snake_gym.estimation.ekf import GaitEKF
 from snake_gym.estimation.fit import fit_gait
 from snake_gym.hand import HumanHand
@@ -44,6 +46,9 @@ class Rollout:
         hold_displacement_m: how far the held point moved from where the hand closed, ``(K,)``.
         hold_slip_m, hold_twist_rad, arm_displacement_m: slip of the module in a ``"hand"`` grip along and about
             its axis, and how far the person's palm was pushed, ``(K,)`` (0 for a vise).
+        fell: the robot has fallen by then (the environments' definition,
+            :data:`~snake_gym.control_loop.LOST_GRIP_S`), ``(K,)`` bool.
+        failed: the physics diverged or the filter failed, and the run stopped there (NaN after it).
         wall_s: wall-clock time the rollout took (s).
     """
 
@@ -63,6 +68,8 @@ class Rollout:
     hold_slip_m: np.ndarray
     hold_twist_rad: np.ndarray
     arm_displacement_m: np.ndarray
+    fell: np.ndarray
+    failed: bool
     wall_s: float
 
 
@@ -70,36 +77,39 @@ def rollout(sim: SnakePoleSim, controller, duration_s: float, *, ekf: GaitEKF | 
             seed: int | None = None, fit_every: int = 0) -> Rollout:
     """Reset ``sim`` and run ``controller`` on the EKF's estimate for ``duration_s`` seconds.
 
-    The EKF is seeded with the placement gait (the commanded gait at the start) and a phi rate equal to the
-    controller's ``phi_rate`` attribute where it has one (open-loop phase), zero otherwise.  ``fit_every = k > 0``
-    also fits the gait to the true joint angles every ``k`` steps (for scoring the estimator; it costs about
-    1.2 ms a fit, ``scripts/bench_ekf.py``).
+    The loop is :class:`~snake_gym.control_loop.GaitControlLoop`, the environments' own: the filter (by default
+    from the simulator's encoder noise) starts at the placement gait with zero rates, and the controller's
+    offsets go through the one command law.  The run goes on after a fall (``fell`` marks it) and stops early,
+    leaving NaN, if the physics diverges or the filter fails (``failed``).  ``fit_every = k > 0`` also fits the
+    gait to the true joint angles every ``k`` steps (for scoring the estimator; it costs about 1.2 ms a fit,
+    ``scripts/bench_ekf.py``).
     """
     wall0 = time.perf_counter()
     dt = sim.config.control_dt_s
-    theta = sim.reset(seed=seed)
-    ekf = ekf if ekf is not None else GaitEKF(sim.gait)
-    alpha0 = sim.placement.alpha
-    ekf.reset(alpha0, [getattr(controller, "phi_rate", 0.0), 0.0, 0.0])
-    est = ekf.update(theta)
-    controller.reset(alpha0)
+    loop = GaitControlLoop(sim, phase_reference=controller.phase_reference,
+                           amplitude_reference=controller.amplitude_reference, ekf=ekf)
+    est = loop.reset(seed=seed)
     n = int(round(duration_s / dt))
     rec = {name: np.full(n, np.nan) for name in _SCALAR_SERIES}
     rec.update({name: np.full((n, 3), np.nan) for name in ("alpha_est", "alpha_cmd", "alpha_fit")})
+    rec["fell"] = np.zeros(n, dtype=bool)
+    failed = False
     for k in range(n):
-        cmd = controller.command(est, dt)
-        theta = sim.step(cmd)
-        est = ekf.step(theta, dt)
-        truth = sim.truth()
+        step = loop.step(*controller.offsets(est, dt))
+        if step.failed:
+            failed = True
+            break
+        est, truth = step.estimate, step.truth
         for name in _TRUTH_SERIES:
             rec[name][k] = getattr(truth, name)
         rec["t"][k], rec["com_height_m"][k], rec["nis"][k] = truth.time_s, truth.com_height_m, est.nis
         rec["max_abs_torque_nm"][k] = np.abs(truth.joint_torque_nm).max()
         rec["mechanical_energy_j"][k] = truth.mechanical_energy_j
-        rec["alpha_est"][k], rec["alpha_cmd"][k] = est.alpha, cmd
+        rec["alpha_est"][k], rec["alpha_cmd"][k] = est.alpha, step.alpha_cmd
+        rec["fell"][k] = step.fell or (k > 0 and rec["fell"][k - 1])
         if fit_every and k % fit_every == 0:
             rec["alpha_fit"][k] = fit_gait(sim.gait, truth.joint_angles_rad).alpha
-    return Rollout(**rec, wall_s=time.perf_counter() - wall0)
+    return Rollout(**rec, failed=failed, wall_s=time.perf_counter() - wall0)
 
 
 #: SimTruth fields a Rollout records as they are.
@@ -113,6 +123,11 @@ def _slope(t: np.ndarray, y: np.ndarray, t_from: float, t_to: float) -> float:
     if window.sum() < 2:
         raise ValueError(f"fewer than two samples between {t_from} and {t_to} s")
     return float(np.polyfit(t[window], y[window], 1)[0])
+
+
+def fell_at(run: Rollout) -> float:
+    """Time (s) the robot fell (:attr:`Rollout.fell`), NaN if it did not."""
+    return float(run.t[np.argmax(run.fell)]) if run.fell.any() else float("nan")
 
 
 def climb_speed(run: Rollout, t_from: float = 0.0, t_to: float = np.inf) -> float:

@@ -1,8 +1,9 @@
 """The gait-space interface every snake_gym environment shares: EKF estimate in, gait offsets out.
 
-:class:`SnakePoleEnv` wraps a :class:`~snake_gym.sim.SnakePoleSim` and a :class:`~snake_gym.estimation.GaitEKF`
-into a Gymnasium environment.  Each step is one control period (20 Hz by default), exactly the loop the
-paper's robot runs: the action's offsets are added to the filter's current estimate to make the commanded
+:class:`SnakePoleEnv` wraps a :class:`~snake_gym.sim.SnakePoleSim` and its control loop
+(:class:`~snake_gym.control_loop.GaitControlLoop`, with the :class:`~snake_gym.estimation.GaitEKF`; the paper
+experiments run the same loop) into a Gymnasium environment.  Each step is one control period (20 Hz by
+default), exactly the loop the paper's robot runs: the action's offsets are added to the filter's current estimate to make the commanded
 gait, the servos hold it for a period, the encoders report the joint angles, the filter updates, and the
 observation is the new estimate.  The paper's controllers are constant actions of this interface
 (:meth:`SnakePoleEnv.action_from_offsets`), so they and learned policies are compared on equal terms.
@@ -24,6 +25,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from snake_gym.control_loop import LOST_GRIP_S, GaitControlLoop, check_references  # noqa: F401
 from snake_gym.envs.arguments import int_arg, real_arg
 from snake_gym.envs.randomization import DomainRandomization
 from snake_gym.envs.reward import REWARD_TERMS, RewardWeights, reward_terms
@@ -40,8 +42,6 @@ DEFAULT_MAX_RHO_PHI = 0.4
 #: Placement phases an episode starts from, by default: ``k pi / n`` for a ``k`` drawn per reset (the motion
 #: repeats with period pi in phi).  A finite set, so that each placement is solved once and then remembered.
 DEFAULT_START_PHASES = 12
-#: A robot with no pole contact for this long has let go (s).
-LOST_GRIP_S = 0.25
 #: Observation layout: ``(name, unit)`` per element, in order (the class docstring has the table).
 OBSERVATION_ELEMENTS = (
     ("sin(phi_est)", "-"), ("cos(phi_est)", "-"), ("A_est", "rad"), ("nu_est", "rad/joint"),
@@ -203,11 +203,8 @@ class SnakePoleEnv(gym.Env):
         friction = real_arg("friction", friction, lambda v: v > 0, "a positive number")
         self.episode_duration = real_arg("episode_duration", episode_duration, lambda v: v > 0,
                                          "a positive time (s)")
-        if phase_reference not in ("estimate", "command"):
-            raise ValueError(f"phase_reference must be 'estimate' or 'command', got {phase_reference!r}")
+        check_references(phase_reference, amplitude_reference)
         self.phase_reference = phase_reference
-        if amplitude_reference not in ("estimate", "placement"):
-            raise ValueError(f"amplitude_reference must be 'estimate' or 'placement', got {amplitude_reference!r}")
         self.amplitude_reference = amplitude_reference
         self.max_rho_a = real_arg("max_rho_a", max_rho_a, lambda v: 0 < v <= 1.0, "in (0, 1] rad")
         self.max_rho_phi = real_arg("max_rho_phi", max_rho_phi, lambda v: 0 < v <= np.pi, "in (0, pi] rad")
@@ -269,7 +266,8 @@ class SnakePoleEnv(gym.Env):
                 raise ValueError(f"the robot cannot be placed at start phase {phi0:.3f} rad: {err}") from None
         if self.randomization is not None and self.randomization.pole_diameter is not None:
             self._check_pole_randomization(self.randomization.pole_diameter)
-        self.ekf = GaitEKF.from_encoder_std(self.sim.gait, encoder_noise)
+        self.loop = GaitControlLoop(self.sim, phase_reference=phase_reference,
+                                    amplitude_reference=amplitude_reference)
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
 
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
@@ -285,8 +283,6 @@ class SnakePoleEnv(gym.Env):
         self._renderer = None
         self._viewer = None
         self._camera = None
-        self._estimate: GaitEstimate | None = None
-        self._alpha_cmd = np.zeros(3)
         self._last_action = np.zeros(2)
         self._obs = np.zeros(self.observation_space.shape)
         self._info: dict = {}
@@ -300,6 +296,19 @@ class SnakePoleEnv(gym.Env):
     @property
     def data(self) -> mujoco.MjData:
         return self.sim.data
+
+    @property
+    def ekf(self) -> GaitEKF:
+        """The gait filter (built from the nominal encoder noise; it keeps assuming it in a drawn world)."""
+        return self.loop.ekf
+
+    @property
+    def _estimate(self) -> GaitEstimate | None:
+        return self.loop.estimate
+
+    @property
+    def _alpha_cmd(self) -> np.ndarray:
+        return self.loop.alpha_cmd
 
     @property
     def dt(self) -> float:
@@ -391,13 +400,8 @@ class SnakePoleEnv(gym.Env):
             if diameter is not None:
                 config = dataclasses.replace(config, pole=self._pole_with_diameter(diameter))
             self._rebuild(config)
-        theta = self.sim.reset(seed=int(rng.integers(2**63)), phi0=phi0, hold_start_s=self._draw_hold_start(rng))
-        alpha0 = self.sim.placement.alpha
-        self.ekf.reset(alpha0, np.zeros(3))
-        self._estimate = self.ekf.update(theta)
-        self._alpha_cmd = alpha0.copy()
+        self.loop.reset(seed=int(rng.integers(2**63)), phi0=phi0, hold_start_s=self._draw_hold_start(rng))
         self._last_action = np.zeros(2)
-        self._lost_grip_steps = 0
         self._peak_felt, self._grip_work = 0.0, 0.0
         truth = self.sim.truth()
         self._on_ground_at_start = truth.n_ground_contacts > 0  # slid down while settling: the first step ends it
@@ -419,33 +423,22 @@ class SnakePoleEnv(gym.Env):
         c0, c1 = min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)
         n_clipped = (c0 != a0) + (c1 != a1)
         rho_a, rho_phi = c0 * self.max_rho_a, c1 * self.max_rho_phi
-        phi_est, amplitude_est = self._estimate.alpha[:2].tolist()
         dt = self.dt
-        if self.phase_reference == "estimate":
-            phi_cmd = phi_est + rho_phi
-        else:  # a phase velocity rho_phi / control_dt, the same whatever period a drawn rate gives this step
-            phi_cmd = float(self._alpha_cmd[0]) + rho_phi * (dt / self.control_dt)
-        amplitude_ref = amplitude_est if self.amplitude_reference == "estimate" else self.sim.placement.amplitude
-        self._alpha_cmd = np.array([phi_cmd, amplitude_ref + rho_a, self.sim.placement.nu])
+        if self.phase_reference == "command":  # a phase velocity rho_phi / control_dt, whatever period a drawn rate gives
+            rho_phi_step = rho_phi * (dt / self.control_dt)
+        else:
+            rho_phi_step = rho_phi
         self._last_action = np.array([c0, c1])
 
-        theta = self.sim.step(self._alpha_cmd)
-        unstable, estimator_failed = self.sim.unstable, False
-        if not unstable:
-            try:
-                self._estimate = self.ekf.step(theta, dt)
-            except ValueError:
-                estimator_failed = True
-        if unstable or estimator_failed:  # the state is not the robot's any more: report, score nothing
+        result = self.loop.step(rho_a, rho_phi_step)
+        if result.failed:  # the state is not the robot's any more: report, score nothing
             info = dict(self._info, **dict.fromkeys(REWARD_TERMS, 0.0), time=self.sim.time_s, rho_a=float(rho_a),
                         rho_phi=float(rho_phi), alpha_cmd=self._alpha_cmd.copy(), action_clipped=n_clipped,
-                        is_success=False, sim_unstable=unstable, estimator_failed=estimator_failed)
+                        is_success=False, sim_unstable=result.unstable, estimator_failed=result.estimator_failed)
             self._info = info
             return self._obs.copy(), 0.0, True, False, dict(info)
 
-        truth = self.sim.truth()
-        self._lost_grip_steps = 0 if truth.n_pole_contacts else self._lost_grip_steps + 1
-        fell = truth.n_ground_contacts > 0 or self._lost_grip_steps * dt >= LOST_GRIP_S - 1e-9
+        truth, fell = result.truth, result.fell
         terms = reward_terms(self.reward_weights, height_gain_m=truth.com_height_m - self._height, dt_s=dt,
                              on_pole=not fell, motor_torque_nm=truth.joint_torque_nm,
                              servo_torque_nm=truth.servo_torque_nm,
@@ -500,7 +493,7 @@ class SnakePoleEnv(gym.Env):
     # ---------------------------------------------------------------------------------------- world
     def _rebuild(self, config: SimConfig) -> None:
         """A new simulation for a drawn world (the renderer is bound to the old model: drop it)."""
-        self.sim = SnakePoleSim(config)
+        self.sim = self.loop.sim = SnakePoleSim(config)
         self._close_renderers()
         self.metadata["render_fps"] = int(round(1.0 / self.dt))
 

@@ -1,0 +1,150 @@
+"""The robot's control loop, once: measured joint angles -> gait EKF -> command law -> servos, at 20 Hz.
+
+Everything that drives the simulated robot in gait space runs this loop: the Gymnasium environments
+(:class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`, one step per control period) and the paper's
+experiments (:func:`snake_gym.experiments.rollout`).  So a controller scored in an environment and the same
+controller in a paper table are the same computation.
+
+The command law (:func:`commanded_gait`) turns two gait offsets ``(rho_A, rho_phi)`` (rad) into the commanded
+gait ``alpha_cmd = (phi, A, nu)``, the paper's eq. 18-19 and their open-loop variants:
+
+=======================  ==============================================  =========================================
+reference                ``"estimate"`` (compliant, default)             the other choice (open loop)
+=======================  ==============================================  =========================================
+``phase_reference``      ``phi_cmd = phi_est + rho_phi`` (eq. 19,        ``"command"``: ``phi_cmd = phi_cmd_prev +
+                         position compliance)                            rho_phi``, a phase velocity
+                                                                         ``rho_phi / dt`` whatever the world does
+``amplitude_reference``  ``A_cmd = A_est + rho_A`` (eq. 18, curvature    ``"placement"``: ``A_cmd = A_0 + rho_A``
+                         compliance)                                     with ``A_0`` the placement amplitude
+=======================  ==============================================  =========================================
+
+``nu`` is held at the placement gait's.  The law does not clamp: an amplitude beyond the joint range is clipped
+joint by joint by the servos (:meth:`SnakePoleSim.step <snake_gym.sim.SnakePoleSim.step>`).
+
+:class:`GaitControlLoop` owns the filter, the commanded gait and the fall detector (:data:`LOST_GRIP_S`), and
+reports divergence of the physics (``unstable``) and failure of the filter (``estimator_failed``) as flags,
+never as exceptions.  The filter is built from the simulator's encoder noise and starts at the placement gait
+with zero rates.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from snake_gym.estimation.ekf import GaitEKF, GaitEstimate
+from snake_gym.sim import SimTruth, SnakePoleSim
+
+PHASE_REFERENCES = ("estimate", "command")
+AMPLITUDE_REFERENCES = ("estimate", "placement")
+#: A robot with no pole contact for this long has let go (s).  With a link on the ground, it has fallen.
+LOST_GRIP_S = 0.25
+
+
+def check_references(phase_reference: str, amplitude_reference: str) -> None:
+    """Raise ``ValueError`` naming the argument if either reference is not one of the law's."""
+    if phase_reference not in PHASE_REFERENCES:
+        raise ValueError(f"phase_reference must be 'estimate' or 'command', got {phase_reference!r}")
+    if amplitude_reference not in AMPLITUDE_REFERENCES:
+        raise ValueError(f"amplitude_reference must be 'estimate' or 'placement', got {amplitude_reference!r}")
+
+
+def commanded_gait(estimate_alpha, previous_command, placement_alpha, rho_a: float, rho_phi: float, *,
+                   phase_reference: str = "estimate", amplitude_reference: str = "estimate") -> np.ndarray:
+    """The commanded gait ``(phi, A, nu)`` for the next control period (the module docstring has the law).
+
+    Args:
+        estimate_alpha: the filter's ``(phi, A, nu)``.
+        previous_command: the last commanded gait (the placement gait before the first command).
+        placement_alpha: the gait the robot was placed with.
+        rho_a, rho_phi: offsets (rad); with ``phase_reference="command"`` ``rho_phi`` is this period's phase step.
+    """
+    if phase_reference == "estimate":
+        phi = float(estimate_alpha[0]) + rho_phi
+    else:
+        phi = float(previous_command[0]) + rho_phi
+    amplitude = float(estimate_alpha[1] if amplitude_reference == "estimate" else placement_alpha[1]) + rho_a
+    return np.array([phi, amplitude, float(placement_alpha[2])])
+
+
+@dataclass(frozen=True, slots=True)
+class LoopStep:
+    """What one control period produced.
+
+    Attributes:
+        alpha_cmd: the gait commanded for the period ``(3,)``.
+        estimate: the filter's estimate after it (the previous one if the period ended in a failure).
+        truth: the simulator's truth at its end (None if the physics diverged or the filter failed).
+        fell: the robot has fallen (a link on the ground, or no pole contact for :data:`LOST_GRIP_S`).
+        unstable: the physics diverged; estimator_failed: the filter refused the measurement.
+    """
+
+    alpha_cmd: np.ndarray
+    estimate: GaitEstimate
+    truth: SimTruth | None
+    fell: bool
+    unstable: bool
+    estimator_failed: bool
+
+    @property
+    def failed(self) -> bool:
+        """The state is no longer the robot's: nothing after this step means anything."""
+        return self.unstable or self.estimator_failed
+
+
+class GaitControlLoop:
+    """The 20 Hz gait-space loop on a :class:`~snake_gym.sim.SnakePoleSim`.
+
+    Args:
+        sim: the world (``loop.sim`` may be replaced by a rebuilt one between episodes, as a drawn world is).
+        phase_reference, amplitude_reference: what the offsets are added to (module docstring).
+        ekf: the filter; by default :meth:`GaitEKF.from_encoder_std` with the simulator's encoder noise.
+
+    Raises:
+        ValueError: an unknown reference.
+    """
+
+    def __init__(self, sim: SnakePoleSim, *, phase_reference: str = "estimate",
+                 amplitude_reference: str = "estimate", ekf: GaitEKF | None = None):
+        check_references(phase_reference, amplitude_reference)
+        self.sim = sim
+        self.phase_reference = phase_reference
+        self.amplitude_reference = amplitude_reference
+        self.ekf = ekf if ekf is not None else GaitEKF.from_encoder_std(sim.gait, sim.config.encoder_noise_rad)
+        self.estimate: GaitEstimate | None = None
+        self.alpha_cmd = np.zeros(3)
+        self._lost_grip_steps = 0
+
+    def reset(self, seed: int | None = None, phi0: float | None = None,
+              hold_start_s: float | None = None) -> GaitEstimate:
+        """Reset the world (:meth:`SnakePoleSim.reset`'s arguments), start the filter at the placement gait with
+        zero rates and update it with the first measurement; the commanded gait starts at the placement gait."""
+        theta = self.sim.reset(seed=seed, phi0=phi0, hold_start_s=hold_start_s)
+        alpha0 = self.sim.placement.alpha
+        self.ekf.reset(alpha0, np.zeros(3))
+        self.estimate = self.ekf.update(theta)
+        self.alpha_cmd = alpha0.copy()
+        self._lost_grip_steps = 0
+        return self.estimate
+
+    def step(self, rho_a: float, rho_phi: float) -> LoopStep:
+        """Command the offsets for one control period, measure, update the filter, and check for a fall."""
+        if self.estimate is None:
+            raise RuntimeError("call reset() before step()")
+        sim = self.sim
+        self.alpha_cmd = commanded_gait(self.estimate.alpha, self.alpha_cmd, sim.placement.alpha, rho_a, rho_phi,
+                                        phase_reference=self.phase_reference,
+                                        amplitude_reference=self.amplitude_reference)
+        theta = sim.step(self.alpha_cmd)
+        if sim.unstable:
+            return LoopStep(self.alpha_cmd, self.estimate, None, False, True, False)
+        try:
+            self.estimate = self.ekf.step(theta, sim.config.control_dt_s)
+        except ValueError:
+            return LoopStep(self.alpha_cmd, self.estimate, None, False, False, True)
+        truth = sim.truth()
+        self._lost_grip_steps = 0 if truth.n_pole_contacts else self._lost_grip_steps + 1
+        fell = (truth.n_ground_contacts > 0
+                or self._lost_grip_steps * sim.config.control_dt_s >= LOST_GRIP_S - 1e-9)
+        return LoopStep(self.alpha_cmd, self.estimate, truth, bool(fell), False, False)

@@ -1,0 +1,107 @@
+"""The one control loop: the command law, its flags, and the paper's controllers through the experiment code
+and through an environment giving the same run."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import snake_gym  # noqa: F401  (registers the environments)
+from snake_gym.control_loop import GaitControlLoop, check_references, commanded_gait
+from snake_gym.controllers import CurvatureCompliance, OpenLoop, PositionCompliance
+from snake_gym.experiments import climbing_sim, fell_at, rollout
+
+EST = np.array([3.0, 1.1, 0.30])
+PREV = np.array([2.5, 1.3, 0.35])
+PLACED = np.array([0.0, 1.0, 0.35])
+
+
+def test_the_command_law_adds_each_offset_to_its_reference():
+    assert np.allclose(commanded_gait(EST, PREV, PLACED, 0.1, 0.05), [3.05, 1.2, 0.35])
+    assert np.allclose(commanded_gait(EST, PREV, PLACED, 0.1, 0.05, phase_reference="command"), [2.55, 1.2, 0.35])
+    assert np.allclose(commanded_gait(EST, PREV, PLACED, 0.1, 0.05, amplitude_reference="placement"),
+                       [3.05, 1.1, 0.35])
+    # nu is always the placement gait's, whatever the estimate says
+    assert commanded_gait(EST, PREV, PLACED, -0.2, -0.3)[2] == PLACED[2]
+
+
+@pytest.mark.parametrize("phase, amplitude", [("state", "estimate"), ("estimate", "command"), ("", "")])
+def test_unknown_references_are_refused_by_name(phase, amplitude):
+    with pytest.raises(ValueError, match="phase_reference" if phase not in ("estimate",) else "amplitude_reference"):
+        check_references(phase, amplitude)
+    with pytest.raises(ValueError):
+        GaitControlLoop(climbing_sim(0.10), phase_reference=phase, amplitude_reference=amplitude)
+
+
+def test_the_loop_flags_a_failed_filter_instead_of_raising(monkeypatch):
+    loop = GaitControlLoop(climbing_sim(0.10))
+    with pytest.raises(RuntimeError, match="reset"):
+        loop.step(0.1, 0.05)
+    est = loop.reset(seed=0)
+
+    def broken(theta, dt):
+        raise ValueError("not positive definite")
+
+    monkeypatch.setattr(loop.ekf, "step", broken)
+    step = loop.step(0.1, 0.05)
+    assert step.estimator_failed and step.failed and not step.unstable and step.truth is None
+    assert step.estimate is est
+
+
+def test_the_loop_flags_diverged_physics():
+    loop = GaitControlLoop(climbing_sim(0.10))
+    loop.reset(seed=0)
+    loop.sim.data.qvel[:] = np.nan
+    step = loop.step(0.1, 0.05)
+    assert step.unstable and step.failed and step.truth is None
+
+
+def test_a_robot_that_lets_go_is_reported_fallen_by_the_experiment_code():
+    # rho_A = -0.3 opens the coil: the robot slides down and lands; fell_at says when
+    run = rollout(climbing_sim(0.10), CurvatureCompliance(rho_a=-0.3, phi_rate=0.0), 4.0, seed=0)
+    assert run.fell.any() and not run.fell[0] and 0.0 < fell_at(run) < 4.0
+    assert np.all(run.fell[np.argmax(run.fell):])  # once fallen, fallen
+    assert np.isnan(fell_at(rollout(climbing_sim(0.10), PositionCompliance(), 2.0, seed=0)))
+
+
+# The paper's three controllers as an environment's constant actions; the env's world is climbing_sim's.
+# An action is float32, so the controllers get the offsets the env reads from it (within 1e-8 of the paper's).
+CASES = {
+    "IV-A": (lambda rho_a, rho_phi: CurvatureCompliance(rho_a, rho_phi / 0.05), dict(phase_reference="command")),
+    "IV-B": (PositionCompliance, dict(phase_reference="estimate")),
+    "open loop": (lambda rho_a, rho_phi: OpenLoop(rho_phi / 0.05, rho_a),
+                  dict(phase_reference="command", amplitude_reference="placement")),
+}
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_experiment_code_and_environment_command_the_same_gait(name):
+    make_controller, env_kwargs = CASES[name]
+    seed, phi0 = 3, np.pi / 3
+    env = gym.make("SnakeGym/PoleClimb-v0", start_phase=phi0, episode_duration=4.0, **env_kwargs)
+    # The env seeds the simulator's encoder noise with the first draw of its np_random (start_phase is fixed,
+    # so no phase is drawn before it).
+    sim_seed = int(np.random.default_rng(seed).integers(2**63))
+    sim = climbing_sim(0.10, phi0=phi0)
+    assert sim.config == env.unwrapped.sim.config
+    action = env.unwrapped.action_from_offsets(0.1, 0.05)  # IV-A and open loop: 1 rad/s at 20 Hz
+    rho_a, rho_phi = env.unwrapped.offsets_from_action(action)
+    assert abs(rho_a - 0.1) < 1e-8 and abs(rho_phi - 0.05) < 1e-8
+    run = rollout(sim, make_controller(rho_a, rho_phi), 4.0, seed=sim_seed)
+
+    env.reset(seed=seed)
+    cmd, est, height = [], [], []
+    done = False
+    while not done:
+        _, _, terminated, truncated, info = env.step(action)
+        done = terminated or truncated
+        cmd.append(info["alpha_cmd"])
+        est.append(env.unwrapped.ekf.estimate.alpha)
+        height.append(info["com_height"])
+    assert len(cmd) == len(run.t) == 80
+    np.testing.assert_allclose(np.array(cmd), run.alpha_cmd, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.array(est), run.alpha_est, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.array(height), run.com_height_m, rtol=0, atol=1e-12)
+    if name == "open loop":  # a fixed amplitude: the command is the placement's plus rho_A at every step
+        assert np.allclose(run.alpha_cmd[:, 1], sim.placement.amplitude + rho_a, rtol=0, atol=1e-12)
+    else:
+        assert np.ptp(run.alpha_cmd[:, 1]) > 1e-3
