@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 
@@ -21,3 +23,36 @@ def int_arg(name: str, value, ok, valid: str) -> int:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or not ok(int(value)):
         raise ValueError(f"{name} must be {valid}, got {value!r}")
     return int(value)
+
+
+def config_arg(name: str, value, cls):
+    """``value`` as a ``cls`` (a dataclass): an instance passes as it is, None stays None, and a plain dict (as
+    a YAML or JSON config carries it) builds one, its lists becoming tuples and dicts under a field whose
+    default is itself a dataclass (such as :class:`~snake_gym.sim.HoldConfig`'s ``hand``) building that.
+
+    Raises:
+        ValueError: anything else, a key ``cls`` has no field for (naming the fields it has), or a value the
+            dataclass itself refuses.
+    """
+    if value is None or isinstance(value, cls):
+        return value
+    if not isinstance(value, dict):
+        raise ValueError(f"{name} must be a {cls.__name__}, a dict of its fields, or None; got {value!r}")
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    unknown = sorted(set(value) - set(fields))
+    if unknown:
+        raise ValueError(f"{name} has no field(s) {unknown}; {cls.__name__}'s fields are {sorted(fields)}")
+    kwargs = {}
+    for key, item in value.items():
+        field = fields[key]
+        default = (field.default_factory() if field.default_factory is not dataclasses.MISSING
+                   else field.default)
+        if isinstance(item, dict) and dataclasses.is_dataclass(default):
+            item = config_arg(f"{name}.{key}", item, type(default))
+        elif isinstance(item, list):
+            item = tuple(item)
+        kwargs[key] = item
+    try:
+        return cls(**kwargs)
+    except TypeError as err:
+        raise ValueError(f"{name}: {err}") from None

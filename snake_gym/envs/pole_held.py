@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from snake_gym.envs.arguments import int_arg, real_arg
+from snake_gym.envs.arguments import config_arg, int_arg, real_arg
 from snake_gym.envs.snake_pole_env import SnakePoleEnv
 from snake_gym.pole import PoleProfile
 from snake_gym.robot import SnakeRobotConfig
@@ -59,7 +59,7 @@ class PoleHeldEnv(SnakePoleEnv):
     | ``hold_duration`` | float | 3.0 | how long it holds (s) |
     | ``hold_link`` | int | 0 | the link it holds (0 = head, at the bottom; up to ``n_joints``, 16) |
     | ``hold_grip`` | str | ``"hand"`` | ``"hand"`` (a person's), ``"vise"`` (position and orientation held rigidly) or ``"translation"`` (of a point) |
-    | ``hand`` | :class:`~snake_gym.hand.HumanHand` or None | None | the hand's parameters (None: the defaults) |
+    | ``hand`` | :class:`~snake_gym.hand.HumanHand`, dict or None | None | the hand's parameters (None: the defaults) |
     | ``episode_duration`` | float | 10.0 | time limit (s); must leave time after the latest hold |
     | ``max_safe_hold_force`` | float or None | None | largest force felt (N) a success allows; None: 140 for a hand, 300 for a vise |
     | ``max_grip_slip`` | float | 0.03 | largest slip of the module along its axis in the grip (m) a success allows |
@@ -98,8 +98,9 @@ class PoleHeldEnv(SnakePoleEnv):
                              "do not pass it")
         if hold_grip not in HOLD_GRIPS:
             raise ValueError(f"hold_grip must be one of {HOLD_GRIPS}, got {hold_grip!r}")
-        if hand is not None and not isinstance(hand, HumanHand):
-            raise ValueError(f"hand must be a HumanHand or None, got {hand!r}")
+        hand = config_arg("hand", hand, HumanHand)
+        if kwargs.get("robot") is not None:  # a dict from a config becomes the robot it describes
+            kwargs["robot"] = config_arg("robot", kwargs["robot"], SnakeRobotConfig)
         n_joints = (kwargs.get("robot") or SnakeRobotConfig()).n_joints
         hold_link = int_arg("hold_link", hold_link, lambda v: 0 <= v <= n_joints,
                             f"an integer link index 0-{n_joints}")

@@ -26,7 +26,7 @@ import numpy as np
 from gymnasium import spaces
 
 from snake_gym.control_loop import LOST_GRIP_S, GaitControlLoop, check_references  # noqa: F401
-from snake_gym.envs.arguments import int_arg, real_arg
+from snake_gym.envs.arguments import config_arg, int_arg, real_arg
 from snake_gym.envs.randomization import DomainRandomization
 from snake_gym.envs.reward import REWARD_TERMS, RewardWeights, reward_terms
 from snake_gym.estimation.ekf import GaitEKF, GaitEstimate
@@ -162,17 +162,22 @@ class SnakePoleEnv(gym.Env):
     | ``amplitude_reference`` | str | ``"estimate"`` | what the amplitude offset is added to: ``"estimate"`` or ``"placement"`` |
     | ``max_rho_a``, ``max_rho_phi`` | float | 0.3, 0.4 | offsets (rad) at action +-1 |
     | ``climb_reward_weight``, ``grip_reward``, ``energy_cost_weight``, ``torque_cost_weight``, ``hold_force_cost_weight``, ``hold_peak_cost_weight``, ``grip_slip_cost_weight`` | float | see :class:`~snake_gym.envs.reward.RewardWeights` | reward weights |
-    | ``domain_randomization`` | bool or :class:`~snake_gym.envs.randomization.DomainRandomization` | False | ``True``: the default ranges; a drawn value replaces ``friction``, ``encoder_noise``, ``control_dt`` (its absolute ranges, not scale factors) |
+    | ``domain_randomization`` | bool, :class:`~snake_gym.envs.randomization.DomainRandomization` or dict | False | ``True``: the default ranges; a dict sets some fields (the others keep their defaults); a drawn value replaces ``friction``, ``encoder_noise``, ``control_dt`` (its absolute ranges, not scale factors) |
     | ``start_phase`` | float or None | None | fixed placement phase (rad); None draws one of ``n_start_phases`` |
     | ``n_start_phases`` | int | 12 | placement phases ``k pi / n`` to draw from |
     | ``encoder_noise`` | float | 0.01 | encoder noise standard deviation (rad, > 0; the filter assumes it) |
     | ``control_dt`` | float | 0.05 | control period (s), a multiple of the 2.5 ms physics step |
     | ``start_height`` | float | per task (0.4) | height of the robot's lowest point at placement (m) |
     | ``nu`` | float or None | per task | spatial frequency of the placement gait (rad/joint), kept by the commands; None solves it with the amplitude |
-    | ``hold`` | :class:`~snake_gym.sim.HoldConfig` or None | None | a hand (PoleHeld sets it from its own arguments and refuses this one) |
-    | ``robot`` | :class:`~snake_gym.robot.SnakeRobotConfig` | default | the robot (``friction`` overrides its own) |
+    | ``hold`` | :class:`~snake_gym.sim.HoldConfig`, dict or None | None | a hand (PoleHeld sets it from its own arguments and refuses this one) |
+    | ``robot`` | :class:`~snake_gym.robot.SnakeRobotConfig` or dict | default | the robot (``friction`` overrides its own) |
     | ``render_mode`` | str or None | None | ``"rgb_array"`` (headless with ``MUJOCO_GL=egl``) or ``"human"`` |
     | ``width``, ``height`` | int | 480, 480 | frame size (pixels) |
+
+    The configuration arguments (``domain_randomization``, ``hold``, ``robot``, and PoleHeld's ``hand``) also take
+    plain dicts of their dataclass's fields (lists for ranges), so that a YAML or JSON config can carry them:
+    ``gym.make(id, robot={"kp_nm_per_rad": 5.0}, domain_randomization={"friction": [0.5, 1.5]})``; a key the
+    dataclass has no field for is a ``ValueError`` that lists the fields.
 
     ``env.unwrapped.model`` and ``env.unwrapped.data`` are the MuJoCo model and data (rebuilt at each reset
     when the world is randomised), ``env.unwrapped.sim`` the :class:`~snake_gym.sim.SnakePoleSim`,
@@ -227,15 +232,15 @@ class SnakePoleEnv(gym.Env):
         self.height = int_arg("height", height, lambda v: v > 0, "a positive number of pixels")
         if domain_randomization is True:
             domain_randomization = DomainRandomization()
-        if not (domain_randomization is False or domain_randomization is None
-                or isinstance(domain_randomization, DomainRandomization)):
-            raise ValueError(f"domain_randomization must be a bool or a DomainRandomization, "
-                             f"got {domain_randomization!r}")
-        self.randomization: DomainRandomization | None = domain_randomization or None
-        if robot is not None and not isinstance(robot, SnakeRobotConfig):
-            raise ValueError(f"robot must be a SnakeRobotConfig or None, got {robot!r}")
-        if hold is not None and not isinstance(hold, HoldConfig):
-            raise ValueError(f"hold must be a HoldConfig or None, got {hold!r}")
+        elif domain_randomization is False:
+            domain_randomization = None
+        elif not isinstance(domain_randomization, (DomainRandomization, dict, type(None))):
+            raise ValueError(f"domain_randomization must be a bool, a DomainRandomization or a dict of its "
+                             f"fields, got {domain_randomization!r}")
+        self.randomization: DomainRandomization | None = config_arg("domain_randomization", domain_randomization,
+                                                                    DomainRandomization)
+        robot = config_arg("robot", robot, SnakeRobotConfig)
+        hold = config_arg("hold", hold, HoldConfig)
         weights = {k: v for k, v in dict(climb_reward_weight=climb_reward_weight, grip_reward=grip_reward,
                                          energy_cost_weight=energy_cost_weight,
                                          torque_cost_weight=torque_cost_weight,
