@@ -1,22 +1,34 @@
-"""Running a policy on a task: one episode loop for every script and test, and what an episode is scored by.
+"""Running policies on tasks: one episode loop for every script and test, what an episode is scored by, and
+an evaluation over policies x tasks x seeds spread over the cores, summarised with bootstrap confidence
+intervals.
 
-:func:`run_episode` resets an environment with a seed, asks the policy for actions with stable-baselines3's
-``predict(observation, deterministic=True)`` (a learned model and a :mod:`baselines` policy alike) until the
-episode ends, and returns an :class:`EpisodeRecord`.  Every figure in the record comes from the environment's
-``info`` (simulator truth and the reward's terms), in SI units.
+* :func:`run_episode` resets an environment with a seed, asks the policy for actions with stable-baselines3's
+  ``predict(observation, deterministic=True)`` (a learned model and a :mod:`baselines` policy alike) until the
+  episode ends, and returns an :class:`EpisodeRecord`.  Every figure in the record comes from the
+  environment's ``info`` (simulator truth and the reward's terms), in SI units.
+* :func:`evaluate` runs every (policy, task, seed) episode, in worker processes when asked, and returns the
+  records in a fixed order: the physics is deterministic, so one worker and several give the same records.
+* :func:`summarize` turns a cell's records into a mean (and an interquartile mean) with a 95 % bootstrap
+  confidence interval per metric (:func:`scipy.stats.bootstrap`, percentile method, seeded).
+
+Seeds: evaluation seeds are ``EVALUATION_SEED_START + i`` (:func:`evaluation_seeds`), disjoint from the seeds
+tuning uses (``TUNING_SEED_START`` up, :mod:`scripts/tune_fixed_offsets.py`) and from any training seed
+below ``TUNING_SEED_START``.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from snake_gym.envs.reward import REWARD_TERMS
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class EpisodeRecord:
     """One episode (SI units).
 
@@ -36,6 +48,8 @@ class EpisodeRecord:
         peak_grip_slip_m, peak_grip_twist_rad: the largest slip along and turn about the module's axis in a
             person's grip.
         reward_terms: each reward term summed over the episode.
+        trace: with ``run_episode(..., trace=True)``, per-step arrays (:data:`TRACE_FIELDS`); else None.  Not
+            compared: two records of the same episode are equal with or without it.
     """
 
     seed: int
@@ -56,15 +70,53 @@ class EpisodeRecord:
     peak_grip_slip_m: float
     peak_grip_twist_rad: float
     reward_terms: dict
+    trace: dict | None = field(default=None, compare=False, repr=False)
+
+    def __eq__(self, other) -> bool:
+        """Field by field, NaN equal to NaN (an episode that never succeeded has a NaN time to success, in
+        every run of it); the trace is not compared."""
+        if not isinstance(other, EpisodeRecord):
+            return NotImplemented
+        for f in self.__dataclass_fields__.values():
+            if not f.compare:
+                continue
+            a, b = getattr(self, f.name), getattr(other, f.name)
+            if a != b and not (isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b)):
+                return False
+        return True
+
+    __hash__ = None
 
 
-def run_episode(env, policy, seed: int, options: dict | None = None, max_steps: int = 1_000_000) -> EpisodeRecord:
-    """Run ``policy`` on ``env`` (a Gymnasium env of the snake_gym interface) for one episode from ``seed``.
+#: Evaluation seeds start here; tuning seeds start at TUNING_SEED_START; training seeds lie below that.
+EVALUATION_SEED_START = 100_000
+TUNING_SEED_START = 1000
+#: What a trace records per step: time (s), estimated and commanded gait ``(phi, A, nu)``, centre-of-mass height
+#: (m), the force the hand supplies (N), and whether it holds.
+TRACE_FIELDS = ("time", "alpha_est", "alpha_cmd", "com_height", "holding_force", "held")
+
+
+def evaluation_seeds(n: int, start: int = 0) -> list[int]:
+    """The ``n`` evaluation seeds from index ``start``: ``EVALUATION_SEED_START + start + i``."""
+    if n < 1 or start < 0:
+        raise ValueError(f"need n >= 1 seeds from an index >= 0, got n={n!r}, start={start!r}")
+    return [EVALUATION_SEED_START + start + i for i in range(n)]
+
+
+def run_episode(env, policy, seed: int, options: dict | None = None, max_steps: int = 1_000_000,
+                trace: bool = False) -> EpisodeRecord:
+    """Run ``policy`` on ``env`` (a Gymnasium env of the snake_gym interface) for one episode from ``seed``;
+    ``trace=True`` also records the per-step arrays of :data:`TRACE_FIELDS` (for plots like the paper's Fig. 5
+    and 6).
 
     Raises:
         ValueError: ``max_steps`` reached before the episode ended (a runaway loop, not a result).
     """
-    obs, _ = env.reset(seed=seed, options=options)
+    obs, info = env.reset(seed=seed, options=options)
+    loop = env.unwrapped.loop
+    series = {name: [] for name in TRACE_FIELDS} if trace else None
+    if trace:
+        _record(series, info, loop)
     weights = env.unwrapped.reward_weights
     ret, steps, first_success = 0.0, 0, math.nan
     terms = dict.fromkeys(REWARD_TERMS, 0.0)
@@ -74,6 +126,8 @@ def run_episode(env, policy, seed: int, options: dict | None = None, max_steps: 
         obs, reward, terminated, truncated, info = env.step(action)
         ret += reward
         steps += 1
+        if trace:
+            _record(series, info, loop)
         for name in REWARD_TERMS:
             terms[name] += info[name]
         peak_torque = max(peak_torque, info["max_motor_torque"])
@@ -98,7 +152,17 @@ def run_episode(env, policy, seed: int, options: dict | None = None, max_steps: 
         peak_motor_torque_nm=float(peak_torque), saturated_s=saturated, peak_hold_force_n=float(peak_force),
         peak_hold_torque_nm=float(peak_hold_torque), peak_grip_slip_m=float(peak_slip),
         peak_grip_twist_rad=float(peak_twist), reward_terms={k: float(v) for k, v in terms.items()},
+        trace={k: np.asarray(v) for k, v in series.items()} if trace else None,
     )
+
+
+def _record(series: dict, info: dict, loop) -> None:
+    series["time"].append(info["time"])
+    series["alpha_est"].append(loop.estimate.alpha)
+    series["alpha_cmd"].append(info["alpha_cmd"])
+    series["com_height"].append(info["com_height"])
+    series["holding_force"].append(info["holding_force"])
+    series["held"].append(info["held"])
 
 
 def mean_record(records) -> dict:
@@ -110,8 +174,210 @@ def mean_record(records) -> dict:
             out[name] = {k: float(np.mean([v[k] for v in values])) for k in values[0]}
         elif name in ("success", "fell"):
             out[name] = int(sum(values))
-        elif name != "seed":
+        elif name not in ("seed", "trace"):
             finite = [v for v in values if not math.isnan(v)]
             out[name] = float(np.mean(finite)) if finite else math.nan
     out["episodes"] = len(records)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------- evaluation
+@dataclass(frozen=True)
+class Task:
+    """A task to evaluate on: a registered id and the arguments it is built with, under a display name."""
+
+    name: str
+    env_id: str
+    kwargs: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """One evaluated episode: which policy, which task, and its record."""
+
+    policy: str
+    task: str
+    record: EpisodeRecord
+
+
+def make_env(task: Task, policy, **extra):
+    """``gym.make(task.env_id, ...)`` with the task's arguments and the policy's ``env_kwargs`` (a policy
+    without them takes the task's defaults).
+
+    Raises:
+        ValueError: the task and the policy set the same argument to different values.
+    """
+    import gymnasium as gym
+
+    kwargs = dict(task.kwargs)
+    for key, value in dict(getattr(policy, "env_kwargs", {}) or {}).items():
+        if key in kwargs and kwargs[key] != value:
+            raise ValueError(f"task {task.name!r} sets {key}={kwargs[key]!r} but the policy needs {value!r}")
+        kwargs[key] = value
+    return gym.make(task.env_id, **kwargs, **extra)
+
+
+def resolve_policy(entry, task: Task):
+    """A policy for ``task`` from an :func:`evaluate` entry: the entry itself if it has ``predict``, else
+    ``entry(task.env_id)`` (a factory, such as :func:`baselines.best_fixed_offsets`, which picks per task)."""
+    if hasattr(entry, "predict") and not isinstance(entry, type):
+        return entry
+    if callable(entry):
+        policy = entry(task.env_id)
+        if not hasattr(policy, "predict"):
+            raise ValueError(f"the policy factory {entry!r} returned {policy!r}, which has no predict()")
+        return policy
+    raise ValueError(f"a policy must have predict() or be a factory task_id -> policy, got {entry!r}")
+
+
+_WORKER: dict = {}
+
+
+def _init_worker(policies: dict) -> None:
+    _WORKER.clear()
+    _WORKER["policies"], _WORKER["envs"] = policies, {}
+
+
+def _run_job(job) -> EpisodeResult:
+    policy_name, task, seed, trace = job
+    envs = _WORKER["envs"]
+    key = (policy_name, task.name)
+    if key not in envs:  # one env per cell and process, reused for its seeds
+        policy = resolve_policy(_WORKER["policies"][policy_name], task)
+        envs[key] = (policy, make_env(task, policy))
+    policy, env = envs[key]
+    return EpisodeResult(policy_name, task.name, run_episode(env, policy, seed, trace=trace))
+
+
+def evaluate(policies: dict, tasks, seeds, *, n_workers: int = 1, trace_seeds=(), progress=None) -> list:
+    """Run every policy on every task from every seed; a list of :class:`EpisodeResult`, ordered by policy,
+    task and seed as given, whatever the number of workers.
+
+    Args:
+        policies: name -> a policy with ``predict`` (and optionally ``env_kwargs``), or a factory
+            ``task_id -> policy``; each must pickle when ``n_workers > 1`` (a factory can load a saved model
+            inside the worker).
+        tasks: :class:`Task` entries, or registered ids (their defaults).
+        seeds: reset seeds (use :func:`evaluation_seeds`).
+        n_workers: processes (1: in this process).  Each builds an environment per cell it meets.
+        trace_seeds: seeds whose episodes also record a trace (``EpisodeRecord.trace``).
+        progress: called with the number of episodes finished after each one (for a progress bar).
+
+    Raises:
+        ValueError: no policies, tasks or seeds, repeated seeds, or fewer than one worker.
+    """
+    tasks = [t if isinstance(t, Task) else Task(t.split("/")[-1], t) for t in tasks]
+    seeds = [int(s) for s in seeds]
+    if not policies or not tasks or not seeds:
+        raise ValueError("evaluate needs at least one policy, one task and one seed")
+    if len(set(seeds)) != len(seeds) or len({t.name for t in tasks}) != len(tasks):
+        raise ValueError("seeds and task names must not repeat")
+    if n_workers < 1:
+        raise ValueError(f"n_workers must be >= 1, got {n_workers!r}")
+    trace_seeds = set(trace_seeds)
+    jobs = [(p, t, s, s in trace_seeds) for p in policies for t in tasks for s in seeds]
+    results = [None] * len(jobs)
+    if n_workers == 1:
+        _init_worker(policies)
+        try:
+            for i, job in enumerate(jobs):
+                results[i] = _run_job(job)
+                if progress is not None:
+                    progress(i + 1)
+        finally:
+            _close_worker_envs()
+        return results
+    # Longest tasks first, so that no worker is left with one long episode at the end.
+    order = sorted(range(len(jobs)), key=lambda i: -_episode_cost(jobs[i][1]))
+    context = multiprocessing.get_context("forkserver")
+    with ProcessPoolExecutor(max_workers=n_workers, mp_context=context, initializer=_init_worker,
+                             initargs=(policies,)) as pool:
+        futures = {pool.submit(_run_job, jobs[i]): i for i in order}
+        from concurrent.futures import as_completed
+
+        for done, future in enumerate(as_completed(futures), start=1):
+            results[futures[future]] = future.result()
+            if progress is not None:
+                progress(done)
+    return results
+
+
+def _episode_cost(task: Task) -> float:
+    """A task's time limit (s), the rough cost of an episode, for ordering the jobs."""
+    import gymnasium as gym
+
+    duration = task.kwargs.get("episode_duration")
+    if duration is None:
+        import inspect
+
+        entry = gym.spec(task.env_id).entry_point
+        module, cls = entry.split(":")
+        signature = inspect.signature(getattr(__import__(module, fromlist=[cls]), cls).__init__)
+        param = signature.parameters.get("episode_duration")
+        duration = param.default if param is not None and param.default is not inspect.Parameter.empty else 10.0
+    return float(duration)
+
+
+def _close_worker_envs() -> None:
+    for _, env in _WORKER.get("envs", {}).values():
+        env.close()
+    _WORKER.clear()
+
+
+# ---------------------------------------------------------------------------------------------- summaries
+#: The metrics a cell is summarised by: (name, EpisodeRecord field or function of one, unit).
+METRICS = (
+    ("return", "episode_return", "-"),
+    ("success", "success", "fraction"),
+    ("fell", "fell", "fraction"),
+    ("climbed", "climbed_m", "m"),
+    ("climb speed", "climb_speed_m_s", "m/s"),
+    ("time to success", "time_to_success_s", "s"),
+    ("energy per metre", "motor_energy_per_metre", "N^2 m s"),
+    ("peak motor torque", "peak_motor_torque_nm", "N m"),
+    ("saturated", "saturated_s", "s"),
+    ("peak hold force", "peak_hold_force_n", "N"),
+    ("peak hold torque", "peak_hold_torque_nm", "N m"),
+    ("peak grip slip", "peak_grip_slip_m", "m"),
+)
+
+
+def iqm(values, axis=-1):
+    """Interquartile mean: the mean of the middle 50 % (:func:`scipy.stats.trim_mean` with 25 % cut each side)."""
+    from scipy.stats import trim_mean
+
+    return trim_mean(values, 0.25, axis=axis)
+
+
+def confidence_interval(values, statistic=np.mean, confidence: float = 0.95, n_resamples: int = 2000,
+                        seed: int = 0) -> tuple[float, float, float]:
+    """``(statistic, low, high)`` of ``values`` with a percentile bootstrap interval
+    (:func:`scipy.stats.bootstrap`, seeded).  NaN values are dropped first; none left gives NaNs, one value or
+    identical values give the value as both ends (there is no spread to resample)."""
+    from scipy.stats import bootstrap
+
+    x = np.asarray(values, dtype=float)
+    x = x[~np.isnan(x)]
+    if x.size == 0:
+        return math.nan, math.nan, math.nan
+    point = float(statistic(x))
+    if x.size == 1 or np.all(x == x[0]):
+        return point, point, point
+    res = bootstrap((x,), lambda v, axis=-1: statistic(v, axis=axis), confidence_level=confidence,
+                    n_resamples=n_resamples, method="percentile", rng=np.random.default_rng(seed), vectorized=True)
+    return point, float(res.confidence_interval.low), float(res.confidence_interval.high)
+
+
+def summarize(records, confidence: float = 0.95, n_resamples: int = 2000) -> dict:
+    """Per metric of :data:`METRICS`: ``{"mean", "low", "high", "n"}`` over ``records`` (``n`` counts the
+    finite values: time to success and energy per metre exist only for episodes that succeeded or climbed),
+    and for the return also ``"iqm", "iqm_low", "iqm_high"``; ``"episodes"`` is the number of records."""
+    out = {"episodes": len(records)}
+    for name, attr, _unit in METRICS:
+        values = np.array([float(getattr(r, attr)) for r in records])
+        mean, low, high = confidence_interval(values, np.mean, confidence, n_resamples)
+        out[name] = {"mean": mean, "low": low, "high": high, "n": int(np.count_nonzero(~np.isnan(values)))}
+        if name == "return":
+            q, q_low, q_high = confidence_interval(values, iqm, confidence, n_resamples)
+            out[name].update(iqm=q, iqm_low=q_low, iqm_high=q_high)
     return out

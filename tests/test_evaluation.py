@@ -2,6 +2,8 @@
 
 import math
 
+import numpy as np
+
 import gymnasium as gym
 import pytest
 
@@ -35,3 +37,94 @@ def test_a_fall_and_a_hold_are_recorded():
     summary = mean_record([rec, held])
     assert summary["episodes"] == 2 and summary["fell"] == 1 and summary["success"] == 1
     assert summary["climbed_m"] == pytest.approx((rec.climbed_m + held.climbed_m) / 2)
+
+
+# ---------------------------------------------------------------------------------------------- evaluate
+from baselines import PAPER_BASELINES, best_fixed_offsets  # noqa: E402
+from snake_gym.evaluation import (  # noqa: E402
+    EVALUATION_SEED_START,
+    TUNING_SEED_START,
+    Task,
+    confidence_interval,
+    evaluate,
+    evaluation_seeds,
+    iqm,
+    make_env,
+    summarize,
+)
+
+SHORT_TASKS = [Task("climb", "SnakeGym/PoleClimb-v0", {"episode_duration": 1.0}),
+               Task("held", "SnakeGym/PoleHeld-v0", {"episode_duration": 1.5, "hold_start": 0.3,
+                                                     "hold_duration": 0.5})]
+
+
+def test_evaluation_seeds_are_disjoint_from_tuning_and_training_seeds():
+    import baselines
+
+    seeds = evaluation_seeds(50)
+    assert seeds[0] == EVALUATION_SEED_START and len(set(seeds)) == 50
+    assert not set(seeds) & set(baselines.tuned_fixed_offsets()["seeds"])
+    assert min(seeds) > TUNING_SEED_START and all(s >= 1000 for s in baselines.tuned_fixed_offsets()["seeds"])
+    with pytest.raises(ValueError):
+        evaluation_seeds(0)
+
+
+def test_evaluate_gives_the_same_records_in_one_process_and_in_two():
+    policies = {"IV-B": PositionCompliance(), "open": FixedOffsets(0.1, 0.05, phase_reference="command")}
+    seeds = evaluation_seeds(2)
+    one = evaluate(policies, SHORT_TASKS, seeds, n_workers=1, trace_seeds=seeds[:1])
+    two = evaluate(policies, SHORT_TASKS, seeds, n_workers=2)
+    assert [(r.policy, r.task, r.record.seed) for r in one] == [
+        (p, t.name, s) for p in policies for t in SHORT_TASKS for s in seeds]
+    assert [r.record for r in one] == [r.record for r in two]
+    # the records differ between policies and seeds (so the comparison above means something)
+    assert one[0].record != one[1].record and one[0].record != one[4].record
+    traced = one[0].record.trace
+    assert traced["alpha_est"].shape == (one[0].record.steps + 1, 3) and traced["time"][-1] == pytest.approx(1.0)
+    assert one[1].record.trace is None and two[0].record.trace is None
+
+
+def test_a_policy_factory_picks_per_task_and_conflicting_arguments_are_refused():
+    results = evaluate({"best": best_fixed_offsets}, SHORT_TASKS[:1], [EVALUATION_SEED_START])
+    direct = run_episode(make_env(SHORT_TASKS[0], best_fixed_offsets("SnakeGym/PoleClimb-v0")),
+                         best_fixed_offsets("SnakeGym/PoleClimb-v0"), EVALUATION_SEED_START)
+    assert results[0].record == direct
+    clash = Task("climb", "SnakeGym/PoleClimb-v0", {"phase_reference": "command"})
+    with pytest.raises(ValueError, match="phase_reference"):
+        make_env(clash, PositionCompliance())
+    with pytest.raises(ValueError, match="predict"):
+        evaluate({"bad": 3}, SHORT_TASKS[:1], [1])
+    with pytest.raises(ValueError, match="repeat"):
+        evaluate({"IV-B": PositionCompliance()}, SHORT_TASKS[:1], [1, 1])
+
+
+def test_confidence_intervals_come_from_the_bootstrap_and_cover_the_statistic():
+    rng = np.random.default_rng(1)
+    x = rng.normal(2.0, 1.0, 40)
+    mean, low, high = confidence_interval(x)
+    assert low < mean < high and mean == pytest.approx(x.mean())
+    # about 2 standard errors each side for a mean of 40 normal draws
+    assert (high - low) / 2 == pytest.approx(1.96 * x.std(ddof=1) / np.sqrt(40), rel=0.25)
+    assert confidence_interval(x, seed=0) == confidence_interval(x, seed=0)
+    assert confidence_interval([3.0, 3.0]) == (3.0, 3.0, 3.0)
+    assert all(math.isnan(v) for v in confidence_interval([math.nan]))
+    heavy = np.concatenate([np.zeros(30), [1000.0] * 2])
+    assert iqm(heavy) == 0.0 and heavy.mean() > 50
+
+
+def test_summaries_count_finite_values_and_rates():
+    policy = PositionCompliance()
+    results = evaluate({"IV-B": policy}, SHORT_TASKS[:1], evaluation_seeds(3))
+    summary = summarize([r.record for r in results])
+    assert summary["episodes"] == 3 and summary["success"]["mean"] == 0.0  # 1 s: not yet 15 cm
+    assert summary["time to success"]["n"] == 0 and math.isnan(summary["time to success"]["mean"])
+    assert summary["return"]["low"] <= summary["return"]["mean"] <= summary["return"]["high"]
+    assert summary["climbed"]["mean"] == pytest.approx(np.mean([r.record.climbed_m for r in results]))
+    assert "iqm" in summary["return"]
+
+
+@pytest.mark.parametrize("name", list(PAPER_BASELINES))
+def test_every_paper_baseline_runs_through_run_episode_and_evaluate(name):
+    policy = PAPER_BASELINES[name]()
+    results = evaluate({name: policy}, SHORT_TASKS, evaluation_seeds(1))
+    assert len(results) == 2 and all(r.record.steps > 0 for r in results)
