@@ -85,19 +85,24 @@ class SnakeRobotConfig:
         return self.peak_torque_nm / self.max_speed_rad_s
 
 
+#: The two shades of neighbouring modules (RGBA).
+MODULE_RGBA = ("0.85 0.35 0.1 1", "0.98 0.72 0.25 1")
+
+
 def robot_body_xml(cfg: SnakeRobotConfig, pos, quat) -> str:
     """MJCF of the chain as nested bodies, the head at ``pos`` with orientation ``quat`` (w, x, y, z)."""
     L, r = cfg.module_length_m, cfg.module_radius_m
     lateral = lateral_mask(cfg.n_joints)
+    # Neighbouring modules in two shades, so that the module boundaries show (looks only: no physics).
     link_geom = (f'<geom name="link_{{i}}" class="snake" fromto="0 0 0 {L:.12g} 0 0" size="{r:.12g}" '
-                 f'mass="{cfg.link_mass_kg:.12g}"/>')
+                 f'mass="{cfg.link_mass_kg:.12g}" rgba="{{rgba}}"/>')
     opening = [f'<body name="link_0" pos="{pos[0]:.9g} {pos[1]:.9g} {pos[2]:.9g}" '
                f'quat="{quat[0]:.12g} {quat[1]:.12g} {quat[2]:.12g} {quat[3]:.12g}">',
-               '<freejoint name="root"/>', link_geom.format(i=0)]
+               '<freejoint name="root"/>', link_geom.format(i=0, rgba=MODULE_RGBA[0])]
     for j in range(cfg.n_joints):
         axis = "0 0 1" if lateral[j] else "0 1 0"
         opening += [f'<body name="link_{j + 1}" pos="{L:.12g} 0 0">',
-                    f'<joint name="joint_{j}" class="servo" axis="{axis}"/>', link_geom.format(i=j + 1)]
+                    f'<joint name="joint_{j}" class="servo" axis="{axis}"/>', link_geom.format(i=j + 1, rgba=MODULE_RGBA[(j + 1) % 2])]
     return "\n".join(opening + ["</body>"] * cfg.n_links)
 
 

@@ -292,6 +292,19 @@ def equality_wrench(model: mujoco.MjModel, data: mujoco.MjData, eq_id: int, poin
     return wrench[:3], wrench[3:]
 
 
+#: What the world looks like (no physics in it): a sky, a tiled ground whose 0.5 m tiles show scale and
+#: motion, soft headlight and haze.  The textures are small, so that rebuilding a drawn world stays cheap.
+SCENE_VISUAL_XML = """<visual>
+<headlight ambient="0.25 0.25 0.25" diffuse="0.5 0.5 0.5" specular="0.1 0.1 0.1"/>
+<rgba haze="0.55 0.65 0.75 1"/>
+<global azimuth="60" elevation="-15"/>
+<quality shadowsize="2048"/>
+</visual>"""
+SCENE_ASSETS_XML = """<texture name="sky" type="skybox" builtin="gradient" rgb1="0.55 0.7 0.85" rgb2="0.1 0.15 0.25" width="64" height="384"/>
+<texture name="ground" type="2d" builtin="checker" rgb1="0.32 0.36 0.3" rgb2="0.26 0.3 0.25" mark="edge" markrgb="0.5 0.55 0.45" width="128" height="128"/>
+<material name="ground" texture="ground" texuniform="true" texrepeat="2 2" reflectance="0.05"/>"""
+
+
 class SnakePoleSim:
     """A snake robot on a pole in MuJoCo.
 
@@ -470,12 +483,15 @@ class SnakePoleSim:
 {robot_defaults_xml(robot)}
 <default class="pole"><geom condim="4" friction="{robot.friction:.6g} 0.005 0.0001" rgba="0.8 0.8 0.75 1"/></default>
 </default>
+{SCENE_VISUAL_XML}
 <asset>
+{SCENE_ASSETS_XML}
 {pole_assets}
 </asset>
 <worldbody>
-<light pos="0 0 3" dir="0 0 -1" directional="true"/>
-<geom name="ground" type="plane" size="3 3 0.1" rgba="0.3 0.35 0.3 1"/>
+<light pos="0 0 3" dir="0 0 -1" directional="true" diffuse="0.6 0.6 0.6" specular="0.2 0.2 0.2"/>
+<light pos="1 -1 2.5" dir="-0.4 0.4 -1" diffuse="0.35 0.35 0.35" specular="0 0 0" castshadow="false"/>
+<geom name="ground" type="plane" size="3 3 0.1" material="ground"/>
 {pole_geoms}
 {robot_body_xml(robot, self._head_pos, self._head_quat)}
 {hand}

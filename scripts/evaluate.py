@@ -1,0 +1,376 @@
+"""Compare every baseline and every learned policy on every task, on the same seeds: tables, plots, videos.
+
+    python scripts/evaluate.py [--seeds 20] [--full] [--workers N] [--out docs/evaluation] [--video]
+
+The main job of the project.  Policies: the paper's three controllers (open loop, IV-A curvature compliance,
+IV-B curvature + position compliance, at the paper's offsets), the strongest fixed offsets per task
+(:func:`baselines.best_fixed_offsets`, tuned on seeds 1000-1001), and every learned policy found under
+``models/`` (:mod:`snake_gym.learned`).  Tasks: the four registered ids at their defaults.  Seeds: the
+evaluation seeds 100000, 100001, ... (:func:`snake_gym.evaluation.evaluation_seeds`), disjoint from tuning and
+training.  Episodes run on all cores (:func:`snake_gym.evaluation.evaluate`); the default (20 seeds) takes
+about 2-3 minutes on 2 cores, ``--full`` runs 50.
+
+It prints one table per task (mean with a 95 % bootstrap interval, the return's interquartile mean, success
+and fall rates, climb speed, time to success, energy per metre, peak torque, and on PoleHeld the force and
+torque the hand felt and the slip in its grip) and writes to ``--out``:
+
+* ``summary.md``, ``summary.csv``, ``summary.json`` (every metric of every cell, with its interval) and
+  ``episodes.csv`` (one row per episode);
+* ``bars.png``: return, success rate and climb speed per task and policy, with the intervals;
+* ``front_held.png``: on PoleHeld, climb speed against the peak force the hand felt, the fixed-offset grid
+  drawn as a front (``--grid-seeds`` episodes a point) and each policy as a point;
+* ``traces_transition.png`` and ``traces_held.png``: estimated and commanded amplitude through the narrowing
+  (like the paper's Fig. 5) and phase, height and holding force through the hold (like Fig. 6), one line per
+  policy, from the first seed;
+* ``learning_curves.png`` where a learned policy's folder has a ``learning_curve.csv``;
+* with ``--video``: ``videos/<policy>__<task>.mp4``, one episode each from the first seed (needs
+  ``pip install -e '.[video]'``; rendering is headless, ``MUJOCO_GL=egl``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+if "--video" in sys.argv:  # before MuJoCo is imported: headless rendering
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+
+import snake_gym  # noqa: E402
+from baselines import PAPER_BASELINES, FixedOffsets, best_fixed_offsets, tuned_fixed_offsets  # noqa: E402
+from snake_gym.evaluation import (  # noqa: E402
+    METRICS,
+    Task,
+    evaluate,
+    evaluation_seeds,
+    make_env,
+    resolve_policy,
+    summarize,
+)
+from snake_gym.learned import find_learned_policies, learning_curve  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+TASKS = [Task(env_id.split("/")[1], env_id) for env_id in snake_gym.ENV_IDS]
+HELD = "PoleHeld-v0"
+#: Columns of the printed table: (metric, header, scale, digits); the held task adds HELD_COLUMNS.
+COLUMNS = [("return", "return", 1, 1), ("success", "success %", 100, 0), ("fell", "fell %", 100, 0),
+           ("climb speed", "climb (cm/s)", 100, 2), ("time to success", "to success (s)", 1, 1),
+           ("energy per metre", "energy/m (N²m s)", 1, 0), ("peak motor torque", "peak torque (N m)", 1, 2)]
+HELD_COLUMNS = [("peak hold force", "hand force (N)", 1, 0), ("peak hold torque", "hand torque (N m)", 1, 2),
+                ("peak grip slip", "grip slip (mm)", 1000, 1)]
+
+
+def policies(models_dir: Path) -> dict:
+    """The policies compared: the paper's three, the tuned fixed offsets, and the learned ones found."""
+    found = {name: make() for name, make in PAPER_BASELINES.items()}
+    found["best fixed rho"] = best_fixed_offsets
+    for name, factory in find_learned_policies(models_dir).items():
+        found[f"learned: {name}"] = factory
+    return found
+
+
+def fmt(cell: dict, scale: float, digits: int) -> str:
+    if cell["n"] == 0 or math.isnan(cell["mean"]):
+        return "-"
+    m, lo, hi = (cell[k] * scale for k in ("mean", "low", "high"))
+    return f"{m:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def markdown_tables(summary: dict, names, tasks, n_seeds: int) -> str:
+    lines = [f"Mean [95 % bootstrap interval] over {n_seeds} episodes per cell (evaluation seeds "
+             f"{evaluation_seeds(1)[0]}-{evaluation_seeds(n_seeds)[-1]}); IQM: interquartile mean of the return; "
+             "time to success and energy per metre over the episodes that succeeded or climbed.\n"]
+    for task in tasks:
+        cols = COLUMNS + (HELD_COLUMNS if task.name == HELD else [])
+        lines.append(f"\n### {task.name}\n")
+        lines.append("| policy | " + " | ".join(h for _, h, _, _ in cols[:1]) + " | IQM | "
+                     + " | ".join(h for _, h, _, _ in cols[1:]) + " |")
+        lines.append("|---" * (len(cols) + 2) + "|")
+        for name in names:
+            s = summary[name][task.name]
+            cells = [fmt(s[m], sc, d) for m, _, sc, d in cols]
+            r = s["return"]
+            iqm = f"{r['iqm']:.1f}"
+            lines.append(f"| {name} | {cells[0]} | {iqm} | " + " | ".join(cells[1:]) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_files(out: Path, results, summary: dict, names, tasks, meta: dict) -> None:
+    with open(out / "episodes.csv", "w", newline="") as f:
+        writer = csv.writer(f)
+        fields = [m[1] for m in METRICS]
+        writer.writerow(["policy", "task", "seed", "steps", *fields])
+        for r in results:
+            rec = r.record
+            writer.writerow([r.policy, r.task, rec.seed, rec.steps, *(getattr(rec, k) for k in fields)])
+    with open(out / "summary.csv", "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["policy", "task", "metric", "unit", "mean", "low", "high", "n", "episodes"])
+        for name in names:
+            for task in tasks:
+                s = summary[name][task.name]
+                for metric, _, unit in METRICS:
+                    c = s[metric]
+                    writer.writerow([name, task.name, metric, unit, c["mean"], c["low"], c["high"], c["n"],
+                                     s["episodes"]])
+                writer.writerow([name, task.name, "return IQM", "-", s["return"]["iqm"], s["return"]["iqm_low"],
+                                 s["return"]["iqm_high"], s["return"]["n"], s["episodes"]])
+    (out / "summary.json").write_text(json.dumps({**meta, "summary": summary}, indent=1, allow_nan=True) + "\n")
+
+
+# ---------------------------------------------------------------------------------------------- plots
+def bar_plot(plt, summary: dict, names, tasks, path: Path) -> None:
+    rows = [("return", "return", 1), ("success", "success rate", 1), ("climb speed", "climb speed (cm/s)", 100)]
+    fig, axes = plt.subplots(len(rows), len(tasks), figsize=(3.2 * len(tasks) + 0.5, 2.6 * len(rows)), squeeze=False)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    x = np.arange(len(names))
+    for j, task in enumerate(tasks):
+        for i, (metric, label, scale) in enumerate(rows):
+            ax = axes[i, j]
+            cells = [summary[n][task.name][metric] for n in names]
+            mean = np.array([c["mean"] for c in cells]) * scale
+            err = np.array([[c["mean"] - c["low"], c["high"] - c["mean"]] for c in cells]).T * scale
+            ax.bar(x, mean, yerr=err, capsize=3, color=[colors[k % len(colors)] for k in range(len(names))])
+            ax.axhline(0.0, color="k", lw=0.5)
+            ax.set_xticks(x, names, fontsize=6, rotation=30, ha="right")
+            if i == 0:
+                ax.set_title(task.name)
+            if j == 0:
+                ax.set_ylabel(label)
+    fig.suptitle("Mean per policy and task, with 95 % bootstrap intervals", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def pareto(points):
+    """Indices of the points no other point beats in both climb speed (higher) and force (lower)."""
+    keep = []
+    for i, (v, f) in enumerate(points):
+        if not any((v2 >= v and f2 <= f) and (v2 > v or f2 < f) for v2, f2 in points):
+            keep.append(i)
+    return sorted(keep, key=lambda i: points[i][1])
+
+
+def front_plot(plt, grid_results, summary: dict, names, path: Path) -> None:
+    cells, fell = {}, 0
+    for r in grid_results:
+        cells.setdefault(r.policy, []).append(r.record)
+    for name in [n for n, recs in cells.items() if any(x.fell for x in recs)]:  # off the scale: counted instead
+        del cells[name]
+        fell += 1
+    points = [(np.mean([x.climb_speed_m_s for x in recs]) * 100, np.mean([x.peak_hold_force_n for x in recs]))
+              for recs in cells.values()]
+    refs = [name.split(":")[0] for name in cells]
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for ref, marker in (("estimate", "o"), ("command", "s")):
+        sel = [p for p, r in zip(points, refs) if r == ref]
+        if sel:
+            ax.scatter(*zip(*[(f, v) for v, f in sel]), s=14, marker=marker, color="0.6",
+                       label=f"fixed offsets, phase_reference={ref}")
+    front = pareto(points)
+    ax.plot([points[i][1] for i in front], [points[i][0] for i in front], color="0.3", lw=1,
+            label="front of the fixed-offset grid")
+    for name in names:
+        s = summary[name][HELD]
+        f, v = s["peak hold force"], s["climb speed"]
+        ax.errorbar(f["mean"], v["mean"] * 100, xerr=[[f["mean"] - f["low"]], [f["high"] - f["mean"]]],
+                    yerr=[[(v["mean"] - v["low"]) * 100], [(v["high"] - v["mean"]) * 100]], fmt="D", ms=6,
+                    capsize=3, label=name)
+    ax.axvline(140.0, color="tab:red", lw=0.8, ls="--", label="140 N (ISO/TS 15066, hand)")
+    ax.set_xscale("log")
+    ax.set_xlabel("peak force the hand felt (N)")
+    ax.set_ylabel("climb speed over the episode (cm/s)")
+    ax.set_title(f"{HELD}: climb against holding force"
+                 + (f" ({fell} grid points that fell not drawn)" if fell else ""), fontsize=9)
+    ax.legend(fontsize=6, loc="best")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def trace_plots(plt, results, names, out: Path) -> list[str]:
+    traces = {(r.policy, r.task): r.record.trace for r in results if r.record.trace is not None}
+    specs = {
+        "transition": ("PoleTransition-v0", [("A (rad)", lambda t: t["alpha_est"][:, 1], lambda t: t["alpha_cmd"][:, 1]),
+                                             ("height (m)", lambda t: t["com_height"], None)],
+                       "10 -> 5 cm narrowing: estimated (solid) and commanded (dotted) amplitude (cf. paper Fig. 5)"),
+        "held": (HELD, [("phi (rad)", lambda t: t["alpha_est"][:, 0], lambda t: t["alpha_cmd"][:, 0]),
+                        ("height (m)", lambda t: t["com_height"], None),
+                        ("force from hand (N)", lambda t: t["holding_force"], None)],
+                 "Held by a person's hand (grey): phase estimated (solid) and commanded (dotted) (cf. paper Fig. 6)"),
+    }
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    written = []
+    for key, (task, rows, title) in specs.items():
+        if not any(k[1] == task for k in traces):
+            continue
+        fig, axes = plt.subplots(len(rows), 1, figsize=(7, 2.0 * len(rows) + 0.6), sharex=True)
+        for k, name in enumerate(names):
+            t = traces.get((name, task))
+            if t is None:
+                continue
+            c = colors[k % len(colors)]
+            for ax, (label, solid, dotted) in zip(axes, rows):
+                ax.plot(t["time"], solid(t), color=c, lw=1, label=name)
+                if dotted is not None:
+                    ax.plot(t["time"], dotted(t), color=c, lw=0.8, ls=":")
+                ax.set_ylabel(label)
+                if key == "held" and t["held"].any():
+                    held_t = t["time"][t["held"]]
+                    ax.axvspan(held_t[0], held_t[-1], color="0.9", zorder=0)
+        axes[0].legend(fontsize=6)
+        axes[-1].set_xlabel("time (s)")
+        axes[0].set_title(title, fontsize=9)
+        fig.tight_layout()
+        fig.savefig(out / f"traces_{key}.png", dpi=100)
+        plt.close(fig)
+        written.append(f"traces_{key}.png")
+    return written
+
+
+def learning_curve_plot(plt, models_dir: Path, path: Path) -> bool:
+    curves = {}
+    for name, factory in find_learned_policies(models_dir).items():
+        curve = learning_curve(Path(factory.args[0]))
+        if curve is not None:
+            curves[name] = curve
+    if not curves:
+        return False
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for name, (steps, ret) in curves.items():
+        ax.plot(steps, ret, label=name)
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel("mean evaluation return")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return True
+
+
+def _video_module():
+    try:
+        import imageio.v2 as imageio
+        import imageio_ffmpeg  # noqa: F401  (the mp4 writer)
+    except ImportError:
+        raise SystemExit("--video needs imageio and imageio-ffmpeg: pip install -e '.[video]'") from None
+    return imageio
+
+
+def videos(entries: dict, tasks, seed: int, out: Path) -> list[Path]:
+    imageio = _video_module()
+    written = []
+    (out / "videos").mkdir(exist_ok=True)
+    for name, entry in entries.items():
+        for task in tasks:
+            policy = resolve_policy(entry, task)
+            env = make_env(task, policy, render_mode="rgb_array")
+            obs, _ = env.reset(seed=seed)
+            path = out / "videos" / f"{name.replace(' ', '_').replace(':', '')}__{task.name}.mp4"
+            with imageio.get_writer(path, fps=env.metadata["render_fps"], macro_block_size=8) as writer:
+                writer.append_data(env.render())
+                done = False
+                while not done:
+                    action, _ = policy.predict(obs, deterministic=True)
+                    obs, _, terminated, truncated, _ = env.step(action)
+                    writer.append_data(env.render())
+                    done = terminated or truncated
+            env.close()
+            written.append(path)
+    return written
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--seeds", type=int, default=20, help="episodes per policy and task (default 20)")
+    parser.add_argument("--full", action="store_true", help="50 episodes per cell")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes (default: all cores)")
+    parser.add_argument("--grid-seeds", type=int, default=2, help="episodes per fixed-offset grid point (0: none)")
+    parser.add_argument("--models", default=str(ROOT / "models"), help="folder of learned policies")
+    parser.add_argument("--out", default=str(ROOT / "docs" / "evaluation"))
+    parser.add_argument("--video", action="store_true", help="an mp4 per policy and task (first seed)")
+    parser.add_argument("--no-plots", action="store_true")
+    parser.add_argument("--tasks", nargs="+", metavar="TASK", help=f"a subset of {[t.name for t in TASKS]}")
+    parser.add_argument("--policies", nargs="+", metavar="POLICY", help="a subset of the policies, by name")
+    args = parser.parse_args(argv)
+    n_seeds = 50 if args.full else args.seeds
+    if n_seeds < 1 or args.workers < 1 or args.grid_seeds < 0:
+        parser.error("--seeds and --workers must be >= 1, --grid-seeds >= 0")
+    if args.video:
+        _video_module()  # fail now, not after the evaluation
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    entries = policies(Path(args.models))
+    tasks = TASKS
+    if args.tasks:
+        unknown = sorted(set(args.tasks) - {t.name for t in TASKS})
+        if unknown:
+            parser.error(f"unknown task(s) {unknown}; the tasks are {[t.name for t in TASKS]}")
+        tasks = [t for t in TASKS if t.name in args.tasks]
+    if args.policies:
+        unknown = sorted(set(args.policies) - set(entries))
+        if unknown:
+            parser.error(f"unknown polic(ies) {unknown}; the policies are {list(entries)}")
+        entries = {n: e for n, e in entries.items() if n in args.policies}
+    names = list(entries)
+    seeds = evaluation_seeds(n_seeds)
+    wall = time.perf_counter()
+    total = len(names) * len(tasks) * n_seeds
+    print(f"{len(names)} policies x {len(tasks)} tasks x {n_seeds} seeds = {total} episodes on {args.workers} "
+          f"worker(s)", flush=True)
+    from tqdm import tqdm
+
+    with tqdm(total=total, unit="episode", file=sys.stderr, disable=None) as bar:
+        results = evaluate(entries, tasks, seeds, n_workers=args.workers, trace_seeds=seeds[:1],
+                           progress=lambda done: bar.update(done - bar.n))
+    grid_results = []
+    if args.grid_seeds and not args.no_plots and any(t.name == HELD for t in tasks):
+        grid = tuned_fixed_offsets()["grid"]
+        grid_policies = {f"{ref}:{a}:{p}": FixedOffsets(a, p, phase_reference=ref)
+                         for ref, values in grid["rho_phi"].items() for a in grid["rho_a"] for p in values}
+        held_task = next(t for t in TASKS if t.name == HELD)
+        with tqdm(total=len(grid_policies) * args.grid_seeds, unit="episode", file=sys.stderr, disable=None,
+                  desc="fixed-offset grid on PoleHeld") as bar:
+            grid_results = evaluate(grid_policies, [held_task], seeds[:args.grid_seeds], n_workers=args.workers,
+                                    progress=lambda done: bar.update(done - bar.n))
+    summary = {name: {task.name: summarize([r.record for r in results if r.policy == name and r.task == task.name])
+                      for task in tasks} for name in names}
+    episodes_s = time.perf_counter() - wall
+    meta = {"command": " ".join(["python", "scripts/evaluate.py", *(argv if argv is not None else sys.argv[1:])]),
+            "seeds": seeds, "episodes_per_cell": n_seeds, "policies": {n: repr(e) for n, e in entries.items()},
+            "tasks": {t.name: {"env_id": t.env_id, "kwargs": t.kwargs} for t in tasks}, "workers": args.workers,
+            "cpu_count": os.cpu_count(), "wall_s": round(episodes_s, 1), "snake_gym": snake_gym.__version__}
+    tables = markdown_tables(summary, names, tasks, n_seeds)
+    (out / "summary.md").write_text(f"# Evaluation\n\n`{meta['command']}`, {episodes_s:.0f} s on {args.workers} "
+                                    f"worker(s).\n\n{tables}")
+    write_files(out, results, summary, names, tasks, meta)
+    print(tables)
+    written = ["summary.md", "summary.csv", "summary.json", "episodes.csv"]
+    if not args.no_plots:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        bar_plot(plt, summary, names, tasks, out / "bars.png")
+        written += ["bars.png"] + trace_plots(plt, results, names, out)
+        if grid_results:
+            front_plot(plt, grid_results, summary, names, out / "front_held.png")
+            written.append("front_held.png")
+        if learning_curve_plot(plt, Path(args.models), out / "learning_curves.png"):
+            written.append("learning_curves.png")
+    if args.video:
+        written += [str(p.relative_to(out)) for p in videos(entries, tasks, seeds[0], out)]
+    print(f"({time.perf_counter() - wall:.0f} s in all; wrote {', '.join(written)} in {out})")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,86 @@
+"""Learned offset policies saved on disk, loaded as policies the evaluation runs like any baseline.
+
+A saved policy is a folder (by default under the project's ``models/``) holding:
+
+* ``model.zip``: a stable-baselines3 model (``model.save(...)``), trained on the gait-offset interface;
+* ``metadata.json``: at least ``{"algorithm": "PPO", "env_id": "SnakeGym/PoleClimb-v0"}``; optionally
+  ``"env_kwargs"`` (the arguments it was trained with), and whatever the training recorded (seeds, steps,
+  command, commit);
+* optionally ``learning_curve.csv`` (columns ``timesteps,mean_return``), which the evaluation plots.
+
+:class:`LearnedPolicy` answers ``predict`` like the model and carries in ``env_kwargs`` the *interface*
+arguments it was trained with (:data:`INTERFACE_KWARGS`: the references and offset bounds that fix what an
+action means), so that it runs on any task; the task's own arguments are the task's.
+"""
+
+from __future__ import annotations
+
+import json
+from functools import partial
+from pathlib import Path
+
+#: Environment arguments that fix what an action and an observation mean; a learned policy keeps them on every
+#: task it is evaluated on.
+INTERFACE_KWARGS = ("phase_reference", "amplitude_reference", "max_rho_a", "max_rho_phi", "control_dt")
+#: The stable-baselines3 algorithms a metadata file may name.
+ALGORITHMS = ("PPO", "SAC", "TD3", "A2C", "DDPG")
+
+
+class LearnedPolicy:
+    """A saved stable-baselines3 model with its metadata (module docstring).
+
+    Attributes:
+        name: the folder's name; folder: where it was loaded from; metadata: its ``metadata.json``.
+        env_kwargs: the interface arguments it was trained with (:data:`INTERFACE_KWARGS`).
+        model: the stable-baselines3 model (on the CPU).
+    """
+
+    def __init__(self, folder):
+        folder = Path(folder)
+        meta_path, model_path = folder / "metadata.json", folder / "model.zip"
+        if not meta_path.is_file() or not model_path.is_file():
+            raise FileNotFoundError(f"{folder} must hold metadata.json and model.zip")
+        self.metadata = json.loads(meta_path.read_text())
+        algorithm = self.metadata.get("algorithm")
+        if algorithm not in ALGORITHMS:
+            raise ValueError(f"{meta_path}: algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
+        import stable_baselines3
+
+        self.model = getattr(stable_baselines3, algorithm).load(str(model_path), device="cpu")
+        self.name, self.folder = folder.name, folder
+        trained = dict(self.metadata.get("env_kwargs") or {})
+        self.env_kwargs = {k: trained[k] for k in INTERFACE_KWARGS if k in trained}
+
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = False):
+        """stable-baselines3's ``predict``, for a single or a batched observation."""
+        return self.model.predict(observation, state=state, episode_start=episode_start,
+                                  deterministic=deterministic)
+
+    def __repr__(self) -> str:
+        return f"LearnedPolicy({str(self.folder)!r})"
+
+
+def _load(folder: str, task_id: str | None = None) -> LearnedPolicy:
+    return LearnedPolicy(folder)
+
+
+def find_learned_policies(models_dir) -> dict:
+    """``{name: factory}`` for every folder under ``models_dir`` that holds a ``metadata.json`` (sorted by
+    name; none if the folder does not exist).  Each factory loads the model where it is called, so it can be
+    sent to an evaluation worker (:func:`snake_gym.evaluation.evaluate`)."""
+    root = Path(models_dir)
+    if not root.is_dir():
+        return {}
+    return {meta.parent.name: partial(_load, str(meta.parent))
+            for meta in sorted(root.glob("*/metadata.json"))}
+
+
+def learning_curve(folder):
+    """``(timesteps, mean_return)`` arrays from ``folder/learning_curve.csv``, or None if there is none."""
+    import numpy as np
+
+    path = Path(folder) / "learning_curve.csv"
+    if not path.is_file():
+        return None
+    data = np.genfromtxt(path, delimiter=",", names=True)
+    return np.atleast_1d(data["timesteps"]), np.atleast_1d(data["mean_return"])
