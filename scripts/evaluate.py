@@ -52,6 +52,7 @@ from snake_gym.evaluation import (  # noqa: E402
     evaluation_seeds,
     make_env,
     resolve_policy,
+    run_episode,
     summarize,
 )
 from snake_gym.learned import find_learned_policies, learning_curve  # noqa: E402
@@ -64,7 +65,7 @@ COLUMNS = [("return", "return", 1, 1), ("success", "success %", 100, 0), ("fell"
            ("climb speed", "climb (cm/s)", 100, 2), ("time to success", "to success (s)", 1, 1),
            ("energy per metre", "energy/m (N²m s)", 1, 0), ("peak motor torque", "peak torque (N m)", 1, 2)]
 HELD_COLUMNS = [("peak hold force", "hand force (N)", 1, 0), ("peak hold torque", "hand torque (N m)", 1, 2),
-                ("peak grip slip", "grip slip (mm)", 1000, 1)]
+                ("peak grip slip", "grip slip (mm)", 1000, 2)]
 
 
 def policies(models_dir: Path) -> dict:
@@ -273,16 +274,9 @@ def videos(entries: dict, tasks, seed: int, out: Path) -> list[Path]:
         for task in tasks:
             policy = resolve_policy(entry, task)
             env = make_env(task, policy, render_mode="rgb_array")
-            obs, _ = env.reset(seed=seed)
             path = out / "videos" / f"{name.replace(' ', '_').replace(':', '')}__{task.name}.mp4"
             with imageio.get_writer(path, fps=env.metadata["render_fps"], macro_block_size=8) as writer:
-                writer.append_data(env.render())
-                done = False
-                while not done:
-                    action, _ = policy.predict(obs, deterministic=True)
-                    obs, _, terminated, truncated, _ = env.step(action)
-                    writer.append_data(env.render())
-                    done = terminated or truncated
+                run_episode(env, policy, seed, on_step=lambda *_: writer.append_data(env.render()))
             env.close()
             written.append(path)
     return written

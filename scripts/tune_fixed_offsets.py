@@ -5,7 +5,8 @@
 A learned policy must beat the best fixed rho, not only the paper's choice.  For every registered task at its
 defaults this runs :class:`baselines.FixedOffsets` at every grid point (``rho_phi`` is a phase offset with
 ``phase_reference="estimate"``, a phase step per 50 ms period with ``"command"``: 0.5-4 rad/s) on tuning seeds
-1000, 1001, ... (disjoint from the evaluation seeds, which start at 0), keeps the grid point of the highest
+1000, 1001, ... (disjoint from the evaluation seeds, which start at 100000), on all cores
+(:func:`snake_gym.evaluation.evaluate`), keeps the grid point of the highest
 mean return, and writes every grid point's mean return, the winners, the seeds, the command and the commit to
 a JSON file that :func:`baselines.best_fixed_offsets` loads by task id.
 """
@@ -22,17 +23,16 @@ import sys
 import time
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 
 import snake_gym
 from baselines import FixedOffsets
-from snake_gym.evaluation import run_episode
+from snake_gym.evaluation import TUNING_SEED_START, evaluate
 
 RHO_A = (0.0, 0.05, 0.1, 0.2, 0.3)
 RHO_PHI = {"estimate": (0.02, 0.05, 0.1, 0.2, 0.314, 0.4), "command": (0.025, 0.05, 0.1, 0.2)}
-#: Tuning seeds start here; evaluation seeds start at 0.
-FIRST_TUNING_SEED = 1000
+#: Tuning seeds start here (evaluation seeds start at EVALUATION_SEED_START, 100000).
+FIRST_TUNING_SEED = TUNING_SEED_START
 
 
 def grid():
@@ -52,6 +52,7 @@ def _commit() -> str:
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=2, help="tuning seeds per grid point")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes (default: all cores)")
     parser.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "baselines" / "fixed_offsets.json"))
     args = parser.parse_args(argv)
     seeds = list(range(FIRST_TUNING_SEED, FIRST_TUNING_SEED + args.seeds))
@@ -60,11 +61,12 @@ def main(argv=None) -> None:
               "commit": _commit(), "date": datetime.date.today().isoformat(), "seeds": seeds,
               "grid": {"rho_a": RHO_A, "rho_phi": RHO_PHI}, "tasks": {}}
     for task in snake_gym.ENV_IDS:
+        points = list(grid())
+        policies = {f"{ref}:{a}:{p}": FixedOffsets(a, p, phase_reference=ref) for ref, a, p in points}
+        results = evaluate(policies, [task], seeds, n_workers=args.workers)
         rows = []
-        for reference, rho_a, rho_phi in grid():
-            policy = FixedOffsets(rho_a, rho_phi, phase_reference=reference)
-            env = gym.make(task, **policy.env_kwargs)
-            returns = [run_episode(env, policy, seed).episode_return for seed in seeds]
+        for (reference, rho_a, rho_phi), name in zip(points, policies):
+            returns = [r.record.episode_return for r in results if r.policy == name]
             rows.append({"phase_reference": reference, "rho_a": rho_a, "rho_phi": rho_phi,
                          "returns": returns, "mean_return": float(np.mean(returns))})
         best = max(rows, key=lambda r: r["mean_return"])

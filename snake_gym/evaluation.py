@@ -104,10 +104,11 @@ def evaluation_seeds(n: int, start: int = 0) -> list[int]:
 
 
 def run_episode(env, policy, seed: int, options: dict | None = None, max_steps: int = 1_000_000,
-                trace: bool = False) -> EpisodeRecord:
+                trace: bool = False, on_step=None) -> EpisodeRecord:
     """Run ``policy`` on ``env`` (a Gymnasium env of the snake_gym interface) for one episode from ``seed``;
     ``trace=True`` also records the per-step arrays of :data:`TRACE_FIELDS` (for plots like the paper's Fig. 5
-    and 6).
+    and 6), and ``on_step(obs, reward, terminated, truncated, info)`` is called after every step (for a caller
+    that wants more than the record).
 
     Raises:
         ValueError: ``max_steps`` reached before the episode ended (a runaway loop, not a result).
@@ -126,6 +127,8 @@ def run_episode(env, policy, seed: int, options: dict | None = None, max_steps: 
         obs, reward, terminated, truncated, info = env.step(action)
         ret += reward
         steps += 1
+        if on_step is not None:
+            on_step(obs, reward, terminated, truncated, info)
         if trace:
             _record(series, info, loop)
         for name in REWARD_TERMS:

@@ -14,6 +14,7 @@ import pytest
 import snake_gym
 from snake_gym.envs import REWARD_TERMS, DomainRandomization, PoleClimbEnv
 from snake_gym.envs.snake_pole_env import PHYSICS_DT_S
+from snake_gym.evaluation import run_episode
 from snake_gym.gait import PAPER_RHO_PHI_RAD
 
 IDS = list(snake_gym.ENV_IDS)
@@ -35,32 +36,33 @@ def paper_action(env):
     return env.unwrapped.action_from_offsets(snake_gym.PAPER_RHO_A, snake_gym.PAPER_RHO_PHI)
 
 
-def run_constant(env, action, seed, n_steps=None):
-    """Roll out a constant action; returns stacked observations, rewards, infos and the end flags."""
-    obs, _ = env.reset(seed=seed)
-    observations, rewards, infos = [obs], [], []
-    k = 0
-    while n_steps is None or k < n_steps:
-        obs, reward, terminated, truncated, info = env.step(action)
-        observations.append(obs)
-        rewards.append(reward)
-        infos.append(info)
-        k += 1
-        if terminated or truncated:
-            break
-    return np.array(observations), np.array(rewards), infos, terminated, truncated
+class Replay:
+    """A policy that plays given actions in turn (a constant one if given one action), through run_episode."""
+
+    def __init__(self, actions):
+        self.actions, self.k = list(actions), 0
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=False):
+        action = self.actions[min(self.k, len(self.actions) - 1)]
+        self.k += 1
+        return action, state
+
+
+def run_constant(env, action, seed):
+    """Roll out a constant action (through the one episode loop, ``run_episode``); returns the stacked
+    observations after each step, rewards, infos and the last step's end flags."""
+    steps = []
+    run_episode(env, Replay([action]), seed, on_step=lambda *step: steps.append(step))
+    observations, rewards, terminated, truncated, infos = zip(*steps)
+    return np.array(observations), np.array(rewards), list(infos), terminated[-1], truncated[-1]
 
 
 def record_actions(env, actions, seed):
-    """Reset with ``seed`` and play ``actions`` until the episode ends: observations, rewards, heights and hand
-    forces, concatenated into one array for exact comparison."""
-    obs, _ = env.reset(seed=seed)
-    rows = [obs]
-    for a in actions:
-        obs, reward, terminated, truncated, info = env.step(a)
-        rows.append(np.concatenate([obs, [reward, info["com_height"], info["holding_force"]]]))
-        if terminated or truncated:
-            break
+    """Reset with ``seed`` and play ``actions`` (the last one repeated) until the episode ends: per step the
+    observation, reward, height and hand force, concatenated into one array for exact comparison."""
+    rows = []
+    run_episode(env, Replay(actions), seed, on_step=lambda obs, reward, terminated, truncated, info: rows.append(
+        np.concatenate([obs, [reward, info["com_height"], info["holding_force"]]])))
     return np.concatenate(rows)
 
 

@@ -103,5 +103,5 @@ def test_video_writes_an_mp4_per_policy_and_task(tmp_path):
     assert [v.name for v in videos] == ["IV-B_position_compliance__PoleClimb-v0.mp4", "open_loop__PoleClimb-v0.mp4"]
     reader = imageio.get_reader(videos[0])
     frames = [f for f in reader]
-    assert len(frames) == 201 and frames[0].shape == (480, 480, 3)  # reset + 200 steps of 50 ms
+    assert len(frames) == 200 and frames[0].shape == (480, 480, 3)  # a frame per step: 10 s at 50 ms
     assert frames[0].std() > 10  # a scene, not a blank frame
