@@ -95,3 +95,36 @@ def test_the_tuned_fixed_offsets_load_and_reproduce_their_own_score():
                                                     paper, seed).episode_return for seed in record["seeds"]])
     with pytest.raises(KeyError, match="no tuned"):
         best_fixed_offsets("SnakeGym/Unknown-v0")
+
+
+def every_baseline():
+    """(name, policy, task id): the paper's three on PoleClimb, the tuned fixed offsets on each task."""
+    from baselines import best_fixed_offsets
+
+    cases = [(name, make(), "SnakeGym/PoleClimb-v0") for name, make in PAPER_BASELINES.items()]
+    cases += [(f"best fixed rho, {task}", best_fixed_offsets(task), task) for task in snake_gym.ENV_IDS]
+    return cases
+
+
+def short_kwargs(task):
+    return ({"hold_start": 0.3, "hold_duration": 0.4, "episode_duration": 1.0} if "Held" in task else SHORT)
+
+
+@pytest.mark.parametrize("case", every_baseline(), ids=lambda c: c[0])
+def test_every_baseline_scores_the_same_through_evaluate_policy_and_run_episode(case):
+    """SB3's evaluate_policy on a single env and on a 2-env vector env, seeded, gives the returns run_episode
+    gives for the same seeds."""
+    from snake_gym.evaluation import run_episode
+
+    _, policy, task = case
+    kwargs = {**policy.env_kwargs, **short_kwargs(task)}
+    direct = [run_episode(gym.make(task, **kwargs), policy, seed).episode_return for seed in (5, 6)]
+    assert direct[0] != direct[1]  # two seeds, two episodes: the comparison below can fail
+    single = DummyVecEnv([lambda: Monitor(gym.make(task, **kwargs))])
+    single.seed(5)
+    rewards, _ = evaluate_policy(policy, single, n_eval_episodes=1, return_episode_rewards=True)
+    assert rewards[0] == pytest.approx(direct[0], rel=1e-6)  # Monitor keeps rewards in float32-rounded sums
+    vec = DummyVecEnv([lambda: Monitor(gym.make(task, **kwargs))] * 2)
+    vec.seed(5)  # env i resets with seed 5 + i
+    rewards, _ = evaluate_policy(policy, vec, n_eval_episodes=2, return_episode_rewards=True)
+    assert sorted(rewards) == pytest.approx(sorted(direct), rel=1e-6)
