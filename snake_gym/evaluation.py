@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import math
 import multiprocessing
-from concurrent.futures import ProcessPoolExecutor
+import sys
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -236,9 +237,9 @@ def resolve_policy(entry, task: Task):
 _WORKER: dict = {}
 
 
-def _init_worker(policies: dict) -> None:
+def _init_worker(policies: dict, in_pool: bool = False) -> None:
     _WORKER.clear()
-    _WORKER["policies"], _WORKER["envs"] = policies, {}
+    _WORKER["policies"], _WORKER["envs"], _WORKER["in_pool"] = policies, {}, in_pool
 
 
 def _run_job(job) -> EpisodeResult:
@@ -248,6 +249,9 @@ def _run_job(job) -> EpisodeResult:
     if key not in envs:  # one env per cell and process, reused for its seeds
         policy = resolve_policy(_WORKER["policies"][policy_name], task)
         envs[key] = (policy, make_env(task, policy))
+        torch = sys.modules.get("torch")
+        if torch is not None and _WORKER.get("in_pool"):  # a learned policy: one thread per worker process
+            torch.set_num_threads(1)
     policy, env = envs[key]
     return EpisodeResult(policy_name, task.name, run_episode(env, policy, seed, trace=trace))
 
@@ -291,17 +295,21 @@ def evaluate(policies: dict, tasks, seeds, *, n_workers: int = 1, trace_seeds=()
             _close_worker_envs()
         return results
     # Longest tasks first, so that no worker is left with one long episode at the end.
-    order = sorted(range(len(jobs)), key=lambda i: -_episode_cost(jobs[i][1]))
+    cost = {t.name: _episode_cost(t) for t in tasks}
+    order = sorted(range(len(jobs)), key=lambda i: -cost[jobs[i][1].name])
     context = multiprocessing.get_context("forkserver")
-    with ProcessPoolExecutor(max_workers=n_workers, mp_context=context, initializer=_init_worker,
-                             initargs=(policies,)) as pool:
+    pool = ProcessPoolExecutor(max_workers=n_workers, mp_context=context, initializer=_init_worker,
+                               initargs=(policies, True))
+    try:
         futures = {pool.submit(_run_job, jobs[i]): i for i in order}
-        from concurrent.futures import as_completed
-
         for done, future in enumerate(as_completed(futures), start=1):
-            results[futures[future]] = future.result()
+            results[futures[future]] = future.result()  # a worker's error is raised here
             if progress is not None:
                 progress(done)
+    except BaseException:
+        pool.shutdown(wait=True, cancel_futures=True)  # drop what has not started
+        raise
+    pool.shutdown(wait=True)
     return results
 
 

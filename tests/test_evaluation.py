@@ -128,3 +128,9 @@ def test_every_paper_baseline_runs_through_run_episode_and_evaluate(name):
     policy = PAPER_BASELINES[name]()
     results = evaluate({name: policy}, SHORT_TASKS, evaluation_seeds(1))
     assert len(results) == 2 and all(r.record.steps > 0 for r in results)
+
+
+def test_an_error_in_a_worker_reaches_the_caller():
+    bad = Task("bad", "SnakeGym/PoleClimb-v0", {"friction": -1.0})
+    with pytest.raises(ValueError, match="friction"):
+        evaluate({"IV-B": PositionCompliance()}, [bad], evaluation_seeds(3), n_workers=2)
