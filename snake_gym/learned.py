@@ -4,8 +4,11 @@ A saved policy is a folder (by default under the project's ``models/``) holding:
 
 * ``model.zip``: a stable-baselines3 model (``model.save(...)``), trained on the gait-offset interface;
 * ``metadata.json``: at least ``{"algorithm": "PPO", "env_id": "SnakeGym/PoleClimb-v0"}``; optionally
-  ``"env_kwargs"`` (the arguments it was trained with), and whatever the training recorded (seeds, steps,
-  command, commit);
+  ``"env_kwargs"`` (the arguments it was trained with), ``"residual"`` (``{"baseline": FixedOffsets
+  arguments, "scale": s}``: the model's action is a correction to that baseline's,
+  :class:`snake_gym.wrappers.ResidualAction`), and whatever the training recorded (seeds, steps, command,
+  commit); ``scripts/train.py`` writes it;
+* optionally ``vecnormalize.pkl``: the VecNormalize statistics the model's observations were normalised with;
 * optionally ``learning_curve.csv`` (columns ``timesteps,mean_return``), which the evaluation plots.
 
 :class:`LearnedPolicy` answers ``predict`` like the model and carries in ``env_kwargs`` the *interface*
@@ -18,6 +21,8 @@ from __future__ import annotations
 import json
 from functools import partial
 from pathlib import Path
+
+import numpy as np
 
 #: Environment arguments that fix what an action and an observation mean; a learned policy keeps them on every
 #: task it is evaluated on.
@@ -50,11 +55,34 @@ class LearnedPolicy:
         self.name, self.folder = folder.name, folder
         trained = dict(self.metadata.get("env_kwargs") or {})
         self.env_kwargs = {k: trained[k] for k in INTERFACE_KWARGS if k in trained}
+        self.obs_normalizer = None
+        stats = folder / "vecnormalize.pkl"
+        if stats.is_file():
+            import pickle
+
+            with open(stats, "rb") as f:
+                self.obs_normalizer = pickle.load(f)  # a VecNormalize without its env: its statistics
+        self.residual = self.metadata.get("residual")
+        if self.residual is not None:
+            from snake_gym.wrappers import baseline_policy
+
+            base = baseline_policy(dict(self.residual["baseline"]))
+            self._base_action = base.action.astype(np.float32)
+            self.env_kwargs = {**self.env_kwargs, **base.env_kwargs}
 
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = False):
-        """stable-baselines3's ``predict``, for a single or a batched observation."""
-        return self.model.predict(observation, state=state, episode_start=episode_start,
-                                  deterministic=deterministic)
+        """stable-baselines3's ``predict``, for a single or a batched observation: the observation normalised
+        with the saved statistics, and a residual model's action added to its baseline's."""
+        obs = np.asarray(observation, dtype=np.float64)
+        if self.obs_normalizer is not None and self.obs_normalizer.norm_obs:
+            obs = self.obs_normalizer.normalize_obs(obs)
+        action, state = self.model.predict(obs, state=state, episode_start=episode_start,
+                                           deterministic=deterministic)
+        if self.residual is not None:
+            from snake_gym.wrappers import residual_action
+
+            action = residual_action(self._base_action, action, self.residual["scale"])
+        return action, state
 
     def __repr__(self) -> str:
         return f"LearnedPolicy({str(self.folder)!r})"
@@ -77,8 +105,6 @@ def find_learned_policies(models_dir) -> dict:
 
 def learning_curve(folder):
     """``(timesteps, mean_return)`` arrays from ``folder/learning_curve.csv``, or None if there is none."""
-    import numpy as np
-
     path = Path(folder) / "learning_curve.csv"
     if not path.is_file():
         return None

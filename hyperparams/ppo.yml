@@ -1,0 +1,92 @@
+# PPO hyperparameters for the snake_gym tasks, in rl-zoo3's format (keyed by env id): scripts/train.py reads
+# them, and so does `python -m rl_zoo3.train --algo ppo --env ID --gym-packages snake_gym --conf-file
+# hyperparams/ppo.yml`.  Episodes are 200-800 control steps at 20 Hz; observations mix standard deviations of
+# 1e-4 rad with phase rates of about 1 rad/s, so they are normalised (VecNormalize).
+#
+# Residual policies (snake_gym.wrappers.ResidualAction): the agent corrects a fixed-offset baseline, and the
+# environment is made with that baseline's references (env_kwargs).  A small initial action noise
+# (log_std_init) keeps the first episodes near the baseline.
+
+SnakeGym/PoleClimb-v0:
+  n_timesteps: !!float 1e5
+  policy: MlpPolicy
+  n_envs: 2
+  normalize: "{'norm_obs': True, 'norm_reward': True}"
+  env_kwargs:
+    phase_reference: estimate
+  env_wrapper:
+    - snake_gym.wrappers.ResidualAction:
+        baseline: best fixed rho
+        scale: 0.5
+  n_steps: 512
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: "dict(log_std_init=-1.5, net_arch=[64, 64])"
+
+SnakeGym/PoleHeld-v0:
+  n_timesteps: !!float 1e5
+  policy: MlpPolicy
+  n_envs: 2
+  normalize: "{'norm_obs': True, 'norm_reward': True}"
+  env_kwargs:
+    phase_reference: estimate
+  env_wrapper:
+    - snake_gym.wrappers.ResidualAction:
+        baseline: IV-B position compliance
+        scale: 0.5
+  n_steps: 512
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: "dict(log_std_init=-1.5, net_arch=[64, 64])"
+
+SnakeGym/PoleTransition-v0:
+  n_timesteps: !!float 1e5
+  policy: MlpPolicy
+  n_envs: 2
+  normalize: "{'norm_obs': True, 'norm_reward': True}"
+  env_kwargs:
+    phase_reference: estimate
+  env_wrapper:
+    - snake_gym.wrappers.ResidualAction:
+        baseline: best fixed rho
+        scale: 0.5
+  n_steps: 512
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: "dict(log_std_init=-1.5, net_arch=[64, 64])"
+
+SnakeGym/PoleTaper-v0:
+  n_timesteps: !!float 1e5
+  policy: MlpPolicy
+  n_envs: 2
+  normalize: "{'norm_obs': True, 'norm_reward': True}"
+  env_kwargs:
+    phase_reference: estimate
+  env_wrapper:
+    - snake_gym.wrappers.ResidualAction:
+        baseline: best fixed rho
+        scale: 0.5
+  n_steps: 512
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: "dict(log_std_init=-1.5, net_arch=[64, 64])"

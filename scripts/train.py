@@ -1,0 +1,326 @@
+"""Train a learned offset policy with stable-baselines3 on any snake_gym task.
+
+    python scripts/train.py --algo ppo --env SnakeGym/PoleHeld-v0 [--steps N] [--seed 0] [--n-envs N]
+                            [--conf hyperparams/ppo.yml] [--run runs/NAME] [--resume CHECKPOINT.zip]
+                            [--ship models/NAME]
+
+Thin over stable-baselines3: the hyperparameters come from ``hyperparams/<algo>.yml``, keyed by environment
+id in rl-zoo3's format (the same files train unchanged with ``python -m rl_zoo3.train --algo ppo --env ID
+--gym-packages snake_gym --conf-file hyperparams/ppo.yml``): ``n_timesteps``, ``policy``, ``n_envs``,
+``normalize`` (VecNormalize), ``env_kwargs``, ``env_wrapper`` (for instance
+:class:`snake_gym.wrappers.ResidualAction`), ``policy_kwargs`` and the algorithm's own arguments
+(``learning_rate`` may be ``lin_<value>``, a linear decay).
+
+What a run does, all of it under ``--run`` (default ``runs/<algo>_<task>_seed<seed>``, ignored by git):
+
+* vectorised environments in worker processes (``SubprocVecEnv``, one per core by default), seeded
+  ``10 * seed + i``; evaluation every ``--eval-freq`` steps on a separate environment seeded ``900 + seed``
+  (training seeds stay below 1000: tuning uses 1000 up and the evaluation script 100000 up);
+* checkpoints every ``--checkpoint-freq`` steps with the VecNormalize statistics beside them
+  (``checkpoints/``), the best evaluated model (``best_model.zip``), CSV logs (and TensorBoard's where
+  ``tensorboard`` is installed: ``pip install -e '.[train]'``), a progress bar;
+* at the end, or on Ctrl-C: ``model.zip``, ``vecnormalize.pkl`` and ``metadata.json`` (command, seed, commit,
+  steps, wall time, the hyperparameters, the last evaluation), ``learning_curve.csv`` and ``.png``;
+* ``--resume CHECKPOINT.zip`` carries on from a checkpoint (its VecNormalize statistics too) with its step
+  count, up to the same total;
+* ``--ship models/NAME`` copies the result into the project's model folder, where
+  ``scripts/evaluate.py`` finds it (:mod:`snake_gym.learned`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import datetime
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+import snake_gym  # noqa: F401  (registers the tasks)
+
+ROOT = Path(__file__).resolve().parents[1]
+ALGOS = ("ppo", "sac", "td3", "a2c")
+#: Keys of an rl-zoo3 entry that are not the algorithm's own arguments.
+ZOO_KEYS = ("n_timesteps", "policy", "n_envs", "normalize", "env_kwargs", "env_wrapper", "policy_kwargs",
+            "frame_stack", "callback", "vec_env_wrapper", "normalize_kwargs")
+
+
+def literal_call(text: str):
+    """``dict(a=1, b=[2, 3])`` or a literal, as rl-zoo3 writes ``policy_kwargs`` and ``normalize``, evaluated
+    without ``eval``: only ``dict(...)`` calls of literals, and literals."""
+    node = ast.parse(text, mode="eval").body
+
+    def value(n):
+        if isinstance(n, ast.Call) and isinstance(n.func, ast.Name) and n.func.id == "dict" and not n.args:
+            return {kw.arg: value(kw.value) for kw in n.keywords}
+        return ast.literal_eval(n)
+
+    return value(node)
+
+
+def load_hyperparams(path: Path, env_id: str) -> dict:
+    """The entry for ``env_id`` of an rl-zoo3 YAML file, with string ``policy_kwargs`` and ``normalize`` parsed.
+
+    Raises:
+        SystemExit: the file has no entry for ``env_id`` (the message lists those it has).
+    """
+    conf = yaml.safe_load(path.read_text())
+    if env_id not in conf:
+        raise SystemExit(f"{path} has no entry for {env_id}; it has {sorted(conf)}")
+    hp = dict(conf[env_id])
+    for key in ("policy_kwargs", "normalize"):
+        if isinstance(hp.get(key), str):
+            hp[key] = literal_call(hp[key])
+    return hp
+
+
+def linear_schedule(initial: float):
+    def schedule(progress_remaining: float) -> float:
+        return progress_remaining * initial
+
+    return schedule
+
+
+def wrapper_class(env_wrapper):
+    """A function ``env -> wrapped env`` from rl-zoo3's ``env_wrapper`` (a dotted name, or a list of them or of
+    ``{dotted name: kwargs}``), or None."""
+    if not env_wrapper:
+        return None
+    import importlib
+
+    entries = env_wrapper if isinstance(env_wrapper, list) else [env_wrapper]
+    wrappers = []
+    for entry in entries:
+        name, kwargs = (entry, {}) if isinstance(entry, str) else next(iter(entry.items()))
+        module, cls = name.rsplit(".", 1)
+        wrappers.append((getattr(importlib.import_module(module), cls), kwargs or {}))
+
+    def wrap(env):
+        for cls, kwargs in wrappers:
+            env = cls(env, **kwargs)
+        return env
+
+    return wrap
+
+
+def make_envs(env_id: str, hp: dict, n_envs: int, seed: int, eval_env: bool = False):
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+
+    kwargs = dict(env_id=env_id, n_envs=n_envs, seed=seed, env_kwargs=hp.get("env_kwargs") or {},
+                  wrapper_class=wrapper_class(hp.get("env_wrapper")))
+    if n_envs > 1:
+        vec = make_vec_env(**kwargs, vec_env_cls=SubprocVecEnv, vec_env_kwargs={"start_method": "forkserver"})
+    else:
+        vec = make_vec_env(**kwargs, vec_env_cls=DummyVecEnv)
+    normalize = hp.get("normalize", False)
+    if normalize:
+        options = dict(normalize) if isinstance(normalize, dict) else {}
+        if eval_env:
+            options.update(training=False, norm_reward=False)
+        vec = VecNormalize(vec, gamma=hp.get("gamma", 0.99), **options)
+    return vec
+
+
+def _commit() -> str:
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True, cwd=ROOT)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True,
+                               text=True, cwd=ROOT).stdout.strip()
+        return out.stdout.strip() + ("-dirty" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def progress_callback(total: int):
+    from stable_baselines3.common.callbacks import BaseCallback
+    from tqdm import tqdm
+
+    class Progress(BaseCallback):
+        def _on_training_start(self):
+            self.bar = tqdm(total=total, initial=self.model.num_timesteps, unit="step", file=sys.stderr,
+                            disable=None, dynamic_ncols=True)
+
+        def _on_step(self):
+            self.bar.update(self.model.num_timesteps - self.bar.n)
+            return True
+
+        def _on_training_end(self):
+            self.bar.close()
+
+    return Progress()
+
+
+def learning_curve_files(run: Path, title: str) -> dict | None:
+    """``learning_curve.csv`` and ``.png`` from the EvalCallback's ``evaluations.npz``; the last evaluation."""
+    path = run / "evaluations.npz"
+    if not path.is_file():
+        return None
+    data = np.load(path)
+    steps, returns = data["timesteps"], data["results"].mean(axis=1)
+    np.savetxt(run / "learning_curve.csv", np.column_stack([steps, returns]), delimiter=",",
+               header="timesteps,mean_return", comments="", fmt=["%d", "%.6g"])
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    ax.plot(steps, returns, marker="o", ms=3)
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel("mean evaluation return")
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(run / "learning_curve.png", dpi=100)
+    plt.close(fig)
+    return {"timesteps": int(steps[-1]), "mean_return": float(returns[-1]),
+            "best_mean_return": float(returns.max()), "episodes": int(data["results"].shape[1])}
+
+
+def save_result(model, run: Path, meta: dict) -> None:
+    model.save(run / "model.zip")
+    vec = model.get_vec_normalize_env()
+    if vec is not None:
+        vec.save(str(run / "vecnormalize.pkl"))
+    meta["steps"] = int(model.num_timesteps)
+    meta["last_evaluation"] = learning_curve_files(run, f"{meta['algorithm']} on {meta['env_id']}")
+    (run / "metadata.json").write_text(json.dumps(meta, indent=1) + "\n")
+
+
+def residual_metadata(hp: dict) -> dict | None:
+    """The residual baseline as FixedOffsets arguments and the scale, if the env_wrapper is a ResidualAction."""
+    entries = hp.get("env_wrapper") or []
+    for entry in entries if isinstance(entries, list) else [entries]:
+        name, kwargs = (entry, {}) if isinstance(entry, str) else next(iter(entry.items()))
+        if name.endswith("ResidualAction"):
+            from snake_gym.wrappers import baseline_policy
+
+            kwargs = kwargs or {}
+            base = baseline_policy(kwargs.get("baseline", "IV-B position compliance"), hp.get("_env_id"))
+            return {"baseline": {"rho_a": base.rho_a, "rho_phi": base.rho_phi, **base.env_kwargs},
+                    "scale": float(kwargs.get("scale", 0.5))}
+    return None
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--algo", choices=ALGOS, required=True)
+    parser.add_argument("--env", required=True, help="a registered id, e.g. SnakeGym/PoleHeld-v0")
+    parser.add_argument("--conf", help="rl-zoo3 YAML (default hyperparams/<algo>.yml)")
+    parser.add_argument("--steps", type=int, help="total environment steps (default: the YAML's n_timesteps)")
+    parser.add_argument("--seed", type=int, default=0, help="training seed, 0-89 (seeds stay below 1000)")
+    parser.add_argument("--n-envs", type=int, help="vectorised environments (default: the YAML's, or one per core)")
+    parser.add_argument("--run", help="run folder (default runs/<algo>_<task>_seed<seed>)")
+    parser.add_argument("--resume", help="a checkpoint .zip to carry on from")
+    parser.add_argument("--eval-freq", type=int, default=10_000, help="evaluate every this many steps")
+    parser.add_argument("--eval-episodes", type=int, default=5)
+    parser.add_argument("--checkpoint-freq", type=int, default=20_000)
+    parser.add_argument("--ship", help="copy the result to this model folder (e.g. models/held_ppo)")
+    args = parser.parse_args(argv)
+    if not 0 <= args.seed < 90:
+        parser.error("--seed must be in 0-89: training seeds 10*seed+i and 900+seed stay below 1000")
+    conf = Path(args.conf) if args.conf else ROOT / "hyperparams" / f"{args.algo}.yml"
+    hp = load_hyperparams(conf, args.env)
+    hp["_env_id"] = args.env
+    total = int(args.steps if args.steps is not None else hp.get("n_timesteps", 100_000))
+    n_envs = int(args.n_envs or hp.get("n_envs") or os.cpu_count() or 1)
+    run = Path(args.run) if args.run else ROOT / "runs" / f"{args.algo}_{args.env.split('/')[-1]}_seed{args.seed}"
+    run.mkdir(parents=True, exist_ok=True)
+
+    import stable_baselines3
+    import torch
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.logger import configure
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    torch.set_num_threads(1)  # the cores run the environments
+    algo_cls = getattr(stable_baselines3, args.algo.upper())
+    env = make_envs(args.env, hp, n_envs, seed=10 * args.seed)
+    eval_env = make_envs(args.env, hp, 1, seed=900 + args.seed, eval_env=True)
+    algo_kwargs = {k: v for k, v in hp.items() if k not in ZOO_KEYS and not k.startswith("_")}
+    for key in ("learning_rate", "clip_range"):
+        if isinstance(algo_kwargs.get(key), str) and algo_kwargs[key].startswith("lin_"):
+            algo_kwargs[key] = linear_schedule(float(algo_kwargs[key][4:]))
+    if args.resume:
+        checkpoint = Path(args.resume)
+        stats = checkpoint.with_name(checkpoint.name.replace("rl_model_", "rl_model_vecnormalize_")
+                                     .replace(".zip", ".pkl"))
+        if isinstance(env, VecNormalize):
+            if not stats.is_file():
+                raise SystemExit(f"no VecNormalize statistics beside {checkpoint} (looked for {stats.name})")
+            env = VecNormalize.load(str(stats), env.venv)
+        model = algo_cls.load(checkpoint, env=env, device="cpu")
+        print(f"resuming from {checkpoint} at {model.num_timesteps} steps", flush=True)
+    else:
+        model = algo_cls(hp.get("policy", "MlpPolicy"), env, seed=args.seed, device="cpu",
+                         policy_kwargs=hp.get("policy_kwargs"), verbose=0, **algo_kwargs)
+    formats = ["csv"]
+    try:
+        import tensorboard  # noqa: F401
+
+        formats.append("tensorboard")
+    except ImportError:
+        pass
+    model.set_logger(configure(str(run / "logs"), formats))
+    evaluation = EvalCallback(eval_env, eval_freq=max(args.eval_freq // n_envs, 1),
+                              n_eval_episodes=args.eval_episodes, best_model_save_path=str(run), log_path=str(run),
+                              deterministic=True, verbose=0)
+    if args.resume and (run / "evaluations.npz").is_file():  # keep the learning curve up to the checkpoint
+        old = np.load(run / "evaluations.npz")
+        keep = old["timesteps"] <= model.num_timesteps
+        evaluation.evaluations_timesteps = list(old["timesteps"][keep])
+        evaluation.evaluations_results = [list(r) for r in old["results"][keep]]
+        evaluation.evaluations_length = [list(n) for n in old["ep_lengths"][keep]]
+    callbacks = CallbackList([
+        CheckpointCallback(max(args.checkpoint_freq // n_envs, 1), str(run / "checkpoints"),
+                           save_vecnormalize=True),
+        evaluation,
+        progress_callback(total),
+    ])
+    meta = {"algorithm": args.algo.upper(), "env_id": args.env, "env_kwargs": hp.get("env_kwargs") or {},
+            "residual": residual_metadata(hp),
+            "command": " ".join(["python", "scripts/train.py", *(argv if argv is not None else sys.argv[1:])]),
+            "seed": args.seed, "commit": _commit(), "date": datetime.date.today().isoformat(),
+            "hyperparams": {k: v for k, v in hp.items() if not k.startswith("_")}, "conf": str(conf.name),
+            "n_envs": n_envs, "total_steps": total, "cpu_count": os.cpu_count(),
+            "stable_baselines3": stable_baselines3.__version__}
+    if meta["residual"] is not None:  # the interface a residual policy needs is its baseline's
+        meta["env_kwargs"] = {**meta["env_kwargs"], **{k: v for k, v in meta["residual"]["baseline"].items()
+                                                       if k not in ("rho_a", "rho_phi")}}
+    wall = time.perf_counter()
+    interrupted = False
+    try:
+        model.learn(total - model.num_timesteps, callback=callbacks, reset_num_timesteps=False)
+    except KeyboardInterrupt:
+        interrupted = True
+        print(f"\ninterrupted at {model.num_timesteps} steps; saving", flush=True)
+    meta["wall_s"] = round(time.perf_counter() - wall, 1) + (json.loads((run / "metadata.json").read_text())
+                                                             .get("wall_s", 0.0) if args.resume and
+                                                             (run / "metadata.json").is_file() else 0.0)
+    meta["interrupted"] = interrupted
+    save_result(model, run, meta)
+    for vec in (env, eval_env):
+        try:
+            vec.close()
+        except (EOFError, BrokenPipeError, ConnectionResetError):  # workers already ended by the Ctrl-C
+            pass
+    print(f"{meta['steps']} steps in {meta['wall_s']:.0f} s; wrote {run}/model.zip, metadata.json"
+          + (f" (resume: --resume {run}/checkpoints/<latest>.zip)" if interrupted else ""))
+    if args.ship:
+        ship = Path(args.ship)
+        ship.mkdir(parents=True, exist_ok=True)
+        for name in ("model.zip", "vecnormalize.pkl", "metadata.json", "learning_curve.csv", "learning_curve.png"):
+            if (run / name).is_file():
+                shutil.copy2(run / name, ship / name)
+        print(f"shipped to {ship}")
+
+
+if __name__ == "__main__":
+    main()
