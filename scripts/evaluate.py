@@ -18,7 +18,8 @@ torque the hand felt and the slip in its grip) and writes to ``--out``:
   ``episodes.csv`` (one row per episode);
 * ``bars.png``: return, success rate and climb speed per task and policy, with the intervals;
 * ``front_held.png``: on PoleHeld, climb speed against the peak force the hand felt, the fixed-offset grid
-  drawn as a front (``--grid-seeds`` episodes a point) and each policy as a point;
+  drawn as a front (``--grid-seeds`` episodes a point) and each policy as a point; ``front_climb.png`` the
+  same on PoleClimb against the motor energy per metre climbed;
 * ``traces_transition.png`` and ``traces_held.png``: estimated and commanded amplitude through the narrowing
   (like the paper's Fig. 5) and phase, height and holding force through the hold (like Fig. 6), one line per
   policy, from the first seed;
@@ -151,8 +152,17 @@ def bar_plot(plt, summary: dict, names, tasks, path: Path) -> None:
     plt.close(fig)
 
 
+#: The fronts drawn: task -> (cost metric, its record field, axis label, log axis, a limit line or None).
+FRONTS = {
+    HELD: ("peak hold force", "peak_hold_force_n", "peak force the hand felt (N)", True,
+           (140.0, "140 N (ISO/TS 15066, hand)")),
+    "PoleClimb-v0": ("energy per metre", "motor_energy_per_metre", "motor energy per metre climbed (N² m s)", True,
+                     None),
+}
+
+
 def pareto(points):
-    """Indices of the points no other point beats in both climb speed (higher) and force (lower)."""
+    """Indices of the points ``(speed, cost)`` no other point beats in both (higher speed, lower cost), by cost."""
     keep = []
     for i, (v, f) in enumerate(points):
         if not any((v2 >= v and f2 <= f) and (v2 > v or f2 < f) for v2, f2 in points):
@@ -160,14 +170,16 @@ def pareto(points):
     return sorted(keep, key=lambda i: points[i][1])
 
 
-def front_plot(plt, grid_results, summary: dict, names, path: Path) -> None:
+def front_plot(plt, task: str, grid_results, summary: dict, names, path: Path) -> None:
+    metric, field_name, xlabel, log, limit = FRONTS[task]
     cells, fell = {}, 0
     for r in grid_results:
-        cells.setdefault(r.policy, []).append(r.record)
+        if r.task == task:
+            cells.setdefault(r.policy, []).append(r.record)
     for name in [n for n, recs in cells.items() if any(x.fell for x in recs)]:  # off the scale: counted instead
         del cells[name]
         fell += 1
-    points = [(np.mean([x.climb_speed_m_s for x in recs]) * 100, np.mean([x.peak_hold_force_n for x in recs]))
+    points = [(np.mean([x.climb_speed_m_s for x in recs]) * 100, np.nanmean([getattr(x, field_name) for x in recs]))
               for recs in cells.values()]
     refs = [name.split(":")[0] for name in cells]
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
@@ -180,17 +192,21 @@ def front_plot(plt, grid_results, summary: dict, names, path: Path) -> None:
     ax.plot([points[i][1] for i in front], [points[i][0] for i in front], color="0.3", lw=1,
             label="front of the fixed-offset grid")
     for name in names:
-        s = summary[name][HELD]
-        f, v = s["peak hold force"], s["climb speed"]
+        s = summary[name][task]
+        f, v = s[metric], s["climb speed"]
+        if f["n"] == 0:
+            continue
         ax.errorbar(f["mean"], v["mean"] * 100, xerr=[[f["mean"] - f["low"]], [f["high"] - f["mean"]]],
                     yerr=[[(v["mean"] - v["low"]) * 100], [(v["high"] - v["mean"]) * 100]], fmt="D", ms=6,
                     capsize=3, label=name)
-    ax.axvline(140.0, color="tab:red", lw=0.8, ls="--", label="140 N (ISO/TS 15066, hand)")
-    ax.set_xscale("log")
-    ax.set_xlabel("peak force the hand felt (N)")
+    if limit is not None:
+        ax.axvline(limit[0], color="tab:red", lw=0.8, ls="--", label=limit[1])
+    if log:
+        ax.set_xscale("log")
+    ax.set_xlabel(xlabel)
     ax.set_ylabel("climb speed over the episode (cm/s)")
-    ax.set_title(f"{HELD}: climb against holding force"
-                 + (f" ({fell} grid points that fell not drawn)" if fell else ""), fontsize=9)
+    ax.set_title(f"{task}: climb against {metric}" + (f" ({fell} grid points that fell not drawn)" if fell else ""),
+                 fontsize=9)
     ax.legend(fontsize=6, loc="best")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -326,14 +342,14 @@ def main(argv=None) -> None:
         results = evaluate(entries, tasks, seeds, n_workers=args.workers, trace_seeds=seeds[:1],
                            progress=lambda done: bar.update(done - bar.n))
     grid_results = []
-    if args.grid_seeds and not args.no_plots and any(t.name == HELD for t in tasks):
+    front_tasks = [t for t in tasks if t.name in FRONTS]
+    if args.grid_seeds and not args.no_plots and front_tasks:
         grid = tuned_fixed_offsets()["grid"]
         grid_policies = {f"{ref}:{a}:{p}": FixedOffsets(a, p, phase_reference=ref)
                          for ref, values in grid["rho_phi"].items() for a in grid["rho_a"] for p in values}
-        held_task = next(t for t in TASKS if t.name == HELD)
-        with tqdm(total=len(grid_policies) * args.grid_seeds, unit="episode", file=sys.stderr, disable=None,
-                  desc="fixed-offset grid on PoleHeld") as bar:
-            grid_results = evaluate(grid_policies, [held_task], seeds[:args.grid_seeds], n_workers=args.workers,
+        with tqdm(total=len(grid_policies) * len(front_tasks) * args.grid_seeds, unit="episode", file=sys.stderr,
+                  disable=None, desc="fixed-offset grid") as bar:
+            grid_results = evaluate(grid_policies, front_tasks, seeds[:args.grid_seeds], n_workers=args.workers,
                                     progress=lambda done: bar.update(done - bar.n))
     summary = {name: {task.name: summarize([r.record for r in results if r.policy == name and r.task == task.name])
                       for task in tasks} for name in names}
@@ -356,9 +372,10 @@ def main(argv=None) -> None:
 
         bar_plot(plt, summary, names, tasks, out / "bars.png")
         written += ["bars.png"] + trace_plots(plt, results, names, out)
-        if grid_results:
-            front_plot(plt, grid_results, summary, names, out / "front_held.png")
-            written.append("front_held.png")
+        for task in front_tasks if grid_results else []:
+            path = f"front_{task.name.split('-')[0].removeprefix('Pole').lower()}.png"
+            front_plot(plt, task.name, grid_results, summary, names, out / path)
+            written.append(path)
         if learning_curve_plot(plt, Path(args.models), out / "learning_curves.png"):
             written.append("learning_curves.png")
     if args.video:

@@ -222,6 +222,9 @@ def main(argv=None) -> None:
     parser.add_argument("--eval-freq", type=int, default=10_000, help="evaluate every this many steps")
     parser.add_argument("--eval-episodes", type=int, default=5)
     parser.add_argument("--checkpoint-freq", type=int, default=20_000)
+    parser.add_argument("--env-kwargs", nargs="+", default=[], metavar="KEY:VALUE",
+                        help="environment arguments over the YAML's, as rl-zoo3 takes them (e.g. "
+                             "hold_peak_cost_weight:2.0); values are Python literals")
     parser.add_argument("--ship", help="copy the result to this model folder (e.g. models/held_ppo)")
     args = parser.parse_args(argv)
     if not 0 <= args.seed < 90:
@@ -229,6 +232,15 @@ def main(argv=None) -> None:
     conf = Path(args.conf) if args.conf else ROOT / "hyperparams" / f"{args.algo}.yml"
     hp = load_hyperparams(conf, args.env)
     hp["_env_id"] = args.env
+    for item in args.env_kwargs:
+        key, sep, value = item.partition(":")
+        if not sep:
+            parser.error(f"--env-kwargs takes KEY:VALUE, got {item!r}")
+        try:
+            value = ast.literal_eval(value)
+        except (ValueError, SyntaxError):
+            pass  # a bare word: a string
+        hp["env_kwargs"] = {**(hp.get("env_kwargs") or {}), key: value}
     total = int(args.steps if args.steps is not None else hp.get("n_timesteps", 100_000))
     n_envs = int(args.n_envs or hp.get("n_envs") or os.cpu_count() or 1)
     run = Path(args.run) if args.run else ROOT / "runs" / f"{args.algo}_{args.env.split('/')[-1]}_seed{args.seed}"

@@ -60,7 +60,7 @@ def test_the_evaluation_script_writes_its_tables_and_plots(tmp_path):
     policies = ["open loop", "IV-A curvature compliance", "IV-B position compliance", "best fixed rho",
                 "learned: tiny"]
     for name in ("summary.md", "summary.csv", "summary.json", "episodes.csv", "bars.png", "front_held.png",
-                 "traces_held.png", "learning_curves.png"):
+                 "front_climb.png", "traces_held.png", "learning_curves.png"):
         assert (out / name).stat().st_size > 0, name
     assert not (out / "traces_transition.png").exists()  # that task was not run
     with open(out / "episodes.csv") as f:

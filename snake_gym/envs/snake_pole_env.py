@@ -166,7 +166,8 @@ class SnakePoleEnv(gym.Env):
     | ``start_phase`` | float or None | None | fixed placement phase (rad); None draws one of ``n_start_phases`` |
     | ``n_start_phases`` | int | 12 | placement phases ``k pi / n`` to draw from |
     | ``encoder_noise`` | float | 0.01 | encoder noise standard deviation (rad, > 0; the filter assumes it) |
-    | ``control_dt`` | float | 0.05 | control period (s), a multiple of the 2.5 ms physics step |
+    | ``control_dt`` | float | 0.05 | control period (s), a multiple of the physics step |
+    | ``physics_dt`` | float | 0.0025 | MuJoCo's step (s); 2.5 ms is the converged coarsest (README, "Speed"): a finer one checks that a result is not a simulator artefact |
     | ``start_height`` | float | per task (0.4) | height of the robot's lowest point at placement (m) |
     | ``nu`` | float or None | per task | spatial frequency of the placement gait (rad/joint), kept by the commands; None solves it with the amplitude |
     | ``hold`` | :class:`~snake_gym.sim.HoldConfig`, dict or None | None | a hand (PoleHeld sets it from its own arguments and refuses this one) |
@@ -203,7 +204,8 @@ class SnakePoleEnv(gym.Env):
                  hold_peak_cost_weight: float | None = None, grip_slip_cost_weight: float | None = None,
                  domain_randomization: bool | DomainRandomization = False, start_phase: float | None = None,
                  n_start_phases: int = DEFAULT_START_PHASES, encoder_noise: float = 0.01,
-                 control_dt: float = 0.05, robot: SnakeRobotConfig | None = None,
+                 control_dt: float = 0.05, physics_dt: float = PHYSICS_DT_S,
+                 robot: SnakeRobotConfig | None = None,
                  render_mode: str | None = None, width: int = 480, height: int = 480):
         friction = real_arg("friction", friction, lambda v: v > 0, "a positive number")
         self.episode_duration = real_arg("episode_duration", episode_duration, lambda v: v > 0,
@@ -214,9 +216,10 @@ class SnakePoleEnv(gym.Env):
         self.max_rho_a = real_arg("max_rho_a", max_rho_a, lambda v: 0 < v <= 1.0, "in (0, 1] rad")
         self.max_rho_phi = real_arg("max_rho_phi", max_rho_phi, lambda v: 0 < v <= np.pi, "in (0, pi] rad")
         encoder_noise = real_arg("encoder_noise", encoder_noise, lambda v: 0 < v <= 0.2, "in (0, 0.2] rad")
+        physics_dt = real_arg("physics_dt", physics_dt, lambda v: 0 < v <= 0.01, "in (0, 0.01] s")
         control_dt = real_arg("control_dt", control_dt,
-                              lambda v: v > 0 and abs(v / PHYSICS_DT_S - round(v / PHYSICS_DT_S)) < 1e-6,
-                              f"a positive multiple of the {PHYSICS_DT_S} s physics step (s)")
+                              lambda v: v > 0 and abs(v / physics_dt - round(v / physics_dt)) < 1e-6,
+                              f"a positive multiple of the {physics_dt} s physics step (s)")
         start_height = real_arg("start_height", start_height, lambda v: v >= 0, "a height >= 0 (m)")
         if nu is not None:
             nu = real_arg("nu", nu, lambda v: 0 < v < np.pi / 2, "None or in (0, pi/2) rad/joint")
@@ -251,7 +254,8 @@ class SnakePoleEnv(gym.Env):
 
         robot = robot if robot is not None else SnakeRobotConfig()
         self._nominal = SimConfig(robot=dataclasses.replace(robot, friction=friction), pole=pole,
-                                  control_dt_s=control_dt, encoder_noise_rad=encoder_noise, nu=nu,
+                                  control_dt_s=control_dt, physics_dt_s=physics_dt,
+                                  encoder_noise_rad=encoder_noise, nu=nu,
                                   phi0=0.0 if start_phase is None else start_phase,
                                   start_height_m=start_height, hold=hold)
         #: The control period asked for (s); :attr:`dt` is the current one, which a drawn feedback rate changes.

@@ -1,0 +1,119 @@
+"""Training: the residual wrapper, the rl-zoo3 hyperparameter files, and scripts/train.py end to end (a tiny
+run, resuming from a checkpoint, Ctrl-C), with the saved policy reloading and reproducing its actions."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+
+import snake_gym
+from baselines import PositionCompliance, best_fixed_offsets
+from snake_gym.learned import LearnedPolicy
+from snake_gym.wrappers import ResidualAction, baseline_policy, residual_action
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / "scripts" / "train.py"
+sys.path.insert(0, str(SCRIPT.parent))
+import train  # noqa: E402
+
+
+def test_a_zero_residual_is_the_baseline_and_the_residual_is_scaled_and_clipped():
+    env = ResidualAction(gym.make("SnakeGym/PoleHeld-v0", **PositionCompliance().env_kwargs), scale=0.5)
+    assert np.array_equal(env.action(np.zeros(2)), PositionCompliance().action)
+    np.testing.assert_allclose(env.action(np.array([0.2, -0.4])), PositionCompliance().action + [0.1, -0.2],
+                               atol=1e-7)
+    assert np.array_equal(env.action(np.array([5.0, -5.0])), np.clip(PositionCompliance().action + [2.5, -2.5],
+                                                                      -1, 1))
+    best = ResidualAction(gym.make("SnakeGym/PoleClimb-v0"), baseline="best fixed rho")
+    assert np.array_equal(best.base, best_fixed_offsets("SnakeGym/PoleClimb-v0").action)
+    assert residual_action(np.zeros(2, np.float32), np.ones((3, 2)), 0.5).shape == (3, 2)
+
+
+def test_the_residual_wrapper_refuses_an_environment_its_baseline_does_not_fit():
+    with pytest.raises(ValueError, match="phase_reference='command'"):
+        ResidualAction(gym.make("SnakeGym/PoleClimb-v0"), baseline="IV-A curvature compliance")
+    with pytest.raises(ValueError, match="unknown baseline"):
+        baseline_policy("IV-C")
+    with pytest.raises(ValueError, match="scale"):
+        ResidualAction(gym.make("SnakeGym/PoleClimb-v0"), scale=0.0)
+
+
+@pytest.mark.parametrize("algo", ["ppo"])
+def test_the_hyperparameter_files_have_every_task_and_build_their_wrappers(algo):
+    path = ROOT / "hyperparams" / f"{algo}.yml"
+    conf = yaml.safe_load(path.read_text())
+    assert set(conf) == set(snake_gym.ENV_IDS)
+    for env_id in conf:
+        hp = train.load_hyperparams(path, env_id)
+        assert isinstance(hp["policy_kwargs"], dict) and isinstance(hp["normalize"], dict)
+        env = gym.make(env_id, **hp["env_kwargs"])
+        wrapped = train.wrapper_class(hp["env_wrapper"])(env)
+        assert isinstance(wrapped, ResidualAction)
+    assert train.literal_call("dict(a=1, b=[2, 3], c=dict(d='x'))") == {"a": 1, "b": [2, 3], "c": {"d": "x"}}
+    with pytest.raises(ValueError):
+        train.literal_call("__import__('os').system('true')")
+
+
+def run_train(tmp_path, *extra, timeout=600):
+    cmd = [sys.executable, str(SCRIPT), "--algo", "ppo", "--env", "SnakeGym/PoleClimb-v0", "--n-envs", "1",
+           "--eval-freq", "256", "--eval-episodes", "1", "--checkpoint-freq", "256", "--run", str(tmp_path / "run"),
+           *extra]
+    return subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=timeout)
+
+
+def test_a_tiny_training_run_end_to_end_and_its_policy_reloads_with_the_same_actions(tmp_path):
+    proc = run_train(tmp_path, "--steps", "512", "--ship", str(tmp_path / "models" / "tiny"))
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    run, ship = tmp_path / "run", tmp_path / "models" / "tiny"
+    for name in ("model.zip", "vecnormalize.pkl", "metadata.json", "learning_curve.csv", "learning_curve.png",
+                 "best_model.zip", "checkpoints/rl_model_256_steps.zip",
+                 "checkpoints/rl_model_vecnormalize_256_steps.pkl", "logs/progress.csv"):
+        assert (run / name).is_file(), name
+    meta = json.loads((ship / "metadata.json").read_text())
+    assert meta["steps"] == 512 and meta["seed"] == 0 and meta["algorithm"] == "PPO" and meta["commit"]
+    assert meta["residual"]["scale"] == 0.5 and meta["last_evaluation"]["timesteps"] == 512
+    # the policy reloads: the same actions from two loads, and the model's own on normalised observations
+    a, b = LearnedPolicy(ship), LearnedPolicy(ship)
+    env = gym.make("SnakeGym/PoleClimb-v0", **a.env_kwargs)
+    obs = np.stack([env.reset(seed=s)[0] for s in (1, 2, 3)])
+    act_a, act_b = a.predict(obs, deterministic=True)[0], b.predict(obs, deterministic=True)[0]
+    assert np.array_equal(act_a, act_b)
+    raw, _ = a.model.predict(a.obs_normalizer.normalize_obs(obs), deterministic=True)
+    np.testing.assert_allclose(act_a, residual_action(best_fixed_offsets("SnakeGym/PoleClimb-v0").action, raw, 0.5))
+    assert not np.allclose(a.obs_normalizer.obs_rms.mean, 0.0)  # statistics were learned and saved
+
+
+def test_training_resumes_from_a_checkpoint_with_its_step_count(tmp_path):
+    assert run_train(tmp_path, "--steps", "512").returncode == 0
+    proc = run_train(tmp_path, "--steps", "768", "--resume",
+                     str(tmp_path / "run" / "checkpoints" / "rl_model_256_steps.zip"))
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "resuming from" in proc.stdout and "at 256 steps" in proc.stdout
+    meta = json.loads((tmp_path / "run" / "metadata.json").read_text())
+    assert meta["steps"] == 768
+    curve = np.genfromtxt(tmp_path / "run" / "learning_curve.csv", delimiter=",", names=True)
+    assert list(curve["timesteps"]) == [256, 512, 768]  # the curve up to the checkpoint, then the new part
+
+
+def test_ctrl_c_saves_a_usable_model(tmp_path):
+    cmd = [sys.executable, str(SCRIPT), "--algo", "ppo", "--env", "SnakeGym/PoleClimb-v0", "--n-envs", "1",
+           "--steps", "100000", "--eval-freq", "100000", "--run", str(tmp_path / "run")]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    deadline = time.time() + 120
+    while not (tmp_path / "run" / "logs" / "progress.csv").is_file() and time.time() < deadline:
+        time.sleep(0.5)  # the first update has been logged: training is under way
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err[-3000:]
+    meta = json.loads((tmp_path / "run" / "metadata.json").read_text())
+    assert meta["interrupted"] and 0 < meta["steps"] < 100000
+    policy = LearnedPolicy(tmp_path / "run")
+    assert policy.predict(np.zeros(17), deterministic=True)[0].shape == (2,)
