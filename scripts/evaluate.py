@@ -66,7 +66,8 @@ COLUMNS = [("return", "return", 1, 1), ("success", "success %", 100, 0), ("fell"
            ("climb speed", "climb (cm/s)", 100, 2), ("time to success", "to success (s)", 1, 1),
            ("energy per metre", "energy/m (N²m s)", 1, 0), ("peak motor torque", "peak torque (N m)", 1, 2)]
 HELD_COLUMNS = [("peak hold force", "hand force (N)", 1, 0), ("peak hold torque", "hand torque (N m)", 1, 2),
-                ("peak grip slip", "grip slip (mm)", 1000, 2)]
+                ("peak grip slip", "grip slip (mm)", 1000, 2),
+                ("climb after release", "climb after release (cm)", 100, 1)]
 
 
 def policies(models_dir: Path) -> dict:

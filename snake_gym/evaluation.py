@@ -48,6 +48,8 @@ class EpisodeRecord:
         peak_hold_force_n, peak_hold_torque_nm: the largest force and torque the hand supplied (0 unheld).
         peak_grip_slip_m, peak_grip_twist_rad: the largest slip along and turn about the module's axis in a
             person's grip.
+        climbed_after_release_m: rise of the centre of mass from the last release of a hold to the end (NaN if
+            the robot was never held).
         reward_terms: each reward term summed over the episode.
         trace: with ``run_episode(..., trace=True)``, per-step arrays (:data:`TRACE_FIELDS`); else None.  Not
             compared: two records of the same episode are equal with or without it.
@@ -70,6 +72,7 @@ class EpisodeRecord:
     peak_hold_torque_nm: float
     peak_grip_slip_m: float
     peak_grip_twist_rad: float
+    climbed_after_release_m: float
     reward_terms: dict
     trace: dict | None = field(default=None, compare=False, repr=False)
 
@@ -123,6 +126,7 @@ def run_episode(env, policy, seed: int, options: dict | None = None, max_steps: 
     ret, steps, first_success = 0.0, 0, math.nan
     terms = dict.fromkeys(REWARD_TERMS, 0.0)
     peak_torque = peak_force = peak_hold_torque = peak_slip = peak_twist = 0.0
+    was_held, released_at_m = bool(info["held"]), math.nan
     while True:
         action, _ = policy.predict(obs, deterministic=True)
         obs, reward, terminated, truncated, info = env.step(action)
@@ -139,6 +143,9 @@ def run_episode(env, policy, seed: int, options: dict | None = None, max_steps: 
         peak_hold_torque = max(peak_hold_torque, info["holding_torque"])
         peak_slip = max(peak_slip, abs(info["hold_slip"]))
         peak_twist = max(peak_twist, abs(info["hold_twist"]))
+        if was_held and not info["held"]:
+            released_at_m = float(info["com_height"])
+        was_held = bool(info["held"])
         if info["is_success"] and math.isnan(first_success):
             first_success = info["time"]
         if terminated or truncated:
@@ -155,7 +162,8 @@ def run_episode(env, policy, seed: int, options: dict | None = None, max_steps: 
         motor_energy_n2m2s=energy, motor_energy_per_metre=energy / climbed if climbed > 0 else math.nan,
         peak_motor_torque_nm=float(peak_torque), saturated_s=saturated, peak_hold_force_n=float(peak_force),
         peak_hold_torque_nm=float(peak_hold_torque), peak_grip_slip_m=float(peak_slip),
-        peak_grip_twist_rad=float(peak_twist), reward_terms={k: float(v) for k, v in terms.items()},
+        peak_grip_twist_rad=float(peak_twist),
+        climbed_after_release_m=float(info["com_height"]) - released_at_m, reward_terms={k: float(v) for k, v in terms.items()},
         trace={k: np.asarray(v) for k, v in series.items()} if trace else None,
     )
 
@@ -350,6 +358,7 @@ METRICS = (
     ("peak hold force", "peak_hold_force_n", "N"),
     ("peak hold torque", "peak_hold_torque_nm", "N m"),
     ("peak grip slip", "peak_grip_slip_m", "m"),
+    ("climb after release", "climbed_after_release_m", "m"),
 )
 
 

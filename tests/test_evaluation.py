@@ -34,6 +34,7 @@ def test_a_fall_and_a_hold_are_recorded():
     held = run_episode(gym.make("SnakeGym/PoleHeld-v0", **gentle.env_kwargs), gentle, seed=0)
     assert held.success and held.peak_hold_force_n > 0 and held.peak_grip_twist_rad > 0.1
     assert held.time_to_success_s > 7.0  # decided after the release (the hold starts at 3-5 s for 3 s)
+    assert held.climbed_after_release_m > 0.015 and math.isnan(rec.climbed_after_release_m)  # success: 2 cm
     summary = mean_record([rec, held])
     assert summary["episodes"] == 2 and summary["fell"] == 1 and summary["success"] == 1
     assert summary["climbed_m"] == pytest.approx((rec.climbed_m + held.climbed_m) / 2)
