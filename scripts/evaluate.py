@@ -8,7 +8,7 @@ IV-B curvature + position compliance, at the paper's offsets), the strongest fix
 ``models/`` (:mod:`snake_gym.learned`).  Tasks: the four registered ids at their defaults.  Seeds: the
 evaluation seeds 100000, 100001, ... (:func:`snake_gym.evaluation.evaluation_seeds`), disjoint from tuning and
 training.  Episodes run on all cores (:func:`snake_gym.evaluation.evaluate`); the default (20 seeds) takes
-about 2-3 minutes on 2 cores, ``--full`` runs 50.
+about 4 minutes on 2 cores with the three shipped learned policies, ``--full`` (50 seeds) about 9.
 
 It prints one table per task (mean with a 95 % bootstrap interval, the return's interquartile mean, success
 and fall rates, climb speed, time to success, energy per metre, peak torque, and on PoleHeld the force and
