@@ -35,6 +35,7 @@ import datetime
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -308,6 +309,8 @@ def main(argv=None) -> None:
                                                        if k not in ("rho_a", "rho_phi")}}
     wall = time.perf_counter()
     interrupted = False
+    # Ctrl-C (SIGINT) saves: also where the shell that started us ignores it (a background job of a script).
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         model.learn(total - model.num_timesteps, callback=callbacks, reset_num_timesteps=False)
     except KeyboardInterrupt:
