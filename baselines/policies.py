@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from snake_gym.control_loop import check_references
 from snake_gym.envs.arguments import real_arg
 from snake_gym.envs.snake_pole_env import DEFAULT_MAX_RHO_A, DEFAULT_MAX_RHO_PHI
 from snake_gym.gait import PAPER_RHO_A, PAPER_RHO_PHI
@@ -47,10 +48,7 @@ class FixedOffsets:
     def __init__(self, rho_a: float, rho_phi: float, *, phase_reference: str = "estimate",
                  amplitude_reference: str = "estimate", max_rho_a: float = DEFAULT_MAX_RHO_A,
                  max_rho_phi: float = DEFAULT_MAX_RHO_PHI, control_dt: float = DEFAULT_CONTROL_DT):
-        if phase_reference not in ("estimate", "command"):
-            raise ValueError(f"phase_reference must be 'estimate' or 'command', got {phase_reference!r}")
-        if amplitude_reference not in ("estimate", "placement"):
-            raise ValueError(f"amplitude_reference must be 'estimate' or 'placement', got {amplitude_reference!r}")
+        check_references(phase_reference, amplitude_reference)
         max_rho_a = real_arg("max_rho_a", max_rho_a, lambda v: 0 < v <= 1.0, "in (0, 1] rad")
         max_rho_phi = real_arg("max_rho_phi", max_rho_phi, lambda v: 0 < v <= np.pi, "in (0, pi] rad")
         control_dt = real_arg("control_dt", control_dt, lambda v: v > 0, "a positive period (s)")

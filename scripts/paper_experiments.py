@@ -75,6 +75,13 @@ def climbing_table(seeds) -> None:
               f"{run.max_abs_torque_nm.max():.1f} | {8.0 / run.wall_s:.0f}x |")
 
 
+def after_release(run, release_s: float) -> str:
+    """What the robot did after the hand let go: when it fell, or how fast it climbed from 1 s after."""
+    if run.fell.any():
+        return f"fell off at {fell_at(run):.1f} s"
+    return f"climbs {climb_speed(run, release_s + 1.0) * 100:.2f} cm/s"
+
+
 def held(run, margin_s: float = 0.0) -> np.ndarray:
     """Samples while the hand holds (from ``margin_s`` after it closes)."""
     return (run.t >= HOLD_START_S + margin_s) & (run.t < HOLD_START_S + HOLD_DURATION_S)
@@ -156,8 +163,7 @@ def hold(out: Path | None, seeds, plt) -> None:
             sim = hold_sim(0.10, phi0=start_phase(seed))
             run = rollout(sim, make(), duration, seed=seed)
             first.setdefault(name, run)
-            after = (f"fell off at {fell_at(run):.1f} s" if run.fell.any()
-                     else f"climbs {climb_speed(run, t1 + 1.0) * 100:.2f} cm/s")
+            after = after_release(run, t1)
             print(f"| {name} | {seed} | {phase_rate(run, 1.0, t0):.2f} | {phase_rate(run, t0 + 0.5, t1):.3f} | "
                   f"{np.ptp(run.com_height_m[held(run)]) * 1000:.1f} | {run.hold_force_n.max():.0f} | "
                   f"{np.nanmax(run.hold_torque_nm):.0f} | {after} |")
@@ -235,8 +241,7 @@ def human_hand(out: Path | None, seeds, plt) -> None:
             run = rollout(hold_sim(0.10, grip="hand", phi0=start_phase(seed)), make(), duration, seed=seed)
             first.setdefault(name, run)
             window = held(run)
-            after = (f"fell off at {fell_at(run):.1f} s" if run.fell.any()
-                     else f"climbs {climb_speed(run, t1 + 1.0) * 100:.2f} cm/s")
+            after = after_release(run, t1)
             print(f"| {name} | {seed} | {phase_rate(run, t0 + 0.5, t1):.3f} | "
                   f"{np.ptp(run.com_height_m[window]) * 1000:.1f} | {np.abs(run.hold_twist_rad[window]).max():.2f} | "
                   f"{np.abs(run.hold_slip_m[window]).max() * 1000:.1f} | {run.hold_force_n[window].max():.0f} / "

@@ -316,9 +316,10 @@ def main(argv=None) -> None:
     except KeyboardInterrupt:
         interrupted = True
         print(f"\ninterrupted at {model.num_timesteps} steps; saving", flush=True)
-    meta["wall_s"] = round(time.perf_counter() - wall, 1) + (json.loads((run / "metadata.json").read_text())
-                                                             .get("wall_s", 0.0) if args.resume and
-                                                             (run / "metadata.json").is_file() else 0.0)
+    earlier_s = 0.0  # a resumed run adds the time the run before it took
+    if args.resume and (run / "metadata.json").is_file():
+        earlier_s = json.loads((run / "metadata.json").read_text()).get("wall_s", 0.0)
+    meta["wall_s"] = round(time.perf_counter() - wall + earlier_s, 1)
     meta["interrupted"] = interrupted
     save_result(model, run, meta)
     for vec in (env, eval_env):

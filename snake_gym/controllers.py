@@ -59,7 +59,11 @@ class OpenLoop(GaitOffsetController):
 
     def __init__(self, phi_rate: float = 1.0, amplitude_offset: float = PAPER_RHO_A):
         super().__init__(amplitude_offset, phi_rate=phi_rate)
-        self.amplitude_offset = self.rho_a
+
+    @property
+    def amplitude_offset(self) -> float:
+        """The fixed amplitude above the placement's (rad): ``rho_a``."""
+        return self.rho_a
 
 
 class CurvatureCompliance(GaitOffsetController):

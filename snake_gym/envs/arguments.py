@@ -25,6 +25,15 @@ def int_arg(name: str, value, ok, valid: str) -> int:
     return int(value)
 
 
+def robot_kwarg(kwargs: dict) -> None:
+    """Turn ``kwargs["robot"]``, if a dict, into the :class:`~snake_gym.robot.SnakeRobotConfig` it describes, in
+    place: for a task that needs the robot before :class:`SnakePoleEnv` itself reads its arguments."""
+    from snake_gym.robot import SnakeRobotConfig
+
+    if kwargs.get("robot") is not None:
+        kwargs["robot"] = config_arg("robot", kwargs["robot"], SnakeRobotConfig)
+
+
 def config_arg(name: str, value, cls):
     """``value`` as a ``cls`` (a dataclass): an instance passes as it is, None stays None, and a plain dict (as
     a YAML or JSON config carries it) builds one, its lists becoming tuples and dicts under a field whose

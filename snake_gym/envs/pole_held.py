@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from snake_gym.envs.arguments import config_arg, int_arg, real_arg
+from snake_gym.envs.arguments import config_arg, int_arg, real_arg, robot_kwarg
 from snake_gym.envs.snake_pole_env import SnakePoleEnv
 from snake_gym.pole import PoleProfile
 from snake_gym.robot import SnakeRobotConfig
@@ -99,8 +99,7 @@ class PoleHeldEnv(SnakePoleEnv):
         if hold_grip not in HOLD_GRIPS:
             raise ValueError(f"hold_grip must be one of {HOLD_GRIPS}, got {hold_grip!r}")
         hand = config_arg("hand", hand, HumanHand)
-        if kwargs.get("robot") is not None:  # a dict from a config becomes the robot it describes
-            kwargs["robot"] = config_arg("robot", kwargs["robot"], SnakeRobotConfig)
+        robot_kwarg(kwargs)  # a dict from a config becomes the robot it describes
         n_joints = (kwargs.get("robot") or SnakeRobotConfig()).n_joints
         hold_link = int_arg("hold_link", hold_link, lambda v: 0 <= v <= n_joints,
                             f"an integer link index 0-{n_joints}")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from snake_gym.envs.arguments import config_arg, real_arg
+from snake_gym.envs.arguments import real_arg, robot_kwarg
 from snake_gym.envs.snake_pole_env import SnakePoleEnv
 from snake_gym.pole import DEFAULT_SHOULDER_M, PoleProfile
 from snake_gym.robot import SnakeRobotConfig
@@ -86,8 +86,7 @@ class _DiameterChangeEnv(SnakePoleEnv):
     def _build(self, pole: PoleProfile, change_top: float, nu: float, episode_duration: float, kwargs) -> None:
         self.change_top = change_top
         kwargs.setdefault("start_height", TRANSITION_START_HEIGHT_M)
-        if kwargs.get("robot") is not None:  # a dict from a config becomes the robot it describes
-            kwargs["robot"] = config_arg("robot", kwargs["robot"], SnakeRobotConfig)
+        robot_kwarg(kwargs)  # a dict from a config becomes the robot it describes
         if nu is None:
             nu = common_nu(self.diameters, kwargs.get("robot"))
         nu = real_arg("nu", nu, lambda v: 0 < v < np.pi / 2, "None or in (0, pi/2) rad/joint")
