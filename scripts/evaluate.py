@@ -5,7 +5,7 @@
 The main job of the project.  Policies: the paper's three controllers (open loop, IV-A curvature compliance,
 IV-B curvature + position compliance, at the paper's offsets), the strongest fixed offsets per task
 (:func:`baselines.best_fixed_offsets`, tuned on seeds 1000-1001), and every learned policy found under
-``models/`` (:mod:`snake_gym.learned`).  Tasks: the four registered ids at their defaults.  Seeds: the
+``models/`` (:mod:`snake_gym.learned`).  Tasks: the six registered ids at their defaults.  Seeds: the
 evaluation seeds 100000, 100001, ... (:func:`snake_gym.evaluation.evaluation_seeds`), disjoint from tuning and
 training.  Episodes run on all cores (:func:`snake_gym.evaluation.evaluate`); the default (20 seeds) takes
 about 4 minutes on 2 cores with the three shipped learned policies, ``--full`` (50 seeds) about 9.
@@ -20,9 +20,9 @@ torque the hand felt and the slip in its grip) and writes to ``--out``:
 * ``front_held.png``: on PoleHeld, climb speed against the peak force the hand felt, the fixed-offset grid
   drawn as a front (``--grid-seeds`` episodes a point) and each policy as a point; ``front_climb.png`` the
   same on PoleClimb against the motor energy per metre climbed;
-* ``traces_transition.png`` and ``traces_held.png``: estimated and commanded amplitude through the narrowing
-  (like the paper's Fig. 5) and phase, height and holding force through the hold (like Fig. 6), one line per
-  policy, from the first seed;
+* ``traces_transition.png``, ``traces_widening.png`` and ``traces_held.png``: estimated and commanded
+  amplitude through the narrowing (like the paper's Fig. 5) and the widening step, and phase, height and
+  holding force through the hold (like Fig. 6), one line per policy, from the first seed;
 * ``learning_curves.png`` where a learned policy's folder has a ``learning_curve.csv``;
 * with ``--video``: ``videos/<policy>__<task>.mp4``, one episode each from the first seed (needs
   ``pip install -e '.[video]'``; rendering is headless, ``MUJOCO_GL=egl``).
@@ -220,6 +220,9 @@ def trace_plots(plt, results, names, out: Path) -> list[str]:
         "transition": ("PoleTransition-v0", [("A (rad)", lambda t: t["alpha_est"][:, 1], lambda t: t["alpha_cmd"][:, 1]),
                                              ("height (m)", lambda t: t["com_height"], None)],
                        "10 -> 5 cm narrowing: estimated (solid) and commanded (dotted) amplitude (cf. paper Fig. 5)"),
+        "widening": ("PoleWidening-v0", [("A (rad)", lambda t: t["alpha_est"][:, 1], lambda t: t["alpha_cmd"][:, 1]),
+                                         ("height (m)", lambda t: t["com_height"], None)],
+                     "5 -> 10 cm widening: estimated (solid) and commanded (dotted) amplitude"),
         "held": (HELD, [("phi (rad)", lambda t: t["alpha_est"][:, 0], lambda t: t["alpha_cmd"][:, 0]),
                         ("height (m)", lambda t: t["com_height"], None),
                         ("force from hand (N)", lambda t: t["holding_force"], None)],

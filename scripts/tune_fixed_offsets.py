@@ -1,6 +1,6 @@
 """The strongest fixed-offset baseline per task: a grid search over (rho_A, rho_phi) and both phase references.
 
-    python scripts/tune_fixed_offsets.py [--seeds 2] [--out baselines/fixed_offsets.json]
+    python scripts/tune_fixed_offsets.py [--seeds 2] [--tasks ID ...] [--out baselines/fixed_offsets.json]
 
 A learned policy must beat the best fixed rho, not only the paper's choice.  For every registered task at its
 defaults this runs :class:`baselines.FixedOffsets` at every grid point (``rho_phi`` is a phase offset with
@@ -8,7 +8,9 @@ defaults this runs :class:`baselines.FixedOffsets` at every grid point (``rho_ph
 1000, 1001, ... (disjoint from the evaluation seeds, which start at 100000), on all cores
 (:func:`snake_gym.evaluation.evaluate`), keeps the grid point of the highest
 mean return, and writes every grid point's mean return, the winners, the seeds, the command and the commit to
-a JSON file that :func:`baselines.best_fixed_offsets` loads by task id.
+a JSON file that :func:`baselines.best_fixed_offsets` loads by task id.  ``--tasks`` tunes only the ids
+named and merges them into the existing file (the other tasks' entries, and the record of the command and
+commit that produced them, are kept; each task's entry names its own command and commit).
 """
 
 from __future__ import annotations
@@ -53,14 +55,25 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=2, help="tuning seeds per grid point")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes (default: all cores)")
+    parser.add_argument("--tasks", nargs="+", choices=sorted(snake_gym.ENV_IDS), default=None,
+                        help="tune only these ids, merged into the existing --out file (default: every id)")
     parser.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "baselines" / "fixed_offsets.json"))
     args = parser.parse_args(argv)
     seeds = list(range(FIRST_TUNING_SEED, FIRST_TUNING_SEED + args.seeds))
     wall = time.perf_counter()
-    result = {"command": " ".join(["python", "scripts/tune_fixed_offsets.py", *(argv or sys.argv[1:])]),
-              "commit": _commit(), "date": datetime.date.today().isoformat(), "seeds": seeds,
-              "grid": {"rho_a": RHO_A, "rho_phi": RHO_PHI}, "tasks": {}}
-    for task in snake_gym.ENV_IDS:
+    out = Path(args.out)
+    command = " ".join(["python", "scripts/tune_fixed_offsets.py", *(argv if argv is not None else sys.argv[1:])])
+    provenance = {"command": command, "commit": _commit(), "date": datetime.date.today().isoformat()}
+    result = {**provenance, "seeds": seeds, "grid": {"rho_a": RHO_A, "rho_phi": RHO_PHI}, "tasks": {}}
+    if args.tasks is not None:
+        if not out.exists():
+            raise SystemExit(f"--tasks merges into an existing file; {out} does not exist (run without --tasks)")
+        previous = json.loads(out.read_text())
+        if previous["seeds"] != seeds or previous["grid"] != json.loads(json.dumps(result["grid"])):
+            raise SystemExit(f"{out} was tuned on seeds {previous['seeds']} and grid {previous['grid']}; "
+                             "merge only the same seeds and grid (or re-tune every task)")
+        result = previous
+    for task in args.tasks or snake_gym.ENV_IDS:
         points = list(grid())
         policies = {f"{ref}:{a}:{p}": FixedOffsets(a, p, phase_reference=ref) for ref, a, p in points}
         results = evaluate(policies, [task], seeds, n_workers=args.workers)
@@ -70,12 +83,14 @@ def main(argv=None) -> None:
             rows.append({"phase_reference": reference, "rho_a": rho_a, "rho_phi": rho_phi,
                          "returns": returns, "mean_return": float(np.mean(returns))})
         best = max(rows, key=lambda r: r["mean_return"])
-        result["tasks"][task] = {"best": best, "grid": rows}
+        result["tasks"][task] = {"best": best, "grid": rows, **({"tuned_by": provenance} if args.tasks else {})}
         print(f"{task}: best {best['phase_reference']} rho_a = {best['rho_a']}, rho_phi = {best['rho_phi']}, "
               f"mean return {best['mean_return']:.1f} ({time.perf_counter() - wall:.0f} s)", flush=True)
-    result["wall_s"] = time.perf_counter() - wall
-    result["cpu_count"] = os.cpu_count()
-    out = Path(args.out)
+    if args.tasks is None:
+        result["wall_s"] = time.perf_counter() - wall
+        result["cpu_count"] = os.cpu_count()
+    else:
+        provenance["wall_s"] = time.perf_counter() - wall  # the entries tuned in this run share it
     tmp = out.with_suffix(".tmp")
     tmp.write_text(json.dumps(result, indent=1) + "\n")
     tmp.replace(out)  # never half-written

@@ -8,7 +8,8 @@ Package map:
 * :mod:`snake_gym.robot`, :mod:`snake_gym.pole`: the robot's parameters and the pole's profile, as MJCF.
 * :mod:`snake_gym.sim`: :class:`~snake_gym.sim.SnakePoleSim`, the MuJoCo world the environments wrap.
 * :mod:`snake_gym.envs`: the Gymnasium environments (registered here: ``SnakeGym/PoleClimb-v0``,
-  ``SnakeGym/PoleTransition-v0``, ``SnakeGym/PoleTaper-v0``, ``SnakeGym/PoleHeld-v0``).
+  ``SnakeGym/PoleTransition-v0``, ``SnakeGym/PoleTaper-v0``, ``SnakeGym/PoleHeld-v0``, and the widening
+  ``SnakeGym/PoleWidening-v0`` and ``SnakeGym/PoleWideningTaper-v0``).
 * :mod:`snake_gym.control_loop`: the control loop and command law the environments and experiments share.
 * :mod:`snake_gym.controllers`: the paper's gait-space controllers, as offset laws for that loop.
 * :mod:`snake_gym.experiments`: closed-loop rollouts and the paper's experiment set-ups.
@@ -30,9 +31,17 @@ ENV_IDS = {
     "SnakeGym/PoleTransition-v0": "snake_gym.envs.pole_transition:PoleTransitionEnv",
     "SnakeGym/PoleTaper-v0": "snake_gym.envs.pole_taper:PoleTaperEnv",
     "SnakeGym/PoleHeld-v0": "snake_gym.envs.pole_held:PoleHeldEnv",
+    "SnakeGym/PoleWidening-v0": "snake_gym.envs.pole_transition:PoleTransitionEnv",
+    "SnakeGym/PoleWideningTaper-v0": "snake_gym.envs.pole_taper:PoleTaperEnv",
+}
+#: The arguments an id fixes (the others are its class's defaults): the widening ids are the step and the taper
+#: of diameter mirrored, 5 cm below and 10 cm above, with the narrowing tasks' time limits (30 and 40 s).
+ENV_KWARGS = {
+    "SnakeGym/PoleWidening-v0": {"diameters": (0.05, 0.10)},
+    "SnakeGym/PoleWideningTaper-v0": {"diameters": (0.05, 0.10)},
 }
 for _env_id, _entry_point in ENV_IDS.items():
     # The time limit is the environments' own (episode_duration, in simulated seconds), so no TimeLimit.
-    register(id=_env_id, entry_point=_entry_point)
+    register(id=_env_id, entry_point=_entry_point, kwargs=ENV_KWARGS.get(_env_id, {}))
 
-__all__ = ["CompoundSerpenoid", "ENV_IDS", "HelixGait", "PAPER_RHO_A", "PAPER_RHO_PHI", "__version__"]
+__all__ = ["CompoundSerpenoid", "ENV_IDS", "ENV_KWARGS", "HelixGait", "PAPER_RHO_A", "PAPER_RHO_PHI", "__version__"]

@@ -84,6 +84,11 @@ class LearnedPolicy:
             action = residual_action(self._base_action, action, self.residual["scale"])
         return action, state
 
+    def __reduce__(self):
+        # Pickled as its folder and loaded afresh where it lands (an evaluation worker): the model and a
+        # VecNormalize without its env do not pickle themselves.
+        return type(self), (str(self.folder),)
+
     def __repr__(self) -> str:
         return f"LearnedPolicy({str(self.folder)!r})"
 

@@ -89,6 +89,10 @@ def test_a_tiny_training_run_end_to_end_and_its_policy_reloads_with_the_same_act
     raw, _ = a.model.predict(a.obs_normalizer.normalize_obs(obs), deterministic=True)
     np.testing.assert_allclose(act_a, residual_action(best_fixed_offsets("SnakeGym/PoleClimb-v0").action, raw, 0.5))
     assert not np.allclose(a.obs_normalizer.obs_rms.mean, 0.0)  # statistics were learned and saved
+    # a loaded policy pickles (as its folder) into an evaluation worker and acts the same there
+    import pickle
+
+    assert np.array_equal(pickle.loads(pickle.dumps(a)).predict(obs, deterministic=True)[0], act_a)
 
 
 def test_training_resumes_from_a_checkpoint_with_its_step_count(tmp_path):
@@ -107,9 +111,11 @@ def test_ctrl_c_saves_a_usable_model(tmp_path):
     cmd = [sys.executable, str(SCRIPT), "--algo", "ppo", "--env", "SnakeGym/PoleClimb-v0", "--n-envs", "1",
            "--steps", "100000", "--eval-freq", "100000", "--run", str(tmp_path / "run")]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
-    deadline = time.time() + 120
-    while not (tmp_path / "run" / "logs" / "progress.csv").is_file() and time.time() < deadline:
-        time.sleep(0.5)  # the first update has been logged: training is under way
+    deadline, progress = time.time() + 120, tmp_path / "run" / "logs" / "progress.csv"
+    # The CSV logger creates the file when it is configured and writes its first row after the first
+    # rollout: wait for the row (on a loaded machine the empty file exists well before any step).
+    while not (progress.is_file() and progress.stat().st_size > 0) and time.time() < deadline:
+        time.sleep(0.5)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 0, err[-3000:]

@@ -1,0 +1,76 @@
+"""scripts/tune_fixed_offsets.py: the grid's winner per task, and ``--tasks`` merging into the shipped file.
+
+The episodes are replaced by a score of the grid point (the physics of the real grid is checked in
+``test_baselines.py``, which reruns the shipped winner on its own seeds); what is tested here is the
+bookkeeping: which entry wins, what a merge keeps, and what it refuses.
+"""
+
+import importlib.util
+import json
+from pathlib import Path
+from types import SimpleNamespace
+
+import pytest
+
+import snake_gym
+from baselines import TUNED_FIXED_OFFSETS
+
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "tune_fixed_offsets.py"
+
+
+@pytest.fixture
+def tune(monkeypatch):
+    spec = importlib.util.spec_from_file_location("tune_fixed_offsets", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    calls = []
+
+    def fake_evaluate(policies, tasks, seeds, n_workers):
+        """Every episode scores -(rho_a - 0.2)^2 - (rho_phi - 0.1)^2 + seed / 1e6: the best point is known."""
+        calls.append(list(tasks))
+        return [SimpleNamespace(policy=name, task=tasks[0], record=SimpleNamespace(
+                    episode_return=-(p.rho_a - 0.2) ** 2 - (p.rho_phi - 0.1) ** 2 + seed / 1e6))
+                for name, p in policies.items() for seed in seeds]
+
+    monkeypatch.setattr(module, "evaluate", fake_evaluate)
+    module.calls = calls
+    return module
+
+
+def test_tasks_merges_into_the_shipped_file_and_keeps_every_other_entry(tune, tmp_path):
+    out = tmp_path / "fixed_offsets.json"
+    out.write_text(TUNED_FIXED_OFFSETS.read_text())
+    shipped = json.loads(out.read_text())
+    tune.main(["--tasks", "SnakeGym/PoleWidening-v0", "--out", str(out)])
+    merged = json.loads(out.read_text())
+    assert tune.calls == [["SnakeGym/PoleWidening-v0"]]  # only the task asked for ran
+    for task, entry in shipped["tasks"].items():
+        if task != "SnakeGym/PoleWidening-v0":
+            assert merged["tasks"][task] == entry
+    assert {k: merged[k] for k in ("command", "commit", "seeds", "grid")} == \
+        {k: shipped[k] for k in ("command", "commit", "seeds", "grid")}
+    entry = merged["tasks"]["SnakeGym/PoleWidening-v0"]
+    assert (entry["best"]["phase_reference"], entry["best"]["rho_a"], entry["best"]["rho_phi"]) in \
+        {("estimate", 0.2, 0.1), ("command", 0.2, 0.1)}
+    assert len(entry["grid"]) == 50 and entry["tuned_by"]["command"].endswith(
+        f"--tasks SnakeGym/PoleWidening-v0 --out {out}") and entry["tuned_by"]["wall_s"] >= 0
+    assert not out.with_suffix(".tmp").exists()
+
+
+def test_tasks_refuses_a_missing_file_or_other_seeds(tune, tmp_path):
+    with pytest.raises(SystemExit, match="does not exist"):
+        tune.main(["--tasks", "SnakeGym/PoleClimb-v0", "--out", str(tmp_path / "none.json")])
+    out = tmp_path / "fixed_offsets.json"
+    out.write_text(TUNED_FIXED_OFFSETS.read_text())
+    before = out.read_text()
+    with pytest.raises(SystemExit, match="seeds"):
+        tune.main(["--tasks", "SnakeGym/PoleClimb-v0", "--seeds", "3", "--out", str(out)])
+    assert out.read_text() == before and tune.calls == []
+
+
+def test_a_full_run_tunes_every_id_into_a_fresh_file(tune, tmp_path):
+    out = tmp_path / "fresh.json"
+    tune.main(["--seeds", "1", "--out", str(out)])
+    record = json.loads(out.read_text())
+    assert set(record["tasks"]) == set(snake_gym.ENV_IDS) and record["seeds"] == [1000]
+    assert all("tuned_by" not in entry for entry in record["tasks"].values()) and record["wall_s"] >= 0
