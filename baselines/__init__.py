@@ -33,19 +33,32 @@ def tuned_fixed_offsets() -> dict:
     return json.loads(TUNED_FIXED_OFFSETS.read_text())
 
 
-def best_fixed_offsets(task_id: str) -> FixedOffsets:
-    """The fixed-offset policy of the highest mean return on ``task_id`` (a registered id at its defaults),
-    from the shipped grid search; the policy's ``env_kwargs`` set the task up for it.
+def best_fixed_offsets(task_id: str, by: str = "return") -> FixedOffsets:
+    """The fixed-offset policy that won the shipped grid search on ``task_id`` (a registered id at its
+    defaults); the policy's ``env_kwargs`` set the task up for it.
+
+    Args:
+        by: ``"return"``: the highest mean return (the baseline a learned policy is compared with);
+            ``"success"``: the highest success rate on the tuning seeds, the higher return breaking ties.
 
     Raises:
         KeyError: a task the search did not cover (the message lists those it did).
+        ValueError: an unknown ``by``.
     """
+    keys = {"return": "best", "success": "most_successful"}
+    if by not in keys:
+        raise ValueError(f"by must be 'return' or 'success', got {by!r}")
     tasks = tuned_fixed_offsets()["tasks"]
     if task_id not in tasks:
         raise KeyError(f"no tuned fixed offsets for {task_id!r}; tuned: {sorted(tasks)}")
-    best = tasks[task_id]["best"]
+    best = tasks[task_id][keys[by]]
     return FixedOffsets(best["rho_a"], best["rho_phi"], phase_reference=best["phase_reference"])
 
 
+def most_successful_fixed_offsets(task_id: str) -> FixedOffsets:
+    """``best_fixed_offsets(task_id, by="success")``, as a factory :func:`snake_gym.evaluation.evaluate` takes."""
+    return best_fixed_offsets(task_id, by="success")
+
+
 __all__ = ["PAPER_BASELINES", "CurvatureCompliance", "FixedOffsets", "OpenLoopPolicy", "PositionCompliance",
-           "best_fixed_offsets", "tuned_fixed_offsets"]
+           "best_fixed_offsets", "most_successful_fixed_offsets", "tuned_fixed_offsets"]

@@ -4,7 +4,8 @@
 
 The main job of the project.  Policies: the paper's three controllers (open loop, IV-A curvature compliance,
 IV-B curvature + position compliance, at the paper's offsets), the strongest fixed offsets per task
-(:func:`baselines.best_fixed_offsets`, tuned on seeds 1000-1001), and every learned policy found under
+(:func:`baselines.best_fixed_offsets`, tuned on seeds 1000-1005: ``best fixed rho`` by return, ``most
+successful fixed rho`` by success rate and then return), and every learned policy found under
 ``models/`` (:mod:`snake_gym.learned`).  Tasks: the six registered ids at their defaults.  Seeds: the
 evaluation seeds 100000, 100001, ... (:func:`snake_gym.evaluation.evaluation_seeds`), disjoint from tuning and
 training.  Episodes run on all cores (:func:`snake_gym.evaluation.evaluate`); the default (20 seeds) takes
@@ -45,7 +46,13 @@ if "--video" in sys.argv:  # before MuJoCo is imported: headless rendering
 import numpy as np  # noqa: E402
 
 import snake_gym  # noqa: E402
-from baselines import PAPER_BASELINES, FixedOffsets, best_fixed_offsets, tuned_fixed_offsets  # noqa: E402
+from baselines import (  # noqa: E402
+    PAPER_BASELINES,
+    FixedOffsets,
+    best_fixed_offsets,
+    most_successful_fixed_offsets,
+    tuned_fixed_offsets,
+)
 from snake_gym.evaluation import (  # noqa: E402
     METRICS,
     Task,
@@ -71,9 +78,11 @@ HELD_COLUMNS = [("peak hold force", "hand force (N)", 1, 0), ("peak hold torque"
 
 
 def policies(models_dir: Path) -> dict:
-    """The policies compared: the paper's three, the tuned fixed offsets, and the learned ones found."""
+    """The policies compared: the paper's three, the tuned fixed offsets (by return and by success), and the
+    learned ones found."""
     found = {name: make() for name, make in PAPER_BASELINES.items()}
     found["best fixed rho"] = best_fixed_offsets
+    found["most successful fixed rho"] = most_successful_fixed_offsets
     for name, factory in find_learned_policies(models_dir).items():
         found[f"learned: {name}"] = factory
     return found

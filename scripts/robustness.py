@@ -1,5 +1,5 @@
-"""Is a learned policy's advantage real?  Each shipped policy against the best fixed offsets and the paper's
-IV-B on its own task, at a finer physics step, under domain randomisation, and on poles and hold timings it
+"""Is a learned policy's advantage real?  Each shipped policy against the best fixed offsets (by return and by
+success) and the paper's IV-B on its own task, at a finer physics step, under domain randomisation, and on poles and hold timings it
 was not trained on.
 
     python scripts/robustness.py [--seeds 10] [--models models] [--out docs/evaluation/robustness.md]
@@ -11,7 +11,9 @@ simulator, not the robot.  Variants per task:
   mass, encoder noise, feedback rate and latency drawn per episode, :mod:`snake_gym.envs.randomization`);
 * PoleClimb: 7.5 cm and 13 cm poles (trained on 10 cm);
 * PoleHeld: an 8 cm pole, a hold from 5.5 s (drawn from 3-5 s in training), a 4.5 s hold (3 s in training);
-* PoleTransition and PoleTaper: 10 -> 6 cm (trained 10 -> 5 cm); PoleTaper also over 0.3 m (0.5 m).
+* PoleTransition and PoleTaper: 10 -> 6 cm (trained 10 -> 5 cm); PoleTaper also over 0.3 m (0.5 m);
+* PoleWidening and PoleWideningTaper: 5 -> 9 cm (trained 5 -> 10 cm), and episodes twice as long (60 and
+  80 s: a policy that gets over must also hold on); the taper also over 0.3 m.
 
 Every cell runs the same evaluation seeds (:func:`snake_gym.evaluation.evaluation_seeds`).  Prints one
 Markdown table per policy and writes them to ``--out``.
@@ -26,7 +28,7 @@ import time
 from pathlib import Path
 
 import snake_gym  # noqa: F401
-from baselines import PositionCompliance, best_fixed_offsets
+from baselines import PositionCompliance, best_fixed_offsets, most_successful_fixed_offsets
 from snake_gym.evaluation import Task, evaluate, evaluation_seeds, summarize
 from snake_gym.learned import LearnedPolicy, find_learned_policies
 
@@ -40,6 +42,11 @@ VARIANTS = {
                              ("4.5 s hold", {"hold_duration": 4.5, "episode_duration": 12.0})],
     "SnakeGym/PoleTransition-v0": [("10 -> 6 cm", {"diameters": (0.10, 0.06)})],
     "SnakeGym/PoleTaper-v0": [("10 -> 6 cm", {"diameters": (0.10, 0.06)}), ("over 0.3 m", {"taper_length": 0.3})],
+    # Longer episodes: does a policy that got over the widening hold on (fixed offsets that pass late let go)?
+    "SnakeGym/PoleWidening-v0": [("5 -> 9 cm", {"diameters": (0.05, 0.09)}),
+                                 ("60 s episode", {"episode_duration": 60.0})],
+    "SnakeGym/PoleWideningTaper-v0": [("5 -> 9 cm", {"diameters": (0.05, 0.09)}), ("over 0.3 m", {"taper_length": 0.3}),
+                                      ("80 s episode", {"episode_duration": 80.0})],
 }
 
 
@@ -71,6 +78,7 @@ def main(argv=None) -> None:
         env_id = LearnedPolicy(factory.args[0]).metadata["env_id"]
         held = "Held" in env_id
         policies = {f"learned: {name}": factory, "best fixed rho": best_fixed_offsets,
+                    "most successful fixed rho": most_successful_fixed_offsets,
                     "IV-B position compliance": PositionCompliance()}
         tasks = [Task(label, env_id, kwargs) for label, kwargs in COMMON + VARIANTS.get(env_id, [])]
         results = evaluate(policies, tasks, seeds, n_workers=args.workers)

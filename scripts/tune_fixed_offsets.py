@@ -1,14 +1,16 @@
 """The strongest fixed-offset baseline per task: a grid search over (rho_A, rho_phi) and both phase references.
 
-    python scripts/tune_fixed_offsets.py [--seeds 2] [--tasks ID ...] [--out baselines/fixed_offsets.json]
+    python scripts/tune_fixed_offsets.py [--seeds 6] [--tasks ID ...] [--out baselines/fixed_offsets.json]
 
 A learned policy must beat the best fixed rho, not only the paper's choice.  For every registered task at its
 defaults this runs :class:`baselines.FixedOffsets` at every grid point (``rho_phi`` is a phase offset with
 ``phase_reference="estimate"``, a phase step per 50 ms period with ``"command"``: 0.5-4 rad/s) on tuning seeds
 1000, 1001, ... (disjoint from the evaluation seeds, which start at 100000), on all cores
 (:func:`snake_gym.evaluation.evaluate`), keeps the grid point of the highest
-mean return, and writes every grid point's mean return, the winners, the seeds, the command and the commit to
-a JSON file that :func:`baselines.best_fixed_offsets` loads by task id.  ``--tasks`` tunes only the ids
+mean return (``best``) and the one of the highest success rate, the higher return breaking ties
+(``most_successful``: where the reward and the task's success criterion disagree, as on PoleHeld and the
+widening, the two differ), and writes every grid point's returns and successes, the winners, the seeds, the
+command and the commit to a JSON file that :func:`baselines.best_fixed_offsets` loads by task id.  ``--tasks`` tunes only the ids
 named and merges them into the existing file (the other tasks' entries, and the record of the command and
 commit that produced them, are kept; each task's entry names its own command and commit).
 """
@@ -31,8 +33,10 @@ import snake_gym
 from baselines import FixedOffsets
 from snake_gym.evaluation import TUNING_SEED_START, evaluate
 
-RHO_A = (0.0, 0.05, 0.1, 0.2, 0.3)
-RHO_PHI = {"estimate": (0.02, 0.05, 0.1, 0.2, 0.314, 0.4), "command": (0.025, 0.05, 0.1, 0.2)}
+#: The grid (rad).  0.15 in rho_A and 0.125, 0.15 in rho_phi were added when fixed offsets between the first
+#: grid's points (0.1, 0.2) got over the widening step and taper in time where every grid point missed it.
+RHO_A = (0.0, 0.05, 0.1, 0.15, 0.2, 0.3)
+RHO_PHI = {"estimate": (0.02, 0.05, 0.1, 0.125, 0.15, 0.2, 0.314, 0.4), "command": (0.025, 0.05, 0.1, 0.2)}
 #: Tuning seeds start here (evaluation seeds start at EVALUATION_SEED_START, 100000).
 FIRST_TUNING_SEED = TUNING_SEED_START
 
@@ -53,7 +57,7 @@ def _commit() -> str:
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--seeds", type=int, default=2, help="tuning seeds per grid point")
+    parser.add_argument("--seeds", type=int, default=6, help="tuning seeds per grid point")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes (default: all cores)")
     parser.add_argument("--tasks", nargs="+", choices=sorted(snake_gym.ENV_IDS), default=None,
                         help="tune only these ids, merged into the existing --out file (default: every id)")
@@ -79,13 +83,21 @@ def main(argv=None) -> None:
         results = evaluate(policies, [task], seeds, n_workers=args.workers)
         rows = []
         for (reference, rho_a, rho_phi), name in zip(points, policies):
-            returns = [r.record.episode_return for r in results if r.policy == name]
+            records = [r.record for r in results if r.policy == name]
+            returns = [r.episode_return for r in records]
             rows.append({"phase_reference": reference, "rho_a": rho_a, "rho_phi": rho_phi,
-                         "returns": returns, "mean_return": float(np.mean(returns))})
+                         "returns": returns, "mean_return": float(np.mean(returns)),
+                         "successes": [bool(r.success) for r in records],
+                         "success_rate": float(np.mean([r.success for r in records]))})
         best = max(rows, key=lambda r: r["mean_return"])
-        result["tasks"][task] = {"best": best, "grid": rows, **({"tuned_by": provenance} if args.tasks else {})}
+        most_successful = max(rows, key=lambda r: (r["success_rate"], r["mean_return"]))
+        result["tasks"][task] = {"best": best, "most_successful": most_successful, "grid": rows,
+                                 **({"tuned_by": provenance} if args.tasks else {})}
         print(f"{task}: best {best['phase_reference']} rho_a = {best['rho_a']}, rho_phi = {best['rho_phi']}, "
-              f"mean return {best['mean_return']:.1f} ({time.perf_counter() - wall:.0f} s)", flush=True)
+              f"mean return {best['mean_return']:.1f}, success {best['success_rate']:.0%}; most successful "
+              f"{most_successful['phase_reference']} rho_a = {most_successful['rho_a']}, rho_phi = "
+              f"{most_successful['rho_phi']}, success {most_successful['success_rate']:.0%}, mean return "
+              f"{most_successful['mean_return']:.1f} ({time.perf_counter() - wall:.0f} s)", flush=True)
     if args.tasks is None:
         result["wall_s"] = time.perf_counter() - wall
         result["cpu_count"] = os.cpu_count()

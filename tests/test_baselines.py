@@ -84,7 +84,15 @@ def test_the_tuned_fixed_offsets_load_and_reproduce_their_own_score():
     for task, entry in record["tasks"].items():
         best = entry["best"]
         assert best["mean_return"] == max(row["mean_return"] for row in entry["grid"])
-        assert len(entry["grid"]) == 50
+        grid = record["grid"]
+        assert len(entry["grid"]) == len(grid["rho_a"]) * sum(len(v) for v in grid["rho_phi"].values())
+        most = entry["most_successful"]  # the highest success rate, the higher return among those
+        top = max(row["success_rate"] for row in entry["grid"])
+        assert most["success_rate"] == top and most["mean_return"] == max(
+            row["mean_return"] for row in entry["grid"] if row["success_rate"] == top)
+        chosen = best_fixed_offsets(task, by="success")
+        assert (chosen.rho_a, chosen.rho_phi, chosen.env_kwargs["phase_reference"]) == (
+            most["rho_a"], most["rho_phi"], most["phase_reference"])
     policy = best_fixed_offsets("SnakeGym/PoleClimb-v0")
     env = gym.make("SnakeGym/PoleClimb-v0", **policy.env_kwargs)
     returns = [run_episode(env, policy, seed).episode_return for seed in record["seeds"]]
@@ -95,6 +103,8 @@ def test_the_tuned_fixed_offsets_load_and_reproduce_their_own_score():
                                                     paper, seed).episode_return for seed in record["seeds"]])
     with pytest.raises(KeyError, match="no tuned"):
         best_fixed_offsets("SnakeGym/Unknown-v0")
+    with pytest.raises(ValueError, match="by must be"):
+        best_fixed_offsets("SnakeGym/PoleClimb-v0", by="speed")
 
 
 def every_baseline():

@@ -58,7 +58,7 @@ def test_the_evaluation_script_writes_its_tables_and_plots(tmp_path):
                            "--out", str(out)], capture_output=True, text=True, cwd=ROOT, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     policies = ["open loop", "IV-A curvature compliance", "IV-B position compliance", "best fixed rho",
-                "learned: tiny"]
+                "most successful fixed rho", "learned: tiny"]
     for name in ("summary.md", "summary.csv", "summary.json", "episodes.csv", "bars.png", "front_held.png",
                  "front_climb.png", "traces_held.png", "learning_curves.png"):
         assert (out / name).stat().st_size > 0, name

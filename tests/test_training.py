@@ -123,3 +123,36 @@ def test_ctrl_c_saves_a_usable_model(tmp_path):
     assert meta["interrupted"] and 0 < meta["steps"] < 100000
     policy = LearnedPolicy(tmp_path / "run")
     assert policy.predict(np.zeros(17), deterministic=True)[0].shape == (2,)
+
+
+def test_a_checkpoint_ships_with_its_own_statistics_and_the_best_is_chosen_by_the_training_evaluation(tmp_path):
+    proc = run_train(tmp_path, "--steps", "768")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    run, ship = tmp_path / "run", tmp_path / "models" / "early"
+    script = [sys.executable, str(ROOT / "scripts" / "ship_checkpoint.py"), str(run), "--ship", str(ship)]
+    proc = subprocess.run(script, capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    data = np.load(run / "evaluations.npz")
+    returns = dict(zip(data["timesteps"].tolist(), data["results"].mean(axis=1).tolist()))
+    meta = json.loads((ship / "metadata.json").read_text())
+    chosen = meta["shipped_checkpoint"]
+    assert chosen["evaluation_return"] == max(returns[s] for s in (256, 512, 768))
+    assert returns[chosen["steps"]] == chosen["evaluation_return"] and meta["steps"] == chosen["steps"]
+    assert meta["run_steps"] == json.loads((run / "metadata.json").read_text())["steps"] >= 768
+    # the shipped policy is the checkpoint, normalised with the checkpoint's statistics
+    import pickle
+
+    from stable_baselines3 import PPO
+
+    policy = LearnedPolicy(ship)
+    with open(run / "checkpoints" / f"rl_model_vecnormalize_{chosen['steps']}_steps.pkl", "rb") as f:
+        stats = pickle.load(f)
+    model = PPO.load(run / "checkpoints" / f"rl_model_{chosen['steps']}_steps.zip", device="cpu")
+    env = gym.make("SnakeGym/PoleClimb-v0", **policy.env_kwargs)
+    obs = np.stack([env.reset(seed=s)[0] for s in (1, 2)])
+    raw, _ = model.predict(stats.normalize_obs(obs), deterministic=True)
+    np.testing.assert_allclose(policy.predict(obs, deterministic=True)[0],
+                               residual_action(best_fixed_offsets("SnakeGym/PoleClimb-v0").action, raw, 0.5))
+    # a step count without a checkpoint is refused, naming those there are
+    proc = subprocess.run(script + ["--checkpoint", "300"], capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert proc.returncode != 0 and "256" in proc.stderr and "768" in proc.stderr

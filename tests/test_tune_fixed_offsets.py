@@ -26,10 +26,12 @@ def tune(monkeypatch):
     calls = []
 
     def fake_evaluate(policies, tasks, seeds, n_workers):
-        """Every episode scores -(rho_a - 0.2)^2 - (rho_phi - 0.1)^2 + seed / 1e6: the best point is known."""
+        """Every episode scores -(rho_a - 0.2)^2 - (rho_phi - 0.1)^2 + seed / 1e6, and succeeds where
+        rho_phi >= 0.3 (the most successful point is not the best): both winners are known."""
         calls.append(list(tasks))
         return [SimpleNamespace(policy=name, task=tasks[0], record=SimpleNamespace(
-                    episode_return=-(p.rho_a - 0.2) ** 2 - (p.rho_phi - 0.1) ** 2 + seed / 1e6))
+                    episode_return=-(p.rho_a - 0.2) ** 2 - (p.rho_phi - 0.1) ** 2 + seed / 1e6,
+                    success=p.rho_phi >= 0.3))
                 for name, p in policies.items() for seed in seeds]
 
     monkeypatch.setattr(module, "evaluate", fake_evaluate)
@@ -52,7 +54,10 @@ def test_tasks_merges_into_the_shipped_file_and_keeps_every_other_entry(tune, tm
     entry = merged["tasks"]["SnakeGym/PoleWidening-v0"]
     assert (entry["best"]["phase_reference"], entry["best"]["rho_a"], entry["best"]["rho_phi"]) in \
         {("estimate", 0.2, 0.1), ("command", 0.2, 0.1)}
-    assert len(entry["grid"]) == 50 and entry["tuned_by"]["command"].endswith(
+    most = entry["most_successful"]  # success first, then the return: the point of rho_phi 0.314 nearest (0.2, 0.1)
+    assert (most["rho_a"], most["rho_phi"], most["success_rate"]) == (0.2, 0.314, 1.0)
+    assert entry["best"]["success_rate"] == 0.0 and entry["grid"][0]["successes"] == [False] * len(shipped["seeds"])
+    assert len(entry["grid"]) == len(list(tune.grid())) and entry["tuned_by"]["command"].endswith(
         f"--tasks SnakeGym/PoleWidening-v0 --out {out}") and entry["tuned_by"]["wall_s"] >= 0
     assert not out.with_suffix(".tmp").exists()
 
