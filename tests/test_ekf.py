@@ -97,7 +97,7 @@ def test_update_equals_the_textbook_joint_space_update(amplitude):
         P = L @ L.T + np.diag(rng.uniform(1e-6, 1e-2, 6))
         theta = GAIT.angles(x[:3] + rng.normal(0, 0.02, 3)) + rng.normal(0, 0.01, GAIT.n_joints)
         ekf = GaitEKF(GAIT)
-        x_new, P_new, nis = ekf._updated(x, P, theta)
+        x_new, P_new, nis, _ = ekf._updated(x, P, theta)
         x_ref, P_ref, nis_ref = textbook_update(x, P, theta, ekf.sigma, ekf.min_amplitude)
         np.testing.assert_allclose(x_new, x_ref, rtol=1e-9, atol=1e-12)
         np.testing.assert_allclose(P_new, P_ref, rtol=1e-7, atol=1e-13)
@@ -325,3 +325,65 @@ def test_an_estimate_is_read_only_and_never_changes_afterwards():
         est.alpha[0] = 1.0
     with pytest.raises(ValueError, match="read-only"):
         est.cov[0, 0] = 1.0
+
+
+def test_leaving_joints_out_equals_the_textbook_update_on_the_joints_kept():
+    """``use`` drops joints from the update exactly: the n x n update over the kept joints' rows alone; a
+    left-out joint may read NaN, and its innovation is still reported where it reads a number."""
+    rng = np.random.default_rng(12)
+    keep = np.ones(GAIT.n_joints, dtype=bool)
+    keep[[3, 8, 9]] = False
+    for _ in range(10):
+        x = np.array([rng.uniform(-3, 3), 1.1, rng.uniform(0.05, 0.6), *rng.normal(0, 0.5, 3)])
+        L = rng.normal(0, 0.05, (6, 6))
+        P = L @ L.T + np.diag(rng.uniform(1e-6, 1e-2, 6))
+        theta = GAIT.angles(x[:3] + rng.normal(0, 0.02, 3)) + rng.normal(0, 0.01, GAIT.n_joints)
+        theta[[3, 8]] = [2.5, 0.0]  # stuck and dead encoders: far from the gait
+        theta[9] = np.nan  # and one that reports nothing
+        ekf = GaitEKF(GAIT)
+        x_new, P_new, nis, innovation = ekf._updated(x, P, theta, keep)
+        # the reference: the textbook form with the kept rows only
+        h, J = GAIT.angles_and_jacobian(x[:3])
+        H = np.hstack([J[keep], np.zeros((keep.sum(), 3))])
+        S = H @ P @ H.T + ekf.sigma * np.eye(keep.sum())
+        K = P @ H.T @ np.linalg.inv(S)
+        y = (theta - h)[keep]
+        IKH = np.eye(6) - K @ H
+        np.testing.assert_allclose(x_new, x + K @ y, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(P_new, IKH @ P @ IKH.T + ekf.sigma * K @ K.T, rtol=1e-7, atol=1e-13)
+        assert nis == pytest.approx(y @ np.linalg.inv(S) @ y, rel=1e-8)
+        np.testing.assert_allclose(innovation[:9], (theta - h)[:9])
+        assert np.isnan(innovation[9])
+    # every joint kept is the default update, to the bit
+    ekf_a, ekf_b = GaitEKF(GAIT), GaitEKF(GAIT)
+    theta = GAIT.angles([0.3, 1.0, 0.3]) + 0.01
+    for ekf in (ekf_a, ekf_b):
+        ekf.reset([0.2, 1.0, 0.3])
+    a = ekf_a.step(theta, 0.05)
+    b = ekf_b.step(theta, 0.05, use=np.ones(GAIT.n_joints, dtype=bool))
+    assert np.array_equal(a.state, b.state) and np.array_equal(a.cov, b.cov)
+    assert np.array_equal(ekf_a.innovation, ekf_b.innovation) and np.isfinite(ekf_a.innovation).all()
+
+
+def test_use_is_checked_and_a_refused_update_leaves_the_state_unchanged():
+    ekf = GaitEKF(GAIT)
+    ekf.reset([0.2, 1.0, 0.3])
+    theta = GAIT.angles([0.3, 1.0, 0.3])
+    before = ekf.estimate
+    bad_nan = theta.copy()
+    bad_nan[2] = np.nan
+    use = np.ones(GAIT.n_joints, dtype=bool)
+    with pytest.raises(ValueError, match="used joints \\[2\\]"):
+        ekf.step(bad_nan, 0.05, use=use)
+    with pytest.raises(ValueError, match="every joint"):
+        ekf.step(theta, 0.05, use=np.zeros(GAIT.n_joints, dtype=bool))
+    with pytest.raises(ValueError, match="boolean mask"):
+        ekf.step(theta, 0.05, use=np.ones(GAIT.n_joints))
+    with pytest.raises(ValueError, match="boolean mask"):
+        ekf.update(theta, use=use[:-1])
+    assert np.array_equal(ekf.estimate.state, before.state) and np.isnan(ekf.innovation).all()
+    use[2] = False
+    est = ekf.step(bad_nan, 0.05, use=use)  # left out, the NaN is fine
+    assert np.isfinite(est.state).all() and np.isnan(ekf.innovation[2]) and np.isfinite(ekf.innovation[3])
+    ekf.predict(0.05)
+    assert np.isnan(ekf.innovation).all()  # a prediction alone has no residual

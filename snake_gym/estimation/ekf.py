@@ -160,6 +160,8 @@ class GaitEKF:
         self._P: np.ndarray | None = None
         self._nis = float("nan")
         self._twin_mapped = False
+        self._no_innovation = _frozen(np.full(gait.n_joints, np.nan))
+        self._innovation = self._no_innovation
 
     @property
     def sigma(self) -> float:
@@ -199,6 +201,7 @@ class GaitEKF:
         self._P = _frozen(0.5 * (P0 + P0.T))
         self._nis = float("nan")
         self._twin_mapped = False
+        self._innovation = self._no_innovation
         return self.estimate
 
     @property
@@ -223,20 +226,32 @@ class GaitEKF:
         self._commit(x, P, float("nan"))
         return self.estimate
 
-    def update(self, theta_measured) -> GaitEstimate:
-        """Correct the state with measured joint angles (rad, shape ``(n_joints,)``), without advancing time."""
+    def update(self, theta_measured, use=None) -> GaitEstimate:
+        """Correct the state with measured joint angles (rad, shape ``(n_joints,)``), without advancing time.
+
+        ``use``: a boolean mask of the joints to correct with (default all); the others are left out of the
+        update as if not measured (a stuck or dead encoder) and may be NaN.  ``innovation`` is still computed
+        for every joint whose angle is finite, so a monitor can tell when a left-out encoder recovers.
+        """
         self._require_reset()
-        theta = self._check_theta(theta_measured)
-        self._commit(*self._updated(self._x, self._P, theta))
+        theta, use = self._check_theta(theta_measured, use)
+        self._commit(*self._updated(self._x, self._P, theta, use))
         return self.estimate
 
-    def step(self, theta_measured, dt: float) -> GaitEstimate:
-        """Predict ``dt`` seconds ahead, then update with the joint angles measured at the new time."""
+    def step(self, theta_measured, dt: float, use=None) -> GaitEstimate:
+        """Predict ``dt`` seconds ahead, then update with the joint angles measured at the new time (``use``:
+        as for :meth:`update`)."""
         self._require_reset()
-        theta = self._check_theta(theta_measured)
+        theta, use = self._check_theta(theta_measured, use)
         x, P = self._predicted(dt)
-        self._commit(*self._updated(x, P, theta))
+        self._commit(*self._updated(x, P, theta, use))
         return self.estimate
+
+    @property
+    def innovation(self) -> np.ndarray:
+        """The last update's residual per joint, measured minus predicted angle (rad; NaN for a joint whose
+        angle was not finite, and all NaN before the first update or after a prediction alone)."""
+        return self._innovation
 
     def _predicted(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
         if dt != self._last_dt:  # a feedback loop runs at one period: build F and Q once for it
@@ -244,7 +259,8 @@ class GaitEKF:
         F, Q = self._last_FQ
         return F @ self._x, F @ self._P @ F.T + Q
 
-    def _updated(self, x: np.ndarray, P: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    def _updated(self, x: np.ndarray, P: np.ndarray, theta: np.ndarray,
+                 use: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
         """The EKF update (eq. 13-16), computed in the three gait parameters' space instead of the joints'.
 
         With ``H = [J, 0]`` and ``R = sigma I`` the textbook update needs ``S = J P_aa J^T + sigma I`` (n x n)
@@ -259,6 +275,10 @@ class GaitEKF:
         Jy = self._Jy  # [J, y]: one product gives A = J^T J, b = J^T y and y.y
         Jy[:, :3] = J
         np.subtract(theta, predicted, out=Jy[:, 3])
+        innovation = Jy[:, 3].copy()
+        innovation[~np.isfinite(innovation)] = np.nan
+        if use is not None:  # a left-out joint's row is zero: exactly as if it had not been measured
+            Jy[~use] = 0.0
         G = Jy.T @ Jy
         P_xa = P[:, :3]  # (6, 3): only the parameters' columns take part, H = [J, 0]
         P_aa = P_xa[:3]
@@ -279,9 +299,9 @@ class GaitEKF:
         IKH[:, :3] -= P_xa @ Binv_A
         KKt = P_xa @ (Binv_A @ Binv.T) @ P_xa.T
         P_new = IKH @ P @ IKH.T + self._sigma * KKt  # Joseph form, R = sigma I
-        return x_new, P_new, nis
+        return x_new, P_new, nis, innovation
 
-    def _commit(self, x: np.ndarray, P: np.ndarray, nis: float) -> None:
+    def _commit(self, x: np.ndarray, P: np.ndarray, nis: float, innovation: np.ndarray | None = None) -> None:
         twin = not (x[1] >= 0.0 and abs(x[2]) <= HALF_PI)
         if twin:  # map to the canonical twin: same shape; rates and covariance follow the map's signs
             alpha_c, sign = canonical_alpha(x[:3])
@@ -295,14 +315,30 @@ class GaitEKF:
             raise ValueError("the updated covariance is not positive definite or not finite; the filter "
                              "state is unchanged")
         self._x, self._P, self._nis, self._twin_mapped = _frozen(x), _frozen(P), nis, twin
+        self._innovation = self._no_innovation if innovation is None else _frozen(innovation)
 
     # ------------------------------------------------------------------ checks
     def _require_reset(self) -> None:
         if self._x is None:
             raise RuntimeError("call reset(alpha0) before using the filter")
 
-    def _check_theta(self, theta) -> np.ndarray:
-        return self._finite_vector(theta, self.gait.n_joints, "theta_measured")
+    def _check_theta(self, theta, use=None) -> tuple[np.ndarray, np.ndarray | None]:
+        n = self.gait.n_joints
+        if use is None:
+            return self._finite_vector(theta, n, "theta_measured"), None
+        use = np.asarray(use)
+        if use.shape != (n,) or use.dtype != bool:
+            raise ValueError(f"use must be a boolean mask of shape ({n},), got {use.dtype} {use.shape}")
+        if not use.any():
+            raise ValueError("use leaves out every joint: with no measurement, call predict(dt) instead")
+        arr = np.asarray(theta, dtype=float)
+        if arr.shape != (n,):
+            raise ValueError(f"theta_measured must have shape ({n},), got {arr.shape}")
+        bad = np.flatnonzero(use & ~np.isfinite(arr))
+        if bad.size:
+            raise ValueError(f"theta_measured has non-finite entries at used joints {bad.tolist()}: "
+                             f"{arr[bad].tolist()}")
+        return arr, use.copy()
 
     @staticmethod
     def _finite_vector(value, length: int, name: str) -> np.ndarray:
