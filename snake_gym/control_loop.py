@@ -34,6 +34,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from snake_gym.estimation.ekf import GaitEKF, GaitEstimate
+from snake_gym.estimation.monitor import DivergenceMonitor, EncoderMonitor, FaultMonitorConfig
+from snake_gym.gait import canonical_alpha
+from snake_gym.sensor_faults import FaultyEncoders, SensorFaults
 from snake_gym.sim import SimTruth, SnakePoleSim
 
 PHASE_REFERENCES = ("estimate", "command")
@@ -78,6 +81,12 @@ class LoopStep:
         truth: the simulator's truth at its end (None if the physics diverged or the filter failed).
         fell: the robot has fallen (a link on the ground, or no pole contact for :data:`LOST_GRIP_S`).
         unstable: the physics diverged; estimator_failed: the filter refused the measurement.
+        sample_dropped: the period's sample was lost; the filter predicted through it.
+        encoders_left_out: joints the filter's update left out (:class:`~snake_gym.estimation.monitor.EncoderMonitor`).
+        estimator_reset: the filter had diverged and was re-initialised at the commanded gait
+            (:class:`~snake_gym.estimation.monitor.DivergenceMonitor`).
+        feedback_delay_periods: how old the reported angles were (a latency fault), in control periods.
+        update_refused: the update's NIS was beyond belief, and the filter kept its prediction.
     """
 
     alpha_cmd: np.ndarray
@@ -86,6 +95,11 @@ class LoopStep:
     fell: bool
     unstable: bool
     estimator_failed: bool
+    sample_dropped: bool = False
+    encoders_left_out: tuple = ()
+    estimator_reset: bool = False
+    feedback_delay_periods: int = 0
+    update_refused: bool = False
 
     @property
     def failed(self) -> bool:
@@ -106,12 +120,21 @@ class GaitControlLoop:
     """
 
     def __init__(self, sim: SnakePoleSim, *, phase_reference: str = "estimate",
-                 amplitude_reference: str = "estimate", ekf: GaitEKF | None = None):
+                 amplitude_reference: str = "estimate", ekf: GaitEKF | None = None,
+                 sensor_faults: SensorFaults | None = None, fault_monitor: FaultMonitorConfig | None = None,
+                 fault_detection: bool = True):
         check_references(phase_reference, amplitude_reference)
         self.sim = sim
         self.phase_reference = phase_reference
         self.amplitude_reference = amplitude_reference
         self.ekf = ekf if ekf is not None else GaitEKF.from_encoder_std(sim.gait, sim.config.encoder_noise_rad)
+        self.sensor_faults = sensor_faults if sensor_faults is not None and sensor_faults.any else None
+        if self.sensor_faults is not None:
+            self.sensor_faults.check_joints(sim.gait.n_joints)
+        self.fault_detection = bool(fault_detection)
+        self.encoder_monitor = EncoderMonitor(sim.gait.n_joints, fault_monitor)
+        self.divergence_monitor = DivergenceMonitor(fault_monitor)
+        self._encoders: FaultyEncoders | None = None
         self.estimate: GaitEstimate | None = None
         self.alpha_cmd = np.zeros(3)
         self._lost_grip_steps = 0
@@ -119,13 +142,21 @@ class GaitControlLoop:
     def reset(self, seed: int | None = None, phi0: float | None = None,
               hold_start_s: float | None = None) -> GaitEstimate:
         """Reset the world (:meth:`SnakePoleSim.reset`'s arguments), start the filter at the placement gait with
-        zero rates and update it with the first measurement; the commanded gait starts at the placement gait."""
+        zero rates and update it with the first measurement; the commanded gait starts at the placement gait.
+        With sensor faults, their drops are drawn from a generator seeded from ``seed`` (the first reading is
+        never faulty: the robot is placed from it)."""
         theta = self.sim.reset(seed=seed, phi0=phi0, hold_start_s=hold_start_s)
         alpha0 = self.sim.placement.alpha
         self.ekf.reset(alpha0, np.zeros(3))
         self.estimate = self.ekf.update(theta)
         self.alpha_cmd = alpha0.copy()
         self._lost_grip_steps = 0
+        self.encoder_monitor.reset()
+        self.divergence_monitor.reset()
+        if self.sensor_faults is not None:
+            rng = np.random.default_rng(None if seed is None else [int(seed), 0x5E75])
+            self._encoders = FaultyEncoders(self.sensor_faults, rng)
+            self._encoders.read(0.0, theta)
         return self.estimate
 
     def step(self, rho_a: float, rho_phi: float) -> LoopStep:
@@ -139,12 +170,49 @@ class GaitControlLoop:
         theta = sim.step(self.alpha_cmd)
         if sim.unstable:
             return LoopStep(self.alpha_cmd, self.estimate, None, False, True, False)
+        dropped, delay, reset, refused = False, 0, False, False
+        if self._encoders is not None:
+            theta, delay = self._encoders.read(sim.time_s, theta)
+            dropped = theta is None
+        dt = sim.config.control_dt_s
+        monitor = self.encoder_monitor
         try:
-            self.estimate = self.ekf.step(theta, sim.config.control_dt_s)
+            if dropped:
+                self.estimate = self.ekf.predict(dt)
+            elif not self.fault_detection:  # every reading goes in as it is (a NaN fails the filter)
+                self.estimate = self.ekf.step(theta, dt)
+            else:
+                use = monitor.check_reading(theta)
+                if not use.any():  # no encoder reads a number: nothing to update with
+                    self.estimate = self.ekf.predict(dt)
+                else:
+                    prior = self.estimate
+                    self.estimate = self.ekf.step(theta, dt, use=None if use.all() else use)
+                    monitor.observe(self.ekf.innovation)
+                    if not self.divergence_monitor.accept(self.estimate.nis, int(use.sum())):
+                        refused = True  # garbage: keep the prediction from the prior instead
+                        self.ekf.reset(prior.alpha, prior.alpha_dot, P0=prior.cov)
+                        self.estimate = self.ekf.predict(dt)
+                        if self.divergence_monitor.diverged:
+                            self.estimate = self._reinitialise()
+                            reset = True
         except ValueError:
-            return LoopStep(self.alpha_cmd, self.estimate, None, False, False, True)
+            return LoopStep(self.alpha_cmd, self.estimate, None, False, False, True,
+                            dropped, monitor.left_out, reset, delay, refused)
         truth = sim.truth()
         self._lost_grip_steps = 0 if truth.n_pole_contacts else self._lost_grip_steps + 1
         fell = (truth.n_ground_contacts > 0
                 or self._lost_grip_steps * sim.config.control_dt_s >= LOST_GRIP_S - 1e-9)
+        return LoopStep(self.alpha_cmd, self.estimate, truth, bool(fell), False, False,
+                        dropped, monitor.left_out, reset, delay, refused)
+
+    def _reinitialise(self) -> GaitEstimate:
+        """Start the filter afresh at the commanded gait (canonical), zero rates and the initial covariance:
+        the command is where the servos are taking the robot, the best guess a diverged filter leaves."""
+        alpha, _ = canonical_alpha(self.alpha_cmd)
+        if not alpha[1] > 0:  # a commanded amplitude of 0: the placement's shape instead
+            alpha = self.sim.placement.alpha
+        self.divergence_monitor.reset()
+        self.encoder_monitor.reset()
+        return self.ekf.reset(alpha, np.zeros(3))
         return LoopStep(self.alpha_cmd, self.estimate, truth, bool(fell), False, False)

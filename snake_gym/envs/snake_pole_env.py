@@ -32,6 +32,7 @@ from snake_gym.envs.reward import REWARD_TERMS, RewardWeights, reward_terms
 from snake_gym.estimation.ekf import GaitEKF, GaitEstimate
 from snake_gym.pole import PoleProfile
 from snake_gym.robot import SnakeRobotConfig
+from snake_gym.sensor_faults import SensorFaults
 from snake_gym.sim import HoldConfig, SimConfig, SnakePoleSim
 
 #: Default bounds of the offsets the normalised action maps to (rad).  They contain the paper's values in both
@@ -55,6 +56,16 @@ OBSERVATION_ELEMENTS = (
 
 #: The physics step the environments run at (s); ``control_dt`` must be a multiple of it.
 PHYSICS_DT_S = SimConfig.__dataclass_fields__["physics_dt_s"].default
+
+
+def _feedback_info(loop_step) -> dict:
+    """The feedback faults of a control period (none at reset)."""
+    if loop_step is None:
+        return {"sample_dropped": False, "encoders_left_out": (), "update_refused": False,
+                "estimator_reset": False, "feedback_delay_periods": 0}
+    return {"sample_dropped": loop_step.sample_dropped, "encoders_left_out": loop_step.encoders_left_out,
+            "update_refused": loop_step.update_refused, "estimator_reset": loop_step.estimator_reset,
+            "feedback_delay_periods": loop_step.feedback_delay_periods}
 
 
 class SnakePoleEnv(gym.Env):
@@ -148,7 +159,11 @@ class SnakePoleEnv(gym.Env):
     flattens the crests of the sine joint by joint, as the servos would), ``settle_drop`` (m the robot slid
     while settling; ``reset`` also warns above 2 cm), ``on_ground_at_start`` (it slid to the ground while
     settling, for instance at too low a friction: the first step then ends the episode as fallen),
-    ``is_success``, ``fell``, ``sim_unstable``, ``estimator_failed``, the reward
+    ``is_success``, ``fell``, ``sim_unstable``, ``estimator_failed``, the feedback's faults (``sample_dropped``:
+    the filter predicted through a lost sample; ``encoders_left_out``: the joints whose encoders the filter's
+    update left out, from their readings and residuals; ``update_refused``: the update's NIS was beyond belief
+    and the filter kept its prediction; ``estimator_reset``: a second of refused updates, the filter had diverged
+    and was re-initialised at the commanded gait; ``feedback_delay_periods``: how old the angles were), the reward
     terms (0 at reset and on a step that ends in ``sim_unstable`` or ``estimator_failed``), and the task's own
     keys.  On a ``sim_unstable`` or ``estimator_failed`` step the truth entries are those of the step before.
 
@@ -172,10 +187,12 @@ class SnakePoleEnv(gym.Env):
     | ``nu`` | float or None | per task | spatial frequency of the placement gait (rad/joint), kept by the commands; None solves it with the amplitude |
     | ``hold`` | :class:`~snake_gym.sim.HoldConfig`, dict or None | None | a hand (PoleHeld sets it from its own arguments and refuses this one) |
     | ``robot`` | :class:`~snake_gym.robot.SnakeRobotConfig` or dict | default | the robot (``friction`` overrides its own) |
+    | ``sensor_faults`` | :class:`~snake_gym.sensor_faults.SensorFaults`, dict or None | None | faults of the joint feedback (dropped samples, stuck and dead encoders, latency, a corrupted stream) and how the loop handles them (:mod:`snake_gym.sensor_faults`) |
+    | ``fault_detection`` | bool | True | the loop's handling of faulty feedback (:mod:`snake_gym.estimation.monitor`); False feeds every reading to the filter as it is (a NaN then fails it) |
     | ``render_mode`` | str or None | None | ``"rgb_array"`` (headless with ``MUJOCO_GL=egl``) or ``"human"`` |
     | ``width``, ``height`` | int | 480, 480 | frame size (pixels) |
 
-    The configuration arguments (``domain_randomization``, ``hold``, ``robot``, and PoleHeld's ``hand``) also take
+    The configuration arguments (``domain_randomization``, ``hold``, ``robot``, ``sensor_faults``, and PoleHeld's ``hand``) also take
     plain dicts of their dataclass's fields (lists for ranges), so that a YAML or JSON config can carry them:
     ``gym.make(id, robot={"kp_nm_per_rad": 5.0}, domain_randomization={"friction": [0.5, 1.5]})``; a key the
     dataclass has no field for is a ``ValueError`` that lists the fields.
@@ -205,7 +222,8 @@ class SnakePoleEnv(gym.Env):
                  domain_randomization: bool | DomainRandomization = False, start_phase: float | None = None,
                  n_start_phases: int = DEFAULT_START_PHASES, encoder_noise: float = 0.01,
                  control_dt: float = 0.05, physics_dt: float = PHYSICS_DT_S,
-                 robot: SnakeRobotConfig | None = None,
+                 robot: SnakeRobotConfig | None = None, sensor_faults: SensorFaults | None = None,
+                 fault_detection: bool = True,
                  render_mode: str | None = None, width: int = 480, height: int = 480):
         friction = real_arg("friction", friction, lambda v: v > 0, "a positive number")
         self.episode_duration = real_arg("episode_duration", episode_duration, lambda v: v > 0,
@@ -244,6 +262,9 @@ class SnakePoleEnv(gym.Env):
                                                                     DomainRandomization)
         robot = config_arg("robot", robot, SnakeRobotConfig)
         hold = config_arg("hold", hold, HoldConfig)
+        self.sensor_faults: SensorFaults | None = config_arg("sensor_faults", sensor_faults, SensorFaults)
+        if not isinstance(fault_detection, (bool, np.bool_)):
+            raise ValueError(f"fault_detection must be True or False, got {fault_detection!r}")
         weights = {k: v for k, v in dict(climb_reward_weight=climb_reward_weight, grip_reward=grip_reward,
                                          energy_cost_weight=energy_cost_weight,
                                          torque_cost_weight=torque_cost_weight,
@@ -275,8 +296,12 @@ class SnakePoleEnv(gym.Env):
                 raise ValueError(f"the robot cannot be placed at start phase {phi0:.3f} rad: {err}") from None
         if self.randomization is not None and self.randomization.pole_diameter is not None:
             self._check_pole_randomization(self.randomization.pole_diameter)
-        self.loop = GaitControlLoop(self.sim, phase_reference=phase_reference,
-                                    amplitude_reference=amplitude_reference)
+        try:
+            self.loop = GaitControlLoop(self.sim, phase_reference=phase_reference,
+                                        amplitude_reference=amplitude_reference, sensor_faults=self.sensor_faults,
+                                        fault_detection=bool(fault_detection))
+        except ValueError as err:
+            raise ValueError(f"sensor_faults: {err}") from None
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
 
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
@@ -443,7 +468,8 @@ class SnakePoleEnv(gym.Env):
         if result.failed:  # the state is not the robot's any more: report, score nothing
             info = dict(self._info, **dict.fromkeys(REWARD_TERMS, 0.0), time=self.sim.time_s, rho_a=float(rho_a),
                         rho_phi=float(rho_phi), alpha_cmd=self._alpha_cmd.copy(), action_clipped=n_clipped,
-                        is_success=False, sim_unstable=result.unstable, estimator_failed=result.estimator_failed)
+                        is_success=False, sim_unstable=result.unstable, estimator_failed=result.estimator_failed,
+                        **_feedback_info(result))
             self._info = info
             return self._obs.copy(), 0.0, True, False, dict(info)
 
@@ -461,7 +487,8 @@ class SnakePoleEnv(gym.Env):
         self._grip_work = truth.grip_work_j
         success = self._task_step(truth) and not fell
         self._info = self._make_info(truth, terms, rho=(rho_a, rho_phi), n_clipped=n_clipped, fell=fell,
-                                     success=success, twin_mapped=self._estimate.twin_mapped, unstable=False)
+                                     success=success, twin_mapped=self._estimate.twin_mapped, unstable=False,
+                                     loop_step=result)
         reward = float(sum(terms[name] for name in REWARD_TERMS))
         truncated = self.sim.time_s >= self.episode_duration - 1e-9
         self._obs = self._observation()
@@ -470,7 +497,7 @@ class SnakePoleEnv(gym.Env):
         return self._obs.copy(), reward, bool(fell), bool(truncated and not fell), dict(self._info)
 
     def _make_info(self, truth, terms: dict, *, rho, n_clipped: int, fell: bool, success: bool,
-                   twin_mapped: bool, unstable: bool) -> dict:
+                   twin_mapped: bool, unstable: bool, loop_step=None) -> dict:
         return {
             "time": truth.time_s, "com_height": truth.com_height_m, "climb_height": truth.com_height_m - self._height0,
             "holding_force": truth.hold_force_n, "holding_torque": truth.hold_torque_nm,
@@ -482,7 +509,7 @@ class SnakePoleEnv(gym.Env):
             "twin_mapped": bool(twin_mapped), "action_clipped": n_clipped, "is_success": bool(success),
             "fell": bool(fell), "sim_unstable": unstable, "estimator_failed": False,
             "joint_targets_clipped": self.sim.joint_targets_clipped, "settle_drop": self.sim.settle_drop_m,
-            "on_ground_at_start": self._on_ground_at_start,
+            "on_ground_at_start": self._on_ground_at_start, **_feedback_info(loop_step),
             **terms, **self._task_info(),
         }
 
