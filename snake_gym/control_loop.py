@@ -25,6 +25,13 @@ joint by joint by the servos (:meth:`SnakePoleSim.step <snake_gym.sim.SnakePoleS
 reports divergence of the physics (``unstable``) and failure of the filter (``estimator_failed``) as flags,
 never as exceptions.  The filter is built from the simulator's encoder noise and starts at the placement gait
 with zero rates.
+
+Faulty feedback (:mod:`snake_gym.sensor_faults`, injected between the encoders and the filter) is handled
+here, unless ``fault_detection=False``: a lost sample is predicted through; encoders that read no number,
+flat-line or lie are left out of the update until they recover; an update whose NIS is beyond belief is
+refused (the prediction kept), and after a second of refusals the filter is re-initialised at the commanded
+gait (the monitors and their thresholds: :mod:`snake_gym.estimation.monitor`).  Without faults none of this
+fires and the loop is the plain filter (``tests/test_faults.py``).
 """
 
 from __future__ import annotations
