@@ -11,6 +11,7 @@ Package map:
   ``SnakeGym/PoleTransition-v0``, ``SnakeGym/PoleTaper-v0``, ``SnakeGym/PoleHeld-v0``, and the widening
   ``SnakeGym/PoleWidening-v0`` and ``SnakeGym/PoleWideningTaper-v0``).
 * :mod:`snake_gym.control_loop`: the control loop and command law the environments and experiments share.
+* :mod:`snake_gym.sensor_faults`: faults of the simulated joint feedback, which the control loop handles.
 * :mod:`snake_gym.controllers`: the paper's gait-space controllers, as offset laws for that loop.
 * :mod:`snake_gym.experiments`: closed-loop rollouts and the paper's experiment set-ups.
 
