@@ -9,7 +9,8 @@ successful fixed rho`` by success rate and then return), and every learned polic
 ``models/`` (:mod:`snake_gym.learned`).  Tasks: the six registered ids at their defaults.  Seeds: the
 evaluation seeds 100000, 100001, ... (:func:`snake_gym.evaluation.evaluation_seeds`), disjoint from tuning and
 training.  Episodes run on all cores (:func:`snake_gym.evaluation.evaluate`); the default (20 seeds) takes
-about 4 minutes on 2 cores with the three shipped learned policies, ``--full`` (50 seeds) about 9.
+about 10 minutes on 2 cores with the five shipped learned policies (570 s measured), ``--full`` (50 seeds)
+about 23 (1388 s).
 
 It prints one table per task (mean with a 95 % bootstrap interval, the return's interquartile mean, success
 and fall rates, climb speed, time to success, energy per metre, peak torque, and on PoleHeld the force and

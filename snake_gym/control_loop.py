@@ -194,7 +194,8 @@ class GaitControlLoop:
                     self.estimate = self.ekf.predict(dt)
                 else:
                     prior = self.estimate
-                    self.estimate = self.ekf.step(theta, dt, use=None if use.all() else use)
+                    # all encoders good: the plain step (a filter without ``use`` still works there)
+                    self.estimate = self.ekf.step(theta, dt) if use.all() else self.ekf.step(theta, dt, use=use)
                     monitor.observe(self.ekf.innovation)
                     if not self.divergence_monitor.accept(self.estimate.nis, int(use.sum())):
                         refused = True  # garbage: keep the prediction from the prior instead
