@@ -10,9 +10,12 @@ on what they say, :class:`snake_gym.control_loop.GaitControlLoop`):
   the window above ``encoder_gate_rad`` and ``outlier_ratio`` times the median joint's (an encoder that
   moves but lies).  It comes back once it reads numbers that move and its RMS innovation, still computed
   against the prediction, is under ``recover_rad``.  The outlier test is set beyond what the simulated poles
-  do to a healthy joint: the shape is never an exact helix, and where the pole forces it (IV-A at the widening
-  shoulder) one joint's RMS innovation reached 0.64 rad, 12.6 times the median's (IV-A and IV-B on PoleClimb,
-  PoleTransition, PoleHeld and PoleWidening, seed 100000); ``tests/test_faults.py`` checks that no encoder
+  do to a healthy joint: the shape is never an exact helix, and where the pole forces it one joint's RMS
+  innovation reached 0.64 rad, 12.6 times the median's (IV-A at the widening shoulder; IV-A and IV-B on
+  PoleClimb, PoleTransition, PoleHeld and PoleWidening, seed 100000), and 0.78 rad, 17 times the median's
+  (the learned ``widening_taper_ppo`` at the top of the widening taper; a first gate of 0.5 rad left that
+  healthy joint out for about a second in 3 of 20 episodes).  The gate is 1 rad; stuck and dead encoders
+  are caught by the flat-line test whatever their residual.  ``tests/test_faults.py`` checks that no encoder
   is ever left out without a fault.
 * :class:`DivergenceMonitor`: an update whose normalised innovation squared (NIS) per joint used exceeds
   ``nis_per_joint_limit`` is refused (the loop keeps the prediction, as for a dropped sample): garbage in the
@@ -48,7 +51,7 @@ class FaultMonitorConfig:
     """
 
     window: int = 10
-    encoder_gate_rad: float = 0.5
+    encoder_gate_rad: float = 1.0
     outlier_ratio: float = 15.0
     recover_rad: float = 0.25
     nis_window: int = 20
