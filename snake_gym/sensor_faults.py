@@ -9,12 +9,14 @@ fault                           what the loop does
 ==============================  ==========================================================================
 a dropped sample                the filter predicts through it (no update); ``info["sample_dropped"]``
 a stuck encoder                 (repeats the angle it read when it stuck) left out of the update once its
-                                residual says so, back when it recovers; ``info["encoders_left_out"]``
+                                reading has not moved for 10 readings, back when it moves again and its
+                                residual is small; ``info["encoders_left_out"]``
 a dead encoder                  (reads ``dead_reading_rad``, or NaN: nothing) left out likewise; a NaN at once
 a burst of latency              the angles reported are ``latency_periods`` control periods old; nothing
                                 detects it (``info["feedback_delay_periods"]`` says it is on)
-a corrupted stream              (garbage angles) the filter's windowed NIS says it has diverged, and it is
-                                re-initialised at the commanded gait; ``info["estimator_reset"]``
+a corrupted stream              (garbage angles) each update's NIS is beyond belief, so it is refused and the
+                                prediction kept (``info["update_refused"]``); after 1 s of refusals the
+                                filter is re-initialised at the commanded gait (``info["estimator_reset"]``)
 ==============================  ==========================================================================
 
 Times are simulated seconds from the episode's start; a fault is active on ``[from_s, until_s)``.  Drops are
