@@ -61,6 +61,13 @@ wrap_for_pole = functools.lru_cache(maxsize=1024)(helix_for_pole)
 #: MuJoCo's warnings that the state diverged (it resets the data when it issues them).
 _BADQPOS, _BADQVEL, _BADQACC = (int(mujoco.mjtWarning.mjWARN_BADQPOS), int(mujoco.mjtWarning.mjWARN_BADQVEL),
                                 int(mujoco.mjtWarning.mjWARN_BADQACC))
+#: MuJoCo's warning names by index into ``data.warning`` (``mjWARN_BADQACC`` -> ``"BADQACC"``), and what each
+#: one's ``lastinfo`` counts (MuJoCo's own messages: ``engine_io.c``'s ``mju_warningText``).
+_WARNING_NAMES = tuple(name[len("mjWARN_"):] for name, value in sorted(mujoco.mjtWarning.__members__.items(),
+                                                                       key=lambda kv: int(kv[1]))
+                       if name != "mjNWARNING")
+_WARNING_INFO = {"INERTIA": "body", "CONTACTFULL": "contacts", "CNSTRFULL": "constraints", "BADQPOS": "DOF",
+                 "BADQVEL": "DOF", "BADQACC": "DOF", "BADCTRL": "actuator"}
 #: Kinds of geom, as :meth:`SnakePoleSim.truth` sorts contacts.
 _ROBOT, _POLE, _GROUND, _NOT_ROBOT = 1, 2, 3, -1
 #: What :meth:`SnakePoleSim.reset` keeps of a settled robot: everything the next physics step reads (positions,
@@ -387,6 +394,8 @@ class SnakePoleSim:
         self._rng = np.random.default_rng(seed)
         self._n_steps = 0
         self._divergence_warnings = 0
+        self._warnings_at_reset = np.zeros_like(self._warning_counts)
+        self._n_warnings_at_reset = 0
         self.joint_targets_clipped = 0
         #: How far the centre of mass slid (m) between letting go and the end of settling (> 0: down); NaN
         #: before the first :meth:`reset`.
@@ -539,6 +548,8 @@ class SnakePoleSim:
             self._set_squeeze(0.0)
             self._hand_closed_at, self._grip_work_j = None, 0.0
         self._divergence_warnings = self._count_divergence_warnings()  # a divergence while settling counts
+        self._warnings_at_reset = self._warning_counts.copy()
+        self._n_warnings_at_reset = int(self._warnings_at_reset.sum())
         settled = self._settled.get(self.placement.phi) if self.cache_settled else None
         if settled is not None:  # the same world, placement and settle as before: its end state, restored
             state, self.settle_drop_m = settled
@@ -636,6 +647,26 @@ class SnakePoleSim:
     def _count_divergence_warnings(self) -> int:
         counts = self._warning_counts  # a view of MuJoCo's own counters (np.take would copy them)
         return int(counts[_BADQPOS]) + int(counts[_BADQVEL]) + int(counts[_BADQACC])
+
+    def physics_warnings(self) -> dict[str, int]:
+        """MuJoCo's warnings issued since the last :meth:`reset` (the settle included): name (``"BADQACC"``,
+        ``"CONTACTFULL"``, ...) -> how many times; empty when there were none (the usual case, checked in a
+        microsecond).  MuJoCo also prints each kind's first one to stdout and ``MUJOCO_LOG.TXT``."""
+        counts = self._warning_counts
+        if int(counts.sum()) == self._n_warnings_at_reset:
+            return {}
+        new = counts - self._warnings_at_reset
+        return {_WARNING_NAMES[i]: int(n) for i, n in enumerate(new) if n > 0}
+
+    def describe_warnings(self) -> str:
+        """The warnings of :meth:`physics_warnings` in words, with MuJoCo's index of the last one
+        (``"BADQACC x1 (last at DOF 6)"``); ``""`` when there were none."""
+        parts = []
+        for name, n in self.physics_warnings().items():
+            i = _WARNING_NAMES.index(name)
+            parts.append(f"{name} x{n} (last at {_WARNING_INFO.get(name, 'index')} "
+                         f"{int(self.data.warning[i].lastinfo)})")
+        return ", ".join(parts)
 
     @property
     def unstable(self) -> bool:

@@ -367,7 +367,8 @@ def test_an_unstable_simulation_terminates_and_is_flagged():
     env = make("SnakeGym/PoleClimb-v0", **SHORT)
     obs, _ = env.reset(seed=0)
     env.unwrapped.data.qvel[:] = np.nan
-    obs2, reward, terminated, truncated, info = env.step(np.zeros(2, dtype=np.float32))
+    with pytest.warns(RuntimeWarning, match="the physics diverged"):
+        obs2, reward, terminated, truncated, info = env.step(np.zeros(2, dtype=np.float32))
     assert terminated and info["sim_unstable"] and reward == 0.0 and np.all(np.isfinite(obs2))
 
 
@@ -575,7 +576,8 @@ def test_info_has_the_same_keys_at_reset_at_every_step_and_on_failure(env_id):
     _, info0 = env.reset(seed=0)
     _, _, _, _, info1 = env.step(paper_action(env))
     env.unwrapped.data.qvel[:] = np.nan
-    _, _, terminated, _, info2 = env.step(paper_action(env))
+    with pytest.warns(RuntimeWarning, match="the physics diverged"):
+        _, _, terminated, _, info2 = env.step(paper_action(env))
     assert terminated and info2["sim_unstable"]
     assert set(info0) == set(info1) == set(info2)
     for key in ("com_height", "holding_force", "is_success", "sim_unstable", "action_clipped"):

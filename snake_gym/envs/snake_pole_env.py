@@ -19,6 +19,7 @@ import dataclasses
 import math
 import os
 import sys
+import warnings
 
 import gymnasium as gym
 import mujoco
@@ -159,7 +160,9 @@ class SnakePoleEnv(gym.Env):
     flattens the crests of the sine joint by joint, as the servos would), ``settle_drop`` (m the robot slid
     while settling; ``reset`` also warns above 2 cm), ``on_ground_at_start`` (it slid to the ground while
     settling, for instance at too low a friction: the first step then ends the episode as fallen),
-    ``is_success``, ``fell``, ``sim_unstable``, ``estimator_failed``, the feedback's faults (``sample_dropped``:
+    ``is_success``, ``fell``, ``sim_unstable`` (with a ``RuntimeWarning`` that names MuJoCo's warnings),
+    ``physics_warnings`` (MuJoCo's warnings since reset, such as ``"BADQACC x1 (last at DOF 6)"``; ``""``
+    when none), ``estimator_failed``, the feedback's faults (``sample_dropped``:
     the filter predicted through a lost sample; ``encoders_left_out``: the joints whose encoders the filter's
     update left out, from their readings and residuals; ``update_refused``: the update's NIS was beyond belief
     and the filter kept its prediction; ``estimator_reset``: a second of refused updates, the filter had diverged
@@ -446,6 +449,8 @@ class SnakePoleEnv(gym.Env):
         # first step; reset reports it rather than raising.
         self._info = self._make_info(truth, dict.fromkeys(REWARD_TERMS, 0.0), rho=(0.0, 0.0), n_clipped=0,
                                      fell=False, success=False, twin_mapped=False, unstable=self.sim.unstable)
+        if self._info["sim_unstable"]:
+            self._warn_unstable("while the robot settled at reset; the first step ends the episode")
         if self.render_mode == "human":
             self.render()
         return self._obs.copy(), dict(self._info)
@@ -469,8 +474,10 @@ class SnakePoleEnv(gym.Env):
             info = dict(self._info, **dict.fromkeys(REWARD_TERMS, 0.0), time=self.sim.time_s, rho_a=float(rho_a),
                         rho_phi=float(rho_phi), alpha_cmd=self._alpha_cmd.copy(), action_clipped=n_clipped,
                         is_success=False, sim_unstable=result.unstable, estimator_failed=result.estimator_failed,
-                        **_feedback_info(result))
+                        physics_warnings=self.sim.describe_warnings(), **_feedback_info(result))
             self._info = info
+            if result.unstable:
+                self._warn_unstable("during this step; the episode ends (info['sim_unstable'])")
             return self._obs.copy(), 0.0, True, False, dict(info)
 
         truth, fell = result.truth, result.fell
@@ -496,6 +503,12 @@ class SnakePoleEnv(gym.Env):
             self.render()
         return self._obs.copy(), reward, bool(fell), bool(truncated and not fell), dict(self._info)
 
+    def _warn_unstable(self, when: str) -> None:
+        what = self.sim.describe_warnings() or "a non-finite state"
+        warnings.warn(f"the physics diverged at t = {self.sim.time_s:.3f} s (MuJoCo: {what}) {when}. A smaller "
+                      f"physics_dt (now {self.sim.config.physics_dt_s} s) or gentler robot gains keep it stable; "
+                      "the next reset() starts afresh.", RuntimeWarning, stacklevel=3)
+
     def _make_info(self, truth, terms: dict, *, rho, n_clipped: int, fell: bool, success: bool,
                    twin_mapped: bool, unstable: bool, loop_step=None) -> dict:
         return {
@@ -509,7 +522,8 @@ class SnakePoleEnv(gym.Env):
             "twin_mapped": bool(twin_mapped), "action_clipped": n_clipped, "is_success": bool(success),
             "fell": bool(fell), "sim_unstable": unstable, "estimator_failed": False,
             "joint_targets_clipped": self.sim.joint_targets_clipped, "settle_drop": self.sim.settle_drop_m,
-            "on_ground_at_start": self._on_ground_at_start, **_feedback_info(loop_step),
+            "on_ground_at_start": self._on_ground_at_start, "physics_warnings": self.sim.describe_warnings(),
+            **_feedback_info(loop_step),
             **terms, **self._task_info(),
         }
 
