@@ -28,15 +28,25 @@ torque the hand felt and the slip in its grip) and writes to ``--out``:
 * ``learning_curves.png`` where a learned policy's folder has a ``learning_curve.csv``;
 * with ``--video``: ``videos/<policy>__<task>.mp4``, one episode each from the first seed (needs
   ``pip install -e '.[video]'``; rendering is headless, ``MUJOCO_GL=egl``).
+
+Every file is written to a temporary name and renamed into place (:mod:`snake_gym.atomic_files`), so none is
+ever half-written.  Interrupted (Ctrl-C, a killed process), a run keeps what it finished: each episode is
+added to ``--out``'s ``.journal/`` folder as it ends (:class:`snake_gym.evaluation.EpisodeJournal`), and the
+same command run again resumes from there, running only the episodes that are missing, with the same results
+as an uninterrupted run.  The journal is deleted once every file is written; one written for other policies,
+tasks, seeds, learned models or code is refused (``--restart`` discards it).
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import functools
+import hashlib
 import json
 import math
 import os
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -54,8 +64,10 @@ from baselines import (  # noqa: E402
     most_successful_fixed_offsets,
     tuned_fixed_offsets,
 )
+from snake_gym.atomic_files import open_replacing, replacing, save_figure, write_text  # noqa: E402
 from snake_gym.evaluation import (  # noqa: E402
     METRICS,
+    EpisodeJournal,
     Task,
     evaluate,
     evaluation_seeds,
@@ -69,6 +81,8 @@ from snake_gym.learned import find_learned_policies, learning_curve  # noqa: E40
 ROOT = Path(__file__).resolve().parents[1]
 TASKS = [Task(env_id.split("/")[1], env_id) for env_id in snake_gym.ENV_IDS]
 HELD = "PoleHeld-v0"
+#: The folder in ``--out`` where a run keeps its finished episodes until every file is written.
+JOURNALS = ".journal"
 #: Columns of the printed table: (metric, header, scale, digits); the held task adds HELD_COLUMNS.
 COLUMNS = [("return", "return", 1, 1), ("success", "success %", 100, 0), ("fell", "fell %", 100, 0),
            ("climb speed", "climb (cm/s)", 100, 2), ("time to success", "to success (s)", 1, 1),
@@ -87,6 +101,38 @@ def policies(models_dir: Path) -> dict:
     for name, factory in find_learned_policies(models_dir).items():
         found[f"learned: {name}"] = factory
     return found
+
+
+def _describe(entry):
+    """A policy entry in words that name what it computes (no memory addresses)."""
+    if isinstance(entry, functools.partial):
+        return [_describe(entry.func), [str(a) for a in entry.args], sorted(entry.keywords.items())]
+    if hasattr(entry, "predict"):
+        return repr(entry)
+    return f"{getattr(entry, '__module__', '?')}.{getattr(entry, '__qualname__', repr(entry))}"
+
+
+def _digest(paths) -> str:
+    h = hashlib.sha256()
+    for path in sorted(paths):
+        h.update(str(path.relative_to(ROOT) if path.is_relative_to(ROOT) else path).encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def fingerprint(entries: dict, tasks, seeds, models_dir: Path, grid_seeds: int) -> dict:
+    """What the results depend on, for the resume journals: the policies (the learned ones by the bytes of
+    their files), the tasks and seeds, the tuned offsets and the package's source.  A journal written under
+    another fingerprint is not resumed from."""
+    learned = [Path(e.args[0]) for e in entries.values() if isinstance(e, functools.partial) and e.args]
+    return {
+        "policies": {name: _describe(e) for name, e in entries.items()},
+        "tasks": [(t.name, t.env_id, sorted(t.kwargs.items())) for t in tasks], "seeds": list(seeds),
+        "grid_seeds": grid_seeds,
+        "models": _digest([f for folder in learned for f in folder.rglob("*") if f.is_file()]),
+        "code": _digest([f for package in ("snake_gym", "baselines") for f in (ROOT / package).rglob("*")
+                         if f.suffix in (".py", ".json") and f.is_file()]),
+    }
 
 
 def fmt(cell: dict, scale: float, digits: int) -> str:
@@ -116,14 +162,14 @@ def markdown_tables(summary: dict, names, tasks, n_seeds: int) -> str:
 
 
 def write_files(out: Path, results, summary: dict, names, tasks, meta: dict) -> None:
-    with open(out / "episodes.csv", "w", newline="") as f:
+    with open_replacing(out / "episodes.csv", newline="") as f:
         writer = csv.writer(f)
         fields = [m[1] for m in METRICS]
         writer.writerow(["policy", "task", "seed", "steps", *fields])
         for r in results:
             rec = r.record
             writer.writerow([r.policy, r.task, rec.seed, rec.steps, *(getattr(rec, k) for k in fields)])
-    with open(out / "summary.csv", "w", newline="") as f:
+    with open_replacing(out / "summary.csv", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(["policy", "task", "metric", "unit", "mean", "low", "high", "n", "episodes"])
         for name in names:
@@ -135,7 +181,7 @@ def write_files(out: Path, results, summary: dict, names, tasks, meta: dict) -> 
                                      s["episodes"]])
                 writer.writerow([name, task.name, "return IQM", "-", s["return"]["iqm"], s["return"]["iqm_low"],
                                  s["return"]["iqm_high"], s["return"]["n"], s["episodes"]])
-    (out / "summary.json").write_text(json.dumps({**meta, "summary": summary}, indent=1, allow_nan=True) + "\n")
+    write_text(out / "summary.json", json.dumps({**meta, "summary": summary}, indent=1, allow_nan=True) + "\n")
 
 
 # ---------------------------------------------------------------------------------------------- plots
@@ -159,7 +205,7 @@ def bar_plot(plt, summary: dict, names, tasks, path: Path) -> None:
                 ax.set_ylabel(label)
     fig.suptitle("Mean per policy and task, with 95 % bootstrap intervals", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, dpi=100)
     plt.close(fig)
 
 
@@ -220,7 +266,7 @@ def front_plot(plt, task: str, grid_results, summary: dict, names, path: Path) -
                  fontsize=9)
     ax.legend(fontsize=6, loc="best")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -261,7 +307,7 @@ def trace_plots(plt, results, names, out: Path) -> list[str]:
         axes[-1].set_xlabel("time (s)")
         axes[0].set_title(title, fontsize=9)
         fig.tight_layout()
-        fig.savefig(out / f"traces_{key}.png", dpi=100)
+        save_figure(fig, out / f"traces_{key}.png", dpi=100)
         plt.close(fig)
         written.append(f"traces_{key}.png")
     return written
@@ -282,7 +328,7 @@ def learning_curve_plot(plt, models_dir: Path, path: Path) -> bool:
     ax.set_ylabel("mean evaluation return")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, dpi=100)
     plt.close(fig)
     return True
 
@@ -305,7 +351,8 @@ def videos(entries: dict, tasks, seed: int, out: Path) -> list[Path]:
             policy = resolve_policy(entry, task)
             env = make_env(task, policy, render_mode="rgb_array")
             path = out / "videos" / f"{name.replace(' ', '_').replace(':', '')}__{task.name}.mp4"
-            with imageio.get_writer(path, fps=env.metadata["render_fps"], macro_block_size=8) as writer:
+            with (replacing(path) as tmp,
+                  imageio.get_writer(tmp, fps=env.metadata["render_fps"], macro_block_size=8) as writer):
                 run_episode(env, policy, seed, on_step=lambda *_: writer.append_data(env.render()))
             env.close()
             written.append(path)
@@ -324,6 +371,8 @@ def main(argv=None) -> None:
     parser.add_argument("--no-plots", action="store_true")
     parser.add_argument("--tasks", nargs="+", metavar="TASK", help=f"a subset of {[t.name for t in TASKS]}")
     parser.add_argument("--policies", nargs="+", metavar="POLICY", help="a subset of the policies, by name")
+    parser.add_argument("--restart", action="store_true",
+                        help="discard the episodes an interrupted run of the same evaluation left in --out")
     args = parser.parse_args(argv)
     n_seeds = 50 if args.full else args.seeds
     if n_seeds < 1 or args.workers < 1 or args.grid_seeds < 0:
@@ -352,28 +401,45 @@ def main(argv=None) -> None:
           f"worker(s)", flush=True)
     from tqdm import tqdm
 
-    with tqdm(total=total, unit="episode", file=sys.stderr, disable=None) as bar:
+    journals = out / JOURNALS
+    if args.restart and journals.is_dir():
+        shutil.rmtree(journals)
+    run_fingerprint = fingerprint(entries, tasks, seeds, Path(args.models), args.grid_seeds)
+
+    def journal(name: str) -> EpisodeJournal:
+        try:
+            j = EpisodeJournal(journals / f"{name}.journal", run_fingerprint)
+        except ValueError as err:
+            parser.error(f"{err}, or pass --restart")
+        if j.entries:
+            print(f"resuming: {len(j.entries)} {name} episodes done by an interrupted run are in {j.path}",
+                  flush=True)
+        return j
+
+    with tqdm(total=total, unit="episode", file=sys.stderr, disable=None) as bar, journal("episodes") as j:
+        resumed = len(j.entries)
         results = evaluate(entries, tasks, seeds, n_workers=args.workers, trace_seeds=seeds[:1],
-                           progress=lambda done: bar.update(done - bar.n))
+                           progress=lambda done: bar.update(done - bar.n), journal=j)
     grid_results = []
     front_tasks = [t for t in tasks if t.name in FRONTS]
     if args.grid_seeds and not args.no_plots and front_tasks:
         grid = tuned_fixed_offsets()["grid"]
         grid_policies = {f"{ref}:{a}:{p}": FixedOffsets(a, p, phase_reference=ref)
                          for ref, values in grid["rho_phi"].items() for a in grid["rho_a"] for p in values}
-        with tqdm(total=len(grid_policies) * len(front_tasks) * args.grid_seeds, unit="episode", file=sys.stderr,
-                  disable=None, desc="fixed-offset grid") as bar:
+        with (tqdm(total=len(grid_policies) * len(front_tasks) * args.grid_seeds, unit="episode", file=sys.stderr,
+                   disable=None, desc="fixed-offset grid") as bar, journal("grid") as j):
             grid_results = evaluate(grid_policies, front_tasks, seeds[:args.grid_seeds], n_workers=args.workers,
-                                    progress=lambda done: bar.update(done - bar.n))
+                                    progress=lambda done: bar.update(done - bar.n), journal=j)
     summary = {name: {task.name: summarize([r.record for r in results if r.policy == name and r.task == task.name])
                       for task in tasks} for name in names}
     episodes_s = time.perf_counter() - wall
     meta = {"command": " ".join(["python", "scripts/evaluate.py", *(argv if argv is not None else sys.argv[1:])]),
             "seeds": seeds, "episodes_per_cell": n_seeds, "policies": {n: repr(e) for n, e in entries.items()},
             "tasks": {t.name: {"env_id": t.env_id, "kwargs": t.kwargs} for t in tasks}, "workers": args.workers,
-            "cpu_count": os.cpu_count(), "wall_s": round(episodes_s, 1), "snake_gym": snake_gym.__version__}
+            "cpu_count": os.cpu_count(), "wall_s": round(episodes_s, 1), "snake_gym": snake_gym.__version__,
+            "resumed_episodes": resumed}
     tables = markdown_tables(summary, names, tasks, n_seeds)
-    (out / "summary.md").write_text(f"# Evaluation\n\n`{meta['command']}`, {episodes_s:.0f} s on {args.workers} "
+    write_text(out / "summary.md", f"# Evaluation\n\n`{meta['command']}`, {episodes_s:.0f} s on {args.workers} "
                                     f"worker(s).\n\n{tables}")
     write_files(out, results, summary, names, tasks, meta)
     print(tables)
@@ -394,6 +460,7 @@ def main(argv=None) -> None:
             written.append("learning_curves.png")
     if args.video:
         written += [str(p.relative_to(out)) for p in videos(entries, tasks, seeds[0], out)]
+    shutil.rmtree(journals, ignore_errors=True)  # everything is written: nothing left to resume
     print(f"({time.perf_counter() - wall:.0f} s in all; wrote {', '.join(written)} in {out})")
 
 

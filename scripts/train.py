@@ -21,8 +21,12 @@ What a run does, all of it under ``--run`` (default ``runs/<algo>_<task>_seed<se
   ``tensorboard`` is installed: ``pip install -e '.[train]'``), a progress bar;
 * at the end, or on Ctrl-C: ``model.zip``, ``vecnormalize.pkl`` and ``metadata.json`` (command, seed, commit,
   steps, wall time, the hyperparameters, the last evaluation), ``learning_curve.csv`` and ``.png``;
-* ``--resume CHECKPOINT.zip`` carries on from a checkpoint (its VecNormalize statistics too) with its step
-  count, up to the same total;
+* ``--resume CHECKPOINT.zip`` (or ``--resume latest``, the run's newest) carries on from a checkpoint (its
+  VecNormalize statistics too) with its step count, up to the same total, keeping the learning curve up to
+  the checkpoint and the earlier CSV log (``logs/progress_until_<steps>.csv``); a run killed outright
+  (``kill -9``, a lost machine) loses only the steps since its last checkpoint;
+* every file is written to a temporary name and renamed into place (:mod:`snake_gym.atomic_files`), so a
+  kill at any moment leaves no torn checkpoint, model or log of evaluations;
 * ``--ship models/NAME`` copies the result into the project's model folder, where
   ``scripts/evaluate.py`` finds it (:mod:`snake_gym.learned`).
 """
@@ -34,6 +38,7 @@ import ast
 import datetime
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -45,6 +50,7 @@ import numpy as np
 import yaml
 
 import snake_gym  # noqa: F401  (registers the tasks)
+from snake_gym.atomic_files import replacing, save_figure, write_text
 
 ROOT = Path(__file__).resolve().parents[1]
 ALGOS = ("ppo", "sac", "td3", "a2c")
@@ -166,8 +172,9 @@ def learning_curve_files(run: Path, title: str) -> dict | None:
         return None
     data = np.load(path)
     steps, returns = data["timesteps"], data["results"].mean(axis=1)
-    np.savetxt(run / "learning_curve.csv", np.column_stack([steps, returns]), delimiter=",",
-               header="timesteps,mean_return", comments="", fmt=["%d", "%.6g"])
+    with replacing(run / "learning_curve.csv") as tmp:
+        np.savetxt(tmp, np.column_stack([steps, returns]), delimiter=",", header="timesteps,mean_return",
+                   comments="", fmt=["%d", "%.6g"])
     import matplotlib
 
     matplotlib.use("Agg")
@@ -179,20 +186,75 @@ def learning_curve_files(run: Path, title: str) -> dict | None:
     ax.set_ylabel("mean evaluation return")
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(run / "learning_curve.png", dpi=100)
+    save_figure(fig, run / "learning_curve.png", dpi=100)
     plt.close(fig)
     return {"timesteps": int(steps[-1]), "mean_return": float(returns[-1]),
             "best_mean_return": float(returns.max()), "episodes": int(data["results"].shape[1])}
 
 
 def save_result(model, run: Path, meta: dict) -> None:
-    model.save(run / "model.zip")
+    with replacing(run / "model.zip") as tmp:
+        model.save(tmp)
     vec = model.get_vec_normalize_env()
     if vec is not None:
-        vec.save(str(run / "vecnormalize.pkl"))
+        with replacing(run / "vecnormalize.pkl") as tmp:
+            vec.save(str(tmp))
     meta["steps"] = int(model.num_timesteps)
     meta["last_evaluation"] = learning_curve_files(run, f"{meta['algorithm']} on {meta['env_id']}")
-    (run / "metadata.json").write_text(json.dumps(meta, indent=1) + "\n")
+    write_text(run / "metadata.json", json.dumps(meta, indent=1) + "\n")
+
+
+def callbacks_saving_atomically():
+    """stable-baselines3's checkpoint and evaluation callbacks, with every file they save written to a
+    temporary name and renamed into place (:mod:`snake_gym.atomic_files`): a run killed at any moment leaves
+    complete checkpoints, ``evaluations.npz`` and ``best_model.zip``, never torn ones."""
+    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+
+    class Checkpoints(CheckpointCallback):
+        """Saves the VecNormalize statistics first and the model second, so that a checkpoint's ``.zip``
+        only exists with its statistics beside it (:func:`latest_checkpoint` relies on it)."""
+
+        def _on_step(self) -> bool:
+            if self.n_calls % self.save_freq == 0:
+                vec = self.model.get_vec_normalize_env()
+                if self.save_vecnormalize and vec is not None:
+                    with replacing(self._checkpoint_path("vecnormalize_", extension="pkl")) as tmp:
+                        vec.save(str(tmp))
+                with replacing(self._checkpoint_path(extension="zip")) as tmp:
+                    self.model.save(tmp)
+            return True
+
+    class Evaluation(EvalCallback):
+        """EvalCallback writing into a hidden folder of the run; each file is moved into the run once whole."""
+
+        def __init__(self, *args, run: Path, **kwargs):
+            self.run, self.staging = run, run / ".saving"
+            super().__init__(*args, log_path=str(self.staging), best_model_save_path=str(self.staging), **kwargs)
+
+        def _on_step(self) -> bool:
+            keep_going = super()._on_step()
+            for name in ("evaluations.npz", "best_model.zip"):
+                src = self.staging / name
+                if src.is_file():
+                    with open(src, "rb") as f:
+                        os.fsync(f.fileno())
+                    os.replace(src, self.run / name)
+            return keep_going
+
+    return Checkpoints, Evaluation
+
+
+def latest_checkpoint(run: Path) -> Path:
+    """The checkpoint with the most steps in ``run/checkpoints`` (for ``--resume latest``).
+
+    Raises:
+        SystemExit: there is none.
+    """
+    found = sorted(((int(m.group(1)), p) for p in (run / "checkpoints").glob("rl_model_*_steps.zip")
+                    if (m := re.fullmatch(r"rl_model_(\d+)_steps\.zip", p.name))), key=lambda sp: sp[0])
+    if not found:
+        raise SystemExit(f"--resume latest: no checkpoint in {run / 'checkpoints'}")
+    return found[-1][1]
 
 
 def residual_metadata(hp: dict) -> dict | None:
@@ -219,7 +281,7 @@ def main(argv=None) -> None:
     parser.add_argument("--seed", type=int, default=0, help="training seed, 0-89 (seeds stay below 1000)")
     parser.add_argument("--n-envs", type=int, help="vectorised environments (default: the YAML's, or one per core)")
     parser.add_argument("--run", help="run folder (default runs/<algo>_<task>_seed<seed>)")
-    parser.add_argument("--resume", help="a checkpoint .zip to carry on from")
+    parser.add_argument("--resume", help="a checkpoint .zip to carry on from, or 'latest': the run's newest")
     parser.add_argument("--eval-freq", type=int, default=10_000, help="evaluate every this many steps")
     parser.add_argument("--eval-episodes", type=int, default=5)
     parser.add_argument("--checkpoint-freq", type=int, default=20_000)
@@ -249,7 +311,7 @@ def main(argv=None) -> None:
 
     import stable_baselines3
     import torch
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.callbacks import CallbackList
     from stable_baselines3.common.logger import configure
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -262,7 +324,7 @@ def main(argv=None) -> None:
         if isinstance(algo_kwargs.get(key), str) and algo_kwargs[key].startswith("lin_"):
             algo_kwargs[key] = linear_schedule(float(algo_kwargs[key][4:]))
     if args.resume:
-        checkpoint = Path(args.resume)
+        checkpoint = latest_checkpoint(run) if args.resume == "latest" else Path(args.resume)
         stats = checkpoint.with_name(checkpoint.name.replace("rl_model_", "rl_model_vecnormalize_")
                                      .replace(".zip", ".pkl"))
         if isinstance(env, VecNormalize):
@@ -281,20 +343,24 @@ def main(argv=None) -> None:
         formats.append("tensorboard")
     except ImportError:
         pass
+    progress_csv = run / "logs" / "progress.csv"
+    if args.resume and progress_csv.is_file():  # SB3's CSV logger starts the file afresh: keep the old one
+        os.replace(progress_csv, run / "logs" / f"progress_until_{model.num_timesteps}.csv")
     model.set_logger(configure(str(run / "logs"), formats))
-    evaluation = EvalCallback(eval_env, eval_freq=max(args.eval_freq // n_envs, 1),
-                              n_eval_episodes=args.eval_episodes, best_model_save_path=str(run), log_path=str(run),
-                              deterministic=True, verbose=0)
+    Checkpoints, Evaluation = callbacks_saving_atomically()
+    evaluation = Evaluation(eval_env, run=run, eval_freq=max(args.eval_freq // n_envs, 1),
+                            n_eval_episodes=args.eval_episodes, deterministic=True, verbose=0)
     if args.resume and (run / "evaluations.npz").is_file():  # keep the learning curve up to the checkpoint
         old = np.load(run / "evaluations.npz")
         keep = old["timesteps"] <= model.num_timesteps
         evaluation.evaluations_timesteps = list(old["timesteps"][keep])
         evaluation.evaluations_results = [list(r) for r in old["results"][keep]]
         evaluation.evaluations_length = [list(n) for n in old["ep_lengths"][keep]]
+    # The evaluation before the checkpoint: a checkpoint at N steps then implies the evaluation due at N is
+    # saved, so a run killed between the two loses neither.
     callbacks = CallbackList([
-        CheckpointCallback(max(args.checkpoint_freq // n_envs, 1), str(run / "checkpoints"),
-                           save_vecnormalize=True),
         evaluation,
+        Checkpoints(max(args.checkpoint_freq // n_envs, 1), str(run / "checkpoints"), save_vecnormalize=True),
         progress_callback(total),
     ])
     meta = {"algorithm": args.algo.upper(), "env_id": args.env, "env_kwargs": hp.get("env_kwargs") or {},
@@ -334,7 +400,8 @@ def main(argv=None) -> None:
         ship.mkdir(parents=True, exist_ok=True)
         for name in ("model.zip", "vecnormalize.pkl", "metadata.json", "learning_curve.csv", "learning_curve.png"):
             if (run / name).is_file():
-                shutil.copy2(run / name, ship / name)
+                with replacing(ship / name) as tmp:
+                    shutil.copy2(run / name, tmp)
         print(f"shipped to {ship}")
 
 

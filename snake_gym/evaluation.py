@@ -8,6 +8,9 @@ intervals.
   environment's ``info`` (simulator truth and the reward's terms), in SI units.
 * :func:`evaluate` runs every (policy, task, seed) episode, in worker processes when asked, and returns the
   records in a fixed order: the physics is deterministic, so one worker and several give the same records.
+* :class:`EpisodeJournal` keeps finished episodes in an append-only file as they come in, so that an
+  evaluation that is interrupted (Ctrl-C, a killed process, a lost machine) resumes where it stopped: pass
+  ``journal=`` to :func:`evaluate` and run it again with the same journal.
 * :func:`summarize` turns a cell's records into a mean (and an interquartile mean) with a 95 % bootstrap
   confidence interval per metric (:func:`scipy.stats.bootstrap`, percentile method, seeded).
 
@@ -18,11 +21,15 @@ below ``TUNING_SEED_START``.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import multiprocessing
+import os
+import pickle
 import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -264,7 +271,105 @@ def _run_job(job) -> EpisodeResult:
     return EpisodeResult(policy_name, task.name, run_episode(env, policy, seed, trace=trace))
 
 
-def evaluate(policies: dict, tasks, seeds, *, n_workers: int = 1, trace_seeds=(), progress=None) -> list:
+class EpisodeJournal:
+    """An append-only file of finished :class:`EpisodeResult` entries, keyed by ``(policy, task, seed,
+    trace)``, that survives the process being killed at any moment.
+
+    Each entry is written as one frame (an 8-byte length, the first 8 bytes of its SHA-256, the pickled entry),
+    flushed and synced to disk before :func:`evaluate` counts the episode as done.  On opening, the frames are
+    read back up to the first incomplete or corrupt one (a kill in the middle of a write), and the file is cut
+    there, so at most the episode being written is lost, and it is run again.  The first frame is a
+    ``fingerprint`` (any picklable value: what the results depend on, such as the policies, tasks, seeds and
+    code); a journal with another fingerprint is refused rather than mixed with.
+
+    Raises:
+        ValueError: the file exists with another fingerprint, or is not a journal.
+    """
+
+    _MAGIC = b"snake_gym.journal.1\n"
+
+    def __init__(self, path, fingerprint):
+        self.path = Path(path)
+        self.fingerprint = fingerprint
+        self.entries: dict[tuple, EpisodeResult] = {}
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        good = 0
+        if self.path.exists() and self.path.stat().st_size > 0:
+            data = self.path.read_bytes()
+            if not data.startswith(self._MAGIC):
+                raise ValueError(f"{self.path} is not an evaluation journal")
+            frames, good = self._frames(data, len(self._MAGIC))
+            if frames and frames[0] != ("fingerprint", fingerprint):
+                raise ValueError(f"{self.path} was written by another evaluation (other policies, tasks, seeds "
+                                 "or code); delete it to start afresh")
+            for _, key, result in frames[1:]:
+                self.entries[key] = result
+            if not frames:  # killed while writing the header: start the file again
+                good = 0
+        self._file = open(self.path, "r+b" if good else "wb")
+        if good:
+            self._file.truncate(good)  # a torn last frame
+            self._file.seek(good)
+        else:
+            self._file.write(self._MAGIC)
+            self._write(("fingerprint", fingerprint))
+
+    @classmethod
+    def read(cls, path) -> tuple[object, dict]:
+        """``(fingerprint, entries)`` of a journal, read without opening it for writing (safe while another
+        process appends to it; a torn last entry is skipped).
+
+        Raises:
+            ValueError: the file is not a journal.
+        """
+        data = Path(path).read_bytes()
+        if not data.startswith(cls._MAGIC):
+            raise ValueError(f"{path} is not an evaluation journal")
+        frames, _ = cls._frames(data, len(cls._MAGIC))
+        if not frames:
+            return None, {}
+        return frames[0][1], {key: result for _, key, result in frames[1:]}
+
+    @staticmethod
+    def _frames(data: bytes, pos: int) -> tuple[list, int]:
+        frames = []
+        while pos + 16 <= len(data):
+            n = int.from_bytes(data[pos:pos + 8], "little")
+            digest, payload = data[pos + 8:pos + 16], data[pos + 16:pos + 16 + n]
+            if len(payload) < n or hashlib.sha256(payload).digest()[:8] != digest:
+                break
+            frames.append(pickle.loads(payload))
+            pos += 16 + n
+        return frames, pos
+
+    def _write(self, entry) -> None:
+        payload = pickle.dumps(entry, protocol=pickle.HIGHEST_PROTOCOL)
+        self._file.write(len(payload).to_bytes(8, "little") + hashlib.sha256(payload).digest()[:8] + payload)
+        self._file.flush()
+        os.fsync(self._file.fileno())
+
+    def add(self, key: tuple, result: EpisodeResult) -> None:
+        """Record a finished episode (on disk before this returns)."""
+        self._write(("episode", key, result))
+        self.entries[key] = result
+
+    def close(self) -> None:
+        self._file.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def _job_key(job) -> tuple:
+    policy_name, task, seed, trace = job
+    return policy_name, task.name, seed, trace
+
+
+def evaluate(policies: dict, tasks, seeds, *, n_workers: int = 1, trace_seeds=(), progress=None,
+             journal: EpisodeJournal | None = None) -> list:
     """Run every policy on every task from every seed; a list of :class:`EpisodeResult`, ordered by policy,
     task and seed as given, whatever the number of workers.
 
@@ -276,7 +381,10 @@ def evaluate(policies: dict, tasks, seeds, *, n_workers: int = 1, trace_seeds=()
         seeds: reset seeds (use :func:`evaluation_seeds`).
         n_workers: processes (1: in this process).  Each builds an environment per cell it meets.
         trace_seeds: seeds whose episodes also record a trace (``EpisodeRecord.trace``).
-        progress: called with the number of episodes finished after each one (for a progress bar).
+        progress: called with the number of episodes finished after each one (for a progress bar; the
+            episodes a journal already had count as finished at the start).
+        journal: an :class:`EpisodeJournal`: episodes it has are taken from it, not run again, and every
+            episode run is added to it as it finishes, so that an interrupted call resumes.
 
     Raises:
         ValueError: no policies, tasks or seeds, repeated seeds, or fewer than one worker.
@@ -292,28 +400,44 @@ def evaluate(policies: dict, tasks, seeds, *, n_workers: int = 1, trace_seeds=()
     trace_seeds = set(trace_seeds)
     jobs = [(p, t, s, s in trace_seeds) for p in policies for t in tasks for s in seeds]
     results = [None] * len(jobs)
+    todo = list(range(len(jobs)))
+    if journal is not None:
+        for i, job in enumerate(jobs):
+            results[i] = journal.entries.get(_job_key(job))
+        todo = [i for i in todo if results[i] is None]
+    finished = len(jobs) - len(todo)
+    if progress is not None and finished:
+        progress(finished)
+
+    def record(i: int, result: EpisodeResult) -> None:
+        nonlocal finished
+        results[i] = result
+        if journal is not None:
+            journal.add(_job_key(jobs[i]), result)
+        finished += 1
+        if progress is not None:
+            progress(finished)
+
+    if not todo:
+        return results
     if n_workers == 1:
         _init_worker(policies)
         try:
-            for i, job in enumerate(jobs):
-                results[i] = _run_job(job)
-                if progress is not None:
-                    progress(i + 1)
+            for i in todo:
+                record(i, _run_job(jobs[i]))
         finally:
             _close_worker_envs()
         return results
     # Longest tasks first, so that no worker is left with one long episode at the end.
     cost = {t.name: _episode_cost(t) for t in tasks}
-    order = sorted(range(len(jobs)), key=lambda i: -cost[jobs[i][1].name])
+    order = sorted(todo, key=lambda i: -cost[jobs[i][1].name])
     context = multiprocessing.get_context("forkserver")
     pool = ProcessPoolExecutor(max_workers=n_workers, mp_context=context, initializer=_init_worker,
                                initargs=(policies, True))
     try:
         futures = {pool.submit(_run_job, jobs[i]): i for i in order}
-        for done, future in enumerate(as_completed(futures), start=1):
-            results[futures[future]] = future.result()  # a worker's error is raised here
-            if progress is not None:
-                progress(done)
+        for future in as_completed(futures):
+            record(futures[future], future.result())  # a worker's error is raised here
     except BaseException:
         pool.shutdown(wait=True, cancel_futures=True)  # drop what has not started
         raise

@@ -105,3 +105,52 @@ def test_video_writes_an_mp4_per_policy_and_task(tmp_path):
     frames = [f for f in reader]
     assert len(frames) == 200 and frames[0].shape == (480, 480, 3)  # a frame per step: 10 s at 50 ms
     assert frames[0].std() > 10  # a scene, not a blank frame
+
+
+def test_an_evaluation_killed_mid_run_resumes_with_the_results_of_an_uninterrupted_one(tmp_path):
+    """SIGKILL after a few episodes: no table is written, the journal keeps the finished episodes; the same
+    command again runs only the rest, and its files equal those of a run that was never interrupted."""
+    import signal
+    import time
+
+    from snake_gym.evaluation import EpisodeJournal
+
+    args = ["--tasks", "PoleClimb-v0", "PoleTransition-v0", "--seeds", "3", "--grid-seeds", "0", "--no-plots",
+            "--policies", "IV-A curvature compliance", "IV-B position compliance", "--workers", "1",
+            "--models", str(tmp_path / "none")]
+
+    def command(out):
+        return [sys.executable, str(SCRIPT), *args, "--out", str(out)]
+
+    reference = subprocess.run(command(tmp_path / "ref"), capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert reference.returncode == 0, reference.stderr[-3000:]
+    out = tmp_path / "out"
+    journal = out / ".journal" / "episodes.journal"
+    proc = subprocess.Popen(command(out), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT,
+                            start_new_session=True)
+    deadline = time.time() + 300
+    try:
+        while time.time() < deadline:
+            if journal.is_file() and journal.stat().st_size > 0 and len(EpisodeJournal.read(journal)[1]) >= 4:
+                break
+            time.sleep(0.1)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=60)
+    assert not (out / "summary.csv").exists() and not (out / "episodes.csv").exists()
+    kept = len(EpisodeJournal.read(journal)[1])
+    assert 4 <= kept < 12
+    left = journal.read_bytes()
+    resumed = subprocess.run(command(out), capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert resumed.returncode == 0, resumed.stderr[-3000:]
+    assert f"resuming: {kept} episodes" in resumed.stdout
+    for name in ("episodes.csv", "summary.csv"):
+        assert (out / name).read_bytes() == (tmp_path / "ref" / name).read_bytes(), name
+    assert json.loads((out / "summary.json").read_text())["resumed_episodes"] == kept
+    assert not (out / ".journal").exists()
+    # a journal left by another evaluation is refused, not mixed in
+    (out / ".journal").mkdir()
+    (out / ".journal" / "episodes.journal").write_bytes(left)
+    other = subprocess.run([*command(out)[:-2], "--seeds", "2", "--out", str(out)], capture_output=True, text=True,
+                           cwd=ROOT, timeout=600)
+    assert other.returncode == 2 and "another evaluation" in other.stderr and "--restart" in other.stderr

@@ -156,3 +156,38 @@ def test_a_checkpoint_ships_with_its_own_statistics_and_the_best_is_chosen_by_th
     # a step count without a checkpoint is refused, naming those there are
     proc = subprocess.run(script + ["--checkpoint", "300"], capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert proc.returncode != 0 and "256" in proc.stderr and "768" in proc.stderr
+
+
+def test_a_run_killed_outright_resumes_from_its_latest_checkpoint_with_nothing_torn(tmp_path):
+    """SIGKILL (no chance to save) after the second checkpoint, then ``--resume latest``: the run carries on from
+    the newest checkpoint to the total, its learning curve keeps the evaluations before the kill, the earlier
+    CSV log is kept, and no temporary file is left."""
+    run = tmp_path / "run"
+    cmd = [sys.executable, str(SCRIPT), "--algo", "ppo", "--env", "SnakeGym/PoleClimb-v0", "--n-envs", "1",
+           "--eval-freq", "256", "--eval-episodes", "1", "--checkpoint-freq", "256", "--run", str(run),
+           "--steps", "100000"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT,
+                            start_new_session=True)
+    deadline = time.time() + 300
+    try:
+        while not (run / "checkpoints" / "rl_model_512_steps.zip").is_file() and time.time() < deadline:
+            time.sleep(0.2)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=60)
+    assert proc.returncode == -signal.SIGKILL
+    assert not (run / "model.zip").exists()  # nothing was saved at the end: it never got there
+    saved = sorted(int(p.name.split("_")[2]) for p in (run / "checkpoints").glob("rl_model_*_steps.zip"))
+    assert saved[:2] == [256, 512]
+    latest = saved[-1]
+    proc = run_train(tmp_path, "--steps", str(latest + 512), "--resume", "latest")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert f"at {latest} steps" in proc.stdout
+    meta = json.loads((run / "metadata.json").read_text())
+    assert meta["steps"] >= latest + 512 and not meta["interrupted"]  # PPO stops at a whole rollout
+    steps = list(np.genfromtxt(run / "learning_curve.csv", delimiter=",", names=True)["timesteps"])
+    assert steps[:latest // 256] == [*range(256, latest + 1, 256)]  # the evaluations before the kill, kept
+    assert steps == sorted(set(steps)) and steps[-1] >= latest + 256
+    assert (run / "logs" / f"progress_until_{latest}.csv").stat().st_size > 0
+    assert not [p for p in run.rglob(".*tmp*")] and not list((run / ".saving").iterdir())
+    LearnedPolicy(run)  # the result loads
