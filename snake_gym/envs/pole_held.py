@@ -115,6 +115,9 @@ class PoleHeldEnv(SnakePoleEnv):
         super().__init__(PoleProfile.constant(self.pole_diameter), episode_duration=episode_duration, hold=hold,
                          **kwargs)
 
+    def _placement_error(self, err: ValueError) -> str:
+        return f"pole_diameter = {self.pole_diameter} m cannot be wrapped: {err}"
+
     def _draw_hold_start(self, rng) -> float:
         low, high = self.hold_start_range
         return low if high == low else float(low + (high - low) * rng.random())

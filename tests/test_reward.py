@@ -1,0 +1,80 @@
+"""The reward's terms (snake_gym.envs.reward) against their formulas, one by one."""
+
+import numpy as np
+import pytest
+
+from snake_gym.envs.reward import REWARD_TERMS, TORQUE_SOFT_LIMIT, RewardWeights, reward_terms
+
+W = RewardWeights()
+PEAK = 7.0
+
+
+def terms(weights=W, **kw):
+    args = dict(height_gain_m=0.0, dt_s=0.05, on_pole=True, motor_torque_nm=np.zeros(4),
+                servo_torque_nm=np.zeros(4), peak_torque_nm=PEAK, hold_force_n=0.0)
+    return reward_terms(weights, **{**args, **kw})
+
+
+def test_the_terms_are_named_in_order_and_zero_for_a_still_robot_off_duty():
+    t = terms(dt_s=0.05)
+    assert tuple(t) == REWARD_TERMS
+    assert t["reward_grip"] == pytest.approx(W.grip_reward * 0.05)
+    assert all(t[name] == 0.0 for name in REWARD_TERMS if name != "reward_grip")
+    assert all(type(v) is float for v in t.values())
+
+
+def test_climb_pays_per_metre_and_a_fall_gives_back_the_net_height():
+    assert terms(height_gain_m=0.01)["reward_climb"] == pytest.approx(W.climb_reward_weight * 0.01)
+    assert terms(height_gain_m=-0.02)["reward_climb"] == pytest.approx(-W.climb_reward_weight * 0.02)
+    fell = terms(height_gain_m=-0.01, on_pole=False, climbed_m=0.3)
+    assert fell["reward_climb"] == pytest.approx(W.climb_reward_weight * (-0.01 - 0.3))
+    assert fell["reward_grip"] == 0.0
+    # a robot that fell below its start gives back nothing more than the drop itself
+    assert terms(height_gain_m=-0.01, on_pole=False, climbed_m=-0.2)["reward_climb"] == pytest.approx(
+        -W.climb_reward_weight * 0.01)
+    # climbed_m only matters on the step the robot falls
+    assert terms(height_gain_m=0.01, climbed_m=0.3)["reward_climb"] == pytest.approx(W.climb_reward_weight * 0.01)
+
+
+def test_energy_is_the_squared_motor_torque_times_the_step():
+    tau = np.array([1.0, -2.0, 0.5, 0.0])
+    t = terms(motor_torque_nm=tau, dt_s=0.1)
+    assert t["reward_energy"] == pytest.approx(-W.energy_cost_weight * (1 + 4 + 0.25) * 0.1)
+    assert terms(motor_torque_nm=tau, dt_s=0.05)["reward_energy"] == pytest.approx(t["reward_energy"] / 2)
+
+
+@pytest.mark.parametrize("fraction, cost", [(0.5, 0.0), (TORQUE_SOFT_LIMIT, 0.0), (0.9, 0.5), (1.0, 1.0),
+                                            (1.5, 1.0)])
+def test_torque_costs_nothing_below_80_percent_and_rises_to_one_at_the_peak(fraction, cost):
+    """One servo of four at ``fraction`` of the peak torque (either sign): the mean over servos is cost / 4."""
+    for sign in (1.0, -1.0):
+        u = np.array([sign * fraction * PEAK, 0.0, 0.0, 0.0])
+        t = terms(servo_torque_nm=u, dt_s=0.05)
+        assert t["reward_torque"] == pytest.approx(-W.torque_cost_weight * cost / 4 * 0.05, abs=1e-15)
+    every = terms(servo_torque_nm=np.full(4, PEAK), dt_s=1.0)["reward_torque"]
+    assert every == pytest.approx(-W.torque_cost_weight)
+
+
+def test_the_hand_terms_charge_impulse_peak_rise_and_grip_work():
+    t = terms(hold_force_n=100.0, dt_s=0.05, hold_peak_rise_n=3.0, grip_work_j=0.2)
+    assert t["reward_hold"] == pytest.approx(-W.hold_force_cost_weight * 100.0 * 0.05)
+    assert t["reward_hold_peak"] == pytest.approx(-W.hold_peak_cost_weight * 3.0)
+    assert t["reward_grip_slip"] == pytest.approx(-W.grip_slip_cost_weight * 0.2)
+
+
+def test_weights_scale_their_own_term_only():
+    heavy = RewardWeights(energy_cost_weight=1.0)
+    tau = np.array([2.0, 0.0, 0.0, 0.0])
+    a = terms(heavy, height_gain_m=0.01, motor_torque_nm=tau)
+    b = terms(height_gain_m=0.01, motor_torque_nm=tau)
+    assert a["reward_energy"] == pytest.approx(b["reward_energy"] * 1.0 / W.energy_cost_weight)
+    assert {k: v for k, v in a.items() if k != "reward_energy"} == {k: v for k, v in b.items()
+                                                                    if k != "reward_energy"}
+
+
+@pytest.mark.parametrize("name", [f.name for f in RewardWeights.__dataclass_fields__.values()])
+def test_a_negative_or_non_finite_weight_is_refused_by_name(name):
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match=name):
+            RewardWeights(**{name: bad})
+    RewardWeights(**{name: 0.0})
