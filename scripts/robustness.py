@@ -28,6 +28,7 @@ import time
 from pathlib import Path
 
 import snake_gym  # noqa: F401
+from snake_gym.atomic_files import write_text
 from baselines import PositionCompliance, best_fixed_offsets, most_successful_fixed_offsets
 from snake_gym.evaluation import Task, evaluate, evaluation_seeds, summarize
 from snake_gym.learned import LearnedPolicy, find_learned_policies
@@ -94,7 +95,7 @@ def main(argv=None) -> None:
     lines.append(f"\n({time.perf_counter() - wall:.0f} s on {args.workers} worker(s))\n")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text("\n".join(lines))
+    write_text(out, "\n".join(lines))
     print(f"wrote {out}")
 
 

@@ -23,6 +23,7 @@ import numpy as np
 
 import snake_gym  # noqa: F401
 from baselines import CurvatureCompliance, PositionCompliance
+from snake_gym.atomic_files import write_text
 from snake_gym.evaluation import Task, evaluate, evaluation_seeds
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -81,9 +82,7 @@ def main(argv=None) -> None:
     lines.append(f"\n({time.perf_counter() - wall:.0f} s on {args.workers} worker(s))\n")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".tmp")
-    tmp.write_text("\n".join(lines))
-    tmp.replace(out)
+    write_text(out, "\n".join(lines))
     print("\n".join(lines))
     print(f"wrote {out}")
 

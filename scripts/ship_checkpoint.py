@@ -25,6 +25,14 @@ from pathlib import Path
 
 import numpy as np
 
+from snake_gym.atomic_files import replacing, write_text
+
+def copy(src: Path, dst: Path) -> None:
+    """``shutil.copy2``, atomically: the shipped folder never holds a torn file."""
+    with replacing(dst) as tmp:
+        shutil.copy2(src, tmp)
+
+
 CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
 
 
@@ -85,17 +93,15 @@ def main(argv=None) -> None:
     meta["steps"] = steps
     meta["shipped_checkpoint"] = chosen
     ship.mkdir(parents=True, exist_ok=True)
-    shutil.copy2(model, ship / "model.zip")
+    copy(model, ship / "model.zip")
     if stats is not None:
-        shutil.copy2(stats, ship / "vecnormalize.pkl")
+        copy(stats, ship / "vecnormalize.pkl")
     elif (ship / "vecnormalize.pkl").exists():
         (ship / "vecnormalize.pkl").unlink()  # not this checkpoint's: a stale file would mis-normalise
     for name in ("learning_curve.csv", "learning_curve.png"):
         if (run / name).is_file():
-            shutil.copy2(run / name, ship / name)
-    tmp = ship / "metadata.json.tmp"
-    tmp.write_text(json.dumps(meta, indent=1) + "\n")
-    tmp.replace(ship / "metadata.json")
+            copy(run / name, ship / name)
+    write_text(ship / "metadata.json", json.dumps(meta, indent=1) + "\n")
     print(f"shipped the checkpoint at {steps} steps of {run} to {ship} ({chosen['selected_by']})")
 
 

@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import resource
 import sys
 import time
@@ -44,6 +43,7 @@ import gymnasium as gym
 import numpy as np
 
 import snake_gym
+from snake_gym.atomic_files import write_text
 
 ACTION_RANGE = 1.5
 CLIMB_NOISE = 0.3
@@ -165,12 +165,6 @@ def table(records: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--steps", type=int, default=100_000, help="env steps per mode (default 100000)")
@@ -196,8 +190,8 @@ def main(argv=None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     meta = {"command": " ".join(["python", "scripts/soak.py", *(argv if argv is not None else sys.argv[1:])]),
             "seed": args.seed, "python": sys.version.split()[0], "records": records}
-    write_atomic(args.out / "soak.json", json.dumps(meta, indent=1))
-    write_atomic(args.out / "soak.md", f"# Soak run\n\n`{meta['command']}`\n\n{text}\n")
+    write_text(args.out / "soak.json", json.dumps(meta, indent=1))
+    write_text(args.out / "soak.md", f"# Soak run\n\n`{meta['command']}`\n\n{text}\n")
     return 1 if any(r["errors"] for r in records) else 0
 
 

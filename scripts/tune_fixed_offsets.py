@@ -31,6 +31,7 @@ import numpy as np
 
 import snake_gym
 from baselines import FixedOffsets
+from snake_gym.atomic_files import write_text
 from snake_gym.evaluation import TUNING_SEED_START, evaluate
 
 #: The grid (rad).  0.15 in rho_A and 0.125, 0.15 in rho_phi were added when fixed offsets between the first
@@ -103,9 +104,7 @@ def main(argv=None) -> None:
         result["cpu_count"] = os.cpu_count()
     else:
         provenance["wall_s"] = time.perf_counter() - wall  # the entries tuned in this run share it
-    tmp = out.with_suffix(".tmp")
-    tmp.write_text(json.dumps(result, indent=1) + "\n")
-    tmp.replace(out)  # never half-written
+    write_text(out, json.dumps(result, indent=1) + "\n")
     print(f"wrote {out}")
 
 

@@ -223,4 +223,3 @@ class GaitControlLoop:
         self.divergence_monitor.reset()
         self.encoder_monitor.reset()
         return self.ekf.reset(alpha, np.zeros(3))
-        return LoopStep(self.alpha_cmd, self.estimate, truth, bool(fell), False, False)

@@ -186,12 +186,14 @@ def test_the_ekf_gives_a_sound_estimate_or_a_value_error_with_its_state_unchange
     ekf.reset(ALPHA0)
     for theta, dt in stream:
         before = ekf.estimate
+        must_refuse = theta.shape != (16,) or not np.all(np.isfinite(theta)) or not (math.isfinite(dt) and dt > 0)
         try:
             est = ekf.step(theta, dt)
         except ValueError:
             after = ekf.estimate
             assert np.array_equal(after.state, before.state) and np.array_equal(after.cov, before.cov)
             continue
+        assert not must_refuse, f"theta {theta.tolist()}, dt {dt} was accepted"
         assert_estimate_sound(est)
 
 
@@ -208,11 +210,14 @@ def test_the_offline_estimator_gives_sound_estimates_or_a_value_error(n, data, s
                                    min_size=n, max_size=n))
         t = np.cumsum(steps)
         theta = np.stack([data.draw(READING.filter(lambda r: r.shape == (16,))) for _ in range(n)])
+    backwards = bool(np.any(np.diff(t) <= 0))
     try:
         out = run_ekf_on_log(t, theta, skip_bad_rows=skip)
     except ValueError as err:
-        assert str(err)
+        if backwards:
+            assert "time stamps must strictly increase" in str(err)
         return
+    assert not backwards, f"time stamps {t.tolist()} were accepted"
     assert out["cov"].shape == (len(t), 6, 6)
     for k in range(len(t)):
         assert np.all(np.isfinite(out["cov"][k])) and np.allclose(out["cov"][k], out["cov"][k].T)

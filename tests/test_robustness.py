@@ -13,7 +13,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import snake_gym
+import snake_gym  # noqa: F401  (registers the tasks)
 
 ROOT = Path(__file__).resolve().parents[1]
 SHORT = {"episode_duration": 0.5}
@@ -79,7 +79,7 @@ def test_physics_warnings_are_empty_in_a_nominal_episode():
 DIGEST = """
 import hashlib, sys
 import gymnasium as gym, numpy as np
-import snake_gym
+import snake_gym  # noqa: F401  (registers the tasks)
 h = hashlib.sha256()
 for env_id, kwargs in (("SnakeGym/PoleClimb-v0", {"domain_randomization": True}),
                        ("SnakeGym/PoleHeld-v0", {"hold_start": 0.2, "hold_duration": 0.2})):

@@ -37,6 +37,22 @@ STATE_NAMES = ("phi", "A", "nu", "phi_dot", "A_dot", "nu_dot")
 OUTPUT_COLUMNS = ("t", *STATE_NAMES, *(f"std_{name}" for name in STATE_NAMES), "nis", "updated")
 
 
+def check_log(t: np.ndarray, theta: np.ndarray, where: str = "") -> None:
+    """Raise a ``ValueError`` (prefixed ``where``) unless ``t`` ``(K,)`` and ``theta`` ``(K, n_joints)`` have
+    matching shapes, at least one sample, and finite, strictly increasing time stamps."""
+    if t.ndim != 1 or theta.ndim != 2 or theta.shape[0] != t.shape[0]:
+        raise ValueError(f"{where}expected t of shape (K,) and theta of shape (K, n_joints), got {t.shape} and "
+                         f"{theta.shape}")
+    if t.size == 0:
+        raise ValueError(f"{where}the log has no samples")
+    if not np.all(np.isfinite(t)):
+        raise ValueError(f"{where}non-finite time stamp at row {int(np.flatnonzero(~np.isfinite(t))[0])}")
+    bad = np.flatnonzero(np.diff(t) <= 0)
+    if bad.size:
+        raise ValueError(f"{where}time stamps must strictly increase; row {bad[0] + 1} (t = {t[bad[0] + 1]}) "
+                         f"does not follow row {bad[0]} (t = {t[bad[0]]})")
+
+
 def load_joint_log(path, angle_unit: str = "rad") -> tuple[np.ndarray, np.ndarray]:
     """Read a joint-angle log; returns ``(t, theta)`` with ``t`` ``(K,)`` in s and ``theta`` ``(K, n)`` in rad."""
     path = Path(path)
@@ -51,17 +67,7 @@ def load_joint_log(path, angle_unit: str = "rad") -> tuple[np.ndarray, np.ndarra
             t, theta = np.asarray(data["t"], dtype=float), np.asarray(data["theta"], dtype=float)
     else:
         t, theta = _read_csv(path)
-    if t.ndim != 1 or theta.ndim != 2 or theta.shape[0] != t.shape[0]:
-        raise ValueError(f"{path}: expected t of shape (K,) and theta of shape (K, n_joints), got {t.shape} and "
-                         f"{theta.shape}")
-    if t.size == 0:
-        raise ValueError(f"{path}: the log has no samples")
-    if not np.all(np.isfinite(t)):
-        raise ValueError(f"{path}: non-finite time stamp at row {int(np.flatnonzero(~np.isfinite(t))[0])}")
-    bad = np.flatnonzero(np.diff(t) <= 0)
-    if bad.size:
-        raise ValueError(f"{path}: time stamps must strictly increase; row {bad[0] + 1} (t = {t[bad[0] + 1]}) "
-                         f"does not follow row {bad[0]} (t = {t[bad[0]]})")
+    check_log(t, theta, f"{path}: ")
     if angle_unit == "deg":
         theta = np.deg2rad(theta)
     return t, theta
@@ -111,9 +117,15 @@ def run_ekf_on_log(
     **ekf_kwargs,
 ) -> dict[str, np.ndarray]:
     """Filter a log.  ``t`` ``(K,)`` s, ``theta`` ``(K, n_joints)`` rad; returns arrays keyed by
-    :data:`OUTPUT_COLUMNS` plus ``cov`` ``(K, 6, 6)``.  ``ekf_kwargs`` go to :class:`GaitEKF`."""
+    :data:`OUTPUT_COLUMNS` plus ``cov`` ``(K, 6, 6)``.  ``ekf_kwargs`` go to :class:`GaitEKF`.
+
+    Raises:
+        ValueError: shapes that do not match, no samples, time stamps that are not finite and strictly
+            increasing (:func:`check_log`), or a non-finite joint angle without ``skip_bad_rows``.
+    """
     t = np.asarray(t, dtype=float)
     theta = np.asarray(theta, dtype=float)
+    check_log(t, theta)
     gait = HelixGait(theta.shape[1])
     ekf = GaitEKF(gait, **ekf_kwargs)
     finite_rows = np.all(np.isfinite(theta), axis=1)
