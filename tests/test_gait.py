@@ -124,3 +124,38 @@ def test_bad_alpha_shape_is_a_clear_error(bad):
 def test_bad_joint_count(n):
     with pytest.raises(ValueError, match="n_joints"):
         HelixGait(n)
+
+
+# ------------------------------------------------------------------- edges the mutation tester found untested
+def test_cycles_convert_to_radians():
+    assert cycles_to_rad(0.5) == pytest.approx(np.pi)
+    np.testing.assert_allclose(cycles_to_rad([1, 0.25]), [2 * np.pi, np.pi / 2])
+
+
+def test_the_default_gait_is_the_papers_16_joints_and_four_is_the_fewest():
+    assert HelixGait().n_joints == 16 and HelixGait().angles(np.array([0.0, 1.0, 0.3])).shape == (16,)
+    assert HelixGait(4).n_joints == 4
+    with pytest.raises(ValueError):
+        HelixGait(3)
+
+
+def test_phase_is_the_argument_of_each_joints_sine():
+    gait = HelixGait(6)
+    alpha = np.array([0.4, 1.1, 0.3])
+    phase = gait.phase(alpha)
+    np.testing.assert_allclose(gait.angles(alpha), alpha[1] * np.sin(phase), atol=1e-15)
+    np.testing.assert_allclose(np.diff(phase[::2]), 2 * alpha[2])  # lateral joints: nu apart per joint
+    np.testing.assert_allclose(phase[1] - phase[0], alpha[2] + np.pi / 2)  # a dorsal joint: + pi/2
+
+
+def test_the_serpenoid_rolls_at_one_radian_per_second_by_default():
+    gait = HelixGait(8)
+    serpenoid = gait.as_serpenoid(0.9, 0.3)
+    np.testing.assert_allclose(serpenoid.angles(2.0), gait.angles(np.array([2.0, 0.9, 0.3])), atol=1e-12)
+
+
+@pytest.mark.parametrize("alpha", [[0.3, 0.0, 0.2], [0.3, 1.0, HALF_PI], [0.3, 1.0, -HALF_PI]])
+def test_a_shape_already_canonical_on_the_boundary_is_left_alone(alpha):
+    """A = 0 and |nu| = pi/2 lie inside the canonical domain (A >= 0, |nu| <= pi/2): no twin, no sign flip."""
+    alpha_c, sign = canonical_alpha(alpha)
+    assert np.array_equal(alpha_c, alpha) and np.array_equal(sign, np.ones(3))

@@ -32,6 +32,8 @@ def test_climb_pays_per_metre_and_a_fall_gives_back_the_net_height():
     # a robot that fell below its start gives back nothing more than the drop itself
     assert terms(height_gain_m=-0.01, on_pole=False, climbed_m=-0.2)["reward_climb"] == pytest.approx(
         -W.climb_reward_weight * 0.01)
+    # by default nothing was climbed before: a fall gives back only its own drop
+    assert terms(height_gain_m=-0.01, on_pole=False)["reward_climb"] == pytest.approx(-W.climb_reward_weight * 0.01)
     # climbed_m only matters on the step the robot falls
     assert terms(height_gain_m=0.01, climbed_m=0.3)["reward_climb"] == pytest.approx(W.climb_reward_weight * 0.01)
 
