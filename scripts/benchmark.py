@@ -44,6 +44,7 @@ import mujoco
 import numpy as np
 
 import snake_gym
+from snake_gym.atomic_files import write_text
 from snake_gym.envs import DomainRandomization
 from snake_gym.estimation.ekf import GaitEKF
 
@@ -434,8 +435,8 @@ def main(argv=None) -> None:
     print(table)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "benchmark.md").write_text(table + "\n")
-    (out / "benchmark.json").write_text(json.dumps(results, indent=1) + "\n")
+    write_text(out / "benchmark.md", table + "\n")
+    write_text(out / "benchmark.json", json.dumps(results, indent=1) + "\n")
 
 
 if __name__ == "__main__":

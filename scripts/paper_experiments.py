@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from snake_gym.atomic_files import save_figure
 from snake_gym.controllers import CurvatureCompliance, OpenLoop, PositionCompliance
 from snake_gym.experiments import (
     HOLD_DURATION_S,
@@ -138,7 +139,7 @@ def transition(out: Path | None, seeds, plt) -> None:
         ax2.set_xlabel("time (s)")
         ax2.legend(loc="lower right")
         fig.tight_layout()
-        fig.savefig(out / "fig5_transition.png", dpi=110)
+        save_figure(fig, out / "fig5_transition.png", dpi=110)
         plt.close(fig)
 
 
@@ -287,7 +288,7 @@ def fig6(plt, runs: dict, path: Path, title: str, twist: bool) -> None:
         axes[3].set_ylabel("turned in the grip (rad)")
     axes[-1].set_xlabel("time (s)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 

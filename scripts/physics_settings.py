@@ -32,6 +32,7 @@ import time
 import mujoco
 import numpy as np
 
+from snake_gym.atomic_files import write_text
 from snake_gym.controllers import CurvatureCompliance, PositionCompliance
 from snake_gym.experiments import (HOLD_DURATION_S, HOLD_START_S, climb_speed, climbing_sim, hold_sim, rollout,
                                    transition_sim)
@@ -135,8 +136,8 @@ def main(argv=None) -> None:
                  f"{time.perf_counter() - wall:.0f} s")
     print("\n".join(lines))
     if args.json:
-        with open(args.json, "w") as f:
-            json.dump({"options_2ms": dict(rows1), "timestep": dict(rows2), "load_average": load}, f, indent=1)
+        write_text(args.json, json.dumps({"options_2ms": dict(rows1), "timestep": dict(rows2), "load_average": load},
+                                         indent=1))
 
 
 if __name__ == "__main__":

@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from snake_gym.atomic_files import replacing
 from snake_gym.estimation.ekf import DEFAULT_LAMBDA, DEFAULT_PSI, DEFAULT_SIGMA, GaitEKF
 from snake_gym.estimation.fit import fit_gait
 from snake_gym.gait import HelixGait
@@ -158,11 +159,12 @@ def run_ekf_on_log(
 def save_estimates(path, result: dict[str, np.ndarray]) -> None:
     """Write :func:`run_ekf_on_log`'s result as CSV (columns :data:`OUTPUT_COLUMNS`) or ``.npz`` (all arrays)."""
     path = Path(path)
-    if path.suffix == ".npz":
-        np.savez(path, **result)
-        return
-    table = np.column_stack([result[name] for name in OUTPUT_COLUMNS])
-    np.savetxt(path, table, delimiter=",", header=",".join(OUTPUT_COLUMNS), comments="", fmt="%.9g")
+    with replacing(path) as tmp:  # never half-written (snake_gym.atomic_files)
+        if path.suffix == ".npz":
+            np.savez(tmp, **result)
+            return
+        table = np.column_stack([result[name] for name in OUTPUT_COLUMNS])
+        np.savetxt(tmp, table, delimiter=",", header=",".join(OUTPUT_COLUMNS), comments="", fmt="%.9g")
 
 
 def main(argv=None) -> int:
