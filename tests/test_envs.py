@@ -277,6 +277,22 @@ def test_bad_actions_raise_and_out_of_range_ones_are_clipped_and_counted():
     assert info["rho_a"] == pytest.approx(env.unwrapped.max_rho_a) and info["rho_phi"] == pytest.approx(-0.2)
     _, _, _, _, info = env.step(np.array([0.2, -0.5], dtype=np.float32))
     assert info["action_clipped"] == 0
+    # each bound of each component, and both at once (the count adds them)
+    u = env.unwrapped
+    for action, clipped, rho in [([-1.5, 0.5], 1, (-u.max_rho_a, 0.5 * u.max_rho_phi)),
+                                 ([0.5, -1.5], 1, (0.5 * u.max_rho_a, -u.max_rho_phi)),
+                                 ([0.5, 1.5], 1, (0.5 * u.max_rho_a, u.max_rho_phi)),
+                                 ([-1.5, 1.5], 2, (-u.max_rho_a, u.max_rho_phi))]:
+        obs, _, _, _, info = env.step(np.array(action, dtype=np.float32))
+        assert info["action_clipped"] == clipped
+        assert (info["rho_a"], info["rho_phi"]) == pytest.approx(rho)
+        assert np.array_equal(obs[15:], np.clip(action, -1, 1))
+
+
+def test_step_before_reset_says_to_reset():
+    env = PoleClimbEnv(**SHORT)
+    with pytest.raises(gym.error.ResetNeeded, match=r"call reset\(\) before step\(\)"):
+        env.step(np.zeros(2, dtype=np.float32))
 
 
 @pytest.mark.parametrize("env_id, kwargs, name", [
@@ -367,9 +383,21 @@ def test_an_unstable_simulation_terminates_and_is_flagged():
     env = make("SnakeGym/PoleClimb-v0", **SHORT)
     obs, _ = env.reset(seed=0)
     env.unwrapped.data.qvel[:] = np.nan
-    with pytest.warns(RuntimeWarning, match="the physics diverged"):
-        obs2, reward, terminated, truncated, info = env.step(np.zeros(2, dtype=np.float32))
-    assert terminated and info["sim_unstable"] and reward == 0.0 and np.all(np.isfinite(obs2))
+    with pytest.warns(RuntimeWarning, match=r"diverged at t = .* during this step; the episode ends"):
+        obs2, reward, terminated, truncated, info = env.step(np.array([0.5, -1.5], dtype=np.float32))
+    assert terminated and not truncated and info["sim_unstable"] and reward == 0.0 and np.all(np.isfinite(obs2))
+    # the step's own offsets, clipping, command and MuJoCo warnings, nothing scored, no success
+    u = env.unwrapped
+    assert (info["rho_a"], info["rho_phi"]) == pytest.approx((0.5 * u.max_rho_a, -u.max_rho_phi))
+    assert info["action_clipped"] == 1 and info["is_success"] is False and not info["estimator_failed"]
+    assert all(info[name] == 0.0 for name in REWARD_TERMS) and "BADQVEL" in info["physics_warnings"]
+    assert info["time"] == pytest.approx(u.sim.time_s)
+    assert isinstance(info["alpha_cmd"], np.ndarray) and info["alpha_cmd"].shape == (3,)
+    assert np.array_equal(info["alpha_cmd"], env.unwrapped.loop.alpha_cmd)
+    # stepping on past the end without a reset stays an ended, flagged episode (no exception)
+    with pytest.warns(RuntimeWarning, match="diverged"):
+        obs3, reward3, terminated3, truncated3, info3 = env.step(np.zeros(2, dtype=np.float32))
+    assert terminated3 and not truncated3 and info3["sim_unstable"] and reward3 == 0.0 and np.all(np.isfinite(obs3))
 
 
 def test_truncation_comes_from_the_time_limit():
@@ -582,6 +610,10 @@ def test_info_has_the_same_keys_at_reset_at_every_step_and_on_failure(env_id):
     assert set(info0) == set(info1) == set(info2)
     for key in ("com_height", "holding_force", "is_success", "sim_unstable", "action_clipped"):
         assert key in info0
+    # the flags are plain bools: an episode's first step has neither succeeded nor diverged
+    for key in ("twin_mapped", "sim_unstable", "is_success", "fell", "estimator_failed", "held"):
+        assert type(info1[key]) is bool, key
+    assert info1["is_success"] is False and info1["sim_unstable"] is False
 
 
 def test_an_error_names_the_argument_at_fault_only():
@@ -737,3 +769,26 @@ def test_a_held_environment_pickled_mid_hold_carries_on_identically():
     first = record_actions(env, [action] * 20, seed=6)  # after a hold: a fresh episode, the same as a new env's
     assert np.array_equal(first, record_actions(make("SnakeGym/PoleHeld-v0", hold_start=(0.3, 0.5),
                                                      hold_duration=0.4, episode_duration=1.5), [action] * 20, seed=6))
+
+
+def test_the_hand_terms_over_an_episode_add_up_to_the_peak_force_and_the_grip_work():
+    """Per step the hold's peak term pays the rise of the largest force felt so far, and the grip term this
+    step's rubbing: summed over an episode, the peak itself and the hold's whole grip work."""
+    env = make("SnakeGym/PoleHeld-v0", hold_start=0.3, hold_duration=0.5, episode_duration=1.2)
+    u = env.unwrapped
+    env.reset(seed=3)
+    infos, work = [], 0.0
+    for _ in range(24):
+        _, _, terminated, truncated, info = env.step(paper_action(env))
+        infos.append(info)
+        work = max(work, u.sim.truth().grip_work_j)  # the hold's count, which the release clears
+        if terminated or truncated:
+            break
+    w = u.reward_weights
+    peak = max(i["holding_force"] for i in infos)
+    assert peak > 1.0
+    assert sum(i["reward_hold_peak"] for i in infos) == pytest.approx(-w.hold_peak_cost_weight * peak, rel=1e-9)
+    assert work > 0 and not infos[-1]["held"]
+    assert sum(i["reward_grip_slip"] for i in infos) == pytest.approx(-w.grip_slip_cost_weight * work, rel=1e-9)
+    assert sum(i["reward_hold"] for i in infos) == pytest.approx(
+        -w.hold_force_cost_weight * u.dt * sum(i["holding_force"] for i in infos), rel=1e-9)
