@@ -177,7 +177,7 @@ class GaitControlLoop:
         theta = sim.step(self.alpha_cmd)
         if sim.unstable:
             return LoopStep(self.alpha_cmd, self.estimate, None, False, True, False)
-        dropped, delay, reset, refused = False, 0, False, False
+        dropped, delay, reset, refused, left_out = False, 0, False, False, None
         if self._encoders is not None:
             theta, delay = self._encoders.read(sim.time_s, theta)
             dropped = theta is None
@@ -190,8 +190,12 @@ class GaitControlLoop:
                 self.estimate = self.ekf.step(theta, dt)
             else:
                 use = monitor.check_reading(theta)
-                if not use.any():  # no encoder reads a number: nothing to update with
+                if not use.any():  # no encoder is usable: nothing to update with
                     self.estimate = self.ekf.predict(dt)
+                    # Judge the readings against the prediction all the same: without an innovation the
+                    # monitor could never see a recovered encoder, and none would come back.
+                    monitor.observe(theta - self.ekf.gait.angles(self.estimate.alpha))
+                    left_out = tuple(range(len(use)))  # this period's update left every joint out
                 else:
                     prior = self.estimate
                     # all encoders good: the plain step (a filter without ``use`` still works there)
@@ -206,13 +210,13 @@ class GaitControlLoop:
                             reset = True
         except ValueError:
             return LoopStep(self.alpha_cmd, self.estimate, None, False, False, True,
-                            dropped, monitor.left_out, reset, delay, refused)
+                            dropped, monitor.left_out if left_out is None else left_out, reset, delay, refused)
         truth = sim.truth()
         self._lost_grip_steps = 0 if truth.n_pole_contacts else self._lost_grip_steps + 1
         fell = (truth.n_ground_contacts > 0
                 or self._lost_grip_steps * sim.config.control_dt_s >= LOST_GRIP_S - 1e-9)
         return LoopStep(self.alpha_cmd, self.estimate, truth, bool(fell), False, False,
-                        dropped, monitor.left_out, reset, delay, refused)
+                        dropped, monitor.left_out if left_out is None else left_out, reset, delay, refused)
 
     def _reinitialise(self) -> GaitEstimate:
         """Start the filter afresh at the commanded gait (canonical), zero rates and the initial covariance:

@@ -45,14 +45,54 @@ def test_the_loop_flags_a_failed_filter_instead_of_raising(monkeypatch):
     step = loop.step(0.1, 0.05)
     assert step.estimator_failed and step.failed and not step.unstable and step.truth is None
     assert step.estimate is est
+    # every field is this period's: the command sent, no fall claimed, no fault reported
+    assert np.array_equal(step.alpha_cmd, loop.alpha_cmd) and step.alpha_cmd.shape == (3,)
+    assert step.fell is False and step.unstable is False and step.estimator_failed is True
+    assert (step.sample_dropped, step.estimator_reset, step.feedback_delay_periods, step.update_refused) == (
+        False, False, 0, False)
+    assert tuple(step.encoders_left_out) == ()
 
 
 def test_the_loop_flags_diverged_physics():
     loop = GaitControlLoop(climbing_sim(0.10))
     loop.reset(seed=0)
+    est = loop.estimate
     loop.sim.data.qvel[:] = np.nan
     step = loop.step(0.1, 0.05)
     assert step.unstable and step.failed and step.truth is None
+    assert step.estimate is est and np.array_equal(step.alpha_cmd, loop.alpha_cmd)
+    assert step.fell is False and step.unstable is True and step.estimator_failed is False
+
+
+def test_a_nominal_period_reports_no_fault():
+    loop = GaitControlLoop(climbing_sim(0.10))
+    loop.reset(seed=0)
+    for _ in range(3):
+        step = loop.step(0.1, 0.05)
+        assert (step.sample_dropped, step.estimator_reset, step.feedback_delay_periods, step.update_refused) == (
+            False, False, 0, False)
+        assert tuple(step.encoders_left_out) == () and step.estimate is loop.estimate
+
+
+def test_a_refused_update_keeps_exactly_the_prediction_from_the_prior(monkeypatch):
+    """The divergence monitor refusing an update: the estimate is the prior carried one period forward, with its
+    rates and covariance (what a filter reset at the prior and predicting gives), not the update."""
+    from snake_gym.estimation.ekf import GaitEKF
+
+    loop = GaitControlLoop(climbing_sim(0.10))
+    loop.reset(seed=0)
+    for _ in range(5):
+        loop.step(0.1, 0.05)
+    prior = loop.estimate
+    monkeypatch.setattr(loop.divergence_monitor, "accept", lambda nis, n: False)
+    step = loop.step(0.1, 0.05)
+    assert step.update_refused and not step.failed
+    reference = GaitEKF(loop.ekf.gait, lam=loop.ekf.lam, psi=loop.ekf.psi, sigma=loop.ekf.sigma)
+    reference.reset(prior.alpha, prior.alpha_dot, P0=prior.cov)
+    expected = reference.predict(loop.sim.config.control_dt_s)
+    np.testing.assert_allclose(step.estimate.state, expected.state, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(step.estimate.cov, expected.cov, rtol=1e-12, atol=1e-15)
+    assert np.any(prior.alpha_dot != 0)  # the rates carried are not zeros
 
 
 def test_a_robot_that_lets_go_is_reported_fallen_by_the_experiment_code():

@@ -118,3 +118,26 @@ def test_a_corrupted_stream_is_refused_the_filter_re_initialised_and_the_robot_c
     assert not record.fell and record.climbed_m > 0.8 * nominal.climbed_m
     unhandled, _ = episode(faults, detection=False)
     assert unhandled.fell
+
+
+def test_with_every_encoder_reading_nan_the_filter_predicts_through_and_comes_back():
+    """No joint reads a number for half a second: nothing to update with, so the filter predicts (its
+    uncertainty grows, nothing fails, every joint is reported left out), and it updates again when the
+    encoders return."""
+    env = gym.make("SnakeGym/PoleClimb-v0", episode_duration=2.0,
+                   sensor_faults={"dead_joints": tuple(range(16)), "dead_reading_rad": math.nan,
+                                  "dead_from_s": 0.5, "dead_until_s": 1.0})
+    env.reset(seed=0)
+    action = env.unwrapped.action_from_offsets(snake_gym.PAPER_RHO_A, snake_gym.PAPER_RHO_PHI)
+    std_phi, left_out = [], []
+    for _ in range(40):
+        obs, _, terminated, truncated, info = env.step(action)
+        assert not info["estimator_failed"] and np.all(np.isfinite(obs))
+        std_phi.append(obs[7])
+        left_out.append(len(info["encoders_left_out"]))
+    during = slice(9, 19)  # the periods that read at 0.5-0.95 s
+    assert left_out[8] == 0 and all(n == 16 for n in left_out[during])
+    assert np.all(np.diff(std_phi[during]) > 0)  # predictions only: the phase's uncertainty grows
+    # back to updates as soon as the encoders read numbers again (a regression: they once stayed out for good,
+    # because with no update the monitor never saw an innovation to readmit them by)
+    assert all(n == 0 for n in left_out[19:]) and max(std_phi[20:]) < std_phi[18] / 5
