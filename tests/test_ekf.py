@@ -387,3 +387,45 @@ def test_use_is_checked_and_a_refused_update_leaves_the_state_unchanged():
     assert np.isfinite(est.state).all() and np.isnan(ekf.innovation[2]) and np.isfinite(ekf.innovation[3])
     ekf.predict(0.05)
     assert np.isnan(ekf.innovation).all()  # a prediction alone has no residual
+
+
+# ------------------------------------------------------------------- what the mutation tester found unchecked
+def test_update_with_a_mask_leaves_out_a_joint_that_reads_nothing():
+    ekf = GaitEKF(GAIT)
+    ekf.reset([0.3, 1.0, 0.3])
+    theta = GAIT.angles(np.array([0.32, 1.0, 0.3]))
+    theta[5] = np.nan
+    use = np.ones(16, dtype=bool)
+    use[5] = False
+    est = ekf.update(theta, use=use)
+    assert np.all(np.isfinite(est.state)) and np.isnan(ekf.innovation[5]) and np.isfinite(ekf.innovation[4])
+    with pytest.raises(ValueError, match="non-finite"):
+        ekf.update(theta)  # without the mask the NaN is refused
+
+
+def test_an_ordinary_update_is_not_reported_as_a_twin_mapping():
+    ekf = GaitEKF(GAIT)
+    ekf.reset([0.3, 0.6, 0.3])  # A below 1 rad, well inside the canonical domain
+    est = ekf.step(GAIT.angles(np.array([0.35, 0.6, 0.3])), 0.05)
+    assert est.twin_mapped is False and est.alpha[1] < 1.0
+
+
+@pytest.mark.parametrize("bad, match", [
+    ("state", "the update produced a non-finite state"),
+    ("indefinite", "not positive definite or not finite"),
+    ("non-finite P", "not positive definite or not finite"),
+])
+def test_a_non_finite_or_indefinite_result_is_refused_and_the_state_kept(monkeypatch, bad, match):
+    ekf = GaitEKF(GAIT)
+    before = ekf.reset([0.3, 1.0, 0.3])
+    x, P = np.array(before.state), np.array(before.cov)
+    if bad == "state":
+        x[0] = np.nan
+    elif bad == "indefinite":
+        P[0, 0] = -1.0  # finite, symmetric, not positive definite
+    else:
+        P[1, 1] = np.inf
+    monkeypatch.setattr(ekf, "_updated", lambda *args: (x, P, 1.0, np.zeros(16)))
+    with pytest.raises(ValueError, match=match):
+        ekf.update(GAIT.angles(np.array([0.3, 1.0, 0.3])))
+    assert np.array_equal(ekf.estimate.state, before.state) and np.array_equal(ekf.estimate.cov, before.cov)
