@@ -72,6 +72,7 @@ def test_a_nominal_period_reports_no_fault():
         assert (step.sample_dropped, step.estimator_reset, step.feedback_delay_periods, step.update_refused) == (
             False, False, 0, False)
         assert tuple(step.encoders_left_out) == () and step.estimate is loop.estimate
+        assert step.unstable is False and step.estimator_failed is False and step.fell is False
 
 
 def test_a_refused_update_keeps_exactly_the_prediction_from_the_prior(monkeypatch):
