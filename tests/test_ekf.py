@@ -273,9 +273,11 @@ def _bad_calls():
     not_pd = np.eye(6)
     not_pd[0, 0] = -1.0
     return [
-        ("step", (np.zeros(15), DT), "shape \\(16,\\)"),
-        ("step", (nan, DT), "non-finite entries at indices \\[3\\]"),
-        ("step", (inf, DT), "non-finite entries at indices \\[0\\]"),
+        ("step", (np.zeros(15), DT), "theta_measured must have shape \\(16,\\)"),
+        ("step", (nan, DT), "theta_measured has non-finite entries at indices \\[3\\]"),
+        ("step", (inf, DT), "theta_measured has non-finite entries at indices \\[0\\]"),
+        ("step", (good, DT, np.zeros(16, dtype=bool)), "use leaves out every joint: with no measurement, call "
+                                                        "predict\\(dt\\) instead"),
         ("step", (good, 0.0), "dt must be a positive"),
         ("step", (good, -0.05), "dt must be a positive"),
         ("step", (good, np.nan), "dt must be a positive"),
@@ -412,8 +414,8 @@ def test_an_ordinary_update_is_not_reported_as_a_twin_mapping():
 
 @pytest.mark.parametrize("bad, match", [
     ("state", "the update produced a non-finite state"),
-    ("indefinite", "not positive definite or not finite"),
-    ("non-finite P", "not positive definite or not finite"),
+    ("indefinite", "not positive definite or not finite; the filter state is unchanged"),
+    ("non-finite P", "not positive definite or not finite; the filter state is unchanged"),
 ])
 def test_a_non_finite_or_indefinite_result_is_refused_and_the_state_kept(monkeypatch, bad, match):
     ekf = GaitEKF(GAIT)

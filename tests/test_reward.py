@@ -77,6 +77,6 @@ def test_weights_scale_their_own_term_only():
 @pytest.mark.parametrize("name", [f.name for f in RewardWeights.__dataclass_fields__.values()])
 def test_a_negative_or_non_finite_weight_is_refused_by_name(name):
     for bad in (-1.0, float("nan"), float("inf")):
-        with pytest.raises(ValueError, match=name):
+        with pytest.raises(ValueError, match=f"{name} must be a finite number >= 0"):
             RewardWeights(**{name: bad})
     RewardWeights(**{name: 0.0})
