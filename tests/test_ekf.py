@@ -276,6 +276,7 @@ def _bad_calls():
         ("step", (np.zeros(15), DT), "theta_measured must have shape \\(16,\\)"),
         ("step", (nan, DT), "theta_measured has non-finite entries at indices \\[3\\]"),
         ("step", (inf, DT), "theta_measured has non-finite entries at indices \\[0\\]"),
+        ("step", (np.zeros(15), DT, np.ones(16, dtype=bool)), "theta_measured must have shape \\(16,\\)"),
         ("step", (good, DT, np.zeros(16, dtype=bool)), "use leaves out every joint: with no measurement, call "
                                                         "predict\\(dt\\) instead"),
         ("step", (good, 0.0), "dt must be a positive"),

@@ -608,6 +608,7 @@ def test_info_has_the_same_keys_at_reset_at_every_step_and_on_failure(env_id):
         _, _, terminated, _, info2 = env.step(paper_action(env))
     assert terminated and info2["sim_unstable"]
     assert set(info0) == set(info1) == set(info2)
+    assert info1["reward_grip"] > 0 and all(info2[name] == 0.0 for name in REWARD_TERMS)  # nothing carried over
     for key in ("com_height", "holding_force", "is_success", "sim_unstable", "action_clipped"):
         assert key in info0
     # the flags are plain bools: an episode's first step has neither succeeded nor diverged
