@@ -295,15 +295,11 @@ class EpisodeJournal:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         good = 0
         if self.path.exists() and self.path.stat().st_size > 0:
-            data = self.path.read_bytes()
-            if not data.startswith(self._MAGIC):
-                raise ValueError(f"{self.path} is not an evaluation journal")
-            frames, good = self._frames(data, len(self._MAGIC))
+            frames, good = self._parse(self.path)
             if frames and frames[0] != ("fingerprint", fingerprint):
                 raise ValueError(f"{self.path} was written by another evaluation (other policies, tasks, seeds "
                                  "or code); delete it to start afresh")
-            for _, key, result in frames[1:]:
-                self.entries[key] = result
+            self.entries = {key: result for _, key, result in frames[1:]}
             if not frames:  # killed while writing the header: start the file again
                 good = 0
         self._file = open(self.path, "r+b" if good else "wb")
@@ -322,17 +318,18 @@ class EpisodeJournal:
         Raises:
             ValueError: the file is not a journal.
         """
-        data = Path(path).read_bytes()
-        if not data.startswith(cls._MAGIC):
-            raise ValueError(f"{path} is not an evaluation journal")
-        frames, _ = cls._frames(data, len(cls._MAGIC))
+        frames, _ = cls._parse(path)
         if not frames:
             return None, {}
         return frames[0][1], {key: result for _, key, result in frames[1:]}
 
-    @staticmethod
-    def _frames(data: bytes, pos: int) -> tuple[list, int]:
-        frames = []
+    @classmethod
+    def _parse(cls, path) -> tuple[list, int]:
+        """The whole frames of the journal at ``path`` and the byte offset where they end."""
+        data = Path(path).read_bytes()
+        if not data.startswith(cls._MAGIC):
+            raise ValueError(f"{path} is not an evaluation journal")
+        frames, pos = [], len(cls._MAGIC)
         while pos + 16 <= len(data):
             n = int.from_bytes(data[pos:pos + 8], "little")
             digest, payload = data[pos + 8:pos + 16], data[pos + 16:pos + 16 + n]

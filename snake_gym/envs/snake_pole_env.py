@@ -504,7 +504,7 @@ class SnakePoleEnv(gym.Env):
         return self._obs.copy(), reward, bool(fell), bool(truncated and not fell), dict(self._info)
 
     def _warn_unstable(self, when: str) -> None:
-        what = self.sim.describe_warnings() or "a non-finite state"
+        what = self._info["physics_warnings"] or "a non-finite state"  # the info just made for this step
         warnings.warn(f"the physics diverged at t = {self.sim.time_s:.3f} s (MuJoCo: {what}) {when}. A smaller "
                       f"physics_dt (now {self.sim.config.physics_dt_s} s) or gentler robot gains keep it stable; "
                       "the next reset() starts afresh.", RuntimeWarning, stacklevel=3)
