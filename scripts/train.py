@@ -4,7 +4,8 @@
                             [--conf hyperparams/ppo.yml] [--run runs/NAME] [--resume CHECKPOINT.zip]
                             [--ship models/NAME]
 
-Thin over stable-baselines3: the hyperparameters come from ``hyperparams/<algo>.yml``, keyed by environment
+Thin over stable-baselines3 (the code is :func:`snake_gym.training.train`, which the sweeps of
+``scripts/sweep.py`` run too): the hyperparameters come from ``hyperparams/<algo>.yml``, keyed by environment
 id in rl-zoo3's format (the same files train unchanged with ``python -m rl_zoo3.train --algo ppo --env ID
 --gym-packages snake_gym --conf-file hyperparams/ppo.yml``): ``n_timesteps``, ``policy``, ``n_envs``,
 ``normalize`` (VecNormalize), ``env_kwargs``, ``env_wrapper`` (for instance
@@ -34,242 +35,12 @@ What a run does, all of it under ``--run`` (default ``runs/<algo>_<task>_seed<se
 from __future__ import annotations
 
 import argparse
-import ast
-import datetime
-import json
-import os
-import re
 import shutil
-import signal
-import subprocess
 import sys
-import time
 from pathlib import Path
 
-import numpy as np
-import yaml
-
-import snake_gym  # noqa: F401  (registers the tasks)
-from snake_gym.atomic_files import replacing, save_figure, write_text
-
-ROOT = Path(__file__).resolve().parents[1]
-ALGOS = ("ppo", "sac", "td3", "a2c")
-#: Keys of an rl-zoo3 entry that are not the algorithm's own arguments.
-ZOO_KEYS = ("n_timesteps", "policy", "n_envs", "normalize", "env_kwargs", "env_wrapper", "policy_kwargs",
-            "frame_stack", "callback", "vec_env_wrapper", "normalize_kwargs")
-
-
-def literal_call(text: str):
-    """``dict(a=1, b=[2, 3])`` or a literal, as rl-zoo3 writes ``policy_kwargs`` and ``normalize``, evaluated
-    without ``eval``: only ``dict(...)`` calls of literals, and literals."""
-    node = ast.parse(text, mode="eval").body
-
-    def value(n):
-        if isinstance(n, ast.Call) and isinstance(n.func, ast.Name) and n.func.id == "dict" and not n.args:
-            return {kw.arg: value(kw.value) for kw in n.keywords}
-        return ast.literal_eval(n)
-
-    return value(node)
-
-
-def load_hyperparams(path: Path, env_id: str) -> dict:
-    """The entry for ``env_id`` of an rl-zoo3 YAML file, with string ``policy_kwargs`` and ``normalize`` parsed.
-
-    Raises:
-        SystemExit: the file has no entry for ``env_id`` (the message lists those it has).
-    """
-    conf = yaml.safe_load(path.read_text())
-    if env_id not in conf:
-        raise SystemExit(f"{path} has no entry for {env_id}; it has {sorted(conf)}")
-    hp = dict(conf[env_id])
-    for key in ("policy_kwargs", "normalize"):
-        if isinstance(hp.get(key), str):
-            hp[key] = literal_call(hp[key])
-    return hp
-
-
-def linear_schedule(initial: float):
-    def schedule(progress_remaining: float) -> float:
-        return progress_remaining * initial
-
-    return schedule
-
-
-def wrapper_class(env_wrapper):
-    """A function ``env -> wrapped env`` from rl-zoo3's ``env_wrapper`` (a dotted name, or a list of them or of
-    ``{dotted name: kwargs}``), or None."""
-    if not env_wrapper:
-        return None
-    import importlib
-
-    entries = env_wrapper if isinstance(env_wrapper, list) else [env_wrapper]
-    wrappers = []
-    for entry in entries:
-        name, kwargs = (entry, {}) if isinstance(entry, str) else next(iter(entry.items()))
-        module, cls = name.rsplit(".", 1)
-        wrappers.append((getattr(importlib.import_module(module), cls), kwargs or {}))
-
-    def wrap(env):
-        for cls, kwargs in wrappers:
-            env = cls(env, **kwargs)
-        return env
-
-    return wrap
-
-
-def make_envs(env_id: str, hp: dict, n_envs: int, seed: int, eval_env: bool = False):
-    from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
-
-    kwargs = dict(env_id=env_id, n_envs=n_envs, seed=seed, env_kwargs=hp.get("env_kwargs") or {},
-                  wrapper_class=wrapper_class(hp.get("env_wrapper")))
-    if n_envs > 1:
-        vec = make_vec_env(**kwargs, vec_env_cls=SubprocVecEnv, vec_env_kwargs={"start_method": "forkserver"})
-    else:
-        vec = make_vec_env(**kwargs, vec_env_cls=DummyVecEnv)
-    normalize = hp.get("normalize", False)
-    if normalize:
-        options = dict(normalize) if isinstance(normalize, dict) else {}
-        if eval_env:
-            options.update(training=False, norm_reward=False)
-        vec = VecNormalize(vec, gamma=hp.get("gamma", 0.99), **options)
-    return vec
-
-
-def _commit() -> str:
-    try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True, cwd=ROOT)
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True,
-                               text=True, cwd=ROOT).stdout.strip()
-        return out.stdout.strip() + ("-dirty" if dirty else "")
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-
-
-def progress_callback(total: int):
-    from stable_baselines3.common.callbacks import BaseCallback
-    from tqdm import tqdm
-
-    class Progress(BaseCallback):
-        def _on_training_start(self):
-            self.bar = tqdm(total=total, initial=self.model.num_timesteps, unit="step", file=sys.stderr,
-                            disable=None, dynamic_ncols=True)
-
-        def _on_step(self):
-            self.bar.update(self.model.num_timesteps - self.bar.n)
-            return True
-
-        def _on_training_end(self):
-            self.bar.close()
-
-    return Progress()
-
-
-def learning_curve_files(run: Path, title: str) -> dict | None:
-    """``learning_curve.csv`` and ``.png`` from the EvalCallback's ``evaluations.npz``; the last evaluation."""
-    path = run / "evaluations.npz"
-    if not path.is_file():
-        return None
-    data = np.load(path)
-    steps, returns = data["timesteps"], data["results"].mean(axis=1)
-    with replacing(run / "learning_curve.csv") as tmp:
-        np.savetxt(tmp, np.column_stack([steps, returns]), delimiter=",", header="timesteps,mean_return",
-                   comments="", fmt=["%d", "%.6g"])
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    ax.plot(steps, returns, marker="o", ms=3)
-    ax.set_xlabel("environment steps")
-    ax.set_ylabel("mean evaluation return")
-    ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    save_figure(fig, run / "learning_curve.png", dpi=100)
-    plt.close(fig)
-    return {"timesteps": int(steps[-1]), "mean_return": float(returns[-1]),
-            "best_mean_return": float(returns.max()), "episodes": int(data["results"].shape[1])}
-
-
-def save_result(model, run: Path, meta: dict) -> None:
-    with replacing(run / "model.zip") as tmp:
-        model.save(tmp)
-    vec = model.get_vec_normalize_env()
-    if vec is not None:
-        with replacing(run / "vecnormalize.pkl") as tmp:
-            vec.save(str(tmp))
-    meta["steps"] = int(model.num_timesteps)
-    meta["last_evaluation"] = learning_curve_files(run, f"{meta['algorithm']} on {meta['env_id']}")
-    write_text(run / "metadata.json", json.dumps(meta, indent=1) + "\n")
-
-
-def callbacks_saving_atomically():
-    """stable-baselines3's checkpoint and evaluation callbacks, with every file they save written to a
-    temporary name and renamed into place (:mod:`snake_gym.atomic_files`): a run killed at any moment leaves
-    complete checkpoints, ``evaluations.npz`` and ``best_model.zip``, never torn ones."""
-    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
-
-    class Checkpoints(CheckpointCallback):
-        """Saves the VecNormalize statistics first and the model second, so that a checkpoint's ``.zip``
-        only exists with its statistics beside it (:func:`latest_checkpoint` relies on it)."""
-
-        def _on_step(self) -> bool:
-            if self.n_calls % self.save_freq == 0:
-                vec = self.model.get_vec_normalize_env()
-                if self.save_vecnormalize and vec is not None:
-                    with replacing(self._checkpoint_path("vecnormalize_", extension="pkl")) as tmp:
-                        vec.save(str(tmp))
-                with replacing(self._checkpoint_path(extension="zip")) as tmp:
-                    self.model.save(tmp)
-            return True
-
-    class Evaluation(EvalCallback):
-        """EvalCallback writing into a hidden folder of the run; each file is moved into the run once whole."""
-
-        def __init__(self, *args, run: Path, **kwargs):
-            self.run, self.staging = run, run / ".saving"
-            super().__init__(*args, log_path=str(self.staging), best_model_save_path=str(self.staging), **kwargs)
-
-        def _on_step(self) -> bool:
-            keep_going = super()._on_step()
-            for name in ("evaluations.npz", "best_model.zip"):
-                src = self.staging / name
-                if src.is_file():
-                    with open(src, "rb") as f:
-                        os.fsync(f.fileno())
-                    os.replace(src, self.run / name)
-            return keep_going
-
-    return Checkpoints, Evaluation
-
-
-def latest_checkpoint(run: Path) -> Path:
-    """The checkpoint with the most steps in ``run/checkpoints`` (for ``--resume latest``).
-
-    Raises:
-        SystemExit: there is none.
-    """
-    found = sorted(((int(m.group(1)), p) for p in (run / "checkpoints").glob("rl_model_*_steps.zip")
-                    if (m := re.fullmatch(r"rl_model_(\d+)_steps\.zip", p.name))), key=lambda sp: sp[0])
-    if not found:
-        raise SystemExit(f"--resume latest: no checkpoint in {run / 'checkpoints'}")
-    return found[-1][1]
-
-
-def residual_metadata(hp: dict) -> dict | None:
-    """The residual baseline as FixedOffsets arguments and the scale, if the env_wrapper is a ResidualAction."""
-    entries = hp.get("env_wrapper") or []
-    for entry in entries if isinstance(entries, list) else [entries]:
-        name, kwargs = (entry, {}) if isinstance(entry, str) else next(iter(entry.items()))
-        if name.endswith("ResidualAction"):
-            from snake_gym.wrappers import baseline_policy
-
-            kwargs = kwargs or {}
-            base = baseline_policy(kwargs.get("baseline", "IV-B position compliance"), hp.get("_env_id"))
-            return {"baseline": {"rho_a": base.rho_a, "rho_phi": base.rho_phi, **base.env_kwargs},
-                    "scale": float(kwargs.get("scale", 0.5))}
-    return None
+from snake_gym.atomic_files import replacing
+from snake_gym.training import ALGOS, ROOT, SHIPPED_FILES, literal_or_word, load_hyperparams, train
 
 
 def main(argv=None) -> None:
@@ -280,6 +51,8 @@ def main(argv=None) -> None:
     parser.add_argument("--steps", type=int, help="total environment steps (default: the YAML's n_timesteps)")
     parser.add_argument("--seed", type=int, default=0, help="training seed, 0-89 (seeds stay below 1000)")
     parser.add_argument("--n-envs", type=int, help="vectorised environments (default: the YAML's, or one per core)")
+    parser.add_argument("--vec-env", choices=("auto", "subproc", "dummy"), default="auto",
+                        help="environments in worker processes or in this one (default: workers for more than one)")
     parser.add_argument("--run", help="run folder (default runs/<algo>_<task>_seed<seed>)")
     parser.add_argument("--resume", help="a checkpoint .zip to carry on from, or 'latest': the run's newest")
     parser.add_argument("--eval-freq", type=int, default=10_000, help="evaluate every this many steps")
@@ -294,111 +67,22 @@ def main(argv=None) -> None:
         parser.error("--seed must be in 0-89: training seeds 10*seed+i and 900+seed stay below 1000")
     conf = Path(args.conf) if args.conf else ROOT / "hyperparams" / f"{args.algo}.yml"
     hp = load_hyperparams(conf, args.env)
-    hp["_env_id"] = args.env
     for item in args.env_kwargs:
         key, sep, value = item.partition(":")
         if not sep:
             parser.error(f"--env-kwargs takes KEY:VALUE, got {item!r}")
-        try:
-            value = ast.literal_eval(value)
-        except (ValueError, SyntaxError):
-            pass  # a bare word: a string
-        hp["env_kwargs"] = {**(hp.get("env_kwargs") or {}), key: value}
-    total = int(args.steps if args.steps is not None else hp.get("n_timesteps", 100_000))
-    n_envs = int(args.n_envs or hp.get("n_envs") or os.cpu_count() or 1)
+        hp["env_kwargs"] = {**(hp.get("env_kwargs") or {}), key: literal_or_word(value)}
     run = Path(args.run) if args.run else ROOT / "runs" / f"{args.algo}_{args.env.split('/')[-1]}_seed{args.seed}"
-    run.mkdir(parents=True, exist_ok=True)
-
-    import stable_baselines3
-    import torch
-    from stable_baselines3.common.callbacks import CallbackList
-    from stable_baselines3.common.logger import configure
-    from stable_baselines3.common.vec_env import VecNormalize
-
-    torch.set_num_threads(1)  # the cores run the environments
-    algo_cls = getattr(stable_baselines3, args.algo.upper())
-    env = make_envs(args.env, hp, n_envs, seed=10 * args.seed)
-    eval_env = make_envs(args.env, hp, 1, seed=900 + args.seed, eval_env=True)
-    algo_kwargs = {k: v for k, v in hp.items() if k not in ZOO_KEYS and not k.startswith("_")}
-    for key in ("learning_rate", "clip_range"):
-        if isinstance(algo_kwargs.get(key), str) and algo_kwargs[key].startswith("lin_"):
-            algo_kwargs[key] = linear_schedule(float(algo_kwargs[key][4:]))
-    if args.resume:
-        checkpoint = latest_checkpoint(run) if args.resume == "latest" else Path(args.resume)
-        stats = checkpoint.with_name(checkpoint.name.replace("rl_model_", "rl_model_vecnormalize_")
-                                     .replace(".zip", ".pkl"))
-        if isinstance(env, VecNormalize):
-            if not stats.is_file():
-                raise SystemExit(f"no VecNormalize statistics beside {checkpoint} (looked for {stats.name})")
-            env = VecNormalize.load(str(stats), env.venv)
-        model = algo_cls.load(checkpoint, env=env, device="cpu")
-        print(f"resuming from {checkpoint} at {model.num_timesteps} steps", flush=True)
-    else:
-        model = algo_cls(hp.get("policy", "MlpPolicy"), env, seed=args.seed, device="cpu",
-                         policy_kwargs=hp.get("policy_kwargs"), verbose=0, **algo_kwargs)
-    formats = ["csv"]
-    try:
-        import tensorboard  # noqa: F401
-
-        formats.append("tensorboard")
-    except ImportError:
-        pass
-    progress_csv = run / "logs" / "progress.csv"
-    if args.resume and progress_csv.is_file():  # SB3's CSV logger starts the file afresh: keep the old one
-        os.replace(progress_csv, run / "logs" / f"progress_until_{model.num_timesteps}.csv")
-    model.set_logger(configure(str(run / "logs"), formats))
-    Checkpoints, Evaluation = callbacks_saving_atomically()
-    evaluation = Evaluation(eval_env, run=run, eval_freq=max(args.eval_freq // n_envs, 1),
-                            n_eval_episodes=args.eval_episodes, deterministic=True, verbose=0)
-    if args.resume and (run / "evaluations.npz").is_file():  # keep the learning curve up to the checkpoint
-        old = np.load(run / "evaluations.npz")
-        keep = old["timesteps"] <= model.num_timesteps
-        evaluation.evaluations_timesteps = list(old["timesteps"][keep])
-        evaluation.evaluations_results = [list(r) for r in old["results"][keep]]
-        evaluation.evaluations_length = [list(n) for n in old["ep_lengths"][keep]]
-    # The evaluation before the checkpoint: a checkpoint at N steps then implies the evaluation due at N is
-    # saved, so a run killed between the two loses neither.
-    callbacks = CallbackList([
-        evaluation,
-        Checkpoints(max(args.checkpoint_freq // n_envs, 1), str(run / "checkpoints"), save_vecnormalize=True),
-        progress_callback(total),
-    ])
-    meta = {"algorithm": args.algo.upper(), "env_id": args.env, "env_kwargs": hp.get("env_kwargs") or {},
-            "residual": residual_metadata(hp),
-            "command": " ".join(["python", "scripts/train.py", *(argv if argv is not None else sys.argv[1:])]),
-            "seed": args.seed, "commit": _commit(), "date": datetime.date.today().isoformat(),
-            "hyperparams": {k: v for k, v in hp.items() if not k.startswith("_")}, "conf": str(conf.name),
-            "n_envs": n_envs, "total_steps": total, "cpu_count": os.cpu_count(),
-            "stable_baselines3": stable_baselines3.__version__}
-    if meta["residual"] is not None:  # the interface a residual policy needs is its baseline's
-        meta["env_kwargs"] = {**meta["env_kwargs"], **{k: v for k, v in meta["residual"]["baseline"].items()
-                                                       if k not in ("rho_a", "rho_phi")}}
-    wall = time.perf_counter()
-    interrupted = False
-    # Ctrl-C (SIGINT) saves: also where the shell that started us ignores it (a background job of a script).
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    try:
-        model.learn(total - model.num_timesteps, callback=callbacks, reset_num_timesteps=False)
-    except KeyboardInterrupt:
-        interrupted = True
-        print(f"\ninterrupted at {model.num_timesteps} steps; saving", flush=True)
-    earlier_s = 0.0  # a resumed run adds the time the run before it took
-    if args.resume and (run / "metadata.json").is_file():
-        earlier_s = json.loads((run / "metadata.json").read_text()).get("wall_s", 0.0)
-    meta["wall_s"] = round(time.perf_counter() - wall + earlier_s, 1)
-    meta["interrupted"] = interrupted
-    save_result(model, run, meta)
-    for vec in (env, eval_env):
-        try:
-            vec.close()
-        except (EOFError, BrokenPipeError, ConnectionResetError):  # workers already ended by the Ctrl-C
-            pass
+    command = " ".join(["python", "scripts/train.py", *(argv if argv is not None else sys.argv[1:])])
+    meta = train(args.env, args.algo, hp, run, total_steps=args.steps, seed=args.seed, n_envs=args.n_envs,
+                 vec_env=args.vec_env, eval_freq=args.eval_freq, eval_episodes=args.eval_episodes,
+                 checkpoint_freq=args.checkpoint_freq, resume=args.resume, command=command, conf_name=conf.name)
     print(f"{meta['steps']} steps in {meta['wall_s']:.0f} s; wrote {run}/model.zip, metadata.json"
-          + (f" (resume: --resume {run}/checkpoints/<latest>.zip)" if interrupted else ""))
+          + (f" (resume: --resume {run}/checkpoints/<latest>.zip)" if meta["interrupted"] else ""))
     if args.ship:
         ship = Path(args.ship)
         ship.mkdir(parents=True, exist_ok=True)
-        for name in ("model.zip", "vecnormalize.pkl", "metadata.json", "learning_curve.csv", "learning_curve.png"):
+        for name in SHIPPED_FILES:
             if (run / name).is_file():
                 with replacing(ship / name) as tmp:
                     shutil.copy2(run / name, tmp)

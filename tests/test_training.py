@@ -16,13 +16,12 @@ import yaml
 
 import snake_gym
 from baselines import PositionCompliance, best_fixed_offsets
+from snake_gym import training as train
 from snake_gym.learned import LearnedPolicy
 from snake_gym.wrappers import ResidualAction, baseline_policy, residual_action
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "scripts" / "train.py"
-sys.path.insert(0, str(SCRIPT.parent))
-import train  # noqa: E402
 
 
 def test_a_zero_residual_is_the_baseline_and_the_residual_is_scaled_and_clipped():
