@@ -40,11 +40,8 @@ tasks, seeds, learned models or code is refused (``--restart`` discards it).
 from __future__ import annotations
 
 import argparse
-import csv
 import functools
 import hashlib
-import json
-import math
 import os
 import shutil
 import sys
@@ -64,9 +61,8 @@ from baselines import (  # noqa: E402
     most_successful_fixed_offsets,
     tuned_fixed_offsets,
 )
-from snake_gym.atomic_files import open_replacing, replacing, save_figure, write_text  # noqa: E402
+from snake_gym.atomic_files import replacing, save_figure, write_text  # noqa: E402
 from snake_gym.evaluation import (  # noqa: E402
-    METRICS,
     EpisodeJournal,
     Task,
     evaluate,
@@ -77,19 +73,12 @@ from snake_gym.evaluation import (  # noqa: E402
     summarize,
 )
 from snake_gym.learned import find_learned_policies, learning_curve  # noqa: E402
+from snake_gym.report import HELD, bar_plot, markdown_tables, write_files  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 TASKS = [Task(env_id.split("/")[1], env_id) for env_id in snake_gym.ENV_IDS]
-HELD = "PoleHeld-v0"
 #: The folder in ``--out`` where a run keeps its finished episodes until every file is written.
 JOURNALS = ".journal"
-#: Columns of the printed table: (metric, header, scale, digits); the held task adds HELD_COLUMNS.
-COLUMNS = [("return", "return", 1, 1), ("success", "success %", 100, 0), ("fell", "fell %", 100, 0),
-           ("climb speed", "climb (cm/s)", 100, 2), ("time to success", "to success (s)", 1, 1),
-           ("energy per metre", "energy/m (N²m s)", 1, 0), ("peak motor torque", "peak torque (N m)", 1, 2)]
-HELD_COLUMNS = [("peak hold force", "hand force (N)", 1, 0), ("peak hold torque", "hand torque (N m)", 1, 2),
-                ("peak grip slip", "grip slip (mm)", 1000, 2),
-                ("climb after release", "climb after release (cm)", 100, 1)]
 
 
 def policies(models_dir: Path) -> dict:
@@ -135,80 +124,7 @@ def fingerprint(entries: dict, tasks, seeds, models_dir: Path, grid_seeds: int) 
     }
 
 
-def fmt(cell: dict, scale: float, digits: int) -> str:
-    if cell["n"] == 0 or math.isnan(cell["mean"]):
-        return "-"
-    m, lo, hi = (cell[k] * scale for k in ("mean", "low", "high"))
-    return f"{m:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
-
-
-def markdown_tables(summary: dict, names, tasks, n_seeds: int) -> str:
-    lines = [f"Mean [95 % bootstrap interval] over {n_seeds} episodes per cell (evaluation seeds "
-             f"{evaluation_seeds(1)[0]}-{evaluation_seeds(n_seeds)[-1]}); IQM: interquartile mean of the return; "
-             "time to success and energy per metre over the episodes that succeeded or climbed.\n"]
-    for task in tasks:
-        cols = COLUMNS + (HELD_COLUMNS if task.name == HELD else [])
-        lines.append(f"\n### {task.name}\n")
-        lines.append("| policy | " + " | ".join(h for _, h, _, _ in cols[:1]) + " | IQM | "
-                     + " | ".join(h for _, h, _, _ in cols[1:]) + " |")
-        lines.append("|---" * (len(cols) + 2) + "|")
-        for name in names:
-            s = summary[name][task.name]
-            cells = [fmt(s[m], sc, d) for m, _, sc, d in cols]
-            r = s["return"]
-            iqm = f"{r['iqm']:.1f}"
-            lines.append(f"| {name} | {cells[0]} | {iqm} | " + " | ".join(cells[1:]) + " |")
-    return "\n".join(lines) + "\n"
-
-
-def write_files(out: Path, results, summary: dict, names, tasks, meta: dict) -> None:
-    with open_replacing(out / "episodes.csv", newline="") as f:
-        writer = csv.writer(f)
-        fields = [m[1] for m in METRICS]
-        writer.writerow(["policy", "task", "seed", "steps", *fields])
-        for r in results:
-            rec = r.record
-            writer.writerow([r.policy, r.task, rec.seed, rec.steps, *(getattr(rec, k) for k in fields)])
-    with open_replacing(out / "summary.csv", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(["policy", "task", "metric", "unit", "mean", "low", "high", "n", "episodes"])
-        for name in names:
-            for task in tasks:
-                s = summary[name][task.name]
-                for metric, _, unit in METRICS:
-                    c = s[metric]
-                    writer.writerow([name, task.name, metric, unit, c["mean"], c["low"], c["high"], c["n"],
-                                     s["episodes"]])
-                writer.writerow([name, task.name, "return IQM", "-", s["return"]["iqm"], s["return"]["iqm_low"],
-                                 s["return"]["iqm_high"], s["return"]["n"], s["episodes"]])
-    write_text(out / "summary.json", json.dumps({**meta, "summary": summary}, indent=1, allow_nan=True) + "\n")
-
-
 # ---------------------------------------------------------------------------------------------- plots
-def bar_plot(plt, summary: dict, names, tasks, path: Path) -> None:
-    rows = [("return", "return", 1), ("success", "success rate", 1), ("climb speed", "climb speed (cm/s)", 100)]
-    fig, axes = plt.subplots(len(rows), len(tasks), figsize=(3.2 * len(tasks) + 0.5, 2.6 * len(rows)), squeeze=False)
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    x = np.arange(len(names))
-    for j, task in enumerate(tasks):
-        for i, (metric, label, scale) in enumerate(rows):
-            ax = axes[i, j]
-            cells = [summary[n][task.name][metric] for n in names]
-            mean = np.array([c["mean"] for c in cells]) * scale
-            err = np.array([[c["mean"] - c["low"], c["high"] - c["mean"]] for c in cells]).T * scale
-            ax.bar(x, mean, yerr=err, capsize=3, color=[colors[k % len(colors)] for k in range(len(names))])
-            ax.axhline(0.0, color="k", lw=0.5)
-            ax.set_xticks(x, names, fontsize=6, rotation=30, ha="right")
-            if i == 0:
-                ax.set_title(task.name)
-            if j == 0:
-                ax.set_ylabel(label)
-    fig.suptitle("Mean per policy and task, with 95 % bootstrap intervals", fontsize=10)
-    fig.tight_layout()
-    save_figure(fig, path, dpi=100)
-    plt.close(fig)
-
-
 #: The fronts drawn: task -> (cost metric, its record field, axis label, log axis, a limit line or None).
 FRONTS = {
     HELD: ("peak hold force", "peak_hold_force_n", "peak force the hand felt (N)", True,
