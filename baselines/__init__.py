@@ -25,6 +25,22 @@ PAPER_BASELINES = {
     "IV-B position compliance": PositionCompliance,
 }
 
+#: The fixed-offset grid searched (rad): ``rho_a`` with every ``rho_phi`` of either phase reference (a phase
+#: offset with ``"estimate"``, a phase step per 50 ms period with ``"command"``: 0.5-4 rad/s).
+#: ``scripts/tune_fixed_offsets.py`` searches it in one process, ``scripts/sweep.py --grid`` as Ray trials.
+#: 0.15 in rho_a and 0.125, 0.15 in rho_phi were added when fixed offsets between the first grid's points
+#: (0.1, 0.2) got over the widening step and taper in time where every grid point missed it.
+TUNING_GRID = {"rho_a": (0.0, 0.05, 0.1, 0.15, 0.2, 0.3),
+               "rho_phi": {"estimate": (0.02, 0.05, 0.1, 0.125, 0.15, 0.2, 0.314, 0.4),
+                           "command": (0.025, 0.05, 0.1, 0.2)}}
+
+
+def tuning_grid():
+    """The grid points of :data:`TUNING_GRID` as ``(phase_reference, rho_a, rho_phi)``, in the search's order."""
+    for reference, values in TUNING_GRID["rho_phi"].items():
+        for rho_a in TUNING_GRID["rho_a"]:
+            for rho_phi in values:
+                yield reference, rho_a, rho_phi
 
 
 @lru_cache(maxsize=1)
@@ -60,5 +76,5 @@ def most_successful_fixed_offsets(task_id: str) -> FixedOffsets:
     return best_fixed_offsets(task_id, by="success")
 
 
-__all__ = ["PAPER_BASELINES", "CurvatureCompliance", "FixedOffsets", "OpenLoopPolicy", "PositionCompliance",
+__all__ = ["PAPER_BASELINES", "TUNING_GRID", "tuning_grid", "CurvatureCompliance", "FixedOffsets", "OpenLoopPolicy", "PositionCompliance",
            "best_fixed_offsets", "most_successful_fixed_offsets", "tuned_fixed_offsets"]

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import itertools
 import json
 import os
 import subprocess
@@ -30,22 +29,13 @@ from pathlib import Path
 import numpy as np
 
 import snake_gym
-from baselines import FixedOffsets
+from baselines import TUNING_GRID, FixedOffsets, tuning_grid
 from snake_gym.atomic_files import write_text
 from snake_gym.evaluation import TUNING_SEED_START, evaluate
 
-#: The grid (rad).  0.15 in rho_A and 0.125, 0.15 in rho_phi were added when fixed offsets between the first
-#: grid's points (0.1, 0.2) got over the widening step and taper in time where every grid point missed it.
-RHO_A = (0.0, 0.05, 0.1, 0.15, 0.2, 0.3)
-RHO_PHI = {"estimate": (0.02, 0.05, 0.1, 0.125, 0.15, 0.2, 0.314, 0.4), "command": (0.025, 0.05, 0.1, 0.2)}
+RHO_A, RHO_PHI = TUNING_GRID["rho_a"], TUNING_GRID["rho_phi"]
 #: Tuning seeds start here (evaluation seeds start at EVALUATION_SEED_START, 100000).
 FIRST_TUNING_SEED = TUNING_SEED_START
-
-
-def grid():
-    for reference, values in RHO_PHI.items():
-        for rho_a, rho_phi in itertools.product(RHO_A, values):
-            yield reference, rho_a, rho_phi
 
 
 def _commit() -> str:
@@ -79,7 +69,7 @@ def main(argv=None) -> None:
                              "merge only the same seeds and grid (or re-tune every task)")
         result = previous
     for task in args.tasks or snake_gym.ENV_IDS:
-        points = list(grid())
+        points = list(tuning_grid())
         policies = {f"{ref}:{a}:{p}": FixedOffsets(a, p, phase_reference=ref) for ref, a, p in points}
         results = evaluate(policies, [task], seeds, n_workers=args.workers)
         rows = []

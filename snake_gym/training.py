@@ -276,7 +276,8 @@ def residual_metadata(hp: dict) -> dict | None:
 def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = None, seed: int = 0,
           n_envs: int | None = None, vec_env: str = "auto", eval_freq: int = 10_000, eval_episodes: int = 5,
           checkpoint_freq: int = 20_000, resume: str | None = None, command: str | None = None,
-          conf_name: str | None = None, progress: bool = True, torch_threads: int = 1) -> dict:
+          conf_name: str | None = None, progress: bool = True, torch_threads: int = 1,
+          device: str = "cpu") -> dict:
     """Train ``algo`` (one of :data:`ALGOS`) on ``env_id`` with the hyperparameters ``hp`` (an entry of
     :func:`load_hyperparams`, with any overrides applied) into the folder ``run``; returns the metadata it
     writes to ``run/metadata.json``.
@@ -292,6 +293,7 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
         command: the command line to record (default: this process's).
         progress: show a progress bar on stderr.
         torch_threads: torch's threads (1 where the cores run the environments).
+        device: torch's device for the networks (``"cpu"``, ``"cuda"``).
 
     Ctrl-C (SIGINT) stops the training and saves what there is (``metadata["interrupted"]``).
 
@@ -331,10 +333,10 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
             if not stats.is_file():
                 raise SystemExit(f"no VecNormalize statistics beside {checkpoint} (looked for {stats.name})")
             env = VecNormalize.load(str(stats), env.venv)
-        model = algo_cls.load(checkpoint, env=env, device="cpu")
+        model = algo_cls.load(checkpoint, env=env, device=device)
         print(f"resuming from {checkpoint} at {model.num_timesteps} steps", flush=True)
     else:
-        model = algo_cls(hp.get("policy", "MlpPolicy"), env, seed=seed, device="cpu",
+        model = algo_cls(hp.get("policy", "MlpPolicy"), env, seed=seed, device=device,
                          policy_kwargs=hp.get("policy_kwargs"), verbose=0, **algo_kwargs)
     formats = ["csv"]
     try:

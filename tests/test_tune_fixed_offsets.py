@@ -57,7 +57,7 @@ def test_tasks_merges_into_the_shipped_file_and_keeps_every_other_entry(tune, tm
     most = entry["most_successful"]  # success first, then the return: the point of rho_phi 0.314 nearest (0.2, 0.1)
     assert (most["rho_a"], most["rho_phi"], most["success_rate"]) == (0.2, 0.314, 1.0)
     assert entry["best"]["success_rate"] == 0.0 and entry["grid"][0]["successes"] == [False] * len(shipped["seeds"])
-    assert len(entry["grid"]) == len(list(tune.grid())) and entry["tuned_by"]["command"].endswith(
+    assert len(entry["grid"]) == len(list(tune.tuning_grid())) and entry["tuned_by"]["command"].endswith(
         f"--tasks SnakeGym/PoleWidening-v0 --out {out}") and entry["tuned_by"]["wall_s"] >= 0
     assert not out.with_suffix(".tmp").exists()
 

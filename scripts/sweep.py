@@ -1,0 +1,161 @@
+"""Sweep trainings (algorithm x task x seed x hyperparameters) and the fixed-offset grid on Ray, merged into the
+evaluation's tables.
+
+    python scripts/sweep.py --out sweeps/NAME [--algo ppo ...] [--tasks PoleClimb-v0 ...] [--seeds 0 1 ...]
+                            [--steps N] [--hp KEY=V1,V2 ...] [--eval-episodes 10] [--grid [--grid-seeds 6]]
+                            [--cpus-per-trial 1] [--gpus-per-trial 0] [--retries 2]
+                            [--address ADDRESS] [--num-cpus N] [--ship-code] [--runtime-env JSON]
+                            [--serial] [--restart]
+
+Needs the ``ray`` extra (``pip install -e '.[ray]'``), except with ``--serial``.  The code is
+:mod:`snake_gym.sweep` (its docstring is the manual: what a trial is, where trials run, how a sweep resumes
+and what it writes).  In short:
+
+* each training trial trains with :func:`snake_gym.training.train` (``scripts/train.py``'s code) on the
+  hyperparameters of ``hyperparams/<algo>.yml`` for its task, with the ``--hp`` values over them (every
+  combination of them is a variant; ``env_kwargs.NAME=...`` sets an environment argument), and evaluates the
+  final model on ``--eval-episodes`` evaluation seeds; ``--grid`` adds a trial per point of the fixed-offset
+  grid (or of ``--grid-points``) and task, on ``--grid-seeds`` tuning seeds;
+* Ray: a local instance is started for the sweep unless ``--address`` (or ``RAY_ADDRESS``) names a cluster
+  (``auto``: the one ``ray start --head`` runs on this machine); each trial reserves ``--cpus-per-trial``
+  CPUs and ``--gpus-per-trial`` GPUs, and Ray runs as many at once as fit; ``--serial`` runs them one after
+  another in this process instead;
+* a progress bar over the trials, and a line per finished, retried or failed trial;
+* interrupted (Ctrl-C, a killed driver), the same command resumes: the finished trials are kept in
+  ``--out/trials`` and skipped; a failing trial is retried ``--retries`` times, then reported, and the sweep
+  goes on (the exit status is 1 when any trial failed);
+* ``--out`` gets ``summary.md``, ``summary.csv``, ``summary.json``, ``episodes.csv``, ``bars.png`` (the
+  evaluation's files, a row per trained policy), ``trials.csv`` (every trial's configuration and figures),
+  ``models/<trial>/`` (evaluate them with ``scripts/evaluate.py --models <out>/models``) and, with ``--grid``,
+  ``fixed_offsets.json`` (``scripts/tune_fixed_offsets.py``'s format).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+from snake_gym.sweep import SweepError, grid_trials, run_sweep, training_trials
+from snake_gym.training import ALGOS, literal_or_word
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def parse_hp(items) -> dict:
+    """``["learning_rate=1e-4,3e-4", "env_kwargs.phase_reference=estimate"]`` -> ``{key: [values]}``."""
+    overrides = {}
+    for item in items:
+        key, sep, values = item.partition("=")
+        if not sep or not key or not values:
+            raise ValueError(f"--hp takes KEY=VALUE[,VALUE...], got {item!r}")
+        overrides[key] = [literal_or_word(v) for v in _split(values)]
+    return overrides
+
+
+def parse_points(items):
+    """``["estimate:0.1:0.05"]`` -> ``[("estimate", 0.1, 0.05)]``; None stays None (the whole grid)."""
+    if items is None:
+        return None
+    points = []
+    for item in items:
+        parts = item.split(":")
+        try:
+            points.append((parts[0], float(parts[1]), float(parts[2])))
+        except (IndexError, ValueError):
+            raise ValueError(f"--grid-points takes REF:RHO_A:RHO_PHI, e.g. estimate:0.1:0.05, got {item!r}") from None
+        if len(parts) != 3:
+            raise ValueError(f"--grid-points takes REF:RHO_A:RHO_PHI, e.g. estimate:0.1:0.05, got {item!r}")
+    return points
+
+
+def _split(text: str) -> list[str]:
+    """Split on the commas outside brackets and quotes (``[64, 64],[128, 128]`` is two values)."""
+    parts, depth, quote, current = [], 0, None, ""
+    for ch in text:
+        if quote:
+            quote = None if ch == quote else quote
+        elif ch in "'\"":
+            quote = ch
+        elif ch in "[({":
+            depth += 1
+        elif ch in "])}":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            parts.append(current)
+            current = ""
+            continue
+        current += ch
+    return parts + [current]
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--out", required=True, help="the sweep's folder (a sweep run again here resumes)")
+    parser.add_argument("--algo", nargs="+", choices=ALGOS, default=[], help="algorithms to train (none: only --grid)")
+    parser.add_argument("--tasks", nargs="+", default=["PoleClimb-v0"], help="task names or ids")
+    parser.add_argument("--seeds", nargs="+", type=int, default=[0], help="training seeds, 0-89")
+    parser.add_argument("--steps", type=int, default=100_000, help="environment steps per training")
+    parser.add_argument("--hp", nargs="+", default=[], metavar="KEY=V1,V2",
+                        help="hyperparameter values over the YAML's (each combination a variant); values are "
+                             "Python literals; env_kwargs.NAME=... for an environment argument")
+    parser.add_argument("--conf", help="rl-zoo3 YAML (default hyperparams/<algo>.yml)")
+    parser.add_argument("--eval-episodes", type=int, default=10, help="evaluation episodes per trained model")
+    parser.add_argument("--eval-freq", type=int, help="the training's evaluations every N steps (default: steps/5)")
+    parser.add_argument("--n-envs", type=int, help="environments per training (default: the YAML's)")
+    parser.add_argument("--grid", action="store_true", help="add the fixed-offset grid's trials on --tasks")
+    parser.add_argument("--grid-seeds", type=int, default=6, help="tuning seeds per grid point (default 6)")
+    parser.add_argument("--grid-points", nargs="+", metavar="REF:RHO_A:RHO_PHI",
+                        help="these grid points instead of the whole grid (e.g. estimate:0.1:0.05)")
+    parser.add_argument("--cpus-per-trial", type=int, default=1)
+    parser.add_argument("--gpus-per-trial", type=float, default=0)
+    parser.add_argument("--retries", type=int, default=2, help="submissions of a failed trial after its first")
+    parser.add_argument("--address", help="Ray cluster to join (default: $RAY_ADDRESS, else a local Ray); "
+                                          "'auto': the one started on this machine with ray start")
+    parser.add_argument("--num-cpus", type=int, help="CPUs of the local Ray (default: all)")
+    parser.add_argument("--ship-code", action="store_true",
+                        help="send this snake_gym and baselines to the workers (runtime_env py_modules)")
+    parser.add_argument("--runtime-env", help="more of Ray's runtime_env, as JSON (e.g. '{\"pip\": [...]}')")
+    parser.add_argument("--serial", action="store_true", help="no Ray: the trials one after another here")
+    parser.add_argument("--restart", action="store_true", help="discard the finished trials in --out first")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar (the lines stay)")
+    args = parser.parse_args(argv)
+    if not args.algo and not args.grid:
+        parser.error("nothing to sweep: give --algo, --grid or both")
+    try:
+        overrides = parse_hp(args.hp)
+        trials = []
+        if args.algo:
+            trials += training_trials(args.algo, args.tasks, args.seeds, args.steps, overrides, conf=args.conf,
+                                      eval_episodes=args.eval_episodes, eval_freq=args.eval_freq,
+                                      n_envs=args.n_envs)
+        if args.grid:
+            trials += grid_trials(args.tasks, args.grid_seeds, parse_points(args.grid_points))
+        runtime_env = json.loads(args.runtime_env) if args.runtime_env else None
+    except (ValueError, json.JSONDecodeError) as err:
+        parser.error(str(err))
+    command = " ".join(["python", "scripts/sweep.py", *(argv if argv is not None else sys.argv[1:])])
+    print(f"{len(trials)} trials into {args.out}", flush=True)
+    try:
+        result = run_sweep(trials, args.out, backend="serial" if args.serial else "ray", address=args.address,
+                           num_cpus=args.num_cpus, cpus_per_trial=args.cpus_per_trial,
+                           gpus_per_trial=args.gpus_per_trial, retries=args.retries, ship_code=args.ship_code,
+                           runtime_env=runtime_env, restart=args.restart, progress=not args.no_progress,
+                           meta={"command": command, "cpu_count": os.cpu_count()})
+    except SweepError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"\ninterrupted; the finished trials are kept in {Path(args.out) / 'trials'}: run the same command "
+              "again to resume", file=sys.stderr, flush=True)
+        return 130
+    print((Path(args.out) / "summary.md").read_text())
+    print(f"{len(result['ran'])} trial(s) run in {result['wall_s']:.0f} s, {len(result['skipped'])} skipped "
+          f"(finished before), {len(result['failed'])} failed; wrote {args.out}")
+    return 1 if result["failed"] else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
