@@ -1,0 +1,256 @@
+"""Sweeps (snake_gym.sweep, scripts/sweep.py): trials, the result store, retries, and runs on a local Ray.
+
+The Ray tests need the ``ray`` extra (part of ``dev``, which CI installs); without it they are skipped with
+that reason.  Each starts a local Ray of 2 CPUs (about 5 s) and trains for 512 steps.
+"""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from snake_gym.learned import LearnedPolicy
+from snake_gym.sweep import (
+    SweepError,
+    TrialStore,
+    fixed_offsets_record,
+    grid_trials,
+    policy_label,
+    run_sweep,
+    run_trial,
+    trial_id,
+    training_trials,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / "scripts" / "sweep.py"
+sys.path.insert(0, str(SCRIPT.parent))
+import sweep as sweep_script  # noqa: E402
+
+#: A training as small as gives a model: 512 steps (two PPO updates of 256), two evaluation episodes.
+TINY = dict(steps=512, overrides={"n_steps": [256]}, eval_episodes=2)
+NO_RAY = "the Ray sweep tests need Ray: pip install -e '.[ray]' (the dev extra has it)"
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def ray_available() -> bool:
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+needs_ray = pytest.mark.skipif(not ray_available(), reason=NO_RAY)
+
+
+@pytest.fixture
+def no_cluster(monkeypatch):
+    """No RAY_ADDRESS: the sweep starts its own local Ray."""
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+
+
+# ---------------------------------------------------------------------------------------------- trials
+def test_training_trials_cross_every_variant_and_name_each_by_its_whole_configuration():
+    trials = training_trials(["ppo"], ["PoleClimb-v0", "SnakeGym/PoleHeld-v0"], [0, 1], 1000,
+                             {"learning_rate": [1e-4, 3e-4], "env_kwargs.hold_peak_cost_weight": [2.0]})
+    assert len(trials) == 2 * 2 * 2
+    ids = [trial_id(t) for t in trials]
+    assert len(set(ids)) == len(ids)
+    held = [t for t in trials if t["env_id"] == "SnakeGym/PoleHeld-v0"]
+    assert {t["hp"]["learning_rate"] for t in held} == {1e-4, 3e-4}
+    assert all(t["hp"]["env_kwargs"]["hold_peak_cost_weight"] == 2.0 for t in held)
+    assert all(t["hp"]["env_kwargs"]["phase_reference"] == "estimate" for t in held)  # the YAML's are kept
+    assert policy_label(held[0]) == "PPO env_kwargs.hold_peak_cost_weight=2.0 learning_rate=0.0001"
+    # The seed is part of the trial, not of the policy; any change of configuration is another trial.
+    assert policy_label(held[0]) == policy_label(held[1]) and held[0]["seed"] != held[1]["seed"]
+    changed = dict(trials[0], steps=1001)
+    assert trial_id(changed) != trial_id(trials[0]) and trial_id(dict(trials[0])) == trial_id(trials[0])
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda: training_trials(["dqn"], ["PoleClimb-v0"], [0], 100), "unknown algorithm"),
+    (lambda: training_trials(["ppo"], ["PoleSwim-v0"], [0], 100), "unknown task"),
+    (lambda: training_trials(["ppo"], ["PoleClimb-v0"], [90], 100), "0-89"),
+    (lambda: training_trials(["ppo"], ["PoleClimb-v0"], [0], 0), "steps"),
+    (lambda: training_trials(["ppo"], ["PoleClimb-v0"], [0], 100, {"gamma": 0.9}), "list of values"),
+    (lambda: training_trials(["ppo"], ["PoleClimb-v0"], [0], 100, {"n_timesteps": [5]}), "steps="),
+    (lambda: grid_trials(["PoleClimb-v0"], 0), "at least one seed"),
+    (lambda: grid_trials(["PoleClimb-v0"], 1, [("sideways", 0.1, 0.1)]), "phase_reference"),
+])
+def test_bad_sweeps_are_refused_with_the_reason(call, message):
+    with pytest.raises(ValueError, match=message):
+        call()
+
+
+def test_the_grid_trials_are_the_tuning_scripts_grid_on_its_seeds():
+    from baselines import tuning_grid
+
+    trials = grid_trials(["PoleClimb-v0", "PoleHeld-v0"], 3)
+    assert len(trials) == 2 * len(list(tuning_grid()))
+    assert all(t["seeds"] == [1000, 1001, 1002] for t in trials)
+
+
+def test_hp_and_grid_point_arguments_parse_lists_and_words():
+    assert sweep_script.parse_hp(["policy_kwargs.net_arch=[64, 64],[128, 128]", "env_kwargs.phase_reference=estimate",
+                                  "learning_rate=1e-4,3e-4"]) == {
+        "policy_kwargs.net_arch": [[64, 64], [128, 128]], "env_kwargs.phase_reference": ["estimate"],
+        "learning_rate": [1e-4, 3e-4]}
+    with pytest.raises(ValueError, match="KEY=VALUE"):
+        sweep_script.parse_hp(["learning_rate"])
+    assert sweep_script.parse_points(["command:0.1:0.05"]) == [("command", 0.1, 0.05)]
+    for bad in ("estimate:0.1", "estimate:x:0.1", "estimate:0.1:0.1:0.1"):
+        with pytest.raises(ValueError, match="REF:RHO_A:RHO_PHI"):
+            sweep_script.parse_points([bad])
+
+
+# ---------------------------------------------------------------------------------------------- serial runs
+POINTS = [("estimate", 0.1, 0.05), ("command", 0.1, 0.1)]
+
+
+def test_a_failing_trial_is_retried_and_one_that_keeps_failing_is_reported_without_stopping_the_sweep(tmp_path):
+    ok, flaky, broken = grid_trials(["PoleClimb-v0"], 1, POINTS + [("estimate", 0.0, 0.02)])
+    flaky["fail_attempts"] = 1  # the first attempt fails, the second runs
+    broken["fail_attempts"] = 99
+    result = run_sweep([ok, flaky, broken], tmp_path, backend="serial", retries=2, progress=False, log=lambda _: None)
+    entries = result["entries"]
+    assert entries[trial_id(ok)]["status"] == "done" and entries[trial_id(ok)]["attempts"] == 1
+    assert entries[trial_id(flaky)]["status"] == "done" and entries[trial_id(flaky)]["attempts"] == 2
+    assert "InjectedFailure" in entries[trial_id(flaky)]["errors"][0]["error"]
+    assert entries[trial_id(broken)]["status"] == "failed" and entries[trial_id(broken)]["attempts"] == 3
+    assert [e["attempt"] for e in entries[trial_id(broken)]["errors"]] == [1, 2, 3]
+    assert result["failed"] == [trial_id(broken)]
+    rows = {r["trial"]: r for r in read_csv(tmp_path / "trials.csv")}
+    assert rows[trial_id(broken)]["status"] == "failed" and "fails on purpose" in rows[trial_id(broken)]["error"]
+    summary = (tmp_path / "summary.md").read_text()
+    assert "## Failed trials" in summary and trial_id(broken) in summary
+    # The grid's record has the two points that ran, and a failed trial is run again by the next call.
+    tuned = json.loads((tmp_path / "fixed_offsets.json").read_text())["tasks"]["SnakeGym/PoleClimb-v0"]
+    assert len(tuned["grid"]) == 2
+    assert tuned["best"]["mean_return"] == max(r["mean_return"] for r in tuned["grid"])
+    broken["fail_attempts"] = 0  # now it is another trial (its configuration changed): nothing is rerun but it
+    again = run_sweep([ok, flaky, broken], tmp_path, backend="serial", progress=False, log=lambda _: None)
+    assert again["ran"] == [trial_id(broken)] and sorted(again["skipped"]) == sorted([trial_id(ok), trial_id(flaky)])
+
+
+def test_a_rerun_skips_finished_trials_refuses_other_codes_results_and_restart_discards_them(tmp_path):
+    trials = grid_trials(["PoleClimb-v0"], 1, POINTS)
+    first = run_sweep(trials, tmp_path, backend="serial", progress=False, log=lambda _: None)
+    assert sorted(first["ran"]) == sorted(trial_id(t) for t in trials)
+    store = TrialStore(tmp_path)
+    before = store.path(trial_id(trials[0])).read_bytes()
+    second = run_sweep(trials, tmp_path, backend="serial", progress=False, log=lambda _: None)
+    assert second["ran"] == [] and len(second["skipped"]) == 2
+    assert store.path(trial_id(trials[0])).read_bytes() == before
+    # A torn entry is not a finished trial: it runs again.
+    store.path(trial_id(trials[1])).write_text('{"id": "')
+    third = run_sweep(trials, tmp_path, backend="serial", progress=False, log=lambda _: None)
+    assert third["ran"] == [trial_id(trials[1])]
+    # An entry another version of the code wrote is refused, and restart discards it.
+    entry = json.loads(before)
+    store.path(trial_id(trials[0])).write_text(json.dumps({**entry, "code": "0" * 16}))
+    with pytest.raises(SweepError, match="other code"):
+        run_sweep(trials, tmp_path, backend="serial", progress=False, log=lambda _: None)
+    fourth = run_sweep(trials, tmp_path, backend="serial", restart=True, progress=False, log=lambda _: None)
+    assert len(fourth["ran"]) == 2
+
+
+def test_the_grid_record_picks_the_winners_as_the_tuning_script_does():
+    def entry(ref, a, p, returns, successes):
+        return {"config": {"kind": "fixed_rho", "env_id": "SnakeGym/PoleClimb-v0", "phase_reference": ref,
+                           "rho_a": a, "rho_phi": p, "seeds": [1000, 1001]},
+                "records": [{"episode_return": r, "success": s} for r, s in zip(returns, successes)]}
+
+    record = fixed_offsets_record([entry("estimate", 0.1, 0.05, [10, 12], [False, False]),
+                                   entry("estimate", 0.2, 0.05, [5, 6], [True, True]),
+                                   entry("command", 0.1, 0.1, [4, 4], [True, True])], {})
+    task = record["tasks"]["SnakeGym/PoleClimb-v0"]
+    assert (task["best"]["rho_a"], task["best"]["mean_return"]) == (0.1, 11)
+    assert (task["most_successful"]["rho_a"], task["most_successful"]["phase_reference"]) == (0.2, "estimate")
+    assert record["grid"] == {"rho_a": [0.1, 0.2], "rho_phi": {"estimate": [0.05], "command": [0.1]}}
+
+
+def test_sweep_refuses_empty_repeated_and_unknown_backends(tmp_path):
+    trials = grid_trials(["PoleClimb-v0"], 1, POINTS[:1])
+    for call, message in [(lambda: run_sweep([], tmp_path), "at least one trial"),
+                          (lambda: run_sweep(trials * 2, tmp_path), "repeats"),
+                          (lambda: run_sweep(trials, tmp_path, backend="slurm"), "backend"),
+                          (lambda: run_sweep(trials, tmp_path, backend="serial", cpus_per_trial=0), "cpus")]:
+        with pytest.raises(SweepError, match=message):
+            call()
+
+
+# ---------------------------------------------------------------------------------------------- on Ray
+@needs_ray
+def test_a_two_trial_sweep_on_a_local_ray_merges_both_and_matches_a_run_in_this_process(tmp_path, no_cluster):
+    trials = training_trials(["ppo"], ["PoleClimb-v0"], [0, 1], **TINY)
+    trials[1]["fail_attempts"] = 1  # its first attempt fails on its worker: Ray gives the error back, it is retried
+    start = time.perf_counter()
+    result = run_sweep(trials, tmp_path, backend="ray", num_cpus=2, progress=False, log=lambda _: None)
+    wall = time.perf_counter() - start
+    ids = [trial_id(t) for t in trials]
+    assert result["ran"] and sorted(result["ran"]) == sorted(ids) and result["failed"] == []
+    entries = result["entries"]
+    assert entries[ids[0]]["attempts"] == 1 and entries[ids[1]]["attempts"] == 2
+    assert "InjectedFailure" in entries[ids[1]]["errors"][0]["error"]
+    # The merged table: one policy whose cell pools both trials' evaluation episodes.
+    episodes = read_csv(tmp_path / "episodes.csv")
+    assert sorted({row["trial"] for row in episodes}) == sorted(ids)
+    assert {row["training_seed"] for row in episodes} == {"0", "1"} and len(episodes) == 4
+    summary = read_csv(tmp_path / "summary.csv")
+    ret = [row for row in summary if row["metric"] == "return"]
+    assert [(r["policy"], r["task"], r["episodes"]) for r in ret] == [("PPO n_steps=256", "PoleClimb-v0", "4")]
+    assert json.loads((tmp_path / "summary.json").read_text())["trials"][ids[0]]["config"]["seed"] == 0
+    assert "PPO n_steps=256" in (tmp_path / "summary.md").read_text() and (tmp_path / "bars.png").stat().st_size
+    assert [r["status"] for r in read_csv(tmp_path / "trials.csv")] == ["done", "done"]
+    # Each trained model is a model folder the evaluation loads.
+    policy = LearnedPolicy(tmp_path / "models" / ids[0])
+    assert policy.metadata["seed"] == 0 and policy.metadata["vec_env"] == "DummyVecEnv"
+    # Where a trial runs does not change it: the same trial in this process gives the same episodes.
+    here = run_trial(trials[0])
+    assert [r.episode_return for r in here["records"]] == [r["episode_return"] for r in entries[ids[0]]["records"]]
+    assert wall < 180, f"a 2-trial sweep of 512-step trainings took {wall:.0f} s"
+
+
+@needs_ray
+def test_an_interrupted_sweep_resumes_without_running_its_finished_trial_again(tmp_path, no_cluster):
+    # Two trials at once on 2 CPUs: a grid point (a second or two) and a training (about 15 s); Ctrl-C once the
+    # grid point is kept, while the training runs.
+    out = tmp_path / "sweep"
+    command = [sys.executable, str(SCRIPT), "--out", str(out), "--algo", "ppo", "--tasks", "PoleClimb-v0",
+               "--seeds", "0", "--steps", "512", "--hp", "n_steps=256", "--eval-episodes", "2", "--grid",
+               "--grid-points", "estimate:0.1:0.05", "--grid-seeds", "1", "--num-cpus", "2", "--no-progress"]
+    grid_id = trial_id(grid_trials(["PoleClimb-v0"], 1, [("estimate", 0.1, 0.05)])[0])
+    train_id = trial_id(training_trials(["ppo"], ["PoleClimb-v0"], [0], **TINY)[0])
+    env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
+    proc = subprocess.Popen(command, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    store = TrialStore(out)
+    deadline = time.monotonic() + 120
+    while store.load(grid_id) is None and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    assert store.load(grid_id) is not None, "the grid trial did not finish in time"
+    assert store.load(train_id) is None, "the training finished before the interrupt: the test cannot interrupt it"
+    proc.send_signal(signal.SIGINT)
+    output, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 130, output
+    assert "run the same command again to resume" in output
+    assert store.load(train_id) is None  # the interrupted training left nothing behind as finished
+    kept = store.path(grid_id).read_bytes()
+    resumed = subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stdout + resumed.stderr
+    log = resumed.stdout + resumed.stderr
+    assert "resuming: 1 of 2 trials already finished" in log and "running 1 trial(s)" in log
+    assert f"done {train_id}" in log and f"done {grid_id}" not in log
+    assert store.path(grid_id).read_bytes() == kept  # not run, not rewritten
+    assert {r["trial"]: r["status"] for r in read_csv(out / "trials.csv")} == {train_id: "done", grid_id: "done"}
+    assert (out / "fixed_offsets.json").is_file() and (out / "models" / train_id / "model.zip").is_file()
