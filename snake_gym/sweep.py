@@ -15,8 +15,8 @@ A sweep is a list of *trials*, each a JSON-able configuration that names what it
 :func:`run_sweep` runs the trials and writes, in its output folder:
 
 * ``trials/<id>.json``: one file per finished (or finally failed) trial: its configuration, status, attempts
-  and their errors, the host and wall time, the code it ran (a digest of ``snake_gym`` and ``baselines``) and
-  its episode records; written by the driver as each result comes in, whole or not at all.
+  and their errors, the host and wall time, the code it ran (a digest of ``snake_gym`` and ``baselines``, and
+  where the worker imported ``snake_gym`` from) and its episode records; written by the driver as each result comes in, whole or not at all.
 * ``models/<id>/``: a training trial's model folder (``model.zip``, ``vecnormalize.pkl``, ``metadata.json``,
   ``learning_curve.csv``/``.png``), which ``scripts/evaluate.py --models <out>/models`` evaluates like any
   shipped policy (:mod:`snake_gym.learned`).
@@ -248,8 +248,10 @@ def run_trial(config: dict, attempt: int = 1, cpus: int = 1, gpus: float = 0) ->
     from snake_gym.evaluation import Task, evaluate, evaluation_seeds
 
     task = Task(config["env_id"].split("/")[-1], config["env_id"])
-    result = {"host": socket.gethostname(), "pid": os.getpid(), "code": code_digest(), "files": {},
-              "training": None}
+    import snake_gym
+
+    result = {"host": socket.gethostname(), "pid": os.getpid(), "code": code_digest(),
+              "package": str(Path(snake_gym.__file__).parent), "files": {}, "training": None}
     if config["kind"] == "train":
         from snake_gym.learned import LearnedPolicy
         from snake_gym.training import SHIPPED_FILES, train
@@ -321,6 +323,7 @@ class TrialStore:
                 for name, data in files.items():
                     write_bytes(folder / name, data)
             entry.update(host=result["host"], wall_s=result["wall_s"], code=result["code"],
+                         package=result.get("package"),
                          training=result.get("training"), model=f"models/{tid}" if files else None,
                          records=[_record_to_json(r) for r in result["records"]])
         self.trials_dir.mkdir(parents=True, exist_ok=True)
@@ -386,6 +389,16 @@ class _Ray:
             kwargs = {"num_cpus": num_cpus} if address == "local" and num_cpus else {}
             ray.init(address=address, runtime_env=runtime_env, include_dashboard=False,
                      logging_level="warning", **kwargs)
+        resources = ray.cluster_resources()
+        short = [f"{need:g} {name}(s) per trial, the cluster has {resources.get(key, 0):g}"
+                 for name, key, need in (("CPU", "CPU", cpus_per_trial), ("GPU", "GPU", gpus_per_trial))
+                 if need > resources.get(key, 0)]
+        if short:
+            if self.started and address == "local":  # a local instance does not grow: nothing would ever run
+                ray.shutdown()
+                raise SweepError(f"no trial fits on this machine's Ray: {'; '.join(short)}")
+            print(f"warning: no node has room for a trial yet ({'; '.join(short)}); the trials wait for an "
+                  "autoscaling cluster to add one", file=sys.stderr)
         self.remote = ray.remote(run_trial).options(num_cpus=cpus_per_trial, num_gpus=gpus_per_trial,
                                                     max_retries=0, retry_exceptions=False)
         self.cpus, self.gpus = cpus_per_trial, gpus_per_trial
@@ -492,6 +505,8 @@ def run_sweep(trials: list[dict], out, *, backend: str = "ray", address: str | N
         say(f"resuming: {len(skipped)} of {len(trials)} trials already finished in {store.trials_dir}")
     ran, failed = [], []
     wall = time.perf_counter()
+    report_meta = {**(meta or {}), "backend": backend, "cpus_per_trial": cpus_per_trial,
+                   "gpus_per_trial": gpus_per_trial, "retries": retries, "code": code}
     if todo:
         if backend == "ray":
             env = dict(runtime_env or {})
@@ -539,14 +554,19 @@ def run_sweep(trials: list[dict], out, *, backend: str = "ray", address: str | N
         except BaseException:
             bar.close()
             runner.close(cancel=True)
+            if entries:  # the tables of what finished, marked as partial (the trials themselves are kept)
+                write_report(out, trials, _result(ids, entries, ran, skipped, failed, wall), report_meta)
             raise
         bar.close()
         runner.close()
-    result = {"entries": {tid: entries[tid] for tid in ids if tid in entries}, "ran": ran, "skipped": skipped,
-              "failed": failed, "wall_s": round(time.perf_counter() - wall, 1)}
-    write_report(out, trials, result, {**(meta or {}), "backend": backend, "cpus_per_trial": cpus_per_trial,
-                                        "gpus_per_trial": gpus_per_trial, "retries": retries, "code": code})
+    result = _result(ids, entries, ran, skipped, failed, wall)
+    write_report(out, trials, result, report_meta)
     return result
+
+
+def _result(ids, entries, ran, skipped, failed, wall) -> dict:
+    return {"entries": {tid: entries[tid] for tid in ids if tid in entries}, "ran": ran, "skipped": skipped,
+            "failed": failed, "wall_s": round(time.perf_counter() - wall, 1)}
 
 
 def _headline(entry: dict) -> str:
@@ -595,9 +615,11 @@ def write_report(out, trials: list[dict], result: dict, meta: dict) -> list[str]
         writer.writeheader()
         writer.writerows(rows)
     written.append("trials.csv")
-    lines = [f"# Sweep\n\n{len(trials)} trials: {sum(r['status'] == 'done' for r in rows)} finished, "
+    not_run = len(trials) - len(rows)
+    lines = [f"# Sweep{' (partial: interrupted, or trials not run yet)' if not_run else ''}\n\n"
+             f"{len(trials)} trials: {sum(r['status'] == 'done' for r in rows)} finished, "
              f"{sum(r['status'] == 'failed' for r in rows)} failed after retries, "
-             f"{len(trials) - len(rows)} not run; {len(result['ran'])} run in this call "
+             f"{not_run} not run; {len(result['ran'])} run in this call "
              f"({result['wall_s']:.0f} s), {len(result['skipped'])} finished before it.\n"]
     if meta.get("command"):
         lines.insert(1, f"`{meta['command']}`\n")

@@ -45,7 +45,7 @@ def read_csv(path):
 
 def ray_available() -> bool:
     try:
-        import ray  # noqa: F401
+        import ray  # noqa: F401  (only whether it imports)
     except ImportError:
         return False
     return True
@@ -245,6 +245,8 @@ def test_an_interrupted_sweep_resumes_without_running_its_finished_trial_again(t
     assert proc.returncode == 130, output
     assert "run the same command again to resume" in output
     assert store.load(train_id) is None  # the interrupted training left nothing behind as finished
+    assert "# Sweep (partial" in (out / "summary.md").read_text()  # the tables of what had finished
+    assert [r["trial"] for r in read_csv(out / "trials.csv")] == [grid_id]
     kept = store.path(grid_id).read_bytes()
     resumed = subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
     assert resumed.returncode == 0, resumed.stdout + resumed.stderr
@@ -254,3 +256,28 @@ def test_an_interrupted_sweep_resumes_without_running_its_finished_trial_again(t
     assert store.path(grid_id).read_bytes() == kept  # not run, not rewritten
     assert {r["trial"]: r["status"] for r in read_csv(out / "trials.csv")} == {train_id: "done", grid_id: "done"}
     assert (out / "fixed_offsets.json").is_file() and (out / "models" / train_id / "model.zip").is_file()
+
+
+@needs_ray
+def test_a_trial_that_fits_nowhere_on_the_local_ray_is_refused_not_left_waiting(tmp_path, no_cluster):
+    trials = grid_trials(["PoleClimb-v0"], 1, POINTS[:1])
+    with pytest.raises(SweepError, match="GPU"):
+        run_sweep(trials, tmp_path, backend="ray", num_cpus=1, gpus_per_trial=1, progress=False, log=lambda _: None)
+
+
+def test_a_result_from_other_code_than_the_drivers_is_flagged_and_refused_on_the_next_run(tmp_path, monkeypatch):
+    import snake_gym.sweep as sweep
+
+    real = sweep.run_trial
+
+    def stale_worker(*args, **kwargs):  # a node with another version installed
+        return {**real(*args, **kwargs), "code": "f" * 16}
+
+    monkeypatch.setattr(sweep, "run_trial", stale_worker)
+    trials = grid_trials(["PoleClimb-v0"], 1, POINTS[:1])
+    lines = []
+    run_sweep(trials, tmp_path, backend="serial", progress=False, log=lines.append)
+    assert any("ran other code than the driver" in line for line in lines)
+    monkeypatch.setattr(sweep, "run_trial", real)
+    with pytest.raises(SweepError, match="other code"):
+        run_sweep(trials, tmp_path, backend="serial", progress=False, log=lambda _: None)
