@@ -2,7 +2,8 @@
 evaluation's tables.
 
     python scripts/sweep.py --out sweeps/NAME [--algo ppo ...] [--tasks PoleClimb-v0 ...] [--seeds 0 1 ...]
-                            [--steps N] [--hp KEY=V1,V2 ...] [--eval-episodes 10] [--grid [--grid-seeds 6]]
+                            [--steps N] [--hp KEY=V1,V2 ...] [--eval-episodes 10] [--baselines NAME ...]
+                            [--grid [--grid-seeds 6] [--grid-points REF:RHO_A:RHO_PHI ...]]
                             [--cpus-per-trial 1] [--gpus-per-trial 0] [--retries 2]
                             [--address ADDRESS] [--num-cpus N] [--ship-code] [--runtime-env JSON]
                             [--serial] [--restart]
@@ -14,7 +15,9 @@ and what it writes).  In short:
 * each training trial trains with :func:`snake_gym.training.train` (``scripts/train.py``'s code) on the
   hyperparameters of ``hyperparams/<algo>.yml`` for its task, with the ``--hp`` values over them (every
   combination of them is a variant; ``env_kwargs.NAME=...`` sets an environment argument), and evaluates the
-  final model on ``--eval-episodes`` evaluation seeds; ``--grid`` adds a trial per point of the fixed-offset
+  final model on ``--eval-episodes`` evaluation seeds; ``--baselines`` (by default the best fixed rho) are
+  evaluated on the same seeds, a trial per baseline and task, and sit beside the trained policies in the
+  tables; ``--grid`` adds a trial per point of the fixed-offset
   grid (or of ``--grid-points``) and task, on ``--grid-seeds`` tuning seeds;
 * Ray: a local instance is started for the sweep unless ``--address`` (or ``RAY_ADDRESS``) names a cluster
   (``auto``: the one ``ray start --head`` runs on this machine); each trial reserves ``--cpus-per-trial``
@@ -25,7 +28,7 @@ and what it writes).  In short:
   ``--out/trials`` and skipped; a failing trial is retried ``--retries`` times, then reported, and the sweep
   goes on (the exit status is 1 when any trial failed);
 * ``--out`` gets ``summary.md``, ``summary.csv``, ``summary.json``, ``episodes.csv``, ``bars.png`` (the
-  evaluation's files, a row per trained policy), ``trials.csv`` (every trial's configuration and figures),
+  evaluation's files, a row per baseline and trained policy), ``trials.csv`` (every trial's configuration and figures),
   ``models/<trial>/`` (evaluate them with ``scripts/evaluate.py --models <out>/models``) and, with ``--grid``,
   ``fixed_offsets.json`` (``scripts/tune_fixed_offsets.py``'s format).
 """
@@ -38,7 +41,7 @@ import os
 import sys
 from pathlib import Path
 
-from snake_gym.sweep import SweepError, grid_trials, run_sweep, training_trials
+from snake_gym.sweep import SweepError, baseline_policies, baseline_trials, grid_trials, run_sweep, training_trials
 from snake_gym.training import ALGOS, literal_or_word
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -105,6 +108,10 @@ def main(argv=None) -> int:
     parser.add_argument("--eval-episodes", type=int, default=10, help="evaluation episodes per trained model")
     parser.add_argument("--eval-freq", type=int, help="the training's evaluations every N steps (default: steps/5)")
     parser.add_argument("--n-envs", type=int, help="environments per training (default: the YAML's)")
+    parser.add_argument("--baselines", nargs="*", metavar="NAME",
+                        help="baselines to evaluate beside the trained policies, on the same seeds (default: "
+                             "'best fixed rho' with --algo; none without; --baselines alone: none); any of "
+                             f"{list(baseline_policies())}")
     parser.add_argument("--grid", action="store_true", help="add the fixed-offset grid's trials on --tasks")
     parser.add_argument("--grid-seeds", type=int, default=6, help="tuning seeds per grid point (default 6)")
     parser.add_argument("--grid-points", nargs="+", metavar="REF:RHO_A:RHO_PHI",
@@ -122,11 +129,14 @@ def main(argv=None) -> int:
     parser.add_argument("--restart", action="store_true", help="discard the finished trials in --out first")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar (the lines stay)")
     args = parser.parse_args(argv)
-    if not args.algo and not args.grid:
-        parser.error("nothing to sweep: give --algo, --grid or both")
+    if not args.algo and not args.grid and not args.baselines:
+        parser.error("nothing to sweep: give --algo, --grid, --baselines or a mix")
     try:
         overrides = parse_hp(args.hp)
         trials = []
+        names = args.baselines if args.baselines is not None else (["best fixed rho"] if args.algo else [])
+        if names:
+            trials += baseline_trials(names, args.tasks, args.eval_episodes)
         if args.algo:
             trials += training_trials(args.algo, args.tasks, args.seeds, args.steps, overrides, conf=args.conf,
                                       eval_episodes=args.eval_episodes, eval_freq=args.eval_freq,

@@ -1,8 +1,8 @@
 """Train a learned offset policy with stable-baselines3 on any snake_gym task.
 
     python scripts/train.py --algo ppo --env SnakeGym/PoleHeld-v0 [--steps N] [--seed 0] [--n-envs N]
-                            [--conf hyperparams/ppo.yml] [--run runs/NAME] [--resume CHECKPOINT.zip]
-                            [--ship models/NAME]
+                            [--vec-env auto|subproc|dummy] [--conf hyperparams/ppo.yml] [--run runs/NAME]
+                            [--resume CHECKPOINT.zip] [--ship models/NAME]
 
 Thin over stable-baselines3 (the code is :func:`snake_gym.training.train`, which the sweeps of
 ``scripts/sweep.py`` run too): the hyperparameters come from ``hyperparams/<algo>.yml``, keyed by environment
@@ -14,7 +14,8 @@ id in rl-zoo3's format (the same files train unchanged with ``python -m rl_zoo3.
 
 What a run does, all of it under ``--run`` (default ``runs/<algo>_<task>_seed<seed>``, ignored by git):
 
-* vectorised environments in worker processes (``SubprocVecEnv``, one per core by default), seeded
+* vectorised environments in worker processes (``SubprocVecEnv``, one per core by default; ``--vec-env
+  dummy`` keeps them in this process, as a one-CPU sweep trial does), seeded
   ``10 * seed + i``; evaluation every ``--eval-freq`` steps on a separate environment seeded ``900 + seed``
   (training seeds stay below 1000: tuning uses 1000 up and the evaluation script 100000 up);
 * checkpoints every ``--checkpoint-freq`` steps with the VecNormalize statistics beside them

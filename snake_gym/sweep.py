@@ -11,6 +11,9 @@ A sweep is a list of *trials*, each a JSON-able configuration that names what it
 * ``{"kind": "fixed_rho", ...}`` (:func:`grid_trials`): one point of the fixed-offset grid
   (:data:`baselines.TUNING_GRID`) on one task over the tuning seeds, as ``scripts/tune_fixed_offsets.py``
   runs them; the merged result is a ``fixed_offsets.json`` in that script's format.
+* ``{"kind": "baseline", ...}`` (:func:`baseline_trials`): a hand-designed policy of :mod:`baselines` (by
+  the name ``scripts/evaluate.py`` gives it, such as ``best fixed rho``) on one task over the same evaluation
+  seeds, so that the trained policies' tables have the baselines beside them.
 
 :func:`run_sweep` runs the trials and writes, in its output folder:
 
@@ -20,8 +23,9 @@ A sweep is a list of *trials*, each a JSON-able configuration that names what it
 * ``models/<id>/``: a training trial's model folder (``model.zip``, ``vecnormalize.pkl``, ``metadata.json``,
   ``learning_curve.csv``/``.png``), which ``scripts/evaluate.py --models <out>/models`` evaluates like any
   shipped policy (:mod:`snake_gym.learned`).
-* the evaluation's files for the training trials (:mod:`snake_gym.report`): ``summary.md``, ``summary.csv``,
-  ``summary.json``, ``episodes.csv`` (with the trial and training seed of every episode), ``bars.png``;
+* the evaluation's files for the baseline and training trials (:mod:`snake_gym.report`), a row per policy:
+  ``summary.md``, ``summary.csv``, ``summary.json``, ``episodes.csv`` (with the trial and training seed of
+  every episode), ``bars.png``;
   ``trials.csv`` with every trial's configuration, status and headline figures; and, with grid trials,
   ``fixed_offsets.json`` and the grid's table in ``summary.md``.
 
@@ -71,7 +75,7 @@ from pathlib import Path
 from snake_gym.atomic_files import write_bytes, write_text
 
 #: The trial kinds, by the ``kind`` of their configuration.
-KINDS = ("train", "fixed_rho")
+KINDS = ("train", "fixed_rho", "baseline")
 #: Training seeds a sweep may use (snake_gym.training: 10*seed+i and 900+seed stay below the tuning seeds).
 MAX_TRAINING_SEED = 89
 
@@ -97,6 +101,8 @@ def trial_id(config: dict) -> str:
         head = f"{config['algo']}_{task}_seed{config['seed']}"
     elif config["kind"] == "fixed_rho":
         head = f"rho_{task}_{config['phase_reference']}_{config['rho_a']:g}_{config['rho_phi']:g}"
+    elif config["kind"] == "baseline":
+        head = f"base_{task}_{''.join(ch if ch.isalnum() else '-' for ch in config['policy'])}"
     else:
         raise ValueError(f"unknown trial kind {config.get('kind')!r}; the kinds are {KINDS}")
     return f"{head}_{_digest(config)}"
@@ -207,8 +213,37 @@ def grid_trials(tasks, n_seeds: int = 6, points=None) -> list[dict]:
             for task in tasks for ref, rho_a, rho_phi in points]
 
 
+def baseline_policies() -> dict:
+    """The baselines a sweep can evaluate, by the names ``scripts/evaluate.py`` gives them: the paper's three
+    controllers, and the tuned fixed offsets by return and by success rate (factories that pick per task)."""
+    from baselines import PAPER_BASELINES, best_fixed_offsets, most_successful_fixed_offsets
+
+    return {**{name: make() for name, make in PAPER_BASELINES.items()}, "best fixed rho": best_fixed_offsets,
+            "most successful fixed rho": most_successful_fixed_offsets}
+
+
+def baseline_trials(policies, tasks, eval_episodes: int = 10) -> list[dict]:
+    """One trial per baseline of ``policies`` (names of :func:`baseline_policies`) and task, on the
+    ``eval_episodes`` evaluation seeds a training trial is evaluated on.
+
+    Raises:
+        ValueError: an unknown baseline or task, or fewer than one episode.
+    """
+    known = baseline_policies()
+    if eval_episodes < 1:
+        raise ValueError(f"eval_episodes must be >= 1, got {eval_episodes!r}")
+    for name in policies:
+        if name not in known:
+            raise ValueError(f"unknown baseline {name!r}; the baselines are {list(known)}")
+    return [{"kind": "baseline", "policy": name, "env_id": _env_id(task), "eval_episodes": int(eval_episodes)}
+            for name in policies for task in tasks]
+
+
 def policy_label(config: dict) -> str:
-    """The policy a training trial belongs to in the tables: its algorithm and overrides (not its seed)."""
+    """The policy a trial belongs to in the tables: a baseline's name, or a training's algorithm and overrides
+    (not its seed)."""
+    if config["kind"] == "baseline":
+        return config["policy"]
     label = config["algo"].upper()
     if config.get("overrides"):
         label += " " + " ".join(f"{k}={v}" for k, v in sorted(config["overrides"].items()))
@@ -274,6 +309,9 @@ def run_trial(config: dict, attempt: int = 1, cpus: int = 1, gpus: float = 0) ->
 
         policy = FixedOffsets(config["rho_a"], config["rho_phi"], phase_reference=config["phase_reference"])
         results = evaluate({"grid": policy}, [task], config["seeds"])
+    elif config["kind"] == "baseline":
+        results = evaluate({config["policy"]: baseline_policies()[config["policy"]]}, [task],
+                           evaluation_seeds(config["eval_episodes"]))
     else:
         raise ValueError(f"unknown trial kind {config.get('kind')!r}; the kinds are {KINDS}")
     result["records"] = [r.record for r in results]
@@ -500,7 +538,12 @@ def run_sweep(trials: list[dict], out, *, backend: str = "ray", address: str | N
         raise SweepError(f"{len(stale)} finished trial(s) in {store.trials_dir} ran other code than this "
                          f"(e.g. {stale[0]}); pass restart=True (--restart) to discard them and run again")
     skipped = list(entries)
-    say = log or (lambda line: tqdm.write(line, file=sys.stderr))
+    def say(line: str) -> None:
+        if log is not None:
+            return log(line)
+        tqdm.write(line, file=sys.stderr)
+        sys.stderr.flush()  # a log file sees each line as it happens
+
     if skipped:
         say(f"resuming: {len(skipped)} of {len(trials)} trials already finished in {store.trials_dir}")
     ran, failed = [], []
@@ -579,12 +622,17 @@ def _headline(entry: dict) -> str:
 
 
 # ---------------------------------------------------------------------------------------------- the report
+#: The columns of ``trials.csv``.
+TRIAL_COLUMNS = ["trial", "kind", "status", "attempts", "task", "policy", "algo", "seed", "steps", "overrides",
+                 "phase_reference", "rho_a", "rho_phi", "episodes", "mean_return", "success_rate", "wall_s", "host",
+                 "error"]
 def _trial_row(entry: dict) -> dict:
     c = entry["config"]
     records = entry.get("records") or []
     n = len(records)
     return {"trial": entry["id"], "kind": c["kind"], "status": entry["status"], "attempts": entry["attempts"],
-            "task": c["env_id"].split("/")[-1], "algo": c.get("algo", ""), "seed": c.get("seed", ""),
+            "task": c["env_id"].split("/")[-1], "policy": policy_label(c) if c["kind"] in ("train", "baseline") else "",
+            "algo": c.get("algo", ""), "seed": c.get("seed", ""),
             "steps": c.get("steps", ""), "overrides": json.dumps(c.get("overrides") or {}, sort_keys=True)
             if c["kind"] == "train" else "",
             "phase_reference": c.get("phase_reference", ""), "rho_a": c.get("rho_a", ""),
@@ -610,8 +658,7 @@ def write_report(out, trials: list[dict], result: dict, meta: dict) -> list[str]
     rows = [_trial_row(entries[tid]) for tid in ids if tid in entries]
     written = []
     with open_replacing(out / "trials.csv", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(_trial_row({"id": "", "config": {"kind": "", "env_id": ""},
-                                                               "status": "", "attempts": 0}).keys()))
+        writer = csv.DictWriter(f, fieldnames=TRIAL_COLUMNS)
         writer.writeheader()
         writer.writerows(rows)
     written.append("trials.csv")
@@ -623,40 +670,42 @@ def write_report(out, trials: list[dict], result: dict, meta: dict) -> list[str]
              f"({result['wall_s']:.0f} s), {len(result['skipped'])} finished before it.\n"]
     if meta.get("command"):
         lines.insert(1, f"`{meta['command']}`\n")
-    # Training trials: a policy per (algorithm, overrides), its cells pooling every seed's episodes.
-    train_entries = [entries[t] for t in ids if t in entries and entries[t]["config"]["kind"] == "train"
+    # Baselines and training trials: a policy per baseline and per (algorithm, overrides), a trained
+    # policy's cells pooling every seed's episodes.
+    policy_entries = [entries[t] for t in ids if t in entries and entries[t]["config"]["kind"] in ("baseline", "train")
                      and entries[t]["status"] == "done"]
     summary, names, tasks = {}, [], []
-    if train_entries:
+    if policy_entries:
         by_task = {}
-        for e in train_entries:
+        for e in policy_entries:
             by_task.setdefault(e["config"]["env_id"], None)
             name = policy_label(e["config"])
             if name not in names:
                 names.append(name)
         tasks = [Task(env_id.split("/")[-1], env_id) for env_id in by_task]
         results, extra = [], {"trial": [], "training_seed": []}
-        for e in train_entries:
+        for e in policy_entries:
             for rec in e["records"]:
                 results.append(EpisodeResult(policy_label(e["config"]), e["config"]["env_id"].split("/")[-1],
                                              _record_from_json(rec)))
                 extra["trial"].append(e["id"])
-                extra["training_seed"].append(e["config"]["seed"])
+                extra["training_seed"].append(e["config"].get("seed", ""))
         summary = {name: {task.name: summarize([r.record for r in results if r.policy == name
                                                 and r.task == task.name]) for task in tasks} for name in names}
         seeds_per = {}
-        for e in train_entries:
-            seeds_per.setdefault(policy_label(e["config"]), set()).add(e["config"]["seed"])
-        n_eval = max(e["config"]["eval_episodes"] for e in train_entries)
-        episodes = (f"the evaluation episodes (seeds {evaluation_seeds(1)[0]}-{evaluation_seeds(n_eval)[-1]}) of "
-                    f"every training seed of a policy, pooled per cell")
-        lines.append("\n## Trained policies\n\n" + "Training seeds per policy: " + "; ".join(
-            f"{n}: {sorted(s)}" for n, s in seeds_per.items()) + ".\n\n"
+        for e in policy_entries:
+            if e["config"]["kind"] == "train":
+                seeds_per.setdefault(policy_label(e["config"]), set()).add(e["config"]["seed"])
+        n_eval = max(e["config"]["eval_episodes"] for e in policy_entries)
+        episodes = (f"the evaluation episodes (seeds {evaluation_seeds(1)[0]}-{evaluation_seeds(n_eval)[-1]}), "
+                    "a trained policy's pooled over its training seeds")
+        lines.append("\n## Policies\n\n" + ("Training seeds per trained policy: " + "; ".join(
+            f"{n}: {sorted(s)}" for n, s in seeds_per.items()) + ".\n\n" if seeds_per else "")
             + markdown_tables(summary, names, tasks, n_eval, episodes=episodes))
         trial_meta = {e["id"]: {"config": {k: v for k, v in e["config"].items() if k != "hp"},
-                                "hyperparams": e["config"]["hp"], "status": e["status"],
+                                "hyperparams": e["config"].get("hp"), "status": e["status"],
                                 "attempts": e["attempts"], "wall_s": e.get("wall_s"), "host": e.get("host"),
-                                "model": e.get("model")} for e in train_entries}
+                                "model": e.get("model")} for e in policy_entries}
         write_files(out, results, summary, names, tasks, {**meta, "trials": trial_meta}, extra=extra)
         written += ["summary.csv", "summary.json", "episodes.csv"]
         import matplotlib
@@ -697,7 +746,7 @@ def write_report(out, trials: list[dict], result: dict, meta: dict) -> list[str]
                          f"`{e['errors'][-1]['error'].splitlines()[0]}`")
     write_text(out / "summary.md", "\n".join(lines) + "\n")
     written.insert(0, "summary.md")
-    if not train_entries:  # summary.json still records the sweep and its trials
+    if not policy_entries:  # summary.json still records the sweep and its trials
         write_text(out / "summary.json", json.dumps({**meta, "trials": {r["trial"]: r for r in rows}}, indent=1,
                                                     allow_nan=True, default=str) + "\n")
         written.append("summary.json")
@@ -734,5 +783,5 @@ def fixed_offsets_record(grid_entries: list[dict], meta: dict) -> dict:
                              "grid": rows} for task, rows in tasks.items()}}
 
 
-__all__ = ["InjectedFailure", "KINDS", "SweepError", "TrialStore", "code_digest", "fixed_offsets_record",
-           "grid_trials", "policy_label", "run_sweep", "run_trial", "trial_id", "training_trials", "write_report"]
+__all__ = ["InjectedFailure", "KINDS", "SweepError", "TRIAL_COLUMNS", "TrialStore", "baseline_policies",
+           "baseline_trials", "code_digest", "fixed_offsets_record", "grid_trials", "policy_label", "run_sweep", "run_trial", "trial_id", "training_trials", "write_report"]

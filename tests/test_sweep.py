@@ -18,6 +18,7 @@ import pytest
 from snake_gym.learned import LearnedPolicy
 from snake_gym.sweep import (
     SweepError,
+    baseline_trials,
     TrialStore,
     fixed_offsets_record,
     grid_trials,
@@ -86,6 +87,7 @@ def test_training_trials_cross_every_variant_and_name_each_by_its_whole_configur
     (lambda: training_trials(["ppo"], ["PoleClimb-v0"], [0], 100, {"gamma": 0.9}), "list of values"),
     (lambda: training_trials(["ppo"], ["PoleClimb-v0"], [0], 100, {"n_timesteps": [5]}), "steps="),
     (lambda: grid_trials(["PoleClimb-v0"], 0), "at least one seed"),
+    (lambda: baseline_trials(["best learned rho"], ["PoleClimb-v0"]), "unknown baseline"),
     (lambda: grid_trials(["PoleClimb-v0"], 1, [("sideways", 0.1, 0.1)]), "phase_reference"),
 ])
 def test_bad_sweeps_are_refused_with_the_reason(call, message):
@@ -165,6 +167,20 @@ def test_a_rerun_skips_finished_trials_refuses_other_codes_results_and_restart_d
     assert len(fourth["ran"]) == 2
 
 
+def test_baseline_trials_are_the_evaluations_episodes_and_a_row_of_the_tables(tmp_path):
+    from baselines import PositionCompliance
+    from snake_gym.evaluation import evaluate, evaluation_seeds
+
+    trials = baseline_trials(["IV-B position compliance", "best fixed rho"], ["PoleClimb-v0"], eval_episodes=2)
+    run_sweep(trials, tmp_path, backend="serial", progress=False, log=lambda _: None)
+    direct = evaluate({"IV-B": PositionCompliance()}, ["SnakeGym/PoleClimb-v0"], evaluation_seeds(2))
+    rows = [r for r in read_csv(tmp_path / "episodes.csv") if r["policy"] == "IV-B position compliance"]
+    assert [float(r["episode_return"]) for r in rows] == [r.record.episode_return for r in direct]
+    returns = {r["policy"] for r in read_csv(tmp_path / "summary.csv") if r["metric"] == "return"}
+    assert returns == {"IV-B position compliance", "best fixed rho"}
+    assert {r["policy"] for r in read_csv(tmp_path / "trials.csv")} == returns
+
+
 def test_the_grid_record_picks_the_winners_as_the_tuning_script_does():
     def entry(ref, a, p, returns, successes):
         return {"config": {"kind": "fixed_rho", "env_id": "SnakeGym/PoleClimb-v0", "phase_reference": ref,
@@ -229,7 +245,8 @@ def test_an_interrupted_sweep_resumes_without_running_its_finished_trial_again(t
     out = tmp_path / "sweep"
     command = [sys.executable, str(SCRIPT), "--out", str(out), "--algo", "ppo", "--tasks", "PoleClimb-v0",
                "--seeds", "0", "--steps", "512", "--hp", "n_steps=256", "--eval-episodes", "2", "--grid",
-               "--grid-points", "estimate:0.1:0.05", "--grid-seeds", "1", "--num-cpus", "2", "--no-progress"]
+               "--grid-points", "estimate:0.1:0.05", "--grid-seeds", "1", "--baselines", "--num-cpus", "2",
+               "--no-progress"]
     grid_id = trial_id(grid_trials(["PoleClimb-v0"], 1, [("estimate", 0.1, 0.05)])[0])
     train_id = trial_id(training_trials(["ppo"], ["PoleClimb-v0"], [0], **TINY)[0])
     env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
