@@ -43,6 +43,7 @@ import argparse
 import functools
 import hashlib
 import os
+import shlex
 import shutil
 import sys
 import time
@@ -349,7 +350,7 @@ def main(argv=None) -> None:
     summary = {name: {task.name: summarize([r.record for r in results if r.policy == name and r.task == task.name])
                       for task in tasks} for name in names}
     episodes_s = time.perf_counter() - wall
-    meta = {"command": " ".join(["python", "scripts/evaluate.py", *(argv if argv is not None else sys.argv[1:])]),
+    meta = {"command": shlex.join(["python", "scripts/evaluate.py", *(argv if argv is not None else sys.argv[1:])]),
             "seeds": seeds, "episodes_per_cell": n_seeds, "policies": {n: repr(e) for n, e in entries.items()},
             "tasks": {t.name: {"env_id": t.env_id, "kwargs": t.kwargs} for t in tasks}, "workers": args.workers,
             "cpu_count": os.cpu_count(), "wall_s": round(episodes_s, 1), "snake_gym": snake_gym.__version__,

@@ -32,6 +32,7 @@ from __future__ import annotations
 import argparse
 import json
 import resource
+import shlex
 import sys
 import time
 import traceback
@@ -188,7 +189,7 @@ def main(argv=None) -> int:
     text = table(records)
     print(text)
     args.out.mkdir(parents=True, exist_ok=True)
-    meta = {"command": " ".join(["python", "scripts/soak.py", *(argv if argv is not None else sys.argv[1:])]),
+    meta = {"command": shlex.join(["python", "scripts/soak.py", *(argv if argv is not None else sys.argv[1:])]),
             "seed": args.seed, "python": sys.version.split()[0], "records": records}
     write_text(args.out / "soak.json", json.dumps(meta, indent=1))
     write_text(args.out / "soak.md", f"# Soak run\n\n`{meta['command']}`\n\n{text}\n")

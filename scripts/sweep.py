@@ -38,6 +38,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shlex
 import sys
 from pathlib import Path
 
@@ -146,7 +147,7 @@ def main(argv=None) -> int:
         runtime_env = json.loads(args.runtime_env) if args.runtime_env else None
     except (ValueError, json.JSONDecodeError) as err:
         parser.error(str(err))
-    command = " ".join(["python", "scripts/sweep.py", *(argv if argv is not None else sys.argv[1:])])
+    command = shlex.join(["python", "scripts/sweep.py", *(argv if argv is not None else sys.argv[1:])])
     print(f"{len(trials)} trials into {args.out}", flush=True)
     try:
         result = run_sweep(trials, args.out, backend="serial" if args.serial else "ray", address=args.address,

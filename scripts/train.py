@@ -36,6 +36,7 @@ What a run does, all of it under ``--run`` (default ``runs/<algo>_<task>_seed<se
 from __future__ import annotations
 
 import argparse
+import shlex
 import shutil
 import sys
 from pathlib import Path
@@ -74,7 +75,7 @@ def main(argv=None) -> None:
             parser.error(f"--env-kwargs takes KEY:VALUE, got {item!r}")
         hp["env_kwargs"] = {**(hp.get("env_kwargs") or {}), key: literal_or_word(value)}
     run = Path(args.run) if args.run else ROOT / "runs" / f"{args.algo}_{args.env.split('/')[-1]}_seed{args.seed}"
-    command = " ".join(["python", "scripts/train.py", *(argv if argv is not None else sys.argv[1:])])
+    command = shlex.join(["python", "scripts/train.py", *(argv if argv is not None else sys.argv[1:])])
     meta = train(args.env, args.algo, hp, run, total_steps=args.steps, seed=args.seed, n_envs=args.n_envs,
                  vec_env=args.vec_env, eval_freq=args.eval_freq, eval_episodes=args.eval_episodes,
                  checkpoint_freq=args.checkpoint_freq, resume=args.resume, command=command, conf_name=conf.name)

@@ -21,6 +21,7 @@ import argparse
 import datetime
 import json
 import os
+import shlex
 import subprocess
 import sys
 import time
@@ -57,7 +58,7 @@ def main(argv=None) -> None:
     seeds = list(range(FIRST_TUNING_SEED, FIRST_TUNING_SEED + args.seeds))
     wall = time.perf_counter()
     out = Path(args.out)
-    command = " ".join(["python", "scripts/tune_fixed_offsets.py", *(argv if argv is not None else sys.argv[1:])])
+    command = shlex.join(["python", "scripts/tune_fixed_offsets.py", *(argv if argv is not None else sys.argv[1:])])
     provenance = {"command": command, "commit": _commit(), "date": datetime.date.today().isoformat()}
     result = {**provenance, "seeds": seeds, "grid": {"rho_a": RHO_A, "rho_phi": RHO_PHI}, "tasks": {}}
     if args.tasks is not None:
