@@ -1,7 +1,9 @@
 """Sweeps (snake_gym.sweep, scripts/sweep.py): trials, the result store, retries, and runs on a local Ray.
 
 The Ray tests need the ``ray`` extra (part of ``dev``, which CI installs); without it they are skipped with
-that reason.  Each starts a local Ray of 2 CPUs (about 5 s) and trains for 512 steps.
+that reason.  Each starts a local Ray of 2 CPUs (about 5 s) and trains for 512 steps: the 2-trial sweep
+takes about 37 s and the interrupted one 30 s on 2 idle cores.  Ray runs its workers at nice 15, so beside
+other work on the machine they take much longer (407 s for the first beside a run of the evaluation).
 """
 
 import csv
@@ -211,9 +213,7 @@ def test_sweep_refuses_empty_repeated_and_unknown_backends(tmp_path):
 def test_a_two_trial_sweep_on_a_local_ray_merges_both_and_matches_a_run_in_this_process(tmp_path, no_cluster):
     trials = training_trials(["ppo"], ["PoleClimb-v0"], [0, 1], **TINY)
     trials[1]["fail_attempts"] = 1  # its first attempt fails on its worker: Ray gives the error back, it is retried
-    start = time.perf_counter()
     result = run_sweep(trials, tmp_path, backend="ray", num_cpus=2, progress=False, log=lambda _: None)
-    wall = time.perf_counter() - start
     ids = [trial_id(t) for t in trials]
     assert result["ran"] and sorted(result["ran"]) == sorted(ids) and result["failed"] == []
     entries = result["entries"]
@@ -235,7 +235,6 @@ def test_a_two_trial_sweep_on_a_local_ray_merges_both_and_matches_a_run_in_this_
     # Where a trial runs does not change it: the same trial in this process gives the same episodes.
     here = run_trial(trials[0])
     assert [r.episode_return for r in here["records"]] == [r["episode_return"] for r in entries[ids[0]]["records"]]
-    assert wall < 180, f"a 2-trial sweep of 512-step trainings took {wall:.0f} s"
 
 
 @needs_ray
