@@ -85,7 +85,11 @@ class SweepError(RuntimeError):
 
 
 class InjectedFailure(RuntimeError):
-    """Raised by a trial whose configuration has ``fail_attempts >= attempt`` (for testing the retries)."""
+    """Raised by a trial whose configuration has ``fail_attempts >= attempt`` (for testing the retries).
+
+    ``crash_attempts >= attempt`` instead ends the worker's process outright (``os._exit``), as a crash or a
+    lost node would: for testing that path on Ray (under ``backend="serial"`` it would end the driver, so it
+    is refused there)."""
 
 
 # ---------------------------------------------------------------------------------------------- trials
@@ -276,14 +280,16 @@ def run_trial(config: dict, attempt: int = 1, cpus: int = 1, gpus: float = 0) ->
         InjectedFailure: the configuration asks this attempt to fail (``fail_attempts``).
         ValueError: an unknown trial kind.
     """
+    import snake_gym
+    from snake_gym.evaluation import Task, evaluate, evaluation_seeds
+
     start = time.perf_counter()
     if config.get("fail_attempts", 0) >= attempt:
         raise InjectedFailure(f"attempt {attempt} of {trial_id(config)} fails on purpose "
                               f"(fail_attempts={config['fail_attempts']})")
-    from snake_gym.evaluation import Task, evaluate, evaluation_seeds
-
+    if config.get("crash_attempts", 0) >= attempt:
+        os._exit(70)  # the worker's process ends here, without a word back (InjectedFailure's docstring)
     task = Task(config["env_id"].split("/")[-1], config["env_id"])
-    import snake_gym
 
     result = {"host": socket.gethostname(), "pid": os.getpid(), "code": code_digest(),
               "package": str(Path(snake_gym.__file__).parent), "files": {}, "training": None}
@@ -391,6 +397,8 @@ class _Serial:
         self.cpus, self.gpus, self.done = cpus_per_trial, gpus_per_trial, []
 
     def submit(self, key, config: dict, attempt: int) -> None:
+        if config.get("crash_attempts"):
+            raise SweepError("crash_attempts would end this process: it tests Ray's workers, not backend='serial'")
         try:
             self.done.append((key, run_trial(config, attempt, self.cpus, self.gpus), None))
         except Exception as err:  # a failing trial is the sweep's to report, not to stop at

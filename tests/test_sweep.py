@@ -297,3 +297,15 @@ def test_a_result_from_other_code_than_the_drivers_is_flagged_and_refused_on_the
     monkeypatch.setattr(sweep, "run_trial", real)
     with pytest.raises(SweepError, match="other code"):
         run_sweep(trials, tmp_path, backend="serial", progress=False, log=lambda _: None)
+
+
+@needs_ray
+def test_a_trial_whose_worker_process_dies_is_submitted_again(tmp_path, no_cluster):
+    trial, = grid_trials(["PoleClimb-v0"], 1, POINTS[:1])
+    trial["crash_attempts"] = 1  # the first attempt's worker exits without a word, as a crash or a lost node
+    result = run_sweep([trial], tmp_path, backend="ray", num_cpus=1, progress=False, log=lambda _: None)
+    entry = result["entries"][trial_id(trial)]
+    assert entry["status"] == "done" and entry["attempts"] == 2
+    assert "worker" in entry["errors"][0]["error"].lower(), entry["errors"][0]["error"]
+    with pytest.raises(SweepError, match="serial"):
+        run_sweep([trial], tmp_path / "serial", backend="serial", progress=False, log=lambda _: None)
