@@ -146,3 +146,21 @@ def test_experiment_code_and_environment_command_the_same_gait(name):
         assert np.allclose(run.alpha_cmd[:, 1], sim.placement.amplitude + rho_a, rtol=0, atol=1e-12)
     else:
         assert np.ptp(run.alpha_cmd[:, 1]) > 1e-3
+
+
+def test_the_robot_has_fallen_after_exactly_lost_grip_s_without_pole_contact(monkeypatch):
+    # At the 50 ms period, LOST_GRIP_S = 0.25 s is 5 periods: 4 without contact are not a fall, the 5th is, and
+    # a contact in between starts the count again.
+    import dataclasses
+
+    from snake_gym.control_loop import LOST_GRIP_S
+
+    loop = GaitControlLoop(climbing_sim(0.10))
+    loop.reset(seed=0)
+    assert loop.sim.config.control_dt_s == 0.05 and LOST_GRIP_S == 0.25
+    real = loop.sim.truth
+    contacts = iter([0, 0, 0, 0, 3, 0, 0, 0, 0, 0])
+    monkeypatch.setattr(loop.sim, "truth", lambda: dataclasses.replace(real(), n_pole_contacts=next(contacts),
+                                                                       n_ground_contacts=0))
+    fell = [loop.step(0.1, 0.05).fell for _ in range(10)]
+    assert fell == [False] * 9 + [True]
