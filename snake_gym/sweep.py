@@ -144,8 +144,8 @@ def training_trials(algos, tasks, seeds, steps: int, overrides: dict | None = No
         steps: environment steps per training.
         overrides: ``{key: [values]}``: each key a hyperparameter of the rl-zoo3 entry (``learning_rate``) or
             ``env_kwargs.NAME``; every combination of the values is a variant.
-        conf: the rl-zoo3 YAML file, or ``{algo: file}`` (default ``hyperparams/<algo>.yml``); read here, on
-            the driver, so the nodes need no files beyond the package.
+        conf: the rl-zoo3 YAML file, or ``{algo: file}`` (default, and for an algorithm the dict leaves out:
+            ``hyperparams/<algo>.yml``); read here, on the driver, so the nodes need no files beyond the package.
         eval_episodes: evaluation episodes after training (the evaluation seeds 100000 up).
         eval_freq: the training's own evaluations every this many steps (default: five in the run, for the
             learning curve).
@@ -168,7 +168,10 @@ def training_trials(algos, tasks, seeds, steps: int, overrides: dict | None = No
     for algo in algos:
         if algo not in ALGOS:
             raise ValueError(f"unknown algorithm {algo!r}; the algorithms are {ALGOS}")
-        path = Path(conf[algo] if isinstance(conf, dict) else conf) if conf else ROOT / "hyperparams" / f"{algo}.yml"
+        given = conf.get(algo) if isinstance(conf, dict) else conf
+        path = Path(given) if given else ROOT / "hyperparams" / f"{algo}.yml"
+        if not path.is_file():
+            raise ValueError(f"no hyperparameter file {path}: pass conf= (--conf) an rl-zoo3 YAML")
         for task in tasks:
             env_id = _env_id(task)
             try:

@@ -164,3 +164,21 @@ def test_the_robot_has_fallen_after_exactly_lost_grip_s_without_pole_contact(mon
                                                                        n_ground_contacts=0))
     fell = [loop.step(0.1, 0.05).fell for _ in range(10)]
     assert fell == [False] * 9 + [True]
+
+
+def test_a_failed_filter_during_delayed_feedback_reports_the_delay_and_nothing_else(monkeypatch):
+    # The failure path's record keeps each field in its place: a delay of 2 periods is the delay, not a reset.
+    from snake_gym.sensor_faults import SensorFaults
+
+    loop = GaitControlLoop(climbing_sim(0.10), sensor_faults=SensorFaults(latency_periods=2))
+    loop.reset(seed=0)
+    assert [loop.step(0.1, 0.05).feedback_delay_periods for _ in range(3)] == [1, 2, 2]  # the history fills
+
+    def broken(*args, **kwargs):
+        raise ValueError("not positive definite")
+
+    monkeypatch.setattr(loop.ekf, "step", broken)
+    step = loop.step(0.1, 0.05)
+    assert step.estimator_failed
+    assert step.feedback_delay_periods == 2
+    assert step.estimator_reset is False and step.update_refused is False and step.sample_dropped is False

@@ -88,6 +88,7 @@ def test_training_trials_cross_every_variant_and_name_each_by_its_whole_configur
     (lambda: training_trials(["ppo"], ["PoleClimb-v0"], [0], 0), "steps"),
     (lambda: training_trials(["ppo"], ["PoleClimb-v0"], [0], 100, {"gamma": 0.9}), "list of values"),
     (lambda: training_trials(["ppo"], ["PoleClimb-v0"], [0], 100, {"n_timesteps": [5]}), "steps="),
+    (lambda: training_trials(["ppo"], ["PoleClimb-v0"], [0], 100, conf="nowhere.yml"), "no hyperparameter file"),
     (lambda: grid_trials(["PoleClimb-v0"], 0), "at least one seed"),
     (lambda: baseline_trials(["best learned rho"], ["PoleClimb-v0"]), "unknown baseline"),
     (lambda: grid_trials(["PoleClimb-v0"], 1, [("sideways", 0.1, 0.1)]), "phase_reference"),
