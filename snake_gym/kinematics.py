@@ -194,6 +194,10 @@ class PoleWrap:
 
 #: Fewest turns round the pole the map accepts: less than a full turn does not enclose the pole.
 MIN_WRAP_TURNS = 1.0
+#: How far outside the reachable range of contact radii a target may lie and still be placed at the range's end
+#: (m): 0.1 mm.  The range's ends move with the placement phase, and a 5 cm pole at the widening's nu sits at
+#: the end of it (at 9 pi/15 the explore run of the property tests found it 0.05 mm out).
+RADIUS_TOLERANCE_M = 1e-4
 #: Largest amplitude the map will return (rad): the joints' +-pi/2 range.
 MAX_WRAP_AMPLITUDE = HALF_PI
 #: Default shape rule of the map when neither ``nu`` nor ``amplitude`` is given: ``A = 3 nu``.  A tighter
@@ -275,13 +279,21 @@ def helix_for_pole(
         return _wrap_geometry(gait, (phi, *shape(x)), module_length_m)[0] - target
 
     f_lo, f_hi = f(lo), f(hi)
+    if f_lo * f_hi > 0 and min(abs(f_lo), abs(f_hi)) <= RADIUS_TOLERANCE_M:
+        # The target lies just outside the range (the range's ends move a little with the phase): the end
+        # nearest it, a contact radius within RADIUS_TOLERANCE_M of the target, which the settling closes.
+        x = lo if abs(f_lo) < abs(f_hi) else hi
+        f_lo, f_hi = (0.0, f_hi) if x == lo else (f_lo, 0.0)
     if f_lo * f_hi > 0:
         r_lo, r_hi = sorted((f_lo + target, f_hi + target))
         raise ValueError(
             f"a {pole_diameter_m * 100:.1f} cm pole needs a contact radius of {target * 100:.2f} cm, but with "
             f"{module_length_m * 100:.1f} cm modules and {fixed} the reachable range is "
             f"{r_lo * 100:.2f}-{r_hi * 100:.2f} cm")
-    amp, nu_sol = shape(optimize.brentq(f, lo, hi, xtol=1e-10))
+    if f_lo == 0.0 or f_hi == 0.0:
+        amp, nu_sol = shape(lo if f_lo == 0.0 else hi)
+    else:
+        amp, nu_sol = shape(optimize.brentq(f, lo, hi, xtol=1e-10))
     contact, fit = _wrap_geometry(gait, (phi, amp, nu_sol), module_length_m)
     if fit.turns < MIN_WRAP_TURNS:
         raise ValueError(

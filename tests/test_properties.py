@@ -13,10 +13,11 @@
 Each property also runs the ``@example`` cases that only its guard handles (a NaN action, a NaN reading, a
 zero or negative time step, an unwrappable pole, a bad argument of each kind): remove the guard and they fail.
 The examples are drawn from a fixed seed in the default profile, so the suite is the same on every run
-(``tests/conftest.py``; ``HYPOTHESIS_PROFILE=explore`` draws more, at random).
+(``tests/conftest.py``; ``HYPOTHESIS_PROFILE=explore`` draws ten times as many per property, at random).
 """
 
 import math
+import os
 
 import gymnasium as gym
 import numpy as np
@@ -96,15 +97,36 @@ def check_built_or_refused(env_id, name, value):
     env.close()
 
 
+def examples(n: int) -> int:
+    """A property's number of examples: ``n``, or ten times that under ``HYPOTHESIS_PROFILE=explore`` (a
+    test's own ``max_examples`` would otherwise override the profile's)."""
+    return n * (10 if os.environ.get("HYPOTHESIS_PROFILE") == "explore" else 1)
+
+
+#: Guard cases of a task's own arguments.  The explore profile found these: a taper, a placement phase or a
+#: control period so large that float rounding broke the geometry or the step count (refused with a message
+#: that did not name the argument, or a TypeError from MuJoCo), and a start phase (9 pi / 15) at which the
+#: widening's 5 cm pole lay 0.05 mm outside the reachable contact radii; and poles no nu wraps, or wraps only
+#: at some start phases, refused without naming ``diameters`` or ``pole_diameter``.
+TASK_GUARDS = {"SnakeGym/PoleTaper-v0": [("taper_length", 1e300)],
+               "SnakeGym/PoleWideningTaper-v0": [("taper_length", 1e300), ("n_start_phases", 15)],
+               "SnakeGym/PoleTransition-v0": [("transition_height", 1e300), ("diameters", (0.125, 0.0234375)),
+                                              ("diameters", (0.171875, 0.0625))],
+               "SnakeGym/PoleWidening-v0": [("n_start_phases", 15)],
+               "SnakeGym/PoleHeld-v0": [("pole_diameter", 0.03125)]}
+
+
 @pytest.mark.parametrize("env_id", IDS)
-@settings(max_examples=12, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(12), suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 @example(data=None)  # the guard cases below, whatever hypothesis draws
 def test_any_constructor_argument_gives_a_working_env_or_a_value_error_naming_it(env_id, data):
     if data is None:
         for name, value in [("friction", math.nan), ("episode_duration", -1.0), ("physics_dt", 0.02),
                             ("control_dt", 0.0333), ("n_start_phases", True), ("width", "480"),
-                            ("phase_reference", "Estimate"), ("start_height", 1e300)]:
+                            ("phase_reference", "Estimate"), ("start_height", 1e300), ("start_phase", 1e300),
+                            ("control_dt", 1e300),
+                            *TASK_GUARDS.get(env_id, [])]:
             check_built_or_refused(env_id, name, value)
         return
     name, value = data.draw(argument(env_id))
@@ -130,7 +152,7 @@ def snapshot(env):
             u.np_random.bit_generator.state)
 
 
-@settings(max_examples=25, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@settings(max_examples=examples(25), suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(actions=st.lists(ACTION, min_size=1, max_size=8))
 @example(actions=[[math.nan, 0.0], [0.5, 0.5], [math.inf, 0.0], [0.0, -math.inf], [0.5], [0.1, 0.2, 0.3]])
 def test_any_action_sequence_is_stepped_clipped_and_counted_or_refused_leaving_the_state(climb_env, actions):
@@ -177,7 +199,7 @@ def assert_estimate_sound(est):
     np.linalg.cholesky(est.cov)  # positive definite, or LinAlgError fails the test
 
 
-@settings(max_examples=60)
+@settings(max_examples=examples(60))
 @given(stream=st.lists(st.tuples(READING, DT), min_size=1, max_size=25))
 @example(stream=[(GAIT.angles(ALPHA0), 0.05), (np.full(16, math.nan), 0.05), (GAIT.angles(ALPHA0), 0.0),
                  (GAIT.angles(ALPHA0), -0.05), (GAIT.angles(ALPHA0), math.nan), (np.zeros(15), 0.05)])
@@ -197,7 +219,7 @@ def test_the_ekf_gives_a_sound_estimate_or_a_value_error_with_its_state_unchange
         assert_estimate_sound(est)
 
 
-@settings(max_examples=30)
+@settings(max_examples=examples(30))
 @given(n=st.integers(1, 12), data=st.data(), skip=st.booleans())
 @example(n=3, data=None, skip=False)
 def test_the_offline_estimator_gives_sound_estimates_or_a_value_error(n, data, skip):
@@ -240,7 +262,7 @@ POLES = {
 
 
 @pytest.mark.parametrize("env_id", list(POLES))
-@settings(max_examples=6, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(6), suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data(), friction=st.floats(0.5, 1.5), seed=st.integers(0, 2**31))
 @example(data=None, friction=1.0, seed=0)
 def test_any_documented_pole_and_friction_resets_cleanly_or_is_refused(env_id, data, friction, seed):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from snake_gym.envs.pole_transition import (
+    MAX_CHANGE_HEIGHT_M,
     POLE_ABOVE_CHANGE_M,
     _check_diameters,
     _DiameterChangeEnv,
@@ -32,8 +33,8 @@ class PoleTaperEnv(_DiameterChangeEnv):
     | name | type | default | meaning |
     |---|---|---|---|
     | ``diameters`` | (float, float) | (0.10, 0.05) | diameter below and above the taper (m) |
-    | ``transition_height`` | float | 1.15 | height where the taper begins (m) |
-    | ``taper_length`` | float | 0.5 | height over which the diameter changes (m) |
+    | ``transition_height`` | float | 1.15 | height where the taper begins (m, at most 1000) |
+    | ``taper_length`` | float | 0.5 | height over which the diameter changes (m, at most 1000) |
     | ``nu`` | float or None | None | spatial frequency (rad/joint) the robot is placed with and keeps; None: :func:`~snake_gym.envs.pole_transition.common_nu` of the diameters |
     | ``episode_duration`` | float | 40.0 | time limit (s) |
     | ``success_margin`` | float | 0.0 | how far past the taper the centre of mass must be (m) |
@@ -50,7 +51,8 @@ class PoleTaperEnv(_DiameterChangeEnv):
                  success_margin: float = 0.0, **kwargs):
         self.diameters, self.transition_height, self.success_margin = _check_diameters(
             diameters, transition_height, success_margin)
-        self.taper_length = real_arg("taper_length", taper_length, lambda v: v > 0, "a positive length (m)")
+        self.taper_length = real_arg("taper_length", taper_length, lambda v: 0 < v <= MAX_CHANGE_HEIGHT_M,
+                                     f"a length in (0, {MAX_CHANGE_HEIGHT_M:g}] m")
         top = self.transition_height + self.taper_length
         pole = PoleProfile.taper(*self.diameters, self.transition_height, top, height_m=top + POLE_ABOVE_CHANGE_M)
         self._build(pole, top, nu, episode_duration, kwargs)

@@ -13,6 +13,9 @@ from snake_gym.sim import wrap_for_pole
 
 #: Height of the pole above the change (m): more than any gait can climb in the default episode.
 POLE_ABOVE_CHANGE_M = 3.0
+#: The highest change of diameter, and the longest taper, taken (m): a kilometre is past any robot's climb, and
+#: far below where adding the pole above the change would be lost to float rounding.
+MAX_CHANGE_HEIGHT_M = 1000.0
 #: Where in the window of nu that wraps both diameters :func:`common_nu` chooses (0: the narrow pole's limit,
 #: 1: the wide pole's).  The narrow pole's limit moves with the placement phase (at 10 -> 5 cm, 0.38 failed at
 #: 2 of 12 phases while 0.385, 0.83 of the way up the 0.36-0.39 window, wrapped all 12), so stay near the top.
@@ -45,8 +48,11 @@ def common_nu(diameters, robot: SnakeRobotConfig | None = None) -> float:
     narrow, wide = sorted(float(d) for d in diameters)
     if _wraps(narrow, TRANSITION_NU, robot) and _wraps(wide, TRANSITION_NU, robot):
         return TRANSITION_NU
-    own = [wrap_for_pole(d, robot.module_length_m, robot.module_radius_m, n_joints=robot.n_joints).nu
-           for d in (narrow, wide)]
+    try:
+        own = [wrap_for_pole(d, robot.module_length_m, robot.module_radius_m, n_joints=robot.n_joints).nu
+               for d in (narrow, wide)]
+    except ValueError as err:  # a pole the robot cannot wrap at all, whatever nu
+        raise ValueError(f"diameters {(narrow, wide)}: {err}") from None
     low_end, high_end = min(own), max(own)
 
     def edge(diameter: float, feasible_at: float, infeasible_at: float) -> float:
@@ -75,7 +81,8 @@ def _check_diameters(diameters, transition_height, success_margin) -> tuple[tupl
         raise ValueError(f"diameters must be a pair (bottom, top) of diameters (m), got {diameters!r}") from None
     if not (np.isfinite(bottom) and np.isfinite(top) and bottom > 0 and top > 0 and bottom != top):
         raise ValueError(f"diameters must be two different positive diameters (m), got {diameters!r}")
-    transition_height = real_arg("transition_height", transition_height, lambda v: v > 0, "a positive height (m)")
+    transition_height = real_arg("transition_height", transition_height, lambda v: 0 < v <= MAX_CHANGE_HEIGHT_M,
+                                 f"a height in (0, {MAX_CHANGE_HEIGHT_M:g}] m")
     success_margin = real_arg("success_margin", success_margin, lambda v: v >= 0, "a height >= 0 (m)")
     return (bottom, top), transition_height, success_margin
 
@@ -105,6 +112,9 @@ class _DiameterChangeEnv(SnakePoleEnv):
                 raise
             raise ValueError(f"transition_height must be above the robot's placement: {err}") from None
 
+    def _placement_error(self, err: ValueError) -> str:
+        return f"diameters = {self.diameters}: the robot cannot be placed on this pole: {err}"
+
     def _task_step(self, truth) -> bool:
         return truth.com_height_m >= self.change_top + self.success_margin
 
@@ -131,7 +141,7 @@ class PoleTransitionEnv(_DiameterChangeEnv):
     | name | type | default | meaning |
     |---|---|---|---|
     | ``diameters`` | (float, float) | (0.10, 0.05) | diameter below and above the step (m) |
-    | ``transition_height`` | float | 1.15 | height where the step begins (m); above the robot's placement |
+    | ``transition_height`` | float | 1.15 | height where the step begins (m, at most 1000); above the robot's placement |
     | ``nu`` | float or None | None | spatial frequency (rad/joint) the robot is placed with and keeps; None: :func:`common_nu` of the diameters (0.385 for 10 and 5 cm) |
     | ``episode_duration`` | float | 30.0 | time limit (s) |
     | ``success_margin`` | float | 0.0 | how far past the change the centre of mass must be (m) |

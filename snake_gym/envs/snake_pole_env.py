@@ -44,6 +44,12 @@ DEFAULT_MAX_RHO_PHI = 0.4
 #: Placement phases an episode starts from, by default: ``k pi / n`` for a ``k`` drawn per reset (the motion
 #: repeats with period pi in phi).  A finite set, so that each placement is solved once and then remembered.
 DEFAULT_START_PHASES = 12
+#: The longest control period taken (s): 20 times the paper's 50 ms, where the filter already sees under one
+#: sample per gait cycle.
+MAX_CONTROL_DT_S = 1.0
+#: The largest placement phase taken (rad): beyond about 1e13 rad a float no longer resolves the phase step
+#: between neighbouring joints (nu ~ 0.1 rad), and the placement's helix degenerates.
+MAX_START_PHASE_RAD = 1e6
 #: Observation layout: ``(name, unit)`` per element, in order (the class docstring has the table).
 OBSERVATION_ELEMENTS = (
     ("sin(phi_est)", "-"), ("cos(phi_est)", "-"), ("A_est", "rad"), ("nu_est", "rad/joint"),
@@ -181,10 +187,10 @@ class SnakePoleEnv(gym.Env):
     | ``max_rho_a``, ``max_rho_phi`` | float | 0.3, 0.4 | offsets (rad) at action +-1 |
     | ``climb_reward_weight``, ``grip_reward``, ``energy_cost_weight``, ``torque_cost_weight``, ``hold_force_cost_weight``, ``hold_peak_cost_weight``, ``grip_slip_cost_weight`` | float | see :class:`~snake_gym.envs.reward.RewardWeights` | reward weights |
     | ``domain_randomization`` | bool, :class:`~snake_gym.envs.randomization.DomainRandomization` or dict | False | ``True``: the default ranges; a dict sets some fields (the others keep their defaults); a drawn value replaces ``friction``, ``encoder_noise``, ``control_dt`` (its absolute ranges, not scale factors) |
-    | ``start_phase`` | float or None | None | fixed placement phase (rad); None draws one of ``n_start_phases`` |
+    | ``start_phase`` | float or None | None | fixed placement phase (rad, within +-1e6); None draws one of ``n_start_phases`` |
     | ``n_start_phases`` | int | 12 | placement phases ``k pi / n`` to draw from |
     | ``encoder_noise`` | float | 0.01 | encoder noise standard deviation (rad, > 0; the filter assumes it) |
-    | ``control_dt`` | float | 0.05 | control period (s), a multiple of the physics step |
+    | ``control_dt`` | float | 0.05 | control period (s), a multiple of the physics step, at most 1 s |
     | ``physics_dt`` | float | 0.0025 | MuJoCo's step (s); 2.5 ms is the converged coarsest (README, "Speed"): a finer one checks that a result is not a simulator artefact |
     | ``start_height`` | float | per task (0.4) | height of the robot's lowest point at placement (m) |
     | ``nu`` | float or None | per task | spatial frequency of the placement gait (rad/joint), kept by the commands; None solves it with the amplitude |
@@ -239,14 +245,15 @@ class SnakePoleEnv(gym.Env):
         encoder_noise = real_arg("encoder_noise", encoder_noise, lambda v: 0 < v <= 0.2, "in (0, 0.2] rad")
         physics_dt = real_arg("physics_dt", physics_dt, lambda v: 0 < v <= 0.01, "in (0, 0.01] s")
         control_dt = real_arg("control_dt", control_dt,
-                              lambda v: v > 0 and abs(v / physics_dt - round(v / physics_dt)) < 1e-6,
-                              f"a positive multiple of the {physics_dt} s physics step (s)")
+                              lambda v: 0 < v <= MAX_CONTROL_DT_S and abs(v / physics_dt - round(v / physics_dt)) < 1e-6,
+                              f"a multiple of the {physics_dt} s physics step, at most {MAX_CONTROL_DT_S:g} s")
         start_height = real_arg("start_height", start_height, lambda v: v >= 0, "a height >= 0 (m)")
         if nu is not None:
             nu = real_arg("nu", nu, lambda v: 0 < v < np.pi / 2, "None or in (0, pi/2) rad/joint")
         self.n_start_phases = int_arg("n_start_phases", n_start_phases, lambda v: v >= 1, "a positive integer")
         if start_phase is not None:
-            start_phase = real_arg("start_phase", start_phase, lambda v: True, "None or a finite phase (rad)")
+            start_phase = real_arg("start_phase", start_phase, lambda v: abs(v) <= MAX_START_PHASE_RAD,
+                                   f"None or a phase within +-{MAX_START_PHASE_RAD:g} rad")
         self.start_phase = start_phase
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, "
@@ -296,7 +303,7 @@ class SnakePoleEnv(gym.Env):
             try:
                 self.sim.check_placement(phi0)
             except ValueError as err:
-                raise ValueError(f"the robot cannot be placed at start phase {phi0:.3f} rad: {err}") from None
+                raise ValueError(self._placement_error(ValueError(f"at start phase {phi0:.3f} rad: {err}"))) from None
         if self.randomization is not None and self.randomization.pole_diameter is not None:
             self._check_pole_randomization(self.randomization.pole_diameter)
         try:
@@ -428,7 +435,8 @@ class SnakePoleEnv(gym.Env):
         if self.randomization is not None:
             config, diameter = self.randomization.sample(rng, self._nominal)
         if "start_phase" in options:
-            phi0 = real_arg("options['start_phase']", options["start_phase"], lambda v: True, "a finite phase (rad)")
+            phi0 = real_arg("options['start_phase']", options["start_phase"], lambda v: abs(v) <= MAX_START_PHASE_RAD,
+                            f"a phase within +-{MAX_START_PHASE_RAD:g} rad")
         else:
             phases = self._start_phases()
             phi0 = phases[int(rng.integers(len(phases)))] if len(phases) > 1 else phases[0]
