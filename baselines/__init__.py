@@ -76,5 +76,6 @@ def most_successful_fixed_offsets(task_id: str) -> FixedOffsets:
     return best_fixed_offsets(task_id, by="success")
 
 
-__all__ = ["PAPER_BASELINES", "TUNING_GRID", "tuning_grid", "CurvatureCompliance", "FixedOffsets", "OpenLoopPolicy", "PositionCompliance",
-           "best_fixed_offsets", "most_successful_fixed_offsets", "tuned_fixed_offsets"]
+__all__ = ["PAPER_BASELINES", "TUNING_GRID", "CurvatureCompliance", "FixedOffsets", "OpenLoopPolicy",
+           "PositionCompliance", "best_fixed_offsets", "most_successful_fixed_offsets", "tuned_fixed_offsets",
+           "tuning_grid"]

@@ -65,6 +65,7 @@ from baselines import (  # noqa: E402
 from snake_gym.atomic_files import replacing, save_figure, write_text  # noqa: E402
 from snake_gym.evaluation import (  # noqa: E402
     EpisodeJournal,
+    code_digest,
     Task,
     evaluate,
     evaluation_seeds,
@@ -120,8 +121,7 @@ def fingerprint(entries: dict, tasks, seeds, models_dir: Path, grid_seeds: int) 
         "tasks": [(t.name, t.env_id, sorted(t.kwargs.items())) for t in tasks], "seeds": list(seeds),
         "grid_seeds": grid_seeds,
         "models": _digest([f for folder in learned for f in folder.rglob("*") if f.is_file()]),
-        "code": _digest([f for package in ("snake_gym", "baselines") for f in (ROOT / package).rglob("*")
-                         if f.suffix in (".py", ".json") and f.is_file()]),
+        "code": code_digest(),
     }
 
 

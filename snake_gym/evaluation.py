@@ -271,6 +271,23 @@ def _run_job(job) -> EpisodeResult:
     return EpisodeResult(policy_name, task.name, run_episode(env, policy, seed, trace=trace))
 
 
+def code_digest() -> str:
+    """A digest of the ``snake_gym`` and ``baselines`` sources (``.py`` and ``.json``) as imported here: what an
+    evaluation's or a sweep trial's results depend on besides their configuration (the resume journals'
+    fingerprint, :mod:`snake_gym.sweep`'s stale-trial check)."""
+    import baselines
+    import snake_gym
+
+    h = hashlib.sha256()
+    for package in (snake_gym, baselines):
+        root = Path(package.__file__).parent
+        for path in sorted(root.rglob("*")):
+            if path.suffix in (".py", ".json") and path.is_file() and "__pycache__" not in path.parts:
+                h.update(f"{package.__name__}/{path.relative_to(root).as_posix()}".encode())
+                h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
 class EpisodeJournal:
     """An append-only file of finished :class:`EpisodeResult` entries, keyed by ``(policy, task, seed,
     trace)``, that survives the process being killed at any moment.

@@ -196,7 +196,8 @@ class PoleWrap:
 MIN_WRAP_TURNS = 1.0
 #: How far outside the reachable range of contact radii a target may lie and still be placed at the range's end
 #: (m): 0.1 mm.  The range's ends move with the placement phase, and a 5 cm pole at the widening's nu sits at
-#: the end of it (at 9 pi/15 the explore run of the property tests found it 0.05 mm out).
+#: the end of it (at 9 pi/15 the explore run of the property tests found it 0.03 mm out: a least contact radius
+#: of 5.0431 cm for a 5.04 cm target).
 RADIUS_TOLERANCE_M = 1e-4
 #: Largest amplitude the map will return (rad): the joints' +-pi/2 range.
 MAX_WRAP_AMPLITUDE = HALF_PI
@@ -279,21 +280,19 @@ def helix_for_pole(
         return _wrap_geometry(gait, (phi, *shape(x)), module_length_m)[0] - target
 
     f_lo, f_hi = f(lo), f(hi)
-    if f_lo * f_hi > 0 and min(abs(f_lo), abs(f_hi)) <= RADIUS_TOLERANCE_M:
-        # The target lies just outside the range (the range's ends move a little with the phase): the end
-        # nearest it, a contact radius within RADIUS_TOLERANCE_M of the target, which the settling closes.
-        x = lo if abs(f_lo) < abs(f_hi) else hi
-        f_lo, f_hi = (0.0, f_hi) if x == lo else (f_lo, 0.0)
-    if f_lo * f_hi > 0:
-        r_lo, r_hi = sorted((f_lo + target, f_hi + target))
-        raise ValueError(
-            f"a {pole_diameter_m * 100:.1f} cm pole needs a contact radius of {target * 100:.2f} cm, but with "
-            f"{module_length_m * 100:.1f} cm modules and {fixed} the reachable range is "
-            f"{r_lo * 100:.2f}-{r_hi * 100:.2f} cm")
-    if f_lo == 0.0 or f_hi == 0.0:
-        amp, nu_sol = shape(lo if f_lo == 0.0 else hi)
+    if f_lo * f_hi <= 0:
+        x = optimize.brentq(f, lo, hi, xtol=1e-10)
     else:
-        amp, nu_sol = shape(optimize.brentq(f, lo, hi, xtol=1e-10))
+        # The target is outside the range.  Just outside (the range's ends move a little with the phase), the
+        # end nearest it: a contact radius within RADIUS_TOLERANCE_M of the target, which the settling closes.
+        x, gap = min((lo, f_lo), (hi, f_hi), key=lambda end: abs(end[1]))
+        if abs(gap) > RADIUS_TOLERANCE_M:
+            r_lo, r_hi = sorted((f_lo + target, f_hi + target))
+            raise ValueError(
+                f"a {pole_diameter_m * 100:.1f} cm pole needs a contact radius of {target * 100:.2f} cm, but with "
+                f"{module_length_m * 100:.1f} cm modules and {fixed} the reachable range is "
+                f"{r_lo * 100:.2f}-{r_hi * 100:.2f} cm")
+    amp, nu_sol = shape(x)
     contact, fit = _wrap_geometry(gait, (phi, amp, nu_sol), module_length_m)
     if fit.turns < MIN_WRAP_TURNS:
         raise ValueError(

@@ -19,7 +19,8 @@ A sweep is a list of *trials*, each a JSON-able configuration that names what it
 
 * ``trials/<id>.json``: one file per finished (or finally failed) trial: its configuration, status, attempts
   and their errors, the host and wall time, the code it ran (a digest of ``snake_gym`` and ``baselines``, and
-  where the worker imported ``snake_gym`` from) and its episode records; written by the driver as each result comes in, whole or not at all.
+  where the worker imported ``snake_gym`` from) and its episode records; written by the driver as each result
+  comes in, whole or not at all.
 * ``models/<id>/``: a training trial's model folder (``model.zip``, ``vecnormalize.pkl``, ``metadata.json``,
   ``learning_curve.csv``/``.png``), which ``scripts/evaluate.py --models <out>/models`` evaluates like any
   shipped policy (:mod:`snake_gym.learned`).
@@ -44,7 +45,7 @@ A trial with one CPU trains with its environments in its own process (``vec_env=
 result does not depend on where or beside what it runs; with more, in worker processes (``"subproc"``).
 
 **Why Ray tasks and not Ray Tune.**  The trials are a fixed grid, with no search algorithm or early stopping
-for Tune to add; results of a few hundred kB come back through the object store without the shared storage a
+for Tune to add; results of about 220 kB come back through the object store without the shared storage a
 multi-node Tune run needs; and the driver, which holds every result, keeps them in its own folder as they
 arrive, so resuming needs only that folder.
 
@@ -73,6 +74,7 @@ import traceback
 from pathlib import Path
 
 from snake_gym.atomic_files import write_bytes, write_text
+from snake_gym.evaluation import code_digest
 
 #: The trial kinds, by the ``kind`` of their configuration.
 KINDS = ("train", "fixed_rho", "baseline")
@@ -258,22 +260,6 @@ def policy_label(config: dict) -> str:
 
 
 # ---------------------------------------------------------------------------------------------- running one
-def code_digest() -> str:
-    """A digest of the ``snake_gym`` and ``baselines`` sources (``.py`` and ``.json``) as imported here: what a
-    trial's results depend on besides its configuration."""
-    import baselines
-    import snake_gym
-
-    h = hashlib.sha256()
-    for package in (snake_gym, baselines):
-        root = Path(package.__file__).parent
-        for path in sorted(root.rglob("*")):
-            if path.suffix in (".py", ".json") and path.is_file() and "__pycache__" not in path.parts:
-                h.update(f"{package.__name__}/{path.relative_to(root).as_posix()}".encode())
-                h.update(path.read_bytes())
-    return h.hexdigest()[:16]
-
-
 def run_trial(config: dict, attempt: int = 1, cpus: int = 1, gpus: float = 0) -> dict:
     """Run one trial where this is called (a Ray worker, or the driver) and return its result: the episode
     records, a training trial's model files (as bytes, to travel back to the driver) and metadata, the host,
@@ -795,4 +781,5 @@ def fixed_offsets_record(grid_entries: list[dict], meta: dict) -> dict:
 
 
 __all__ = ["InjectedFailure", "KINDS", "SweepError", "TRIAL_COLUMNS", "TrialStore", "baseline_policies",
-           "baseline_trials", "code_digest", "fixed_offsets_record", "grid_trials", "policy_label", "run_sweep", "run_trial", "trial_id", "training_trials", "write_report"]
+           "baseline_trials", "code_digest", "fixed_offsets_record", "grid_trials", "policy_label", "run_sweep",
+           "run_trial", "trial_id", "training_trials", "write_report"]

@@ -106,7 +106,7 @@ def examples(n: int) -> int:
 #: Guard cases of a task's own arguments.  The explore profile found these: a taper, a placement phase or a
 #: control period so large that float rounding broke the geometry or the step count (refused with a message
 #: that did not name the argument, or a TypeError from MuJoCo), and a start phase (9 pi / 15) at which the
-#: widening's 5 cm pole lay 0.05 mm outside the reachable contact radii; and poles no nu wraps, or wraps only
+#: widening's 5 cm pole lay 0.03 mm outside the reachable contact radii; and poles no nu wraps, or wraps only
 #: at some start phases, refused without naming ``diameters`` or ``pole_diameter``.
 TASK_GUARDS = {"SnakeGym/PoleTaper-v0": [("taper_length", 1e300)],
                "SnakeGym/PoleWideningTaper-v0": [("taper_length", 1e300), ("n_start_phases", 15)],

@@ -44,12 +44,20 @@ DEFAULT_MAX_RHO_PHI = 0.4
 #: Placement phases an episode starts from, by default: ``k pi / n`` for a ``k`` drawn per reset (the motion
 #: repeats with period pi in phi).  A finite set, so that each placement is solved once and then remembered.
 DEFAULT_START_PHASES = 12
-#: The longest control period taken (s): 20 times the paper's 50 ms, where the filter already sees under one
-#: sample per gait cycle.
+#: The longest control period taken (s): 20 times the paper's 50 ms.  Far longer ones overflowed MuJoCo's
+#: step count (control_dt = 1e300 did).
 MAX_CONTROL_DT_S = 1.0
-#: The largest placement phase taken (rad): beyond about 1e13 rad a float no longer resolves the phase step
-#: between neighbouring joints (nu ~ 0.1 rad), and the placement's helix degenerates.
+#: The largest placement phase taken (rad): at 1e15 rad the spacing of floats (0.125 rad) passes the phase step
+#: between neighbouring joints (nu ~ 0.1-0.4 rad/joint), and the placement's helix degenerates.
 MAX_START_PHASE_RAD = 1e6
+
+
+def _phase_arg(name: str, value) -> float:
+    """A placement phase (rad) given as ``name``: finite and within :data:`MAX_START_PHASE_RAD`."""
+    return real_arg(name, value, lambda v: abs(v) <= MAX_START_PHASE_RAD,
+                    f"a phase within +-{MAX_START_PHASE_RAD:g} rad")
+
+
 #: Observation layout: ``(name, unit)`` per element, in order (the class docstring has the table).
 OBSERVATION_ELEMENTS = (
     ("sin(phi_est)", "-"), ("cos(phi_est)", "-"), ("A_est", "rad"), ("nu_est", "rad/joint"),
@@ -252,8 +260,7 @@ class SnakePoleEnv(gym.Env):
             nu = real_arg("nu", nu, lambda v: 0 < v < np.pi / 2, "None or in (0, pi/2) rad/joint")
         self.n_start_phases = int_arg("n_start_phases", n_start_phases, lambda v: v >= 1, "a positive integer")
         if start_phase is not None:
-            start_phase = real_arg("start_phase", start_phase, lambda v: abs(v) <= MAX_START_PHASE_RAD,
-                                   f"None or a phase within +-{MAX_START_PHASE_RAD:g} rad")
+            start_phase = _phase_arg("start_phase", start_phase)
         self.start_phase = start_phase
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, "
@@ -435,8 +442,7 @@ class SnakePoleEnv(gym.Env):
         if self.randomization is not None:
             config, diameter = self.randomization.sample(rng, self._nominal)
         if "start_phase" in options:
-            phi0 = real_arg("options['start_phase']", options["start_phase"], lambda v: abs(v) <= MAX_START_PHASE_RAD,
-                            f"a phase within +-{MAX_START_PHASE_RAD:g} rad")
+            phi0 = _phase_arg("options['start_phase']", options["start_phase"])
         else:
             phases = self._start_phases()
             phi0 = phases[int(rng.integers(len(phases)))] if len(phases) > 1 else phases[0]
