@@ -45,6 +45,7 @@ import numpy as np
 
 import snake_gym
 from snake_gym.atomic_files import write_text
+from snake_gym.provenance import describe, stack
 from snake_gym.envs import DomainRandomization
 from snake_gym.estimation.ekf import GaitEKF
 
@@ -431,7 +432,8 @@ def main(argv=None) -> None:
     if args.seconds <= 0 or args.repeats < 1:
         parser.error("--seconds must be positive and --repeats at least 1")
     results = run(args.seconds, args.repeats)
-    table = markdown(results)
+    results["stack"] = stack()  # the figures are this machine's (README, "Speed")
+    table = markdown(results) + f"\n\nMeasured on {describe(results['stack'])}."
     print(table)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -75,6 +75,7 @@ from snake_gym.evaluation import (  # noqa: E402
     summarize,
 )
 from snake_gym.learned import find_learned_policies, learning_curve  # noqa: E402
+from snake_gym.provenance import commit, describe, stack  # noqa: E402
 from snake_gym.report import HELD, bar_plot, markdown_tables, write_files  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -354,10 +355,11 @@ def main(argv=None) -> None:
             "seeds": seeds, "episodes_per_cell": n_seeds, "policies": {n: repr(e) for n, e in entries.items()},
             "tasks": {t.name: {"env_id": t.env_id, "kwargs": t.kwargs} for t in tasks}, "workers": args.workers,
             "cpu_count": os.cpu_count(), "wall_s": round(episodes_s, 1), "snake_gym": snake_gym.__version__,
-            "resumed_episodes": resumed}
+            "resumed_episodes": resumed, "commit": commit(), "stack": stack()}
     tables = markdown_tables(summary, names, tasks, n_seeds)
     write_text(out / "summary.md", f"# Evaluation\n\n`{meta['command']}`, {episodes_s:.0f} s on {args.workers} "
-                                    f"worker(s).\n\n{tables}")
+                                    f"worker(s), at commit {meta['commit'][:12]}.\n\nMachine and versions: "
+                                    f"{describe(meta['stack'])}.\n\n{tables}")
     write_files(out, results, summary, names, tasks, meta)
     print(tables)
     written = ["summary.md", "summary.csv", "summary.json", "episodes.csv"]

@@ -29,6 +29,7 @@ from pathlib import Path
 
 import snake_gym  # noqa: F401
 from snake_gym.atomic_files import write_text
+from snake_gym.provenance import commit, describe, stack
 from baselines import PositionCompliance, best_fixed_offsets, most_successful_fixed_offsets
 from snake_gym.evaluation import Task, evaluate, evaluation_seeds, summarize
 from snake_gym.learned import LearnedPolicy, find_learned_policies
@@ -92,7 +93,8 @@ def main(argv=None) -> None:
                 records = [r.record for r in results if r.policy == policy and r.task == task.name]
                 lines.append(f"| {task.name} | {policy} | {cell(summarize(records), held)} |")
         print("\n".join(lines[-(len(tasks) * len(policies) + 3):]), flush=True)
-    lines.append(f"\n({time.perf_counter() - wall:.0f} s on {args.workers} worker(s))\n")
+    lines.append(f"\n({time.perf_counter() - wall:.0f} s on {args.workers} worker(s), at commit {commit()[:12]}; "
+                 f"{describe(stack())})\n")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     write_text(out, "\n".join(lines))

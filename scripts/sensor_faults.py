@@ -24,6 +24,7 @@ import numpy as np
 import snake_gym  # noqa: F401
 from baselines import CurvatureCompliance, PositionCompliance
 from snake_gym.atomic_files import write_text
+from snake_gym.provenance import commit, describe, stack
 from snake_gym.evaluation import Task, evaluate, evaluation_seeds
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -79,7 +80,8 @@ def main(argv=None) -> None:
                         text += f", {np.mean([r.peak_hold_force_n for r in records]):.0f} N"
                     cells.append(text + (f", filter failed {100 * failed:.0f} %" if failed else ""))
             lines.append(f"| {fault} | " + " | ".join(cells) + " |")
-    lines.append(f"\n({time.perf_counter() - wall:.0f} s on {args.workers} worker(s))\n")
+    lines.append(f"\n({time.perf_counter() - wall:.0f} s on {args.workers} worker(s), at commit {commit()[:12]}; "
+                 f"{describe(stack())})\n")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     write_text(out, "\n".join(lines))

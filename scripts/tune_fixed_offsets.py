@@ -1,6 +1,6 @@
 """The strongest fixed-offset baseline per task: a grid search over (rho_A, rho_phi) and both phase references.
 
-    python scripts/tune_fixed_offsets.py [--seeds 6] [--tasks ID ...] [--out baselines/fixed_offsets.json]
+    python scripts/tune_fixed_offsets.py [--seeds 6] [--tasks ID ...] [--out baselines/fixed_offsets.json] [--verify]
 
 A learned policy must beat the best fixed rho, not only the paper's choice.  For every registered task at its
 defaults this runs :class:`baselines.FixedOffsets` at every grid point (``rho_phi`` is a phase offset with
@@ -33,18 +33,39 @@ import snake_gym
 from baselines import TUNING_GRID, FixedOffsets, tuning_grid
 from snake_gym.atomic_files import write_text
 from snake_gym.evaluation import TUNING_SEED_START, evaluate
+from snake_gym.provenance import commit, stack
 
 RHO_A, RHO_PHI = TUNING_GRID["rho_a"], TUNING_GRID["rho_phi"]
 #: Tuning seeds start here (evaluation seeds start at EVALUATION_SEED_START, 100000).
 FIRST_TUNING_SEED = TUNING_SEED_START
 
 
-def _commit() -> str:
-    try:
-        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True,
-                              cwd=Path(__file__).resolve().parent).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
+def verify(out: Path, workers: int) -> None:
+    """Rerun the winners of ``out`` on its seeds: does the file hold on this machine and these versions?"""
+    record = json.loads(out.read_text())
+    rows = {f"{task}|{which}": entry[which] for task, entry in record["tasks"].items()
+            for which in ("best", "most_successful")}
+    moved = []
+    for key, row in rows.items():
+        task = key.split("|")[0]
+        policy = FixedOffsets(row["rho_a"], row["rho_phi"], phase_reference=row["phase_reference"])
+        records = [r.record for r in evaluate({key: policy}, [task], record["seeds"], n_workers=workers)]
+        returns, successes = [r.episode_return for r in records], [bool(r.success) for r in records]
+        same = returns == row["returns"] and successes == row["successes"]
+        rel = max(abs(a - b) / max(abs(b), 1e-12) for a, b in zip(returns, row["returns"]))
+        print(f"{key}: {'identical' if same else f'differs (largest relative change of a return {rel:.2e})'}"
+              f"{'' if successes == row['successes'] else ', successes differ'}", flush=True)
+        if not same:
+            moved.append(key)
+    if moved:
+        print(f"{len(moved)} of {len(rows)} winners differ on this machine: {out} is not changed")
+        return
+    record["verified_on"] = {"date": datetime.date.today().isoformat(), "commit": commit(), "stack": stack(),
+                             "what": "every task's best and most successful grid point rerun on the file's "
+                                     "seeds (python scripts/tune_fixed_offsets.py --verify): every episode's "
+                                     "return and success identical"}
+    write_text(out, json.dumps(record, indent=1) + "\n")
+    print(f"all {len(rows)} winners identical: recorded this machine in {out} under 'verified_on'")
 
 
 def main(argv=None) -> None:
@@ -54,12 +75,18 @@ def main(argv=None) -> None:
     parser.add_argument("--tasks", nargs="+", choices=sorted(snake_gym.ENV_IDS), default=None,
                         help="tune only these ids, merged into the existing --out file (default: every id)")
     parser.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "baselines" / "fixed_offsets.json"))
+    parser.add_argument("--verify", action="store_true",
+                        help="tune nothing: rerun every task's two winners on the file's seeds and say whether "
+                             "each episode is identical; if all are, record this machine under 'verified_on'")
     args = parser.parse_args(argv)
+    if args.verify:
+        verify(Path(args.out), args.workers)
+        return
     seeds = list(range(FIRST_TUNING_SEED, FIRST_TUNING_SEED + args.seeds))
     wall = time.perf_counter()
     out = Path(args.out)
     command = shlex.join(["python", "scripts/tune_fixed_offsets.py", *(argv if argv is not None else sys.argv[1:])])
-    provenance = {"command": command, "commit": _commit(), "date": datetime.date.today().isoformat()}
+    provenance = {"command": command, "commit": commit(), "date": datetime.date.today().isoformat(), "stack": stack()}
     result = {**provenance, "seeds": seeds, "grid": {"rho_a": RHO_A, "rho_phi": RHO_PHI}, "tasks": {}}
     if args.tasks is not None:
         if not out.exists():

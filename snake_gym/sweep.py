@@ -75,6 +75,7 @@ from pathlib import Path
 
 from snake_gym.atomic_files import write_bytes, write_text
 from snake_gym.evaluation import code_digest
+from snake_gym.provenance import commit, stack
 
 #: The trial kinds, by the ``kind`` of their configuration.
 KINDS = ("train", "fixed_rho", "baseline")
@@ -280,7 +281,7 @@ def run_trial(config: dict, attempt: int = 1, cpus: int = 1, gpus: float = 0) ->
         os._exit(70)  # the worker's process ends here, without a word back (InjectedFailure's docstring)
     task = Task(config["env_id"].split("/")[-1], config["env_id"])
 
-    result = {"host": socket.gethostname(), "pid": os.getpid(), "code": code_digest(),
+    result = {"host": socket.gethostname(), "pid": os.getpid(), "code": code_digest(), "stack": stack(),
               "package": str(Path(snake_gym.__file__).parent), "files": {}, "training": None}
     if config["kind"] == "train":
         from snake_gym.learned import LearnedPolicy
@@ -356,7 +357,7 @@ class TrialStore:
                 for name, data in files.items():
                     write_bytes(folder / name, data)
             entry.update(host=result["host"], wall_s=result["wall_s"], code=result["code"],
-                         package=result.get("package"),
+                         package=result.get("package"), stack=result.get("stack"),
                          training=result.get("training"), model=f"models/{tid}" if files else None,
                          records=[_record_to_json(r) for r in result["records"]])
         self.trials_dir.mkdir(parents=True, exist_ok=True)
@@ -546,7 +547,8 @@ def run_sweep(trials: list[dict], out, *, backend: str = "ray", address: str | N
     ran, failed = [], []
     wall = time.perf_counter()
     report_meta = {**(meta or {}), "backend": backend, "cpus_per_trial": cpus_per_trial,
-                   "gpus_per_trial": gpus_per_trial, "retries": retries, "code": code}
+                   "gpus_per_trial": gpus_per_trial, "retries": retries, "code": code, "commit": commit(),
+                   "stack": stack()}
     if todo:
         if backend == "ray":
             env = dict(runtime_env or {})
@@ -769,7 +771,12 @@ def fixed_offsets_record(grid_entries: list[dict], meta: dict) -> dict:
             "phase_reference": c["phase_reference"], "rho_a": c["rho_a"], "rho_phi": c["rho_phi"],
             "returns": returns, "mean_return": sum(returns) / len(returns), "successes": successes,
             "success_rate": sum(successes) / len(successes)})
-    return {"command": meta.get("command", ""), "date": time.strftime("%Y-%m-%d"), "seeds": seeds,
+    stacks = []  # the machines and versions the grid's trials ran on (several, on a mixed cluster)
+    for e in grid_entries:
+        if e.get("stack") and e["stack"] not in stacks:
+            stacks.append(e["stack"])
+    return {"command": meta.get("command", ""), "date": time.strftime("%Y-%m-%d"), "commit": commit(),
+            "stack": stacks[0] if len(stacks) == 1 else stacks, "seeds": seeds,
             "grid": {"rho_a": sorted({e["config"]["rho_a"] for e in grid_entries}),
                      "rho_phi": {ref: sorted({e["config"]["rho_phi"] for e in grid_entries
                                               if e["config"]["phase_reference"] == ref})

@@ -21,7 +21,6 @@ import json
 import os
 import re
 import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -31,6 +30,7 @@ import yaml
 
 import snake_gym  # noqa: F401  (registers the tasks)
 from snake_gym.atomic_files import replacing, save_figure, write_text
+from snake_gym.provenance import commit, stack
 
 #: The project folder when running from a checkout (hyperparams/, runs/, models/ beside the package).
 ROOT = Path(__file__).resolve().parents[1]
@@ -135,16 +135,6 @@ def make_envs(env_id: str, hp: dict, n_envs: int, seed: int, eval_env: bool = Fa
             options.update(training=False, norm_reward=False)
         vec = VecNormalize(vec, gamma=hp.get("gamma", 0.99), **options)
     return vec
-
-
-def _commit() -> str:
-    try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True, cwd=ROOT)
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True,
-                               text=True, cwd=ROOT).stdout.strip()
-        return out.stdout.strip() + ("-dirty" if dirty else "")
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
 
 
 def progress_callback(total: int):
@@ -367,11 +357,11 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
     meta = {"algorithm": algo.upper(), "env_id": env_id, "env_kwargs": hp.get("env_kwargs") or {},
             "residual": residual_metadata(hp),
             "command": command if command is not None else " ".join(["python", *sys.argv]),
-            "seed": seed, "commit": _commit(), "date": datetime.date.today().isoformat(),
+            "seed": seed, "commit": commit(), "date": datetime.date.today().isoformat(),
             "hyperparams": {k: v for k, v in hp.items() if not k.startswith("_")}, "conf": conf_name,
             "n_envs": n_envs, "vec_env": type(env.venv if isinstance(env, VecNormalize) else env).__name__,
             "total_steps": total, "cpu_count": os.cpu_count(),
-            "stable_baselines3": stable_baselines3.__version__}
+            "stable_baselines3": stable_baselines3.__version__, "stack": stack()}
     if meta["residual"] is not None:  # the interface a residual policy needs is its baseline's
         meta["env_kwargs"] = {**meta["env_kwargs"], **{k: v for k, v in meta["residual"]["baseline"].items()
                                                        if k not in ("rho_a", "rho_phi")}}

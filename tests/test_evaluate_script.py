@@ -70,6 +70,8 @@ def test_the_evaluation_script_writes_its_tables_and_plots(tmp_path):
                                                                                              "PoleHeld-v0")}
     summary = json.loads((out / "summary.json").read_text())
     assert summary["episodes_per_cell"] == 2 and summary["seeds"] == [100000, 100001]
+    assert summary["stack"]["packages"]["numpy"] == np.__version__ and summary["stack"]["cpu"]["count"] >= 1
+    assert summary["commit"] and np.__version__ in (out / "summary.md").read_text()
     cell = summary["summary"]["best fixed rho"]["PoleClimb-v0"]["return"]
     returns = [float(r["episode_return"]) for r in rows
                if r["policy"] == "best fixed rho" and r["task"] == "PoleClimb-v0"]

@@ -140,7 +140,9 @@ def test_a_failing_trial_is_retried_and_one_that_keeps_failing_is_reported_witho
     summary = (tmp_path / "summary.md").read_text()
     assert "## Failed trials" in summary and trial_id(broken) in summary
     # The grid's record has the two points that ran, and a failed trial is run again by the next call.
-    tuned = json.loads((tmp_path / "fixed_offsets.json").read_text())["tasks"]["SnakeGym/PoleClimb-v0"]
+    record = json.loads((tmp_path / "fixed_offsets.json").read_text())
+    assert record["stack"] == entries[trial_id(ok)]["stack"] and record["stack"]["packages"]["mujoco"]
+    tuned = record["tasks"]["SnakeGym/PoleClimb-v0"]
     assert len(tuned["grid"]) == 2
     assert tuned["best"]["mean_return"] == max(r["mean_return"] for r in tuned["grid"])
     broken["fail_attempts"] = 0  # now it is another trial (its configuration changed): nothing is rerun but it
@@ -197,6 +199,7 @@ def test_the_grid_record_picks_the_winners_as_the_tuning_script_does():
     assert (task["best"]["rho_a"], task["best"]["mean_return"]) == (0.1, 11)
     assert (task["most_successful"]["rho_a"], task["most_successful"]["phase_reference"]) == (0.2, "estimate")
     assert record["grid"] == {"rho_a": [0.1, 0.2], "rho_phi": {"estimate": [0.05], "command": [0.1]}}
+    assert record["stack"] == [] and record["commit"]  # these entries name no machine; a trial's do
 
 
 def test_sweep_refuses_empty_repeated_and_unknown_backends(tmp_path):

@@ -79,6 +79,9 @@ def test_a_tiny_training_run_end_to_end_and_its_policy_reloads_with_the_same_act
     meta = json.loads((ship / "metadata.json").read_text())
     assert meta["steps"] == 512 and meta["seed"] == 0 and meta["algorithm"] == "PPO" and meta["commit"]
     assert meta["residual"]["scale"] == 0.5 and meta["last_evaluation"]["timesteps"] == 512
+    import stable_baselines3  # what made it: the versions and the BLAS kernel (snake_gym.provenance)
+    assert meta["stack"]["packages"]["stable_baselines3"] == stable_baselines3.__version__
+    assert meta["stack"]["blas"] and all(b["kernel"] for b in meta["stack"]["blas"])
     # the policy reloads: the same actions from two loads, and the model's own on normalised observations
     a, b = LearnedPolicy(ship), LearnedPolicy(ship)
     env = gym.make("SnakeGym/PoleClimb-v0", **a.env_kwargs)
