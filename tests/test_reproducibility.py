@@ -1,0 +1,81 @@
+"""The reproducibility contract (README, "Reproducibility"): bit for bit on one machine with one set of
+versions (tests/test_robustness.py); on another machine the same successes and falls, and each cell's mean
+return within RETURN_TOLERANCE.  Another machine is played here by other floating-point kernels in
+subprocesses (snake_gym.reproducibility)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from snake_gym.evaluation import evaluation_seeds
+from snake_gym.provenance import describe, stack
+from snake_gym.reproducibility import RETURN_TOLERANCE, compare, kernel_variants, run_variant
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_a_change_of_floating_point_kernel_keeps_the_conclusions():
+    """A small evaluation under two kernels (on x86-64: OpenBLAS's Haswell kernel, and its Sandybridge kernel
+    with numpy's AVX-512 loops off where the CPU has them): the same episodes succeed and fall, and every
+    cell's mean return agrees within RETURN_TOLERANCE.  The widening step is the chaotic task (its episodes
+    move most between kernels), PoleHeld the one with a hand; a learned policy is among the three."""
+    variants = kernel_variants()
+    names = [next(iter(variants)), list(variants)[-1]]
+    policies = ["IV-A curvature compliance", "best fixed rho", "learned: widening_ppo"]
+    tasks = ["SnakeGym/PoleClimb-v0", "SnakeGym/PoleWidening-v0", "SnakeGym/PoleHeld-v0"]
+    seeds = evaluation_seeds(2)
+    with ThreadPoolExecutor(2) as pool:
+        a, b = pool.map(lambda n: run_variant(variants[n], policies, tasks, seeds), names)
+    if a["kernels"] == b["kernels"] and a["numpy_simd"] == b["numpy_simd"]:
+        pytest.skip(f"this machine runs one floating-point kernel only ({a['kernels']}): nothing to compare")
+    c = compare(a, b)
+    assert len(a["episodes"]) == len(policies) * len(tasks) * len(seeds)
+    assert c["success_flips"] == [] and c["fall_flips"] == [], c
+    assert c["max_cell_rel_diff"] <= RETURN_TOLERANCE, c["cells"]
+
+
+def test_the_comparison_of_two_runs_sees_every_kind_of_difference():
+    episodes = [{"policy": "p", "task": "t", "seed": s, "episode_return": r, "success": ok, "fell": False}
+                for s, r, ok in ((0, 10.0, True), (1, 20.0, False))]
+    same = compare({"episodes": episodes}, {"episodes": [dict(e) for e in episodes]})
+    assert same["identical"] and same["max_cell_rel_diff"] == 0.0 and not same["success_flips"]
+    moved = [dict(e) for e in episodes]
+    moved[0].update(episode_return=10.3, success=False)
+    moved[1].update(fell=True)
+    c = compare({"episodes": episodes}, {"episodes": moved})
+    assert not c["identical"] and c["success_flips"] == [("p", "t", 0)] and c["fall_flips"] == [("p", "t", 1)]
+    assert c["max_cell_rel_diff"] == pytest.approx(0.3 / 30.3) and c["max_episode_rel_diff"] == pytest.approx(0.3 / 10.3)
+    with pytest.raises(ValueError, match="same episodes"):
+        compare({"episodes": episodes}, {"episodes": episodes[:1]})
+
+
+def test_the_stack_names_the_versions_and_the_kernel_a_process_runs():
+    s = stack()
+    assert s["packages"]["numpy"] == np.__version__ and s["python"] == ".".join(map(str, sys.version_info[:3]))
+    assert s["blas"] and all(b["kernel"] and b["version"] for b in s["blas"]) and s["cpu"]["count"] >= 1
+    assert np.__version__ in describe(s) and s["blas"][0]["kernel"] in describe(s)
+    json.dumps(s)  # it goes into results files
+    if "OPENBLAS_CORETYPE" in next(iter(kernel_variants().values())):  # the kernel a child was given is the one it reports
+        env = {**os.environ, **next(iter(kernel_variants().values()))}
+        out = subprocess.run([sys.executable, "-c", "import json; from snake_gym.provenance import stack; "
+                              "print(json.dumps(stack()))"], capture_output=True, text=True, env=env, cwd=ROOT,
+                             check=True)
+        child = json.loads(out.stdout)
+        assert {b["kernel"] for b in child["blas"]} == {env["OPENBLAS_CORETYPE"]}
+
+
+def test_the_committed_results_name_the_machine_and_versions_they_came_from():
+    summary = json.loads((ROOT / "docs" / "evaluation" / "summary.json").read_text())
+    tuned = json.loads((ROOT / "baselines" / "fixed_offsets.json").read_text())
+    for record in (summary, tuned):  # the tuning predates the stack's record: checked on one (--verify)
+        s = record.get("stack") or record["verified_on"]["stack"]
+        assert s["packages"]["mujoco"] and s["blas"] and s["cpu"]["model"], record.get("command")
+    assert summary["stack"]["packages"]["numpy"] in (ROOT / "docs" / "evaluation" / "summary.md").read_text()
