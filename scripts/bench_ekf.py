@@ -16,6 +16,7 @@ import numpy as np
 from snake_gym.estimation import GaitEKF, fit_gait
 from snake_gym.estimation.synthetic import rolling_helix
 from snake_gym.gait import HelixGait, wrap_angle
+from snake_gym.provenance import describe, stack
 
 
 def per_call_us(fn, n: int, repeats: int, setup=None) -> float:
@@ -61,6 +62,7 @@ def main(argv=None) -> None:
     for name, us in rows:
         print(f"{name:36s} {us:10.1f}")
     print(f"EKF step uses {rows[0][1] / 50e3:.3%} of a 20 Hz control period")
+    print(f"Measured on {describe(stack())}")  # OPENBLAS_NUM_THREADS=N sets the BLAS threads (README, "Speed")
 
     if args.lag:
         print("\nphase lag at phi rate 1 rad/s (mean over t > 3 s of a 20 s run), psi_A = 1e-2, psi_nu = 1e-3:")

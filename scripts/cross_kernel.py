@@ -5,8 +5,8 @@
 Runs the evaluation once with this machine's own kernels and once under each variant of
 :func:`snake_gym.reproducibility.kernel_variants` (OpenBLAS's Haswell and Sandybridge kernels, numpy without
 AVX-512), each in a fresh interpreter, and prints, against the machine's own run: whether every episode is
-identical, the largest relative difference of a cell's mean return and of one episode's return, and the
-episodes whose success or fall changed.  Writes ``outputs/cross_kernel/cross_kernel.json`` (every episode of
+identical, the episodes whose success or fall changed, and the largest change of a return among the episodes
+that did not fall and among those that did.  Writes ``outputs/cross_kernel/cross_kernel.json`` (every episode of
 every run, with the machine and versions).  The README's "Reproducibility" quotes its figures.
 """
 
@@ -38,7 +38,13 @@ def main(argv=None) -> None:
                                                       "every learned policy under models/")
     parser.add_argument("--workers", type=int, default=2, help="variants run at once")
     parser.add_argument("--out", default="outputs/cross_kernel")
+    parser.add_argument("--table-from", metavar="JSON", help="run nothing: print the table of a cross_kernel.json")
     args = parser.parse_args(argv)
+    if args.table_from:
+        saved = json.loads(Path(args.table_from).read_text())
+        print(table(saved["runs"]) + f"\n\n`{saved['command']}`, at commit {saved['commit'][:12]}; "
+              f"{describe(saved['stack'])}.")
+        return
     if args.seeds < 1 or args.workers < 1:
         parser.error("--seeds and --workers must be at least 1")
     policies = args.policies or DEFAULT_POLICIES + [n for n in policy_entries_all() if n.startswith("learned: ")]
@@ -50,26 +56,33 @@ def main(argv=None) -> None:
         futures = {name: pool.submit(run_variant, env, policies, args.tasks, seeds) for name, env in variants.items()}
         runs = {name: f.result() for name, f in futures.items()}
     base = runs["this machine"]
-    lines = [f"| variant | BLAS kernels | numpy SIMD | identical | max cell diff | max episode diff | "
-             f"success changed | fall changed |", "|---|---|---|---|---|---|---|---|"]
-    for name, run in runs.items():
-        c = compare(base, run)
-        lines.append(f"| {name} | {', '.join(run['kernels'])} | {' '.join(run['numpy_simd'] or [])} | "
-                     f"{'yes' if c['identical'] else 'no'} | {c['max_cell_rel_diff']:.2e} | "
-                     f"{c['max_episode_rel_diff']:.2e} | {len(c['success_flips'])} {c['success_flips'] or ''} | "
-                     f"{len(c['fall_flips'])} {c['fall_flips'] or ''} |")
+    lines = [table(runs)]
     n = len(base["episodes"])
     command = shlex.join(["python", "scripts/cross_kernel.py", *(argv if argv is not None else sys.argv[1:])])
     lines.append(f"\n{n} episodes per run ({len(policies)} policies x {len(args.tasks)} tasks x {len(seeds)} "
                  f"seeds), {time.perf_counter() - wall:.0f} s, `{command}`, at commit {commit()[:12]}; "
                  f"{describe(stack())}.")
-    table = "\n".join(lines)
-    print(table)
+    text = "\n".join(lines)
+    print(text)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     write_text(out / "cross_kernel.json", json.dumps({"command": command, "commit": commit(), "stack": stack(),
                                                       "variants": variants, "runs": runs}, indent=1) + "\n")
-    write_text(out / "cross_kernel.md", table + "\n")
+    write_text(out / "cross_kernel.md", text + "\n")
+
+
+def table(runs: dict) -> str:
+    """Markdown: each run against the one named "this machine"."""
+    base = runs["this machine"]
+    lines = ["| variant | BLAS kernels | numpy SIMD | identical | success changed | fall changed | "
+             "largest return change, not fallen | largest return change, fallen |", "|---|---|---|---|---|---|---|---|"]
+    for name, run in runs.items():
+        c = compare(base, run)
+        lines.append(f"| {name} | {', '.join(run['kernels'])} | {' '.join(run['numpy_simd'] or [])} | "
+                     f"{'yes' if c['identical'] else 'no'} | {len(c['success_flips'])} {c['success_flips'] or ''} | "
+                     f"{len(c['fall_flips'])} {c['fall_flips'] or ''} | {c['max_return_diff']:.3g} | "
+                     f"{c['max_return_diff_fallen']:.3g} |")
+    return "\n".join(lines)
 
 
 def policy_entries_all() -> list[str]:

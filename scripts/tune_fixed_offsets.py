@@ -12,7 +12,10 @@ mean return (``best``) and the one of the highest success rate, the higher retur
 widening, the two differ), and writes every grid point's returns and successes, the winners, the seeds, the
 command and the commit to a JSON file that :func:`baselines.best_fixed_offsets` loads by task id.  ``--tasks`` tunes only the ids
 named and merges them into the existing file (the other tasks' entries, and the record of the command and
-commit that produced them, are kept; each task's entry names its own command and commit).
+commit that produced them, are kept; each task's entry names its own command and commit).  The file records
+the machine and versions it was made with (``stack``).  ``--verify`` tunes nothing: it reruns every task's two
+winners on the file's seeds and says whether each episode is identical, or within the reproducibility
+contract (README, "Reproducibility"); when all are identical it records this machine under ``verified_on``.
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ from baselines import TUNING_GRID, FixedOffsets, tuning_grid
 from snake_gym.atomic_files import write_text
 from snake_gym.evaluation import TUNING_SEED_START, evaluate
 from snake_gym.provenance import commit, stack
+from snake_gym.reproducibility import RETURN_TOLERANCE
 
 RHO_A, RHO_PHI = TUNING_GRID["rho_a"], TUNING_GRID["rho_phi"]
 #: Tuning seeds start here (evaluation seeds start at EVALUATION_SEED_START, 100000).
@@ -52,13 +56,16 @@ def verify(out: Path, workers: int) -> None:
         records = [r.record for r in evaluate({key: policy}, [task], record["seeds"], n_workers=workers)]
         returns, successes = [r.episode_return for r in records], [bool(r.success) for r in records]
         same = returns == row["returns"] and successes == row["successes"]
-        rel = max(abs(a - b) / max(abs(b), 1e-12) for a, b in zip(returns, row["returns"]))
-        print(f"{key}: {'identical' if same else f'differs (largest relative change of a return {rel:.2e})'}"
-              f"{'' if successes == row['successes'] else ', successes differ'}", flush=True)
+        change = max(abs(a - b) for a, b in zip(returns, row["returns"]))
+        within = successes == row["successes"] and change <= RETURN_TOLERANCE
+        print(f"{key}: " + ("identical" if same else f"differs, {'within' if within else 'OUTSIDE'} the "
+                            f"reproducibility contract (successes {'the same' if successes == row['successes'] else 'differ'}, "
+                            f"largest change of a return {change:.3g})"), flush=True)
         if not same:
             moved.append(key)
     if moved:
-        print(f"{len(moved)} of {len(rows)} winners differ on this machine: {out} is not changed")
+        print(f"{len(moved)} of {len(rows)} winners differ on this machine and these versions (README, "
+              f"\"Reproducibility\"): {out} is not changed")
         return
     record["verified_on"] = {"date": datetime.date.today().isoformat(), "commit": commit(), "stack": stack(),
                              "what": "every task's best and most successful grid point rerun on the file's "

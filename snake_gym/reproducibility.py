@@ -11,8 +11,8 @@ got with its default kernel: 108.75545936590784 on PoleClimb's six tuning seeds.
 :func:`kernel_variants` names the variants this machine can run, :func:`run_variant` evaluates in a
 subprocess under one, :func:`compare` says how two runs differ.  ``scripts/cross_kernel.py`` is the command
 line; ``tests/test_reproducibility.py`` holds the project to the contract the README states
-("Reproducibility"): bit for bit on one machine and set of versions; elsewhere the same successes, and
-returns within :data:`RETURN_TOLERANCE`.
+("Reproducibility"): bit for bit on one machine and set of versions; elsewhere the same successes and
+falls but in rare episodes, and the returns of episodes that do not fall within :data:`RETURN_TOLERANCE`.
 """
 
 from __future__ import annotations
@@ -24,13 +24,13 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
-
-#: Relative tolerance on a cell's mean return between two floating-point kernels (a cell: one policy on one
-#: task over a set of seeds).  Measured (``scripts/cross_kernel.py``, README "Reproducibility"): the largest
-#: spread of a cell's mean return between OpenBLAS's SkylakeX, Haswell and Sandybridge kernels and numpy
-#: without AVX-512 was MEASURED_SPREAD; the tolerance is ten times that.
-RETURN_TOLERANCE = 1e-2
+#: How far (in reward units) an episode's return may move with the floating-point kernel, for an episode that
+#: does not fall.  Measured (``scripts/cross_kernel.py --seeds 5``: 10 policies x 6 tasks x 5 seeds, each run
+#: under OpenBLAS's SkylakeX, Haswell and Sandybridge kernels and numpy without AVX-512, README
+#: "Reproducibility"): over 690 pairs of episodes that did not fall the largest change was 1.57 (a return of
+#: 171; the median 0.009, the 99th percentile 0.97); the tolerance is three times that.  An episode that falls
+#: can move much more (up to 74 there: the fall comes at another moment), so only its fall is compared.
+RETURN_TOLERANCE = 5.0
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -113,27 +113,22 @@ def _child(spec: dict) -> None:
 
 
 def compare(a: dict, b: dict) -> dict:
-    """How two runs of the same evaluation differ: per cell (policy, task) the relative difference of the mean
-    return, and the episodes whose success or fall differs.
+    """How two runs of the same evaluation differ: the episodes whose success or fall differs, and the largest
+    change of a return among the episodes that fell in neither run and among the others.
 
-    Returns ``{"identical": bool, "max_cell_rel_diff": float, "max_episode_rel_diff": float,
-    "success_flips": [(policy, task, seed), ...], "fall_flips": [...], "cells": {(policy, task): rel_diff}}``.
+    Returns ``{"identical": bool, "success_flips": [(policy, task, seed), ...], "fall_flips": [...],
+    "max_return_diff": float (episodes that did not fall), "max_return_diff_fallen": float}`` (0.0 where
+    there are none).
     """
     key = lambda e: (e["policy"], e["task"], e["seed"])  # noqa: E731
     ea, eb = {key(e): e for e in a["episodes"]}, {key(e): e for e in b["episodes"]}
     if ea.keys() != eb.keys():
         raise ValueError("the two runs are not of the same episodes")
-    cells: dict = {}
+    standing, fallen = [0.0], [0.0]
     for k in ea:
-        cells.setdefault(k[:2], []).append(k)
-    cell_diff, episode_diff = {}, 0.0
-    for cell, keys in cells.items():
-        ra = np.array([ea[k]["episode_return"] for k in keys])
-        rb = np.array([eb[k]["episode_return"] for k in keys])
-        cell_diff[cell] = float(abs(ra.mean() - rb.mean()) / max(abs(ra.mean()), abs(rb.mean()), 1e-12))
-        episode_diff = max(episode_diff, float(np.max(np.abs(ra - rb) / np.maximum(np.maximum(abs(ra), abs(rb)),
-                                                                                    1e-12))))
+        diff = abs(ea[k]["episode_return"] - eb[k]["episode_return"])
+        (fallen if ea[k]["fell"] or eb[k]["fell"] else standing).append(diff)
     return {"identical": all(ea[k] == eb[k] for k in ea),
-            "max_cell_rel_diff": max(cell_diff.values()), "max_episode_rel_diff": episode_diff,
             "success_flips": [k for k in ea if ea[k]["success"] != eb[k]["success"]],
-            "fall_flips": [k for k in ea if ea[k]["fell"] != eb[k]["fell"]], "cells": cell_diff}
+            "fall_flips": [k for k in ea if ea[k]["fell"] != eb[k]["fell"]],
+            "max_return_diff": max(standing), "max_return_diff_fallen": max(fallen)}

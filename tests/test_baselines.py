@@ -76,11 +76,11 @@ def test_bad_offsets_and_references_are_clear_errors():
 
 def test_the_tuned_fixed_offsets_load_and_reproduce_their_own_score():
     """The shipped grid search names a winner per task and, rerun on its own seeds for one task, scores what
-    it recorded: the same successes, and the mean return within RETURN_TOLERANCE.  Not exactly: the record
-    was made with one BLAS kernel, and another rounds the filter's last bits differently (this figure:
-    108.73842 with OpenBLAS's SkylakeX kernel, 108.75546 with Haswell's, 108.75186 with Sandybridge's, a
-    spread of 1.6e-4; RETURN_TOLERANCE's docstring gives the measurement over every task).  Bit for bit on
-    one machine is tested in tests/test_robustness.py."""
+    it recorded: the same successes and falls, and each return within RETURN_TOLERANCE.  Not exactly: the
+    record was made with one BLAS kernel, and another rounds the filter's last bits differently (the mean
+    return here: 108.73842 with OpenBLAS's SkylakeX kernel, 108.75546 with Haswell's, 108.75186 with
+    Sandybridge's; RETURN_TOLERANCE's comment gives the measurement over every task).  Bit for bit on one
+    machine is tested in tests/test_robustness.py."""
     from baselines import best_fixed_offsets, tuned_fixed_offsets
     from snake_gym.evaluation import run_episode
 
@@ -103,8 +103,8 @@ def test_the_tuned_fixed_offsets_load_and_reproduce_their_own_score():
     episodes = [run_episode(env, policy, seed) for seed in record["seeds"]]
     returns = [e.episode_return for e in episodes]
     recorded = record["tasks"]["SnakeGym/PoleClimb-v0"]["best"]
-    assert [bool(e.success) for e in episodes] == recorded["successes"]
-    assert np.mean(returns) == pytest.approx(recorded["mean_return"], rel=RETURN_TOLERANCE)
+    assert [bool(e.success) for e in episodes] == recorded["successes"] and not any(e.fell for e in episodes)
+    assert np.max(np.abs(np.subtract(returns, recorded["returns"]))) <= RETURN_TOLERANCE
     paper = PositionCompliance()  # the tuned winner is at least as good as the paper's choice on its seeds
     assert np.mean(returns) >= np.mean([run_episode(gym.make("SnakeGym/PoleClimb-v0", **paper.env_kwargs),
                                                     paper, seed).episode_return for seed in record["seeds"]])

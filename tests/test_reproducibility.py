@@ -1,6 +1,6 @@
 """The reproducibility contract (README, "Reproducibility"): bit for bit on one machine with one set of
-versions (tests/test_robustness.py); on another machine the same successes and falls, and each cell's mean
-return within RETURN_TOLERANCE.  Another machine is played here by other floating-point kernels in
+versions (tests/test_robustness.py); on another machine the same successes and falls (but in rare episodes),
+and the return of an episode that does not fall within RETURN_TOLERANCE.  Another machine is played here by other floating-point kernels in
 subprocesses (snake_gym.reproducibility)."""
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_a_change_of_floating_point_kernel_keeps_the_conclusions():
     """A small evaluation under two kernels (on x86-64: OpenBLAS's Haswell kernel, and its Sandybridge kernel
     with numpy's AVX-512 loops off where the CPU has them): the same episodes succeed and fall, and every
-    cell's mean return agrees within RETURN_TOLERANCE.  The widening step is the chaotic task (its episodes
+    episode that does not fall returns within RETURN_TOLERANCE of the other run's.  The widening step is the chaotic task (its episodes
     move most between kernels), PoleHeld the one with a hand; a learned policy is among the three."""
     variants = kernel_variants()
     names = [next(iter(variants)), list(variants)[-1]]
@@ -39,20 +39,21 @@ def test_a_change_of_floating_point_kernel_keeps_the_conclusions():
     c = compare(a, b)
     assert len(a["episodes"]) == len(policies) * len(tasks) * len(seeds)
     assert c["success_flips"] == [] and c["fall_flips"] == [], c
-    assert c["max_cell_rel_diff"] <= RETURN_TOLERANCE, c["cells"]
+    assert c["max_return_diff"] <= RETURN_TOLERANCE, c
 
 
 def test_the_comparison_of_two_runs_sees_every_kind_of_difference():
-    episodes = [{"policy": "p", "task": "t", "seed": s, "episode_return": r, "success": ok, "fell": False}
-                for s, r, ok in ((0, 10.0, True), (1, 20.0, False))]
+    episodes = [{"policy": "p", "task": "t", "seed": s, "episode_return": r, "success": ok, "fell": fell}
+                for s, r, ok, fell in ((0, 10.0, True, False), (1, 20.0, False, False), (2, -5.0, False, True))]
     same = compare({"episodes": episodes}, {"episodes": [dict(e) for e in episodes]})
-    assert same["identical"] and same["max_cell_rel_diff"] == 0.0 and not same["success_flips"]
+    assert same["identical"] and same["max_return_diff"] == 0.0 and not same["success_flips"]
     moved = [dict(e) for e in episodes]
-    moved[0].update(episode_return=10.3, success=False)
-    moved[1].update(fell=True)
+    moved[0].update(episode_return=10.25, success=False)
+    moved[1].update(episode_return=19.0, fell=True)
+    moved[2].update(episode_return=-45.0)
     c = compare({"episodes": episodes}, {"episodes": moved})
     assert not c["identical"] and c["success_flips"] == [("p", "t", 0)] and c["fall_flips"] == [("p", "t", 1)]
-    assert c["max_cell_rel_diff"] == pytest.approx(0.3 / 30.3) and c["max_episode_rel_diff"] == pytest.approx(0.3 / 10.3)
+    assert c["max_return_diff"] == 0.25 and c["max_return_diff_fallen"] == 40.0  # a fall in either run counts
     with pytest.raises(ValueError, match="same episodes"):
         compare({"episodes": episodes}, {"episodes": episodes[:1]})
 
