@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from snake_gym.atomic_files import save_figure
+from snake_gym.provenance import commit, describe, stack
 from snake_gym.controllers import CurvatureCompliance, OpenLoop, PositionCompliance
 from snake_gym.experiments import (
     HOLD_DURATION_S,
@@ -335,6 +336,7 @@ def main(argv=None) -> None:
     human_hand(out, seeds, plt)
     checks()
     print(f"\n(total {time.perf_counter() - wall:.0f} s; plots in {out}/)" if plt else "")
+    print(f"Measured at commit {commit()[:12]} on {describe(stack())}")
 
 
 if __name__ == "__main__":

@@ -3,7 +3,8 @@ machine, measured on this one.
 
 Why: the filter's products go through BLAS, and OpenBLAS selects a kernel for the CPU at import; another
 kernel rounds the last bits differently, and the contacts amplify them into a different episode.  numpy's own
-``exp``, ``log`` and ``arctan2`` also take other code paths with and without AVX-512.  ``OPENBLAS_CORETYPE``
+``exp``, ``log`` and ``arctan2`` also take other code paths with and without AVX-512 (measured: that changes
+no episode; none of them runs in the control loop).  ``OPENBLAS_CORETYPE``
 and ``NPY_DISABLE_CPU_FEATURES`` pick those code paths by hand, so one machine can play several.  (Measured:
 with OpenBLAS's Haswell kernel this machine reproduces, to the last digit, the mean return an AMD EPYC machine
 got with its default kernel: 108.75545936590784 on PoleClimb's six tuning seeds.)

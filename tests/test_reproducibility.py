@@ -76,7 +76,7 @@ def test_the_stack_names_the_versions_and_the_kernel_a_process_runs():
 def test_the_committed_results_name_the_machine_and_versions_they_came_from():
     summary = json.loads((ROOT / "docs" / "evaluation" / "summary.json").read_text())
     tuned = json.loads((ROOT / "baselines" / "fixed_offsets.json").read_text())
-    for record in (summary, tuned):  # the tuning predates the stack's record: checked on one (--verify)
-        s = record.get("stack") or record["verified_on"]["stack"]
+    for record in (summary, tuned):
+        s = record["stack"]
         assert s["packages"]["mujoco"] and s["blas"] and s["cpu"]["model"], record.get("command")
     assert summary["stack"]["packages"]["numpy"] in (ROOT / "docs" / "evaluation" / "summary.md").read_text()

@@ -79,3 +79,22 @@ def test_a_full_run_tunes_every_id_into_a_fresh_file(tune, tmp_path):
     record = json.loads(out.read_text())
     assert set(record["tasks"]) == set(snake_gym.ENV_IDS) and record["seeds"] == [1000]
     assert all("tuned_by" not in entry for entry in record["tasks"].values()) and record["wall_s"] >= 0
+    assert record["stack"]["packages"]["numpy"] and record["stack"]["blas"]  # the machine it was made on
+
+
+def test_verify_records_the_machine_only_when_every_winner_reproduces(tune, tmp_path, capsys):
+    out = tmp_path / "tuned.json"
+    tune.main(["--seeds", "2", "--out", str(out)])
+    made = json.loads(out.read_text())
+    tune.main(["--verify", "--out", str(out)])  # the same (fake) physics: every winner identical
+    verified = json.loads(out.read_text())
+    assert verified["verified_on"]["stack"]["packages"]["numpy"] and "12 winners identical" in capsys.readouterr().out
+    assert {k: v for k, v in verified.items() if k != "verified_on"} == made
+    for change, word in ((1e-9, "within"), (10.0, "OUTSIDE")):  # a return moved, by a little and by a lot
+        record = json.loads(json.dumps(made))
+        record["tasks"]["SnakeGym/PoleHeld-v0"]["best"]["returns"][1] += change
+        out.write_text(json.dumps(record))
+        tune.main(["--verify", "--out", str(out)])
+        printed = capsys.readouterr().out
+        assert f"PoleHeld-v0|best: differs, {word} the reproducibility contract" in printed
+        assert "is not changed" in printed and json.loads(out.read_text()) == record
