@@ -309,3 +309,19 @@ def test_truth_sorts_contacts_as_mujoco_reports_them(sim):
         assert truth.n_pole_contacts == n_pole >= 4 and truth.n_ground_contacts == 0
         assert truth.contact_normal_force_n == pytest.approx(normal, rel=1e-12)
         assert truth.max_penetration_m == pytest.approx(deepest, rel=1e-12)
+
+
+def test_the_placement_is_geometry_a_world_need_not_be_built_for():
+    from snake_gym.gait import HelixGait
+    from snake_gym.placement import place_on_pole
+
+    config = SimConfig(pole=PoleProfile.constant(0.075), start_height_m=0.3)
+    placed = place_on_pole(config, HelixGait(config.robot.n_joints), 0.7)
+    assert placed.span_m[0] == pytest.approx(0.3 + config.robot.module_radius_m) and placed.span_m[1] > placed.span_m[0]
+    assert np.linalg.norm(placed.head_quat) == pytest.approx(1.0) and placed.wrap.phi == 0.7
+    sim = SnakePoleSim(SimConfig(pole=PoleProfile.constant(0.075), start_height_m=0.3, phi0=0.7))
+    assert sim.placement == placed.wrap and sim.placement_span_m == placed.span_m  # what the simulator uses
+    with pytest.raises(ValueError, match="phi0 must be finite"):
+        place_on_pole(config, HelixGait(16), float("nan"))
+    with pytest.raises(ValueError, match="above the pole's top"):
+        place_on_pole(SimConfig(pole=PoleProfile.constant(0.075, height_m=0.5)), HelixGait(16), 0.0)
