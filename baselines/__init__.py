@@ -76,6 +76,38 @@ def most_successful_fixed_offsets(task_id: str) -> FixedOffsets:
     return best_fixed_offsets(task_id, by="success")
 
 
-__all__ = ["PAPER_BASELINES", "TUNING_GRID", "CurvatureCompliance", "FixedOffsets", "OpenLoopPolicy",
-           "PositionCompliance", "best_fixed_offsets", "most_successful_fixed_offsets", "tuned_fixed_offsets",
-           "tuning_grid"]
+#: The tuned fixed offsets by the names the evaluation's tables give them: factories ``task_id -> policy``.
+TUNED_BASELINES = {"best fixed rho": best_fixed_offsets, "most successful fixed rho": most_successful_fixed_offsets}
+
+
+def named_baselines() -> dict:
+    """Every baseline by its name in the evaluation's tables, as :func:`snake_gym.evaluation.evaluate` takes
+    them: the paper's three controllers (policies at their defaults) and the tuned fixed offsets (factories
+    that pick per task).  The one resolver of these names: the evaluation, the sweeps, the robustness table,
+    the cross-kernel runs and :class:`snake_gym.wrappers.ResidualAction` use it."""
+    return {**{name: make() for name, make in PAPER_BASELINES.items()}, **TUNED_BASELINES}
+
+
+def resolve_baseline(name: str, env_id: str | None = None) -> FixedOffsets:
+    """The baseline named ``name`` (a key of :func:`named_baselines`) for task ``env_id``.
+
+    Raises:
+        ValueError: an unknown name, or a tuned one without a task the tuning covered.
+    """
+    entries = named_baselines()
+    if name not in entries:
+        raise ValueError(f"unknown baseline {name!r}; the names are {sorted(entries)}")
+    entry = entries[name]
+    if name not in TUNED_BASELINES:
+        return entry
+    if env_id is None:
+        raise ValueError(f"baseline {name!r} needs the task's id")
+    try:
+        return entry(env_id)
+    except KeyError as err:
+        raise ValueError(str(err)) from None
+
+
+__all__ = ["PAPER_BASELINES", "TUNED_BASELINES", "TUNING_GRID", "CurvatureCompliance", "FixedOffsets", "OpenLoopPolicy",
+           "PositionCompliance", "best_fixed_offsets", "most_successful_fixed_offsets", "named_baselines",
+           "resolve_baseline", "tuned_fixed_offsets", "tuning_grid"]

@@ -22,13 +22,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from snake_gym import controllers
 from snake_gym.control_loop import check_references
 from snake_gym.envs.arguments import real_arg
 from snake_gym.envs.snake_pole_env import DEFAULT_MAX_RHO_A, DEFAULT_MAX_RHO_PHI
-from snake_gym.gait import PAPER_RHO_A, PAPER_RHO_PHI
+from snake_gym.world import CONTROL_DT_S
 
-#: The environments' default control period (s): a phase rate becomes a phase step per period with it.
-DEFAULT_CONTROL_DT = 0.05
 
 
 class FixedOffsets:
@@ -47,7 +46,7 @@ class FixedOffsets:
 
     def __init__(self, rho_a: float, rho_phi: float, *, phase_reference: str = "estimate",
                  amplitude_reference: str = "estimate", max_rho_a: float = DEFAULT_MAX_RHO_A,
-                 max_rho_phi: float = DEFAULT_MAX_RHO_PHI, control_dt: float = DEFAULT_CONTROL_DT):
+                 max_rho_phi: float = DEFAULT_MAX_RHO_PHI, control_dt: float = CONTROL_DT_S):
         check_references(phase_reference, amplitude_reference)
         max_rho_a = real_arg("max_rho_a", max_rho_a, lambda v: 0 < v <= 1.0, "in (0, 1] rad")
         max_rho_phi = real_arg("max_rho_phi", max_rho_phi, lambda v: 0 < v <= np.pi, "in (0, pi] rad")
@@ -75,28 +74,46 @@ class FixedOffsets:
         return f"{type(self).__name__}(rho_a={self.rho_a!r}, rho_phi={self.rho_phi!r}, {args})"
 
 
-class OpenLoopPolicy(FixedOffsets):
-    """Open loop: the phase rolls at ``phi_rate`` (rad/s) and the amplitude stays ``rho_a`` above the placement
-    gait's, whatever the robot feels."""
+class ControllerPolicy(FixedOffsets):
+    """A law of :mod:`snake_gym.controllers` held as an environment action: its offsets for a period of
+    ``control_dt`` and its references, at every step.  The subclasses name the law (``law``) and take its
+    arguments, in its order and with its defaults; ``control_dt`` and the bounds are keywords.
 
-    def __init__(self, phi_rate: float = 1.0, rho_a: float = PAPER_RHO_A, control_dt: float = DEFAULT_CONTROL_DT,
-                 **bounds):
-        super().__init__(rho_a, phi_rate * control_dt, phase_reference="command", amplitude_reference="placement",
-                         control_dt=control_dt, **bounds)
-        self.phi_rate = float(phi_rate)
+    Attributes:
+        controller: the law (:class:`snake_gym.controllers.GaitOffsetController`).
+        phi_rate: its open-loop phase rate (rad/s; 0 for a phase offset on the estimate).
+    """
+
+    law: type[controllers.GaitOffsetController] = controllers.GaitOffsetController
+
+    def __init__(self, *args, control_dt: float = CONTROL_DT_S, max_rho_a: float = DEFAULT_MAX_RHO_A,
+                 max_rho_phi: float = DEFAULT_MAX_RHO_PHI, **kwargs):
+        controller = self.law(*args, **kwargs)
+        control_dt = real_arg("control_dt", control_dt, lambda v: v > 0, "a positive period (s)")
+        rho_a, rho_phi = controller.offsets(None, control_dt)
+        super().__init__(rho_a, rho_phi, phase_reference=controller.phase_reference,
+                         amplitude_reference=controller.amplitude_reference, max_rho_a=max_rho_a,
+                         max_rho_phi=max_rho_phi, control_dt=control_dt)
+        self.controller = controller
+        self.phi_rate = controller.phi_rate
 
 
-class CurvatureCompliance(FixedOffsets):
-    """Experiment IV-A: ``A_cmd = A_est + rho_a`` with the phase rolling open loop at ``phi_rate`` (rad/s)."""
+class OpenLoopPolicy(ControllerPolicy):
+    """Open loop (:class:`snake_gym.controllers.OpenLoop`): the phase rolls at ``phi_rate`` (rad/s) and the
+    amplitude stays ``rho_a`` above the placement gait's, whatever the robot feels."""
 
-    def __init__(self, rho_a: float = PAPER_RHO_A, phi_rate: float = 1.0, control_dt: float = DEFAULT_CONTROL_DT,
-                 **bounds):
-        super().__init__(rho_a, phi_rate * control_dt, phase_reference="command", control_dt=control_dt, **bounds)
-        self.phi_rate = float(phi_rate)
+    law = controllers.OpenLoop
 
 
-class PositionCompliance(FixedOffsets):
-    """Experiment IV-B: ``A_cmd = A_est + rho_a`` and ``phi_cmd = phi_est + rho_phi``."""
+class CurvatureCompliance(ControllerPolicy):
+    """Experiment IV-A (:class:`snake_gym.controllers.CurvatureCompliance`): ``A_cmd = A_est + rho_a`` with the
+    phase rolling open loop at ``phi_rate`` (rad/s)."""
 
-    def __init__(self, rho_a: float = PAPER_RHO_A, rho_phi: float = PAPER_RHO_PHI, **bounds):
-        super().__init__(rho_a, rho_phi, phase_reference="estimate", **bounds)
+    law = controllers.CurvatureCompliance
+
+
+class PositionCompliance(ControllerPolicy):
+    """Experiment IV-B (:class:`snake_gym.controllers.PositionCompliance`): ``A_cmd = A_est + rho_a`` and
+    ``phi_cmd = phi_est + rho_phi``."""
+
+    law = controllers.PositionCompliance

@@ -55,13 +55,7 @@ if "--video" in sys.argv:  # before MuJoCo is imported: headless rendering
 import numpy as np  # noqa: E402
 
 import snake_gym  # noqa: E402
-from baselines import (  # noqa: E402
-    PAPER_BASELINES,
-    FixedOffsets,
-    best_fixed_offsets,
-    most_successful_fixed_offsets,
-    tuned_fixed_offsets,
-)
+from baselines import FixedOffsets, named_baselines, tuned_fixed_offsets  # noqa: E402
 from snake_gym.atomic_files import replacing, save_figure, write_text  # noqa: E402
 from snake_gym.evaluation import (  # noqa: E402
     EpisodeJournal,
@@ -87,9 +81,7 @@ JOURNALS = ".journal"
 def policies(models_dir: Path) -> dict:
     """The policies compared: the paper's three, the tuned fixed offsets (by return and by success), and the
     learned ones found."""
-    found = {name: make() for name, make in PAPER_BASELINES.items()}
-    found["best fixed rho"] = best_fixed_offsets
-    found["most successful fixed rho"] = most_successful_fixed_offsets
+    found = named_baselines()
     for name, factory in find_learned_policies(models_dir).items():
         found[f"learned: {name}"] = factory
     return found

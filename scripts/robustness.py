@@ -30,7 +30,7 @@ from pathlib import Path
 import snake_gym  # noqa: F401
 from snake_gym.atomic_files import write_text
 from snake_gym.provenance import commit, describe, stack
-from baselines import PositionCompliance, best_fixed_offsets, most_successful_fixed_offsets
+from baselines import TUNED_BASELINES, PositionCompliance
 from snake_gym.evaluation import Task, evaluate, evaluation_seeds, summarize
 from snake_gym.learned import LearnedPolicy, find_learned_policies
 
@@ -79,8 +79,7 @@ def main(argv=None) -> None:
     for name, factory in found.items():
         env_id = LearnedPolicy(factory.args[0]).metadata["env_id"]
         held = "Held" in env_id
-        policies = {f"learned: {name}": factory, "best fixed rho": best_fixed_offsets,
-                    "most successful fixed rho": most_successful_fixed_offsets,
+        policies = {f"learned: {name}": factory, **TUNED_BASELINES,
                     "IV-B position compliance": PositionCompliance()}
         tasks = [Task(label, env_id, kwargs) for label, kwargs in COMMON + VARIANTS.get(env_id, [])]
         results = evaluate(policies, tasks, seeds, n_workers=args.workers)

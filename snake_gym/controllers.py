@@ -2,10 +2,11 @@
 
 A controller here says which offsets ``(rho_A, rho_phi)`` it commands each control period and what they are
 added to (``phase_reference``, ``amplitude_reference``); :func:`snake_gym.control_loop.commanded_gait`, the
-one command law, turns them into the commanded gait.  So these controllers, the :mod:`baselines` policies
-and a learned policy in an environment all command the robot through the same code.
+one command law, turns them into the commanded gait.  These are the laws' one definition: the
+:mod:`baselines` policies of the same names are these controllers held as an environment action, and a
+learned policy in an environment commands the robot through the same code.
 
-* :class:`OpenLoop`: ``phi`` advances at ``phi_rate`` (rad/s) and ``A`` stays ``amplitude_offset`` above the
+* :class:`OpenLoop`: ``phi`` advances at ``phi_rate`` (rad/s) and ``A`` stays ``rho_a`` above the
   placement amplitude, whatever the robot feels; ``nu`` as placed.
 * :class:`CurvatureCompliance` (eq. 18, experiment IV-A): ``A_cmd = A_est + rho_A``; ``phi`` open loop at
   ``phi_rate``; ``nu`` as placed.
@@ -20,8 +21,20 @@ can be mapped to its twin.
 
 from __future__ import annotations
 
+import math
+
 from snake_gym.estimation.ekf import GaitEstimate
 from snake_gym.gait import PAPER_RHO_A, PAPER_RHO_PHI
+
+
+def _finite(name: str, value) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a finite number, got {value!r}") from None
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return value
 
 
 class GaitOffsetController:
@@ -36,11 +49,11 @@ class GaitOffsetController:
     amplitude_reference = "estimate"
 
     def __init__(self, rho_a: float, rho_phi: float = 0.0, phi_rate: float = 0.0):
-        self.rho_a = float(rho_a)
-        self.rho_phi = float(rho_phi)
-        self.phi_rate = float(phi_rate)
+        self.rho_a = _finite("rho_a", rho_a)
+        self.rho_phi = _finite("rho_phi", rho_phi)
+        self.phi_rate = _finite("phi_rate", phi_rate)
 
-    def offsets(self, estimate: GaitEstimate, dt_s: float) -> tuple[float, float]:
+    def offsets(self, estimate: GaitEstimate | None, dt_s: float) -> tuple[float, float]:
         """``(rho_a, rho_phi)`` (rad) for the next control period of ``dt_s`` seconds, from the latest estimate."""
         if self.phase_reference == "command":
             return self.rho_a, self.phi_rate * dt_s
@@ -52,13 +65,13 @@ class GaitOffsetController:
 
 
 class OpenLoop(GaitOffsetController):
-    """Open-loop rolling at ``phi_rate`` (rad/s) with a fixed amplitude ``amplitude_offset`` above the placement."""
+    """Open-loop rolling at ``phi_rate`` (rad/s) with a fixed amplitude ``rho_a`` above the placement."""
 
     phase_reference = "command"
     amplitude_reference = "placement"
 
-    def __init__(self, phi_rate: float = 1.0, amplitude_offset: float = PAPER_RHO_A):
-        super().__init__(amplitude_offset, phi_rate=phi_rate)
+    def __init__(self, phi_rate: float = 1.0, rho_a: float = PAPER_RHO_A):
+        super().__init__(rho_a, phi_rate=phi_rate)
 
     @property
     def amplitude_offset(self) -> float:

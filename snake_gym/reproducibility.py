@@ -90,11 +90,10 @@ def run_variant(env: dict[str, str], policies: list[str], tasks: list[str], seed
 def policy_entries(names: list[str]) -> dict:
     """The policies :func:`run_variant` can name: the paper's three, ``"best fixed rho"``, ``"most successful
     fixed rho"`` and ``"learned: NAME"`` for a model under ``models/``."""
-    from baselines import PAPER_BASELINES, best_fixed_offsets, most_successful_fixed_offsets
+    from baselines import named_baselines
     from snake_gym.learned import find_learned_policies
 
-    known = {name: make() for name, make in PAPER_BASELINES.items()}
-    known.update({"best fixed rho": best_fixed_offsets, "most successful fixed rho": most_successful_fixed_offsets})
+    known = named_baselines()
     known.update({f"learned: {n}": f for n, f in find_learned_policies(ROOT / "models").items()})
     missing = [n for n in names if n not in known]
     if missing:

@@ -226,10 +226,9 @@ def grid_trials(tasks, n_seeds: int = 6, points=None) -> list[dict]:
 def baseline_policies() -> dict:
     """The baselines a sweep can evaluate, by the names ``scripts/evaluate.py`` gives them: the paper's three
     controllers, and the tuned fixed offsets by return and by success rate (factories that pick per task)."""
-    from baselines import PAPER_BASELINES, best_fixed_offsets, most_successful_fixed_offsets
+    from baselines import named_baselines
 
-    return {**{name: make() for name, make in PAPER_BASELINES.items()}, "best fixed rho": best_fixed_offsets,
-            "most successful fixed rho": most_successful_fixed_offsets}
+    return named_baselines()
 
 
 def baseline_trials(policies, tasks, eval_episodes: int = 10) -> list[dict]:

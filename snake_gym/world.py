@@ -23,6 +23,11 @@ from snake_gym.pole import POLE_PRIMITIVES, PoleProfile
 from snake_gym.robot import SnakeRobotConfig, robot_actuators_xml, robot_body_xml, robot_defaults_xml
 
 
+#: The command and feedback period (s): the paper's ~20 Hz.  The simulator's, the environments' and the
+#: baselines' default.
+CONTROL_DT_S = 0.05
+
+
 @dataclass(frozen=True)
 class SimConfig:
     """Everything that defines a simulation (SI units).
@@ -59,7 +64,7 @@ class SimConfig:
     robot: SnakeRobotConfig = field(default_factory=SnakeRobotConfig)
     pole: PoleProfile = field(default_factory=lambda: PoleProfile.constant(0.10))
     physics_dt_s: float = 0.0025
-    control_dt_s: float = 0.05
+    control_dt_s: float = CONTROL_DT_S
     encoder_noise_rad: float = 0.01
     feedback_latency_s: float = 0.0
     nu: float | None = None

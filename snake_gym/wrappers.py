@@ -24,28 +24,19 @@ from snake_gym.envs.arguments import real_arg
 
 
 def baseline_policy(baseline, env_id: str | None = None):
-    """A fixed-offset baseline from a name (``"best fixed rho"``: the tuned one for ``env_id``; or one of
-    :data:`baselines.PAPER_BASELINES`), a dict of :class:`baselines.FixedOffsets` arguments, or a policy.
+    """A fixed-offset baseline from a name (:func:`baselines.resolve_baseline`: one of the paper's three, or
+    ``"best fixed rho"`` or ``"most successful fixed rho"``, the tuned ones for ``env_id``), a dict of
+    :class:`baselines.FixedOffsets` arguments, or a policy.
 
     Raises:
-        ValueError: an unknown name, or ``"best fixed rho"`` without a task the tuning covered.
+        ValueError: an unknown name, or a tuned baseline without a task the tuning covered.
     """
-    from baselines import PAPER_BASELINES, FixedOffsets, best_fixed_offsets
+    from baselines import FixedOffsets, resolve_baseline
 
     if isinstance(baseline, dict):
         return FixedOffsets(**baseline)
     if isinstance(baseline, str):
-        if baseline == "best fixed rho":
-            if env_id is None:
-                raise ValueError("baseline 'best fixed rho' needs the task's id")
-            try:
-                return best_fixed_offsets(env_id)
-            except KeyError as err:
-                raise ValueError(str(err)) from None
-        if baseline not in PAPER_BASELINES:
-            raise ValueError(f"unknown baseline {baseline!r}; the names are 'best fixed rho' and "
-                             f"{sorted(PAPER_BASELINES)}")
-        return PAPER_BASELINES[baseline]()
+        return resolve_baseline(baseline, env_id)
     if hasattr(baseline, "action"):
         return baseline
     raise ValueError(f"baseline must be a name, a dict of FixedOffsets arguments or a FixedOffsets, got {baseline!r}")

@@ -145,3 +145,41 @@ def test_every_baseline_scores_the_same_through_evaluate_policy_and_run_episode(
     vec.seed(5)  # env i resets with seed 5 + i
     rewards, _ = evaluate_policy(policy, vec, n_eval_episodes=2, return_episode_rewards=True)
     assert sorted(rewards) == pytest.approx(sorted(direct), rel=1e-6)
+
+
+def test_the_paper_policies_are_the_controllers_laws_held_as_an_action():
+    """One definition of each law (snake_gym.controllers); the baselines hold it, with the same arguments in the
+    same order, as a constant action of the environment's interface."""
+    from snake_gym import controllers
+
+    for policy_cls, law, args in ((OpenLoopPolicy, controllers.OpenLoop, (2.0, 0.2)),
+                                  (CurvatureCompliance, controllers.CurvatureCompliance, (0.05, 0.5)),
+                                  (PositionCompliance, controllers.PositionCompliance, (0.15, 0.1))):
+        policy, controller = policy_cls(*args), law(*args)
+        assert type(policy.controller) is law and vars(policy.controller) == vars(controller)
+        assert (policy.rho_a, policy.rho_phi) == controller.offsets(None, policy.env_kwargs["control_dt"])
+        assert (policy.env_kwargs["phase_reference"], policy.env_kwargs["amplitude_reference"]) == (
+            controller.phase_reference, controller.amplitude_reference)
+        assert repr(policy_cls()) == repr(FixedOffsets(*law().offsets(None, 0.05), phase_reference=law.phase_reference,
+                                                       amplitude_reference=law.amplitude_reference)).replace(
+            "FixedOffsets", policy_cls.__name__)
+    assert CurvatureCompliance(0.1, 2.0, control_dt=0.1).rho_phi == pytest.approx(0.2)  # a rate, per period
+    with pytest.raises(ValueError, match="phi_rate"):
+        CurvatureCompliance(0.1, "fast")
+    with pytest.raises(ValueError, match="rho_a"):
+        PositionCompliance(rho_a=0.5)  # beyond the action's bound
+
+
+def test_one_resolver_names_every_baseline():
+    from baselines import TUNED_BASELINES, best_fixed_offsets, named_baselines, resolve_baseline
+
+    names = named_baselines()
+    assert set(names) == set(PAPER_BASELINES) | {"best fixed rho", "most successful fixed rho"}
+    assert all(names[n] is TUNED_BASELINES[n] for n in TUNED_BASELINES)
+    held = "SnakeGym/PoleHeld-v0"
+    assert repr(resolve_baseline("most successful fixed rho", held)) == repr(best_fixed_offsets(held, by="success"))
+    assert repr(resolve_baseline("IV-A curvature compliance")) == repr(CurvatureCompliance())
+    for name, env_id, message in (("best fixed rho", None, "needs the task"), ("fixed rho", held, "unknown baseline"),
+                                  ("best fixed rho", "SnakeGym/Unknown-v0", "no tuned")):
+        with pytest.raises(ValueError, match=message):
+            resolve_baseline(name, env_id)

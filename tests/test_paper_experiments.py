@@ -93,7 +93,7 @@ def hold_runs():
     duration = HOLD_START_S + HOLD_DURATION_S + 5.0
     return {name: rollout(sim, controller, duration, seed=0) for name, controller in [
         ("position", PositionCompliance(rho_a=0.1, rho_phi=0.05)),
-        ("open_loop", OpenLoop(phi_rate=1.0, amplitude_offset=0.1)),
+        ("open_loop", OpenLoop(phi_rate=1.0, rho_a=0.1)),
         ("curvature", CurvatureCompliance(rho_a=0.1, phi_rate=1.0)),
     ]}
 

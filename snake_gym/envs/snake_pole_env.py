@@ -35,6 +35,7 @@ from snake_gym.pole import PoleProfile
 from snake_gym.robot import SnakeRobotConfig
 from snake_gym.sensor_faults import SensorFaults
 from snake_gym.sim import HoldConfig, SimConfig, SnakePoleSim
+from snake_gym.world import CONTROL_DT_S
 
 #: Default bounds of the offsets the normalised action maps to (rad).  They contain the paper's values in both
 #: readings (rho_A = 0.1; rho_phi = 0.05 and 0.314) and, for ``phase_reference="command"``, phase steps up to
@@ -238,7 +239,7 @@ class SnakePoleEnv(gym.Env):
                  hold_peak_cost_weight: float | None = None, grip_slip_cost_weight: float | None = None,
                  domain_randomization: bool | DomainRandomization = False, start_phase: float | None = None,
                  n_start_phases: int = DEFAULT_START_PHASES, encoder_noise: float = 0.01,
-                 control_dt: float = 0.05, physics_dt: float = PHYSICS_DT_S,
+                 control_dt: float = CONTROL_DT_S, physics_dt: float = PHYSICS_DT_S,
                  robot: SnakeRobotConfig | None = None, sensor_faults: SensorFaults | None = None,
                  fault_detection: bool = True,
                  render_mode: str | None = None, width: int = 480, height: int = 480):
