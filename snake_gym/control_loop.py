@@ -78,9 +78,9 @@ def commanded_gait(estimate_alpha, previous_command, placement_alpha, rho_a: flo
     return np.array([phi, amplitude, float(placement_alpha[2])])
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, kw_only=True)
 class LoopStep:
-    """What one control period produced.
+    """What one control period produced (built by keyword only: a dropped argument cannot shift the others).
 
     Attributes:
         alpha_cmd: the gait commanded for the period ``(3,)``.
@@ -176,7 +176,8 @@ class GaitControlLoop:
                                         amplitude_reference=self.amplitude_reference)
         theta = sim.step(self.alpha_cmd)
         if sim.unstable:
-            return LoopStep(self.alpha_cmd, self.estimate, None, False, True, False)
+            return LoopStep(alpha_cmd=self.alpha_cmd, estimate=self.estimate, truth=None, fell=False, unstable=True,
+                            estimator_failed=False)
         dropped, delay, reset, refused, left_out = False, 0, False, False, None
         if self._encoders is not None:
             theta, delay = self._encoders.read(sim.time_s, theta)
@@ -208,15 +209,20 @@ class GaitControlLoop:
                         if self.divergence_monitor.diverged:
                             self.estimate = self._reinitialise()
                             reset = True
+            failed = False
         except ValueError:
-            return LoopStep(self.alpha_cmd, self.estimate, None, False, False, True,
-                            dropped, monitor.left_out if left_out is None else left_out, reset, delay, refused)
+            failed = True
+        feedback = dict(sample_dropped=dropped, encoders_left_out=monitor.left_out if left_out is None else left_out,
+                        estimator_reset=reset, feedback_delay_periods=delay, update_refused=refused)
+        if failed:
+            return LoopStep(alpha_cmd=self.alpha_cmd, estimate=self.estimate, truth=None, fell=False, unstable=False,
+                            estimator_failed=True, **feedback)
         truth = sim.truth()
         self._lost_grip_steps = 0 if truth.n_pole_contacts else self._lost_grip_steps + 1
         fell = (truth.n_ground_contacts > 0
                 or self._lost_grip_steps * sim.config.control_dt_s >= LOST_GRIP_S - 1e-9)
-        return LoopStep(self.alpha_cmd, self.estimate, truth, bool(fell), False, False,
-                        dropped, monitor.left_out if left_out is None else left_out, reset, delay, refused)
+        return LoopStep(alpha_cmd=self.alpha_cmd, estimate=self.estimate, truth=truth, fell=bool(fell),
+                        unstable=False, estimator_failed=False, **feedback)
 
     def _reinitialise(self) -> GaitEstimate:
         """Start the filter afresh at the commanded gait (canonical), zero rates and the initial covariance:

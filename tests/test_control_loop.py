@@ -182,3 +182,13 @@ def test_a_failed_filter_during_delayed_feedback_reports_the_delay_and_nothing_e
     assert step.estimator_failed
     assert step.feedback_delay_periods == 2
     assert step.estimator_reset is False and step.update_refused is False and step.sample_dropped is False
+
+
+def test_a_loop_step_is_built_by_keyword_only():
+    """Eleven fields, three call sites: positional construction once shifted fields unseen (issue 21)."""
+    from snake_gym.control_loop import LoopStep
+
+    with pytest.raises(TypeError):
+        LoopStep(np.zeros(3), None, None, False, False, False)
+    step = LoopStep(alpha_cmd=np.zeros(3), estimate=None, truth=None, fell=False, unstable=True, estimator_failed=False)
+    assert step.failed and step.encoders_left_out == () and not step.update_refused
