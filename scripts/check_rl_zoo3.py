@@ -5,7 +5,7 @@
 rl-zoo3 is an optional, separate install (it pins pillow below 12 through moviepy, so keep it in its own
 environment: ``python -m venv zoo && zoo/bin/pip install torch==2.13.0 rl_zoo3 -e .``).  For every algorithm
 file in ``hyperparams/`` and every environment id in it, this runs ``python -m rl_zoo3.train --algo ALGO
---env ID --gym-packages snake_gym --conf-file hyperparams/ALGO.yml -n STEPS`` with that interpreter and
+--env ID --gym-packages snake_gym --conf-file snake_gym/hyperparams/ALGO.yml -n STEPS`` with that interpreter and
 reports which ran.  Exit status 1 if any failed.
 """
 
@@ -21,6 +21,7 @@ from pathlib import Path
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
+HYPERPARAMS = ROOT / "snake_gym" / "hyperparams"
 
 
 def main(argv=None) -> int:
@@ -29,7 +30,7 @@ def main(argv=None) -> int:
     parser.add_argument("--steps", type=int, default=512)
     args = parser.parse_args(argv)
     failed = 0
-    for conf in sorted((ROOT / "hyperparams").glob("*.yml")):
+    for conf in sorted(HYPERPARAMS.glob("*.yml")):
         algo = conf.stem
         for env_id in yaml.safe_load(conf.read_text()):
             with tempfile.TemporaryDirectory() as logs:

@@ -13,7 +13,7 @@ Needs the ``ray`` extra (``pip install -e '.[ray]'``), except with ``--serial``.
 and what it writes).  In short:
 
 * each training trial trains with :func:`snake_gym.training.train` (``scripts/train.py``'s code) on the
-  hyperparameters of ``hyperparams/<algo>.yml`` for its task, with the ``--hp`` values over them (every
+  hyperparameters of ``snake_gym/hyperparams/<algo>.yml`` for its task, with the ``--hp`` values over them (every
   combination of them is a variant; ``env_kwargs.NAME=...`` sets an environment argument), and evaluates the
   final model on ``--eval-episodes`` evaluation seeds; ``--baselines`` (by default the best fixed rho) are
   evaluated on the same seeds, a trial per baseline and task, and sit beside the trained policies in the
@@ -105,7 +105,7 @@ def main(argv=None) -> int:
     parser.add_argument("--hp", nargs="+", default=[], metavar="KEY=V1,V2",
                         help="hyperparameter values over the YAML's (each combination a variant); values are "
                              "Python literals; env_kwargs.NAME=... for an environment argument")
-    parser.add_argument("--conf", help="rl-zoo3 YAML (default hyperparams/<algo>.yml)")
+    parser.add_argument("--conf", help="rl-zoo3 YAML (default snake_gym/hyperparams/<algo>.yml)")
     parser.add_argument("--eval-episodes", type=int, default=10, help="evaluation episodes per trained model")
     parser.add_argument("--eval-freq", type=int, help="the training's evaluations every N steps (default: steps/5)")
     parser.add_argument("--n-envs", type=int, help="environments per training (default: the YAML's)")

@@ -1,13 +1,13 @@
 """Train a learned offset policy with stable-baselines3 on any snake_gym task.
 
     python scripts/train.py --algo ppo --env SnakeGym/PoleHeld-v0 [--steps N] [--seed 0] [--n-envs N]
-                            [--vec-env auto|subproc|dummy] [--conf hyperparams/ppo.yml] [--run runs/NAME]
+                            [--vec-env auto|subproc|dummy] [--conf snake_gym/hyperparams/ppo.yml] [--run runs/NAME]
                             [--resume CHECKPOINT.zip] [--ship models/NAME]
 
 Thin over stable-baselines3 (the code is :func:`snake_gym.training.train`, which the sweeps of
-``scripts/sweep.py`` run too): the hyperparameters come from ``hyperparams/<algo>.yml``, keyed by environment
+``scripts/sweep.py`` run too): the hyperparameters come from ``snake_gym/hyperparams/<algo>.yml``, keyed by environment
 id in rl-zoo3's format (the same files train unchanged with ``python -m rl_zoo3.train --algo ppo --env ID
---gym-packages snake_gym --conf-file hyperparams/ppo.yml``): ``n_timesteps``, ``policy``, ``n_envs``,
+--gym-packages snake_gym --conf-file snake_gym/hyperparams/ppo.yml``): ``n_timesteps``, ``policy``, ``n_envs``,
 ``normalize`` (VecNormalize), ``env_kwargs``, ``env_wrapper`` (for instance
 :class:`snake_gym.wrappers.ResidualAction`), ``policy_kwargs`` and the algorithm's own arguments
 (``learning_rate`` may be ``lin_<value>``, a linear decay).
@@ -42,14 +42,15 @@ import sys
 from pathlib import Path
 
 from snake_gym.atomic_files import replacing
-from snake_gym.training import ALGOS, ROOT, SHIPPED_FILES, literal_or_word, load_hyperparams, train
+from snake_gym.training import (ALGOS, MAX_TRAINING_SEED, ROOT, SHIPPED_FILES, TrainingError, default_hyperparams,
+                                literal_or_word, load_hyperparams, train)
 
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--algo", choices=ALGOS, required=True)
     parser.add_argument("--env", required=True, help="a registered id, e.g. SnakeGym/PoleHeld-v0")
-    parser.add_argument("--conf", help="rl-zoo3 YAML (default hyperparams/<algo>.yml)")
+    parser.add_argument("--conf", help="rl-zoo3 YAML (default snake_gym/hyperparams/<algo>.yml)")
     parser.add_argument("--steps", type=int, help="total environment steps (default: the YAML's n_timesteps)")
     parser.add_argument("--seed", type=int, default=0, help="training seed, 0-89 (seeds stay below 1000)")
     parser.add_argument("--n-envs", type=int, help="vectorised environments (default: the YAML's, or one per core)")
@@ -65,10 +66,13 @@ def main(argv=None) -> None:
                              "hold_peak_cost_weight:2.0); values are Python literals")
     parser.add_argument("--ship", help="copy the result to this model folder (e.g. models/held_ppo)")
     args = parser.parse_args(argv)
-    if not 0 <= args.seed < 90:
-        parser.error("--seed must be in 0-89: training seeds 10*seed+i and 900+seed stay below 1000")
-    conf = Path(args.conf) if args.conf else ROOT / "hyperparams" / f"{args.algo}.yml"
-    hp = load_hyperparams(conf, args.env)
+    if not 0 <= args.seed <= MAX_TRAINING_SEED:
+        parser.error(f"--seed must be in 0-{MAX_TRAINING_SEED}: training seeds 10*seed+i and 900+seed stay below 1000")
+    conf = Path(args.conf) if args.conf else default_hyperparams(args.algo)
+    try:
+        hp = load_hyperparams(conf, args.env)
+    except TrainingError as err:
+        parser.error(str(err))
     for item in args.env_kwargs:
         key, sep, value = item.partition(":")
         if not sep:
@@ -76,9 +80,12 @@ def main(argv=None) -> None:
         hp["env_kwargs"] = {**(hp.get("env_kwargs") or {}), key: literal_or_word(value)}
     run = Path(args.run) if args.run else ROOT / "runs" / f"{args.algo}_{args.env.split('/')[-1]}_seed{args.seed}"
     command = shlex.join(["python", "scripts/train.py", *(argv if argv is not None else sys.argv[1:])])
-    meta = train(args.env, args.algo, hp, run, total_steps=args.steps, seed=args.seed, n_envs=args.n_envs,
-                 vec_env=args.vec_env, eval_freq=args.eval_freq, eval_episodes=args.eval_episodes,
-                 checkpoint_freq=args.checkpoint_freq, resume=args.resume, command=command, conf_name=conf.name)
+    try:
+        meta = train(args.env, args.algo, hp, run, total_steps=args.steps, seed=args.seed, n_envs=args.n_envs,
+                     vec_env=args.vec_env, eval_freq=args.eval_freq, eval_episodes=args.eval_episodes,
+                     checkpoint_freq=args.checkpoint_freq, resume=args.resume, command=command, conf_name=conf.name)
+    except TrainingError as err:
+        raise SystemExit(str(err)) from None
     print(f"{meta['steps']} steps in {meta['wall_s']:.0f} s; wrote {run}/model.zip, metadata.json"
           + (f" (resume: --resume {run}/checkpoints/<latest>.zip)" if meta["interrupted"] else ""))
     if args.ship:

@@ -129,8 +129,7 @@ def run_episode(env, policy, seed: int, options: dict | None = None, max_steps: 
     series = {name: [] for name in TRACE_FIELDS} if trace else None
     if trace:
         _record(series, info, loop)
-    weights = env.unwrapped.reward_weights
-    ret, steps, first_success = 0.0, 0, math.nan
+    ret, steps, first_success, energy, saturated = 0.0, 0, math.nan, 0.0, 0.0
     terms = dict.fromkeys(REWARD_TERMS, 0.0)
     peak_torque = peak_force = peak_hold_torque = peak_slip = peak_twist = 0.0
     was_held, released_at_m = bool(info["held"]), math.nan
@@ -145,6 +144,8 @@ def run_episode(env, policy, seed: int, options: dict | None = None, max_steps: 
             _record(series, info, loop)
         for name in REWARD_TERMS:
             terms[name] += info[name]
+        energy += info["motor_energy"]  # the physical quantities, not the reward's terms over their weights
+        saturated += info["servo_saturation"]
         peak_torque = max(peak_torque, info["max_motor_torque"])
         peak_force = max(peak_force, info["holding_force"])
         peak_hold_torque = max(peak_hold_torque, info["holding_torque"])
@@ -159,8 +160,6 @@ def run_episode(env, policy, seed: int, options: dict | None = None, max_steps: 
             break
         if steps >= max_steps:
             raise ValueError(f"the episode did not end within max_steps = {max_steps}")
-    energy = -terms["reward_energy"] / weights.energy_cost_weight if weights.energy_cost_weight else math.nan
-    saturated = -terms["reward_torque"] / weights.torque_cost_weight if weights.torque_cost_weight else math.nan
     climbed, duration = float(info["climb_height"]), float(info["time"])
     return EpisodeRecord(
         seed=int(seed), episode_return=float(ret), steps=steps, duration_s=duration,
@@ -460,19 +459,15 @@ def evaluate(policies: dict, tasks, seeds, *, n_workers: int = 1, trace_seeds=()
 
 
 def _episode_cost(task: Task) -> float:
-    """A task's time limit (s), the rough cost of an episode, for ordering the jobs."""
+    """A task's time limit (s), the rough cost of an episode, for ordering the jobs: the environment's own
+    ``episode_duration``, asked of it (a task's arguments may change it)."""
     import gymnasium as gym
 
-    duration = task.kwargs.get("episode_duration")
-    if duration is None:
-        import inspect
-
-        entry = gym.spec(task.env_id).entry_point
-        module, cls = entry.split(":")
-        signature = inspect.signature(getattr(__import__(module, fromlist=[cls]), cls).__init__)
-        param = signature.parameters.get("episode_duration")
-        duration = param.default if param is not None and param.default is not inspect.Parameter.empty else 10.0
-    return float(duration)
+    env = gym.make(task.env_id, **task.kwargs)
+    try:
+        return float(env.unwrapped.episode_duration)
+    finally:
+        env.close()
 
 
 def _close_worker_envs() -> None:

@@ -80,7 +80,6 @@ from snake_gym.provenance import commit, stack
 #: The trial kinds, by the ``kind`` of their configuration.
 KINDS = ("train", "fixed_rho", "baseline")
 #: Training seeds a sweep may use (snake_gym.training: 10*seed+i and 900+seed stay below the tuning seeds).
-MAX_TRAINING_SEED = 89
 
 
 class SweepError(RuntimeError):
@@ -148,7 +147,7 @@ def training_trials(algos, tasks, seeds, steps: int, overrides: dict | None = No
         overrides: ``{key: [values]}``: each key a hyperparameter of the rl-zoo3 entry (``learning_rate``) or
             ``env_kwargs.NAME``; every combination of the values is a variant.
         conf: the rl-zoo3 YAML file, or ``{algo: file}`` (default, and for an algorithm the dict leaves out:
-            ``hyperparams/<algo>.yml``); read here, on the driver, so the nodes need no files beyond the package.
+            ``snake_gym/hyperparams/<algo>.yml``); read here, on the driver, so the nodes need no files beyond the package.
         eval_episodes: evaluation episodes after training (the evaluation seeds 100000 up).
         eval_freq: the training's own evaluations every this many steps (default: five in the run, for the
             learning curve).
@@ -158,7 +157,7 @@ def training_trials(algos, tasks, seeds, steps: int, overrides: dict | None = No
         ValueError: an unknown algorithm or task, a seed outside 0-89, fewer than 1 step or episode, or an
             override that is not a list of values.
     """
-    from snake_gym.training import ALGOS, ROOT, load_hyperparams
+    from snake_gym.training import ALGOS, MAX_TRAINING_SEED, default_hyperparams, load_hyperparams
 
     if steps < 1 or eval_episodes < 1:
         raise ValueError(f"steps and eval_episodes must be >= 1, got {steps!r}, {eval_episodes!r}")
@@ -172,15 +171,12 @@ def training_trials(algos, tasks, seeds, steps: int, overrides: dict | None = No
         if algo not in ALGOS:
             raise ValueError(f"unknown algorithm {algo!r}; the algorithms are {ALGOS}")
         given = conf.get(algo) if isinstance(conf, dict) else conf
-        path = Path(given) if given else ROOT / "hyperparams" / f"{algo}.yml"
+        path = Path(given) if given else default_hyperparams(algo)
         if not path.is_file():
             raise ValueError(f"no hyperparameter file {path}: pass conf= (--conf) an rl-zoo3 YAML")
         for task in tasks:
             env_id = _env_id(task)
-            try:
-                base = load_hyperparams(path, env_id)
-            except SystemExit as err:  # the training script's refusal, as an error here
-                raise ValueError(str(err)) from None
+            base = load_hyperparams(path, env_id)  # a TrainingError (a ValueError) names what is missing
             for variant in variants:
                 hp = base
                 for key, value in variant.items():

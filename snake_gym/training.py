@@ -55,15 +55,32 @@ def literal_call(text: str):
     return value(node)
 
 
+class TrainingError(ValueError):
+    """A training that cannot be run as asked (a missing hyperparameter entry or checkpoint); the command lines
+    turn it into an exit with its message."""
+
+
+#: The hyperparameter files shipped with the package, one per algorithm (``ppo.yml``), rl-zoo3's format.
+HYPERPARAMS = Path(__file__).resolve().with_name("hyperparams")
+#: Training seeds go up to here: a run's environments are seeded ``10 * seed + i`` and its evaluation
+#: environment ``900 + seed``, all below 1000, where the tuning seeds start.
+MAX_TRAINING_SEED = 89
+
+
+def default_hyperparams(algo: str) -> Path:
+    """The shipped hyperparameter file of ``algo`` (:data:`HYPERPARAMS`)."""
+    return HYPERPARAMS / f"{algo}.yml"
+
+
 def load_hyperparams(path: Path, env_id: str) -> dict:
     """The entry for ``env_id`` of an rl-zoo3 YAML file, with string ``policy_kwargs`` and ``normalize`` parsed.
 
     Raises:
-        SystemExit: the file has no entry for ``env_id`` (the message lists those it has).
+        TrainingError: the file has no entry for ``env_id`` (the message lists those it has).
     """
-    conf = yaml.safe_load(path.read_text())
+    conf = yaml.safe_load(Path(path).read_text())
     if env_id not in conf:
-        raise SystemExit(f"{path} has no entry for {env_id}; it has {sorted(conf)}")
+        raise TrainingError(f"{path} has no entry for {env_id}; it has {sorted(conf)}")
     hp = dict(conf[env_id])
     for key in ("policy_kwargs", "normalize"):
         if isinstance(hp.get(key), str):
@@ -239,12 +256,12 @@ def latest_checkpoint(run: Path) -> Path:
     """The checkpoint with the most steps in ``run/checkpoints`` (for ``--resume latest``).
 
     Raises:
-        SystemExit: there is none.
+        TrainingError: there is none.
     """
     found = sorted(((int(m.group(1)), p) for p in (run / "checkpoints").glob("rl_model_*_steps.zip")
                     if (m := re.fullmatch(r"rl_model_(\d+)_steps\.zip", p.name))), key=lambda sp: sp[0])
     if not found:
-        raise SystemExit(f"--resume latest: no checkpoint in {run / 'checkpoints'}")
+        raise TrainingError(f"--resume latest: no checkpoint in {run / 'checkpoints'}")
     return found[-1][1]
 
 
@@ -289,12 +306,13 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
 
     Raises:
         ValueError: an unknown algorithm, a seed outside 0-89, or an unknown ``vec_env``.
-        SystemExit: ``resume`` names no usable checkpoint.
+        TrainingError: ``resume`` names no usable checkpoint.
     """
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {ALGOS}, got {algo!r}")
-    if not 0 <= int(seed) < 90:
-        raise ValueError(f"seed must be in 0-89 (training seeds 10*seed+i and 900+seed stay below 1000), got {seed!r}")
+    if not 0 <= int(seed) <= MAX_TRAINING_SEED:
+        raise ValueError(f"seed must be in 0-{MAX_TRAINING_SEED} (training seeds 10*seed+i and 900+seed stay below "
+                         f"1000), got {seed!r}")
     hp = {**hp, "_env_id": env_id}
     total = int(total_steps if total_steps is not None else hp.get("n_timesteps", 100_000))
     n_envs = int(n_envs or hp.get("n_envs") or os.cpu_count() or 1)
@@ -321,7 +339,7 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
                                      .replace(".zip", ".pkl"))
         if isinstance(env, VecNormalize):
             if not stats.is_file():
-                raise SystemExit(f"no VecNormalize statistics beside {checkpoint} (looked for {stats.name})")
+                raise TrainingError(f"no VecNormalize statistics beside {checkpoint} (looked for {stats.name})")
             env = VecNormalize.load(str(stats), env.venv)
         model = algo_cls.load(checkpoint, env=env, device=device)
         print(f"resuming from {checkpoint} at {model.num_timesteps} steps", flush=True)
@@ -369,13 +387,15 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
     interrupted = False
     # Ctrl-C (SIGINT) saves: also where the shell that started us ignores it (a background job of a script).
     # Only the main thread may set a handler (a Ray worker runs tasks in another).
-    if threading_is_main():
-        signal.signal(signal.SIGINT, signal.default_int_handler)
+    previous_handler = signal.signal(signal.SIGINT, signal.default_int_handler) if threading_is_main() else None
     try:
         model.learn(total - model.num_timesteps, callback=CallbackList(callbacks), reset_num_timesteps=False)
     except KeyboardInterrupt:
         interrupted = True
         print(f"\ninterrupted at {model.num_timesteps} steps; saving", flush=True)
+    finally:
+        if previous_handler is not None:  # the caller's handling of Ctrl-C, as it was
+            signal.signal(signal.SIGINT, previous_handler)
     earlier_s = 0.0  # a resumed run adds the time the run before it took
     if resume and (run / "metadata.json").is_file():
         earlier_s = json.loads((run / "metadata.json").read_text()).get("wall_s", 0.0)

@@ -135,3 +135,20 @@ def test_an_error_in_a_worker_reaches_the_caller():
     bad = Task("bad", "SnakeGym/PoleClimb-v0", {"friction": -1.0})
     with pytest.raises(ValueError, match="friction"):
         evaluate({"IV-B": PositionCompliance()}, [bad], evaluation_seeds(3), n_workers=2)
+
+
+def test_the_motor_energy_and_saturation_are_measured_not_read_off_the_reward():
+    """With the energy and torque terms weighted 0 the record still has the motor energy and the saturation
+    (they were once the reward's terms over their weights: NaN at weight 0), and they do not depend on the
+    weights."""
+    policy = PositionCompliance()
+    kwargs = {**policy.env_kwargs, "episode_duration": 1.0}
+    plain = run_episode(gym.make("SnakeGym/PoleClimb-v0", **kwargs), policy, seed=0)
+    unweighted = run_episode(gym.make("SnakeGym/PoleClimb-v0", **kwargs, energy_cost_weight=0.0,
+                                      torque_cost_weight=0.0), policy, seed=0)
+    assert unweighted.motor_energy_n2m2s > 0 and unweighted.motor_energy_n2m2s == plain.motor_energy_n2m2s
+    assert unweighted.saturated_s == plain.saturated_s and math.isfinite(unweighted.saturated_s)
+    assert unweighted.reward_terms["reward_energy"] == 0.0 and plain.reward_terms["reward_energy"] < 0.0
+    # and they are what the terms weigh: the energy term is -weight * energy
+    weight = gym.make("SnakeGym/PoleClimb-v0").unwrapped.reward_weights.energy_cost_weight
+    assert plain.reward_terms["reward_energy"] == pytest.approx(-weight * plain.motor_energy_n2m2s, rel=1e-12)

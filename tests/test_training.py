@@ -1,8 +1,10 @@
 """Training: the residual wrapper, the rl-zoo3 hyperparameter files, and scripts/train.py end to end (a tiny
 run, resuming from a checkpoint, Ctrl-C), with the saved policy reloading and reproducing its actions."""
 
+import importlib.util
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -47,7 +49,7 @@ def test_the_residual_wrapper_refuses_an_environment_its_baseline_does_not_fit()
 
 @pytest.mark.parametrize("algo", ["ppo"])
 def test_the_hyperparameter_files_have_every_task_and_build_their_wrappers(algo):
-    path = ROOT / "hyperparams" / f"{algo}.yml"
+    path = train.default_hyperparams(algo)
     conf = yaml.safe_load(path.read_text())
     assert set(conf) == set(snake_gym.ENV_IDS)
     for env_id in conf:
@@ -193,3 +195,67 @@ def test_a_run_killed_outright_resumes_from_its_latest_checkpoint_with_nothing_t
     assert (run / "logs" / f"progress_until_{latest}.csv").stat().st_size > 0
     assert not [p for p in run.rglob(".*tmp*")] and not list((run / ".saving").iterdir())
     LearnedPolicy(run)  # the result loads
+
+
+def test_the_library_raises_errors_and_leaves_ctrl_c_as_it_found_it(tmp_path):
+    """Only the command lines exit: the library raises TrainingError (a ValueError), and train() puts the
+    caller's SIGINT handler back."""
+    with pytest.raises(train.TrainingError, match="has no entry for SnakeGym/Unknown-v0"):
+        train.load_hyperparams(train.default_hyperparams("ppo"), "SnakeGym/Unknown-v0")
+    with pytest.raises(train.TrainingError, match="no checkpoint"):
+        train.latest_checkpoint(tmp_path)
+    assert issubclass(train.TrainingError, ValueError) and not issubclass(train.TrainingError, SystemExit)
+
+    def handler(signum, frame):  # the caller's own
+        pass
+
+    before = signal.signal(signal.SIGINT, handler)
+    try:
+        hp = train.load_hyperparams(train.default_hyperparams("ppo"), "SnakeGym/PoleClimb-v0")
+        train.train("SnakeGym/PoleClimb-v0", "ppo", {**hp, "n_steps": 64, "batch_size": 64, "n_epochs": 1},
+                    tmp_path / "run", total_steps=64, n_envs=1, vec_env="dummy", eval_freq=10**6,
+                    checkpoint_freq=10**6, progress=False)
+        assert signal.getsignal(signal.SIGINT) is handler
+    finally:
+        signal.signal(signal.SIGINT, before)
+
+
+def test_a_non_editable_install_makes_every_task_loads_a_model_and_trains_with_the_shipped_hyperparameters(
+        tmp_path):
+    """``pip install .`` (here into a folder, without dependencies: the test's environment has them), then from a
+    folder outside the checkout: every id made, a shipped model loaded, 256 steps trained with the defaults."""
+    source, target = tmp_path / "source", tmp_path / "site"  # a clean copy: no build/ left by an earlier install
+    ignore = shutil.ignore_patterns("__pycache__", "*.egg-info")
+    for name in ("snake_gym", "baselines"):
+        shutil.copytree(ROOT / name, source / name, ignore=ignore)
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy2(ROOT / name, source / name)
+    isolation = [] if importlib.util.find_spec("setuptools") is None else ["--no-build-isolation"]
+    subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", *isolation, "--target",
+                    str(target), str(source)], check=True, capture_output=True, timeout=600)
+    script = f"""
+import gymnasium as gym, snake_gym
+from pathlib import Path
+from snake_gym import training
+from snake_gym.learned import find_learned_policies
+assert Path(snake_gym.__file__).resolve().is_relative_to({str(target.resolve())!r}), snake_gym.__file__
+assert training.default_hyperparams("ppo").is_file(), training.HYPERPARAMS
+for env_id in snake_gym.ENV_IDS:
+    gym.make(env_id).reset(seed=0)
+policy = find_learned_policies({str(ROOT / "models")!r})["climb_ppo"]("SnakeGym/PoleClimb-v0")
+env = gym.make("SnakeGym/PoleClimb-v0", **policy.env_kwargs)
+obs, _ = env.reset(seed=0)
+policy.predict(obs)
+hp = training.load_hyperparams(training.default_hyperparams("ppo"), "SnakeGym/PoleClimb-v0")
+meta = training.train("SnakeGym/PoleClimb-v0", "ppo", {{**hp, "n_steps": 128, "batch_size": 64}}, Path("run"),
+                      total_steps=256, n_envs=1, vec_env="dummy", eval_freq=10**6, checkpoint_freq=10**6,
+                      progress=False)
+assert meta["steps"] >= 256 and Path("run/model.zip").is_file()
+print("ok")
+"""
+    work = tmp_path / "elsewhere"
+    work.mkdir()
+    env = {**os.environ, "PYTHONPATH": str(target)}
+    out = subprocess.run([sys.executable, "-c", script], cwd=work, env=env, capture_output=True, text=True,
+                         timeout=600)
+    assert out.returncode == 0 and out.stdout.strip().endswith("ok"), out.stderr[-3000:]

@@ -92,26 +92,36 @@ class RewardWeights:
             real_arg(f.name, getattr(self, f.name), lambda v: v >= 0, "a finite number >= 0")
 
 
-def reward_terms(weights: RewardWeights, *, height_gain_m: float, dt_s: float, on_pole: bool,
-                 motor_torque_nm: np.ndarray, servo_torque_nm: np.ndarray, peak_torque_nm: float,
-                 hold_force_n: float, climbed_m: float = 0.0, hold_peak_rise_n: float = 0.0,
-                 grip_work_j: float = 0.0) -> dict[str, float]:
-    """The reward's terms for one control step of ``dt_s`` seconds, keyed by :data:`REWARD_TERMS` (floats).
-
-    ``height_gain_m`` is this step's rise of the centre of mass, ``climbed_m`` the net rise since reset (given
-    back when ``on_pole`` is False); ``hold_peak_rise_n`` is how much this step raised the episode's largest
-    force felt, ``grip_work_j`` the work done against the grip in this step."""
-    if not on_pole:
-        height_gain_m -= max(climbed_m, 0.0)
+def servo_effort(motor_torque_nm: np.ndarray, servo_torque_nm: np.ndarray, peak_torque_nm: float) -> tuple[float, float]:
+    """``(sum_j tau_j^2, mean_j s_j)``: the squared motor torques (N^2 m^2) and the servos' mean saturation
+    (0-1; ``s_j`` as in the table above), the physical quantities the energy and torque terms weigh."""
     # s_j * 0.2 u_peak = clip(|u_j| - 0.8 u_peak, 0, 0.2 u_peak): the same clip in torque units, fewer operations
     # (the environment calls this every step).
     band = (1 - TORQUE_SOFT_LIMIT) * peak_torque_nm
     excess = np.abs(servo_torque_nm) - TORQUE_SOFT_LIMIT * peak_torque_nm
     saturation = float(np.add.reduce(np.minimum(np.maximum(excess, 0.0), band))) / (band * excess.size)
+    return float(np.dot(motor_torque_nm, motor_torque_nm)), saturation
+
+
+def reward_terms(weights: RewardWeights, *, height_gain_m: float, dt_s: float, on_pole: bool,
+                 motor_torque_nm: np.ndarray | None = None, servo_torque_nm: np.ndarray | None = None,
+                 peak_torque_nm: float | None = None, hold_force_n: float, climbed_m: float = 0.0,
+                 hold_peak_rise_n: float = 0.0, grip_work_j: float = 0.0,
+                 effort: tuple[float, float] | None = None) -> dict[str, float]:
+    """The reward's terms for one control step of ``dt_s`` seconds, keyed by :data:`REWARD_TERMS` (floats).
+
+    ``height_gain_m`` is this step's rise of the centre of mass, ``climbed_m`` the net rise since reset (given
+    back when ``on_pole`` is False); ``hold_peak_rise_n`` is how much this step raised the episode's largest
+    force felt, ``grip_work_j`` the work done against the grip in this step.  ``effort`` is
+    :func:`servo_effort` of this step, if the caller has it; otherwise it is computed from the torques."""
+    if not on_pole:
+        height_gain_m -= max(climbed_m, 0.0)
+    squared_torque, saturation = effort if effort is not None else servo_effort(
+        motor_torque_nm, servo_torque_nm, peak_torque_nm)
     return {
         "reward_climb": float(weights.climb_reward_weight * height_gain_m),
         "reward_grip": float(weights.grip_reward * dt_s) if on_pole else 0.0,
-        "reward_energy": float(-weights.energy_cost_weight * np.dot(motor_torque_nm, motor_torque_nm) * dt_s),
+        "reward_energy": float(-weights.energy_cost_weight * squared_torque * dt_s),
         "reward_torque": -weights.torque_cost_weight * saturation * dt_s,
         "reward_hold": float(-weights.hold_force_cost_weight * hold_force_n * dt_s),
         "reward_hold_peak": float(-weights.hold_peak_cost_weight * hold_peak_rise_n),

@@ -29,7 +29,7 @@ from gymnasium import spaces
 from snake_gym.control_loop import LOST_GRIP_S, GaitControlLoop, check_references  # noqa: F401
 from snake_gym.envs.arguments import config_arg, int_arg, real_arg
 from snake_gym.envs.randomization import DomainRandomization
-from snake_gym.envs.reward import REWARD_TERMS, RewardWeights, reward_terms
+from snake_gym.envs.reward import REWARD_TERMS, RewardWeights, reward_terms, servo_effort
 from snake_gym.estimation.ekf import GaitEKF, GaitEstimate
 from snake_gym.pole import PoleProfile
 from snake_gym.robot import SnakeRobotConfig
@@ -168,7 +168,9 @@ class SnakePoleEnv(gym.Env):
     turned about its axis in a person's grip since it closed; 0 for a vise), ``arm_displacement`` (m the
     person's palm has been pushed), ``held`` (the hand held the robot during this step;
     still True on the step that ends at the release time), ``contact_normal_force``
-    (N, robot on pole), ``max_motor_torque`` (N m), ``rho_a``, ``rho_phi`` (rad, the offsets applied),
+    (N, robot on pole), ``max_motor_torque`` (N m), ``motor_energy`` (N^2 m^2 s: the step's squared motor
+    torques times its length, what the energy term weighs) and ``servo_saturation`` (s: the servos' mean
+    saturation times the step's length, what the torque term weighs), ``rho_a``, ``rho_phi`` (rad, the offsets applied),
     ``alpha_cmd`` (the commanded gait), ``nis`` (the filter's normalised innovation squared), ``twin_mapped``,
     ``action_clipped`` (int), ``joint_targets_clipped`` (int: joints whose commanded angle lay beyond the +-pi/2
     range and was clipped to it; the command law does not clamp the amplitude, so a command past the range
@@ -496,10 +498,9 @@ class SnakePoleEnv(gym.Env):
             return self._obs.copy(), 0.0, True, False, dict(info)
 
         truth, fell = result.truth, result.fell
+        effort = servo_effort(truth.joint_torque_nm, truth.servo_torque_nm, self.sim.config.robot.peak_torque_nm)
         terms = reward_terms(self.reward_weights, height_gain_m=truth.com_height_m - self._height, dt_s=dt,
-                             on_pole=not fell, motor_torque_nm=truth.joint_torque_nm,
-                             servo_torque_nm=truth.servo_torque_nm,
-                             peak_torque_nm=self.sim.config.robot.peak_torque_nm, hold_force_n=truth.hold_force_n,
+                             on_pole=not fell, effort=effort, hold_force_n=truth.hold_force_n,
                              climbed_m=truth.com_height_m - self._height0,
                              hold_peak_rise_n=max(truth.hold_force_n - self._peak_felt, 0.0),
                              grip_work_j=truth.grip_work_j - (self._grip_work if truth.grip_work_j >= self._grip_work
@@ -511,6 +512,8 @@ class SnakePoleEnv(gym.Env):
         self._info = self._make_info(truth, terms, rho=(rho_a, rho_phi), n_clipped=n_clipped, fell=fell,
                                      success=success, twin_mapped=self._estimate.twin_mapped, unstable=False,
                                      loop_step=result)
+        self._info["motor_energy"] = effort[0] * dt  # the physical quantities, whatever the reward's weights
+        self._info["servo_saturation"] = effort[1] * dt
         reward = float(sum(terms[name] for name in REWARD_TERMS))
         truncated = self.sim.time_s >= self.episode_duration - 1e-9
         self._obs = self._observation()
@@ -532,7 +535,8 @@ class SnakePoleEnv(gym.Env):
             "held": self.sim.hand_closed, "contact_normal_force": truth.contact_normal_force_n,
             "hold_slip": truth.hold_slip_m, "hold_twist": truth.hold_twist_rad,
             "arm_displacement": truth.arm_displacement_m,
-            "max_motor_torque": float(np.maximum.reduce(np.abs(truth.joint_torque_nm))), "rho_a": float(rho[0]),
+            "max_motor_torque": float(np.maximum.reduce(np.abs(truth.joint_torque_nm))),
+            "motor_energy": 0.0, "servo_saturation": 0.0, "rho_a": float(rho[0]),  # a step sets the two
             "rho_phi": float(rho[1]), "alpha_cmd": self._alpha_cmd.copy(), "nis": float(self._estimate.nis),
             "twin_mapped": bool(twin_mapped), "action_clipped": n_clipped, "is_success": bool(success),
             "fell": bool(fell), "sim_unstable": unstable, "estimator_failed": False,

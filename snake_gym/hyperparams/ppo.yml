@@ -1,6 +1,6 @@
 # PPO hyperparameters for the snake_gym tasks, in rl-zoo3's format (keyed by env id): scripts/train.py reads
 # them, and so does `python -m rl_zoo3.train --algo ppo --env ID --gym-packages snake_gym --conf-file
-# hyperparams/ppo.yml`.  Episodes are 200-800 control steps at 20 Hz; observations mix standard deviations of
+# snake_gym/hyperparams/ppo.yml`.  Episodes are 200-800 control steps at 20 Hz; observations mix standard deviations of
 # 1e-4 rad with phase rates of about 1 rad/s, so they are normalised (VecNormalize).
 #
 # Residual policies (snake_gym.wrappers.ResidualAction): the agent corrects a fixed-offset baseline, and the
