@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from snake_gym.atomic_files import replacing, write_text
+from snake_gym.training import TrainingError, check_shippable
 
 def copy(src: Path, dst: Path) -> None:
     """``shutil.copy2``, atomically: the shipped folder never holds a torn file."""
@@ -89,6 +90,10 @@ def main(argv=None) -> None:
     steps, chosen = choose(run, args.checkpoint)
     model, stats = checkpoints(run)[steps]
     meta = json.loads((run / "metadata.json").read_text())
+    try:
+        check_shippable(ship, meta.get("commit", ""))
+    except TrainingError as err:
+        raise SystemExit(str(err)) from None
     meta["run_steps"] = meta["steps"]
     meta["steps"] = steps
     meta["shipped_checkpoint"] = chosen

@@ -42,8 +42,9 @@ import sys
 from pathlib import Path
 
 from snake_gym.atomic_files import replacing
-from snake_gym.training import (ALGOS, MAX_TRAINING_SEED, ROOT, SHIPPED_FILES, TrainingError, default_hyperparams,
-                                literal_or_word, load_hyperparams, train)
+from snake_gym.provenance import commit
+from snake_gym.training import (ALGOS, MAX_TRAINING_SEED, ROOT, SHIPPED_FILES, TrainingError, check_shippable,
+                                default_hyperparams, literal_or_word, load_hyperparams, train)
 
 
 def main(argv=None) -> None:
@@ -71,6 +72,8 @@ def main(argv=None) -> None:
     conf = Path(args.conf) if args.conf else default_hyperparams(args.algo)
     try:
         hp = load_hyperparams(conf, args.env)
+        if args.ship:  # before the training, not after it
+            check_shippable(args.ship, commit())
     except TrainingError as err:
         parser.error(str(err))
     for item in args.env_kwargs:

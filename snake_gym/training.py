@@ -67,6 +67,20 @@ HYPERPARAMS = Path(__file__).resolve().with_name("hyperparams")
 MAX_TRAINING_SEED = 89
 
 
+def check_shippable(ship, trained_at: str) -> None:
+    """Refuse to ship into the checkout's ``models/`` a model trained at a commit with uncommitted changes
+    (``-dirty``) or at none: a shipped model records the clean commit it was trained at.  Elsewhere (a
+    scratch folder) anything goes.
+
+    Raises:
+        TrainingError: the model would be shipped into ``models/`` from a dirty or unknown commit.
+    """
+    inside = Path(ship).resolve().is_relative_to((ROOT / "models").resolve())
+    if inside and (trained_at.endswith("-dirty") or trained_at in ("", "unknown")):
+        raise TrainingError(f"a model shipped to {ship} must record the clean commit it was trained at, not "
+                            f"{trained_at!r}: commit the changes first (or ship elsewhere)")
+
+
 def default_hyperparams(algo: str) -> Path:
     """The shipped hyperparameter file of ``algo`` (:data:`HYPERPARAMS`)."""
     return HYPERPARAMS / f"{algo}.yml"

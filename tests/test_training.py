@@ -259,3 +259,13 @@ print("ok")
     out = subprocess.run([sys.executable, "-c", script], cwd=work, env=env, capture_output=True, text=True,
                          timeout=600)
     assert out.returncode == 0 and out.stdout.strip().endswith("ok"), out.stderr[-3000:]
+
+
+def test_a_model_shipped_into_models_records_a_clean_commit(tmp_path):
+    models = ROOT / "models" / "some_policy"
+    with pytest.raises(train.TrainingError, match="clean commit"):
+        train.check_shippable(models, "0123abc-dirty")
+    with pytest.raises(train.TrainingError, match="clean commit"):
+        train.check_shippable(models, "unknown")
+    train.check_shippable(models, "0123abc")  # clean: shipped
+    train.check_shippable(tmp_path / "scratch", "0123abc-dirty")  # elsewhere: anything goes

@@ -5,7 +5,9 @@
   step change of diameter;
 * ``SnakeGym/PoleTaper-v0``: :class:`~snake_gym.envs.pole_taper.PoleTaperEnv`, climb over a taper;
 * ``SnakeGym/PoleHeld-v0``: :class:`~snake_gym.envs.pole_held.PoleHeldEnv`, climb while a hand holds the
-  robot for a while.
+  robot for a while;
+* ``SnakeGym/PoleWidening-v0`` and ``SnakeGym/PoleWideningTaper-v0``: the step's and the taper's classes with
+  the diameters mirrored (5 -> 10 cm), climb over a widening (``snake_gym.ENV_KWARGS``).
 
 The ids are registered when :mod:`snake_gym` is imported; ``gym.make("snake_gym:SnakeGym/PoleClimb-v0")``
 imports it first.  The interface they share (observation, action, reward, episode end) is documented on

@@ -26,7 +26,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from snake_gym.control_loop import LOST_GRIP_S, GaitControlLoop, check_references  # noqa: F401
+from snake_gym.control_loop import GaitControlLoop, check_references
 from snake_gym.envs.arguments import config_arg, int_arg, real_arg
 from snake_gym.envs.randomization import DomainRandomization
 from snake_gym.envs.reward import REWARD_TERMS, RewardWeights, reward_terms, servo_effort
@@ -138,8 +138,9 @@ class SnakePoleEnv(gym.Env):
 
     ## Rewards
 
-    Five terms, each in ``info`` and summing to the reward: climb, grip, energy, torque, hold (formulas,
-    units and weights: :mod:`snake_gym.envs.reward`).
+    Seven terms (:data:`~snake_gym.envs.reward.REWARD_TERMS`), each in ``info`` and summing to the reward:
+    climb, grip, energy, torque, hold, hold peak and grip slip (formulas, units and weights:
+    :mod:`snake_gym.envs.reward`).
 
     ## Starting State
 
@@ -488,7 +489,8 @@ class SnakePoleEnv(gym.Env):
 
         result = self.loop.step(rho_a, rho_phi_step)
         if result.failed:  # the state is not the robot's any more: report, score nothing
-            info = dict(self._info, **dict.fromkeys(REWARD_TERMS, 0.0), time=self.sim.time_s, rho_a=float(rho_a),
+            info = dict(self._info, **dict.fromkeys(REWARD_TERMS, 0.0), motor_energy=0.0, servo_saturation=0.0,
+                        time=self.sim.time_s, rho_a=float(rho_a),
                         rho_phi=float(rho_phi), alpha_cmd=self._alpha_cmd.copy(), action_clipped=n_clipped,
                         is_success=False, sim_unstable=result.unstable, estimator_failed=result.estimator_failed,
                         physics_warnings=self.sim.describe_warnings(), **_feedback_info(result))
