@@ -286,19 +286,19 @@ def test_a_trial_that_fits_nowhere_on_the_local_ray_is_refused_not_left_waiting(
 
 
 def test_a_result_from_other_code_than_the_drivers_is_flagged_and_refused_on_the_next_run(tmp_path, monkeypatch):
-    import snake_gym.sweep as sweep
+    import snake_gym.sweep.runners as runners  # where the serial back end finds run_trial
 
-    real = sweep.run_trial
+    real = runners.run_trial
 
     def stale_worker(*args, **kwargs):  # a node with another version installed
         return {**real(*args, **kwargs), "code": "f" * 16}
 
-    monkeypatch.setattr(sweep, "run_trial", stale_worker)
+    monkeypatch.setattr(runners, "run_trial", stale_worker)
     trials = grid_trials(["PoleClimb-v0"], 1, POINTS[:1])
     lines = []
     run_sweep(trials, tmp_path, backend="serial", progress=False, log=lines.append)
     assert any("ran other code than the driver" in line for line in lines)
-    monkeypatch.setattr(sweep, "run_trial", real)
+    monkeypatch.setattr(runners, "run_trial", real)
     with pytest.raises(SweepError, match="other code"):
         run_sweep(trials, tmp_path, backend="serial", progress=False, log=lambda _: None)
 

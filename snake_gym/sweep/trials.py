@@ -1,0 +1,289 @@
+"""The trials of a sweep: their kinds (one registry), their configurations, names and labels, and running one."""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import os
+import socket
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+from snake_gym.control_loop import PHASE_REFERENCES
+from snake_gym.evaluation import code_digest
+from snake_gym.provenance import stack
+
+
+class SweepError(RuntimeError):
+    """A sweep that cannot start (refused output folder, bad trials) or whose every trial failed."""
+
+
+class InjectedFailure(RuntimeError):
+    """Raised by a trial whose configuration has ``fail_attempts >= attempt`` (for testing the retries).
+
+    ``crash_attempts >= attempt`` instead ends the worker's process outright (``os._exit``), as a crash or a
+    lost node would: for testing that path on Ray (under ``backend="serial"`` it would end the driver, so it
+    is refused there)."""
+
+
+def _digest(obj, n: int = 8) -> str:
+    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:n]
+
+
+def trial_id(config: dict) -> str:
+    """A trial's name: readable, and ending in a digest of its whole configuration, so that two trials with
+    the same name ran the same thing."""
+    task = config["env_id"].split("/")[-1].removesuffix("-v0")
+    return f"{kind_of(config).head(config, task)}_{_digest(config)}"
+
+
+def _env_id(task: str) -> str:
+    import snake_gym
+
+    env_id = task if "/" in task else f"SnakeGym/{task}"
+    if env_id not in snake_gym.ENV_IDS:
+        raise ValueError(f"unknown task {task!r}; the tasks are {sorted(snake_gym.ENV_IDS)}")
+    return env_id
+
+
+def _apply(hp: dict, key: str, value) -> dict:
+    """``hp`` with ``key`` set: a hyperparameter, or ``env_kwargs.NAME`` for an environment argument."""
+    hp = dict(hp)
+    if key.startswith("env_kwargs."):
+        hp["env_kwargs"] = {**(hp.get("env_kwargs") or {}), key.split(".", 1)[1]: value}
+    elif key in ("n_timesteps",):
+        raise ValueError("set the training steps with steps=, not an override of n_timesteps")
+    else:
+        hp[key] = value
+    return hp
+
+
+def training_trials(algos, tasks, seeds, steps: int, overrides: dict | None = None, conf=None,
+                    eval_episodes: int = 10, eval_freq: int | None = None, n_envs: int | None = None) -> list[dict]:
+    """The training trials of ``algos x tasks x seeds x`` every combination of ``overrides``.
+
+    Args:
+        algos: algorithm names (:data:`snake_gym.training.ALGOS`).
+        tasks: task names (``PoleClimb-v0``) or ids.
+        seeds: training seeds, 0-89.
+        steps: environment steps per training.
+        overrides: ``{key: [values]}``: each key a hyperparameter of the rl-zoo3 entry (``learning_rate``) or
+            ``env_kwargs.NAME``; every combination of the values is a variant.
+        conf: the rl-zoo3 YAML file, or ``{algo: file}`` (default, and for an algorithm the dict leaves out:
+            ``snake_gym/hyperparams/<algo>.yml``); read here, on the driver, so the nodes need no files beyond the package.
+        eval_episodes: evaluation episodes after training (the evaluation seeds 100000 up).
+        eval_freq: the training's own evaluations every this many steps (default: five in the run, for the
+            learning curve).
+        n_envs: vectorised environments per training (default: the entry's ``n_envs``).
+
+    Raises:
+        ValueError: an unknown algorithm or task, a seed outside 0-89, fewer than 1 step or episode, or an
+            override that is not a list of values.
+    """
+    from snake_gym.training import ALGOS, MAX_TRAINING_SEED, default_hyperparams, load_hyperparams
+
+    if steps < 1 or eval_episodes < 1:
+        raise ValueError(f"steps and eval_episodes must be >= 1, got {steps!r}, {eval_episodes!r}")
+    overrides = dict(overrides or {})
+    for key, values in overrides.items():
+        if not isinstance(values, (list, tuple)) or not values:
+            raise ValueError(f"override {key!r} must be a non-empty list of values, got {values!r}")
+    variants = [dict(zip(overrides, combo)) for combo in itertools.product(*overrides.values())]
+    trials = []
+    for algo in algos:
+        if algo not in ALGOS:
+            raise ValueError(f"unknown algorithm {algo!r}; the algorithms are {ALGOS}")
+        given = conf.get(algo) if isinstance(conf, dict) else conf
+        path = Path(given) if given else default_hyperparams(algo)
+        if not path.is_file():
+            raise ValueError(f"no hyperparameter file {path}: pass conf= (--conf) an rl-zoo3 YAML")
+        for task in tasks:
+            env_id = _env_id(task)
+            base = load_hyperparams(path, env_id)  # a TrainingError (a ValueError) names what is missing
+            for variant in variants:
+                hp = base
+                for key, value in variant.items():
+                    hp = _apply(hp, key, value)
+                for seed in seeds:
+                    if not (isinstance(seed, int) and 0 <= seed <= MAX_TRAINING_SEED):
+                        raise ValueError(f"training seeds must be integers in 0-{MAX_TRAINING_SEED}, got {seed!r}")
+                    trials.append({"kind": "train", "algo": algo, "env_id": env_id, "seed": seed,
+                                   "steps": int(steps), "overrides": variant, "hp": hp, "conf": path.name,
+                                   "eval_episodes": int(eval_episodes),
+                                   "eval_freq": int(eval_freq or max(steps // 5, 1)), "n_envs": n_envs})
+    return trials
+
+
+def grid_trials(tasks, n_seeds: int = 6, points=None) -> list[dict]:
+    """One trial per grid point and task over the tuning seeds 1000 up, as ``scripts/tune_fixed_offsets.py``
+    searches them.
+
+    Args:
+        points: ``(phase_reference, rho_a, rho_phi)`` triples (default: every point of
+            :data:`baselines.TUNING_GRID`).
+
+    Raises:
+        ValueError: an unknown task or phase reference, or fewer than one seed or point.
+    """
+    from baselines import tuning_grid
+    from snake_gym.evaluation import TUNING_SEED_START
+
+    if n_seeds < 1:
+        raise ValueError(f"the grid needs at least one seed per point, got {n_seeds!r}")
+    points = list(tuning_grid() if points is None else points)
+    if not points:
+        raise ValueError("the grid needs at least one point")
+    for ref, rho_a, rho_phi in points:
+        if ref not in PHASE_REFERENCES:
+            raise ValueError(f"phase_reference must be one of {PHASE_REFERENCES}, got {ref!r}")
+    seeds = list(range(TUNING_SEED_START, TUNING_SEED_START + n_seeds))
+    return [{"kind": "fixed_rho", "env_id": _env_id(task), "phase_reference": ref, "rho_a": float(rho_a),
+             "rho_phi": float(rho_phi), "seeds": seeds}
+            for task in tasks for ref, rho_a, rho_phi in points]
+
+
+def baseline_policies() -> dict:
+    """The baselines a sweep can evaluate, by the names ``scripts/evaluate.py`` gives them: the paper's three
+    controllers, and the tuned fixed offsets by return and by success rate (factories that pick per task)."""
+    from baselines import named_baselines
+
+    return named_baselines()
+
+
+def baseline_trials(policies, tasks, eval_episodes: int = 10) -> list[dict]:
+    """One trial per baseline of ``policies`` (names of :func:`baseline_policies`) and task, on the
+    ``eval_episodes`` evaluation seeds a training trial is evaluated on.
+
+    Raises:
+        ValueError: an unknown baseline or task, or fewer than one episode.
+    """
+    known = baseline_policies()
+    if eval_episodes < 1:
+        raise ValueError(f"eval_episodes must be >= 1, got {eval_episodes!r}")
+    for name in policies:
+        if name not in known:
+            raise ValueError(f"unknown baseline {name!r}; the baselines are {list(known)}")
+    return [{"kind": "baseline", "policy": name, "env_id": _env_id(task), "eval_episodes": int(eval_episodes)}
+            for name in policies for task in tasks]
+
+
+def policy_label(config: dict) -> str:
+    """The policy a trial belongs to in the tables: a baseline's name, or a training's algorithm and overrides
+    (not its seed); ``""`` for a grid point, which is no policy of the tables."""
+    return kind_of(config).label(config)
+
+
+def _training_label(config: dict) -> str:
+    label = config["algo"].upper()
+    if config.get("overrides"):
+        label += " " + " ".join(f"{k}={v}" for k, v in sorted(config["overrides"].items()))
+    return label
+
+
+# ---------------------------------------------------------------------------------------------- running one
+def run_trial(config: dict, attempt: int = 1, cpus: int = 1, gpus: float = 0) -> dict:
+    """Run one trial where this is called (a Ray worker, or the driver) and return its result: the episode
+    records, a training trial's model files (as bytes, to travel back to the driver) and metadata, the host,
+    the wall time and the code digest.
+
+    Raises:
+        InjectedFailure: the configuration asks this attempt to fail (``fail_attempts``).
+        ValueError: an unknown trial kind.
+    """
+    import snake_gym
+    from snake_gym.evaluation import Task
+
+    start = time.perf_counter()
+    if config.get("fail_attempts", 0) >= attempt:
+        raise InjectedFailure(f"attempt {attempt} of {trial_id(config)} fails on purpose "
+                              f"(fail_attempts={config['fail_attempts']})")
+    if config.get("crash_attempts", 0) >= attempt:
+        os._exit(70)  # the worker's process ends here, without a word back (InjectedFailure's docstring)
+    task = Task(config["env_id"].split("/")[-1], config["env_id"])
+
+    result = {"host": socket.gethostname(), "pid": os.getpid(), "code": code_digest(), "stack": stack(),
+              "package": str(Path(snake_gym.__file__).parent), "files": {}, "training": None}
+    results = kind_of(config).run(config, task, result, cpus, gpus)
+    result["records"] = [r.record for r in results]
+    result["wall_s"] = round(time.perf_counter() - start, 2)
+    return result
+
+
+def _run_training(config: dict, task, result: dict, cpus: int, gpus: float) -> list:
+    """Train, then evaluate the final model on the evaluation seeds; the model's files go into ``result``."""
+    from snake_gym.evaluation import evaluate, evaluation_seeds
+    from snake_gym.learned import LearnedPolicy
+    from snake_gym.training import SHIPPED_FILES, train
+
+    with tempfile.TemporaryDirectory(prefix="snake_gym_trial_") as folder:
+        run = Path(folder)
+        meta = train(config["env_id"], config["algo"], config["hp"], run, total_steps=config["steps"],
+                     seed=config["seed"], n_envs=config.get("n_envs"),
+                     vec_env="dummy" if cpus <= 1 else "subproc", eval_freq=config["eval_freq"],
+                     checkpoint_freq=config["steps"], command=f"snake_gym.sweep trial {trial_id(config)}",
+                     conf_name=config.get("conf"), progress=False, device="cuda" if gpus else "cpu")
+        if meta["interrupted"]:  # Ctrl-C reached the training: not a result, and not a failure either
+            raise KeyboardInterrupt(f"{trial_id(config)} interrupted at {meta['steps']} steps")
+        policy = LearnedPolicy(run)
+        results = evaluate({"trained": policy}, [task], evaluation_seeds(config["eval_episodes"]))
+        result["files"] = {name: (run / name).read_bytes() for name in SHIPPED_FILES if (run / name).is_file()}
+        result["training"] = meta
+    return results
+
+
+def _run_grid_point(config: dict, task, result: dict, cpus: int, gpus: float) -> list:
+    """A fixed-offset grid point on the tuning seeds."""
+    from baselines import FixedOffsets
+    from snake_gym.evaluation import evaluate
+
+    policy = FixedOffsets(config["rho_a"], config["rho_phi"], phase_reference=config["phase_reference"])
+    return evaluate({"grid": policy}, [task], config["seeds"])
+
+
+def _run_baseline(config: dict, task, result: dict, cpus: int, gpus: float) -> list:
+    """A named baseline on the evaluation seeds."""
+    from snake_gym.evaluation import evaluate, evaluation_seeds
+
+    return evaluate({config["policy"]: baseline_policies()[config["policy"]]}, [task],
+                    evaluation_seeds(config["eval_episodes"]))
+
+
+@dataclass(frozen=True)
+class TrialKind:
+    """What a kind of trial is: how its name begins (``head(config, task)``), the policy it belongs to in the
+    tables (``label``; ``""`` for none), and how it runs (``run(config, task, result, cpus, gpus)``, the
+    evaluation's results; it may add files and metadata to ``result``).  ``policy``: its episodes are a
+    policy's cells in the tables (the grid's go to ``fixed_offsets.json`` instead)."""
+
+    name: str
+    head: Callable[[dict, str], str]
+    label: Callable[[dict], str]
+    run: Callable
+    policy: bool
+
+
+#: The trial kinds, by the ``kind`` of their configuration.
+TRIAL_KINDS = {kind.name: kind for kind in (
+    TrialKind("train", lambda c, task: f"{c['algo']}_{task}_seed{c['seed']}", _training_label, _run_training, True),
+    TrialKind("fixed_rho", lambda c, task: f"rho_{task}_{c['phase_reference']}_{c['rho_a']:g}_{c['rho_phi']:g}",
+              lambda c: "", _run_grid_point, False),
+    TrialKind("baseline", lambda c, task: f"base_{task}_{''.join(ch if ch.isalnum() else '-' for ch in c['policy'])}",
+              lambda c: c["policy"], _run_baseline, True),
+)}
+KINDS = tuple(TRIAL_KINDS)
+
+
+def kind_of(config: dict) -> TrialKind:
+    """The kind of a trial's configuration.
+
+    Raises:
+        ValueError: an unknown kind.
+    """
+    kind = TRIAL_KINDS.get(config.get("kind"))
+    if kind is None:
+        raise ValueError(f"unknown trial kind {config.get('kind')!r}; the kinds are {KINDS}")
+    return kind
