@@ -43,6 +43,14 @@ def tuning_grid():
                 yield reference, rho_a, rho_phi
 
 
+def grid_winners(rows: list[dict]) -> tuple[dict, dict]:
+    """``(best, most_successful)`` of one task's grid rows (each with ``mean_return`` and ``success_rate``): the
+    highest mean return, and the highest success rate with the higher return breaking ties.  The one rule the
+    tuning script and the sweeps' grid record both pick by."""
+    return (max(rows, key=lambda r: r["mean_return"]),
+            max(rows, key=lambda r: (r["success_rate"], r["mean_return"])))
+
+
 @lru_cache(maxsize=1)
 def tuned_fixed_offsets() -> dict:
     """The grid search's record: every grid point's mean return per task, the winners, seeds, command, commit."""
@@ -109,5 +117,5 @@ def resolve_baseline(name: str, env_id: str | None = None) -> FixedOffsets:
 
 
 __all__ = ["PAPER_BASELINES", "TUNED_BASELINES", "TUNING_GRID", "CurvatureCompliance", "FixedOffsets", "OpenLoopPolicy",
-           "PositionCompliance", "best_fixed_offsets", "most_successful_fixed_offsets", "named_baselines",
+           "PositionCompliance", "best_fixed_offsets", "grid_winners", "most_successful_fixed_offsets", "named_baselines",
            "resolve_baseline", "tuned_fixed_offsets", "tuning_grid"]

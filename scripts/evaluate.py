@@ -52,11 +52,9 @@ from pathlib import Path
 if "--video" in sys.argv:  # before MuJoCo is imported: headless rendering
     os.environ.setdefault("MUJOCO_GL", "egl")
 
-import numpy as np  # noqa: E402
-
 import snake_gym  # noqa: E402
 from baselines import FixedOffsets, named_baselines, tuned_fixed_offsets  # noqa: E402
-from snake_gym.atomic_files import replacing, save_figure, write_text  # noqa: E402
+from snake_gym.atomic_files import replacing, write_text  # noqa: E402
 from snake_gym.evaluation import (  # noqa: E402
     EpisodeJournal,
     code_digest,
@@ -68,9 +66,17 @@ from snake_gym.evaluation import (  # noqa: E402
     run_episode,
     summarize,
 )
-from snake_gym.learned import find_learned_policies, learning_curve  # noqa: E402
+from snake_gym.learned import find_learned_policies  # noqa: E402
 from snake_gym.provenance import commit, describe, stack  # noqa: E402
-from snake_gym.report import HELD, bar_plot, markdown_tables, write_files  # noqa: E402
+from snake_gym.report import (  # noqa: E402
+    FRONTS,
+    bar_plot,
+    front_plot,
+    learning_curve_plot,
+    markdown_tables,
+    trace_plots,
+    write_files,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 TASKS = [Task(env_id.split("/")[1], env_id) for env_id in snake_gym.ENV_IDS]
@@ -116,131 +122,6 @@ def fingerprint(entries: dict, tasks, seeds, models_dir: Path, grid_seeds: int) 
         "models": _digest([f for folder in learned for f in folder.rglob("*") if f.is_file()]),
         "code": code_digest(),
     }
-
-
-# ---------------------------------------------------------------------------------------------- plots
-#: The fronts drawn: task -> (cost metric, its record field, axis label, log axis, a limit line or None).
-FRONTS = {
-    HELD: ("peak hold force", "peak_hold_force_n", "peak force the hand felt (N)", True,
-           (140.0, "140 N (ISO/TS 15066, hand)")),
-    "PoleClimb-v0": ("energy per metre", "motor_energy_per_metre", "motor energy per metre climbed (N² m s)", True,
-                     None),
-}
-
-
-def pareto(points):
-    """Indices of the points ``(speed, cost)`` no other point beats in both (higher speed, lower cost), by cost."""
-    keep = []
-    for i, (v, f) in enumerate(points):
-        if not any((v2 >= v and f2 <= f) and (v2 > v or f2 < f) for v2, f2 in points):
-            keep.append(i)
-    return sorted(keep, key=lambda i: points[i][1])
-
-
-def front_plot(plt, task: str, grid_results, summary: dict, names, path: Path) -> None:
-    metric, field_name, xlabel, log, limit = FRONTS[task]
-    cells, fell = {}, 0
-    for r in grid_results:
-        if r.task == task:
-            cells.setdefault(r.policy, []).append(r.record)
-    for name in [n for n, recs in cells.items() if any(x.fell for x in recs)]:  # off the scale: counted instead
-        del cells[name]
-        fell += 1
-    points = [(np.mean([x.climb_speed_m_s for x in recs]) * 100, np.nanmean([getattr(x, field_name) for x in recs]))
-              for recs in cells.values()]
-    refs = [name.split(":")[0] for name in cells]
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    for ref, marker in (("estimate", "o"), ("command", "s")):
-        sel = [p for p, r in zip(points, refs) if r == ref]
-        if sel:
-            ax.scatter(*zip(*[(f, v) for v, f in sel]), s=14, marker=marker, color="0.6",
-                       label=f"fixed offsets, phase_reference={ref}")
-    front = pareto(points)
-    ax.plot([points[i][1] for i in front], [points[i][0] for i in front], color="0.3", lw=1,
-            label="front of the fixed-offset grid")
-    for name in names:
-        s = summary[name][task]
-        f, v = s[metric], s["climb speed"]
-        if f["n"] == 0:
-            continue
-        ax.errorbar(f["mean"], v["mean"] * 100, xerr=[[f["mean"] - f["low"]], [f["high"] - f["mean"]]],
-                    yerr=[[(v["mean"] - v["low"]) * 100], [(v["high"] - v["mean"]) * 100]], fmt="D", ms=6,
-                    capsize=3, label=name)
-    if limit is not None:
-        ax.axvline(limit[0], color="tab:red", lw=0.8, ls="--", label=limit[1])
-    if log:
-        ax.set_xscale("log")
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel("climb speed over the episode (cm/s)")
-    ax.set_title(f"{task}: climb against {metric}" + (f" ({fell} grid points that fell not drawn)" if fell else ""),
-                 fontsize=9)
-    ax.legend(fontsize=6, loc="best")
-    fig.tight_layout()
-    save_figure(fig, path, dpi=110)
-    plt.close(fig)
-
-
-def trace_plots(plt, results, names, out: Path) -> list[str]:
-    traces = {(r.policy, r.task): r.record.trace for r in results if r.record.trace is not None}
-    specs = {
-        "transition": ("PoleTransition-v0", [("A (rad)", lambda t: t["alpha_est"][:, 1], lambda t: t["alpha_cmd"][:, 1]),
-                                             ("height (m)", lambda t: t["com_height"], None)],
-                       "10 -> 5 cm narrowing: estimated (solid) and commanded (dotted) amplitude (cf. paper Fig. 5)"),
-        "widening": ("PoleWidening-v0", [("A (rad)", lambda t: t["alpha_est"][:, 1], lambda t: t["alpha_cmd"][:, 1]),
-                                         ("height (m)", lambda t: t["com_height"], None)],
-                     "5 -> 10 cm widening: estimated (solid) and commanded (dotted) amplitude"),
-        "held": (HELD, [("phi (rad)", lambda t: t["alpha_est"][:, 0], lambda t: t["alpha_cmd"][:, 0]),
-                        ("height (m)", lambda t: t["com_height"], None),
-                        ("force from hand (N)", lambda t: t["holding_force"], None)],
-                 "Held by a person's hand (grey): phase estimated (solid) and commanded (dotted) (cf. paper Fig. 6)"),
-    }
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    written = []
-    for key, (task, rows, title) in specs.items():
-        if not any(k[1] == task for k in traces):
-            continue
-        fig, axes = plt.subplots(len(rows), 1, figsize=(7, 2.0 * len(rows) + 0.6), sharex=True)
-        for k, name in enumerate(names):
-            t = traces.get((name, task))
-            if t is None:
-                continue
-            c = colors[k % len(colors)]
-            for ax, (label, solid, dotted) in zip(axes, rows):
-                ax.plot(t["time"], solid(t), color=c, lw=1, label=name)
-                if dotted is not None:
-                    ax.plot(t["time"], dotted(t), color=c, lw=0.8, ls=":")
-                ax.set_ylabel(label)
-                if key == "held" and t["held"].any():
-                    held_t = t["time"][t["held"]]
-                    ax.axvspan(held_t[0], held_t[-1], color="0.9", zorder=0)
-        axes[0].legend(fontsize=6)
-        axes[-1].set_xlabel("time (s)")
-        axes[0].set_title(title, fontsize=9)
-        fig.tight_layout()
-        save_figure(fig, out / f"traces_{key}.png", dpi=100)
-        plt.close(fig)
-        written.append(f"traces_{key}.png")
-    return written
-
-
-def learning_curve_plot(plt, models_dir: Path, path: Path) -> bool:
-    curves = {}
-    for name, factory in find_learned_policies(models_dir).items():
-        curve = learning_curve(Path(factory.args[0]))
-        if curve is not None:
-            curves[name] = curve
-    if not curves:
-        return False
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for name, (steps, ret) in curves.items():
-        ax.plot(steps, ret, label=name)
-    ax.set_xlabel("environment steps")
-    ax.set_ylabel("mean evaluation return")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    save_figure(fig, path, dpi=100)
-    plt.close(fig)
-    return True
 
 
 def _video_module():

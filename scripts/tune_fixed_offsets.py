@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 import snake_gym
-from baselines import TUNING_GRID, FixedOffsets, tuning_grid
+from baselines import TUNING_GRID, FixedOffsets, grid_winners, tuning_grid
 from snake_gym.atomic_files import write_text
 from snake_gym.evaluation import TUNING_SEED_START, evaluate
 from snake_gym.provenance import commit, stack
@@ -114,8 +114,7 @@ def main(argv=None) -> None:
                          "returns": returns, "mean_return": float(np.mean(returns)),
                          "successes": [bool(r.success) for r in records],
                          "success_rate": float(np.mean([r.success for r in records]))})
-        best = max(rows, key=lambda r: r["mean_return"])
-        most_successful = max(rows, key=lambda r: (r["success_rate"], r["mean_return"]))
+        best, most_successful = grid_winners(rows)
         result["tasks"][task] = {"best": best, "most_successful": most_successful, "grid": rows,
                                  **({"tuned_by": provenance} if args.tasks else {})}
         print(f"{task}: best {best['phase_reference']} rho_a = {best['rho_a']}, rho_phi = {best['rho_phi']}, "

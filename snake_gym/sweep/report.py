@@ -154,6 +154,9 @@ def fixed_offsets_record(grid_entries: list[dict], meta: dict) -> dict:
     """The grid trials' results in the format of ``baselines/fixed_offsets.json``
     (``scripts/tune_fixed_offsets.py``): every point's returns and successes per task, and the winners by
     return and by success rate (the higher return breaking ties)."""
+    from baselines import grid_winners
+    from snake_gym.control_loop import PHASE_REFERENCES
+
     tasks, seeds = {}, None
     for e in grid_entries:
         c = e["config"]
@@ -173,8 +176,7 @@ def fixed_offsets_record(grid_entries: list[dict], meta: dict) -> dict:
             "grid": {"rho_a": sorted({e["config"]["rho_a"] for e in grid_entries}),
                      "rho_phi": {ref: sorted({e["config"]["rho_phi"] for e in grid_entries
                                               if e["config"]["phase_reference"] == ref})
-                                 for ref in ("estimate", "command")
+                                 for ref in PHASE_REFERENCES
                                  if any(e["config"]["phase_reference"] == ref for e in grid_entries)}},
-            "tasks": {task: {"best": max(rows, key=lambda r: r["mean_return"]),
-                             "most_successful": max(rows, key=lambda r: (r["success_rate"], r["mean_return"])),
-                             "grid": rows} for task, rows in tasks.items()}}
+            "tasks": {task: {**dict(zip(("best", "most_successful"), grid_winners(rows))), "grid": rows}
+                      for task, rows in tasks.items()}}
