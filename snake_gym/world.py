@@ -27,6 +27,20 @@ from snake_gym.robot import SnakeRobotConfig, robot_actuators_xml, robot_body_xm
 #: baselines' default.
 CONTROL_DT_S = 0.05
 
+# The ranges of the simulation's settings, defined once: SimConfig checks them, and so do the environments
+# (naming their own arguments) and the domain randomisation (its ranges).
+#: Longest physics step (s) taken; the default 2.5 ms and the 1-5 ms checked (scripts/physics_settings.py)
+#: lie well inside it.
+MAX_PHYSICS_DT_S = 0.01
+#: Longest control period (s): 20 times the paper's 50 ms.  Far longer ones overflowed MuJoCo's step count
+#: (control_dt = 1e300 did, in the property tests' explore run).
+MAX_CONTROL_DT_S = 1.0
+#: Largest encoder noise (standard deviation, rad) the environments and the simulator take.
+MAX_ENCODER_NOISE_RAD = 0.2
+#: ``(test, in words)`` of a physics step and of an encoder noise the filter can work with (above 0).
+PHYSICS_DT_RANGE = (lambda v: 0 < v <= MAX_PHYSICS_DT_S, f"in (0, {MAX_PHYSICS_DT_S:g}] s")
+ENCODER_NOISE_RANGE = (lambda v: 0 < v <= MAX_ENCODER_NOISE_RAD, f"in (0, {MAX_ENCODER_NOISE_RAD:g}] rad")
+
 
 @dataclass(frozen=True)
 class SimConfig:
@@ -79,10 +93,10 @@ class SimConfig:
     pole_primitive: str = "capsule"
 
     def __post_init__(self):
-        for name in ("physics_dt_s", "control_dt_s"):
+        for name, most in (("physics_dt_s", MAX_PHYSICS_DT_S), ("control_dt_s", MAX_CONTROL_DT_S)):
             value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be positive, got {value!r}")
+            if not (np.isfinite(value) and 0 < value <= most):
+                raise ValueError(f"{name} must be in (0, {most:g}] s, got {value!r}")
         ratio = self.control_dt_s / self.physics_dt_s
         if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
             raise ValueError(f"control_dt_s ({self.control_dt_s}) must be a whole multiple of physics_dt_s "
@@ -92,10 +106,11 @@ class SimConfig:
             raise ValueError(f"feedback_latency_s ({self.feedback_latency_s}) must be a whole number of physics "
                              f"steps ({self.physics_dt_s} s), at least 0 and under control_dt_s "
                              f"({self.control_dt_s})")
-        if not (self.encoder_noise_rad >= 0 and self.settle_s >= 0 and self.start_height_m >= 0
-                and self.impratio >= 1 and self.noslip_iterations >= 0):
-            raise ValueError("encoder_noise_rad, settle_s, start_height_m, noslip_iterations must be >= 0 and "
-                             "impratio >= 1")
+        if not 0 <= self.encoder_noise_rad <= MAX_ENCODER_NOISE_RAD:
+            raise ValueError(f"encoder_noise_rad must be in [0, {MAX_ENCODER_NOISE_RAD:g}] rad, got "
+                             f"{self.encoder_noise_rad!r}")
+        if not (self.settle_s >= 0 and self.start_height_m >= 0 and self.impratio >= 1 and self.noslip_iterations >= 0):
+            raise ValueError("settle_s, start_height_m, noslip_iterations must be >= 0 and impratio >= 1")
         if self.pole_primitive not in POLE_PRIMITIVES:
             raise ValueError(f"pole_primitive must be one of {POLE_PRIMITIVES}, got {self.pole_primitive!r}")
         if self.hold is not None and not 0 <= self.hold.link <= self.robot.n_joints:

@@ -23,6 +23,10 @@ def sim():
     (lambda: SnakeRobotConfig(n_joints=3), "n_joints must be an integer >= 4"),
     (lambda: SnakeRobotConfig(module_radius_m=-0.01), "module_radius_m must be positive"),
     (lambda: SimConfig(physics_dt_s=0.004), "whole multiple"),
+    # the ranges the environments also check, defined once in snake_gym.world
+    (lambda: SimConfig(physics_dt_s=0.02, control_dt_s=0.04), r"physics_dt_s must be in \(0, 0.01\] s"),
+    (lambda: SimConfig(control_dt_s=2.0), r"control_dt_s must be in \(0, 1\] s"),
+    (lambda: SimConfig(encoder_noise_rad=0.3), r"encoder_noise_rad must be in \[0, 0.2\] rad"),
     (lambda: SimConfig(hold=HoldConfig(link=17)), "hold.link"),
     (lambda: HoldConfig(grip="loose"), "grip"),
     (lambda: SnakePoleSim(SimConfig(pole=PoleProfile.constant(0.40))), "would go only 0.6. times round"),

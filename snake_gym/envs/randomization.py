@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from snake_gym.sim import SimConfig
+from snake_gym.world import ENCODER_NOISE_RANGE
 
 
 #: What each range must lie within: (test, in words).
@@ -42,7 +43,7 @@ _VALID = {
     "friction": (lambda v: v > 0, "above 0"),
     "servo_gain_scale": (lambda v: v > 0, "above 0"),
     "module_mass_scale": (lambda v: v > 0, "above 0"),
-    "encoder_noise_rad": (lambda v: 0 < v <= 0.2, "in (0, 0.2] rad"),
+    "encoder_noise_rad": ENCODER_NOISE_RANGE,
     "feedback_rate_hz": (lambda v: 0 < v <= 500, "in (0, 500] Hz (a period of at least one physics step)"),
     "feedback_latency_s": (lambda v: v >= 0, "at or above 0 s"),
     "pole_diameter": (lambda v: v > 0, "above 0 m"),

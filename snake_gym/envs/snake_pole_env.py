@@ -35,7 +35,7 @@ from snake_gym.pole import PoleProfile
 from snake_gym.robot import SnakeRobotConfig
 from snake_gym.sensor_faults import SensorFaults
 from snake_gym.sim import HoldConfig, SimConfig, SnakePoleSim
-from snake_gym.world import CONTROL_DT_S
+from snake_gym.world import CONTROL_DT_S, ENCODER_NOISE_RANGE, MAX_CONTROL_DT_S, PHYSICS_DT_RANGE
 
 #: Default bounds of the offsets the normalised action maps to (rad).  They contain the paper's values in both
 #: readings (rho_A = 0.1; rho_phi = 0.05 and 0.314) and, for ``phase_reference="command"``, phase steps up to
@@ -45,9 +45,6 @@ DEFAULT_MAX_RHO_PHI = 0.4
 #: Placement phases an episode starts from, by default: ``k pi / n`` for a ``k`` drawn per reset (the motion
 #: repeats with period pi in phi).  A finite set, so that each placement is solved once and then remembered.
 DEFAULT_START_PHASES = 12
-#: The longest control period taken (s): 20 times the paper's 50 ms.  Far longer ones overflowed MuJoCo's
-#: step count (control_dt = 1e300 did).
-MAX_CONTROL_DT_S = 1.0
 #: The largest placement phase taken (rad): at 1e15 rad the spacing of floats (0.125 rad) passes the phase step
 #: between neighbouring joints (nu ~ 0.1-0.4 rad/joint), and the placement's helix degenerates.
 MAX_START_PHASE_RAD = 1e6
@@ -254,8 +251,8 @@ class SnakePoleEnv(gym.Env):
         self.amplitude_reference = amplitude_reference
         self.max_rho_a = real_arg("max_rho_a", max_rho_a, lambda v: 0 < v <= 1.0, "in (0, 1] rad")
         self.max_rho_phi = real_arg("max_rho_phi", max_rho_phi, lambda v: 0 < v <= np.pi, "in (0, pi] rad")
-        encoder_noise = real_arg("encoder_noise", encoder_noise, lambda v: 0 < v <= 0.2, "in (0, 0.2] rad")
-        physics_dt = real_arg("physics_dt", physics_dt, lambda v: 0 < v <= 0.01, "in (0, 0.01] s")
+        encoder_noise = real_arg("encoder_noise", encoder_noise, *ENCODER_NOISE_RANGE)
+        physics_dt = real_arg("physics_dt", physics_dt, *PHYSICS_DT_RANGE)
         control_dt = real_arg("control_dt", control_dt,
                               lambda v: 0 < v <= MAX_CONTROL_DT_S and abs(v / physics_dt - round(v / physics_dt)) < 1e-6,
                               f"a multiple of the {physics_dt} s physics step, at most {MAX_CONTROL_DT_S:g} s")
