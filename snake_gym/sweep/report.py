@@ -22,18 +22,15 @@ def _trial_row(entry: dict) -> dict:
     c = entry["config"]
     records = entry.get("records") or []
     n = len(records)
-    return {"trial": entry["id"], "kind": c["kind"], "status": entry["status"], "attempts": entry["attempts"],
-            "task": c["env_id"].split("/")[-1], "policy": policy_label(c),
-            "algo": c.get("algo", ""), "seed": c.get("seed", ""),
-            "steps": c.get("steps", ""), "overrides": json.dumps(c.get("overrides") or {}, sort_keys=True)
-            if c["kind"] == "train" else "",
-            "phase_reference": c.get("phase_reference", ""), "rho_a": c.get("rho_a", ""),
-            "rho_phi": c.get("rho_phi", ""), "episodes": n,
-            "mean_return": sum(r["episode_return"] for r in records) / n if n else math.nan,
-            "success_rate": sum(bool(r["success"]) for r in records) / n if n else math.nan,
-            "wall_s": entry.get("wall_s", ""), "host": entry.get("host", ""),
-            "error": (entry["errors"][-1]["error"].splitlines()[0] if entry.get("errors") and entry["status"] != "done"
-                      else "")}
+    row = dict.fromkeys(TRIAL_COLUMNS, "")
+    row.update({"trial": entry["id"], "kind": c["kind"], "status": entry["status"], "attempts": entry["attempts"],
+                "task": c["env_id"].split("/")[-1], "policy": policy_label(c), **kind_of(c).row(c), "episodes": n,
+                "mean_return": sum(r["episode_return"] for r in records) / n if n else math.nan,
+                "success_rate": sum(bool(r["success"]) for r in records) / n if n else math.nan,
+                "wall_s": entry.get("wall_s", ""), "host": entry.get("host", ""),
+                "error": (entry["errors"][-1]["error"].splitlines()[0] if entry.get("errors")
+                          and entry["status"] != "done" else "")})
+    return row
 
 
 def write_report(out, trials: list[dict], result: dict, meta: dict) -> list[str]:

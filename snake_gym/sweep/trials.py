@@ -255,24 +255,29 @@ def _run_baseline(config: dict, task, result: dict, cpus: int, gpus: float) -> l
 @dataclass(frozen=True)
 class TrialKind:
     """What a kind of trial is: how its name begins (``head(config, task)``), the policy it belongs to in the
-    tables (``label``; ``""`` for none), and how it runs (``run(config, task, result, cpus, gpus)``, the
-    evaluation's results; it may add files and metadata to ``result``).  ``policy``: its episodes are a
-    policy's cells in the tables (the grid's go to ``fixed_offsets.json`` instead)."""
+    tables (``label``; ``""`` for none), how it runs (``run(config, task, result, cpus, gpus)``, the
+    evaluation's results; it may add files and metadata to ``result``), and its own columns of
+    ``trials.csv`` (``row(config)``).  ``policy``: its episodes are a policy's cells in the tables (the grid's
+    go to ``fixed_offsets.json`` instead)."""
 
     name: str
     head: Callable[[dict, str], str]
     label: Callable[[dict], str]
     run: Callable
     policy: bool
+    row: Callable[[dict], dict]
 
 
 #: The trial kinds, by the ``kind`` of their configuration.
 TRIAL_KINDS = {kind.name: kind for kind in (
-    TrialKind("train", lambda c, task: f"{c['algo']}_{task}_seed{c['seed']}", _training_label, _run_training, True),
+    TrialKind("train", lambda c, task: f"{c['algo']}_{task}_seed{c['seed']}", _training_label, _run_training, True,
+              lambda c: {"algo": c["algo"], "seed": c["seed"], "steps": c["steps"],
+                         "overrides": json.dumps(c.get("overrides") or {}, sort_keys=True)}),
     TrialKind("fixed_rho", lambda c, task: f"rho_{task}_{c['phase_reference']}_{c['rho_a']:g}_{c['rho_phi']:g}",
-              lambda c: "", _run_grid_point, False),
+              lambda c: "", _run_grid_point, False,
+              lambda c: {"phase_reference": c["phase_reference"], "rho_a": c["rho_a"], "rho_phi": c["rho_phi"]}),
     TrialKind("baseline", lambda c, task: f"base_{task}_{''.join(ch if ch.isalnum() else '-' for ch in c['policy'])}",
-              lambda c: c["policy"], _run_baseline, True),
+              lambda c: c["policy"], _run_baseline, True, lambda c: {}),
 )}
 KINDS = tuple(TRIAL_KINDS)
 
