@@ -26,10 +26,6 @@ from snake_gym.evaluation import evaluation_seeds
 from snake_gym.provenance import commit, describe, stack
 from snake_gym.reproducibility import compare, kernel_variants, policy_entries, run_variant
 
-DEFAULT_POLICIES = ["open loop", "IV-A curvature compliance", "IV-B position compliance", "best fixed rho",
-                    "most successful fixed rho"]
-
-
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=5, help="evaluation seeds per cell (the main job's first)")
@@ -47,7 +43,7 @@ def main(argv=None) -> None:
         return
     if args.seeds < 1 or args.workers < 1:
         parser.error("--seeds and --workers must be at least 1")
-    policies = args.policies or DEFAULT_POLICIES + [n for n in policy_entries_all() if n.startswith("learned: ")]
+    policies = args.policies or list(policy_entries())
     policy_entries(policies)  # unknown names fail here, not in every child
     seeds = evaluation_seeds(args.seeds)
     variants = {"this machine": {}, **kernel_variants()}
@@ -83,13 +79,6 @@ def table(runs: dict) -> str:
                      f"{len(c['fall_flips'])} {c['fall_flips'] or ''} | {c['max_return_diff']:.3g} | "
                      f"{c['max_return_diff_fallen']:.3g} |")
     return "\n".join(lines)
-
-
-def policy_entries_all() -> list[str]:
-    from snake_gym.learned import find_learned_policies
-    from snake_gym.reproducibility import ROOT
-
-    return [f"learned: {n}" for n in find_learned_policies(ROOT / "models")]
 
 
 if __name__ == "__main__":

@@ -15,7 +15,9 @@ the grip, closes the hand's squeeze over time, counts the grip's work, and repor
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import mujoco
 import numpy as np
@@ -108,9 +110,10 @@ def equality_wrench(model: mujoco.MjModel, data: mujoco.MjData, eq_id: int, poin
     return wrench[:3], wrench[3:]
 
 
-#: :meth:`Hold.truth` while nothing holds the robot.
-NOT_HOLDING = {"hold_force_n": 0.0, "hold_torque_nm": 0.0, "hold_displacement_m": 0.0, "hold_slip_m": 0.0,
-               "hold_twist_rad": 0.0, "arm_displacement_m": 0.0, "hold_squeeze_n": 0.0, "grip_work_j": 0.0}
+#: :meth:`Hold.truth` while nothing holds the robot (read-only: every open hold returns this one).
+NOT_HOLDING = MappingProxyType({"hold_force_n": 0.0, "hold_torque_nm": 0.0, "hold_displacement_m": 0.0, "hold_slip_m": 0.0,
+               "hold_twist_rad": 0.0, "arm_displacement_m": 0.0, "hold_squeeze_n": 0.0,
+                               "grip_work_j": 0.0})
 
 
 class Hold:
@@ -219,7 +222,7 @@ class Hold:
         on_hand = d.mocap_pos[self._mocap] + rot.reshape(3, 3) @ self.anchor_local
         return on_link, on_hand
 
-    def truth(self) -> dict:
+    def truth(self) -> Mapping[str, float]:
         """The hold's part of :class:`~snake_gym.sim.SimTruth`: what the vise or the person's arm and wrist
         supply, how far the held point and the module in the grip moved, the squeeze and the grip's work
         (:data:`NOT_HOLDING` while open)."""

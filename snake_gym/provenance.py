@@ -66,7 +66,7 @@ def blas() -> list[dict]:
             for i in threadpool_info() if i.get("user_api") == "blas"]
 
 
-def _numpy_simd() -> list[str] | None:
+def numpy_simd() -> list[str] | None:
     """The SIMD targets numpy dispatches to on this CPU (its ``exp``, ``log``, ``arctan2`` differ between
     them)."""
     try:
@@ -95,7 +95,7 @@ def stack() -> dict:
     except (ImportError, AttributeError):
         torch_capability = None
     return {"python": platform.python_version(), "packages": versions, "blas": blas(),
-            "numpy_simd": _numpy_simd(), "torch_cpu_capability": torch_capability,
+            "numpy_simd": numpy_simd(), "torch_cpu_capability": torch_capability,
             "cpu": {"model": _cpu_model(), "machine": platform.machine(), "count": os.cpu_count(),
                     "usable": _usable_cpus()},
             "platform": platform.platform()}

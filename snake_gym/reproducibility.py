@@ -25,6 +25,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from snake_gym.provenance import numpy_simd
+
 #: How far (in reward units) an episode's return may move with the floating-point kernel, for an episode that
 #: does not fall.  Measured (``scripts/cross_kernel.py --seeds 5``: 10 policies x 6 tasks x 5 seeds, each run
 #: under OpenBLAS's SkylakeX, Haswell and Sandybridge kernels and numpy without AVX-512, README
@@ -46,18 +48,12 @@ def kernel_variants() -> dict[str, dict[str, str]]:
     if platform.machine().lower() in ("x86_64", "amd64"):
         variants = {"Haswell": {"OPENBLAS_CORETYPE": "Haswell"},
                     "Sandybridge": {"OPENBLAS_CORETYPE": "Sandybridge"}}
-        avx512 = [t for t in _numpy_dispatch() if t == "X86_V4" or t.startswith("AVX512")]
+        avx512 = [t for t in numpy_simd() or [] if t == "X86_V4" or t.startswith("AVX512")]
         if avx512:
             variants["Sandybridge, numpy without AVX-512"] = {"OPENBLAS_CORETYPE": "Sandybridge",
                                                                "NPY_DISABLE_CPU_FEATURES": " ".join(avx512)}
         return variants
     return {"default": {}, "ARMV8": {"OPENBLAS_CORETYPE": "ARMV8"}}
-
-
-def _numpy_dispatch() -> list[str]:
-    from snake_gym.provenance import _numpy_simd
-
-    return _numpy_simd() or []
 
 
 _CHILD = """
@@ -87,14 +83,17 @@ def run_variant(env: dict[str, str], policies: list[str], tasks: list[str], seed
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def policy_entries(names: list[str]) -> dict:
-    """The policies :func:`run_variant` can name: the paper's three, ``"best fixed rho"``, ``"most successful
-    fixed rho"`` and ``"learned: NAME"`` for a model under ``models/``."""
+def policy_entries(names: list[str] | None = None) -> dict:
+    """The policies :func:`run_variant` can name (all of them when ``names`` is None): the paper's three,
+    ``"best fixed rho"``, ``"most successful fixed rho"`` and ``"learned: NAME"`` for a model under
+    ``models/``."""
     from baselines import named_baselines
     from snake_gym.learned import find_learned_policies
 
     known = named_baselines()
     known.update({f"learned: {n}": f for n, f in find_learned_policies(ROOT / "models").items()})
+    if names is None:
+        return known
     missing = [n for n in names if n not in known]
     if missing:
         raise ValueError(f"unknown policies {missing}; known: {sorted(known)}")
@@ -103,12 +102,12 @@ def policy_entries(names: list[str]) -> dict:
 
 def _child(spec: dict) -> None:
     from snake_gym.evaluation import evaluate
-    from snake_gym.provenance import _numpy_simd, blas
+    from snake_gym.provenance import blas
 
     results = evaluate(policy_entries(spec["policies"]), spec["tasks"], spec["seeds"])
     episodes = [{"policy": r.policy, "task": r.task, "seed": r.record.seed, "episode_return": r.record.episode_return,
                  "success": bool(r.record.success), "fell": bool(r.record.fell)} for r in results]
-    print(json.dumps({"kernels": [b["kernel"] for b in blas()], "numpy_simd": _numpy_simd(),
+    print(json.dumps({"kernels": [b["kernel"] for b in blas()], "numpy_simd": numpy_simd(),
                       "episodes": episodes}))
 
 
