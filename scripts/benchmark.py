@@ -3,7 +3,7 @@
     python scripts/benchmark.py [--seconds 20] [--repeats 5] [--out outputs/benchmark]
 
 Prints one Markdown table and writes it, with the same figures as JSON, to ``--out`` (``benchmark.md``,
-``benchmark.json``).  On the default task (``SnakeGym/PoleClimb-v0``: the default robot wrapped on a 10 cm
+``benchmark.json``).  On the default task (``SnakeGym/PoleClimb-v1``: the default robot wrapped on a 10 cm
 pole) it measures:
 
 * raw ``mujoco.mj_step`` replaying the exact command stream of the paper's IV-B constant action from the
@@ -49,7 +49,7 @@ from snake_gym.provenance import describe, stack
 from snake_gym.envs import DomainRandomization
 from snake_gym.estimation.ekf import GaitEKF
 
-TASK = "SnakeGym/PoleClimb-v0"
+TASK = "SnakeGym/PoleClimb-v1"
 #: The same id, importing the package first (subprocess workers start without it).
 TASK_IMPORTING = f"snake_gym:{TASK}"
 #: The speed issue's acceptance figures, checked in the table's last column.

@@ -147,12 +147,12 @@ class GaitControlLoop:
         self._lost_grip_steps = 0
 
     def reset(self, seed: int | None = None, phi0: float | None = None,
-              hold_start_s: float | None = None) -> GaitEstimate:
+              hold_start_s: float | None = None, hold_duration_s: float | None = None) -> GaitEstimate:
         """Reset the world (:meth:`SnakePoleSim.reset`'s arguments), start the filter at the placement gait with
         zero rates and update it with the first measurement; the commanded gait starts at the placement gait.
         With sensor faults, their drops are drawn from a generator seeded from ``seed`` (the first reading is
         never faulty: the robot is placed from it)."""
-        theta = self.sim.reset(seed=seed, phi0=phi0, hold_start_s=hold_start_s)
+        theta = self.sim.reset(seed=seed, phi0=phi0, hold_start_s=hold_start_s, hold_duration_s=hold_duration_s)
         alpha0 = self.sim.placement.alpha
         self.ekf.reset(alpha0, np.zeros(3))
         self.estimate = self.ekf.update(theta)

@@ -58,11 +58,13 @@ class HoldConfig:
         if not isinstance(self.hand, HumanHand):
             raise ValueError(f"hold hand must be a HumanHand, got {self.hand!r}")
 
-    def active(self, time_s: float, start_s: float | None = None) -> bool:
-        """Whether the hand holds at ``time_s`` (s), for a hold starting at ``start_s`` (default ``self.start_s``)."""
+    def active(self, time_s: float, start_s: float | None = None, duration_s: float | None = None) -> bool:
+        """Whether the hand holds at ``time_s`` (s), for a hold starting at ``start_s`` and lasting ``duration_s``
+        (defaults ``self.start_s``, ``self.duration_s``)."""
         start = self.start_s if start_s is None else start_s
+        duration = self.duration_s if duration_s is None else duration_s
         eps = 1e-9  # time is a count of control periods times their length: allow its rounding
-        return start - eps <= time_s < start + self.duration_s - eps
+        return start - eps <= time_s < start + duration - eps
 
 
 def hold_anchor_local(hold: HoldConfig, robot: SnakeRobotConfig) -> np.ndarray:
@@ -148,8 +150,8 @@ class Hold:
             self._hand_dofs = slice(dof0, dof1)
             self._grip_limits = np.array([self.hand.axial_grip_n(), self.hand.twist_grip_nm(robot.module_radius_m)])
         self.closed_at, self.squeeze_n, self.grip_work_j = None, 0.0, 0.0
-        #: When this episode's hold starts (s; see :meth:`reset`).
-        self.start_s = config.start_s
+        #: When this episode's hold starts and how long it lasts (s; see :meth:`reset`).
+        self.start_s, self.duration_s = config.start_s, config.duration_s
         self._mocap = m.body_mocapid[m.body("hand").id]
         if m.eq_type[self.eq] == mujoco.mjtEq.mjEQ_CONNECT:
             m.eq_data[self.eq, 3:6] = self.anchor_local  # MuJoCo computed it from qpos0
@@ -159,9 +161,11 @@ class Hold:
         """True while the hold holds the robot."""
         return bool(self.data.eq_active[self.eq])
 
-    def reset(self, start_s: float | None = None) -> None:
-        """A new episode: the hold starts at ``start_s`` (default the configuration's), the hand open."""
+    def reset(self, start_s: float | None = None, duration_s: float | None = None) -> None:
+        """A new episode: the hold starts at ``start_s`` and lasts ``duration_s`` (defaults the configuration's),
+        the hand open."""
         self.start_s = self.config.start_s if start_s is None else float(start_s)
+        self.duration_s = self.config.duration_s if duration_s is None else float(duration_s)
         if self.hand is not None:  # the hand open, as it is until the hold begins
             self._set_squeeze(0.0)
             self.closed_at, self.grip_work_j = None, 0.0
@@ -173,7 +177,7 @@ class Hold:
     def update(self, time_s: float, control_dt_s: float) -> None:
         """Close, keep or open the hold for the control period starting at ``time_s``."""
         d, m, eq = self.data, self.model, self.eq
-        want = self.config.active(time_s, self.start_s)
+        want = self.config.active(time_s, self.start_s, self.duration_s)
         if want and not d.eq_active[eq]:  # the hand closes on the link where it is now
             mujoco.mj_kinematics(m, d)  # poses after mj_step are one physics step old
             body = m.eq_obj1id[eq]

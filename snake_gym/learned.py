@@ -3,7 +3,7 @@
 A saved policy is a folder (by default under the project's ``models/``) holding:
 
 * ``model.zip``: a stable-baselines3 model (``model.save(...)``), trained on the gait-offset interface;
-* ``metadata.json``: at least ``{"algorithm": "PPO", "env_id": "SnakeGym/PoleClimb-v0"}``; optionally
+* ``metadata.json``: at least ``{"algorithm": "PPO", "env_id": "SnakeGym/PoleClimb-v1"}``; optionally
   ``"env_kwargs"`` (the arguments it was trained with), ``"residual"`` (``{"baseline": FixedOffsets
   arguments, "scale": s}``: the model's action is a correction to that baseline's,
   :class:`snake_gym.wrappers.ResidualAction`), and whatever the training recorded (seeds, steps, command,

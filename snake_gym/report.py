@@ -19,7 +19,7 @@ from snake_gym.atomic_files import open_replacing, save_figure, write_text
 from snake_gym.evaluation import METRICS, evaluation_seeds
 
 #: The task whose tables add the hand's columns.
-HELD = "PoleHeld-v0"
+HELD = "PoleHeld-v1"
 #: Columns of the printed table: (metric, header, scale, digits); the held task adds HELD_COLUMNS.
 COLUMNS = [("return", "return", 1, 1), ("success", "success %", 100, 0), ("fell", "fell %", 100, 0),
            ("climb speed", "climb (cm/s)", 100, 2), ("time to success", "to success (s)", 1, 1),
@@ -122,7 +122,7 @@ def bar_plot(plt, summary: dict, names, tasks, path: Path) -> None:
 FRONTS = {
     HELD: ("peak hold force", "peak_hold_force_n", "peak force the hand felt (N)", True,
            (140.0, "140 N (ISO/TS 15066, hand)")),
-    "PoleClimb-v0": ("energy per metre", "motor_energy_per_metre", "motor energy per metre climbed (N² m s)", True,
+    "PoleClimb-v1": ("energy per metre", "motor_energy_per_metre", "motor energy per metre climbed (N² m s)", True,
                      None),
 }
 
@@ -182,10 +182,10 @@ def front_plot(plt, task: str, grid_results, summary: dict, names, path: Path) -
 def trace_plots(plt, results, names, out: Path) -> list[str]:
     traces = {(r.policy, r.task): r.record.trace for r in results if r.record.trace is not None}
     specs = {
-        "transition": ("PoleTransition-v0", [("A (rad)", lambda t: t["alpha_est"][:, 1], lambda t: t["alpha_cmd"][:, 1]),
+        "transition": ("PoleTransition-v1", [("A (rad)", lambda t: t["alpha_est"][:, 1], lambda t: t["alpha_cmd"][:, 1]),
                                              ("height (m)", lambda t: t["com_height"], None)],
                        "10 -> 5 cm narrowing: estimated (solid) and commanded (dotted) amplitude (cf. paper Fig. 5)"),
-        "widening": ("PoleWidening-v0", [("A (rad)", lambda t: t["alpha_est"][:, 1], lambda t: t["alpha_cmd"][:, 1]),
+        "widening": ("PoleWidening-v1", [("A (rad)", lambda t: t["alpha_est"][:, 1], lambda t: t["alpha_cmd"][:, 1]),
                                          ("height (m)", lambda t: t["com_height"], None)],
                      "5 -> 10 cm widening: estimated (solid) and commanded (dotted) amplitude"),
         "held": (HELD, [("phi (rad)", lambda t: t["alpha_est"][:, 0], lambda t: t["alpha_cmd"][:, 0]),

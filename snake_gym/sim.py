@@ -139,7 +139,7 @@ class SnakePoleSim:
 
     # ------------------------------------------------------------------ loop
     def reset(self, seed: int | None = None, phi0: float | None = None,
-              hold_start_s: float | None = None) -> np.ndarray:
+              hold_start_s: float | None = None, hold_duration_s: float | None = None) -> np.ndarray:
         """Place the robot wrapped on the pole, let it settle, and return the first measured joint angles.
 
         ``seed`` re-seeds the encoder noise; ``phi0`` (rad) places the robot at that temporal position from now
@@ -148,15 +148,18 @@ class SnakePoleSim:
         the first reset at a phase runs the settle (``settle_s`` of physics), later ones restore its end state,
         with identical results, in well under a millisecond.
 
-        ``hold_start_s`` moves this episode's hold to start then (s; default ``config.hold.start_s``), for a
-        task that draws it.
+        ``hold_start_s`` moves this episode's hold to start then, ``hold_duration_s`` makes it last that long (s;
+        defaults ``config.hold.start_s`` and ``duration_s``), for a task that draws them: neither is part of
+        the world, so one world serves every hold time.
 
         Raises:
-            ValueError: ``phi0`` or ``hold_start_s`` is not finite (or negative), or the robot cannot be placed
-                at ``phi0`` (left as it was).
+            ValueError: ``phi0`` or ``hold_start_s`` is not finite (or negative), ``hold_duration_s`` is not a
+                finite positive time, or the robot cannot be placed at ``phi0`` (left as it was).
         """
         if hold_start_s is not None and not (np.isfinite(hold_start_s) and hold_start_s >= 0):
             raise ValueError(f"hold_start_s must be a finite time >= 0, got {hold_start_s!r}")
+        if hold_duration_s is not None and not (np.isfinite(hold_duration_s) and hold_duration_s > 0):
+            raise ValueError(f"hold_duration_s must be a finite time > 0, got {hold_duration_s!r}")
         if phi0 is not None and phi0 != self.placement.phi:
             self._set_placement(phi0)
         if seed is not None:
@@ -164,7 +167,7 @@ class SnakePoleSim:
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         if self.hold is not None:
-            self.hold.reset(hold_start_s)
+            self.hold.reset(hold_start_s, hold_duration_s)
         self._warnings.mark()  # a divergence while settling counts
         settled = self._settled.get(self.placement.phi) if self.cache_settled else None
         if settled is not None:  # the same world, placement and settle as before: its end state, restored
@@ -262,6 +265,11 @@ class SnakePoleSim:
     def hold_start_s(self) -> float | None:
         """When this episode's hold starts (s; see :meth:`reset`), or None without a hold."""
         return self.hold.start_s if self.hold is not None else None
+
+    @property
+    def hold_duration_s(self) -> float | None:
+        """How long this episode's hold lasts (s; see :meth:`reset`), or None without a hold."""
+        return self.hold.duration_s if self.hold is not None else None
 
     def physics_warnings(self) -> dict[str, int]:
         """MuJoCo's warnings issued since the last :meth:`reset` (the settle included): name (``"BADQACC"``,

@@ -17,17 +17,17 @@ from snake_gym.learned import LearnedPolicy, find_learned_policies, learning_cur
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "scripts" / "evaluate.py"
-TINY = ["--tasks", "PoleClimb-v0", "PoleHeld-v0", "--seeds", "2", "--grid-seeds", "1", "--workers", "2"]
+TINY = ["--tasks", "PoleClimb-v1", "PoleHeld-v1", "--seeds", "2", "--grid-seeds", "1", "--workers", "2"]
 
 
 def save_untrained_model(folder: Path) -> None:
     from stable_baselines3 import PPO
 
     folder.mkdir(parents=True)
-    env = gym.make("SnakeGym/PoleClimb-v0", phase_reference="estimate", max_rho_phi=0.2)
+    env = gym.make("SnakeGym/PoleClimb-v1", phase_reference="estimate", max_rho_phi=0.2)
     PPO("MlpPolicy", env, n_steps=8, batch_size=8, seed=0, device="cpu").save(folder / "model.zip")
     (folder / "metadata.json").write_text(json.dumps({
-        "algorithm": "PPO", "env_id": "SnakeGym/PoleClimb-v0",
+        "algorithm": "PPO", "env_id": "SnakeGym/PoleClimb-v1",
         "env_kwargs": {"phase_reference": "estimate", "max_rho_phi": 0.2, "pole_diameter": 0.1}}))
     (folder / "learning_curve.csv").write_text("timesteps,mean_return\n0,1.0\n100,2.5\n200,3.0\n")
 
@@ -36,7 +36,7 @@ def test_a_saved_model_loads_as_a_policy_with_its_interface_arguments(tmp_path):
     save_untrained_model(tmp_path / "models" / "tiny")
     found = find_learned_policies(tmp_path / "models")
     assert list(found) == ["tiny"] and find_learned_policies(tmp_path / "nothing") == {}
-    policy = found["tiny"]("SnakeGym/PoleHeld-v0")
+    policy = found["tiny"]("SnakeGym/PoleHeld-v1")
     assert isinstance(policy, LearnedPolicy)
     # the interface arguments travel with it, the task's own (pole_diameter) do not
     assert policy.env_kwargs == {"phase_reference": "estimate", "max_rho_phi": 0.2}
@@ -66,29 +66,29 @@ def test_the_evaluation_script_writes_its_tables_and_plots(tmp_path):
     with open(out / "episodes.csv") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == len(policies) * 2 * 2
-    assert {(r["policy"], r["task"]) for r in rows} == {(p, t) for p in policies for t in ("PoleClimb-v0",
-                                                                                             "PoleHeld-v0")}
+    assert {(r["policy"], r["task"]) for r in rows} == {(p, t) for p in policies for t in ("PoleClimb-v1",
+                                                                                             "PoleHeld-v1")}
     summary = json.loads((out / "summary.json").read_text())
     assert summary["episodes_per_cell"] == 2 and summary["seeds"] == [100000, 100001]
     assert summary["stack"]["packages"]["numpy"] == np.__version__ and summary["stack"]["cpu"]["count"] >= 1
     assert summary["commit"] and np.__version__ in (out / "summary.md").read_text()
-    cell = summary["summary"]["best fixed rho"]["PoleClimb-v0"]["return"]
+    cell = summary["summary"]["best fixed rho"]["PoleClimb-v1"]["return"]
     returns = [float(r["episode_return"]) for r in rows
-               if r["policy"] == "best fixed rho" and r["task"] == "PoleClimb-v0"]
+               if r["policy"] == "best fixed rho" and r["task"] == "PoleClimb-v1"]
     assert cell["mean"] == pytest.approx(np.mean(returns)) and cell["low"] <= cell["mean"] <= cell["high"]
     table = (out / "summary.md").read_text()
-    for task in ("PoleClimb-v0", "PoleHeld-v0"):
+    for task in ("PoleClimb-v1", "PoleHeld-v1"):
         section = table.split(f"### {task}")[1].split("###")[0]
         assert [line.split("|")[1].strip() for line in section.splitlines() if line.startswith("| ")
                 and not line.startswith("| policy")] == policies
-    assert "hand force (N)" in table.split("### PoleHeld-v0")[1]
-    assert "PoleClimb-v0" in proc.stdout and "best fixed rho" in proc.stdout
+    assert "hand force (N)" in table.split("### PoleHeld-v1")[1]
+    assert "PoleClimb-v1" in proc.stdout and "best fixed rho" in proc.stdout
 
 
 def test_bad_arguments_are_refused():
     proc = subprocess.run([sys.executable, str(SCRIPT), "--tasks", "PoleFly-v0"], capture_output=True,
                           text=True, cwd=ROOT, timeout=120)
-    assert proc.returncode == 2 and "PoleFly-v0" in proc.stderr and "PoleClimb-v0" in proc.stderr
+    assert proc.returncode == 2 and "PoleFly-v0" in proc.stderr and "PoleClimb-v1" in proc.stderr
 
 
 def test_video_writes_an_mp4_per_policy_and_task(tmp_path):
@@ -96,13 +96,13 @@ def test_video_writes_an_mp4_per_policy_and_task(tmp_path):
 
     out = tmp_path / "out"
     env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
-    proc = subprocess.run([sys.executable, str(SCRIPT), "--tasks", "PoleClimb-v0", "--policies",
+    proc = subprocess.run([sys.executable, str(SCRIPT), "--tasks", "PoleClimb-v1", "--policies",
                            "IV-B position compliance", "open loop", "--seeds", "1", "--no-plots", "--workers", "1",
                            "--video", "--models", str(tmp_path / "none"), "--out", str(out)],
                           capture_output=True, text=True, cwd=ROOT, timeout=600, env=env)
     assert proc.returncode == 0, proc.stderr[-3000:]
     videos = sorted((out / "videos").glob("*.mp4"))
-    assert [v.name for v in videos] == ["IV-B_position_compliance__PoleClimb-v0.mp4", "open_loop__PoleClimb-v0.mp4"]
+    assert [v.name for v in videos] == ["IV-B_position_compliance__PoleClimb-v1.mp4", "open_loop__PoleClimb-v1.mp4"]
     reader = imageio.get_reader(videos[0])
     frames = [f for f in reader]
     assert len(frames) == 200 and frames[0].shape == (480, 480, 3)  # a frame per step: 10 s at 50 ms
@@ -117,7 +117,7 @@ def test_an_evaluation_killed_mid_run_resumes_with_the_results_of_an_uninterrupt
 
     from snake_gym.evaluation import EpisodeJournal
 
-    args = ["--tasks", "PoleClimb-v0", "PoleTransition-v0", "--seeds", "3", "--grid-seeds", "0", "--no-plots",
+    args = ["--tasks", "PoleClimb-v1", "PoleTransition-v1", "--seeds", "3", "--grid-seeds", "0", "--no-plots",
             "--policies", "IV-A curvature compliance", "IV-B position compliance", "--workers", "1",
             "--models", str(tmp_path / "none")]
 

@@ -64,17 +64,17 @@ COMMON = {
     "width": st.one_of(st.integers(-5, 4000), BAD),
 }
 TASK_ARGS = {
-    "SnakeGym/PoleClimb-v0": {"pole_diameter": around(0.01, 0.4), "success_climb": around(0.0, 2.0)},
-    "SnakeGym/PoleTransition-v0": {"diameters": st.one_of(st.tuples(around(0.02, 0.2), around(0.02, 0.2)), BAD),
+    "SnakeGym/PoleClimb-v1": {"pole_diameter": around(0.01, 0.4), "success_climb": around(0.0, 2.0)},
+    "SnakeGym/PoleTransition-v1": {"diameters": st.one_of(st.tuples(around(0.02, 0.2), around(0.02, 0.2)), BAD),
                                    "transition_height": around(0.2, 3.0), "success_margin": around(0.0, 1.0)},
-    "SnakeGym/PoleTaper-v0": {"taper_length": around(0.01, 2.0), "transition_height": around(0.2, 3.0)},
-    "SnakeGym/PoleHeld-v0": {"hold_start": around(0.0, 20.0), "hold_duration": around(0.0, 20.0),
+    "SnakeGym/PoleTaper-v1": {"taper_length": around(0.01, 2.0), "transition_height": around(0.2, 3.0)},
+    "SnakeGym/PoleHeld-v1": {"hold_start": around(0.0, 20.0), "hold_duration": around(0.0, 20.0),
                              "hold_link": st.one_of(st.integers(-3, 20), BAD),
                              "hold_grip": st.sampled_from(["hand", "vise", "translation", "glove", None]),
                              "max_grip_slip": around(0.0, 0.1), "resume_climb": around(0.0, 0.5),
                              "pole_diameter": around(0.03, 0.3)},
-    "SnakeGym/PoleWidening-v0": {"transition_height": around(0.2, 3.0)},
-    "SnakeGym/PoleWideningTaper-v0": {"taper_length": around(0.01, 2.0)},
+    "SnakeGym/PoleWidening-v1": {"transition_height": around(0.2, 3.0)},
+    "SnakeGym/PoleWideningTaper-v1": {"taper_length": around(0.01, 2.0)},
 }
 
 
@@ -108,12 +108,12 @@ def examples(n: int) -> int:
 #: that did not name the argument, or a TypeError from MuJoCo), and a start phase (9 pi / 15) at which the
 #: widening's 5 cm pole lay 0.03 mm outside the reachable contact radii; and poles no nu wraps, or wraps only
 #: at some start phases, refused without naming ``diameters`` or ``pole_diameter``.
-TASK_GUARDS = {"SnakeGym/PoleTaper-v0": [("taper_length", 1e300)],
-               "SnakeGym/PoleWideningTaper-v0": [("taper_length", 1e300), ("n_start_phases", 15)],
-               "SnakeGym/PoleTransition-v0": [("transition_height", 1e300), ("diameters", (0.125, 0.0234375)),
+TASK_GUARDS = {"SnakeGym/PoleTaper-v1": [("taper_length", 1e300)],
+               "SnakeGym/PoleWideningTaper-v1": [("taper_length", 1e300), ("n_start_phases", 15)],
+               "SnakeGym/PoleTransition-v1": [("transition_height", 1e300), ("diameters", (0.125, 0.0234375)),
                                               ("diameters", (0.171875, 0.0625))],
-               "SnakeGym/PoleWidening-v0": [("n_start_phases", 15)],
-               "SnakeGym/PoleHeld-v0": [("pole_diameter", 0.03125)]}
+               "SnakeGym/PoleWidening-v1": [("n_start_phases", 15)],
+               "SnakeGym/PoleHeld-v1": [("pole_diameter", 0.03125)]}
 
 
 @pytest.mark.parametrize("env_id", IDS)
@@ -142,7 +142,7 @@ ACTION = st.one_of(st.lists(COMPONENT, min_size=2, max_size=2),
 
 @pytest.fixture(scope="module")
 def climb_env():
-    return gym.make("SnakeGym/PoleClimb-v0", episode_duration=100.0)
+    return gym.make("SnakeGym/PoleClimb-v1", episode_duration=100.0)
 
 
 def snapshot(env):
@@ -249,12 +249,12 @@ def test_the_offline_estimator_gives_sound_estimates_or_a_value_error(n, data, s
 
 # ----------------------------------------------------------------------------------------------- poles
 POLES = {
-    "SnakeGym/PoleClimb-v0": st.fixed_dictionaries({"pole_diameter": st.floats(0.05, 0.15)}),
-    "SnakeGym/PoleTransition-v0": st.fixed_dictionaries({
+    "SnakeGym/PoleClimb-v1": st.fixed_dictionaries({"pole_diameter": st.floats(0.05, 0.15)}),
+    "SnakeGym/PoleTransition-v1": st.fixed_dictionaries({
         "diameters": st.tuples(st.floats(0.05, 0.12), st.floats(0.05, 0.12)).filter(lambda d: abs(d[0] - d[1])
                                                                                       > 1e-3),
         "transition_height": st.floats(1.0, 1.6)}),
-    "SnakeGym/PoleTaper-v0": st.fixed_dictionaries({
+    "SnakeGym/PoleTaper-v1": st.fixed_dictionaries({
         "diameters": st.tuples(st.floats(0.05, 0.12), st.floats(0.05, 0.12)).filter(lambda d: abs(d[0] - d[1])
                                                                                       > 1e-3),
         "transition_height": st.floats(1.0, 1.6), "taper_length": st.floats(0.1, 0.8)}),

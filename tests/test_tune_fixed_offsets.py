@@ -43,33 +43,33 @@ def test_tasks_merges_into_the_shipped_file_and_keeps_every_other_entry(tune, tm
     out = tmp_path / "fixed_offsets.json"
     out.write_text(TUNED_FIXED_OFFSETS.read_text())
     shipped = json.loads(out.read_text())
-    tune.main(["--tasks", "SnakeGym/PoleWidening-v0", "--out", str(out)])
+    tune.main(["--tasks", "SnakeGym/PoleWidening-v1", "--out", str(out)])
     merged = json.loads(out.read_text())
-    assert tune.calls == [["SnakeGym/PoleWidening-v0"]]  # only the task asked for ran
+    assert tune.calls == [["SnakeGym/PoleWidening-v1"]]  # only the task asked for ran
     for task, entry in shipped["tasks"].items():
-        if task != "SnakeGym/PoleWidening-v0":
+        if task != "SnakeGym/PoleWidening-v1":
             assert merged["tasks"][task] == entry
     assert {k: merged[k] for k in ("command", "commit", "seeds", "grid")} == \
         {k: shipped[k] for k in ("command", "commit", "seeds", "grid")}
-    entry = merged["tasks"]["SnakeGym/PoleWidening-v0"]
+    entry = merged["tasks"]["SnakeGym/PoleWidening-v1"]
     assert (entry["best"]["phase_reference"], entry["best"]["rho_a"], entry["best"]["rho_phi"]) in \
         {("estimate", 0.2, 0.1), ("command", 0.2, 0.1)}
     most = entry["most_successful"]  # success first, then the return: the point of rho_phi 0.314 nearest (0.2, 0.1)
     assert (most["rho_a"], most["rho_phi"], most["success_rate"]) == (0.2, 0.314, 1.0)
     assert entry["best"]["success_rate"] == 0.0 and entry["grid"][0]["successes"] == [False] * len(shipped["seeds"])
     assert len(entry["grid"]) == len(list(tune.tuning_grid())) and entry["tuned_by"]["command"].endswith(
-        f"--tasks SnakeGym/PoleWidening-v0 --out {out}") and entry["tuned_by"]["wall_s"] >= 0
+        f"--tasks SnakeGym/PoleWidening-v1 --out {out}") and entry["tuned_by"]["wall_s"] >= 0
     assert not out.with_suffix(".tmp").exists()
 
 
 def test_tasks_refuses_a_missing_file_or_other_seeds(tune, tmp_path):
     with pytest.raises(SystemExit, match="does not exist"):
-        tune.main(["--tasks", "SnakeGym/PoleClimb-v0", "--out", str(tmp_path / "none.json")])
+        tune.main(["--tasks", "SnakeGym/PoleClimb-v1", "--out", str(tmp_path / "none.json")])
     out = tmp_path / "fixed_offsets.json"
     out.write_text(TUNED_FIXED_OFFSETS.read_text())
     before = out.read_text()
     with pytest.raises(SystemExit, match="seeds"):
-        tune.main(["--tasks", "SnakeGym/PoleClimb-v0", "--seeds", "3", "--out", str(out)])
+        tune.main(["--tasks", "SnakeGym/PoleClimb-v1", "--seeds", "3", "--out", str(out)])
     assert out.read_text() == before and tune.calls == []
 
 
@@ -92,9 +92,9 @@ def test_verify_records_the_machine_only_when_every_winner_reproduces(tune, tmp_
     assert {k: v for k, v in verified.items() if k != "verified_on"} == made
     for change, word in ((1e-9, "within"), (10.0, "OUTSIDE")):  # a return moved, by a little and by a lot
         record = json.loads(json.dumps(made))
-        record["tasks"]["SnakeGym/PoleHeld-v0"]["best"]["returns"][1] += change
+        record["tasks"]["SnakeGym/PoleHeld-v1"]["best"]["returns"][1] += change
         out.write_text(json.dumps(record))
         tune.main(["--verify", "--out", str(out)])
         printed = capsys.readouterr().out
-        assert f"PoleHeld-v0|best: differs, {word} the reproducibility contract" in printed
+        assert f"PoleHeld-v1|best: differs, {word} the reproducibility contract" in printed
         assert "is not changed" in printed and json.loads(out.read_text()) == record

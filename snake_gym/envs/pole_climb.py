@@ -1,13 +1,40 @@
-"""``SnakeGym/PoleClimb-v0``: climb a pole of constant diameter."""
+"""``SnakeGym/PoleClimb-v1``: climb a pole of constant diameter."""
 
 from __future__ import annotations
 
-import dataclasses
+import numpy as np
 
-from snake_gym.envs.arguments import real_arg
+from snake_gym.envs.arguments import config_arg, real_arg
+from snake_gym.envs.context import FixedContext, constant_context
 from snake_gym.envs.snake_pole_env import SnakePoleEnv
-from snake_gym.pole import PoleProfile
-from snake_gym.sim import SnakePoleSim
+from snake_gym.hold import HoldConfig
+from snake_gym.pole import DEFAULT_POLE_HEIGHT_M
+
+
+def no_contexts(kwargs: dict, task: str) -> None:
+    """Refuse ``contexts`` for a task that sets its context from its own arguments."""
+    if "contexts" in kwargs:
+        raise ValueError(f"{task} sets its context from its own arguments; pass contexts to "
+                         "SnakeGym/PoleFamily-v0 (snake_gym.envs.SnakePoleEnv) instead")
+
+
+def renamed_error(err: ValueError, start_height: float, **argument) -> ValueError:
+    """A task's error in its own arguments' names: ``start_height`` for a robot above the pole, the argument
+    given (``pole_diameter=0.03``, say) for a pole it cannot be placed on."""
+    text = str(err)
+    if "above the pole" in text:
+        return ValueError(f"start_height = {start_height} m puts the robot above the pole: {text}")
+    if "cannot be placed" in text and argument:
+        (name, value), = argument.items()
+        return ValueError(f"{name} = {value} m cannot be wrapped: {text}")
+    return err
+
+
+def placement_args(start_height, nu) -> tuple[float, float | None]:
+    start_height = real_arg("start_height", start_height, lambda v: v >= 0, "a height >= 0 (m)")
+    if nu is not None:
+        nu = real_arg("nu", nu, lambda v: 0 < v < np.pi / 2, "None or in (0, pi/2) rad/joint")
+    return start_height, nu
 
 
 class PoleClimbEnv(SnakePoleEnv):
@@ -16,15 +43,17 @@ class PoleClimbEnv(SnakePoleEnv):
     ## Description
 
     The snake starts wrapped round the pole, 0.4 m above the ground, head down, and is scored for climbing
-    without letting go, using little energy and staying within its torque limits.  Actions, observations,
-    reward terms and episode end are those of :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`.
+    without letting go, using little energy and staying within its torque limits.  The named context
+    ``"PoleClimb"`` of :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv` (:mod:`snake_gym.envs.context`),
+    whose actions, observations, reward terms and episode end it shares; this class only turns its arguments
+    into the context.
 
     ## Success
 
-    ``info["is_success"]``: the centre of mass has risen ``success_climb`` (m) above where it settled at
-    reset, and the robot has not fallen.  The paper's curvature + position compliance
-    (``action_from_offsets(PAPER_RHO_A, PAPER_RHO_PHI)``) climbs about 2 cm/s here, so it succeeds within the
-    default 10 s.
+    ``info["is_success"]`` (:mod:`snake_gym.envs.success`): the centre of mass has risen ``success_climb`` (m)
+    above where it settled at reset, and the robot is still on the pole.  The paper's curvature + position
+    compliance (``action_from_offsets(PAPER_RHO_A, PAPER_RHO_PHI)``) climbs about 2 cm/s here, so it succeeds
+    within the default 10 s.
 
     ## Arguments
 
@@ -33,39 +62,33 @@ class PoleClimbEnv(SnakePoleEnv):
     | ``pole_diameter`` | float | 0.10 | pole diameter (m); the default robot wraps 0.05-0.15 m (and up to ~0.20) |
     | ``episode_duration`` | float | 10.0 | time limit (s) |
     | ``success_climb`` | float | 0.15 | climb (m) that counts as success |
+    | ``start_height`` | float | 0.4 | height of the robot's lowest point at placement (m) |
+    | ``nu`` | float or None | None | spatial frequency of the placement gait (rad/joint), kept by the commands; None solves it with the amplitude |
+    | ``hold`` | :class:`~snake_gym.sim.HoldConfig`, dict or None | None | a hand (the goal then adds PoleHeld's) |
 
-    and every argument of :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`.  With
+    and every argument of :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv` but ``contexts``.  With
     ``domain_randomization=DomainRandomization(pole_diameter=(low, high))`` the diameter is drawn per episode
     (both ends are checked at every start phase when the environment is built, about 2 s).
 
     ## Version History
 
+    * v1: success is latched (a robot that has climbed ``success_climb`` and is still on the pole at the end
+      succeeds, where v0 asked for the height at the last step); the reward adds the goal and fall terms;
+      ``info`` adds ``context``, ``goal_reached`` and the hold's entries.
     * v0: initial release.
     """
 
     def __init__(self, pole_diameter: float = 0.10, *, episode_duration: float = 10.0,
-                 success_climb: float = 0.15, **kwargs):
+                 success_climb: float = 0.15, start_height: float = 0.4, nu: float | None = None, hold=None,
+                 **kwargs):
+        no_contexts(kwargs, "PoleClimb")
         self.pole_diameter = real_arg("pole_diameter", pole_diameter, lambda v: v > 0, "a positive diameter (m)")
-        self.success_climb = real_arg("success_climb", success_climb, lambda v: v > 0, "a positive height (m)")
-        super().__init__(PoleProfile.constant(self.pole_diameter), episode_duration=episode_duration, **kwargs)
-
-    def _placement_error(self, err: ValueError) -> str:
-        return f"pole_diameter = {self.pole_diameter} m cannot be wrapped: {err}"
-
-    def _check_pole_randomization(self, bounds) -> None:
-        # Both ends of the range, at every start phase (whether a diameter can be wrapped depends on the phase;
-        # within one phase the reachable diameters form one interval, so the ends stand for the range).
-        for diameter in bounds:
-            try:
-                sim = SnakePoleSim(dataclasses.replace(self._nominal, pole=self._pole_with_diameter(diameter)))
-                for phi0 in self._start_phases():
-                    sim.check_placement(phi0)
-            except ValueError as err:
-                raise ValueError(f"domain_randomization.pole_diameter = {bounds}: {diameter} m cannot be "
-                                 f"wrapped at every start phase: {err}") from None
-
-    def _pole_with_diameter(self, diameter: float) -> PoleProfile:
-        return PoleProfile.constant(diameter)
-
-    def _task_step(self, truth) -> bool:
-        return truth.com_height_m - self._height0 >= self.success_climb
+        duration = real_arg("episode_duration", episode_duration, lambda v: v > 0, "a positive time (s)")
+        start_height, nu = placement_args(start_height, nu)
+        hold = config_arg("hold", hold, HoldConfig)
+        context = constant_context(self.pole_diameter, duration, height_m=DEFAULT_POLE_HEIGHT_M, hold=hold,
+                                   start_height_m=start_height, nu=nu)
+        try:
+            super().__init__(FixedContext(context, "PoleClimb"), success_climb=success_climb, **kwargs)
+        except ValueError as err:
+            raise renamed_error(err, start_height, pole_diameter=self.pole_diameter) from None

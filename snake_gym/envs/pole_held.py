@@ -1,20 +1,16 @@
-"""``SnakeGym/PoleHeld-v0``: climb, be held by a hand for a while, and resume when let go."""
+"""``SnakeGym/PoleHeld-v1``: climb, be held by a hand for a while, and resume when let go."""
 
 from __future__ import annotations
 
 from snake_gym.envs.arguments import config_arg, int_arg, real_arg, robot_kwarg
+from snake_gym.envs.context import LONGEST_PERIOD_S, DrawnHoldStart, constant_context
+from snake_gym.envs.pole_climb import no_contexts, placement_args, renamed_error
 from snake_gym.envs.snake_pole_env import SnakePoleEnv
-from snake_gym.pole import PoleProfile
-from snake_gym.robot import SnakeRobotConfig
+from snake_gym.envs.success import ISO_TS_15066_HAND_N, VISE_MAX_HOLD_FORCE_N  # noqa: F401  (public here too)
 from snake_gym.hand import HumanHand
+from snake_gym.pole import DEFAULT_POLE_HEIGHT_M
+from snake_gym.robot import SnakeRobotConfig
 from snake_gym.sim import HOLD_GRIPS, HoldConfig
-
-#: ISO/TS 15066:2016 (collaborative robots), Annex A: the largest quasi-static contact force its body model
-#: allows on the hand and fingers (N), the success limit on the force a person's hand feels.
-ISO_TS_15066_HAND_N = 140.0
-#: The vise's success limit (N): between what position compliance needs to be held by it (about 220 N at
-#: most) and what open loop pulls (480-750 N; README).  Not a figure for what a person can take.
-VISE_MAX_HOLD_FORCE_N = 300.0
 
 
 class PoleHeldEnv(SnakePoleEnv):
@@ -64,11 +60,15 @@ class PoleHeldEnv(SnakePoleEnv):
     | ``max_safe_hold_force`` | float or None | None | largest force felt (N) a success allows; None: 140 for a hand, 300 for a vise |
     | ``max_grip_slip`` | float | 0.03 | largest slip of the module along its axis in the grip (m) a success allows |
     | ``resume_climb`` | float | 0.02 | climb after release (m) a success needs |
+    | ``start_height``, ``nu`` | float, float or None | 0.4, None | the placement, as PoleClimb's |
 
-    and every argument of :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`.
+    and every argument of :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv` but ``contexts``.
 
     ## Version History
 
+    * v1: the success criterion is :mod:`snake_gym.envs.success`'s (latched: once the robot has climbed
+      ``resume_climb`` after the release within the hand's limits, it succeeds if it is still on the pole at
+      the end); the reward adds the goal and fall terms; ``info`` adds ``context`` and ``goal_reached``.
     * v0: initial release; the person's hand, the drawn hold start and the hand's reward terms came later in
       v0 (the vise and a fixed 4 s start are ``hold_grip="vise", hold_start=4.0``).
     """
@@ -77,7 +77,8 @@ class PoleHeldEnv(SnakePoleEnv):
                  hold_duration: float = 3.0, hold_link: int = 0, hold_grip: str = "hand",
                  hand: HumanHand | None = None, episode_duration: float = 10.0,
                  max_safe_hold_force: float | None = None, max_grip_slip: float = 0.03,
-                 resume_climb: float = 0.02, **kwargs):
+                 resume_climb: float = 0.02, start_height: float = 0.4, nu: float | None = None, **kwargs):
+        no_contexts(kwargs, "PoleHeld")
         self.pole_diameter = real_arg("pole_diameter", pole_diameter, lambda v: v > 0, "a positive diameter (m)")
         if isinstance(hold_start, (tuple, list)):
             if len(hold_start) != 2:
@@ -90,9 +91,10 @@ class PoleHeldEnv(SnakePoleEnv):
         hold_duration = real_arg("hold_duration", hold_duration, lambda v: v > 0, "a positive time (s)")
         # The hand closes, and so lets go, at a control period's boundary: allow one period (the longest a
         # drawn feedback rate can give, 1/16 s) after the latest release.
-        latest_release = high + hold_duration + 1.0 / 16.0
-        real_arg("episode_duration", episode_duration, lambda v: v > latest_release,
-                 f"longer than the latest hold_start + hold_duration + one control period ({latest_release:g} s)")
+        latest_release = high + hold_duration + LONGEST_PERIOD_S
+        duration = real_arg("episode_duration", episode_duration, lambda v: v > latest_release,
+                            f"longer than the latest hold_start + hold_duration + one control period "
+                            f"({latest_release:g} s)")
         if "hold" in kwargs:
             raise ValueError("hold is set from hold_start, hold_duration, hold_link, hold_grip and hand; "
                              "do not pass it")
@@ -103,39 +105,15 @@ class PoleHeldEnv(SnakePoleEnv):
         n_joints = (kwargs.get("robot") or SnakeRobotConfig()).n_joints
         hold_link = int_arg("hold_link", hold_link, lambda v: 0 <= v <= n_joints,
                             f"an integer link index 0-{n_joints}")
-        if max_safe_hold_force is None:
-            max_safe_hold_force = ISO_TS_15066_HAND_N if hold_grip == "hand" else VISE_MAX_HOLD_FORCE_N
-        self.max_safe_hold_force = real_arg("max_safe_hold_force", max_safe_hold_force, lambda v: v > 0,
-                                            "a positive force (N)")
-        self.max_grip_slip = real_arg("max_grip_slip", max_grip_slip, lambda v: v > 0, "a positive length (m)")
-        self.resume_climb = real_arg("resume_climb", resume_climb, lambda v: v > 0, "a positive height (m)")
+        start_height, nu = placement_args(start_height, nu)
         hold = HoldConfig(link=hold_link, grip=hold_grip, start_s=low, duration_s=hold_duration,
                           hand=hand if hand is not None else HumanHand())
-        self._peak_hold_force = self._worst_slip = 0.0
-        super().__init__(PoleProfile.constant(self.pole_diameter), episode_duration=episode_duration, hold=hold,
-                         **kwargs)
-
-    def _placement_error(self, err: ValueError) -> str:
-        return f"pole_diameter = {self.pole_diameter} m cannot be wrapped: {err}"
-
-    def _draw_hold_start(self, rng) -> float:
-        low, high = self.hold_start_range
-        return low if high == low else float(low + (high - low) * rng.random())
-
-    def _task_reset(self, truth) -> None:
-        self._peak_hold_force = self._worst_slip = 0.0
-        self._height_at_release = None
-
-    def _task_info(self) -> dict:
-        return {"peak_holding_force": self._peak_hold_force, "hold_start": self.sim.hold_start_s,
-                "peak_grip_slip": self._worst_slip}
-
-    def _task_step(self, truth) -> bool:
-        self._peak_hold_force = max(self._peak_hold_force, truth.hold_force_n)
-        self._worst_slip = max(self._worst_slip, abs(truth.hold_slip_m))
-        release = self.sim.hold_start_s + self.sim.config.hold.duration_s
-        if self._height_at_release is None and truth.time_s >= release - 1e-9:
-            self._height_at_release = truth.com_height_m
-        return (self._height_at_release is not None and self._peak_hold_force <= self.max_safe_hold_force
-                and self._worst_slip <= self.max_grip_slip
-                and truth.com_height_m - self._height_at_release >= self.resume_climb)
+        context = constant_context(self.pole_diameter, duration, height_m=DEFAULT_POLE_HEIGHT_M, hold=hold,
+                                   start_height_m=start_height, nu=nu)
+        try:
+            super().__init__(DrawnHoldStart(context, low, high, "PoleHeld"), resume_climb=resume_climb,
+                             max_safe_hold_force=max_safe_hold_force, max_grip_slip=max_grip_slip, **kwargs)
+        except ValueError as err:
+            raise renamed_error(err, start_height, pole_diameter=self.pole_diameter) from None
+        self.max_safe_hold_force = self.success.hold_force_limit(hold_grip)
+        self.max_grip_slip, self.resume_climb = self.success.max_grip_slip_m, self.success.resume_climb_m

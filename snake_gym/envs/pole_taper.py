@@ -1,32 +1,37 @@
-"""``SnakeGym/PoleTaper-v0``: climb a pole whose diameter changes gradually."""
+"""``SnakeGym/PoleTaper-v1``: climb a pole whose diameter changes gradually."""
 
 from __future__ import annotations
 
+from snake_gym.envs.arguments import real_arg
+from snake_gym.envs.pole_climb import no_contexts
 from snake_gym.envs.pole_transition import (
     MAX_CHANGE_HEIGHT_M,
     POLE_ABOVE_CHANGE_M,
     _check_diameters,
-    _DiameterChangeEnv,
+    build_change_env,
+    change_env_context,
 )
-from snake_gym.envs.arguments import real_arg
-from snake_gym.setups import TAPER_LENGTH_M, TRANSITION_STEP_M
+from snake_gym.envs.snake_pole_env import SnakePoleEnv
 from snake_gym.pole import PoleProfile
+from snake_gym.setups import TAPER_LENGTH_M, TRANSITION_START_HEIGHT_M, TRANSITION_STEP_M
 
 
-class PoleTaperEnv(_DiameterChangeEnv):
+class PoleTaperEnv(SnakePoleEnv):
     """Climb a pole whose diameter changes linearly from ``diameters[0]`` to ``diameters[1]`` over
     ``taper_length`` metres, starting at ``transition_height``.
 
     ## Description
 
     The gradual counterpart of :class:`~snake_gym.envs.pole_transition.PoleTransitionEnv` (same start, same
-    single ``nu``): a 10 cm -> 5 cm taper over 0.5 m by default.  Actions, observations, reward terms and
-    episode end are those of :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`.
+    single ``nu``): a 10 cm -> 5 cm taper over 0.5 m by default (``diameters=(0.05, 0.10)``:
+    ``SnakeGym/PoleWideningTaper-v1``).  The named contexts ``"PoleTaper"`` and ``"PoleWideningTaper"`` of
+    :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`, whose actions, observations, reward terms and episode
+    end it shares; this class only turns its arguments into the context.
 
     ## Success
 
-    ``info["is_success"]``: the centre of mass is ``success_margin`` (m) above the top of the taper, and the
-    robot has not fallen.
+    ``info["is_success"]`` (:mod:`snake_gym.envs.success`): the centre of mass has been ``success_margin`` (m)
+    above the top of the taper, and the robot is still on the pole at the end.
 
     ## Arguments
 
@@ -38,21 +43,29 @@ class PoleTaperEnv(_DiameterChangeEnv):
     | ``nu`` | float or None | None | spatial frequency (rad/joint) the robot is placed with and keeps; None: :func:`~snake_gym.envs.pole_transition.common_nu` of the diameters |
     | ``episode_duration`` | float | 40.0 | time limit (s) |
     | ``success_margin`` | float | 0.0 | how far past the taper the centre of mass must be (m) |
+    | ``start_height`` | float | 0.3 | height of the robot's lowest point at placement (m) |
+    | ``hold`` | :class:`~snake_gym.sim.HoldConfig`, dict or None | None | a hand (the goal then adds PoleHeld's) |
 
-    and every argument of :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`.
+    and every argument of :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv` but ``contexts``.
 
     ## Version History
 
+    * v1: as ``PoleTransition-v1`` (latched success, goal and fall terms, ``info["context"]``).
     * v0: initial release.
     """
 
     def __init__(self, diameters=(0.10, 0.05), transition_height: float = TRANSITION_STEP_M, *,
                  taper_length: float = TAPER_LENGTH_M, nu: float | None = None, episode_duration: float = 40.0,
-                 success_margin: float = 0.0, **kwargs):
+                 success_margin: float = 0.0, start_height: float = TRANSITION_START_HEIGHT_M, hold=None,
+                 **kwargs):
+        no_contexts(kwargs, "PoleTaper")
         self.diameters, self.transition_height, self.success_margin = _check_diameters(
             diameters, transition_height, success_margin)
         self.taper_length = real_arg("taper_length", taper_length, lambda v: 0 < v <= MAX_CHANGE_HEIGHT_M,
                                      f"a length in (0, {MAX_CHANGE_HEIGHT_M:g}] m")
         top = self.transition_height + self.taper_length
         pole = PoleProfile.taper(*self.diameters, self.transition_height, top, height_m=top + POLE_ABOVE_CHANGE_M)
-        self._build(pole, top, nu, episode_duration, kwargs)
+        context = change_env_context(self.diameters, pole, nu, episode_duration, start_height, hold, kwargs)
+        self.change_top = context.goal_height_m
+        name = "PoleTaper" if self.diameters[0] > self.diameters[1] else "PoleWideningTaper"
+        build_change_env(self, context, name, self.success_margin, kwargs)

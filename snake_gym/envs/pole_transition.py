@@ -1,12 +1,15 @@
-"""``SnakeGym/PoleTransition-v0``: climb over a step change of pole diameter, narrowing or widening."""
+"""``SnakeGym/PoleTransition-v1``: climb over a step change of pole diameter, narrowing or widening."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from snake_gym.envs.arguments import real_arg, robot_kwarg
+from snake_gym.envs.arguments import config_arg, real_arg, robot_kwarg
+from snake_gym.envs.context import EpisodeContext, FixedContext
+from snake_gym.envs.pole_climb import no_contexts, placement_args, renamed_error
 from snake_gym.envs.snake_pole_env import SnakePoleEnv
-from snake_gym.pole import DEFAULT_SHOULDER_M, PoleProfile
+from snake_gym.hold import HoldConfig
+from snake_gym.pole import PoleProfile
 from snake_gym.robot import SnakeRobotConfig
 from snake_gym.setups import TRANSITION_NU, TRANSITION_START_HEIGHT_M, TRANSITION_STEP_M
 from snake_gym.sim import wrap_for_pole
@@ -87,54 +90,54 @@ def _check_diameters(diameters, transition_height, success_margin) -> tuple[tupl
     return (bottom, top), transition_height, success_margin
 
 
-class _DiameterChangeEnv(SnakePoleEnv):
-    """Shared by the step and the taper: a change of diameter above the robot, success past it."""
-
-    def _build(self, pole: PoleProfile, change_top: float, nu: float, episode_duration: float, kwargs) -> None:
-        self.change_top = change_top
-        kwargs.setdefault("start_height", TRANSITION_START_HEIGHT_M)
-        robot_kwarg(kwargs)  # a dict from a config becomes the robot it describes
-        if nu is None:
-            nu = common_nu(self.diameters, kwargs.get("robot"))
-        nu = real_arg("nu", nu, lambda v: 0 < v < np.pi / 2, "None or in (0, pi/2) rad/joint")
-        for diameter in self.diameters:  # both diameters must be wrapped at the one nu the robot keeps
-            try:
-                robot = kwargs.get("robot") or SnakeRobotConfig()
-                wrap_for_pole(diameter, robot.module_length_m, robot.module_radius_m, n_joints=robot.n_joints,
-                              nu=nu)
-            except ValueError as err:
-                raise ValueError(f"diameters {self.diameters} cannot both be wrapped at nu = {nu} rad/joint (only A "
-                                 f"adapts, so one nu must wrap both; for 10 and 5 cm nu = 0.36-0.39): {err}") from None
+def change_env_context(diameters, pole: PoleProfile, nu, episode_duration, start_height, hold, kwargs
+                       ) -> EpisodeContext:
+    """The context of a step or taper task from its arguments: ``nu`` checked to wrap both diameters."""
+    robot_kwarg(kwargs)  # a dict from a config becomes the robot it describes
+    robot = kwargs.get("robot") or SnakeRobotConfig()
+    duration = real_arg("episode_duration", episode_duration, lambda v: v > 0, "a positive time (s)")
+    start_height, nu = placement_args(start_height, nu)
+    if nu is None:
+        nu = common_nu(diameters, robot)
+    for diameter in diameters:  # both diameters must be wrapped at the one nu the robot keeps
         try:
-            super().__init__(pole, episode_duration=episode_duration, nu=nu, **kwargs)
+            wrap_for_pole(diameter, robot.module_length_m, robot.module_radius_m, n_joints=robot.n_joints, nu=nu)
         except ValueError as err:
-            if "across a change" not in str(err):
-                raise
+            raise ValueError(f"diameters {diameters} cannot both be wrapped at nu = {nu} rad/joint (only A "
+                             f"adapts, so one nu must wrap both; for 10 and 5 cm nu = 0.36-0.39): {err}") from None
+    return EpisodeContext(pole, duration, hold=config_arg("hold", hold, HoldConfig), start_height_m=start_height,
+                          nu=nu)
+
+
+def build_change_env(env: SnakePoleEnv, context: EpisodeContext, name: str, success_margin: float, kwargs) -> None:
+    """``SnakePoleEnv.__init__`` for a step or taper task, its errors naming the task's arguments."""
+    try:
+        SnakePoleEnv.__init__(env, FixedContext(context, name), success_margin=success_margin, **kwargs)
+    except ValueError as err:
+        if "above the robot's placement" in str(err):
             raise ValueError(f"transition_height must be above the robot's placement: {err}") from None
-
-    def _placement_error(self, err: ValueError) -> str:
-        return f"diameters = {self.diameters}: the robot cannot be placed on this pole: {err}"
-
-    def _task_step(self, truth) -> bool:
-        return truth.com_height_m >= self.change_top + self.success_margin
+        if "cannot be placed" in str(err):
+            raise ValueError(f"diameters = {context.diameters}: {err}") from None
+        raise renamed_error(err, context.start_height_m) from None
 
 
-class PoleTransitionEnv(_DiameterChangeEnv):
+class PoleTransitionEnv(SnakePoleEnv):
     """Climb a pole whose diameter steps from ``diameters[0]`` to ``diameters[1]`` at ``transition_height``.
 
     ## Description
 
     The paper's 10 cm -> 5 cm transition (experiment IV-A, Fig. 5) by default; pass ``diameters=(0.05, 0.10)``
-    for a widening step, which the paper climbed only with a richer gait (its Fig. 1).  The step is a conical
-    shoulder 2 cm tall, as on a pipe reducer.  The robot starts 0.3 m above the ground, wholly below the step,
-    wrapped at one spatial frequency ``nu`` that can wrap both diameters (the commanded ``nu`` stays there; only
-    the amplitude adapts).  Actions, observations, reward terms and episode end are those of
-    :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`.
+    for a widening step (``SnakeGym/PoleWidening-v1``), which the paper climbed only with a richer gait (its
+    Fig. 1).  The step is a conical shoulder 2 cm tall, as on a pipe reducer.  The robot starts 0.3 m above the
+    ground, wholly below the step, wrapped at one spatial frequency ``nu`` that can wrap both diameters (the
+    commanded ``nu`` stays there; only the amplitude adapts).  The named contexts ``"PoleTransition"`` and
+    ``"PoleWidening"`` of :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`, whose actions, observations,
+    reward terms and episode end it shares; this class only turns its arguments into the context.
 
     ## Success
 
-    ``info["is_success"]``: the centre of mass is ``success_margin`` (m) above the top of the shoulder, and the
-    robot has not fallen.
+    ``info["is_success"]`` (:mod:`snake_gym.envs.success`): the centre of mass has been ``success_margin`` (m)
+    above the top of the shoulder, and the robot is still on the pole at the end.
 
     ## Arguments
 
@@ -145,19 +148,28 @@ class PoleTransitionEnv(_DiameterChangeEnv):
     | ``nu`` | float or None | None | spatial frequency (rad/joint) the robot is placed with and keeps; None: :func:`common_nu` of the diameters (0.385 for 10 and 5 cm) |
     | ``episode_duration`` | float | 30.0 | time limit (s) |
     | ``success_margin`` | float | 0.0 | how far past the change the centre of mass must be (m) |
+    | ``start_height`` | float | 0.3 | height of the robot's lowest point at placement (m) |
+    | ``hold`` | :class:`~snake_gym.sim.HoldConfig`, dict or None | None | a hand (the goal then adds PoleHeld's) |
 
-    and every argument of :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`.
+    and every argument of :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv` but ``contexts``.
 
     ## Version History
 
+    * v1: success is latched (once past the change, a robot still on the pole at the end succeeds, where v0
+      asked for the height at the last step), and reaching the change and then falling fails; the reward adds
+      the goal and fall terms; ``info`` adds ``context``, ``goal_reached`` and the hold's entries.
     * v0: initial release.
     """
 
     def __init__(self, diameters=(0.10, 0.05), transition_height: float = TRANSITION_STEP_M, *,
-                 nu: float | None = None,
-                 episode_duration: float = 30.0, success_margin: float = 0.0, **kwargs):
+                 nu: float | None = None, episode_duration: float = 30.0, success_margin: float = 0.0,
+                 start_height: float = TRANSITION_START_HEIGHT_M, hold=None, **kwargs):
+        no_contexts(kwargs, "PoleTransition")
         self.diameters, self.transition_height, self.success_margin = _check_diameters(
             diameters, transition_height, success_margin)
         pole = PoleProfile.step(*self.diameters, self.transition_height,
                                 height_m=self.transition_height + POLE_ABOVE_CHANGE_M)
-        self._build(pole, self.transition_height + DEFAULT_SHOULDER_M, nu, episode_duration, kwargs)
+        context = change_env_context(self.diameters, pole, nu, episode_duration, start_height, hold, kwargs)
+        self.change_top = context.goal_height_m
+        name = "PoleTransition" if self.diameters[0] > self.diameters[1] else "PoleWidening"
+        build_change_env(self, context, name, self.success_margin, kwargs)

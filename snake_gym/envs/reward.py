@@ -1,6 +1,6 @@
 """The environments' reward: what a user of a pole-climbing snake wants, term by term.
 
-Every control step of ``dt`` seconds pays the sum of seven terms, each returned on its own in ``info`` under
+Every control step of ``dt`` seconds pays the sum of nine terms, each returned on its own in ``info`` under
 the name given here (they sum to the reward exactly).  Each is a physical quantity accumulated over the step,
 so an episode's return does not depend on the control rate (which domain randomisation may change), up to
 sampling: the hand's peak force is read at the end of each control period, and the grip's rubbing counts
@@ -34,11 +34,21 @@ peak``             force the hand has felt this episode (N): over an episode, th
 slip``             slipping and turning of the module does against a person's grip        the person's
                    (J, :attr:`~snake_gym.sim.SimTruth.grip_work_j`): the rubbing the      hand
                    skin takes; 0 for a vise
+``reward_goal``    ``goal_reward`` on the step the episode's goal is first reached        succeed
+                   (:mod:`snake_gym.envs.success`), else 0
+``reward_fall``    ``-fall_cost`` on the step the robot falls, else 0                   stay on the pole
 =================  ===================================================================  ====================
+
+The last two make the return rank policies as success does (success is the objective; the other terms say how
+well): a goal bonus alone would pay a robot that reaches the goal and then lets go, so the fall costs at least
+as much.  100 each is the exchange rate chosen (half a metre of climb): with it, over the fixed-offset grid on
+every named context, the grid point of the highest mean return has a success rate within the interval of the
+most successful point (``tests/test_reward.py`` pins PoleHeld and the widening step, where the v0 reward without
+them disagreed; ``scripts/tune_fixed_offsets.py`` records the whole grid).
 
 The hand's weights are an exchange rate, chosen here, not measured: 1 N of peak force costs as much as
 2.5 mm of climb, 1 J of rubbing (2 N m turned through half a radian) as much as 7.5 cm.  With them,
-measured on ``SnakeGym/PoleHeld-v0`` with the default hand (``scripts/constant_policies.py``, README), the
+measured on ``SnakeGym/PoleHeld-v1`` with the default hand (``scripts/constant_policies.py``, README), the
 paper's position compliance (rho_phi = 0.05 rad) outscores curvature compliance with an open-loop phase and
 position compliance at 0.314 rad, which climb two and three times as far but turn about 2.6 and 4.7 rad in
 the grip (``scripts/paper_experiments.py``, start 0).  At 5 per J the same runs would return 25, 21 and 20: too close to stop an agent from buying climb
@@ -60,7 +70,7 @@ from snake_gym.envs.arguments import real_arg
 
 #: Names of the terms, in the order they are summed.
 REWARD_TERMS = ("reward_climb", "reward_grip", "reward_energy", "reward_torque", "reward_hold", "reward_hold_peak",
-                "reward_grip_slip")
+                "reward_grip_slip", "reward_goal", "reward_fall")
 #: Fraction of the peak servo torque above which the torque term starts to cost.
 TORQUE_SOFT_LIMIT = 0.8
 
@@ -77,6 +87,8 @@ class RewardWeights:
         hold_force_cost_weight: per N s of holding impulse.
         hold_peak_cost_weight: per N of the largest force the person has felt this episode.
         grip_slip_cost_weight: per J of work the module's slipping and turning does against the grip.
+        goal_reward: once, on the step the episode's goal is first reached.
+        fall_cost: once, on the step the robot falls.
     """
 
     climb_reward_weight: float = 200.0
@@ -86,6 +98,8 @@ class RewardWeights:
     hold_force_cost_weight: float = 0.04
     hold_peak_cost_weight: float = 0.5
     grip_slip_cost_weight: float = 15.0
+    goal_reward: float = 100.0
+    fall_cost: float = 100.0
 
     def __post_init__(self):
         for f in fields(self):
@@ -107,12 +121,13 @@ def reward_terms(weights: RewardWeights, *, height_gain_m: float, dt_s: float, o
                  motor_torque_nm: np.ndarray | None = None, servo_torque_nm: np.ndarray | None = None,
                  peak_torque_nm: float | None = None, hold_force_n: float, climbed_m: float = 0.0,
                  hold_peak_rise_n: float = 0.0, grip_work_j: float = 0.0,
-                 effort: tuple[float, float] | None = None) -> dict[str, float]:
+                 effort: tuple[float, float] | None = None, goal_reached: bool = False) -> dict[str, float]:
     """The reward's terms for one control step of ``dt_s`` seconds, keyed by :data:`REWARD_TERMS` (floats).
 
     ``height_gain_m`` is this step's rise of the centre of mass, ``climbed_m`` the net rise since reset (given
     back when ``on_pole`` is False); ``hold_peak_rise_n`` is how much this step raised the episode's largest
-    force felt, ``grip_work_j`` the work done against the grip in this step.  ``effort`` is
+    force felt, ``grip_work_j`` the work done against the grip in this step, ``goal_reached`` whether the goal
+    was first reached on this step.  ``effort`` is
     :func:`servo_effort` of this step, if the caller has it; otherwise it is computed from the torques."""
     if not on_pole:
         height_gain_m -= max(climbed_m, 0.0)
@@ -126,4 +141,6 @@ def reward_terms(weights: RewardWeights, *, height_gain_m: float, dt_s: float, o
         "reward_hold": float(-weights.hold_force_cost_weight * hold_force_n * dt_s),
         "reward_hold_peak": float(-weights.hold_peak_cost_weight * hold_peak_rise_n),
         "reward_grip_slip": float(-weights.grip_slip_cost_weight * grip_work_j),
+        "reward_goal": float(weights.goal_reward) if goal_reached else 0.0,
+        "reward_fall": 0.0 if on_pole else -float(weights.fall_cost),
     }

@@ -15,6 +15,7 @@ in ``reward.py``, domain randomisation in ``randomization.py``.
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
 import os
@@ -28,13 +29,21 @@ from gymnasium import spaces
 
 from snake_gym.control_loop import GaitControlLoop, check_references
 from snake_gym.envs.arguments import config_arg, int_arg, real_arg
+from snake_gym.envs.context import (
+    NAMED_CONTEXTS,
+    ContextDistribution,
+    EpisodeContext,
+    context_distribution,
+    episode_context,
+)
 from snake_gym.envs.randomization import DomainRandomization
 from snake_gym.envs.reward import REWARD_TERMS, RewardWeights, reward_terms, servo_effort
+from snake_gym.envs.success import Goal, SuccessCriteria
 from snake_gym.estimation.ekf import GaitEKF, GaitEstimate
 from snake_gym.pole import PoleProfile
 from snake_gym.robot import SnakeRobotConfig
 from snake_gym.sensor_faults import SensorFaults
-from snake_gym.sim import HoldConfig, SimConfig, SnakePoleSim
+from snake_gym.sim import SimConfig, SnakePoleSim
 from snake_gym.world import CONTROL_DT_S, ENCODER_NOISE_RANGE, MAX_CONTROL_DT_S, PHYSICS_DT_RANGE
 
 #: Default bounds of the offsets the normalised action maps to (rad).  They contain the paper's values in both
@@ -55,6 +64,10 @@ def _phase_arg(name: str, value) -> float:
     return real_arg(name, value, lambda v: abs(v) <= MAX_START_PHASE_RAD,
                     f"a phase within +-{MAX_START_PHASE_RAD:g} rad")
 
+
+#: How many worlds (pole, hold, start) an environment keeps built, with their placements and settled states,
+#: for the contexts it draws again: a world costs about 1 MB, and rebuilding one about 20 ms plus its placement.
+WORLD_CACHE_SIZE = 32
 
 #: Observation layout: ``(name, unit)`` per element, in order (the class docstring has the table).
 OBSERVATION_ELEMENTS = (
@@ -229,23 +242,27 @@ class SnakePoleEnv(gym.Env):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
 
-    def __init__(self, pole: PoleProfile, *, episode_duration: float, start_height: float = 0.4,
-                 nu: float | None = None, hold: HoldConfig | None = None, friction: float = 1.0,
+    def __init__(self, contexts="train", *, success_climb: float = 0.15, success_margin: float = 0.0,
+                 resume_climb: float = 0.02, max_safe_hold_force: float | None = None, max_grip_slip: float = 0.03,
+                 friction: float = 1.0,
                  phase_reference: str = "estimate", amplitude_reference: str = "estimate",
                  max_rho_a: float = DEFAULT_MAX_RHO_A,
                  max_rho_phi: float = DEFAULT_MAX_RHO_PHI, climb_reward_weight: float | None = None,
                  grip_reward: float | None = None, energy_cost_weight: float | None = None,
                  torque_cost_weight: float | None = None, hold_force_cost_weight: float | None = None,
                  hold_peak_cost_weight: float | None = None, grip_slip_cost_weight: float | None = None,
+                 goal_reward: float | None = None, fall_cost: float | None = None,
                  domain_randomization: bool | DomainRandomization = False, start_phase: float | None = None,
                  n_start_phases: int = DEFAULT_START_PHASES, encoder_noise: float = 0.01,
                  control_dt: float = CONTROL_DT_S, physics_dt: float = PHYSICS_DT_S,
                  robot: SnakeRobotConfig | None = None, sensor_faults: SensorFaults | None = None,
                  fault_detection: bool = True,
                  render_mode: str | None = None, width: int = 480, height: int = 480):
+        self.contexts: ContextDistribution = context_distribution(contexts)
+        self.success = SuccessCriteria(climb_m=success_climb, past_change_m=success_margin,
+                                       resume_climb_m=resume_climb, max_hold_force_n=max_safe_hold_force,
+                                       max_grip_slip_m=max_grip_slip)
         friction = real_arg("friction", friction, lambda v: v > 0, "a positive number")
-        self.episode_duration = real_arg("episode_duration", episode_duration, lambda v: v > 0,
-                                         "a positive time (s)")
         check_references(phase_reference, amplitude_reference)
         self.phase_reference = phase_reference
         self.amplitude_reference = amplitude_reference
@@ -256,9 +273,6 @@ class SnakePoleEnv(gym.Env):
         control_dt = real_arg("control_dt", control_dt,
                               lambda v: 0 < v <= MAX_CONTROL_DT_S and abs(v / physics_dt - round(v / physics_dt)) < 1e-6,
                               f"a multiple of the {physics_dt} s physics step, at most {MAX_CONTROL_DT_S:g} s")
-        start_height = real_arg("start_height", start_height, lambda v: v >= 0, "a height >= 0 (m)")
-        if nu is not None:
-            nu = real_arg("nu", nu, lambda v: 0 < v < np.pi / 2, "None or in (0, pi/2) rad/joint")
         self.n_start_phases = int_arg("n_start_phases", n_start_phases, lambda v: v >= 1, "a positive integer")
         if start_phase is not None:
             start_phase = _phase_arg("start_phase", start_phase)
@@ -279,7 +293,6 @@ class SnakePoleEnv(gym.Env):
         self.randomization: DomainRandomization | None = config_arg("domain_randomization", domain_randomization,
                                                                     DomainRandomization)
         robot = config_arg("robot", robot, SnakeRobotConfig)
-        hold = config_arg("hold", hold, HoldConfig)
         self.sensor_faults: SensorFaults | None = config_arg("sensor_faults", sensor_faults, SensorFaults)
         if not isinstance(fault_detection, (bool, np.bool_)):
             raise ValueError(f"fault_detection must be True or False, got {fault_detection!r}")
@@ -288,32 +301,39 @@ class SnakePoleEnv(gym.Env):
                                          torque_cost_weight=torque_cost_weight,
                                          hold_force_cost_weight=hold_force_cost_weight,
                                          hold_peak_cost_weight=hold_peak_cost_weight,
-                                         grip_slip_cost_weight=grip_slip_cost_weight).items() if v is not None}
+                                         grip_slip_cost_weight=grip_slip_cost_weight,
+                                         goal_reward=goal_reward, fall_cost=fall_cost).items() if v is not None}
         self.reward_weights = RewardWeights(**weights)
 
         robot = robot if robot is not None else SnakeRobotConfig()
-        self._nominal = SimConfig(robot=dataclasses.replace(robot, friction=friction), pole=pole,
-                                  control_dt_s=control_dt, physics_dt_s=physics_dt,
-                                  encoder_noise_rad=encoder_noise, nu=nu,
-                                  phi0=0.0 if start_phase is None else start_phase,
-                                  start_height_m=start_height, hold=hold)
+        fixed = self.contexts.fixed_worlds()
+        #: The world the environment starts in: a fixed distribution's (first) world, else PoleClimb's.
+        first = fixed[0] if fixed else NAMED_CONTEXTS["PoleClimb"].context
+        #: What every world shares (the robot, rates, noise); each context sets the pole, hold, start and nu.
+        self._nominal = self._world_key(SimConfig(robot=dataclasses.replace(robot, friction=friction),
+                                                  pole=first.pole, control_dt_s=control_dt, physics_dt_s=physics_dt,
+                                                  encoder_noise_rad=encoder_noise), first)
         #: The control period asked for (s); :attr:`dt` is the current one, which a drawn feedback rate changes.
         self.control_dt = control_dt
-        try:
-            self.sim = SnakePoleSim(self._nominal)
-        except ValueError as err:
-            if "above the pole's top" in str(err):
-                raise ValueError(f"start_height = {start_height} m puts the robot above the pole: {err}") from None
-            raise ValueError(self._placement_error(err)) from None
-        # Every phase a reset may start from is solved now, so that no seed can make reset() fail later (and
-        # each placement is then remembered).
-        for phi0 in self._start_phases():
-            try:
-                self.sim.check_placement(phi0)
-            except ValueError as err:
-                raise ValueError(self._placement_error(ValueError(f"at start phase {phi0:.3f} rad: {err}"))) from None
+        self._worlds: collections.OrderedDict[SimConfig, SnakePoleSim] = collections.OrderedDict()
+        #: The context of the current episode (before the first reset: the starting world's).
+        self.context: EpisodeContext = first
+        #: The current episode's time limit (s): its context's ``duration_s``.
+        self.episode_duration = first.duration_s
+        # Every phase a reset may start from is solved now for each fixed world, so that no seed can make
+        # reset() fail later (and each placement is then remembered).  A drawing distribution's worlds are
+        # known to wrap at every phase from the shipped table (snake_gym.envs.context).
+        for world in fixed or (first,):
+            sim = self._sim_for(self._world_key(self._nominal, world), phi0=0.0 if start_phase is None else start_phase,
+                                context=world)
+            for phi0 in self._start_phases():
+                try:
+                    sim.check_placement(phi0)
+                except ValueError as err:
+                    raise ValueError(self._placement_error(world, f"at start phase {phi0:.3f} rad: {err}")) from None
+        self.sim = self._sim_for(self._nominal, phi0=0.0 if start_phase is None else start_phase, context=first)
         if self.randomization is not None and self.randomization.pole_diameter is not None:
-            self._check_pole_randomization(self.randomization.pole_diameter)
+            self._check_pole_randomization(self.randomization.pole_diameter, fixed)
         try:
             self.loop = GaitControlLoop(self.sim, phase_reference=phase_reference,
                                         amplitude_reference=amplitude_reference, sensor_faults=self.sensor_faults,
@@ -398,33 +418,56 @@ class SnakePoleEnv(gym.Env):
             raise ValueError(f"action must be finite, got {a.tolist()}")
         return a
 
-    # ---------------------------------------------------------------------------------------- task hooks
-    def _placement_error(self, err: ValueError) -> str:
-        """The message for a pole the robot cannot be placed on (the task names its own argument)."""
-        return f"the robot cannot be placed on this pole: {err}"
+    # ---------------------------------------------------------------------------------------- worlds
+    @staticmethod
+    def _world_key(base: SimConfig, context: EpisodeContext) -> SimConfig:
+        """The world of ``context`` on ``base``'s robot and rates, as a cache key: the placement phase and the
+        hold's times are left at fixed values (they are set at reset, not in the world)."""
+        hold = context.hold
+        if hold is not None:
+            hold = dataclasses.replace(hold, start_s=0.0, duration_s=1.0)
+        return dataclasses.replace(base, pole=context.pole, nu=context.nu, start_height_m=context.start_height_m,
+                                   hold=hold, phi0=0.0)
 
-    def _check_pole_randomization(self, bounds) -> None:
-        raise ValueError("domain_randomization.pole_diameter applies to PoleClimb only (this task's pole has "
-                         "fixed diameters)")
+    def _sim_for(self, key: SimConfig, *, phi0: float, context: EpisodeContext) -> SnakePoleSim:
+        """The simulation of world ``key``, from the cache (its placements and settled states kept) or built
+        placed at ``phi0``; at most :data:`WORLD_CACHE_SIZE` are kept, the least recently used dropped."""
+        sim = self._worlds.get(key)
+        if sim is not None:
+            self._worlds.move_to_end(key)
+            return sim
+        try:
+            sim = SnakePoleSim(dataclasses.replace(key, phi0=phi0))
+        except ValueError as err:
+            raise ValueError(self._placement_error(context, str(err))) from None
+        self._worlds[key] = sim
+        while len(self._worlds) > WORLD_CACHE_SIZE:
+            self._worlds.popitem(last=False)
+        return sim
 
-    def _pole_with_diameter(self, diameter: float) -> PoleProfile:
-        raise NotImplementedError
+    def _placement_error(self, context: EpisodeContext, err: str) -> str:
+        """The message for a context the robot cannot be placed in."""
+        if "above the pole's top" in err:
+            return f"start height {context.start_height_m} m puts the robot above the pole: {err}"
+        if "across a change" in err:
+            return (f"the pole's change must be above the robot's placement ({context.describe()}): {err}")
+        return f"the robot cannot be placed on this pole ({context.describe()}): {err}"
 
-    def _draw_hold_start(self, rng) -> float | None:
-        """This episode's hold start (s), drawn from ``rng`` by a task that has a hold; None keeps the
-        configured one (and draws nothing)."""
-        return None
-
-    def _task_reset(self, truth) -> None:
-        """Record what the success criterion needs at the start of an episode."""
-
-    def _task_step(self, truth) -> bool:
-        """Update the task's record for one step; return whether the episode counts as a success so far."""
-        raise NotImplementedError
-
-    def _task_info(self) -> dict:
-        """Task-specific ``info`` entries (the same keys at every step and reset)."""
-        return {}
+    def _check_pole_randomization(self, bounds, fixed) -> None:
+        if not fixed or len(fixed) != 1 or fixed[0].changes or fixed[0].hold is not None:
+            raise ValueError("domain_randomization.pole_diameter applies to a fixed constant pole without a hold "
+                             "only (PoleClimb); draw poles with a context distribution instead")
+        # Both ends of the range, at every start phase (whether a diameter can be wrapped depends on the phase;
+        # within one phase the reachable diameters form one interval, so the ends stand for the range).
+        for diameter in bounds:
+            try:
+                sim = SnakePoleSim(dataclasses.replace(self._nominal, pole=PoleProfile.constant(
+                    diameter, fixed[0].pole.top_m)))
+                for phi0 in self._start_phases():
+                    sim.check_placement(phi0)
+            except ValueError as err:
+                raise ValueError(f"domain_randomization.pole_diameter = {bounds}: {diameter} m cannot be "
+                                 f"wrapped at every start phase: {err}") from None
 
     def _start_phases(self) -> list[float]:
         if self.start_phase is not None:
@@ -436,9 +479,9 @@ class SnakePoleEnv(gym.Env):
         super().reset(seed=seed)
         rng = self.np_random
         options = options or {}
-        unknown = set(options) - {"start_phase"}
+        unknown = set(options) - {"start_phase", "context"}
         if unknown:
-            raise ValueError(f"unknown reset options {sorted(unknown)}; the only one is 'start_phase'")
+            raise ValueError(f"unknown reset options {sorted(unknown)}; the options are 'start_phase' and 'context'")
         config = diameter = None
         if self.randomization is not None:
             config, diameter = self.randomization.sample(rng, self._nominal)
@@ -447,18 +490,35 @@ class SnakePoleEnv(gym.Env):
         else:
             phases = self._start_phases()
             phi0 = phases[int(rng.integers(len(phases)))] if len(phases) > 1 else phases[0]
+        noise_seed = int(rng.integers(2**63))
+        # Drawn after the noise seed, so that a fixed context draws exactly what the v0 tasks drew.
+        context = episode_context(options["context"]) if "context" in options else self.contexts.sample(rng)
+        if diameter is not None:
+            context = dataclasses.replace(context, pole=PoleProfile.constant(diameter, context.pole.top_m))
         if config is not None:  # a drawn world, placed straight at the drawn phase
-            config = dataclasses.replace(config, phi0=phi0)
-            if diameter is not None:
-                config = dataclasses.replace(config, pole=self._pole_with_diameter(diameter))
-            self._rebuild(config)
-        self.loop.reset(seed=int(rng.integers(2**63)), phi0=phi0, hold_start_s=self._draw_hold_start(rng))
+            try:
+                sim = SnakePoleSim(dataclasses.replace(self._world_key(config, context), phi0=phi0))
+            except ValueError as err:
+                raise ValueError(self._placement_error(context, str(err))) from None
+        else:
+            sim = self._sim_for(self._world_key(self._nominal, context), phi0=phi0, context=context)
+        if sim is not self.sim:
+            self.sim = self.loop.sim = sim
+            self._close_renderers()  # bound to the old model
+            self.metadata["render_fps"] = int(round(1.0 / self.dt))
+        self.context, self.episode_duration = context, context.duration_s
+        hold = context.hold
+        try:
+            self.loop.reset(seed=noise_seed, phi0=phi0, hold_start_s=None if hold is None else hold.start_s,
+                            hold_duration_s=None if hold is None else hold.duration_s)
+        except ValueError as err:
+            raise ValueError(self._placement_error(context, str(err))) from None
         self._last_action = np.zeros(2)
         self._peak_felt, self._grip_work = 0.0, 0.0
         truth = self.sim.truth()
         self._on_ground_at_start = truth.n_ground_contacts > 0  # slid down while settling: the first step ends it
         self._height0 = self._height = truth.com_height_m
-        self._task_reset(truth)
+        self._goal = Goal(self.success, context, truth.com_height_m, self.sim.hold_start_s, self.sim.hold_duration_s)
         self._obs = self._observation()
         # A divergence while settling (a drawn world that does not hold together) ends the episode at the
         # first step; reset reports it rather than raising.
@@ -498,7 +558,9 @@ class SnakePoleEnv(gym.Env):
 
         truth, fell = result.truth, result.fell
         effort = servo_effort(truth.joint_torque_nm, truth.servo_torque_nm, self.sim.config.robot.peak_torque_nm)
+        first_reached = self._goal.step(truth) and not fell
         terms = reward_terms(self.reward_weights, height_gain_m=truth.com_height_m - self._height, dt_s=dt,
+                             goal_reached=first_reached,
                              on_pole=not fell, effort=effort, hold_force_n=truth.hold_force_n,
                              climbed_m=truth.com_height_m - self._height0,
                              hold_peak_rise_n=max(truth.hold_force_n - self._peak_felt, 0.0),
@@ -507,7 +569,7 @@ class SnakePoleEnv(gym.Env):
         self._height = truth.com_height_m
         self._peak_felt = max(self._peak_felt, truth.hold_force_n)
         self._grip_work = truth.grip_work_j
-        success = self._task_step(truth) and not fell
+        success = self._goal.reached and not fell
         self._info = self._make_info(truth, terms, rho=(rho_a, rho_phi), n_clipped=n_clipped, fell=fell,
                                      success=success, twin_mapped=self._estimate.twin_mapped, unstable=False,
                                      loop_step=result)
@@ -542,7 +604,7 @@ class SnakePoleEnv(gym.Env):
             "joint_targets_clipped": self.sim.joint_targets_clipped, "settle_drop": self.sim.settle_drop_m,
             "on_ground_at_start": self._on_ground_at_start, "physics_warnings": self.sim.describe_warnings(),
             **_feedback_info(loop_step),
-            **terms, **self._task_info(),
+            **terms, **self._goal.info(), "context": self.context,
         }
 
     def _observation(self) -> np.ndarray:
@@ -559,12 +621,6 @@ class SnakePoleEnv(gym.Env):
         return obs
 
     # ---------------------------------------------------------------------------------------- world
-    def _rebuild(self, config: SimConfig) -> None:
-        """A new simulation for a drawn world (the renderer is bound to the old model: drop it)."""
-        self.sim = self.loop.sim = SnakePoleSim(config)
-        self._close_renderers()
-        self.metadata["render_fps"] = int(round(1.0 / self.dt))
-
     # ---------------------------------------------------------------------------------------- rendering
     def _tracking_camera(self) -> mujoco.MjvCamera:
         cam = mujoco.MjvCamera()

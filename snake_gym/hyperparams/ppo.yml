@@ -7,7 +7,7 @@
 # environment is made with that baseline's references (env_kwargs).  A small initial action noise
 # (log_std_init) keeps the first episodes near the baseline.
 
-SnakeGym/PoleClimb-v0:
+SnakeGym/PoleClimb-v1:
   n_timesteps: !!float 1e5
   policy: MlpPolicy
   n_envs: 2
@@ -28,7 +28,7 @@ SnakeGym/PoleClimb-v0:
   ent_coef: 0.0
   policy_kwargs: "dict(log_std_init=-1.5, net_arch=[64, 64])"
 
-SnakeGym/PoleHeld-v0:
+SnakeGym/PoleHeld-v1:
   n_timesteps: !!float 1e5
   policy: MlpPolicy
   n_envs: 2
@@ -49,7 +49,7 @@ SnakeGym/PoleHeld-v0:
   ent_coef: 0.0
   policy_kwargs: "dict(log_std_init=-1.5, net_arch=[64, 64])"
 
-SnakeGym/PoleTransition-v0:
+SnakeGym/PoleTransition-v1:
   n_timesteps: !!float 1e5
   policy: MlpPolicy
   n_envs: 2
@@ -70,7 +70,7 @@ SnakeGym/PoleTransition-v0:
   ent_coef: 0.0
   policy_kwargs: "dict(log_std_init=-1.5, net_arch=[64, 64])"
 
-SnakeGym/PoleTaper-v0:
+SnakeGym/PoleTaper-v1:
   n_timesteps: !!float 1e5
   policy: MlpPolicy
   n_envs: 2
@@ -92,7 +92,7 @@ SnakeGym/PoleTaper-v0:
   policy_kwargs: "dict(log_std_init=-1.5, net_arch=[64, 64])"
 
 # The widening (5 -> 10 cm): episodes of 600 and 800 steps, as the narrowing tasks'.
-SnakeGym/PoleWidening-v0:
+SnakeGym/PoleWidening-v1:
   n_timesteps: !!float 1.5e5
   policy: MlpPolicy
   n_envs: 2
@@ -113,7 +113,7 @@ SnakeGym/PoleWidening-v0:
   ent_coef: 0.0
   policy_kwargs: "dict(log_std_init=-1.5, net_arch=[64, 64])"
 
-SnakeGym/PoleWideningTaper-v0:
+SnakeGym/PoleWideningTaper-v1:
   n_timesteps: !!float 1.5e5
   policy: MlpPolicy
   n_envs: 2

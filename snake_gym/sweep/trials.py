@@ -37,7 +37,7 @@ def _digest(obj, n: int = 8) -> str:
 def trial_id(config: dict) -> str:
     """A trial's name: readable, and ending in a digest of its whole configuration, so that two trials with
     the same name ran the same thing."""
-    task = config["env_id"].split("/")[-1].removesuffix("-v0")
+    task = config["env_id"].split("/")[-1].rsplit("-v", 1)[0]
     return f"{kind_of(config).head(config, task)}_{_digest(config)}"
 
 
@@ -68,7 +68,7 @@ def training_trials(algos, tasks, seeds, steps: int, overrides: dict | None = No
 
     Args:
         algos: algorithm names (:data:`snake_gym.training.ALGOS`).
-        tasks: task names (``PoleClimb-v0``) or ids.
+        tasks: task names (``PoleClimb-v1``) or ids.
         seeds: training seeds, 0-89.
         steps: environment steps per training.
         overrides: ``{key: [values]}``: each key a hyperparameter of the rl-zoo3 entry (``learning_rate``) or
