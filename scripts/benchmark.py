@@ -13,6 +13,8 @@ pole) it measures:
   ``--repeats`` times each, and the medians compared;
 * ``reset``: the first at a start phase (it settles the robot, 1 s of physics), a later one (the settled
   state restored), and one of a randomised world (rebuilt and settled afresh);
+* a reset of the family (``SnakeGym/PoleFamily-v0``), over its first 100 draws and again once their
+  placements are remembered, as a share of a mean episode's stepping time (:func:`family_reset`);
 * steps/s under a uniformly random policy, its resets included, against the constant action's;
 * one EKF step (us, and as a share of ``env.step``);
 * Gymnasium's ``Ant-v5`` under a random policy, as a reference (needs ``pip install 'snake_gym[bench]'``);
@@ -54,7 +56,7 @@ TASK = "SnakeGym/PoleClimb-v1"
 TASK_IMPORTING = f"snake_gym:{TASK}"
 #: The speed issue's acceptance figures, checked in the table's last column.
 GOALS = {"env_rtf": 35.0, "env_over_raw": 1.15, "reset_ms": 5.0, "random_over_constant": 0.70,
-         "vec2_over_vec1": 1.70}
+         "vec2_over_vec1": 1.70, "family_reset_share": 0.10}
 
 
 def paper_action(env) -> np.ndarray:
@@ -141,6 +143,43 @@ def time_reset(make, repeats: int) -> dict:
         randomised.append(time.perf_counter() - t0)
     return {"first_at_phase_ms": 1e3 * float(np.median(first)), "cached_ms": 1e3 * float(np.median(cached)),
             "randomised_ms": 1e3 * float(np.median(randomised))}
+
+
+def family_reset(n_resets: int, n_episodes: int) -> dict:
+    """What a reset of ``SnakeGym/PoleFamily-v0`` costs against a mean episode's stepping.
+
+    ``n_resets`` resets with seeds 0, 1, ... on a fresh environment (cold: each new diameter and phase solves
+    its placement, each new world is built and settled), then the same seeds again (warm: the placements are
+    remembered, the worlds, drawn anew each time, are rebuilt and settled; this is a long training run's steady
+    state).  The stepping time of a mean episode is the mean drawn duration in periods times the time of one
+    ``env.step`` in the family, measured over ``n_episodes`` whole episodes under the paper's IV-B action."""
+    env = gym.make(snake_gym.FAMILY_ID)
+    u = env.unwrapped
+    cold, warm, durations = [], [], []
+    for times in (cold, warm):
+        for k in range(n_resets):
+            t0 = time.perf_counter()
+            _, info = env.reset(seed=k)
+            times.append(time.perf_counter() - t0)
+            durations.append(info["context"].duration_s)
+    steps, stepping = 0, 0.0
+    for k in range(n_episodes):
+        env.reset(seed=k)
+        action = paper_action(env)
+        t0 = time.perf_counter()
+        while True:
+            _, _, terminated, truncated, _ = env.step(action)
+            steps += 1
+            if terminated or truncated:
+                break
+        stepping += time.perf_counter() - t0
+    step_s = stepping / steps
+    episode_s = float(np.mean(durations)) / u.control_dt * step_s
+    return {"resets": n_resets, "episodes_stepped": n_episodes, "cold_mean_ms": 1e3 * float(np.mean(cold)),
+            "warm_mean_ms": 1e3 * float(np.mean(warm)), "warm_median_ms": 1e3 * float(np.median(warm)),
+            "mean_duration_s": float(np.mean(durations)), "us_per_step": 1e6 * step_s,
+            "mean_episode_stepping_s": episode_s, "warm_share": float(np.mean(warm)) / episode_s,
+            "cold_share": float(np.mean(cold)) / episode_s}
 
 
 def random_policy(make, n_steps: int, repeats: int) -> dict:
@@ -342,6 +381,7 @@ def run(seconds: float, repeats: int) -> dict:
                      "steps_per_s": constant_rate, "us_per_step": 1e6 * wrapped_s / n_steps},
         "ekf_step": {"us": ekf_us, "share_of_env_step": ekf_us / (1e6 * wrapped_s / n_steps)},
         "reset": time_reset(make, repeats),
+        "family_reset": family_reset(100, 10),
         "mujoco_timers_us_per_physics_step": stages,
     }
     rnd = random_policy(lambda: gym.make(TASK), 5 * n_steps, repeats)
@@ -386,6 +426,15 @@ def markdown(r: dict) -> str:
          goal(reset["cached_ms"] < GOALS["reset_ms"], f"< {GOALS['reset_ms']:g} ms")),
         ("`reset`, first at a phase (settles)", f"{reset['first_at_phase_ms']:.1f} ms", ""),
         ("`reset`, randomised world (rebuilt, settles)", f"{reset['randomised_ms']:.1f} ms", ""),
+        ("`reset`, the family (`PoleFamily-v0`), placements remembered",
+         f"{r['family_reset']['warm_mean_ms']:.1f} ms mean ({r['family_reset']['warm_median_ms']:.1f} median), "
+         f"{100 * r['family_reset']['warm_share']:.1f} % of a mean episode's stepping "
+         f"({r['family_reset']['mean_episode_stepping_s']:.2f} s: {r['family_reset']['mean_duration_s']:.1f} s "
+         f"at {r['family_reset']['us_per_step']:.0f} us a step)",
+         goal(r["family_reset"]["warm_share"] <= GOALS["family_reset_share"],
+              f"<= {100 * GOALS['family_reset_share']:g} %")),
+        ("`reset`, the family, first 100 (placements solved)",
+         f"{r['family_reset']['cold_mean_ms']:.1f} ms mean, {100 * r['family_reset']['cold_share']:.1f} %", ""),
         ("random policy, resets included", f"{rnd['steps_per_s']:.0f} steps/s ({rnd['mean_episode_steps']:.1f} "
          f"steps an episode), {rnd['over_constant']:.2f}x the constant action",
          goal(rnd["over_constant"] >= GOALS["random_over_constant"], f">= {GOALS['random_over_constant']}x")),

@@ -34,7 +34,7 @@ from snake_gym.envs import REWARD_TERMS
 from snake_gym.evaluation import mean_record, run_episode
 
 #: The registered tasks at their defaults, PoleHeld also with the vise, and the widening step and taper.
-TASKS = [(env_id, {}, env_id.split("/")[1]) for env_id in snake_gym.ENV_IDS] + [
+TASKS = [(env_id, {}, env_id.split("/")[1]) for env_id in snake_gym.TASK_IDS] + [
     ("SnakeGym/PoleHeld-v1", {"hold_grip": "vise", "hold_start": 4.0}, "PoleHeld-v1, vise at 4 s"),
     # Widening runs longer than the narrowing defaults: position compliance needs about 55 s to get over the
     # step and 75 s over the taper, and open loop passes both and lets go later (README).

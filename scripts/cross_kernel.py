@@ -29,7 +29,7 @@ from snake_gym.reproducibility import compare, kernel_variants, policy_entries, 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=5, help="evaluation seeds per cell (the main job's first)")
-    parser.add_argument("--tasks", nargs="+", default=list(snake_gym.ENV_IDS))
+    parser.add_argument("--tasks", nargs="+", default=list(snake_gym.TASK_IDS))
     parser.add_argument("--policies", nargs="+", help="default: the paper's three, the tuned fixed offsets and "
                                                       "every learned policy under models/")
     parser.add_argument("--workers", type=int, default=2, help="variants run at once")

@@ -79,7 +79,7 @@ from snake_gym.report import (  # noqa: E402
 )
 
 ROOT = Path(__file__).resolve().parents[1]
-TASKS = [Task(env_id.split("/")[1], env_id) for env_id in snake_gym.ENV_IDS]
+TASKS = [Task(env_id.split("/")[1], env_id) for env_id in snake_gym.TASK_IDS]
 #: The folder in ``--out`` where a run keeps its finished episodes until every file is written.
 JOURNALS = ".journal"
 

@@ -78,7 +78,7 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=6, help="tuning seeds per grid point")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes (default: all cores)")
-    parser.add_argument("--tasks", nargs="+", choices=sorted(snake_gym.ENV_IDS), default=None,
+    parser.add_argument("--tasks", nargs="+", choices=sorted(snake_gym.TASK_IDS), default=None,
                         help="tune only these ids, merged into the existing --out file (default: every id)")
     parser.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "baselines" / "fixed_offsets.json"))
     parser.add_argument("--verify", action="store_true",
@@ -102,7 +102,7 @@ def main(argv=None) -> None:
             raise SystemExit(f"{out} was tuned on seeds {previous['seeds']} and grid {previous['grid']}; "
                              "merge only the same seeds and grid (or re-tune every task)")
         result = previous
-    for task in args.tasks or snake_gym.ENV_IDS:
+    for task in args.tasks or snake_gym.TASK_IDS:
         points = list(tuning_grid())
         policies = {f"{ref}:{a}:{p}": FixedOffsets(a, p, phase_reference=ref) for ref, a, p in points}
         results = evaluate(policies, [task], seeds, n_workers=args.workers)

@@ -7,9 +7,10 @@ Package map:
 * :mod:`snake_gym.estimation`: the gait-parameter EKF and running it over recorded logs (no MuJoCo needed).
 * :mod:`snake_gym.robot`, :mod:`snake_gym.pole`: the robot's parameters and the pole's profile, as MJCF.
 * :mod:`snake_gym.sim`: :class:`~snake_gym.sim.SnakePoleSim`, the MuJoCo world the environments wrap.
-* :mod:`snake_gym.envs`: the Gymnasium environments (registered here: ``SnakeGym/PoleClimb-v1``,
+* :mod:`snake_gym.envs`: the Gymnasium environment (registered here: the six tasks ``SnakeGym/PoleClimb-v1``,
   ``SnakeGym/PoleTransition-v1``, ``SnakeGym/PoleTaper-v1``, ``SnakeGym/PoleHeld-v1``, and the widening
-  ``SnakeGym/PoleWidening-v1`` and ``SnakeGym/PoleWideningTaper-v1``).
+  ``SnakeGym/PoleWidening-v1`` and ``SnakeGym/PoleWideningTaper-v1``, each a named context, and the family
+  ``SnakeGym/PoleFamily-v0``, which draws a context per reset).
 * :mod:`snake_gym.control_loop`: the control loop and command law the environments and experiments share.
 * :mod:`snake_gym.sensor_faults`: faults of the simulated joint feedback, which the control loop handles.
 * :mod:`snake_gym.controllers`: the paper's gait-space controllers, as offset laws for that loop.
@@ -26,25 +27,31 @@ from snake_gym.gait import PAPER_RHO_A, PAPER_RHO_PHI, CompoundSerpenoid, HelixG
 
 __version__ = "0.1.0"
 
-#: The registered environment ids, with their classes (module:Class).
-ENV_IDS = {
+#: The six tasks' ids, with their classes (module:Class): each is a named context of one environment
+#: (:data:`snake_gym.envs.context.NAMED_CONTEXTS`).
+TASK_IDS = {
     "SnakeGym/PoleClimb-v1": "snake_gym.envs.pole_climb:PoleClimbEnv",
     "SnakeGym/PoleTransition-v1": "snake_gym.envs.pole_transition:PoleTransitionEnv",
     "SnakeGym/PoleTaper-v1": "snake_gym.envs.pole_taper:PoleTaperEnv",
     "SnakeGym/PoleHeld-v1": "snake_gym.envs.pole_held:PoleHeldEnv",
     "SnakeGym/PoleWidening-v1": "snake_gym.envs.pole_transition:PoleTransitionEnv",
     "SnakeGym/PoleWideningTaper-v1": "snake_gym.envs.pole_taper:PoleTaperEnv",
-    "SnakeGym/PoleFamily-v0": "snake_gym.envs.snake_pole_env:SnakePoleEnv",
 }
+#: The family: a context drawn per reset from the training distribution (``contexts="test_interpolation"`` or
+#: ``"test_extrapolation"`` for the test splits; :mod:`snake_gym.envs.context`).
+FAMILY_ID = "SnakeGym/PoleFamily-v0"
+#: Every registered id, with its class.
+ENV_IDS = {**TASK_IDS, FAMILY_ID: "snake_gym.envs.snake_pole_env:SnakePoleEnv"}
 #: The arguments an id fixes (the others are its class's defaults): the widening ids are the step and the taper
-#: of diameter mirrored, 5 cm below and 10 cm above, with the narrowing tasks' time limits (30 and 40 s).
+#: of diameter mirrored, 5 cm below and 10 cm above, with the narrowing tasks' time limits (30 and 40 s); the
+#: family draws from its training split.
 ENV_KWARGS = {
     "SnakeGym/PoleWidening-v1": {"diameters": (0.05, 0.10)},
     "SnakeGym/PoleWideningTaper-v1": {"diameters": (0.05, 0.10)},
-    "SnakeGym/PoleFamily-v0": {"contexts": "train"},
+    FAMILY_ID: {"contexts": "train"},
 }
 for _env_id, _entry_point in ENV_IDS.items():
     # The time limit is the environments' own (episode_duration, in simulated seconds), so no TimeLimit.
     register(id=_env_id, entry_point=_entry_point, kwargs=ENV_KWARGS.get(_env_id, {}))
 
-__all__ = ["CompoundSerpenoid", "ENV_IDS", "ENV_KWARGS", "HelixGait", "PAPER_RHO_A", "PAPER_RHO_PHI", "__version__"]
+__all__ = ["CompoundSerpenoid", "ENV_IDS", "ENV_KWARGS", "FAMILY_ID", "TASK_IDS", "HelixGait", "PAPER_RHO_A", "PAPER_RHO_PHI", "__version__"]

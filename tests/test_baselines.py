@@ -85,7 +85,7 @@ def test_the_tuned_fixed_offsets_load_and_reproduce_their_own_score():
     from snake_gym.evaluation import run_episode
 
     record = tuned_fixed_offsets()
-    assert set(record["tasks"]) == set(snake_gym.ENV_IDS) and record["seeds"] and record["commit"]
+    assert set(record["tasks"]) == set(snake_gym.TASK_IDS) and record["seeds"] and record["commit"]
     for task, entry in record["tasks"].items():
         best = entry["best"]
         assert best["mean_return"] == max(row["mean_return"] for row in entry["grid"])
@@ -119,7 +119,7 @@ def every_baseline():
     from baselines import best_fixed_offsets
 
     cases = [(name, make(), "SnakeGym/PoleClimb-v1") for name, make in PAPER_BASELINES.items()]
-    cases += [(f"best fixed rho, {task}", best_fixed_offsets(task), task) for task in snake_gym.ENV_IDS]
+    cases += [(f"best fixed rho, {task}", best_fixed_offsets(task), task) for task in snake_gym.TASK_IDS]
     return cases
 
 

@@ -52,7 +52,7 @@ def test_the_environment_refuses_a_joint_it_does_not_have_and_an_unknown_field()
         FaultMonitorConfig(recover_rad=1.0, encoder_gate_rad=0.5)
 
 
-@pytest.mark.parametrize("task", list(snake_gym.ENV_IDS))
+@pytest.mark.parametrize("task", list(snake_gym.TASK_IDS))
 @pytest.mark.parametrize("policy", [PositionCompliance(), CurvatureCompliance()], ids=["IV-B", "IV-A"])
 def test_without_faults_nothing_is_ever_left_out_refused_or_reset(task, policy):
     """The monitors' thresholds lie beyond what the simulated poles do to healthy encoders: without faults

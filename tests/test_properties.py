@@ -30,7 +30,7 @@ from snake_gym.estimation.ekf import GaitEKF
 from snake_gym.estimation.offline import run_ekf_on_log
 from snake_gym.gait import HelixGait
 
-IDS = list(snake_gym.ENV_IDS)
+IDS = list(snake_gym.TASK_IDS)  # the family takes no episode_duration (it draws them)
 
 #: Values no numeric argument accepts, of every kind a config file or a typo produces.
 BAD = st.sampled_from([math.nan, math.inf, -math.inf, -1.0, 0.0, 1e300, -1e-300, "0.1", None, True, [0.1],
@@ -267,7 +267,7 @@ POLES = {
 @example(data=None, friction=1.0, seed=0)
 def test_any_documented_pole_and_friction_resets_cleanly_or_is_refused(env_id, data, friction, seed):
     if data is None:  # beyond what the robot wraps: the placement's guard
-        kwargs = ({"pole_diameter": 0.6} if env_id.endswith("Climb-v0")
+        kwargs = ({"pole_diameter": 0.6} if env_id.endswith("Climb-v1")
                   else {"diameters": (0.6, 0.05), "transition_height": 1.2})
     else:
         kwargs = data.draw(POLES[env_id])

@@ -51,7 +51,7 @@ def test_the_residual_wrapper_refuses_an_environment_its_baseline_does_not_fit()
 def test_the_hyperparameter_files_have_every_task_and_build_their_wrappers(algo):
     path = train.default_hyperparams(algo)
     conf = yaml.safe_load(path.read_text())
-    assert set(conf) == set(snake_gym.ENV_IDS)
+    assert set(conf) == set(snake_gym.TASK_IDS)
     for env_id in conf:
         hp = train.load_hyperparams(path, env_id)
         assert isinstance(hp["policy_kwargs"], dict) and isinstance(hp["normalize"], dict)
@@ -240,7 +240,7 @@ from snake_gym import training
 from snake_gym.learned import find_learned_policies
 assert Path(snake_gym.__file__).resolve().is_relative_to({str(target.resolve())!r}), snake_gym.__file__
 assert training.default_hyperparams("ppo").is_file(), training.HYPERPARAMS
-for env_id in snake_gym.ENV_IDS:
+for env_id in snake_gym.TASK_IDS:
     gym.make(env_id).reset(seed=0)
 policy = find_learned_policies({str(ROOT / "models")!r})["climb_ppo"]("SnakeGym/PoleClimb-v1")
 env = gym.make("SnakeGym/PoleClimb-v1", **policy.env_kwargs)

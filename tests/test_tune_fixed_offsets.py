@@ -77,7 +77,7 @@ def test_a_full_run_tunes_every_id_into_a_fresh_file(tune, tmp_path):
     out = tmp_path / "fresh.json"
     tune.main(["--seeds", "1", "--out", str(out)])
     record = json.loads(out.read_text())
-    assert set(record["tasks"]) == set(snake_gym.ENV_IDS) and record["seeds"] == [1000]
+    assert set(record["tasks"]) == set(snake_gym.TASK_IDS) and record["seeds"] == [1000]
     assert all("tuned_by" not in entry for entry in record["tasks"].values()) and record["wall_s"] >= 0
     assert record["stack"]["packages"]["numpy"] and record["stack"]["blas"]  # the machine it was made on
 

@@ -324,14 +324,13 @@ class SnakePoleEnv(gym.Env):
         # reset() fail later (and each placement is then remembered).  A drawing distribution's worlds are
         # known to wrap at every phase from the shipped table (snake_gym.envs.context).
         for world in fixed or (first,):
-            sim = self._sim_for(self._world_key(self._nominal, world), phi0=0.0 if start_phase is None else start_phase,
-                                context=world)
+            sim = self._sim_for(self._world_key(self._nominal, world), context=world)
             for phi0 in self._start_phases():
                 try:
                     sim.check_placement(phi0)
                 except ValueError as err:
                     raise ValueError(self._placement_error(world, f"at start phase {phi0:.3f} rad: {err}")) from None
-        self.sim = self._sim_for(self._nominal, phi0=0.0 if start_phase is None else start_phase, context=first)
+        self.sim = self._sim_for(self._nominal, context=first)
         if self.randomization is not None and self.randomization.pole_diameter is not None:
             self._check_pole_randomization(self.randomization.pole_diameter, fixed)
         try:
@@ -429,15 +428,19 @@ class SnakePoleEnv(gym.Env):
         return dataclasses.replace(base, pole=context.pole, nu=context.nu, start_height_m=context.start_height_m,
                                    hold=hold, phi0=0.0)
 
-    def _sim_for(self, key: SimConfig, *, phi0: float, context: EpisodeContext) -> SnakePoleSim:
-        """The simulation of world ``key``, from the cache (its placements and settled states kept) or built
-        placed at ``phi0``; at most :data:`WORLD_CACHE_SIZE` are kept, the least recently used dropped."""
+    def _sim_for(self, key: SimConfig, *, context: EpisodeContext) -> SnakePoleSim:
+        """The simulation of world ``key``, from the cache (its placements and settled states kept) or built;
+        at most :data:`WORLD_CACHE_SIZE` are kept, the least recently used dropped.
+
+        A world is always built placed at the same phase (``start_phase``, else 0), whatever phase the reset
+        then places it at: the model's reference pose comes from that first placement and changes the last
+        bits of what follows, so an episode must not depend on which phase a world happened to be built at."""
         sim = self._worlds.get(key)
         if sim is not None:
             self._worlds.move_to_end(key)
             return sim
         try:
-            sim = SnakePoleSim(dataclasses.replace(key, phi0=phi0))
+            sim = SnakePoleSim(dataclasses.replace(key, phi0=0.0 if self.start_phase is None else self.start_phase))
         except ValueError as err:
             raise ValueError(self._placement_error(context, str(err))) from None
         self._worlds[key] = sim
@@ -501,7 +504,7 @@ class SnakePoleEnv(gym.Env):
             except ValueError as err:
                 raise ValueError(self._placement_error(context, str(err))) from None
         else:
-            sim = self._sim_for(self._world_key(self._nominal, context), phi0=phi0, context=context)
+            sim = self._sim_for(self._world_key(self._nominal, context), context=context)
         if sim is not self.sim:
             self.sim = self.loop.sim = sim
             self._close_renderers()  # bound to the old model
