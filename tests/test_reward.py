@@ -80,3 +80,38 @@ def test_a_negative_or_non_finite_weight_is_refused_by_name(name):
         with pytest.raises(ValueError, match=f"{name} must be a finite number >= 0"):
             RewardWeights(**{name: bad})
     RewardWeights(**{name: 0.0})
+
+
+def test_the_goal_pays_once_and_a_fall_costs_once():
+    t = terms(goal_reached=True)
+    assert t["reward_goal"] == W.goal_reward and t["reward_fall"] == 0.0
+    fell = terms(on_pole=False)
+    assert fell["reward_fall"] == -W.fall_cost and fell["reward_goal"] == 0.0
+    assert W.fall_cost >= W.goal_reward  # reaching the goal and then letting go pays nothing
+
+
+def test_in_an_episode_the_goal_term_pays_on_the_step_the_goal_is_first_reached_and_a_fall_costs_at_the_end():
+    import gymnasium as gym
+
+    import snake_gym
+
+    env = gym.make("SnakeGym/PoleClimb-v1")
+    env.reset(seed=0)
+    action = env.unwrapped.action_from_offsets(snake_gym.PAPER_RHO_A, 0.314)
+    paid, reached = [], []
+    while True:
+        _, reward, terminated, truncated, info = env.step(action)
+        paid.append(info["reward_goal"])
+        reached.append(info["goal_reached"])
+        if terminated or truncated:
+            break
+    first = reached.index(True)
+    assert paid[first] == W.goal_reward and sum(paid) == W.goal_reward and all(reached[first:])
+    assert info["is_success"] and not info["fell"]
+    env.reset(seed=0)
+    loose = np.array([-1.0, 0.0], dtype=np.float32)  # the squeeze let go: the robot slides off
+    for _ in range(400):
+        _, reward, terminated, truncated, info = env.step(loose)
+        if terminated or truncated:
+            break
+    assert terminated and info["fell"] and info["reward_fall"] == -W.fall_cost and not info["is_success"]

@@ -1,19 +1,22 @@
 """Gymnasium environments: the snake on a pole, observed through its gait EKF, acting by gait offsets.
 
-* ``SnakeGym/PoleClimb-v1``: :class:`~snake_gym.envs.pole_climb.PoleClimbEnv`, climb a constant pole;
-* ``SnakeGym/PoleTransition-v1``: :class:`~snake_gym.envs.pole_transition.PoleTransitionEnv`, climb over a
-  step change of diameter;
-* ``SnakeGym/PoleTaper-v1``: :class:`~snake_gym.envs.pole_taper.PoleTaperEnv`, climb over a taper;
-* ``SnakeGym/PoleHeld-v1``: :class:`~snake_gym.envs.pole_held.PoleHeldEnv`, climb while a hand holds the
-  robot for a while;
-* ``SnakeGym/PoleWidening-v1`` and ``SnakeGym/PoleWideningTaper-v1``: the step's and the taper's classes with
-  the diameters mirrored (5 -> 10 cm), climb over a widening (``snake_gym.ENV_KWARGS``).
+One environment class, :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`, draws each episode's context
+(pole, hold, duration: :mod:`snake_gym.envs.context`) from a distribution:
+
+* ``SnakeGym/PoleFamily-v0``: the family's training distribution (constant poles, steps and tapers both ways
+  between 5 and 15 cm, a person's hand in a quarter of the episodes, drawn durations); ``contexts=
+  "test_interpolation"`` and ``"test_extrapolation"`` are its held-out test splits;
+* the six tasks, each a named context: ``SnakeGym/PoleClimb-v1`` (a constant pole),
+  ``SnakeGym/PoleTransition-v1`` (a step), ``SnakeGym/PoleTaper-v1`` (a taper), ``SnakeGym/PoleHeld-v1`` (a
+  hand holds the robot for a while), and the widening ``SnakeGym/PoleWidening-v1`` and
+  ``SnakeGym/PoleWideningTaper-v1`` (5 -> 10 cm); their classes only turn their arguments into the context.
 
 The ids are registered when :mod:`snake_gym` is imported; ``gym.make("snake_gym:SnakeGym/PoleClimb-v1")``
-imports it first.  The interface they share (observation, action, reward, episode end) is documented on
-:class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`.
+imports it first.  The interface they share (observation, action, reward, success, episode end) is documented
+on :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`.
 """
 
+from snake_gym.envs.context import FAMILY_SPLITS, NAMED_CONTEXTS, EpisodeContext
 from snake_gym.envs.pole_climb import PoleClimbEnv
 from snake_gym.envs.pole_held import PoleHeldEnv
 from snake_gym.envs.pole_taper import PoleTaperEnv
@@ -22,5 +25,5 @@ from snake_gym.envs.randomization import DomainRandomization
 from snake_gym.envs.reward import REWARD_TERMS, RewardWeights
 from snake_gym.envs.snake_pole_env import SnakePoleEnv
 
-__all__ = ["DomainRandomization", "PoleClimbEnv", "PoleHeldEnv", "PoleTaperEnv", "PoleTransitionEnv",
-           "REWARD_TERMS", "RewardWeights", "SnakePoleEnv"]
+__all__ = ["FAMILY_SPLITS", "NAMED_CONTEXTS", "REWARD_TERMS", "DomainRandomization", "EpisodeContext", "PoleClimbEnv",
+           "PoleHeldEnv", "PoleTaperEnv", "PoleTransitionEnv", "RewardWeights", "SnakePoleEnv"]

@@ -53,7 +53,12 @@ from snake_gym.hold import HOLD_GRIPS, HoldConfig
 from snake_gym.placement import wrap_for_pole
 from snake_gym.pole import DEFAULT_SHOULDER_M, PoleProfile
 from snake_gym.robot import SnakeRobotConfig
-from snake_gym.setups import TAPER_LENGTH_M, TRANSITION_NU, TRANSITION_START_HEIGHT_M, TRANSITION_STEP_M
+from snake_gym.setups import (
+    TAPER_LENGTH_M,
+    TRANSITION_NU,
+    TRANSITION_START_HEIGHT_M,
+    TRANSITION_STEP_M,
+)
 
 #: The shipped table of the spatial frequencies that wrap each diameter (``scripts/wrap_windows.py``).
 WRAP_WINDOWS_PATH = Path(__file__).with_name("data") / "wrap_windows.json"
@@ -209,7 +214,7 @@ class EpisodeContext:
             kind = "step" if changes[0][1] - changes[0][0] <= DEFAULT_SHOULDER_M + 1e-12 else "taper"
         return kind + ("+hold" if self.hold is not None else "")
 
-    def with_duration(self, duration_s: float) -> "EpisodeContext":
+    def with_duration(self, duration_s: float) -> EpisodeContext:
         """The same world for ``duration_s`` seconds."""
         return dataclasses.replace(self, duration_s=float(duration_s))
 
@@ -232,7 +237,7 @@ class EpisodeContext:
         return out
 
     @classmethod
-    def from_dict(cls, data: dict) -> "EpisodeContext":
+    def from_dict(cls, data: dict) -> EpisodeContext:
         """The context a :meth:`to_dict` describes (a ``ValueError`` names a missing or unknown key)."""
         from snake_gym.envs.arguments import config_arg
 
@@ -306,7 +311,7 @@ class ContextDistribution:
     def fixed_worlds(self) -> tuple[EpisodeContext, ...] | None:
         return None
 
-    def scaled(self, factor: float) -> "ContextDistribution":
+    def scaled(self, factor: float) -> ContextDistribution:
         """The same distribution with every episode ``factor`` times as long (the twice-duration rows)."""
         return _Scaled(self, factor)
 
@@ -380,7 +385,7 @@ def _hand(start_s: float, duration_s: float) -> HoldConfig:
     return HoldConfig(link=0, grip="hand", start_s=start_s, duration_s=duration_s, hand=HumanHand())
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _pairs(diameters: tuple[float, ...], others: tuple[float, ...] | None = None) -> tuple[tuple[float, float], ...]:
     """Ordered pairs of different diameters (both from ``diameters``, or one from each of ``diameters`` and
     ``others``) that one nu wraps, both ways."""
@@ -391,7 +396,7 @@ def _pairs(diameters: tuple[float, ...], others: tuple[float, ...] | None = None
     return tuple(p for p in candidates if common_window(p) is not None)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _triples(diameters: tuple[float, ...]) -> tuple[tuple[float, float, float], ...]:
     return tuple((a, b, c) for a in diameters for b in diameters for c in diameters
                  if a != b and b != c and common_window((a, b, c)) is not None)
@@ -425,7 +430,7 @@ class FamilyDistribution(ContextDistribution):
         kinds = FAMILY_KINDS[self.split]
         kind = kinds[int(rng.integers(len(kinds)))]
         diameters = self._diameters()
-        pick = lambda options: options[int(rng.integers(len(options)))]  # noqa: E731
+        pick = lambda options: options[int(rng.integers(len(options)))]
         if kind == "constant":
             return constant_context(pick(diameters), _uniform(rng, 10.0, 20.0))
         if kind == "held":
@@ -521,7 +526,22 @@ def episode_context(value) -> EpisodeContext:
                      f"{sorted(k for k, v in NAMED_CONTEXTS.items() if isinstance(v, FixedContext))}; got {value!r}")
 
 
-__all__ = ["CONTEXT_START_PHASES", "ContextDistribution", "DrawnHoldStart", "EpisodeContext", "FAMILY_SPLITS",
-           "FamilyDistribution", "FixedContext", "HOLD_GRIPS", "NAMED_CONTEXTS", "change_context", "climbing_nu",
-           "common_window", "constant_context", "context_distribution", "episode_context", "wrap_windows",
-           "wraps_at_every_phase"]
+__all__ = [
+    "CONTEXT_START_PHASES",
+    "FAMILY_SPLITS",
+    "HOLD_GRIPS",
+    "NAMED_CONTEXTS",
+    "ContextDistribution",
+    "DrawnHoldStart",
+    "EpisodeContext",
+    "FamilyDistribution",
+    "FixedContext",
+    "change_context",
+    "climbing_nu",
+    "common_window",
+    "constant_context",
+    "context_distribution",
+    "episode_context",
+    "wrap_windows",
+    "wraps_at_every_phase",
+]

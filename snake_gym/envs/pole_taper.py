@@ -13,7 +13,11 @@ from snake_gym.envs.pole_transition import (
 )
 from snake_gym.envs.snake_pole_env import SnakePoleEnv
 from snake_gym.pole import PoleProfile
-from snake_gym.setups import TAPER_LENGTH_M, TRANSITION_START_HEIGHT_M, TRANSITION_STEP_M
+from snake_gym.setups import (
+    TAPER_LENGTH_M,
+    TRANSITION_START_HEIGHT_M,
+    TRANSITION_STEP_M,
+)
 
 
 class PoleTaperEnv(SnakePoleEnv):

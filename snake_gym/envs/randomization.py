@@ -37,7 +37,6 @@ import numpy as np
 from snake_gym.sim import SimConfig
 from snake_gym.world import ENCODER_NOISE_RANGE
 
-
 #: What each range must lie within: (test, in words).
 _VALID = {
     "friction": (lambda v: v > 0, "above 0"),

@@ -1,4 +1,4 @@
-"""The gait-space interface every snake_gym environment shares: EKF estimate in, gait offsets out.
+"""The snake_gym environment: one class for every pole, EKF estimate in, gait offsets out.
 
 :class:`SnakePoleEnv` wraps a :class:`~snake_gym.sim.SnakePoleSim` and its control loop
 (:class:`~snake_gym.control_loop.GaitControlLoop`, with the :class:`~snake_gym.estimation.GaitEKF`; the paper
@@ -8,9 +8,12 @@ gait, the servos hold it for a period, the encoders report the joint angles, the
 observation is the new estimate.  The paper's controllers are constant actions of this interface
 (:meth:`SnakePoleEnv.action_from_offsets`), so they and learned policies are compared on equal terms.
 
-The tasks (pole, hold, success, time limit) are subclasses, one file each: ``pole_climb.py``,
-``pole_transition.py``, ``pole_taper.py``, ``pole_held.py``; their docstrings are the manuals.  The reward is
-in ``reward.py``, domain randomisation in ``randomization.py``.
+What an episode climbs is its *context* (:mod:`snake_gym.envs.context`: the pole, the hold, the duration),
+drawn per reset from the environment's ``contexts``: the family's training distribution
+(``SnakeGym/PoleFamily-v0``), a test split, or one of the six named tasks.  The task ids' classes
+(``pole_climb.py``, ``pole_transition.py``, ``pole_taper.py``, ``pole_held.py``) only turn their arguments into
+a context; their docstrings are the tasks' manuals.  Success is in ``success.py``, the reward in ``reward.py``,
+domain randomisation in ``randomization.py``.
 """
 
 from __future__ import annotations
@@ -37,14 +40,24 @@ from snake_gym.envs.context import (
     episode_context,
 )
 from snake_gym.envs.randomization import DomainRandomization
-from snake_gym.envs.reward import REWARD_TERMS, RewardWeights, reward_terms, servo_effort
+from snake_gym.envs.reward import (
+    REWARD_TERMS,
+    RewardWeights,
+    reward_terms,
+    servo_effort,
+)
 from snake_gym.envs.success import Goal, SuccessCriteria
 from snake_gym.estimation.ekf import GaitEKF, GaitEstimate
 from snake_gym.pole import PoleProfile
 from snake_gym.robot import SnakeRobotConfig
 from snake_gym.sensor_faults import SensorFaults
 from snake_gym.sim import SimConfig, SnakePoleSim
-from snake_gym.world import CONTROL_DT_S, ENCODER_NOISE_RANGE, MAX_CONTROL_DT_S, PHYSICS_DT_RANGE
+from snake_gym.world import (
+    CONTROL_DT_S,
+    ENCODER_NOISE_RANGE,
+    MAX_CONTROL_DT_S,
+    PHYSICS_DT_RANGE,
+)
 
 #: Default bounds of the offsets the normalised action maps to (rad).  They contain the paper's values in both
 #: readings (rho_A = 0.1; rho_phi = 0.05 and 0.314) and, for ``phase_reference="command"``, phase steps up to
@@ -95,7 +108,16 @@ def _feedback_info(loop_step) -> dict:
 
 
 class SnakePoleEnv(gym.Env):
-    """A snake robot on a pole, controlled in gait space (base of the snake_gym tasks).
+    """A snake robot on a pole, controlled in gait space: ``SnakeGym/PoleFamily-v0``, and every task.
+
+    ## Description
+
+    At each reset a context (:class:`~snake_gym.envs.context.EpisodeContext`: the pole's profile, a hold by a
+    person's hand or a vise, the episode's duration, where the robot starts) is drawn from ``contexts`` with
+    ``self.np_random``, its world is built (or taken from a cache of the last 32, with their placements and
+    settled states), and ``info["context"]`` reports it.  ``reset(options={"context": c})`` plays one context
+    instead; with the same seed it plays a named task's episode bit for bit.  Nothing in the observation says
+    which context it is: a policy must read the pole from the estimated gait.
 
     ## Action Space
 
@@ -148,9 +170,10 @@ class SnakePoleEnv(gym.Env):
 
     ## Rewards
 
-    Seven terms (:data:`~snake_gym.envs.reward.REWARD_TERMS`), each in ``info`` and summing to the reward:
-    climb, grip, energy, torque, hold, hold peak and grip slip (formulas, units and weights:
-    :mod:`snake_gym.envs.reward`).
+    Nine terms (:data:`~snake_gym.envs.reward.REWARD_TERMS`), each in ``info`` and summing to the reward:
+    climb, grip, energy, torque, hold, hold peak, grip slip, goal (paid once, when the goal is reached) and
+    fall (charged once, on the step the robot falls); formulas, units and weights: :mod:`snake_gym.envs.reward`.
+    The goal and fall terms make the return rank policies as success does.
 
     ## Starting State
 
@@ -166,9 +189,18 @@ class SnakePoleEnv(gym.Env):
     Terminated when the robot has fallen (a link touches the ground, or no link has touched the pole for
     0.25 s; ``info["fell"]``), when the physics diverged (``info["sim_unstable"]``) or when the filter failed
     (``info["estimator_failed"]``), never by an exception.  Truncated when the simulated time reaches
-    ``episode_duration`` (s): the environment keeps its own time limit, in simulated seconds rather than steps,
-    so that it means the same at every feedback rate; the registered ids have no ``max_episode_steps``.
-    ``info["is_success"]`` is the task's criterion (see each task).
+    the context's ``duration_s`` (``env.unwrapped.episode_duration``, s): the environment keeps its own time
+    limit, in simulated seconds rather than steps, so that it means the same at every feedback rate; the
+    registered ids have no ``max_episode_steps``, and time is not in the observation (the family draws the
+    duration, so that no policy can learn one time limit).
+
+    ## Success
+
+    ``info["is_success"]`` (:mod:`snake_gym.envs.success`): the context's goal has been reached (past the
+    pole's changes; climbing on after a hold's release, within the hand's limits; on a constant pole without a
+    hold, a climb of ``success_climb``) and the robot has not fallen; its value at the episode's last step is
+    the episode's.  Reaching the goal and then letting go is a failure.  ``info["goal_reached"]`` is the goal
+    alone.
 
     ## Info
 
@@ -195,41 +227,43 @@ class SnakePoleEnv(gym.Env):
     update left out, from their readings and residuals; ``update_refused``: the update's NIS was beyond belief
     and the filter kept its prediction; ``estimator_reset``: a second of refused updates, the filter had diverged
     and was re-initialised at the commanded gait; ``feedback_delay_periods``: how old the angles were), the reward
-    terms (0 at reset and on a step that ends in ``sim_unstable`` or ``estimator_failed``), and the task's own
-    keys.  On a ``sim_unstable`` or ``estimator_failed`` step the truth entries are those of the step before.
+    terms (0 at reset and on a step that ends in ``sim_unstable`` or ``estimator_failed``), ``context`` (the
+    episode's :class:`~snake_gym.envs.context.EpisodeContext`), ``goal_reached``, and the hold's record:
+    ``peak_holding_force`` (N, the largest force the hand has felt), ``peak_grip_slip`` (m) and ``hold_start``
+    (s; None without a hold).  On a ``sim_unstable`` or ``estimator_failed`` step the truth entries are those of the step before.
 
-    ## Arguments (common to every task)
+    ## Arguments (common to every task, but ``contexts``)
 
     | name | type | default | meaning |
     |---|---|---|---|
+    | ``contexts`` | str, :class:`~snake_gym.envs.context.ContextDistribution`, :class:`~snake_gym.envs.context.EpisodeContext` or dict | ``"train"`` | where episodes come from: ``"train"``, ``"test_interpolation"``, ``"test_extrapolation"`` (the family's splits), a named task (``"PoleClimb"``, ...), a distribution, or one context |
+    | ``success_climb``, ``success_margin``, ``resume_climb``, ``max_safe_hold_force``, ``max_grip_slip`` | float | 0.15, 0.0, 0.02, None, 0.03 | the goal's thresholds (:class:`~snake_gym.envs.success.SuccessCriteria`) |
     | ``friction`` | float | 1.0 | sliding friction of modules on the pole (> 0) |
-    | ``episode_duration`` | float | per task | time limit (s) |
     | ``phase_reference`` | str | ``"estimate"`` | what the phase offset is added to: ``"estimate"`` or ``"command"`` |
     | ``amplitude_reference`` | str | ``"estimate"`` | what the amplitude offset is added to: ``"estimate"`` or ``"placement"`` |
     | ``max_rho_a``, ``max_rho_phi`` | float | 0.3, 0.4 | offsets (rad) at action +-1 |
-    | ``climb_reward_weight``, ``grip_reward``, ``energy_cost_weight``, ``torque_cost_weight``, ``hold_force_cost_weight``, ``hold_peak_cost_weight``, ``grip_slip_cost_weight`` | float | see :class:`~snake_gym.envs.reward.RewardWeights` | reward weights |
+    | ``climb_reward_weight``, ``grip_reward``, ``energy_cost_weight``, ``torque_cost_weight``, ``hold_force_cost_weight``, ``hold_peak_cost_weight``, ``grip_slip_cost_weight``, ``goal_reward``, ``fall_cost`` | float | see :class:`~snake_gym.envs.reward.RewardWeights` | reward weights |
     | ``domain_randomization`` | bool, :class:`~snake_gym.envs.randomization.DomainRandomization` or dict | False | ``True``: the default ranges; a dict sets some fields (the others keep their defaults); a drawn value replaces ``friction``, ``encoder_noise``, ``control_dt`` (its absolute ranges, not scale factors) |
     | ``start_phase`` | float or None | None | fixed placement phase (rad, within +-1e6); None draws one of ``n_start_phases`` |
     | ``n_start_phases`` | int | 12 | placement phases ``k pi / n`` to draw from |
     | ``encoder_noise`` | float | 0.01 | encoder noise standard deviation (rad, > 0; the filter assumes it) |
     | ``control_dt`` | float | 0.05 | control period (s), a multiple of the physics step, at most 1 s |
     | ``physics_dt`` | float | 0.0025 | MuJoCo's step (s); 2.5 ms is the converged coarsest (README, "Speed"): a finer one checks that a result is not a simulator artefact |
-    | ``start_height`` | float | per task (0.4) | height of the robot's lowest point at placement (m) |
-    | ``nu`` | float or None | per task | spatial frequency of the placement gait (rad/joint), kept by the commands; None solves it with the amplitude |
-    | ``hold`` | :class:`~snake_gym.sim.HoldConfig`, dict or None | None | a hand (PoleHeld sets it from its own arguments and refuses this one) |
     | ``robot`` | :class:`~snake_gym.robot.SnakeRobotConfig` or dict | default | the robot (``friction`` overrides its own) |
     | ``sensor_faults`` | :class:`~snake_gym.sensor_faults.SensorFaults`, dict or None | None | faults of the joint feedback (dropped samples, stuck and dead encoders, latency, a corrupted stream) and how the loop handles them (:mod:`snake_gym.sensor_faults`) |
     | ``fault_detection`` | bool | True | the loop's handling of faulty feedback (:mod:`snake_gym.estimation.monitor`); False feeds every reading to the filter as it is (a NaN then fails it) |
     | ``render_mode`` | str or None | None | ``"rgb_array"`` (headless with ``MUJOCO_GL=egl``) or ``"human"`` |
     | ``width``, ``height`` | int | 480, 480 | frame size (pixels) |
 
-    The configuration arguments (``domain_randomization``, ``hold``, ``robot``, ``sensor_faults``, and PoleHeld's ``hand``) also take
+    The configuration arguments (``domain_randomization``, ``robot``, ``sensor_faults``, and the tasks' ``hold`` and ``hand``) also take
     plain dicts of their dataclass's fields (lists for ranges), so that a YAML or JSON config can carry them:
     ``gym.make(id, robot={"kp_nm_per_rad": 5.0}, domain_randomization={"friction": [0.5, 1.5]})``; a key the
     dataclass has no field for is a ``ValueError`` that lists the fields.
 
-    ``env.unwrapped.model`` and ``env.unwrapped.data`` are the MuJoCo model and data (rebuilt at each reset
-    when the world is randomised), ``env.unwrapped.sim`` the :class:`~snake_gym.sim.SnakePoleSim`,
+    ``env.unwrapped.model`` and ``env.unwrapped.data`` are the MuJoCo model and data (another world's at a
+    reset that draws another context, rebuilt at each reset when the world is randomised),
+    ``env.unwrapped.sim`` the :class:`~snake_gym.sim.SnakePoleSim`, ``env.unwrapped.context`` the episode's
+    context,
     ``env.unwrapped.dt`` the current control period (s) and ``env.unwrapped.control_dt`` the one asked for.
     ``metadata["render_fps"]`` follows the current period; a video recorder that reads it once (Gymnasium's
     ``RecordVideo``) keeps the first episode's rate, and the ``"human"`` viewer reopens when a drawn world
@@ -237,7 +271,8 @@ class SnakePoleEnv(gym.Env):
 
     ## Version History
 
-    * v0: initial release.
+    * ``SnakeGym/PoleFamily-v0``: initial release.  The six task ids went to v1 with it (their version
+      histories say what changed: the success criterion and the reward's goal and fall terms).
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 20}

@@ -23,7 +23,6 @@ return ranks policies as success does.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from snake_gym.envs.arguments import real_arg
