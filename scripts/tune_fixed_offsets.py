@@ -8,8 +8,8 @@ defaults this runs :class:`baselines.FixedOffsets` at every grid point (``rho_ph
 1000, 1001, ... (disjoint from the evaluation seeds, which start at 100000), on all cores
 (:func:`snake_gym.evaluation.evaluate`), keeps the grid point of the highest
 mean return (``best``) and the one of the highest success rate, the higher return breaking ties
-(``most_successful``: where the reward and the task's success criterion disagree, as on PoleHeld and the
-widening, the two differ), and writes every grid point's returns and successes, the winners, the seeds, the
+(``most_successful``: were the reward and the task's success criterion to disagree, the two would differ;
+under the v1 reward they coincide on every task, where the v0 reward's did not on PoleHeld and the widening), and writes every grid point's returns and successes, the winners, the seeds, the
 command and the commit to a JSON file that :func:`baselines.best_fixed_offsets` loads by task id.  ``--tasks`` tunes only the ids
 named and merges them into the existing file (the other tasks' entries, and the record of the command and
 commit that produced them, are kept; each task's entry names its own command and commit).  The file records

@@ -115,3 +115,49 @@ def test_in_an_episode_the_goal_term_pays_on_the_step_the_goal_is_first_reached_
         if terminated or truncated:
             break
     assert terminated and info["fell"] and info["reward_fall"] == -W.fall_cost and not info["is_success"]
+
+
+#: On each context the point of the highest mean return under the v0 reward and the most successful point
+#: (``baselines/fixed_offsets.json``, v0 and v1 grid searches).
+AGREEMENT = {"SnakeGym/PoleHeld-v1": [("estimate", 0.05, 0.02), ("estimate", 0.05, 0.05)],
+             "SnakeGym/PoleWidening-v1": [("estimate", 0.1, 0.1), ("estimate", 0.15, 0.125)]}
+
+
+def wilson_low(successes: int, n: int, z: float = 1.959964) -> float:
+    p = successes / n
+    return ((p + z * z / (2 * n)) - z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n))) / (1 + z * z / n)
+
+
+@pytest.mark.parametrize("env_id", list(AGREEMENT))
+def test_the_return_ranks_fixed_offsets_as_success_does_where_the_v0_reward_did_not(env_id):
+    """The grid point of the higher mean return succeeds within the interval of the more successful one under
+    the v1 reward; without its goal and fall terms (the v0 reward) it does not, on the same episodes."""
+    import gymnasium as gym
+
+    from baselines import FixedOffsets
+
+    scores = []
+    for reference, rho_a, rho_phi in AGREEMENT[env_id]:
+        policy = FixedOffsets(rho_a, rho_phi, phase_reference=reference)
+        env = gym.make(env_id, **policy.env_kwargs)
+        v1, v0, successes = [], [], []
+        for seed in range(1000, 1012):
+            env.reset(seed=seed)
+            total = without = 0.0
+            while True:
+                _, reward, terminated, truncated, info = env.step(policy.action)
+                total += reward
+                without += reward - info["reward_goal"] - info["reward_fall"]
+                if terminated or truncated:
+                    break
+            v1.append(total)
+            v0.append(without)
+            successes.append(info["is_success"])
+        scores.append((np.mean(v1), np.mean(v0), int(np.sum(successes))))
+    n = 12
+    most = max(range(len(scores)), key=lambda i: scores[i][2])
+    interval_low = wilson_low(scores[most][2], n)
+    for which, reward in ((0, "v1"), (1, "v0")):
+        best = max(range(len(scores)), key=lambda i: scores[i][which])
+        inside = scores[best][2] / n >= interval_low
+        assert inside == (reward == "v1"), (reward, scores)
