@@ -1,16 +1,17 @@
 """Compare every baseline and every learned policy on every task, on the same seeds: tables, plots, videos.
 
-    python scripts/evaluate.py [--seeds 20] [--full] [--workers N] [--out docs/evaluation] [--video]
+    python scripts/evaluate.py [--seeds 10] [--full] [--workers N] [--out docs/evaluation] [--video]
 
 The main job of the project.  Policies: the paper's three controllers (open loop, IV-A curvature compliance,
 IV-B curvature + position compliance, at the paper's offsets), the strongest fixed offsets per task
 (:func:`baselines.best_fixed_offsets`, tuned on seeds 1000-1005: ``best fixed rho`` by return, ``most
 successful fixed rho`` by success rate and then return), and every learned policy found under
-``models/`` (:mod:`snake_gym.learned`).  Tasks: the six registered ids at their defaults.  Seeds: the
+``models/`` (:mod:`snake_gym.learned`).  Tasks: the six named tasks at their defaults, and each at twice its
+duration (``PoleClimb-v1 x2``: a policy that reaches the goal and lets go later fails there).  Seeds: the
 evaluation seeds 100000, 100001, ... (:func:`snake_gym.evaluation.evaluation_seeds`), disjoint from tuning and
-training.  Episodes run on all cores (:func:`snake_gym.evaluation.evaluate`); the default (20 seeds) takes
-about 10 minutes on 2 cores with the five shipped learned policies (570 s measured), ``--full`` (50 seeds)
-about 23 (1388 s).
+training.  Episodes run on all cores (:func:`snake_gym.evaluation.evaluate`); the default is 10 seeds a cell
+(20 before the twice-duration rows came, which cost twice the episodes' length), ``--full`` 50.  The README
+gives the measured times.
 
 It prints one table per task (mean with a 95 % bootstrap interval, the return's interquartile mean, success
 and fall rates, climb speed, time to success, energy per metre, peak torque, and on PoleHeld the force and
@@ -66,6 +67,7 @@ from snake_gym.evaluation import (  # noqa: E402
     run_episode,
     summarize,
 )
+from snake_gym.envs.context import NAMED_CONTEXTS  # noqa: E402
 from snake_gym.learned import find_learned_policies  # noqa: E402
 from snake_gym.provenance import commit, describe, stack  # noqa: E402
 from snake_gym.report import (  # noqa: E402
@@ -79,7 +81,11 @@ from snake_gym.report import (  # noqa: E402
 )
 
 ROOT = Path(__file__).resolve().parents[1]
+#: The six named tasks at their defaults, then each at twice its duration (a standard row: a policy that climbs
+#: past the goal and lets go later fails there).
 TASKS = [Task(env_id.split("/")[1], env_id) for env_id in snake_gym.TASK_IDS]
+TASKS += [Task(f"{t.name} x2", t.env_id, {"episode_duration": 2 * NAMED_CONTEXTS[t.name.removesuffix("-v1")]
+                                          .fixed_worlds()[0].duration_s}) for t in list(TASKS)]
 #: The folder in ``--out`` where a run keeps its finished episodes until every file is written.
 JOURNALS = ".journal"
 
@@ -152,7 +158,7 @@ def videos(entries: dict, tasks, seed: int, out: Path) -> list[Path]:
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--seeds", type=int, default=20, help="episodes per policy and task (default 20)")
+    parser.add_argument("--seeds", type=int, default=10, help="episodes per policy and task (default 10)")
     parser.add_argument("--full", action="store_true", help="50 episodes per cell")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes (default: all cores)")
     parser.add_argument("--grid-seeds", type=int, default=2, help="episodes per fixed-offset grid point (0: none)")

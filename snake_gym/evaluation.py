@@ -479,8 +479,8 @@ def _close_worker_envs() -> None:
 # ---------------------------------------------------------------------------------------------- summaries
 #: The metrics a cell is summarised by: (name, EpisodeRecord field or function of one, unit).
 METRICS = (
+    ("success", "success", "fraction"),  # the objective first, then the return
     ("return", "episode_return", "-"),
-    ("success", "success", "fraction"),
     ("fell", "fell", "fraction"),
     ("climbed", "climbed_m", "m"),
     ("climb speed", "climb_speed_m_s", "m/s"),

@@ -21,7 +21,8 @@ from snake_gym.evaluation import METRICS, evaluation_seeds
 #: The task whose tables add the hand's columns.
 HELD = "PoleHeld-v1"
 #: Columns of the printed table: (metric, header, scale, digits); the held task adds HELD_COLUMNS.
-COLUMNS = [("return", "return", 1, 1), ("success", "success %", 100, 0), ("fell", "fell %", 100, 0),
+#: Success first (the objective), return after it.
+COLUMNS = [("success", "success %", 100, 0), ("return", "return", 1, 1), ("fell", "fell %", 100, 0),
            ("climb speed", "climb (cm/s)", 100, 2), ("time to success", "to success (s)", 1, 1),
            ("energy per metre", "energy/m (N²m s)", 1, 0), ("peak motor torque", "peak torque (N m)", 1, 2)]
 HELD_COLUMNS = [("peak hold force", "hand force (N)", 1, 0), ("peak hold torque", "hand torque (N m)", 1, 2),
@@ -48,17 +49,17 @@ def markdown_tables(summary: dict, names, tasks, n_seeds: int, episodes: str | N
     lines = [f"Mean [95 % bootstrap interval] over {episodes}; IQM: interquartile mean of the return; "
              "time to success and energy per metre over the episodes that succeeded or climbed.\n"]
     for task in tasks:
-        cols = COLUMNS + (HELD_COLUMNS if task.name == HELD else [])
+        cols = COLUMNS + (HELD_COLUMNS if task.name.startswith(HELD) else [])
         lines.append(f"\n### {task.name}\n")
-        lines.append("| policy | " + " | ".join(h for _, h, _, _ in cols[:1]) + " | IQM | "
-                     + " | ".join(h for _, h, _, _ in cols[1:]) + " |")
+        lines.append("| policy | " + " | ".join(h for _, h, _, _ in cols[:2]) + " | return IQM | "
+                     + " | ".join(h for _, h, _, _ in cols[2:]) + " |")
         lines.append("|---" * (len(cols) + 2) + "|")
         for name in names:
             s = summary[name][task.name]
             cells = [fmt(s[m], sc, d) for m, _, sc, d in cols]
             r = s["return"]
             iqm = f"{r['iqm']:.1f}"
-            lines.append(f"| {name} | {cells[0]} | {iqm} | " + " | ".join(cells[1:]) + " |")
+            lines.append(f"| {name} | {cells[0]} | {cells[1]} | {iqm} | " + " | ".join(cells[2:]) + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -353,8 +353,10 @@ class SnakePoleEnv(gym.Env):
         self._worlds: collections.OrderedDict[SimConfig, SnakePoleSim] = collections.OrderedDict()
         #: The context of the current episode (before the first reset: the starting world's).
         self.context: EpisodeContext = first
-        #: The current episode's time limit (s): its context's ``duration_s``.
-        self.episode_duration = first.duration_s
+        #: The current episode's time limit (s): its context's ``duration_s``; before the first reset, the fixed
+        #: context's, or the mean of 64 draws of a drawing distribution (a rough cost of an episode).
+        self.episode_duration = first.duration_s if fixed else float(np.mean(
+            [self.contexts.sample(np.random.default_rng(k)).duration_s for k in range(64)]))
         # Every phase a reset may start from is solved now for each fixed world, so that no seed can make
         # reset() fail later (and each placement is then remembered).  A drawing distribution's worlds are
         # known to wrap at every phase from the shipped table (snake_gym.envs.context).
