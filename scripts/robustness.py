@@ -32,7 +32,7 @@ from snake_gym.atomic_files import write_text
 from snake_gym.provenance import commit, describe, stack
 from baselines import TUNED_BASELINES, PositionCompliance
 from snake_gym.evaluation import Task, evaluate, evaluation_seeds, summarize
-from snake_gym.learned import LearnedPolicy, find_learned_policies
+from snake_gym.learned import LearnedPolicy, current_env_id, find_learned_policies
 
 ROOT = Path(__file__).resolve().parents[1]
 COMMON = [("nominal", {}), ("physics step 1.25 ms", {"physics_dt": 0.00125}),
@@ -77,7 +77,7 @@ def main(argv=None) -> None:
              f"hand felt (N) [95 %], over {args.seeds} episodes a cell (seeds {seeds[0]}-{seeds[-1]}).\n"]
     wall = time.perf_counter()
     for name, factory in found.items():
-        env_id = LearnedPolicy(factory.args[0]).metadata["env_id"]
+        env_id = current_env_id(LearnedPolicy(factory.args[0]).metadata["env_id"])
         held = "Held" in env_id
         policies = {f"learned: {name}": factory, **TUNED_BASELINES,
                     "IV-B position compliance": PositionCompliance()}

@@ -31,6 +31,21 @@ INTERFACE_KWARGS = ("phase_reference", "amplitude_reference", "max_rho_a", "max_
 ALGORITHMS = ("PPO", "SAC", "TD3", "A2C", "DDPG")
 
 
+#: The tasks whose id went from v0 to v1 (issue 22: the success criterion and the reward's goal and fall terms
+#: changed; the physics and the observations did not, so a policy trained on v0 runs on v1 as it did).
+_RENAMED_V0 = ("PoleClimb", "PoleTransition", "PoleTaper", "PoleHeld", "PoleWidening", "PoleWideningTaper")
+
+
+def current_env_id(env_id: str) -> str:
+    """The registered id of the task ``env_id`` names: a v0 task id (as a model trained before v1 records it)
+    becomes its v1 id; any other id is returned as it is."""
+    family, _, name = env_id.rpartition("/")
+    task, _, version = name.rpartition("-")
+    if version == "v0" and task in _RENAMED_V0:
+        return f"{family}/{task}-v1"
+    return env_id
+
+
 class LearnedPolicy:
     """A saved stable-baselines3 model with its metadata (module docstring).
 

@@ -12,7 +12,9 @@ import snake_gym.envs.snake_pole_env as env_module
 from snake_gym.envs import SnakePoleEnv
 from snake_gym.envs.context import (
     FAMILY_SPLITS,
+    CONTEXT_START_PHASES,
     INTERPOLATION_DIAMETERS_M,
+    MIN_CHANGE_HEIGHT_M,
     NAMED_CONTEXTS,
     TRAIN_DIAMETERS_M,
     EpisodeContext,
@@ -132,7 +134,7 @@ def test_the_splits_are_disjoint_and_draw_what_they_document():
         if c.changes:  # climbed at one nu that wraps every diameter (the shipped table)
             low, high = common_window(c.diameters)
             assert low <= c.nu <= high
-            assert c.changes[0][0] >= 1.0 - 1e-9 and c.pole.top_m >= c.goal_height_m + 3.0 - 1e-9
+            assert c.changes[0][0] >= MIN_CHANGE_HEIGHT_M - 1e-9 and c.pole.top_m >= c.goal_height_m + 3.0 - 1e-9
         if c.hold is not None:
             assert c.duration_s > c.hold.start_s + c.hold.duration_s
 
@@ -142,6 +144,20 @@ def test_the_shipped_wrap_table_is_what_it_says_at_one_diameter():
     low, high = wrap_windows()[0.05]
     assert wraps_at_every_phase(0.05, low + 2e-3) and wraps_at_every_phase(0.05, high - 2e-3)
     assert not wraps_at_every_phase(0.05, low - 2e-3) and not wraps_at_every_phase(0.05, high + 2e-3)
+
+
+def test_no_placement_spans_the_lowest_change_the_family_draws():
+    """The tallest placement (the 10 cm pole at the top of its window of nu, measured the tallest over every
+    split's diameters) stays below the lowest change."""
+    from snake_gym.gait import HelixGait
+    from snake_gym.placement import place_on_pole
+    from snake_gym.pole import PoleProfile
+    from snake_gym.world import SimConfig
+
+    nu = wrap_windows()[0.1][1] - 1e-3
+    config = SimConfig(pole=PoleProfile.constant(0.10, 4.0), nu=nu, start_height_m=0.3)
+    tops = [place_on_pole(config, HelixGait(16), phi).span_m[1] for phi in CONTEXT_START_PHASES]
+    assert 1.0 < max(tops) < MIN_CHANGE_HEIGHT_M - 0.03
 
 
 def test_the_family_draws_a_context_per_reset_and_a_seed_fixes_them():
@@ -239,3 +255,11 @@ def test_a_hold_at_a_change_needs_both():
     goal.step(truth(7.0, 0.8))
     assert not goal.step(truth(8.0, 0.9))  # climbed on after the release, not yet past the change
     assert goal.step(truth(30.0, 1.2))
+
+
+def test_a_model_trained_on_a_v0_task_names_its_v1_id():
+    from snake_gym.learned import current_env_id
+
+    assert current_env_id("SnakeGym/PoleWideningTaper-v0") == "SnakeGym/PoleWideningTaper-v1"
+    assert current_env_id("SnakeGym/PoleFamily-v0") == "SnakeGym/PoleFamily-v0"
+    assert current_env_id("SnakeGym/PoleHeld-v1") == "SnakeGym/PoleHeld-v1"

@@ -15,21 +15,24 @@ split                  what it draws (each kind with equal probability)
 ``train``              on diameters ``5, 6, ..., 15 cm`` (:data:`TRAIN_DIAMETERS_M`):
                        *constant*: a pole of one diameter, episode ``U(10, 20)``;
                        *step*: an ordered pair of different diameters (narrowing or widening) that one
-                       ``nu`` wraps (:func:`common_window`), the change at ``U(1.0, 1.3)``, episode ``U(30, 50)``;
-                       *taper*: the same pairs, over ``U(0.25, 0.75)``, episode ``U(40, 60)``;
+                       ``nu`` wraps (:func:`common_window`), the change at ``U(1.15, 1.45)``, episode
+                       ``U(35, 55)``; *taper*: the same pairs, over ``U(0.25, 0.75)``, episode ``U(45, 65)``;
                        *held*: a constant pole and a person's hand on link 0 from ``U(2, 6)`` for ``U(2, 4)``,
                        episode ``U(12, 20)``
 ``test_interpolation`` the same kinds and ranges on diameters ``5.5, 6.5, ..., 14.5 cm``
                        (:data:`INTERPOLATION_DIAMETERS_M`), which ``train`` never draws
 ``test_extrapolation`` *outside*: a constant pole of 4-4.5 or 16-20 cm, or a step or taper between a diameter
                        inside 5-15 cm and one outside it, where one ``nu`` wraps both;
-                       *two changes*: two steps on one pole (three training diameters, the second change
-                       ``U(0.4, 0.6)`` above the first), episode ``U(50, 70)``;
-                       *held at a change*: a step of training diameters and a hand from ``U(14, 22)`` s,
-                       when the paper's controllers are near the change, for ``U(2, 4)``, episode ``U(40, 60)``
+                       *two changes*: two steps on one pole (three training diameters, the first at
+                       ``U(1.15, 1.35)``, the second ``U(0.4, 0.6)`` above it), episode ``U(55, 75)``;
+                       *held at a change*: a step of training diameters and a hand from ``U(16, 24)`` s,
+                       when the paper's controllers are near the change, for ``U(2, 4)``, episode ``U(45, 65)``
 =====================  ===================================================================================
 
-The robot starts 0.4 m up on a constant pole and 0.3 m up below a change.  On a constant pole it is placed along
+The robot starts 0.4 m up on a constant pole and 0.3 m up below a change, which begins at least
+:data:`MIN_CHANGE_HEIGHT_M` up: the tallest placement of any split's start diameter, at any ``nu`` of its window,
+reaches 1.096 m (measured at each diameter's window ends and middle, at the 12 start phases), and a change the
+robot spans at its start would leave no task.  On a constant pole it is placed along
 the ray ``A = 3 nu`` (``nu=None``, as ``PoleClimb``); a pole with changes is climbed at one ``nu`` (only ``A``
 adapts), ``WINDOW_FRACTION`` of the way up the window that wraps all its diameters at every start phase,
 read from the shipped table (``snake_gym/envs/data/wrap_windows.json``, ``scripts/wrap_windows.py``), so no
@@ -69,6 +72,9 @@ CONTEXT_START_PHASES = tuple(k * np.pi / 12 for k in range(12))
 #: Where in the common window of nu a pole with changes is climbed (0: its bottom, 1: its top); as
 #: :data:`snake_gym.envs.pole_transition.WINDOW_FRACTION`, near the top, away from the narrow pole's limit.
 WINDOW_FRACTION = 0.8
+#: The lowest change the family draws (m): above every placement's span (the module docstring), and the named
+#: tasks' 1.15 m.
+MIN_CHANGE_HEIGHT_M = 1.15
 #: Height of the pole above its last change (m), and of a constant pole of the family (m).
 POLE_ABOVE_CHANGE_M = 3.0
 FAMILY_CONSTANT_POLE_M = 4.0
@@ -438,29 +444,30 @@ class FamilyDistribution(ContextDistribution):
             return constant_context(pick(diameters), _uniform(rng, 12.0, 20.0), hold=_hand(start, length))
         if kind in ("step", "taper"):
             pair = pick(_pairs(diameters))
-            height = _uniform(rng, 1.0, 1.3)
+            height = _uniform(rng, MIN_CHANGE_HEIGHT_M, MIN_CHANGE_HEIGHT_M + 0.3)
             if kind == "step":
-                return change_context(pair, height, _uniform(rng, 30.0, 50.0))
-            return change_context(pair, height, _uniform(rng, 40.0, 60.0), length_m=_uniform(rng, 0.25, 0.75))
+                return change_context(pair, height, _uniform(rng, 35.0, 55.0))
+            return change_context(pair, height, _uniform(rng, 45.0, 65.0), length_m=_uniform(rng, 0.25, 0.75))
         if kind == "outside":
             outside = tuple(d for d in OUTSIDE_DIAMETERS_M if _window_of(d) is not None)
             which = int(rng.integers(3))
             if which == 0:
                 return constant_context(pick(outside), _uniform(rng, 10.0, 20.0))
             pair = pick(_pairs(TRAIN_DIAMETERS_M, outside))
-            height = _uniform(rng, 1.0, 1.3)
+            height = _uniform(rng, MIN_CHANGE_HEIGHT_M, MIN_CHANGE_HEIGHT_M + 0.3)
             if which == 1:
-                return change_context(pair, height, _uniform(rng, 30.0, 50.0))
-            return change_context(pair, height, _uniform(rng, 40.0, 60.0), length_m=_uniform(rng, 0.25, 0.75))
+                return change_context(pair, height, _uniform(rng, 35.0, 55.0))
+            return change_context(pair, height, _uniform(rng, 45.0, 65.0), length_m=_uniform(rng, 0.25, 0.75))
         if kind == "two changes":
             triple = pick(_triples(TRAIN_DIAMETERS_M))
-            first = _uniform(rng, 1.0, 1.2)
+            first = _uniform(rng, MIN_CHANGE_HEIGHT_M, MIN_CHANGE_HEIGHT_M + 0.2)
             second = first + DEFAULT_SHOULDER_M + _uniform(rng, 0.4, 0.6)
-            return change_context(triple, (first, second), _uniform(rng, 50.0, 70.0))
+            return change_context(triple, (first, second), _uniform(rng, 55.0, 75.0))
         # held at a change
         pair = pick(_pairs(TRAIN_DIAMETERS_M))
-        hold = _hand(_uniform(rng, 14.0, 22.0), _uniform(rng, 2.0, 4.0))
-        return change_context(pair, _uniform(rng, 1.0, 1.3), _uniform(rng, 40.0, 60.0), hold=hold)
+        hold = _hand(_uniform(rng, 16.0, 24.0), _uniform(rng, 2.0, 4.0))
+        return change_context(pair, _uniform(rng, MIN_CHANGE_HEIGHT_M, MIN_CHANGE_HEIGHT_M + 0.3),
+                              _uniform(rng, 45.0, 65.0), hold=hold)
 
 
 #: The family's distributions by name.
