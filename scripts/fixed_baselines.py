@@ -10,8 +10,8 @@ distribution), runs 1-4 the neighbourhood of run 0's winner on their own draws; 
 run 0 is the shipped grid search (``baselines/fixed_offsets.json``) and runs 1-4 search the neighbourhood of
 its winner on each named task, 6 seeds each.
 
-``table`` evaluates every selection run's winner, and the paper's three controllers (one run each: nothing is
-selected), on evaluation seeds 100000, 100001, ... (disjoint from every selection seed): the six named
+``table`` evaluates every selection run's winner, the paper's three controllers (one run each: nothing is
+selected) and the learned policies under ``--models`` (one training run each), on evaluation seeds 100000, 100001, ... (disjoint from every selection seed): the six named
 contexts and each at twice its duration (``--seeds`` episodes each), and the family's two test splits
 (``--test-seeds`` draws each).  It writes ``docs/evaluation/fixed_baselines.{md,json}`` and the performance
 profile ``docs/evaluation/fixed_baselines_profile.png``: success rate first, then normalised return, as IQM and
@@ -50,6 +50,7 @@ from snake_gym import stats
 from snake_gym.atomic_files import save_figure, write_text
 from snake_gym.envs.context import NAMED_CONTEXTS
 from snake_gym.evaluation import Task, evaluate, evaluation_seeds
+from snake_gym.learned import find_learned_policies
 from snake_gym.provenance import commit, describe, stack
 
 SELECTION = ROOT / "baselines" / "fixed_selection.json"
@@ -178,7 +179,8 @@ def table(args) -> None:
     cols = columns(args.seeds, args.test_seeds)
     family_points = [point_key(run["winner"]) for run in selection["family"]["runs"]]
     paper = {name: make() for name, make in PAPER_BASELINES.items()}
-    everywhere = {point_name(p): policy_of(p) for p in dict.fromkeys(family_points)} | paper
+    learned = {f"learned: {name}": factory for name, factory in find_learned_policies(args.models).items()}
+    everywhere = {point_name(p): policy_of(p) for p in dict.fromkeys(family_points)} | paper | learned
     # episodes[(policy, column)] -> records
     episodes: dict[tuple[str, str], list] = {}
     for seeds_kind in sorted({len(c[2]) for c in cols}):
@@ -214,7 +216,7 @@ def table(args) -> None:
     runs = {FAMILY_NAME: [lambda c, n, p=p: point_name(p) for p in family_points],
             PER_TASK_NAME: [lambda c, n, k=k: (None if n is None else f"{n}|{point_name(per_task_points[n][k])}")
                             for k in range(n_runs)],
-            **{name: [lambda c, n, name=name: name] for name in paper}}
+            **{name: [lambda c, n, name=name: name] for name in (*paper, *learned)}}
     success = {name: matrix(fs, lambda r: float(r.success)) for name, fs in runs.items()}
     returns = {name: matrix(fs, lambda r: r.episode_return) for name, fs in runs.items()}
     # Normalised return on the named contexts: 0 the grid's worst point (its mean over the grid search's seeds),
@@ -239,7 +241,8 @@ def table(args) -> None:
              f"Made by `{out['command']}` at {out['commit'][:12]} on {out['date']} "
              f"({time.perf_counter() - started:.0f} s), on {describe(out['stack'])}.", "",
              "Success rate per `runs x contexts` (a run: one selection of a fixed baseline; the paper's "
-             "controllers are not selected, so they have one run and a point interval), with 95 % stratified "
+             "controllers are not selected, and each shipped learned policy is one training run, so they have "
+             "one run and a point interval), with 95 % stratified "
              "bootstrap intervals over runs (`snake_gym.stats`). Evaluation seeds "
              f"{cols[0][2][0]}-{cols[0][2][-1]} on each named context and at twice its duration, "
              f"{cols[-1][2][0]}-{cols[-1][2][-1]} on each test split; every selection seed is below 100000. "
@@ -381,6 +384,8 @@ def main(argv=None) -> None:
     t.add_argument("--test-seeds", type=int, default=20, help="evaluation draws per test split")
     t.add_argument("--bootstrap-seed", type=int, default=0)
     t.add_argument("--out", type=Path, default=OUT, help="folder for the table, its record and the profile")
+    t.add_argument("--models", type=Path, default=ROOT / "models",
+                   help="learned policies to add, one run each (an empty folder: none)")
     s.add_argument("--runs", type=int, default=SELECTION_RUNS, help="selection runs per baseline")
     s.add_argument("--per-task-seeds", type=int, default=PER_TASK_SEEDS,
                    help="seeds per point and task in the per-task runs after the first")

@@ -53,8 +53,10 @@ def test_select_then_table_end_to_end_on_a_small_budget(tmp_path):
                             "2", "--per-task-seeds", "1", *common], capture_output=True, text=True, timeout=600)
     assert again.returncode == 0 and "family run" not in again.stdout  # resumed: nothing left to run
     out = tmp_path / "table"
+    (tmp_path / "no_models").mkdir()
     table = subprocess.run([sys.executable, str(SCRIPT), "table", "--seeds", "1", "--test-seeds", "1", "--out",
-                            str(out), *common], capture_output=True, text=True, timeout=600)
+                            str(out), "--models", str(tmp_path / "no_models"), *common], capture_output=True,
+                           text=True, timeout=600)
     assert table.returncode == 0, table.stderr
     result = json.loads((out / "fixed_baselines.json").read_text())
     assert result["columns"] == ["PoleClimb", "PoleClimb x2", "test_interpolation", "test_extrapolation"]
