@@ -272,7 +272,6 @@ def table(args) -> None:
         mu, ml, mh = stats.interval(m, stats.mean, rng=rng)
         summary.setdefault(name, {})["normalised_return_named"] = {"iqm": [q, ql, qh], "mean": [mu, ml, mh]}
         lines.append(f"| {name} | {q:.2f} [{ql:.2f}, {qh:.2f}] | {mu:.2f} [{ml:.2f}, {mh:.2f}] |")
-    everywhere_cols = [j for j, c in enumerate(cols) if not np.isnan(success[FAMILY_NAME][:, j]).any()]
     lines += ["", f"Probability that the {FAMILY_NAME} improves on each other baseline in success rate, over "
               "the named contexts, with its 95 % stratified bootstrap interval:", "",
               "| against | P(family > it), named | P(family > it), named x2 |", "|---|---|---|"]
@@ -307,7 +306,7 @@ def table(args) -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     write_text(args.out / "fixed_baselines.md", "\n".join(lines) + "\n")
     write_text(args.out / "fixed_baselines.json", json.dumps(out, indent=1) + "\n")
-    profile(success, everywhere_cols, args.out / "fixed_baselines_profile.png", rng)
+    profile(success, names, args.out / "fixed_baselines_profile.png", np.random.default_rng(args.bootstrap_seed + 1))
     print("\n".join(lines))
 
 
@@ -354,24 +353,37 @@ def grid_agreement() -> str:
     return "\n".join(lines)
 
 
-def profile(success: dict, cols: list[int], path: Path, rng) -> None:
+def profile(success: dict, names: list[str], path: Path, rng) -> None:
+    """``fixed_baselines_profile.png``: each baseline's performance profile of success rates over its
+    ``runs x contexts`` (the contexts it has an entry on: the per-task rho has none on the test splits), with
+    a 95 % stratified bootstrap band."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     taus = np.linspace(0, 1, 101)
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, ax = plt.subplots(figsize=(7, 4.5))
     for name, m in success.items():
+        m = np.asarray(m, dtype=float)
+        cols = [j for j in range(m.shape[1]) if not np.isnan(m[:, j]).any()]
         curve, low, high = stats.profile_band(m[:, cols], taus, rng=rng, n_resamples=500)
-        ax.plot(taus, curve, label=name)
-        ax.fill_between(taus, low, high, alpha=0.2)
+        ax.step(taus, curve, where="post", label=f"{name} ({m.shape[0]} x {len(cols)})")
+        ax.fill_between(taus, low, high, step="post", alpha=0.15)
     ax.set_xlabel("success rate tau")
     ax.set_ylabel("fraction of runs x contexts above tau")
-    ax.set_title("Performance profiles: named, x2 and test contexts")
-    ax.legend(fontsize=7)
+    ax.set_title(f"Performance profiles over {len(names)} contexts (named, x2, test splits)")
+    ax.legend(fontsize=6)
     save_figure(fig, path)
     plt.close(fig)
+
+
+def replot(args) -> None:
+    """The profile again from ``fixed_baselines.json`` (no episode is run)."""
+    record = json.loads((args.out / "fixed_baselines.json").read_text())
+    profile(record["success"], record["columns"], args.out / "fixed_baselines_profile.png",
+            np.random.default_rng(record["bootstrap_seed"] + 1))
+    print(f"wrote {args.out / 'fixed_baselines_profile.png'}")
 
 
 def main(argv=None) -> None:
@@ -383,6 +395,8 @@ def main(argv=None) -> None:
     t.add_argument("--seeds", type=int, default=10, help="evaluation seeds per named context (and x2)")
     t.add_argument("--test-seeds", type=int, default=20, help="evaluation draws per test split")
     t.add_argument("--bootstrap-seed", type=int, default=0)
+    r = sub.add_parser("replot", help="the profile again from --out's fixed_baselines.json")
+    r.add_argument("--out", type=Path, default=OUT)
     t.add_argument("--out", type=Path, default=OUT, help="folder for the table, its record and the profile")
     t.add_argument("--models", type=Path, default=ROOT / "models",
                    help="learned policies to add, one run each (an empty folder: none)")
@@ -396,8 +410,8 @@ def main(argv=None) -> None:
         p.add_argument("--tasks", nargs="+", choices=list(NAMED_CONTEXTS), default=list(NAMED_CONTEXTS),
                        help="the named contexts covered (default all six)")
     args = parser.parse_args(argv)
-    TASKS[:] = args.tasks
-    (select if args.command == "select" else table)(args)
+    TASKS[:] = getattr(args, "tasks", TASKS)
+    {"select": select, "table": table, "replot": replot}[args.command](args)
 
 
 if __name__ == "__main__":
