@@ -39,7 +39,9 @@ import argparse
 import json
 import os
 import shlex
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from snake_gym.sweep import SweepError, baseline_policies, baseline_trials, grid_trials, run_sweep, training_trials
@@ -149,6 +151,11 @@ def main(argv=None) -> int:
         parser.error(str(err))
     command = shlex.join(["python", "scripts/sweep.py", *(argv if argv is not None else sys.argv[1:])])
     print(f"{len(trials)} trials into {args.out}", flush=True)
+    # Ctrl-C (SIGINT) interrupts and keeps what finished, also where the shell that started the sweep ignores
+    # SIGINT (a background job of a non-interactive shell inherits it ignored, and Python then never raises
+    # KeyboardInterrupt): ``kill -INT`` stops a background sweep as Ctrl-C stops one in the foreground.
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         result = run_sweep(trials, args.out, backend="serial" if args.serial else "ray", address=args.address,
                            num_cpus=args.num_cpus, cpus_per_trial=args.cpus_per_trial,

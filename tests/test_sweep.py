@@ -253,25 +253,18 @@ def test_an_interrupted_sweep_resumes_without_running_its_finished_trial_again(t
     grid_id = trial_id(grid_trials(["PoleClimb-v1"], 1, [("estimate", 0.1, 0.05)])[0])
     train_id = trial_id(training_trials(["ppo"], ["PoleClimb-v1"], [0], **TINY)[0])
     env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
-    proc = subprocess.Popen(command, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    # Started with SIGINT ignored, as a background job of a non-interactive shell is (and as this suite is when
+    # it runs in one): the sweep must still take Ctrl-C (kill -INT) as an interrupt.
+    proc = subprocess.Popen(command, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
     store = TrialStore(out)
     deadline = time.monotonic() + 120
     while store.load(grid_id) is None and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.2)
     assert store.load(grid_id) is not None, "the grid trial did not finish in time"
     assert store.load(train_id) is None, "the training finished before the interrupt: the test cannot interrupt it"
-    # Ctrl-C, and again if the first is lost: once in a full suite run the driver carried on past a single
-    # SIGINT sent just after the grid point was kept (Ray's driver holds it in a window we could not pin down),
-    # as a user would press Ctrl-C a second time.
-    for _ in range(3):
-        proc.send_signal(signal.SIGINT)
-        try:
-            output, _ = proc.communicate(timeout=8)
-            break
-        except subprocess.TimeoutExpired:
-            continue
-    else:
-        output, _ = proc.communicate(timeout=60)
+    proc.send_signal(signal.SIGINT)
+    output, _ = proc.communicate(timeout=60)
     assert proc.returncode == 130, output
     assert "run the same command again to resume" in output
     assert store.load(train_id) is None  # the interrupted training left nothing behind as finished
