@@ -69,13 +69,16 @@ WRAP_WINDOWS_PATH = Path(__file__).with_name("data") / "wrap_windows.json"
 WRAP_WINDOW_GRID_M = tuple(round(0.04 + 0.005 * k, 4) for k in range(33))
 #: The start phases every context must wrap at (rad): the environments' default ``k pi / 12``.
 CONTEXT_START_PHASES = tuple(k * np.pi / 12 for k in range(12))
-#: Where in the common window of nu a pole with changes is climbed (0: its bottom, 1: its top); as
-#: :data:`snake_gym.envs.pole_transition.WINDOW_FRACTION`, near the top, away from the narrow pole's limit.
+#: Where in the common window of nu a pole with changes is climbed (0: the narrow pole's limit, 1: the wide
+#: pole's), here and by :func:`snake_gym.envs.pole_transition.common_nu`.  The narrow pole's limit moves with the
+#: placement phase (at 10 -> 5 cm, 0.38 failed at 2 of 12 phases while 0.385, 0.83 of the way up the 0.36-0.39
+#: window, wrapped all 12), so stay near the top.
 WINDOW_FRACTION = 0.8
 #: The lowest change the family draws (m): above every placement's span (the module docstring), and the named
 #: tasks' 1.15 m.
 MIN_CHANGE_HEIGHT_M = 1.15
-#: Height of the pole above its last change (m), and of a constant pole of the family (m).
+#: Height of the pole above its last change (m: more than any gait climbs in the default episode), and of a
+#: constant pole of the family (m).
 POLE_ABOVE_CHANGE_M = 3.0
 FAMILY_CONSTANT_POLE_M = 4.0
 #: Where the robot starts (m, its lowest point): on a constant pole, and below a change.

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from snake_gym.envs.arguments import config_arg, real_arg, robot_kwarg
-from snake_gym.envs.context import EpisodeContext, FixedContext
+from snake_gym.envs.context import POLE_ABOVE_CHANGE_M, WINDOW_FRACTION, EpisodeContext, FixedContext
 from snake_gym.envs.pole_climb import no_contexts, placement_args, renamed_error
 from snake_gym.envs.snake_pole_env import SnakePoleEnv
 from snake_gym.hold import HoldConfig
@@ -14,15 +14,11 @@ from snake_gym.robot import SnakeRobotConfig
 from snake_gym.setups import TRANSITION_NU, TRANSITION_START_HEIGHT_M, TRANSITION_STEP_M
 from snake_gym.sim import wrap_for_pole
 
-#: Height of the pole above the change (m): more than any gait can climb in the default episode.
-POLE_ABOVE_CHANGE_M = 3.0
 #: The highest change of diameter, and the longest taper, taken (m): a kilometre is past any robot's climb, and
 #: far below where adding the pole above the change would be lost to float rounding.
 MAX_CHANGE_HEIGHT_M = 1000.0
-#: Where in the window of nu that wraps both diameters :func:`common_nu` chooses (0: the narrow pole's limit,
-#: 1: the wide pole's).  The narrow pole's limit moves with the placement phase (at 10 -> 5 cm, 0.38 failed at
-#: 2 of 12 phases while 0.385, 0.83 of the way up the 0.36-0.39 window, wrapped all 12), so stay near the top.
-WINDOW_FRACTION = 0.8
+# WINDOW_FRACTION (where in the window of nu common_nu chooses) and POLE_ABOVE_CHANGE_M (the pole above the
+# change) are snake_gym.envs.context's, one definition for the tasks and the family.
 
 
 def _wraps(diameter: float, nu: float, robot: SnakeRobotConfig) -> bool:
