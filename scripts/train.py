@@ -1,7 +1,7 @@
 """Train a learned offset policy with stable-baselines3 on any snake_gym task.
 
     python scripts/train.py --algo ppo --env SnakeGym/PoleHeld-v1 [--steps N] [--seed 0] [--n-envs N]
-                            [--vec-env auto|subproc|dummy] [--conf snake_gym/hyperparams/ppo.yml] [--run runs/NAME]
+                            [--vec-env auto|thread|subproc|dummy] [--threads N] [--conf snake_gym/hyperparams/ppo.yml] [--run runs/NAME]
                             [--resume CHECKPOINT.zip] [--ship models/NAME]
 
 Thin over stable-baselines3 (the code is :func:`snake_gym.training.train`, which the sweeps of
@@ -14,9 +14,9 @@ id in rl-zoo3's format (the same files train unchanged with ``python -m rl_zoo3.
 
 What a run does, all of it under ``--run`` (default ``runs/<algo>_<task>_seed<seed>``, ignored by git):
 
-* vectorised environments in worker processes (``SubprocVecEnv``, one per core by default; ``--vec-env
-  dummy`` keeps them in this process, as a one-CPU sweep trial does), seeded
-  ``10 * seed + i``; evaluation every ``--eval-freq`` steps on a separate environment seeded ``900 + seed``
+* vectorised environments stepped on threads of this process (:class:`snake_gym.sb3.ThreadVecEnv`, ``--threads``
+  of them, by default one per core; ``--vec-env subproc`` runs them in worker processes, SB3's
+  ``SubprocVecEnv``, and ``--vec-env dummy`` one after another in this process), seeded ``10 * seed + i``; evaluation every ``--eval-freq`` steps on a separate environment seeded ``900 + seed``
   (training seeds stay below 1000: tuning uses 1000 up and the evaluation script 100000 up);
 * checkpoints every ``--checkpoint-freq`` steps with the VecNormalize statistics beside them
   (``checkpoints/``), the best evaluated model (``best_model.zip``), CSV logs (and TensorBoard's where
@@ -55,8 +55,11 @@ def main(argv=None) -> None:
     parser.add_argument("--steps", type=int, help="total environment steps (default: the YAML's n_timesteps)")
     parser.add_argument("--seed", type=int, default=0, help="training seed, 0-89 (seeds stay below 1000)")
     parser.add_argument("--n-envs", type=int, help="vectorised environments (default: the YAML's, or one per core)")
-    parser.add_argument("--vec-env", choices=("auto", "subproc", "dummy"), default="auto",
-                        help="environments in worker processes or in this one (default: workers for more than one)")
+    parser.add_argument("--vec-env", choices=("auto", "thread", "subproc", "dummy"), default="auto",
+                        help="environments on threads of this process, in worker processes, or one after another "
+                             "here (default: threads for more than one)")
+    parser.add_argument("--threads", type=int, default=None,
+                        help="threads of --vec-env thread (default: the cores this process may use)")
     parser.add_argument("--run", help="run folder (default runs/<algo>_<task>_seed<seed>)")
     parser.add_argument("--resume", help="a checkpoint .zip to carry on from, or 'latest': the run's newest")
     parser.add_argument("--eval-freq", type=int, default=10_000, help="evaluate every this many steps")
@@ -85,7 +88,8 @@ def main(argv=None) -> None:
     command = shlex.join(["python", "scripts/train.py", *(argv if argv is not None else sys.argv[1:])])
     try:
         meta = train(args.env, args.algo, hp, run, total_steps=args.steps, seed=args.seed, n_envs=args.n_envs,
-                     vec_env=args.vec_env, eval_freq=args.eval_freq, eval_episodes=args.eval_episodes,
+                     vec_env=args.vec_env, num_threads=args.threads, eval_freq=args.eval_freq,
+                     eval_episodes=args.eval_episodes,
                      checkpoint_freq=args.checkpoint_freq, resume=args.resume, command=command, conf_name=conf.name)
     except TrainingError as err:
         raise SystemExit(str(err)) from None

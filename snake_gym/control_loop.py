@@ -167,14 +167,28 @@ class GaitControlLoop:
         return self.estimate
 
     def step(self, rho_a: float, rho_phi: float) -> LoopStep:
-        """Command the offsets for one control period, measure, update the filter, and check for a fall."""
+        """Command the offsets for one control period, measure, update the filter, and check for a fall.
+
+        The same as :meth:`begin_step`, then the world's :meth:`~snake_gym.sim.SnakePoleSim.physics`, then
+        :meth:`end_step` (a vector environment runs the physics of many worlds on threads in between)."""
+        self.begin_step(rho_a, rho_phi)
+        self.sim.physics()
+        return self.end_step()
+
+    def begin_step(self, rho_a: float, rho_phi: float) -> None:
+        """The command law, and the world's :meth:`~snake_gym.sim.SnakePoleSim.begin_step` with it."""
         if self.estimate is None:
             raise RuntimeError("call reset() before step()")
         sim = self.sim
         self.alpha_cmd = commanded_gait(self.estimate.alpha, self.alpha_cmd, sim.placement.alpha, rho_a, rho_phi,
                                         phase_reference=self.phase_reference,
                                         amplitude_reference=self.amplitude_reference)
-        theta = sim.step(self.alpha_cmd)
+        sim.begin_step(self.alpha_cmd)
+
+    def end_step(self) -> LoopStep:
+        """After the world's physics: measure, update the filter, and check for a fall."""
+        sim = self.sim
+        theta = sim.end_step()
         if sim.unstable:
             return LoopStep(alpha_cmd=self.alpha_cmd, estimate=self.estimate, truth=None, fell=False, unstable=True,
                             estimator_failed=False)

@@ -95,6 +95,7 @@ class SnakePoleSim:
         self._limit = robot.joint_limit_rad
         self._rng = np.random.default_rng(seed)
         self._n_steps = 0
+        self._grip_before = self._theta = None  # carried between a step's parts (begin_step, physics, end_step)
         self.joint_targets_clipped = 0
         #: How far the centre of mass slid (m) between letting go and the end of settling (> 0: down); NaN
         #: before the first :meth:`reset`.
@@ -223,7 +224,17 @@ class SnakePoleSim:
 
         Give either ``alpha_command = (phi, A, nu)``, turned into joint angles by the helix gait, or
         ``joint_command`` (rad, ``(n_joints,)``).  Commands beyond the joint limits are clipped to them.
+
+        A step is three calls, which a vector environment makes separately (:mod:`snake_gym.vector`):
+        :meth:`begin_step` (the command and the hold: Python), :meth:`physics` (MuJoCo, which lets other
+        threads run) and :meth:`end_step` (the encoders' reading).
         """
+        self.begin_step(alpha_command, joint_command=joint_command)
+        self.physics()
+        return self.end_step()
+
+    def begin_step(self, alpha_command=None, *, joint_command=None) -> None:
+        """The first part of :meth:`step`: set the servos' targets and the hold for the coming period."""
         if (alpha_command is None) == (joint_command is None):
             raise ValueError("give exactly one of alpha_command and joint_command")
         if joint_command is None:
@@ -238,21 +249,30 @@ class SnakePoleSim:
         np.maximum(np.minimum(target, self._limit, out=d.ctrl), -self._limit, out=d.ctrl)  # np.clip, cheaper
         #: How many joint targets of the last command lay beyond the joint range and were clipped to it.
         self.joint_targets_clipped = int(np.count_nonzero(d.ctrl != target))
-        cfg = self.config
-        grip_before = None
+        self._grip_before = None
         if self.hold is not None:
-            self.hold.update(self.time_s, cfg.control_dt_s)
-            grip_before = self.hold.grip_position()
+            self.hold.update(self.time_s, self.config.control_dt_s)
+            self._grip_before = self.hold.grip_position()
+        self._theta = None
+
+    def physics(self) -> None:
+        """The second part of :meth:`step`: one control period of MuJoCo's physics (with a feedback latency,
+        the encoders are read the latency before its end)."""
+        cfg = self.config
         latency = cfg.n_latency_steps
         if latency:
-            mujoco.mj_step(self.model, d, nstep=cfg.n_substeps - latency)
-            theta = self.measure()
-            mujoco.mj_step(self.model, d, nstep=latency)
+            mujoco.mj_step(self.model, self.data, nstep=cfg.n_substeps - latency)
+            self._theta = self.measure()
+            mujoco.mj_step(self.model, self.data, nstep=latency)
         else:
-            mujoco.mj_step(self.model, d, nstep=cfg.n_substeps)
-            theta = self.measure()
-        if grip_before is not None:
-            self.hold.add_grip_work(grip_before)
+            mujoco.mj_step(self.model, self.data, nstep=cfg.n_substeps)
+
+    def end_step(self) -> np.ndarray:
+        """The last part of :meth:`step`: the measured joint angles (rad)."""
+        theta = self._theta if self._theta is not None else self.measure()
+        self._theta = None
+        if self._grip_before is not None:
+            self.hold.add_grip_work(self._grip_before)
         self._n_steps += 1
         return theta
 

@@ -140,22 +140,36 @@ def wrapper_class(env_wrapper):
     return wrap
 
 
-def make_envs(env_id: str, hp: dict, n_envs: int, seed: int, eval_env: bool = False, vec_env: str = "auto"):
-    """The vectorised environments of a run: ``n_envs`` copies seeded ``seed + i``, in worker processes
-    (``vec_env="subproc"``, SB3's ``SubprocVecEnv`` with forkserver) or in this process (``"dummy"``);
-    ``"auto"`` takes worker processes for more than one copy.  Wrapped in VecNormalize when the
-    hyperparameters ask (an evaluation copy neither updates the statistics nor scales the reward).
+#: The kinds of vectorised environment :func:`make_envs` makes.
+VEC_ENVS = ("auto", "thread", "subproc", "dummy")
 
-    The two kinds give the same episodes but not bit-identical training: SB3's ``DummyVecEnv`` stores rewards
-    as float32, ``SubprocVecEnv`` as float64."""
+
+def make_envs(env_id: str, hp: dict, n_envs: int, seed: int, eval_env: bool = False, vec_env: str = "auto",
+              num_threads: int | None = None):
+    """The vectorised environments of a run: ``n_envs`` copies seeded ``seed + i``, as
+    :class:`snake_gym.sb3.ThreadVecEnv` (``vec_env="thread"``: one process, the worlds stepped on
+    ``num_threads`` threads, by default one per core; SB3's ``VecMonitor`` keeps the episode statistics), in
+    worker processes (``"subproc"``, SB3's ``SubprocVecEnv`` with forkserver) or one after another in this process
+    (``"dummy"``, SB3's ``DummyVecEnv``); ``"auto"`` takes threads for more than one copy.  Wrapped in
+    VecNormalize when the hyperparameters ask (an evaluation copy neither updates the statistics nor scales the
+    reward).
+
+    The three give the same episodes (``tests/test_vector.py``), and ``"thread"`` and ``"subproc"`` the same
+    training; ``DummyVecEnv`` stores rewards as float32, the other two as float64."""
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor, VecNormalize
 
-    if vec_env not in ("auto", "subproc", "dummy"):
-        raise ValueError(f"vec_env must be 'auto', 'subproc' or 'dummy', got {vec_env!r}")
-    kwargs = dict(env_id=env_id, n_envs=n_envs, seed=seed, env_kwargs=hp.get("env_kwargs") or {},
-                  wrapper_class=wrapper_class(hp.get("env_wrapper")))
-    if vec_env == "subproc" or (vec_env == "auto" and n_envs > 1):
+    if vec_env not in VEC_ENVS:
+        raise ValueError(f"vec_env must be one of {VEC_ENVS}, got {vec_env!r}")
+    env_kwargs = hp.get("env_kwargs") or {}
+    wrap = wrapper_class(hp.get("env_wrapper"))
+    kwargs = dict(env_id=env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, wrapper_class=wrap)
+    if vec_env == "thread" or (vec_env == "auto" and n_envs > 1):
+        from snake_gym.sb3 import ThreadVecEnv
+
+        vec = VecMonitor(ThreadVecEnv(env_id, n_envs, env_kwargs=env_kwargs, wrapper_class=wrap,
+                                      num_threads=num_threads, seed=seed))
+    elif vec_env == "subproc":
         vec = make_vec_env(**kwargs, vec_env_cls=SubprocVecEnv, vec_env_kwargs={"start_method": "forkserver"})
     else:
         vec = make_vec_env(**kwargs, vec_env_cls=DummyVecEnv)
@@ -295,7 +309,8 @@ def residual_metadata(hp: dict) -> dict | None:
 
 
 def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = None, seed: int = 0,
-          n_envs: int | None = None, vec_env: str = "auto", eval_freq: int = 10_000, eval_episodes: int = 5,
+          n_envs: int | None = None, vec_env: str = "auto", num_threads: int | None = None,
+          eval_freq: int = 10_000, eval_episodes: int = 5,
           checkpoint_freq: int = 20_000, resume: str | None = None, command: str | None = None,
           conf_name: str | None = None, progress: bool = True, torch_threads: int = 1,
           device: str = "cpu") -> dict:
@@ -307,7 +322,8 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
         total_steps: environment steps in all (default: the entry's ``n_timesteps``, else 100000).
         seed: 0-89 (module docstring).
         n_envs: vectorised environments (default: the entry's ``n_envs``, else one per core).
-        vec_env: ``"auto"``, ``"subproc"`` or ``"dummy"`` (:func:`make_envs`).
+        vec_env: ``"auto"``, ``"thread"``, ``"subproc"`` or ``"dummy"`` (:func:`make_envs`).
+        num_threads: threads of a ``"thread"`` vector env (default: the cores this process may use).
         eval_freq, eval_episodes: evaluate every this many steps, on this many episodes.
         checkpoint_freq: save a checkpoint every this many steps.
         resume: a checkpoint ``.zip`` to carry on from, or ``"latest"`` (the run's newest).
@@ -341,7 +357,7 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
 
     torch.set_num_threads(torch_threads)
     algo_cls = getattr(stable_baselines3, algo.upper())
-    env = make_envs(env_id, hp, n_envs, seed=10 * seed, vec_env=vec_env)
+    env = make_envs(env_id, hp, n_envs, seed=10 * seed, vec_env=vec_env, num_threads=num_threads)
     eval_env = make_envs(env_id, hp, 1, seed=900 + seed, eval_env=True)
     algo_kwargs = {k: v for k, v in hp.items() if k not in ZOO_KEYS and not k.startswith("_")}
     for key in ("learning_rate", "clip_range"):
@@ -391,7 +407,7 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
             "command": command if command is not None else " ".join(["python", *sys.argv]),
             "seed": seed, "commit": commit(), "date": datetime.date.today().isoformat(),
             "hyperparams": {k: v for k, v in hp.items() if not k.startswith("_")}, "conf": conf_name,
-            "n_envs": n_envs, "vec_env": type(env.venv if isinstance(env, VecNormalize) else env).__name__,
+            "n_envs": n_envs, "vec_env": type(env.unwrapped).__name__,
             "total_steps": total, "cpu_count": os.cpu_count(),
             "stable_baselines3": stable_baselines3.__version__, "stack": stack()}
     if meta["residual"] is not None:  # the interface a residual policy needs is its baseline's

@@ -571,20 +571,31 @@ class SnakePoleEnv(gym.Env):
         return self._obs.copy(), dict(self._info)
 
     def step(self, action):
+        self._begin_step(action)
+        self.sim.physics()
+        return self._end_step()
+
+    # A step in three parts: a vector environment (snake_gym.vector) runs many worlds' physics on threads between
+    # their _begin_step and _end_step; step() is the three in a row, so the two step the same.
+    def _begin_step(self, action) -> None:
         if self._estimate is None:
             raise gym.error.ResetNeeded("call reset() before step()")
         a0, a1 = self._checked_action(action).tolist()  # plain floats from here: this runs every step
         c0, c1 = min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)
         n_clipped = (c0 != a0) + (c1 != a1)
         rho_a, rho_phi = c0 * self.max_rho_a, c1 * self.max_rho_phi
-        dt = self.dt
         if self.phase_reference == "command":  # a phase velocity rho_phi / control_dt, whatever period a drawn rate gives
-            rho_phi_step = rho_phi * (dt / self.control_dt)
+            rho_phi_step = rho_phi * (self.dt / self.control_dt)
         else:
             rho_phi_step = rho_phi
         self._last_action = np.array([c0, c1])
+        self._pending = (rho_a, rho_phi, n_clipped)
+        self.loop.begin_step(rho_a, rho_phi_step)
 
-        result = self.loop.step(rho_a, rho_phi_step)
+    def _end_step(self):
+        rho_a, rho_phi, n_clipped = self._pending
+        dt = self.dt
+        result = self.loop.end_step()
         if result.failed:  # the state is not the robot's any more: report, score nothing
             info = dict(self._info, **dict.fromkeys(REWARD_TERMS, 0.0), motor_energy=0.0, servo_saturation=0.0,
                         time=self.sim.time_s, rho_a=float(rho_a),
@@ -593,7 +604,7 @@ class SnakePoleEnv(gym.Env):
                         physics_warnings=self.sim.describe_warnings(), **_feedback_info(result))
             self._info = info
             if result.unstable:
-                self._warn_unstable("during this step; the episode ends (info['sim_unstable'])")
+                self._warn_unstable("during this step; the episode ends (info['sim_unstable'])", stacklevel=4)
             return self._obs.copy(), 0.0, True, False, dict(info)
 
         truth, fell = result.truth, result.fell
@@ -622,11 +633,11 @@ class SnakePoleEnv(gym.Env):
             self.render()
         return self._obs.copy(), reward, bool(fell), bool(truncated and not fell), dict(self._info)
 
-    def _warn_unstable(self, when: str) -> None:
+    def _warn_unstable(self, when: str, stacklevel: int = 3) -> None:
         what = self._info["physics_warnings"] or "a non-finite state"  # the info just made for this step
         warnings.warn(f"the physics diverged at t = {self.sim.time_s:.3f} s (MuJoCo: {what}) {when}. A smaller "
                       f"physics_dt (now {self.sim.config.physics_dt_s} s) or gentler robot gains keep it stable; "
-                      "the next reset() starts afresh.", RuntimeWarning, stacklevel=3)
+                      "the next reset() starts afresh.", RuntimeWarning, stacklevel=stacklevel)
 
     def _make_info(self, truth, terms: dict, *, rho, n_clipped: int, fell: bool, success: bool,
                    twin_mapped: bool, unstable: bool, loop_step=None) -> dict:

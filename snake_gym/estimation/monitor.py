@@ -31,7 +31,6 @@ robot's residuals should be measured before they are trusted there.
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -72,7 +71,13 @@ class FaultMonitorConfig:
 
 
 class EncoderMonitor:
-    """Which encoders the filter should use, from their readings and innovations (module docstring)."""
+    """Which encoders the filter should use, from their readings and innovations (module docstring).
+
+    It runs at every control period, so its history is kept in place: the last ``window`` squared innovations
+    as one ``(window, n_joints)`` array in time order (shifted by a row per update, so that their mean sums in
+    the order a list of them would), and, per joint, how many readings in a row have equalled the one before
+    (a flat line is ``window`` equal readings, so the readings themselves need not be kept).
+    """
 
     def __init__(self, n_joints: int, config: FaultMonitorConfig | None = None):
         self.config = config or FaultMonitorConfig()
@@ -81,9 +86,15 @@ class EncoderMonitor:
 
     def reset(self) -> None:
         """Forget the history: every encoder is used again."""
-        self._squares: deque = deque(maxlen=self.config.window)
-        self._readings: deque = deque(maxlen=self.config.window)
-        self._use = np.ones(self.n_joints, dtype=bool)
+        n, window = self.n_joints, self.config.window
+        self._squares = np.empty((window, n))
+        self._n_squares = 0
+        self._last_reading = np.full(n, np.nan)
+        self._equal_run = np.zeros(n, dtype=np.int64)  # readings in a row equal to the one before
+        self._n_readings = 0
+        self._flat_now = np.zeros(n, dtype=bool)
+        self._use = np.ones(n, dtype=bool)
+        self._left_out: tuple[int, ...] = ()
 
     @property
     def use(self) -> np.ndarray:
@@ -93,23 +104,31 @@ class EncoderMonitor:
     @property
     def left_out(self) -> tuple[int, ...]:
         """The joints currently left out."""
-        return tuple(int(j) for j in np.flatnonzero(~self._use))
+        return self._left_out
+
+    def _set_use(self, use: np.ndarray) -> None:
+        self._use = use
+        self._left_out = () if use.all() else tuple(int(j) for j in np.flatnonzero(~use))
 
     def check_reading(self, theta) -> np.ndarray:
         """Record a reading and return the mask for its update: a joint that reads no number is left out at
         once, and one whose reading has not changed at all over the last ``window`` readings (flat-lined: a
         working encoder's noise always moves it) too."""
         theta = np.asarray(theta, dtype=float)
-        self._readings.append(theta.copy())
-        self._use &= np.isfinite(theta)
-        if len(self._readings) == self.config.window:
-            self._use &= ~self._flat()
+        run = self._equal_run
+        equal = theta == self._last_reading  # False for NaN, and for the first reading
+        run += 1
+        run[~equal] = 0
+        self._last_reading = theta.copy()
+        self._n_readings += 1
+        # Flat: every reading in the window (the last min(count, window)) equals the latest, and it is a number.
+        in_window = min(self._n_readings, self.config.window)
+        self._flat_now = (run >= in_window - 1) & np.isfinite(theta)
+        use = self._use & np.isfinite(theta)
+        if self._n_readings >= self.config.window:
+            use &= ~self._flat_now
+        self._set_use(use)
         return self.use
-
-    def _flat(self) -> np.ndarray:
-        readings = np.asarray(self._readings)
-        with np.errstate(invalid="ignore"):
-            return np.all(readings == readings[-1], axis=0) & np.isfinite(readings[-1])
 
     def observe(self, innovation) -> np.ndarray:
         """Record one update's innovations (rad; NaN where a joint read nothing) and return the mask for the
@@ -117,17 +136,32 @@ class EncoderMonitor:
         ``outlier_ratio`` times the median joint's is left out; a left-out joint comes back once it reads
         numbers that move and its RMS innovation is under ``recover_rad``."""
         y = np.asarray(innovation, dtype=float)
-        self._squares.append(np.where(np.isfinite(y), y * y, np.inf))
-        if len(self._squares) < self.config.window:
-            return self.use
-        rms = np.sqrt(np.mean(self._squares, axis=0))
-        median = float(np.median(rms))
+        squares, window = self._squares, self.config.window
+        if self._n_squares < window:
+            squares[self._n_squares] = np.where(np.isfinite(y), y * y, np.inf)
+            self._n_squares += 1
+            if self._n_squares < window:
+                return self.use
+        else:
+            squares[:-1] = squares[1:]
+            squares[-1] = np.where(np.isfinite(y), y * y, np.inf)
+        rms = np.sqrt(np.add.reduce(squares, axis=0) / window)  # np.mean's sum and division, without its wrapper
+        median = _median(rms.tolist())
         outlier = (rms > self.config.encoder_gate_rad) & (rms > self.config.outlier_ratio * median)
-        healthy = (rms < self.config.recover_rad) & ~self._flat()
-        self._use = np.where(self._use, ~outlier, healthy)
-        if not self._use.any():  # every encoder out is no measurement at all: trust them all again
-            self._use[:] = True
+        healthy = (rms < self.config.recover_rad) & ~self._flat_now
+        use = np.where(self._use, ~outlier, healthy)
+        if not use.any():  # every encoder out is no measurement at all: trust them all again
+            use[:] = True
+        self._set_use(use)
         return self.use
+
+
+def _median(values: list[float]) -> float:
+    """The median as ``np.median`` computes it (the mean of the two middle values for an even count), for a
+    short list without NaN."""
+    s = sorted(values)
+    k = len(s) // 2
+    return s[k] if len(s) % 2 else (s[k - 1] + s[k]) / 2
 
 
 class DivergenceMonitor:

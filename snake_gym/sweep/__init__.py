@@ -41,8 +41,9 @@ shipped from the driver with ``ship_code=True`` (a ``runtime_env`` of ``py_modul
 ``baselines`` as the driver has them).  ``backend="serial"`` runs the trials one after another in this
 process, with the same results (the sweep's measure of what Ray saves).
 
-A trial with one CPU trains with its environments in its own process (``vec_env="dummy"``), so a trial's
-result does not depend on where or beside what it runs; with more, in worker processes (``"subproc"``).
+A trial trains with its environments in its own process, stepped on as many threads as it has CPUs
+(``vec_env="thread"``, :class:`snake_gym.sb3.ThreadVecEnv`): the episodes, and so the trial's result, are the
+same whatever the number of threads, and whatever runs beside it.
 
 **Why Ray tasks and not Ray Tune.**  The trials are a fixed grid, with no search algorithm or early stopping
 for Tune to add; results of about 220 kB come back through the object store without the shared storage a

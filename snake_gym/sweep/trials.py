@@ -223,7 +223,7 @@ def _run_training(config: dict, task, result: dict, cpus: int, gpus: float) -> l
         run = Path(folder)
         meta = train(config["env_id"], config["algo"], config["hp"], run, total_steps=config["steps"],
                      seed=config["seed"], n_envs=config.get("n_envs"),
-                     vec_env="dummy" if cpus <= 1 else "subproc", eval_freq=config["eval_freq"],
+                     vec_env="thread", num_threads=max(int(cpus), 1), eval_freq=config["eval_freq"],
                      checkpoint_freq=config["steps"], command=f"snake_gym.sweep trial {trial_id(config)}",
                      conf_name=config.get("conf"), progress=False, device="cuda" if gpus else "cpu")
         if meta["interrupted"]:  # Ctrl-C reached the training: not a result, and not a failure either

@@ -1,0 +1,134 @@
+"""stable-baselines3's ``VecEnv`` on the thread-stepped vector environment (:mod:`snake_gym.vector`).
+
+    from snake_gym.sb3 import ThreadVecEnv
+    venv = ThreadVecEnv("SnakeGym/PoleFamily-v0", n_envs=8, seed=0)
+    model = PPO("MlpPolicy", venv).learn(100_000)
+
+:class:`ThreadVecEnv` gives SB3 what its ``DummyVecEnv`` and ``SubprocVecEnv`` give, from one
+:class:`~snake_gym.vector.SnakePoleVectorEnv` in Gymnasium's ``SAME_STEP`` autoreset mode: ``step_wait``
+returns the observations after any reset, ``dones = terminated | truncated``, and per world an info dict with
+``"TimeLimit.truncated"`` (``truncated and not terminated``) and, on the step an episode ends, its last
+observation as ``"terminal_observation"``; the reset's info goes to ``reset_infos``.  Seeds follow SB3:
+``seed(s)`` makes the next ``reset()`` seed world ``i`` with ``s + i``, as ``make_vec_env(..., seed=s)`` does,
+so the worlds play the episodes that ``DummyVecEnv`` and ``SubprocVecEnv`` of the same seed play
+(``tests/test_vector.py``).  Rewards are float64, as ``SubprocVecEnv`` returns them (``DummyVecEnv`` stores
+float32).  Episode statistics (``info["episode"]``) come from SB3's ``VecMonitor`` around it
+(:func:`snake_gym.training.make_envs`), since a per-world ``Monitor`` wrapper would keep a step from being split
+between the Python and the physics.
+
+Importing this module imports stable-baselines3 (and torch).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium.vector import AutoresetMode
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
+
+from snake_gym.vector import SnakePoleVectorEnv
+
+
+class ThreadVecEnv(VecEnv):
+    """``n_envs`` worlds of ``env_id`` as an SB3 ``VecEnv``, stepped on ``num_threads`` threads.
+
+    Args:
+        env_id: a registered snake_gym id.
+        n_envs: how many worlds.
+        env_kwargs: the environment's arguments (``gym.make(env_id, **env_kwargs)``).
+        wrapper_class: a Gymnasium wrapper (or callable ``env -> env``) for each world, as ``make_vec_env``'s
+            ``wrapper_class``; action wrappers keep the split step (:mod:`snake_gym.vector`).
+        num_threads: threads (default: the cores this process may use, at most ``n_envs``).
+        seed: seed the first reset with ``seed + i`` (as :meth:`seed`); the action spaces too.
+    """
+
+    def __init__(self, env_id: str, n_envs: int = 1, *, env_kwargs: dict | None = None, wrapper_class=None,
+                 num_threads: int | None = None, seed: int | None = None):
+        self.venv = SnakePoleVectorEnv(env_id, n_envs, num_threads=num_threads,
+                                       autoreset_mode=AutoresetMode.SAME_STEP,
+                                       wrappers=() if wrapper_class is None else (wrapper_class,),
+                                       **(env_kwargs or {}))
+        super().__init__(n_envs, self.venv.single_observation_space, self.venv.single_action_space)
+        self._actions: np.ndarray | None = None
+        if seed is not None:
+            self.seed(seed)
+            for i, env in enumerate(self.venv.envs):
+                env.action_space.seed(seed + i)
+
+    @property
+    def num_threads(self) -> int:
+        return self.venv.num_threads
+
+    def reset(self):
+        seeds = list(self._seeds)
+        options = self._options[0] if all(o == self._options[0] for o in self._options) else None
+        if options is None:
+            raise ValueError("ThreadVecEnv resets every world with the same options; got different ones per world")
+        obs, _ = self.venv.reset(seed=seeds, options=options or None)
+        self.reset_infos = [dict(info) for info in self._world_infos()]
+        self._reset_seeds()
+        self._reset_options()
+        return obs
+
+    def _world_infos(self) -> list[dict]:
+        return [info for info in self.venv._infos]
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions)
+
+    def step_wait(self):
+        if self._actions is None:
+            raise RuntimeError("step_wait() without step_async()")
+        actions, self._actions = self._actions, None
+        venv = self.venv
+        venv._step_worlds(actions.reshape(venv.action_space.shape))
+        obs = venv._observations.copy()
+        dones = venv._terminations | venv._truncations
+        infos = []
+        for i in range(self.num_envs):
+            final = venv._finals[i]
+            if final is not None:  # the episode ended at this step and the world was reset
+                info = dict(final[1])
+                info["terminal_observation"] = final[0]
+                self.reset_infos[i] = venv._infos[i]
+            else:
+                info = dict(venv._infos[i])
+            info["TimeLimit.truncated"] = bool(venv._truncations[i] and not venv._terminations[i])
+            infos.append(info)
+        return obs, venv._rewards.copy(), dones, infos
+
+    def close(self) -> None:
+        self.venv.close()
+
+    # ------------------------------------------------------------------------------------- attributes
+    def _indices(self, indices: VecEnvIndices) -> list[int]:
+        if indices is None:
+            return list(range(self.num_envs))
+        if isinstance(indices, int):
+            return [indices]
+        return list(indices)
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        return [self.venv.envs[i].get_wrapper_attr(attr_name) for i in self._indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        for i in self._indices(indices):
+            self.venv.envs[i].set_wrapper_attr(attr_name, value)
+
+    def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs) -> list:
+        return [self.venv.envs[i].get_wrapper_attr(method_name)(*method_args, **method_kwargs)
+                for i in self._indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
+        from stable_baselines3.common import env_util
+
+        return [env_util.is_wrapped(self.venv.envs[i], wrapper_class) for i in self._indices(indices)]
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        raise NotImplementedError("ThreadVecEnv does not render; render one world with "
+                                  "snake_gym.vector.SnakePoleVectorEnv(render_mode=...)")
+
+    def __repr__(self) -> str:
+        return f"ThreadVecEnv({self.venv.env_id!r}, n_envs={self.num_envs}, num_threads={self.num_threads})"

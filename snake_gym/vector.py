@@ -1,0 +1,486 @@
+"""Many worlds in one process: a Gymnasium vector environment that steps its worlds on a pool of threads.
+
+    envs = gym.make_vec("SnakeGym/PoleFamily-v0", num_envs=8, vectorization_mode="vector_entry_point")
+
+Every registered id has this class as its ``vector_entry_point`` (``gym.make_vec``'s default mode for them).
+:class:`SnakePoleVectorEnv` holds ``num_envs`` environments of one id, each with its own MuJoCo model and data,
+its own ``np_random`` and its own filter, and steps them on ``num_threads`` threads of this process (by default
+as many as the cores it may use).  MuJoCo's bindings release the GIL inside ``mj_step``, so while one thread
+integrates a world's physics another runs the Python around a step (the filter, the monitors, the reward, the
+truth); only that Python is serialised.  A thread takes the next world that has not been stepped yet, so a
+world that resets (a new context builds a world: 20-90 ms) does not hold the others back.
+
+**The same episodes.**  A world is exactly an environment made with ``gym.make(id, **kwargs)``: world ``i``
+after ``reset(seed=s)`` plays bit for bit what that environment plays after ``reset(seed=s + i)``, through its
+autoresets, whatever the number of threads (``tests/test_vector.py`` checks it against Gymnasium's
+``SyncVectorEnv`` for N = 1, 2 and 5, with domain randomisation and with the family's drawn contexts).  Nothing
+is shared between worlds but the thread that happens to step them.
+
+**Gymnasium's semantics.**  ``autoreset_mode`` is Gymnasium's (:class:`gymnasium.vector.AutoresetMode`):
+``NEXT_STEP`` (default, as ``SyncVectorEnv``): the step after a world's episode ended resets it, returning
+its first observation with reward 0 and both flags False, and ignores that world's action; ``SAME_STEP``: the
+ending step resets at once, its last observation and info in ``info["final_obs"]`` and ``info["final_info"]``
+(what stable-baselines3 expects, :class:`snake_gym.sb3.ThreadVecEnv`); ``DISABLED``: the caller resets with
+``reset(options={"reset_mask": mask})``.  ``info`` is Gymnasium's dict of arrays, each key ``k`` with its
+mask ``"_k"`` (the same arrays ``SyncVectorEnv`` builds, built per key rather than per world and key).
+``render()`` returns the frame of one world, ``render_world`` (default 0): only that world is made with
+``render_mode``.
+
+**What it costs** (``scripts/benchmark.py``, the README's "Speed"): steps per second and memory per added world
+against one environment and SB3's ``SubprocVecEnv`` at the same N.
+
+**Where a GPU back end would plug in.**  A step has three parts: each world's Python before the physics (the
+command law turns the action and the estimate into joint targets; the hand's schedule), the physics (one
+control period of ``mj_step`` per world), and each world's Python after it (the encoders read, the filter
+updates, the truth is read for the reward).  The middle part is the only one this class runs outside the GIL,
+and it is a function of every world's controls that returns every world's joint readings and truth: that is
+the interface a batched back end such as MuJoCo Warp (``mujoco-warp``, which steps many worlds of one model on
+a GPU) would fill, with the worlds' models made one batched model and the Python before and after batched in
+numpy around it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import queue
+import sys
+import threading
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+#: How long a thread may hold the GIL before another that waits for it may take it, while a vector env steps
+#: (s; Python's default is 0.005).  A thread that comes back from ``mj_step`` waits for the GIL until the
+#: thread in Python lets it go; shorter turns let it start its next world sooner (``scripts/benchmark.py``
+#: measures the effect).  Restored after each step.
+SWITCH_INTERVAL_S = 0.0001
+
+
+def available_cores() -> int:
+    """The cores this process may run on (its affinity where the OS has one, else the machine's)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+class Workers:
+    """``n`` threads that run the jobs given to :meth:`submit`, each taking the next one waiting, and report
+    each one's end to :meth:`wait` (in the order they end).  The thread that submits can take a job too
+    (:meth:`help`): with ``n`` workers and itself, ``n + 1`` threads run the jobs, and with ``n = 0`` it runs
+    them all.  A job's exception is reported, not raised, so that the caller can wait for the rest."""
+
+    def __init__(self, n: int):
+        self.n = int(n)
+        self._jobs: queue.SimpleQueue = queue.SimpleQueue()
+        self._done: queue.SimpleQueue = queue.SimpleQueue()
+        self._threads = [threading.Thread(target=self._serve, name=f"snake_gym-world-{k + 1}", daemon=True)
+                         for k in range(self.n)]
+        for thread in self._threads:
+            thread.start()
+        self.closed = False
+
+    def _serve(self) -> None:
+        jobs, done = self._jobs, self._done
+        while True:
+            job = jobs.get()
+            if job is None:
+                return
+            fn, tag = job
+            try:
+                fn()
+                done.put((tag, None))
+            except BaseException as err:  # noqa: BLE001 -- reported to the caller, which raises it
+                done.put((tag, err))
+
+    def submit(self, fn: Callable[[], Any], tag) -> None:
+        """Queue ``fn()``; :meth:`wait` returns ``tag`` once it has run."""
+        if self.closed:
+            raise RuntimeError("the vector env is closed")
+        self._jobs.put((fn, tag))
+
+    def help(self) -> bool:
+        """Run one queued job in this thread, if one waits (True), else return False."""
+        try:
+            fn, tag = self._jobs.get_nowait()
+        except queue.Empty:
+            return False
+        try:
+            fn()
+            self._done.put((tag, None))
+        except BaseException as err:  # noqa: BLE001 -- reported, as a worker's is
+            self._done.put((tag, err))
+        return True
+
+    def wait(self) -> tuple[Any, BaseException | None]:
+        """The next job to end (its tag, and its exception or None), helping with the queued ones meanwhile."""
+        while True:
+            try:
+                return self._done.get_nowait()
+            except queue.Empty:
+                if not self.help():
+                    return self._done.get()
+
+    def run_all(self, fns: Sequence[Callable[[], Any]]) -> None:
+        """Run every one of ``fns`` on the workers and return when all are done, raising the first exception."""
+        for k, fn in enumerate(fns):
+            self.submit(fn, k)
+        error = None
+        for _ in fns:
+            _, err = self.wait()
+            error = error or err
+        if error is not None:
+            raise error
+
+    def close(self) -> None:
+        """Stop the threads (idempotent)."""
+        if self.closed:
+            return
+        self.closed = True
+        for _ in self._threads:
+            self._jobs.put(None)
+        for thread in self._threads:
+            thread.join()
+
+
+def _batch_values(values: list, n: int) -> Any:
+    """One info key's values of all ``n`` worlds, batched as Gymnasium's ``VectorEnv._add_info`` batches them."""
+    first = values[0]
+    kind = type(first)
+    if kind is float or kind is bool or kind is int or isinstance(first, np.number):
+        return np.array(values, dtype=kind)
+    if kind is dict:
+        return batch_infos(values, n)
+    if isinstance(first, np.ndarray):
+        return np.stack(values).astype(first.dtype, copy=False)
+    array = np.empty(n, dtype=object)
+    for i, value in enumerate(values):
+        array[i] = value  # element by element: a tuple must stay one element
+    return array
+
+
+def batch_infos(infos: Sequence[dict], n: int | None = None) -> dict:
+    """Gymnasium's vector ``info`` from the worlds' info dicts, which must share their keys: for each key ``k``
+    its values as one array (numbers by their first value's type, arrays stacked, anything else an object
+    array; dicts recursively) and the mask ``"_k"``, all True; what ``VectorEnv._add_info`` builds world by
+    world, built key by key."""
+    n = len(infos) if n is None else n
+    out: dict = {}
+    mask = np.ones(n, dtype=bool)
+    for key in infos[0]:
+        out[key] = _batch_values([info[key] for info in infos], n)
+        out["_" + key] = mask.copy()
+    return out
+
+
+class SnakePoleVectorEnv(VectorEnv):
+    """``num_envs`` worlds of one snake_gym id, stepped on a pool of threads (module docstring).
+
+    Args:
+        env_id: the registered id (``gym.make_vec`` passes it through the id's ``vector_entry_point``).
+        num_envs: how many worlds.
+        num_threads: threads that step them (default: the cores this process may use, at most ``num_envs``);
+            1 steps them one after another in the calling thread.
+        autoreset_mode: Gymnasium's :class:`~gymnasium.vector.AutoresetMode` or its value (default
+            ``NEXT_STEP``).
+        wrappers: Gymnasium wrappers (callables ``env -> env``) applied to each world, in order, as
+            ``gym.make_vec``'s ``wrappers`` are in its sync mode.
+        render_mode, render_world: the world that renders, and how (the others are made without).
+        copy: return copies of the observation buffer (default; False returns the buffer itself, which the
+            next step overwrites).
+        **kwargs: the environment's arguments, as for ``gym.make(env_id, **kwargs)``.
+
+    Raises:
+        ValueError: ``num_envs`` or ``num_threads`` not a positive integer, an unknown autoreset mode, or a
+            ``render_world`` outside the worlds; the environment's own errors for its arguments.
+    """
+
+    def __init__(self, env_id: str, num_envs: int = 1, *, num_threads: int | None = None,
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP, wrappers: Sequence = (),
+                 render_mode: str | None = None, render_world: int = 0, copy: bool = True, **kwargs):
+        if not (isinstance(num_envs, (int, np.integer)) and not isinstance(num_envs, bool) and num_envs >= 1):
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        num_envs = int(num_envs)
+        try:
+            self.autoreset_mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            raise ValueError(f"autoreset_mode must be one of {[m.value for m in AutoresetMode]}, "
+                             f"got {autoreset_mode!r}") from None
+        if not (isinstance(render_world, (int, np.integer)) and 0 <= render_world < num_envs):
+            raise ValueError(f"render_world must be the index of a world, 0 to {num_envs - 1}, got {render_world!r}")
+        if num_threads is None:
+            num_threads = min(available_cores(), num_envs)
+        self.env_id = env_id
+        self.num_envs = num_envs
+        self.render_world = int(render_world)
+        self.render_mode = render_mode
+        self.copy = bool(copy)
+        self._pool = None  # before anything can fail: close() must work on a half-made env
+        self.envs: list[gym.Env] = []
+        for i in range(num_envs):
+            env = gym.make(env_id, disable_env_checker=True, render_mode=render_mode if i == render_world else None,
+                           **kwargs).unwrapped
+            for wrapper in wrappers:
+                env = wrapper(env)
+            self.envs.append(env)
+        self._split = self._split_steps()
+        if not (isinstance(num_threads, (int, np.integer)) and not isinstance(num_threads, bool)
+                and num_threads >= 1):
+            raise ValueError(f"num_threads must be an integer >= 1, got {num_threads!r}")
+        self.num_threads = int(num_threads)
+        # This thread and num_threads - 1 workers: this one runs the Python of the worlds' steps, and physics
+        # when it has none to run; the workers run physics (and resets).
+        self._pool = Workers(self.num_threads - 1)
+        first = self.envs[0]
+        self.metadata = dict(first.metadata, autoreset_mode=self.autoreset_mode)
+        self.spec = None
+        self.single_observation_space = first.observation_space
+        self.single_action_space = first.action_space
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
+        self.action_space = batch_space(self.single_action_space, num_envs)
+        self._observations = np.zeros(self.observation_space.shape, dtype=self.observation_space.dtype)
+        self._rewards = np.zeros(num_envs, dtype=np.float64)
+        self._terminations = np.zeros(num_envs, dtype=bool)
+        self._truncations = np.zeros(num_envs, dtype=bool)
+        self._autoreset = np.zeros(num_envs, dtype=bool)
+        self._infos: list[dict | None] = [None] * num_envs
+        self._finals: list[tuple | None] = [None] * num_envs  # SAME_STEP: (final obs, final info) per world
+
+    # ---------------------------------------------------------------------------------------- worlds
+    def _split_steps(self) -> list | None:
+        """Per world, its :class:`SnakePoleEnv` and the map of an action through its wrappers, when every
+        wrapper only maps the action (``gym.ActionWrapper``; the wrapper's ``action`` is what its ``step``
+        applies): then a step can be taken in parts.  None if any world has another kind of wrapper."""
+        from snake_gym.envs.snake_pole_env import SnakePoleEnv
+
+        split = []
+        for env in self.envs:
+            chain = []
+            while env is not env.unwrapped:
+                if not isinstance(env, gym.ActionWrapper):
+                    return None
+                chain.append(env.action)
+                env = env.env
+            if not isinstance(env, SnakePoleEnv):
+                return None
+
+            def to_base(action, chain=tuple(chain), base=env):
+                for action_map in chain:
+                    action = action_map(action)
+                return base._checked_action(action)
+
+            split.append((env, to_base))
+        return split
+
+    @property
+    def unwrapped_envs(self) -> list:
+        """Each world's :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`."""
+        return [env.unwrapped for env in self.envs]
+
+    @property
+    def np_random_seed(self) -> tuple:
+        return tuple(env.unwrapped.np_random_seed for env in self.envs)
+
+    @property
+    def np_random(self) -> tuple:
+        return tuple(env.unwrapped.np_random for env in self.envs)
+
+    def get_attr(self, name: str) -> tuple:
+        """Each world's attribute ``name`` (looked up through its wrappers)."""
+        return tuple(env.get_wrapper_attr(name) for env in self.envs)
+
+    def set_attr(self, name: str, values) -> None:
+        """Set attribute ``name`` of every world: to ``values[i]`` for a list or tuple of ``num_envs``, else to
+        ``values``."""
+        if not isinstance(values, (list, tuple)):
+            values = [values] * self.num_envs
+        if len(values) != self.num_envs:
+            raise ValueError(f"values must have one entry per world ({self.num_envs}), got {len(values)}")
+        for env, value in zip(self.envs, values):
+            env.set_wrapper_attr(name, value)
+
+    def call(self, name: str, *args, **kwargs) -> tuple:
+        """Call each world's method ``name`` (or read its attribute), in this thread."""
+        results = []
+        for env in self.envs:
+            attr = env.get_wrapper_attr(name)
+            results.append(attr(*args, **kwargs) if callable(attr) else attr)
+        return tuple(results)
+
+    # ---------------------------------------------------------------------------------------- gym API
+    def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict | None = None):
+        """Reset the worlds (all, or those of ``options["reset_mask"]``): world ``i`` with ``seed + i`` for an
+        int, ``seed[i]`` for a list; ``options`` (but the mask) go to every world reset."""
+        n = self.num_envs
+        if seed is None:
+            seeds = [None] * n
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            seeds = [int(seed) + i for i in range(n)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != n:
+                raise ValueError(f"seed must be an int, None or a list of {n} (one per world), got {len(seeds)}")
+        options = dict(options or {})
+        mask = options.pop("reset_mask", None)
+        if mask is not None:
+            mask = np.asarray(mask)
+            if mask.shape != (n,) or mask.dtype != bool:
+                raise ValueError(f"options['reset_mask'] must be a boolean array of shape ({n},), "
+                                 f"got {mask.dtype} {mask.shape}")
+            worlds = [i for i in range(n) if mask[i]]
+        else:
+            worlds = list(range(n))
+        infos: list = [None] * n
+
+        def reset_world(i: int) -> Callable[[], None]:
+            def reset() -> None:
+                obs, infos[i] = self.envs[i].reset(seed=seeds[i], options=options or None)
+                self._observations[i], self._infos[i] = obs, infos[i]
+            return reset
+
+        with self._short_turns():
+            self._pool.run_all([reset_world(i) for i in worlds])
+        for i in worlds:
+            self._autoreset[i] = False
+            self._terminations[i] = self._truncations[i] = False
+        if mask is None:
+            info = batch_infos(infos)
+        else:
+            info = {}
+            for i in worlds:
+                info = self._add_info(info, infos[i], i)
+        return (self._observations.copy() if self.copy else self._observations), info
+
+    def step(self, actions):
+        """Step every world with its row of ``actions`` (``(num_envs, 2)``); see the module docstring for what a
+        world whose episode ended does."""
+        actions = np.asarray(actions)
+        if actions.shape != self.action_space.shape:
+            raise ValueError(f"actions must have shape {self.action_space.shape}, got {actions.shape}")
+        self._step_worlds(actions)
+        info = batch_infos(self._infos)
+        if self.autoreset_mode == AutoresetMode.SAME_STEP:
+            for i, final in enumerate(self._finals):
+                if final is not None:
+                    info = self._add_info(info, {"final_obs": final[0], "final_info": final[1]}, i)
+        return ((self._observations.copy() if self.copy else self._observations), self._rewards.copy(),
+                self._terminations.copy(), self._truncations.copy(), info)
+
+    def _step_worlds(self, actions: np.ndarray) -> None:
+        """Step every world, filling the buffers, ``_infos`` and (SAME_STEP) ``_finals``.
+
+        Each world's Python before its physics (:meth:`SnakePoleEnv._begin_step`) runs here, world by world,
+        each world's physics is handed to the workers as soon as it can start, and each world's Python after
+        it (``_end_step``) runs here as soon as its physics has ended, while the workers go on with the
+        others'; resets run on the workers.  Without the split (wrappers that do more than map the action)
+        the workers take whole steps."""
+        mode = self.autoreset_mode
+        if mode == AutoresetMode.DISABLED and self._autoreset.any():
+            ended = np.flatnonzero(self._autoreset).tolist()
+            raise gym.error.ResetNeeded(f"worlds {ended} ended their episodes: reset them "
+                                        "(options={'reset_mask': ...}) before stepping (autoreset_mode DISABLED)")
+        obs_buf, infos, finals = self._observations, self._infos, self._finals
+        rewards, terms, truncs, autoreset = self._rewards, self._terminations, self._truncations, self._autoreset
+        same_step = mode == AutoresetMode.SAME_STEP
+        resetting = autoreset.tolist() if mode == AutoresetMode.NEXT_STEP else [False] * self.num_envs
+        stepping = [i for i in range(self.num_envs) if not resetting[i]]
+        pool, split = self._pool, self._split
+        if same_step:
+            finals[:] = [None] * self.num_envs
+        with self._short_turns():
+            if split is None:
+                for i in stepping:
+                    pool.submit(self._whole_step_job(i, actions[i]), ("whole", i))
+            else:
+                # Every action is mapped and checked before any world begins: a bad one leaves them as they were.
+                mapped = [split[i][1](actions[i]) for i in stepping]
+                for i, action in zip(stepping, mapped):
+                    base = split[i][0]
+                    base._begin_step(action)
+                    pool.submit(base.sim.physics, ("physics", i))
+            for i in range(self.num_envs):
+                if resetting[i]:
+                    pool.submit(self._reset_job(i), ("reset", i))
+            pending = self.num_envs
+            error = None
+            while pending:
+                (kind, i), err = pool.wait()
+                pending -= 1
+                if err is not None or error is not None:
+                    error = error or err
+                    continue
+                try:
+                    if kind == "physics":
+                        obs_buf[i], rewards[i], terms[i], truncs[i], infos[i] = split[i][0]._end_step()
+                    if same_step and kind != "reset" and (terms[i] or truncs[i]):
+                        finals[i] = (obs_buf[i].copy(), infos[i])
+                        pool.submit(self._reset_job(i, keep_step=True), ("reset", i))
+                        pending += 1
+                except BaseException as err:  # noqa: BLE001 -- raised once every world has stopped
+                    error = err
+        if error is not None:
+            raise error
+        np.logical_or(terms, truncs, out=autoreset)
+
+    def _reset_job(self, i: int, keep_step: bool = False) -> Callable[[], None]:
+        """Reset world ``i`` into the buffers: as the step's result (NEXT_STEP), or after it (SAME_STEP: the
+        step's reward and flags are kept)."""
+        def reset() -> None:
+            self._observations[i], self._infos[i] = self.envs[i].reset()
+            if not keep_step:
+                self._rewards[i], self._terminations[i], self._truncations[i] = 0.0, False, False
+        return reset
+
+    def _whole_step_job(self, i: int, action) -> Callable[[], None]:
+        def step() -> None:
+            (self._observations[i], self._rewards[i], self._terminations[i], self._truncations[i],
+             self._infos[i]) = self.envs[i].step(action)
+        return step
+
+    @contextlib.contextmanager
+    def _short_turns(self):
+        """Python's switch interval at :data:`SWITCH_INTERVAL_S` while workers run (restored after)."""
+        if self._pool.closed:
+            raise RuntimeError("the vector env is closed")
+        if not self._pool.n:
+            yield
+            return
+        interval = sys.getswitchinterval()
+        sys.setswitchinterval(SWITCH_INTERVAL_S)
+        try:
+            yield
+        finally:
+            sys.setswitchinterval(interval)
+
+    def render(self):
+        """World ``render_world``'s frame (``render_mode="rgb_array"``) or viewer update (``"human"``)."""
+        return self.envs[self.render_world].render()
+
+    def close_extras(self, **kwargs) -> None:
+        for env in self.envs:
+            env.close()
+        if self._pool is not None:
+            self._pool.close()
+
+    def __repr__(self) -> str:
+        return f"SnakePoleVectorEnv({self.env_id!r}, num_envs={self.num_envs}, num_threads={self.num_threads})"
+
+
+class VectorEntryPoint:
+    """The ``vector_entry_point`` of one registered id: ``gym.make_vec(id, num_envs, **kwargs)`` calls it
+    with the id's registered arguments and the caller's.  A class rather than a closure, so that a spec that
+    holds it deep-copies and pickles; it imports this module only when called."""
+
+    def __init__(self, env_id: str):
+        self.env_id = env_id
+
+    def __call__(self, num_envs: int = 1, **kwargs) -> SnakePoleVectorEnv:
+        return SnakePoleVectorEnv(self.env_id, num_envs=num_envs, **kwargs)
+
+    def __repr__(self) -> str:
+        return f"VectorEntryPoint({self.env_id!r})"
