@@ -56,7 +56,11 @@ TASK = "SnakeGym/PoleClimb-v1"
 TASK_IMPORTING = f"snake_gym:{TASK}"
 #: The speed issue's acceptance figures, checked in the table's last column.
 GOALS = {"env_rtf": 35.0, "env_over_raw": 1.15, "reset_ms": 5.0, "random_over_constant": 0.70,
-         "vec2_over_vec1": 1.70, "family_reset_share": 0.10}
+         "vec2_over_vec1": 1.70, "family_reset_share": 0.10,
+         # the thread vector env's issue: over one env at N = 2 and 8, over SubprocVecEnv at equal N, memory a
+         # world, and a 100k-step PPO training end to end against SubprocVecEnv's
+         "thread_2_over_one": 1.6, "thread_8_over_one": 1.8, "thread_over_subproc": 1.3, "mb_per_world": 20.0,
+         "ppo_speedup": 1.3}
 
 
 def paper_action(env) -> np.ndarray:
@@ -297,9 +301,173 @@ def vec_bounds(n_steps: int) -> dict:
             "processes_2_over_1": rates[2] / rates[1], "pipe_round_trip_us": round_trip_us}
 
 
+# ------------------------------------------------------------------------------------------- vector envs
+#: The numbers of worlds the vector environments are measured at.
+VECTOR_NS = (2, 4, 8, 16)
+
+
+def _rate(step, n_worlds: int, window_s: float) -> float:
+    """Steps/s of ``step()`` (``n_worlds`` env steps a call) over a window of ``window_s`` seconds."""
+    t0 = time.perf_counter()
+    calls = 0
+    while time.perf_counter() - t0 < window_s:
+        step()
+        calls += 1
+    return n_worlds * calls / (time.perf_counter() - t0)
+
+
+def vector_scaling(window_s: float, rounds: int, ns=VECTOR_NS) -> dict:
+    """Env steps/s of one env, of :class:`~snake_gym.vector.SnakePoleVectorEnv` (threads: one per core) and of
+    SB3's ``SubprocVecEnv`` at each N, under the IV-B action, autoresets included.  For each N the three are
+    timed in turn, ``window_s`` each, ``rounds`` times; each vector env's rate is divided by the one env's of
+    the same round, and the medians are reported (the machine's speed drifts; a round's three see alike)."""
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    from snake_gym.vector import SnakePoleVectorEnv
+
+    env = gym.make(TASK).unwrapped
+    action = paper_action(env)
+    env.reset(seed=0)
+
+    def one_step():
+        _, _, term, trunc, _ = env.step(action)
+        if term or trunc:
+            env.reset()
+
+    out = {}
+    for n in ns:
+        actions = np.tile(action, (n, 1))
+        ours = SnakePoleVectorEnv(TASK, n)
+        sub = SubprocVecEnv([lambda: gym.make(TASK_IMPORTING) for _ in range(n)])
+        try:
+            ours.reset(seed=0)
+            sub.reset()
+            for _ in range(20):  # warm up: imports, first settles
+                ours.step(actions)
+                sub.step(actions)
+            rows = {"one": [], "thread": [], "subproc": []}
+            for _ in range(rounds):
+                rows["one"].append(_rate(one_step, 1, window_s))
+                rows["thread"].append(_rate(lambda: ours.step(actions), n, window_s))
+                rows["subproc"].append(_rate(lambda: sub.step(actions), n, window_s))
+            one = np.array(rows["one"])
+            out[str(n)] = {"threads": ours.num_threads,
+                           "one_steps_per_s": float(np.median(one)),
+                           "thread_steps_per_s": float(np.median(rows["thread"])),
+                           "subproc_steps_per_s": float(np.median(rows["subproc"])),
+                           "thread_over_one": float(np.median(np.array(rows["thread"]) / one)),
+                           "subproc_over_one": float(np.median(np.array(rows["subproc"]) / one)),
+                           "thread_over_subproc": float(np.median(np.array(rows["thread"])
+                                                                  / np.array(rows["subproc"])))}
+        finally:
+            ours.close()
+            sub.close()
+    return out
+
+
+def _timed_parts(env, times: dict) -> None:
+    """Make ``env`` (a SnakePoleEnv) add the seconds of its step's three parts to ``times``."""
+    def timed(name, fn):
+        def call(*args):
+            t0 = time.perf_counter()
+            result = fn(*args)
+            times[name] += time.perf_counter() - t0
+            return result
+        return call
+
+    env._begin_step = timed("begin", env._begin_step)
+    env._end_step = timed("end", env._end_step)
+    sim_physics = env.sim.physics
+    env.sim.physics = timed("physics", sim_physics)
+
+
+def vector_profile(n_steps: int, ns=(2, 8)) -> dict:
+    """What a world's step costs in its three parts (us: the Python before the physics, the physics, the Python
+    after it), alone (one env stepping by itself) and in a vector env of N worlds (where the physics of one
+    world runs beside another's Python), and the speed-ups those parts allow on this machine's cores.
+
+    With N = 2 the two worlds' Python after the physics cannot overlap each other (the GIL) and neither can
+    start before its physics ends, so a step takes at least ``2 begin + physics + 2 end``; with many worlds on
+    ``c`` cores, at best ``(begin + physics + end) / c`` a world.  The bounds use the parts measured in the
+    vector env; one env takes ``begin + physics + end`` alone."""
+    from snake_gym.vector import SnakePoleVectorEnv, available_cores
+
+    cores = available_cores()
+    action = None
+    alone = dict.fromkeys(("begin", "physics", "end"), 0.0)
+    env = gym.make(TASK, episode_duration=1e6).unwrapped
+    env.reset(seed=0)
+    action = paper_action(env)
+    for _ in range(20):
+        env.step(action)
+    _timed_parts(env, alone)
+    for _ in range(n_steps):
+        env.step(action)
+    alone = {k: 1e6 * v / n_steps for k, v in alone.items()}
+    one = sum(alone.values())
+    out = {"cores": cores, "alone_us": alone}
+    for n in ns:
+        vec = SnakePoleVectorEnv(TASK, n, episode_duration=1e6)
+        try:
+            vec.reset(seed=0)
+            actions = np.tile(action, (n, 1))
+            for _ in range(20):
+                vec.step(actions)
+            parts = dict.fromkeys(("begin", "physics", "end"), 0.0)
+            for world in vec.unwrapped_envs:
+                _timed_parts(world, parts)
+            steps = max(n_steps // n, 10)
+            for _ in range(steps):
+                vec.step(actions)
+        finally:
+            vec.close()
+        parts = {k: 1e6 * v / (steps * n) for k, v in parts.items()}
+        b, p, e = parts["begin"], parts["physics"], parts["end"]
+        bound = (one / ((2 * b + p + 2 * e) / 2) if n == 2 else one / ((b + p + e) / min(cores, n)))
+        out[str(n)] = {"parts_us": parts, "bound_over_one": bound}
+    return out
+
+
+def ppo_wall(steps: int) -> dict:
+    """Wall time (s) of ``scripts/train.py`` training PPO for ``steps`` steps on the task (its ``ppo.yml`` entry:
+    2 envs), end to end in a fresh process, with ``SubprocVecEnv`` (the default before the thread vector env)
+    and with the thread vector env (the default now); the same seed, so the same training."""
+    import tempfile
+
+    out = {}
+    train = Path(__file__).resolve().parent / "train.py"
+    with tempfile.TemporaryDirectory(prefix="snake_gym_bench_") as folder:
+        for kind in ("subproc", "thread"):
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, str(train), "--algo", "ppo", "--env", TASK, "--steps", str(steps),
+                            "--vec-env", kind, "--run", str(Path(folder) / kind)], check=True,
+                           capture_output=True, text=True)
+            out[f"{kind}_s"] = time.perf_counter() - t0
+    out["steps"] = steps
+    out["thread_speedup"] = out["subproc_s"] / out["thread_s"]
+    return out
+
+
 # ------------------------------------------------------------------------------------------- memory (children)
 def child_memory(kind: str) -> None:
-    """Run in a fresh interpreter: one env, or a 2-worker SubprocVecEnv, for 200 steps; print peak RSS (MB)."""
+    """Run in a fresh interpreter: one env, a 2-worker SubprocVecEnv, or a thread vector env of N worlds
+    (``"thread:N"``, on the task, or ``"family:N"``, on ``PoleFamily-v0`` after 40 resets a world, which fill
+    each world's cache of built worlds), for 200 steps; print peak RSS (MB)."""
+    if kind.startswith(("thread:", "family:")):
+        from snake_gym.vector import SnakePoleVectorEnv
+
+        name, n = kind.split(":")
+        n = int(n)
+        vec = SnakePoleVectorEnv(TASK if name == "thread" else snake_gym.FAMILY_ID, n)
+        vec.reset(seed=0)
+        actions = np.tile(paper_action(vec.unwrapped_envs[0]), (n, 1))
+        for _ in range(40 if name == "family" else 0):
+            vec.reset()
+        for _ in range(200):
+            vec.step(actions)
+        vec.close()
+        print(json.dumps({"total_mb": peak_rss_mb()}))
+        return
     if kind == "one":
         env = gym.make(TASK)
         env.reset(seed=0)
@@ -330,7 +498,8 @@ def memory(kind: str) -> dict:
 
 
 # ------------------------------------------------------------------------------------------- main
-def run(seconds: float, repeats: int) -> dict:
+def run(seconds: float, repeats: int, vector_window_s: float = 1.0, vector_rounds: int = 5,
+        ppo_steps: int = 100_000) -> dict:
     load_before = os.getloadavg()
     wall0 = time.perf_counter()
     make = lambda **kw: gym.make(TASK, episode_duration=seconds + 1.0, **kw)  # noqa: E731
@@ -389,6 +558,15 @@ def run(seconds: float, repeats: int) -> dict:
     results["ant_v5"] = ant_reference(5 * n_steps, repeats)
     results["subproc_vec_env"] = {**vec_throughput(n_steps, repeats), **vec_bounds(n_steps)}
     results["peak_rss_mb"] = {"one_env": memory("one")["total_mb"], "vec_env_2_workers": memory("vec")}
+    if vector_rounds:
+        results["vector"] = {"scaling": vector_scaling(vector_window_s, vector_rounds),
+                             "profile": vector_profile(max(n_steps, 100))}
+        mem = {f"{name}_{n}": memory(f"{name}:{n}")["total_mb"] for name in ("thread", "family") for n in (1, 16)}
+        results["vector"]["memory_mb"] = {
+            **mem, "thread_per_added_world": (mem["thread_16"] - mem["thread_1"]) / 15,
+            "family_per_added_world": (mem["family_16"] - mem["family_1"]) / 15}
+    if ppo_steps:
+        results["ppo_training"] = ppo_wall(ppo_steps)
     results["machine"]["load_average_after"] = os.getloadavg()[0]
     results["wall_s"] = time.perf_counter() - wall0
     return results
@@ -403,6 +581,42 @@ def _cpu_model() -> str:
     except OSError:
         pass
     return platform.processor()
+
+
+def vector_rows(v: dict, goal) -> list[tuple[str, str, str]]:
+    """The table's rows for the vector environments (:func:`vector_scaling`, :func:`vector_profile`, memory)."""
+    rows = []
+    for n, x in v["scaling"].items():
+        target = GOALS.get(f"thread_{n}_over_one")
+        text = f">= {GOALS['thread_over_subproc']}x `SubprocVecEnv`"
+        ok = x["thread_over_subproc"] >= GOALS["thread_over_subproc"]
+        if target is not None:
+            text = f">= {target}x one env, " + text
+            ok = ok and x["thread_over_one"] >= target
+        rows.append((f"thread vector env, {n} worlds ({x['threads']} threads)",
+                     f"{x['thread_steps_per_s']:.0f} steps/s, {x['thread_over_one']:.2f}x one env; "
+                     f"`SubprocVecEnv` {x['subproc_steps_per_s']:.0f} steps/s, {x['subproc_over_one']:.2f}x; "
+                     f"threads {x['thread_over_subproc']:.2f}x `SubprocVecEnv`", goal(ok, text)))
+    prof = v["profile"]
+
+    def parts(p):
+        return f"{p['begin']:.0f} + {p['physics']:.0f} + {p['end']:.0f} us"
+
+    rows.append(("a world's step: Python before + physics + Python after, one env alone", parts(prof["alone_us"]),
+                 ""))
+    for n in ("2", "8"):
+        if n in prof:
+            rows.append((f"the same in a {n}-world thread vector env", f"{parts(prof[n]['parts_us'])}: at best "
+                         f"{prof[n]['bound_over_one']:.2f}x one env on {prof['cores']} cores", ""))
+    mem = v["memory_mb"]
+    rows.append(("peak RSS, thread vector env, 1 and 16 worlds", f"{mem['thread_1']:.0f} and {mem['thread_16']:.0f} "
+                 f"MB: {mem['thread_per_added_world']:.1f} MB a world",
+                 goal(mem["thread_per_added_world"] <= GOALS["mb_per_world"], f"<= {GOALS['mb_per_world']:g} MB")))
+    rows.append(("the same on the family, 40 resets a world (caches of 32 built worlds full)",
+                 f"{mem['family_1']:.0f} and {mem['family_16']:.0f} MB: {mem['family_per_added_world']:.1f} MB a "
+                 "world", goal(mem["family_per_added_world"] <= GOALS["mb_per_world"],
+                               f"<= {GOALS['mb_per_world']:g} MB")))
+    return rows
 
 
 def markdown(r: dict) -> str:
@@ -449,6 +663,14 @@ def markdown(r: dict) -> str:
          f"{mem['vec_env_2_workers']['main_mb']:.0f} + workers "
          f"{' + '.join(f'{w:.0f}' for w in mem['vec_env_2_workers']['workers_mb'])})", ""),
     ]
+    if "vector" in r:
+        rows += vector_rows(r["vector"], goal)
+    if "ppo_training" in r:
+        ppo = r["ppo_training"]
+        rows.append((f"PPO, {ppo['steps']} steps end to end (`scripts/train.py`, 2 envs)",
+                     f"{ppo['subproc_s']:.0f} s with `SubprocVecEnv`, {ppo['thread_s']:.0f} s with threads: "
+                     f"{ppo['thread_speedup']:.2f}x", goal(ppo["thread_speedup"] >= GOALS["ppo_speedup"],
+                                                          f">= {GOALS['ppo_speedup']}x")))
     if "error" in ant:
         rows.append(("Gymnasium `Ant-v5`, random policy", f"not measured: {ant['error']}", ""))
     else:
@@ -473,14 +695,22 @@ def main(argv=None) -> None:
     parser.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per timed run")
     parser.add_argument("--repeats", type=int, default=5, help="timed runs per figure (medians reported)")
     parser.add_argument("--out", default="outputs/benchmark", help="folder for benchmark.md and benchmark.json")
-    parser.add_argument("--child-memory", choices=("one", "vec"), help=argparse.SUPPRESS)
+    parser.add_argument("--vector-window", type=float, default=1.0,
+                        help="seconds each vector env is timed for in a round (default 1)")
+    parser.add_argument("--vector-rounds", type=int, default=5,
+                        help="rounds of the vector envs' timing, medians reported (0 skips the vector rows)")
+    parser.add_argument("--ppo-steps", type=int, default=100_000,
+                        help="steps of the PPO training timed with each vector env (0 skips it)")
+    parser.add_argument("--child-memory", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child_memory:
         child_memory(args.child_memory)
         return
     if args.seconds <= 0 or args.repeats < 1:
         parser.error("--seconds must be positive and --repeats at least 1")
-    results = run(args.seconds, args.repeats)
+    if args.vector_window <= 0 or args.vector_rounds < 0 or args.ppo_steps < 0:
+        parser.error("--vector-window must be positive, --vector-rounds and --ppo-steps at least 0")
+    results = run(args.seconds, args.repeats, args.vector_window, args.vector_rounds, args.ppo_steps)
     results["stack"] = stack()  # the figures are this machine's (README, "Speed")
     table = markdown(results) + f"\n\nMeasured on {describe(results['stack'])}."
     print(table)

@@ -193,6 +193,11 @@ class SnakePoleVectorEnv(VectorEnv):
         render_mode, render_world: the world that renders, and how (the others are made without).
         copy: return copies of the observation buffer (default; False returns the buffer itself, which the
             next step overwrites).
+        world_cache_size: built worlds each world keeps for the contexts it draws again (default: the single
+            environment's :data:`~snake_gym.envs.snake_pole_env.WORLD_CACHE_SIZE` shared out,
+            ``max(2, 32 // num_envs)``, so that many worlds do not hold 32 built worlds each, about 1 MB apiece).
+            Which worlds are cached never changes an episode, only how long a reset takes: the placements
+            solved are shared by every world of the process.
         **kwargs: the environment's arguments, as for ``gym.make(env_id, **kwargs)``.
 
     Raises:
@@ -202,7 +207,8 @@ class SnakePoleVectorEnv(VectorEnv):
 
     def __init__(self, env_id: str, num_envs: int = 1, *, num_threads: int | None = None,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP, wrappers: Sequence = (),
-                 render_mode: str | None = None, render_world: int = 0, copy: bool = True, **kwargs):
+                 render_mode: str | None = None, render_world: int = 0, copy: bool = True,
+                 world_cache_size: int | None = None, **kwargs):
         if not (isinstance(num_envs, (int, np.integer)) and not isinstance(num_envs, bool) and num_envs >= 1):
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         num_envs = int(num_envs)
@@ -215,6 +221,16 @@ class SnakePoleVectorEnv(VectorEnv):
             raise ValueError(f"render_world must be the index of a world, 0 to {num_envs - 1}, got {render_world!r}")
         if num_threads is None:
             num_threads = min(available_cores(), num_envs)
+        if not (isinstance(num_threads, (int, np.integer)) and not isinstance(num_threads, bool)
+                and num_threads >= 1):
+            raise ValueError(f"num_threads must be an integer >= 1, got {num_threads!r}")
+        if world_cache_size is None:
+            from snake_gym.envs.snake_pole_env import WORLD_CACHE_SIZE
+
+            world_cache_size = max(2, WORLD_CACHE_SIZE // num_envs)
+        if not (isinstance(world_cache_size, (int, np.integer)) and not isinstance(world_cache_size, bool)
+                and world_cache_size >= 1):
+            raise ValueError(f"world_cache_size must be an integer >= 1, got {world_cache_size!r}")
         self.env_id = env_id
         self.num_envs = num_envs
         self.render_world = int(render_world)
@@ -228,10 +244,9 @@ class SnakePoleVectorEnv(VectorEnv):
             for wrapper in wrappers:
                 env = wrapper(env)
             self.envs.append(env)
+        for env in self.envs:
+            env.unwrapped.world_cache_size = int(world_cache_size)
         self._split = self._split_steps()
-        if not (isinstance(num_threads, (int, np.integer)) and not isinstance(num_threads, bool)
-                and num_threads >= 1):
-            raise ValueError(f"num_threads must be an integer >= 1, got {num_threads!r}")
         self.num_threads = int(num_threads)
         # This thread and num_threads - 1 workers: this one runs the Python of the worlds' steps, and physics
         # when it has none to run; the workers run physics (and resets).

@@ -91,11 +91,26 @@ class _ShortFamily(ContextDistribution):
 
 def test_same_episodes_with_the_familys_drawn_contexts():
     contexts = _ShortFamily()
-    ours = gym.make_vec(snake_gym.FAMILY_ID, num_envs=5, vectorization_mode="vector_entry_point", contexts=contexts)
+    # A cache of 2 built worlds a world (the reference keeps 32): worlds are dropped and rebuilt, and the
+    # episodes do not change.
+    ours = gym.make_vec(snake_gym.FAMILY_ID, num_envs=5, vectorization_mode="vector_entry_point", contexts=contexts,
+                        world_cache_size=2)
     ref = gym.make_vec(snake_gym.FAMILY_ID, num_envs=5, vectorization_mode="sync", contexts=contexts)
     assert _play_both(ours, ref, 45, seed=5) >= 5
     drawn = {e.context.describe() for e in ours.unwrapped_envs}
     assert len(drawn) > 1
+    assert all(len(e._worlds) <= 2 for e in ours.unwrapped_envs)
+    assert max(len(e.unwrapped._worlds) for e in ref.envs) > 2
+
+
+def test_many_worlds_share_out_the_cache_of_built_worlds():
+    from snake_gym.envs.snake_pole_env import WORLD_CACHE_SIZE
+
+    assert SnakePoleVectorEnv(CLIMB, 1).unwrapped_envs[0].world_cache_size == WORLD_CACHE_SIZE
+    assert SnakePoleVectorEnv(CLIMB, 4).unwrapped_envs[0].world_cache_size == WORLD_CACHE_SIZE // 4
+    assert SnakePoleVectorEnv(CLIMB, 40).unwrapped_envs[0].world_cache_size == 2
+    with pytest.raises(ValueError, match="world_cache_size"):
+        SnakePoleVectorEnv(CLIMB, 2, world_cache_size=0)
 
 
 def test_world_i_plays_the_single_environment_seeded_seed_plus_i():

@@ -351,6 +351,9 @@ class SnakePoleEnv(gym.Env):
         #: The control period asked for (s); :attr:`dt` is the current one, which a drawn feedback rate changes.
         self.control_dt = control_dt
         self._worlds: collections.OrderedDict[SimConfig, SnakePoleSim] = collections.OrderedDict()
+        #: How many built worlds the cache keeps (:data:`WORLD_CACHE_SIZE`; a vector env of many worlds keeps
+        #: fewer a world).  Which worlds are cached never changes an episode, only the time a reset takes.
+        self.world_cache_size = WORLD_CACHE_SIZE
         #: The context of the current episode (before the first reset: the starting world's).
         self.context: EpisodeContext = first
         #: The current episode's time limit (s): its context's ``duration_s``; before the first reset, the fixed
@@ -467,7 +470,7 @@ class SnakePoleEnv(gym.Env):
 
     def _sim_for(self, key: SimConfig, *, context: EpisodeContext) -> SnakePoleSim:
         """The simulation of world ``key``, from the cache (its placements and settled states kept) or built;
-        at most :data:`WORLD_CACHE_SIZE` are kept, the least recently used dropped.
+        at most :attr:`world_cache_size` are kept, the least recently used dropped.
 
         A world is always built placed at the same phase (``start_phase``, else 0), whatever phase the reset
         then places it at: the model's reference pose comes from that first placement and changes the last
@@ -481,7 +484,7 @@ class SnakePoleEnv(gym.Env):
         except ValueError as err:
             raise ValueError(self._placement_error(context, str(err))) from None
         self._worlds[key] = sim
-        while len(self._worlds) > WORLD_CACHE_SIZE:
+        while len(self._worlds) > max(self.world_cache_size, 1):
             self._worlds.popitem(last=False)
         return sim
 
