@@ -1,6 +1,6 @@
 """Compare every baseline and every learned policy on every task, on the same seeds: tables, plots, videos.
 
-    python scripts/evaluate.py [--seeds 10] [--full] [--workers N] [--out docs/evaluation] [--video]
+    python scripts/evaluate.py [--seeds 10] [--full] [--workers N | --threads N] [--out docs/evaluation] [--video]
 
 The main job of the project.  Policies: the paper's three controllers (open loop, IV-A curvature compliance,
 IV-B curvature + position compliance, at the paper's offsets), the strongest fixed offsets per task
@@ -9,7 +9,8 @@ successful fixed rho`` by success rate and then return), and every learned polic
 ``models/`` (:mod:`snake_gym.learned`).  Tasks: the six named tasks at their defaults, and each at twice its
 duration (``PoleClimb-v1 x2``: a policy that reaches the goal and lets go later fails there).  Seeds: the
 evaluation seeds 100000, 100001, ... (:func:`snake_gym.evaluation.evaluation_seeds`), disjoint from tuning and
-training.  Episodes run on all cores (:func:`snake_gym.evaluation.evaluate`); the default is 10 seeds a cell
+training.  Episodes run on all cores (:func:`snake_gym.evaluation.evaluate`: worker processes, or with
+``--threads`` threads of one process, whose results are the same); the default is 10 seeds a cell
 (20 before the twice-duration rows came, which cost twice the episodes' length), ``--full`` 50.  The README
 gives the measured times.
 
@@ -161,6 +162,9 @@ def main(argv=None) -> None:
     parser.add_argument("--seeds", type=int, default=10, help="episodes per policy and task (default 10)")
     parser.add_argument("--full", action="store_true", help="50 episodes per cell")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes (default: all cores)")
+    parser.add_argument("--threads", type=int, default=1,
+                        help="run the episodes on this many threads of one process instead of --workers processes "
+                             "(the same results; faster for fixed-offset policies, slower for learned ones)")
     parser.add_argument("--grid-seeds", type=int, default=2, help="episodes per fixed-offset grid point (0: none)")
     parser.add_argument("--models", default=str(ROOT / "models"), help="folder of learned policies")
     parser.add_argument("--out", default=str(ROOT / "docs" / "evaluation"))
@@ -172,8 +176,10 @@ def main(argv=None) -> None:
                         help="discard the episodes an interrupted run of the same evaluation left in --out")
     args = parser.parse_args(argv)
     n_seeds = 50 if args.full else args.seeds
-    if n_seeds < 1 or args.workers < 1 or args.grid_seeds < 0:
-        parser.error("--seeds and --workers must be >= 1, --grid-seeds >= 0")
+    if n_seeds < 1 or args.workers < 1 or args.threads < 1 or args.grid_seeds < 0:
+        parser.error("--seeds, --workers and --threads must be >= 1, --grid-seeds >= 0")
+    parallel = {"n_threads": args.threads} if args.threads > 1 else {"n_workers": args.workers}
+    where = f"{args.threads} threads" if args.threads > 1 else f"{args.workers} worker(s)"
     if args.video:
         _video_module()  # fail now, not after the evaluation
     out = Path(args.out)
@@ -194,8 +200,7 @@ def main(argv=None) -> None:
     seeds = evaluation_seeds(n_seeds)
     wall = time.perf_counter()
     total = len(names) * len(tasks) * n_seeds
-    print(f"{len(names)} policies x {len(tasks)} tasks x {n_seeds} seeds = {total} episodes on {args.workers} "
-          f"worker(s)", flush=True)
+    print(f"{len(names)} policies x {len(tasks)} tasks x {n_seeds} seeds = {total} episodes on {where}", flush=True)
     from tqdm import tqdm
 
     journals = out / JOURNALS
@@ -215,7 +220,7 @@ def main(argv=None) -> None:
 
     with tqdm(total=total, unit="episode", file=sys.stderr, disable=None) as bar, journal("episodes") as j:
         resumed = len(j.entries)
-        results = evaluate(entries, tasks, seeds, n_workers=args.workers, trace_seeds=seeds[:1],
+        results = evaluate(entries, tasks, seeds, **parallel, trace_seeds=seeds[:1],
                            progress=lambda done: bar.update(done - bar.n), journal=j)
     grid_results = []
     front_tasks = [t for t in tasks if t.name in FRONTS]
@@ -225,19 +230,19 @@ def main(argv=None) -> None:
                          for ref, values in grid["rho_phi"].items() for a in grid["rho_a"] for p in values}
         with (tqdm(total=len(grid_policies) * len(front_tasks) * args.grid_seeds, unit="episode", file=sys.stderr,
                    disable=None, desc="fixed-offset grid") as bar, journal("grid") as j):
-            grid_results = evaluate(grid_policies, front_tasks, seeds[:args.grid_seeds], n_workers=args.workers,
+            grid_results = evaluate(grid_policies, front_tasks, seeds[:args.grid_seeds], **parallel,
                                     progress=lambda done: bar.update(done - bar.n), journal=j)
     summary = {name: {task.name: summarize([r.record for r in results if r.policy == name and r.task == task.name])
                       for task in tasks} for name in names}
     episodes_s = time.perf_counter() - wall
     meta = {"command": shlex.join(["python", "scripts/evaluate.py", *(argv if argv is not None else sys.argv[1:])]),
             "seeds": seeds, "episodes_per_cell": n_seeds, "policies": {n: repr(e) for n, e in entries.items()},
-            "tasks": {t.name: {"env_id": t.env_id, "kwargs": t.kwargs} for t in tasks}, "workers": args.workers,
-            "cpu_count": os.cpu_count(), "wall_s": round(episodes_s, 1), "snake_gym": snake_gym.__version__,
+            "tasks": {t.name: {"env_id": t.env_id, "kwargs": t.kwargs} for t in tasks}, "workers": 1 if args.threads > 1 else args.workers,
+            "threads": args.threads, "cpu_count": os.cpu_count(), "wall_s": round(episodes_s, 1), "snake_gym": snake_gym.__version__,
             "resumed_episodes": resumed, "commit": commit(), "stack": stack()}
     tables = markdown_tables(summary, names, tasks, n_seeds)
-    write_text(out / "summary.md", f"# Evaluation\n\n`{meta['command']}`, {episodes_s:.0f} s on {args.workers} "
-                                    f"worker(s), at commit {meta['commit'][:12]}.\n\nMachine and versions: "
+    write_text(out / "summary.md", f"# Evaluation\n\n`{meta['command']}`, {episodes_s:.0f} s on {where}, "
+                                    f"at commit {meta['commit'][:12]}.\n\nMachine and versions: "
                                     f"{describe(meta['stack'])}.\n\n{tables}")
     write_files(out, results, summary, names, tasks, meta)
     print(tables)

@@ -27,7 +27,8 @@ import multiprocessing
 import os
 import pickle
 import sys
-from concurrent.futures import ProcessPoolExecutor, as_completed
+import threading
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -256,18 +257,57 @@ def _init_worker(policies: dict, in_pool: bool = False) -> None:
     _WORKER["policies"], _WORKER["envs"], _WORKER["in_pool"] = policies, {}, in_pool
 
 
-def _run_job(job) -> EpisodeResult:
+def _run_job(job, worker: dict | None = None) -> EpisodeResult:
+    """One episode, on the worker's environment for its cell (``worker``: a thread's own state; by default the
+    process's)."""
+    worker = _WORKER if worker is None else worker
     policy_name, task, seed, trace = job
-    envs = _WORKER["envs"]
+    envs = worker["envs"]
     key = (policy_name, task.name)
-    if key not in envs:  # one env per cell and process, reused for its seeds
-        policy = resolve_policy(_WORKER["policies"][policy_name], task)
+    if key not in envs:  # one env per cell and worker, reused for its seeds
+        policy = resolve_policy(worker["policies"][policy_name], task)
         envs[key] = (policy, make_env(task, policy))
         torch = sys.modules.get("torch")
-        if torch is not None and _WORKER.get("in_pool"):  # a learned policy: one thread per worker process
+        if torch is not None and worker.get("in_pool"):  # a learned policy: one thread per worker process
             torch.set_num_threads(1)
     policy, env = envs[key]
     return EpisodeResult(policy_name, task.name, run_episode(env, policy, seed, trace=trace))
+
+
+def _run_on_threads(policies: dict, jobs: list, order: list, n_threads: int, record) -> None:
+    """Run ``jobs[i]`` for ``i`` in ``order`` on ``n_threads`` threads of this process, each with its own copy
+    of the policies (as a worker process has) and its own environments; ``record(i, result)`` in this thread.
+    MuJoCo lets go of the GIL while it steps, so one thread's physics runs beside another's Python."""
+    import copy
+
+    local = threading.local()
+    states: list[dict] = []
+    lock = threading.Lock()
+
+    def run(i: int) -> EpisodeResult:
+        state = getattr(local, "state", None)
+        if state is None:
+            with lock:  # the copies one at a time: a policy need not copy safely beside another copy
+                state = local.state = {"policies": copy.deepcopy(policies), "envs": {}, "in_pool": False}
+                states.append(state)
+        return _run_job(jobs[i], state)
+
+    torch = sys.modules.get("torch")
+    torch_threads = torch.get_num_threads() if torch is not None else None
+    if torch is not None:
+        torch.set_num_threads(1)  # the cores run the episodes
+    pool = ThreadPoolExecutor(max_workers=n_threads, thread_name_prefix="snake_gym-episode")
+    try:
+        futures = {pool.submit(run, i): i for i in order}
+        for future in as_completed(futures):
+            record(futures[future], future.result())
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+        for state in states:
+            for _, env in state["envs"].values():
+                env.close()
+        if torch is not None:
+            torch.set_num_threads(torch_threads)
 
 
 def code_digest() -> str:
@@ -381,8 +421,8 @@ def _job_key(job) -> tuple:
     return policy_name, task.name, seed, trace
 
 
-def evaluate(policies: dict, tasks, seeds, *, n_workers: int = 1, trace_seeds=(), progress=None,
-             journal: EpisodeJournal | None = None) -> list:
+def evaluate(policies: dict, tasks, seeds, *, n_workers: int = 1, n_threads: int = 1, trace_seeds=(),
+             progress=None, journal: EpisodeJournal | None = None) -> list:
     """Run every policy on every task from every seed; a list of :class:`EpisodeResult`, ordered by policy,
     task and seed as given, whatever the number of workers.
 
@@ -393,6 +433,8 @@ def evaluate(policies: dict, tasks, seeds, *, n_workers: int = 1, trace_seeds=()
         tasks: :class:`Task` entries, or registered ids (their defaults).
         seeds: reset seeds (use :func:`evaluation_seeds`).
         n_workers: processes (1: in this process).  Each builds an environment per cell it meets.
+        n_threads: with ``n_workers=1``, threads of this process that run the episodes (each with its own
+            copy of the policies and environments, as a worker process has); the results are the same.
         trace_seeds: seeds whose episodes also record a trace (``EpisodeRecord.trace``).
         progress: called with the number of episodes finished after each one (for a progress bar; the
             episodes a journal already had count as finished at the start).
@@ -400,7 +442,8 @@ def evaluate(policies: dict, tasks, seeds, *, n_workers: int = 1, trace_seeds=()
             episode run is added to it as it finishes, so that an interrupted call resumes.
 
     Raises:
-        ValueError: no policies, tasks or seeds, repeated seeds, or fewer than one worker.
+        ValueError: no policies, tasks or seeds, repeated seeds, fewer than one worker or thread, or both
+            several workers and several threads.
     """
     tasks = [t if isinstance(t, Task) else Task(t.split("/")[-1], t) for t in tasks]
     seeds = [int(s) for s in seeds]
@@ -408,8 +451,10 @@ def evaluate(policies: dict, tasks, seeds, *, n_workers: int = 1, trace_seeds=()
         raise ValueError("evaluate needs at least one policy, one task and one seed")
     if len(set(seeds)) != len(seeds) or len({t.name for t in tasks}) != len(tasks):
         raise ValueError("seeds and task names must not repeat")
-    if n_workers < 1:
-        raise ValueError(f"n_workers must be >= 1, got {n_workers!r}")
+    if n_workers < 1 or n_threads < 1:
+        raise ValueError(f"n_workers and n_threads must be >= 1, got {n_workers!r} and {n_threads!r}")
+    if n_workers > 1 and n_threads > 1:
+        raise ValueError("give several workers (processes) or several threads, not both")
     trace_seeds = set(trace_seeds)
     jobs = [(p, t, s, s in trace_seeds) for p in policies for t in tasks for s in seeds]
     results = [None] * len(jobs)
@@ -432,6 +477,10 @@ def evaluate(policies: dict, tasks, seeds, *, n_workers: int = 1, trace_seeds=()
             progress(finished)
 
     if not todo:
+        return results
+    if n_workers == 1 and n_threads > 1:
+        cost = {t.name: _episode_cost(t) for t in tasks}  # longest first, as for processes below
+        _run_on_threads(policies, jobs, sorted(todo, key=lambda i: -cost[jobs[i][1].name]), n_threads, record)
         return results
     if n_workers == 1:
         _init_worker(policies)

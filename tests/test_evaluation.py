@@ -85,6 +85,24 @@ def test_evaluate_gives_the_same_records_in_one_process_and_in_two():
     assert one[1].record.trace is None and two[0].record.trace is None
 
 
+def test_evaluate_on_threads_gives_the_records_of_one_thread():
+    policies = {"IV-B": PositionCompliance(), "open": FixedOffsets(0.1, 0.05, phase_reference="command")}
+    seeds = evaluation_seeds(3)
+    one = evaluate(policies, SHORT_TASKS, seeds, trace_seeds=seeds[:1])
+    done = []
+    threads = evaluate(policies, SHORT_TASKS, seeds, n_threads=3, trace_seeds=seeds[:1], progress=done.append)
+    assert [(r.policy, r.task, r.record) for r in threads] == [(r.policy, r.task, r.record) for r in one]
+    for a, b in zip(one, threads):
+        assert (a.record.trace is None) == (b.record.trace is None)
+        if a.record.trace is not None:
+            assert all(np.array_equal(a.record.trace[k], b.record.trace[k]) for k in a.record.trace)
+    assert done == list(range(1, len(one) + 1))
+    with pytest.raises(ValueError, match="not both"):
+        evaluate(policies, SHORT_TASKS, seeds, n_workers=2, n_threads=2)
+    with pytest.raises(ValueError, match="n_threads"):
+        evaluate(policies, SHORT_TASKS, seeds, n_threads=0)
+
+
 def test_a_policy_factory_picks_per_task_and_conflicting_arguments_are_refused():
     results = evaluate({"best": best_fixed_offsets}, SHORT_TASKS[:1], [EVALUATION_SEED_START])
     direct = run_episode(make_env(SHORT_TASKS[0], best_fixed_offsets("SnakeGym/PoleClimb-v1")),
