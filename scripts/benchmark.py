@@ -439,9 +439,11 @@ def ppo_wall(steps: int) -> dict:
     with tempfile.TemporaryDirectory(prefix="snake_gym_bench_") as folder:
         for kind in ("subproc", "thread"):
             t0 = time.perf_counter()
-            subprocess.run([sys.executable, str(train), "--algo", "ppo", "--env", TASK, "--steps", str(steps),
-                            "--vec-env", kind, "--run", str(Path(folder) / kind)], check=True,
-                           capture_output=True, text=True)
+            done = subprocess.run([sys.executable, str(train), "--algo", "ppo", "--env", TASK, "--steps", str(steps),
+                                   "--vec-env", kind, "--run", str(Path(folder) / kind)],
+                                  capture_output=True, text=True)
+            if done.returncode:
+                raise RuntimeError(f"scripts/train.py --vec-env {kind} failed:\n{done.stderr[-3000:]}")
             out[f"{kind}_s"] = time.perf_counter() - t0
     out["steps"] = steps
     out["thread_speedup"] = out["subproc_s"] / out["thread_s"]

@@ -24,7 +24,6 @@ offsets, in radians (0.1 and 0.05; see :mod:`snake_gym.gait`).
 from gymnasium.envs.registration import register
 
 from snake_gym.gait import PAPER_RHO_A, PAPER_RHO_PHI, CompoundSerpenoid, HelixGait
-from snake_gym.vector import VectorEntryPoint
 
 __version__ = "0.1.0"
 
@@ -51,10 +50,18 @@ ENV_KWARGS = {
     "SnakeGym/PoleWideningTaper-v1": {"diameters": (0.05, 0.10)},
     FAMILY_ID: {"contexts": "train"},
 }
+
+
+def vector_entry_name(env_id: str) -> str:
+    """The name in :mod:`snake_gym.vector` of an id's vector entry point (``SnakeGym/PoleClimb-v1`` ->
+    ``make_PoleClimb_v1``): a string, as Gymnasium's own ids give theirs, so that a spec serialises."""
+    return "make_" + env_id.split("/")[-1].replace("-", "_")
+
+
 for _env_id, _entry_point in ENV_IDS.items():
     # The time limit is the environments' own (episode_duration, in simulated seconds), so no TimeLimit.  The
     # vector entry point steps many worlds on threads (snake_gym.vector): gym.make_vec's default for these ids.
-    register(id=_env_id, entry_point=_entry_point, vector_entry_point=VectorEntryPoint(_env_id),
-             kwargs=ENV_KWARGS.get(_env_id, {}))
+    register(id=_env_id, entry_point=_entry_point,
+             vector_entry_point=f"snake_gym.vector:{vector_entry_name(_env_id)}", kwargs=ENV_KWARGS.get(_env_id, {}))
 
 __all__ = ["CompoundSerpenoid", "ENV_IDS", "ENV_KWARGS", "FAMILY_ID", "TASK_IDS", "HelixGait", "PAPER_RHO_A", "PAPER_RHO_PHI", "__version__"]

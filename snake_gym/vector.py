@@ -487,9 +487,9 @@ class SnakePoleVectorEnv(VectorEnv):
 
 
 class VectorEntryPoint:
-    """The ``vector_entry_point`` of one registered id: ``gym.make_vec(id, num_envs, **kwargs)`` calls it
-    with the id's registered arguments and the caller's.  A class rather than a closure, so that a spec that
-    holds it deep-copies and pickles; it imports this module only when called."""
+    """The vector entry point of one registered id: ``gym.make_vec(id, num_envs, **kwargs)`` calls it with the
+    id's registered arguments and the caller's.  The ids register it by name (``"snake_gym.vector:make_PoleClimb_v1"``,
+    :func:`snake_gym.vector_entry_name`), which this module's ``__getattr__`` resolves."""
 
     def __init__(self, env_id: str):
         self.env_id = env_id
@@ -499,3 +499,13 @@ class VectorEntryPoint:
 
     def __repr__(self) -> str:
         return f"VectorEntryPoint({self.env_id!r})"
+
+
+def __getattr__(name: str) -> VectorEntryPoint:
+    """The registered ids' vector entry points by name (``make_PoleClimb_v1``, ``make_PoleFamily_v0``, ...)."""
+    import snake_gym
+
+    for env_id in snake_gym.ENV_IDS:
+        if snake_gym.vector_entry_name(env_id) == name:
+            return VectorEntryPoint(env_id)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

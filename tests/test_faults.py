@@ -141,3 +141,66 @@ def test_with_every_encoder_reading_nan_the_filter_predicts_through_and_comes_ba
     # back to updates as soon as the encoders read numbers again (a regression: they once stayed out for good,
     # because with no update the monitor never saw an innovation to readmit them by)
     assert all(n == 0 for n in left_out[19:]) and max(std_phi[20:]) < std_phi[18] / 5
+
+
+class _ListMonitor:
+    """The encoder monitor's rules written the plain way, over lists of the last readings and squared
+    innovations: the reference for EncoderMonitor, which keeps its history in place."""
+
+    def __init__(self, n, config):
+        self.n, self.config = n, config
+        self.readings, self.squares, self.use = [], [], np.ones(n, dtype=bool)
+
+    def flat(self):
+        r = np.array(self.readings[-self.config.window:])
+        with np.errstate(invalid="ignore"):
+            return np.all(r == r[-1], axis=0) & np.isfinite(r[-1])
+
+    def check_reading(self, theta):
+        self.readings.append(np.array(theta, dtype=float))
+        self.use = self.use & np.isfinite(theta)
+        if len(self.readings) >= self.config.window:
+            self.use = self.use & ~self.flat()
+        return self.use.copy()
+
+    def observe(self, y):
+        self.squares.append(np.where(np.isfinite(y), np.square(y), np.inf))
+        if len(self.squares) < self.config.window:
+            return self.use.copy()
+        rms = np.sqrt(np.mean(self.squares[-self.config.window:], axis=0))
+        outlier = (rms > self.config.encoder_gate_rad) & (rms > self.config.outlier_ratio * np.median(rms))
+        self.use = np.where(self.use, ~outlier, (rms < self.config.recover_rad) & ~self.flat())
+        if not self.use.any():
+            self.use[:] = True
+        return self.use.copy()
+
+
+def test_encoder_monitor_agrees_with_the_rules_written_plainly():
+    from snake_gym.estimation.monitor import EncoderMonitor
+
+    rng = np.random.default_rng(1)
+    changed = 0
+    for trial in range(60):
+        n, window = int(rng.integers(3, 17)), int(rng.integers(1, 12))
+        config = FaultMonitorConfig(window=window, encoder_gate_rad=float(rng.uniform(0.05, 1.0)),
+                                    recover_rad=0.04, outlier_ratio=float(rng.uniform(1.0, 15.0)))
+        ours, ref = EncoderMonitor(n, config), _ListMonitor(n, config)
+        stuck, theta = np.zeros(n, dtype=bool), rng.normal(size=n)
+        for t in range(120):
+            if rng.random() < 0.03:
+                ours.reset()
+                ref = _ListMonitor(n, config)
+            new = theta + 0.01 * rng.normal(size=n)
+            stuck ^= rng.random(n) < 0.05
+            new[stuck] = theta[stuck]  # stuck encoders repeat their reading
+            new[rng.random(n) < 0.03] = np.nan
+            new[rng.random(n) < 0.01] = np.inf
+            theta = new
+            assert np.array_equal(ours.check_reading(theta), ref.check_reading(theta)), (trial, t)
+            y = rng.normal(size=n) * rng.choice([0.01, 0.5, 3.0], size=n)
+            y[rng.random(n) < 0.05] = np.nan
+            mask = ours.observe(y)
+            assert np.array_equal(mask, ref.observe(y)), (trial, t)
+            assert ours.left_out == tuple(int(j) for j in np.flatnonzero(~mask))
+            changed += int(not mask.all())
+    assert changed > 100  # the streams left encoders out, often

@@ -321,3 +321,20 @@ def test_thread_and_subproc_training_are_the_same(tmp_path):
         model = PPO.load(tmp_path / kind / "model.zip")
         vectors[kind] = torch.nn.utils.parameters_to_vector(model.policy.parameters()).detach().numpy()
     assert np.array_equal(vectors["thread"], vectors["subproc"])
+
+
+def test_every_id_has_the_thread_vector_env_as_its_vector_entry_point():
+    import json
+
+    for env_id in snake_gym.ENV_IDS:
+        spec = gym.spec(env_id)
+        assert json.loads(spec.to_json())["vector_entry_point"].startswith("snake_gym.vector:")
+        vec = gym.make_vec(env_id, num_envs=2)  # the default mode, given a vector entry point
+        assert isinstance(vec, SnakePoleVectorEnv) and vec.env_id == env_id
+        single = gym.make(env_id).unwrapped
+        assert vec.unwrapped_envs[1].context == single.context  # the id's registered arguments reach each world
+        vec.close()
+    import snake_gym.vector as vector_module
+
+    with pytest.raises(AttributeError):
+        vector_module.make_NoSuchTask_v0  # noqa: B018
