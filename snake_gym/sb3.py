@@ -12,15 +12,17 @@ observation as ``"terminal_observation"``; the reset's info goes to ``reset_info
 ``seed(s)`` makes the next ``reset()`` seed world ``i`` with ``s + i``, as ``make_vec_env(..., seed=s)`` does,
 so the worlds play the episodes that ``DummyVecEnv`` and ``SubprocVecEnv`` of the same seed play
 (``tests/test_vector.py``).  Rewards are float64, as ``SubprocVecEnv`` returns them (``DummyVecEnv`` stores
-float32).  Episode statistics (``info["episode"]``) come from SB3's ``VecMonitor`` around it
-(:func:`snake_gym.training.make_envs`), since a per-world ``Monitor`` wrapper would keep a step from being split
-between the Python and the physics.
+float32).  It keeps the episode statistics SB3's ``Monitor`` keeps (``info["episode"]``: the return, the length,
+the time since it was made), itself: a ``Monitor`` around each world would keep a step from being split between
+the Python and the physics, and a ``VecMonitor`` around it would make the training's wrappers differ from an
+evaluation environment's, which SB3's normalisation sync refuses.
 
 Importing this module imports stable-baselines3 (and torch).
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from typing import Any
 
@@ -52,6 +54,9 @@ class ThreadVecEnv(VecEnv):
                                        **(env_kwargs or {}))
         super().__init__(n_envs, self.venv.single_observation_space, self.venv.single_action_space)
         self._actions: np.ndarray | None = None
+        self._t_start = time.time()
+        self._episode_returns = [0.0] * n_envs
+        self._episode_lengths = [0] * n_envs
         if seed is not None:
             self.seed(seed)
             for i, env in enumerate(self.venv.envs):
@@ -67,6 +72,8 @@ class ThreadVecEnv(VecEnv):
         if options is None:
             raise ValueError("ThreadVecEnv resets every world with the same options; got different ones per world")
         obs, _ = self.venv.reset(seed=seeds, options=options or None)
+        self._episode_returns = [0.0] * self.num_envs
+        self._episode_lengths = [0] * self.num_envs
         self.reset_infos = [dict(info) for info in self._world_infos()]
         self._reset_seeds()
         self._reset_options()
@@ -87,11 +94,17 @@ class ThreadVecEnv(VecEnv):
         obs = venv._observations.copy()
         dones = venv._terminations | venv._truncations
         infos = []
+        returns, lengths, rewards = self._episode_returns, self._episode_lengths, venv._rewards.tolist()
         for i in range(self.num_envs):
+            returns[i] += rewards[i]  # Monitor's sum of the rewards, in order, as floats
+            lengths[i] += 1
             final = venv._finals[i]
             if final is not None:  # the episode ended at this step and the world was reset
                 info = dict(final[1])
                 info["terminal_observation"] = final[0]
+                info["episode"] = {"r": round(returns[i], 6), "l": lengths[i],
+                                   "t": round(time.time() - self._t_start, 6)}
+                returns[i], lengths[i] = 0.0, 0
                 self.reset_infos[i] = venv._infos[i]
             else:
                 info = dict(venv._infos[i])

@@ -148,7 +148,7 @@ def make_envs(env_id: str, hp: dict, n_envs: int, seed: int, eval_env: bool = Fa
               num_threads: int | None = None):
     """The vectorised environments of a run: ``n_envs`` copies seeded ``seed + i``, as
     :class:`snake_gym.sb3.ThreadVecEnv` (``vec_env="thread"``: one process, the worlds stepped on
-    ``num_threads`` threads, by default one per core; SB3's ``VecMonitor`` keeps the episode statistics), in
+    ``num_threads`` threads, by default one per core; it keeps the episode statistics ``Monitor`` keeps), in
     worker processes (``"subproc"``, SB3's ``SubprocVecEnv`` with forkserver) or one after another in this process
     (``"dummy"``, SB3's ``DummyVecEnv``); ``"auto"`` takes threads for more than one copy.  Wrapped in
     VecNormalize when the hyperparameters ask (an evaluation copy neither updates the statistics nor scales the
@@ -157,7 +157,7 @@ def make_envs(env_id: str, hp: dict, n_envs: int, seed: int, eval_env: bool = Fa
     The three give the same episodes (``tests/test_vector.py``), and ``"thread"`` and ``"subproc"`` the same
     training; ``DummyVecEnv`` stores rewards as float32, the other two as float64."""
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor, VecNormalize
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     if vec_env not in VEC_ENVS:
         raise ValueError(f"vec_env must be one of {VEC_ENVS}, got {vec_env!r}")
@@ -167,8 +167,8 @@ def make_envs(env_id: str, hp: dict, n_envs: int, seed: int, eval_env: bool = Fa
     if vec_env == "thread" or (vec_env == "auto" and n_envs > 1):
         from snake_gym.sb3 import ThreadVecEnv
 
-        vec = VecMonitor(ThreadVecEnv(env_id, n_envs, env_kwargs=env_kwargs, wrapper_class=wrap,
-                                      num_threads=num_threads, seed=seed))
+        vec = ThreadVecEnv(env_id, n_envs, env_kwargs=env_kwargs, wrapper_class=wrap, num_threads=num_threads,
+                           seed=seed)
     elif vec_env == "subproc":
         vec = make_vec_env(**kwargs, vec_env_cls=SubprocVecEnv, vec_env_kwargs={"start_method": "forkserver"})
     else:

@@ -275,16 +275,16 @@ def test_batch_infos_builds_what_gymnasium_builds():
 # ------------------------------------------------------------------------------------------------- SB3
 def test_thread_vec_env_gives_sb3_the_episodes_of_dummy_vec_env():
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
+    from stable_baselines3.common.vec_env import DummyVecEnv
 
     from snake_gym.sb3 import ThreadVecEnv
     from snake_gym.training import wrapper_class
 
     wrap = wrapper_class([{"snake_gym.wrappers.ResidualAction": {"baseline": "IV-B position compliance"}}])
     ref = make_vec_env(CLIMB, n_envs=3, seed=7, env_kwargs=SHORT, wrapper_class=wrap, vec_env_cls=DummyVecEnv)
-    ours = VecMonitor(ThreadVecEnv(CLIMB, 3, env_kwargs=SHORT, wrapper_class=wrap, seed=7))
+    ours = ThreadVecEnv(CLIMB, 3, env_kwargs=SHORT, wrapper_class=wrap, seed=7)
     assert np.array_equal(ref.reset(), ours.reset())
-    assert ours.venv.reset_infos[0]["time"] == 0.0
+    assert ours.reset_infos[0]["time"] == 0.0
     rng = np.random.default_rng(0)
     ended = 0
     for t in range(60):
@@ -298,8 +298,9 @@ def test_thread_vec_env_gives_sb3_the_episodes_of_dummy_vec_env():
             if "terminal_observation" in a:
                 ended += 1
                 assert np.array_equal(a["terminal_observation"], b["terminal_observation"])
-                assert a["episode"]["l"] == b["episode"]["l"]
-                assert a["episode"]["r"] == pytest.approx(b["episode"]["r"], rel=1e-6)
+                assert a["episode"]["l"] == b["episode"]["l"] and a["episode"]["r"] == b["episode"]["r"]
+            else:
+                assert "episode" not in b
     assert ended >= 3
     assert ours.env_is_wrapped(gym.Wrapper) == [True] * 3
     assert ours.get_attr("max_rho_a") == [0.3] * 3
@@ -307,6 +308,7 @@ def test_thread_vec_env_gives_sb3_the_episodes_of_dummy_vec_env():
 
 
 def test_thread_and_subproc_training_are_the_same(tmp_path):
+    """PPO with VecNormalize, evaluated on the way (which syncs the normalisation into a DummyVecEnv)."""
     torch = pytest.importorskip("torch")
     from stable_baselines3 import PPO
 
@@ -316,10 +318,11 @@ def test_thread_and_subproc_training_are_the_same(tmp_path):
     vectors = {}
     for kind in ("thread", "subproc"):
         meta = train(CLIMB, "ppo", hp, tmp_path / kind, total_steps=1024, seed=0, vec_env=kind,
-                     eval_freq=10**9, checkpoint_freq=10**9, progress=False)
+                     eval_freq=1024, eval_episodes=1, checkpoint_freq=10**9, progress=False)
         assert meta["vec_env"] == {"thread": "ThreadVecEnv", "subproc": "SubprocVecEnv"}[kind]
         model = PPO.load(tmp_path / kind / "model.zip")
         vectors[kind] = torch.nn.utils.parameters_to_vector(model.policy.parameters()).detach().numpy()
+        assert (tmp_path / kind / "evaluations.npz").is_file()
     assert np.array_equal(vectors["thread"], vectors["subproc"])
 
 
