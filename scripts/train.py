@@ -16,8 +16,9 @@ What a run does, all of it under ``--run`` (default ``runs/<algo>_<task>_seed<se
 
 * vectorised environments stepped on threads of this process (:class:`snake_gym.sb3.ThreadVecEnv`, ``--threads``
   of them, by default one per core; ``--vec-env subproc`` runs them in worker processes, SB3's
-  ``SubprocVecEnv``, and ``--vec-env dummy`` one after another in this process), seeded ``10 * seed + i``; evaluation every ``--eval-freq`` steps on a separate environment seeded ``900 + seed``
-  (training seeds stay below 1000: tuning uses 1000 up and the evaluation script 100000 up);
+  ``SubprocVecEnv``, which trains the same parameters, and ``--vec-env dummy`` one after another in this
+  process), seeded ``10 * seed + i``; evaluation every ``--eval-freq`` steps on a separate environment seeded
+  ``900 + seed`` (training seeds stay below 1000: tuning uses 1000 up and the evaluation script 100000 up);
 * checkpoints every ``--checkpoint-freq`` steps with the VecNormalize statistics beside them
   (``checkpoints/``), the best evaluated model (``best_model.zip``), CSV logs (and TensorBoard's where
   ``tensorboard`` is installed: ``pip install -e '.[train]'``), a progress bar;

@@ -15,7 +15,9 @@ so the worlds play the episodes that ``DummyVecEnv`` and ``SubprocVecEnv`` of th
 float32).  It keeps the episode statistics SB3's ``Monitor`` keeps (``info["episode"]``: the return, the length,
 the time since it was made), itself: a ``Monitor`` around each world would keep a step from being split between
 the Python and the physics, and a ``VecMonitor`` around it would make the training's wrappers differ from an
-evaluation environment's, which SB3's normalisation sync refuses.
+evaluation environment's, which SB3's normalisation sync refuses.  (It counts the reward the worlds' wrappers
+return, where ``make_vec_env`` puts its ``Monitor`` inside ``wrapper_class``: the two differ only for a wrapper
+that changes the reward, which :class:`~snake_gym.wrappers.ResidualAction` does not.)
 
 Importing this module imports stable-baselines3 (and torch).
 """
@@ -68,10 +70,14 @@ class ThreadVecEnv(VecEnv):
 
     def reset(self):
         seeds = list(self._seeds)
-        options = self._options[0] if all(o == self._options[0] for o in self._options) else None
-        if options is None:
-            raise ValueError("ThreadVecEnv resets every world with the same options; got different ones per world")
-        obs, _ = self.venv.reset(seed=seeds, options=options or None)
+        if all(o == self._options[0] for o in self._options):
+            obs, _ = self.venv.reset(seed=seeds, options=self._options[0] or None)
+        else:  # options per world (set_options with a list): one world at a time
+            for i in range(self.num_envs):
+                mask = np.zeros(self.num_envs, dtype=bool)
+                mask[i] = True
+                obs, _ = self.venv.reset(seed=seeds, options={**self._options[i], "reset_mask": mask})
+            self.venv._broken = None  # every world was reset
         self._episode_returns = [0.0] * self.num_envs
         self._episode_lengths = [0] * self.num_envs
         self.reset_infos = [dict(info) for info in self._world_infos()]

@@ -24,7 +24,12 @@ ending step resets at once, its last observation and info in ``info["final_obs"]
 ``reset(options={"reset_mask": mask})``.  ``info`` is Gymnasium's dict of arrays, each key ``k`` with its
 mask ``"_k"`` (the same arrays ``SyncVectorEnv`` builds, built per key rather than per world and key).
 ``render()`` returns the frame of one world, ``render_world`` (default 0): only that world is made with
-``render_mode``.
+``render_mode``, and its resets run in the calling thread, which owns its GL context.  ``max_episode_steps``
+is kept as ``gym.make`` keeps it (a ``TimeLimit`` on each world).
+
+**Errors.**  An exception in a world's step (or Ctrl-C during one) is raised once every job handed out has
+ended; the worlds are then at different points of the step, so stepping again raises ``ResetNeeded`` until a
+full :meth:`~SnakePoleVectorEnv.reset`.
 
 **What it costs** (``scripts/benchmark.py``, the README's "Speed"): steps per second and memory per added world
 against one environment and SB3's ``SubprocVecEnv`` at the same N.
@@ -59,6 +64,9 @@ from gymnasium.vector.utils import batch_space
 #: thread in Python lets it go; shorter turns let it start its next world sooner (``scripts/benchmark.py``
 #: measures the effect).  Restored after each step.
 SWITCH_INTERVAL_S = 0.0001
+#: How many vector envs are stepping now, and the switch interval to restore when none is.
+_TURNS = [0, 0.005]
+_TURNS_LOCK = threading.Lock()
 
 
 def available_cores() -> int:
@@ -98,11 +106,22 @@ class Workers:
             except BaseException as err:  # noqa: BLE001 -- reported to the caller, which raises it
                 done.put((tag, err))
 
-    def submit(self, fn: Callable[[], Any], tag) -> None:
-        """Queue ``fn()``; :meth:`wait` returns ``tag`` once it has run."""
+    def submit(self, fn: Callable[[], Any], tag, here: bool = False) -> None:
+        """Queue ``fn()`` (or, ``here``, run it now in this thread); :meth:`wait` returns ``tag`` once it has
+        run."""
         if self.closed:
             raise RuntimeError("the vector env is closed")
-        self._jobs.put((fn, tag))
+        if here:
+            self._run(fn, tag)
+        else:
+            self._jobs.put((fn, tag))
+
+    def _run(self, fn, tag) -> None:
+        try:
+            fn()
+            self._done.put((tag, None))
+        except BaseException as err:  # noqa: BLE001 -- reported, as a worker's is
+            self._done.put((tag, err))
 
     def help(self) -> bool:
         """Run one queued job in this thread, if one waits (True), else return False."""
@@ -110,11 +129,7 @@ class Workers:
             fn, tag = self._jobs.get_nowait()
         except queue.Empty:
             return False
-        try:
-            fn()
-            self._done.put((tag, None))
-        except BaseException as err:  # noqa: BLE001 -- reported, as a worker's is
-            self._done.put((tag, err))
+        self._run(fn, tag)
         return True
 
     def wait(self) -> tuple[Any, BaseException | None]:
@@ -126,14 +141,18 @@ class Workers:
                 if not self.help():
                     return self._done.get()
 
-    def run_all(self, fns: Sequence[Callable[[], Any]]) -> None:
-        """Run every one of ``fns`` on the workers and return when all are done, raising the first exception."""
-        for k, fn in enumerate(fns):
-            self.submit(fn, k)
-        error = None
-        for _ in fns:
-            _, err = self.wait()
-            error = error or err
+    def run_all(self, fns: Sequence[Callable[[], Any]], here=frozenset()) -> None:
+        """Run every one of ``fns`` (those whose index is in ``here`` in this thread) and return when all are
+        done, raising the first exception; every job is waited for, whatever is raised."""
+        submitted, error = 0, None
+        try:
+            for k, fn in enumerate(fns):
+                self.submit(fn, k, here=k in here)
+                submitted += 1
+        finally:
+            for _ in range(submitted):
+                _, err = self.wait()
+                error = error or err
         if error is not None:
             raise error
 
@@ -237,6 +256,12 @@ class SnakePoleVectorEnv(VectorEnv):
         self.render_mode = render_mode
         self.copy = bool(copy)
         self._pool = None  # before anything can fail: close() must work on a half-made env
+        self._broken: str | None = None  # what failed in a step, until the next full reset
+        wrappers = list(wrappers)
+        if kwargs.get("max_episode_steps") is not None:  # gym.make's TimeLimit, which .unwrapped would drop
+            limit = kwargs.pop("max_episode_steps")
+            wrappers.insert(0, lambda env: gym.wrappers.TimeLimit(env, max_episode_steps=limit))
+        kwargs.pop("max_episode_steps", None)
         self.envs: list[gym.Env] = []
         for i in range(num_envs):
             env = gym.make(env_id, disable_env_checker=True, render_mode=render_mode if i == render_world else None,
@@ -277,7 +302,8 @@ class SnakePoleVectorEnv(VectorEnv):
         for env in self.envs:
             chain = []
             while env is not env.unwrapped:
-                if not isinstance(env, gym.ActionWrapper):
+                # An action wrapper whose step is ActionWrapper's: its step is env.step(self.action(a)).
+                if not isinstance(env, gym.ActionWrapper) or type(env).step is not gym.ActionWrapper.step:
                     return None
                 chain.append(env.action)
                 env = env.env
@@ -342,11 +368,15 @@ class SnakePoleVectorEnv(VectorEnv):
                 raise ValueError(f"seed must be an int, None or a list of {n} (one per world), got {len(seeds)}")
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
-        if mask is not None:
-            mask = np.asarray(mask)
-            if mask.shape != (n,) or mask.dtype != bool:
-                raise ValueError(f"options['reset_mask'] must be a boolean array of shape ({n},), "
-                                 f"got {mask.dtype} {mask.shape}")
+        if mask is not None:  # checked as SyncVectorEnv checks it
+            if not isinstance(mask, np.ndarray):
+                raise TypeError(f"options['reset_mask'] must be a numpy array, got {type(mask)}")
+            if mask.shape != (n,):
+                raise ValueError(f"options['reset_mask'] must have shape ({n},), got {mask.shape}")
+            if mask.dtype != np.bool_:
+                raise TypeError(f"options['reset_mask'] must have dtype bool, got {mask.dtype}")
+            if not mask.any():
+                raise ValueError("options['reset_mask'] must reset at least one world (no True value)")
             worlds = [i for i in range(n) if mask[i]]
         else:
             worlds = list(range(n))
@@ -358,8 +388,16 @@ class SnakePoleVectorEnv(VectorEnv):
                 self._observations[i], self._infos[i] = obs, infos[i]
             return reset
 
+        here = self._here_set()
         with self._short_turns():
-            self._pool.run_all([reset_world(i) for i in worlds])
+            try:
+                self._pool.run_all([reset_world(i) for i in worlds],
+                                   here=frozenset(k for k, i in enumerate(worlds) if i in here))
+            except BaseException as err:
+                self._broken = f"a reset raised {type(err).__name__}: {err}"
+                raise
+        if mask is None or mask.all():
+            self._broken = None
         for i in worlds:
             self._autoreset[i] = False
             self._terminations[i] = self._truncations[i] = False
@@ -392,8 +430,15 @@ class SnakePoleVectorEnv(VectorEnv):
         Each world's Python before its physics (:meth:`SnakePoleEnv._begin_step`) runs here, world by world,
         each world's physics is handed to the workers as soon as it can start, and each world's Python after
         it (``_end_step``) runs here as soon as its physics has ended, while the workers go on with the
-        others'; resets run on the workers.  Without the split (wrappers that do more than map the action)
-        the workers take whole steps."""
+        others'; resets run on the workers (the rendering world's here: its GL context belongs to this thread).
+        Without the split (wrappers that do more than map the action) the workers take whole steps.
+
+        Whatever is raised, every job handed out is waited for before this returns; an error in a world's step
+        (a world's own exception, or Ctrl-C) leaves the worlds at different points of the step, so the vector
+        env then refuses to step until :meth:`reset`."""
+        if self._broken is not None:
+            raise gym.error.ResetNeeded(f"a step failed ({self._broken}) and left the worlds at different points "
+                                        "of it: call reset() before stepping again")
         mode = self.autoreset_mode
         if mode == AutoresetMode.DISABLED and self._autoreset.any():
             ended = np.flatnonzero(self._autoreset).tolist()
@@ -404,27 +449,36 @@ class SnakePoleVectorEnv(VectorEnv):
         same_step = mode == AutoresetMode.SAME_STEP
         resetting = autoreset.tolist() if mode == AutoresetMode.NEXT_STEP else [False] * self.num_envs
         stepping = [i for i in range(self.num_envs) if not resetting[i]]
-        pool, split = self._pool, self._split
+        pool, split, here = self._pool, self._split, self._here_set()
+        # Every action is mapped and checked before any world begins: a bad one leaves them as they were.
+        mapped = [split[i][1](actions[i]) for i in stepping] if split is not None else None
         if same_step:
             finals[:] = [None] * self.num_envs
+        pending, error = 0, None
         with self._short_turns():
-            if split is None:
-                for i in stepping:
-                    pool.submit(self._whole_step_job(i, actions[i]), ("whole", i))
-            else:
-                # Every action is mapped and checked before any world begins: a bad one leaves them as they were.
-                mapped = [split[i][1](actions[i]) for i in stepping]
-                for i, action in zip(stepping, mapped):
-                    base = split[i][0]
-                    base._begin_step(action)
-                    pool.submit(base.sim.physics, ("physics", i))
-            for i in range(self.num_envs):
-                if resetting[i]:
-                    pool.submit(self._reset_job(i), ("reset", i))
-            pending = self.num_envs
-            error = None
+            try:
+                if split is None:
+                    for i in stepping:
+                        pool.submit(self._whole_step_job(i, actions[i]), ("whole", i), here=i in here)
+                        pending += 1
+                else:
+                    for i, action in zip(stepping, mapped):
+                        base = split[i][0]
+                        base._begin_step(action)
+                        pool.submit(base.sim.physics, ("physics", i))
+                        pending += 1
+                for i in range(self.num_envs):
+                    if resetting[i]:
+                        pool.submit(self._reset_job(i), ("reset", i), here=i in here)
+                        pending += 1
+            except BaseException as err:  # noqa: BLE001 -- raised once the jobs handed out are done
+                error = err
             while pending:
-                (kind, i), err = pool.wait()
+                try:
+                    (kind, i), err = pool.wait()
+                except BaseException as interrupt:  # noqa: BLE001 -- Ctrl-C while waiting: wait on, then raise
+                    error = error or interrupt
+                    continue
                 pending -= 1
                 if err is not None or error is not None:
                     error = error or err
@@ -434,13 +488,18 @@ class SnakePoleVectorEnv(VectorEnv):
                         obs_buf[i], rewards[i], terms[i], truncs[i], infos[i] = split[i][0]._end_step()
                     if same_step and kind != "reset" and (terms[i] or truncs[i]):
                         finals[i] = (obs_buf[i].copy(), infos[i])
-                        pool.submit(self._reset_job(i, keep_step=True), ("reset", i))
+                        pool.submit(self._reset_job(i, keep_step=True), ("reset", i), here=i in here)
                         pending += 1
                 except BaseException as err:  # noqa: BLE001 -- raised once every world has stopped
                     error = err
         if error is not None:
+            self._broken = f"{type(error).__name__}: {error}"
             raise error
         np.logical_or(terms, truncs, out=autoreset)
+
+    def _here_set(self) -> frozenset:
+        """The worlds whose resets and whole steps run in this thread: the one that renders, if any."""
+        return frozenset((self.render_world,)) if self.render_mode is not None else frozenset()
 
     def _reset_job(self, i: int, keep_step: bool = False) -> Callable[[], None]:
         """Reset world ``i`` into the buffers: as the step's result (NEXT_STEP), or after it (SAME_STEP: the
@@ -459,18 +518,25 @@ class SnakePoleVectorEnv(VectorEnv):
 
     @contextlib.contextmanager
     def _short_turns(self):
-        """Python's switch interval at :data:`SWITCH_INTERVAL_S` while workers run (restored after)."""
+        """Python's switch interval at :data:`SWITCH_INTERVAL_S` while workers run (restored when the last
+        vector env stepping in this process is done)."""
         if self._pool.closed:
             raise RuntimeError("the vector env is closed")
         if not self._pool.n:
             yield
             return
-        interval = sys.getswitchinterval()
-        sys.setswitchinterval(SWITCH_INTERVAL_S)
+        with _TURNS_LOCK:
+            if _TURNS[0] == 0:
+                _TURNS[1] = sys.getswitchinterval()
+                sys.setswitchinterval(SWITCH_INTERVAL_S)
+            _TURNS[0] += 1
         try:
             yield
         finally:
-            sys.setswitchinterval(interval)
+            with _TURNS_LOCK:
+                _TURNS[0] -= 1
+                if _TURNS[0] == 0:
+                    sys.setswitchinterval(_TURNS[1])
 
     def render(self):
         """World ``render_world``'s frame (``render_mode="rgb_array"``) or viewer update (``"human"``)."""

@@ -172,8 +172,8 @@ def test_disabled_autoreset_needs_a_masked_reset():
     for i, env in enumerate(vec.unwrapped_envs):
         assert env.sim.time_s == (0.0 if mask[i] else times_before[i])
     vec.step(action)
-    with pytest.raises(ValueError, match="reset_mask"):
-        vec.reset(options={"reset_mask": [True]})
+    with pytest.raises(ValueError, match="shape"):
+        vec.reset(options={"reset_mask": np.array([True])})
 
 
 def test_a_bad_action_leaves_every_world_as_it_was():
@@ -214,6 +214,10 @@ def test_other_wrappers_step_whole_and_a_worlds_error_reaches_the_caller():
     vec.step(np.zeros((4, 2)))
     with pytest.raises(RuntimeError, match="boom"):
         vec.step(np.zeros((4, 2)))
+    with pytest.raises(gym.error.ResetNeeded, match="boom"):  # the worlds are not at one point of a step
+        vec.step(np.zeros((4, 2)))
+    vec.reset(seed=0)  # and a reset brings them back
+    vec.step(np.zeros((4, 2)))
     ref = SyncVectorEnv([lambda: gym.wrappers.TransformReward(gym.make(CLIMB, **SHORT), lambda r: 2 * r)
                          for _ in range(2)])
     ours = SnakePoleVectorEnv(CLIMB, 2, wrappers=[lambda e: gym.wrappers.TransformReward(e, lambda r: 2 * r)],
@@ -257,6 +261,15 @@ def test_render_shows_one_world():
     frame = vec.render()
     assert frame.shape == (48, 64, 3) and frame.dtype == np.uint8 and frame.std() > 0
     assert vec.envs[0].render_mode is None and vec.envs[1].render_mode == "rgb_array"
+    vec.close()
+    # A drawn world is rebuilt at every reset, which closes the renderer bound to the old model: the rendering
+    # world resets in the calling thread, where its GL context was made current.
+    vec = SnakePoleVectorEnv(CLIMB, 2, render_mode="rgb_array", width=32, height=24, domain_randomization=True,
+                             episode_duration=0.2)
+    vec.reset(seed=0)
+    for _ in range(12):  # autoresets every 4 steps
+        vec.step(np.zeros((2, 2)))
+        assert vec.render().shape == (24, 32, 3)
     vec.close()
 
 
@@ -341,3 +354,69 @@ def test_every_id_has_the_thread_vector_env_as_its_vector_entry_point():
 
     with pytest.raises(AttributeError):
         vector_module.make_NoSuchTask_v0  # noqa: B018
+
+
+def test_an_error_after_the_physics_waits_for_every_world_and_a_reset_recovers():
+    vec = SnakePoleVectorEnv(CLIMB, 5, num_threads=2, **SHORT)
+    ref = SnakePoleVectorEnv(CLIMB, 5, num_threads=1, **SHORT)
+    vec.reset(seed=1)
+    world = vec.unwrapped_envs[2]
+    end_step = world._end_step
+
+    def failing():
+        world._end_step = end_step
+        raise KeyboardInterrupt  # as Ctrl-C arriving in the middle of a step
+
+    world._end_step = failing
+    with pytest.raises(KeyboardInterrupt):
+        vec.step(np.zeros((5, 2)))
+    assert vec._pool._jobs.empty() and vec._pool._done.empty()  # nothing left for a later step to mistake
+    with pytest.raises(gym.error.ResetNeeded):
+        vec.step(np.zeros((5, 2)))
+    assert _play_both(vec, ref, 30, seed=8) >= 5  # after a reset, the episodes are the ones they should be
+
+
+def test_max_episode_steps_is_kept_as_gym_make_keeps_it():
+    ours = gym.make_vec(CLIMB, num_envs=2, vectorization_mode="vector_entry_point", max_episode_steps=7)
+    ref = gym.make_vec(CLIMB, num_envs=2, vectorization_mode="sync", max_episode_steps=7)
+    assert _play_both(ours, ref, 16, seed=0) == 4  # two 7-step episodes each
+
+
+def test_an_action_wrapper_that_overrides_step_is_stepped_whole():
+    class Counting(gym.ActionWrapper):
+        def action(self, action):
+            return action
+
+        def step(self, action):
+            self.calls = getattr(self, "calls", 0) + 1
+            return super().step(action)
+
+    vec = SnakePoleVectorEnv(CLIMB, 2, wrappers=[Counting], **SHORT)
+    assert vec._split is None
+    vec.reset(seed=0)
+    vec.step(np.zeros((2, 2)))
+    assert [e.calls for e in vec.envs] == [1, 1]
+
+
+def test_reset_masks_are_checked_as_gymnasium_checks_them():
+    vec = SnakePoleVectorEnv(CLIMB, 2, autoreset_mode="Disabled", **SHORT)
+    vec.reset(seed=0)
+    with pytest.raises(TypeError, match="numpy array"):
+        vec.reset(options={"reset_mask": [True, False]})
+    with pytest.raises(TypeError, match="dtype"):
+        vec.reset(options={"reset_mask": np.array([1, 0])})
+    with pytest.raises(ValueError, match="at least one"):
+        vec.reset(options={"reset_mask": np.zeros(2, dtype=bool)})
+
+
+def test_thread_vec_env_takes_options_per_world():
+    from snake_gym.envs.context import NAMED_CONTEXTS
+    from snake_gym.sb3 import ThreadVecEnv
+
+    venv = ThreadVecEnv(snake_gym.FAMILY_ID, 2, seed=3)
+    held = NAMED_CONTEXTS["PoleHeld"].context
+    venv.set_options([{"context": held}, {}])
+    venv.reset()
+    assert venv.venv.unwrapped_envs[0].context == held and venv.venv.unwrapped_envs[1].context != held
+    assert venv.reset_infos[0]["context"] == held
+    venv.close()
