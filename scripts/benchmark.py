@@ -501,7 +501,7 @@ def memory(kind: str) -> dict:
 
 # ------------------------------------------------------------------------------------------- main
 def run(seconds: float, repeats: int, vector_window_s: float = 1.0, vector_rounds: int = 5,
-        ppo_steps: int = 100_000) -> dict:
+        ppo_steps: int = 100_000, vector_ns=VECTOR_NS, memory_worlds: int = 16) -> dict:
     load_before = os.getloadavg()
     wall0 = time.perf_counter()
     make = lambda **kw: gym.make(TASK, episode_duration=seconds + 1.0, **kw)  # noqa: E731
@@ -561,12 +561,13 @@ def run(seconds: float, repeats: int, vector_window_s: float = 1.0, vector_round
     results["subproc_vec_env"] = {**vec_throughput(n_steps, repeats), **vec_bounds(n_steps)}
     results["peak_rss_mb"] = {"one_env": memory("one")["total_mb"], "vec_env_2_workers": memory("vec")}
     if vector_rounds:
-        results["vector"] = {"scaling": vector_scaling(vector_window_s, vector_rounds),
+        results["vector"] = {"scaling": vector_scaling(vector_window_s, vector_rounds, vector_ns),
                              "profile": vector_profile(max(n_steps, 100))}
-        mem = {f"{name}_{n}": memory(f"{name}:{n}")["total_mb"] for name in ("thread", "family") for n in (1, 16)}
+        m = memory_worlds
+        mem = {f"{name}_{n}": memory(f"{name}:{n}")["total_mb"] for name in ("thread", "family") for n in (1, m)}
         results["vector"]["memory_mb"] = {
-            **mem, "thread_per_added_world": (mem["thread_16"] - mem["thread_1"]) / 15,
-            "family_per_added_world": (mem["family_16"] - mem["family_1"]) / 15}
+            **mem, "worlds": m, "thread_per_added_world": (mem[f"thread_{m}"] - mem["thread_1"]) / (m - 1),
+            "family_per_added_world": (mem[f"family_{m}"] - mem["family_1"]) / (m - 1)}
     if ppo_steps:
         results["ppo_training"] = ppo_wall(ppo_steps)
     results["machine"]["load_average_after"] = os.getloadavg()[0]
@@ -611,11 +612,12 @@ def vector_rows(v: dict, goal) -> list[tuple[str, str, str]]:
             rows.append((f"the same in a {n}-world thread vector env", f"{parts(prof[n]['parts_us'])}: at best "
                          f"{prof[n]['bound_over_one']:.2f}x one env on {prof['cores']} cores", ""))
     mem = v["memory_mb"]
-    rows.append(("peak RSS, thread vector env, 1 and 16 worlds", f"{mem['thread_1']:.0f} and {mem['thread_16']:.0f} "
-                 f"MB: {mem['thread_per_added_world']:.1f} MB a world",
+    m = mem["worlds"]
+    rows.append((f"peak RSS, thread vector env, 1 and {m} worlds", f"{mem['thread_1']:.0f} and "
+                 f"{mem[f'thread_{m}']:.0f} MB: {mem['thread_per_added_world']:.1f} MB a world",
                  goal(mem["thread_per_added_world"] <= GOALS["mb_per_world"], f"<= {GOALS['mb_per_world']:g} MB")))
     rows.append(("the same on the family, 40 resets a world (caches of 32 built worlds full)",
-                 f"{mem['family_1']:.0f} and {mem['family_16']:.0f} MB: {mem['family_per_added_world']:.1f} MB a "
+                 f"{mem['family_1']:.0f} and {mem[f'family_{m}']:.0f} MB: {mem['family_per_added_world']:.1f} MB a "
                  "world", goal(mem["family_per_added_world"] <= GOALS["mb_per_world"],
                                f"<= {GOALS['mb_per_world']:g} MB")))
     return rows
@@ -701,6 +703,10 @@ def main(argv=None) -> None:
                         help="seconds each vector env is timed for in a round (default 1)")
     parser.add_argument("--vector-rounds", type=int, default=5,
                         help="rounds of the vector envs' timing, medians reported (0 skips the vector rows)")
+    parser.add_argument("--vector-ns", type=int, nargs="+", default=list(VECTOR_NS), metavar="N",
+                        help=f"numbers of worlds the vector envs are timed at (default {' '.join(map(str, VECTOR_NS))})")
+    parser.add_argument("--memory-worlds", type=int, default=16,
+                        help="worlds of the vector env whose memory is measured against one (default 16)")
     parser.add_argument("--ppo-steps", type=int, default=100_000,
                         help="steps of the PPO training timed with each vector env (0 skips it)")
     parser.add_argument("--child-memory", help=argparse.SUPPRESS)
@@ -712,7 +718,10 @@ def main(argv=None) -> None:
         parser.error("--seconds must be positive and --repeats at least 1")
     if args.vector_window <= 0 or args.vector_rounds < 0 or args.ppo_steps < 0:
         parser.error("--vector-window must be positive, --vector-rounds and --ppo-steps at least 0")
-    results = run(args.seconds, args.repeats, args.vector_window, args.vector_rounds, args.ppo_steps)
+    if min(args.vector_ns) < 1 or args.memory_worlds < 2:
+        parser.error("--vector-ns must be at least 1, --memory-worlds at least 2")
+    results = run(args.seconds, args.repeats, args.vector_window, args.vector_rounds, args.ppo_steps,
+                  tuple(args.vector_ns), args.memory_worlds)
     results["stack"] = stack()  # the figures are this machine's (README, "Speed")
     table = markdown(results) + f"\n\nMeasured on {describe(results['stack'])}."
     print(table)

@@ -13,7 +13,7 @@ def test_benchmark_writes_every_figure(tmp_path, monkeypatch):
     monkeypatch.syspath_prepend(str(SCRIPT.parent))  # importable by name: its subprocesses import it again
     benchmark = importlib.import_module("benchmark")
     benchmark.main(["--seconds", "0.5", "--repeats", "1", "--vector-window", "0.1", "--vector-rounds", "1",
-                    "--ppo-steps", "1024", "--out", str(tmp_path)])
+                    "--vector-ns", "2", "3", "--memory-worlds", "3", "--ppo-steps", "1024", "--out", str(tmp_path)])
     results = json.loads((tmp_path / "benchmark.json").read_text())
     table = (tmp_path / "benchmark.md").read_text()
     for key in ("raw_mj_step", "env_step", "env_step_unwrapped", "ekf_step", "reset", "random_policy", "ant_v5",
@@ -29,9 +29,11 @@ def test_benchmark_writes_every_figure(tmp_path, monkeypatch):
     assert results["reset"]["cached_ms"] < results["reset"]["first_at_phase_ms"]
     assert table.count("\n| ") >= 16 and "Ant-v5" in table and results["subproc_vec_env"]["pipe_round_trip_us"] > 0
     vector = results["vector"]
-    assert set(vector["scaling"]) == {str(n) for n in benchmark.VECTOR_NS}
+    assert set(vector["scaling"]) == {"2", "3"}
     assert all(x["thread_steps_per_s"] > 0 and x["subproc_steps_per_s"] > 0 for x in vector["scaling"].values())
     assert all(vector["profile"][n]["parts_us"]["physics"] > 0 for n in ("2", "8"))
-    assert vector["memory_mb"]["thread_16"] > vector["memory_mb"]["thread_1"] > 0
+    memory = vector["memory_mb"]
+    assert memory["worlds"] == 3 and min(memory["thread_1"], memory["thread_3"], memory["family_3"]) > 50
+    assert math.isfinite(memory["thread_per_added_world"]) and math.isfinite(memory["family_per_added_world"])
     assert results["ppo_training"]["steps"] == 1024 and results["ppo_training"]["thread_s"] > 0
-    assert "thread vector env, 16 worlds" in table and "PPO, 1024 steps" in table
+    assert "thread vector env, 3 worlds" in table and "PPO, 1024 steps" in table
