@@ -235,7 +235,7 @@ def test_a_two_trial_sweep_on_a_local_ray_merges_both_and_matches_a_run_in_this_
     assert [r["status"] for r in read_csv(tmp_path / "trials.csv")] == ["done", "done"]
     # Each trained model is a model folder the evaluation loads.
     policy = LearnedPolicy(tmp_path / "models" / ids[0])
-    assert policy.metadata["seed"] == 0 and policy.metadata["vec_env"] == "DummyVecEnv"
+    assert policy.metadata["seed"] == 0 and policy.metadata["vec_env"] == "ThreadVecEnv"
     # Where a trial runs does not change it: the same trial in this process gives the same episodes.
     here = run_trial(trials[0])
     assert [r.episode_return for r in here["records"]] == [r["episode_return"] for r in entries[ids[0]]["records"]]
