@@ -478,11 +478,7 @@ def evaluate(policies: dict, tasks, seeds, *, n_workers: int = 1, n_threads: int
 
     if not todo:
         return results
-    if n_workers == 1 and n_threads > 1:
-        cost = {t.name: _episode_cost(t) for t in tasks}  # longest first, as for processes below
-        _run_on_threads(policies, jobs, sorted(todo, key=lambda i: -cost[jobs[i][1].name]), n_threads, record)
-        return results
-    if n_workers == 1:
+    if n_workers == 1 and n_threads == 1:
         _init_worker(policies)
         try:
             for i in todo:
@@ -493,6 +489,9 @@ def evaluate(policies: dict, tasks, seeds, *, n_workers: int = 1, n_threads: int
     # Longest tasks first, so that no worker is left with one long episode at the end.
     cost = {t.name: _episode_cost(t) for t in tasks}
     order = sorted(todo, key=lambda i: -cost[jobs[i][1].name])
+    if n_threads > 1:
+        _run_on_threads(policies, jobs, order, n_threads, record)
+        return results
     context = multiprocessing.get_context("forkserver")
     pool = ProcessPoolExecutor(max_workers=n_workers, mp_context=context, initializer=_init_worker,
                                initargs=(policies, True))

@@ -77,16 +77,12 @@ class ThreadVecEnv(VecEnv):
                 mask = np.zeros(self.num_envs, dtype=bool)
                 mask[i] = True
                 obs, _ = self.venv.reset(seed=seeds, options={**self._options[i], "reset_mask": mask})
-            self.venv._broken = None  # every world was reset
         self._episode_returns = [0.0] * self.num_envs
         self._episode_lengths = [0] * self.num_envs
-        self.reset_infos = [dict(info) for info in self._world_infos()]
+        self.reset_infos = [dict(info) for info in self.venv._infos]
         self._reset_seeds()
         self._reset_options()
         return obs
-
-    def _world_infos(self) -> list[dict]:
-        return [info for info in self.venv._infos]
 
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = np.asarray(actions)
@@ -122,28 +118,21 @@ class ThreadVecEnv(VecEnv):
         self.venv.close()
 
     # ------------------------------------------------------------------------------------- attributes
-    def _indices(self, indices: VecEnvIndices) -> list[int]:
-        if indices is None:
-            return list(range(self.num_envs))
-        if isinstance(indices, int):
-            return [indices]
-        return list(indices)
-
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        return [self.venv.envs[i].get_wrapper_attr(attr_name) for i in self._indices(indices)]
+        return [self.venv.envs[i].get_wrapper_attr(attr_name) for i in self._get_indices(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        for i in self._indices(indices):
+        for i in self._get_indices(indices):
             self.venv.envs[i].set_wrapper_attr(attr_name, value)
 
     def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs) -> list:
         return [self.venv.envs[i].get_wrapper_attr(method_name)(*method_args, **method_kwargs)
-                for i in self._indices(indices)]
+                for i in self._get_indices(indices)]
 
     def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
         from stable_baselines3.common import env_util
 
-        return [env_util.is_wrapped(self.venv.envs[i], wrapper_class) for i in self._indices(indices)]
+        return [env_util.is_wrapped(self.venv.envs[i], wrapper_class) for i in self._get_indices(indices)]
 
     def get_images(self) -> Sequence[np.ndarray | None]:
         raise NotImplementedError("ThreadVecEnv does not render; render one world with "

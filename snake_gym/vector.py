@@ -8,7 +8,8 @@ its own ``np_random`` and its own filter, and steps them on ``num_threads`` thre
 as many as the cores it may use).  MuJoCo's bindings release the GIL inside ``mj_step``, so while one thread
 integrates a world's physics another runs the Python around a step (the filter, the monitors, the reward, the
 truth); only that Python is serialised.  A thread takes the next world that has not been stepped yet, so a
-world that resets (a new context builds a world: 20-90 ms) does not hold the others back.
+world that resets (a new context builds a world: about 24 ms, 97 ms while its placements are first solved,
+``scripts/benchmark.py``) does not hold the others back.
 
 **The same episodes.**  A world is exactly an environment made with ``gym.make(id, **kwargs)``: world ``i``
 after ``reset(seed=s)`` plays bit for bit what that environment plays after ``reset(seed=s + i)``, through its
@@ -28,8 +29,8 @@ mask ``"_k"`` (the same arrays ``SyncVectorEnv`` builds, built per key rather th
 is kept as ``gym.make`` keeps it (a ``TimeLimit`` on each world).
 
 **Errors.**  An exception in a world's step (or Ctrl-C during one) is raised once every job handed out has
-ended; the worlds are then at different points of the step, so stepping again raises ``ResetNeeded`` until a
-full :meth:`~SnakePoleVectorEnv.reset`.
+ended; the worlds are then at different points of the step, so stepping again raises ``ResetNeeded`` until
+every world has been reset (:meth:`~SnakePoleVectorEnv.reset`, at once or by masks).
 
 **What it costs** (``scripts/benchmark.py``, the README's "Speed"): steps per second and memory per added world
 against one environment and SB3's ``SubprocVecEnv`` at the same N.
@@ -94,17 +95,12 @@ class Workers:
         self.closed = False
 
     def _serve(self) -> None:
-        jobs, done = self._jobs, self._done
+        jobs = self._jobs
         while True:
             job = jobs.get()
             if job is None:
                 return
-            fn, tag = job
-            try:
-                fn()
-                done.put((tag, None))
-            except BaseException as err:  # noqa: BLE001 -- reported to the caller, which raises it
-                done.put((tag, err))
+            self._run(*job)
 
     def submit(self, fn: Callable[[], Any], tag, here: bool = False) -> None:
         """Queue ``fn()`` (or, ``here``, run it now in this thread); :meth:`wait` returns ``tag`` once it has
@@ -228,35 +224,30 @@ class SnakePoleVectorEnv(VectorEnv):
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP, wrappers: Sequence = (),
                  render_mode: str | None = None, render_world: int = 0, copy: bool = True,
                  world_cache_size: int | None = None, **kwargs):
-        if not (isinstance(num_envs, (int, np.integer)) and not isinstance(num_envs, bool) and num_envs >= 1):
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-        num_envs = int(num_envs)
+        from snake_gym.envs.arguments import int_arg
+        from snake_gym.envs.snake_pole_env import WORLD_CACHE_SIZE
+
+        num_envs = int_arg("num_envs", num_envs, lambda v: v >= 1, "an integer >= 1")
         try:
             self.autoreset_mode = AutoresetMode(autoreset_mode)
         except ValueError:
             raise ValueError(f"autoreset_mode must be one of {[m.value for m in AutoresetMode]}, "
                              f"got {autoreset_mode!r}") from None
-        if not (isinstance(render_world, (int, np.integer)) and 0 <= render_world < num_envs):
-            raise ValueError(f"render_world must be the index of a world, 0 to {num_envs - 1}, got {render_world!r}")
-        if num_threads is None:
-            num_threads = min(available_cores(), num_envs)
-        if not (isinstance(num_threads, (int, np.integer)) and not isinstance(num_threads, bool)
-                and num_threads >= 1):
-            raise ValueError(f"num_threads must be an integer >= 1, got {num_threads!r}")
-        if world_cache_size is None:
-            from snake_gym.envs.snake_pole_env import WORLD_CACHE_SIZE
-
-            world_cache_size = max(2, WORLD_CACHE_SIZE // num_envs)
-        if not (isinstance(world_cache_size, (int, np.integer)) and not isinstance(world_cache_size, bool)
-                and world_cache_size >= 1):
-            raise ValueError(f"world_cache_size must be an integer >= 1, got {world_cache_size!r}")
+        render_world = int_arg("render_world", render_world, lambda v: 0 <= v < num_envs,
+                               f"the index of a world, 0 to {num_envs - 1}")
+        num_threads = int_arg("num_threads", min(available_cores(), num_envs) if num_threads is None else num_threads,
+                              lambda v: v >= 1, "an integer >= 1")
+        world_cache_size = int_arg("world_cache_size", max(2, WORLD_CACHE_SIZE // num_envs)
+                                   if world_cache_size is None else world_cache_size, lambda v: v >= 1,
+                                   "an integer >= 1")
         self.env_id = env_id
         self.num_envs = num_envs
-        self.render_world = int(render_world)
+        self.render_world = render_world
         self.render_mode = render_mode
         self.copy = bool(copy)
         self._pool = None  # before anything can fail: close() must work on a half-made env
-        self._broken: str | None = None  # what failed in a step, until the next full reset
+        self._broken: str | None = None  # what failed in a step, until every world has been reset since
+        self._unreset: set[int] = set()  # the worlds not reset since it failed
         wrappers = list(wrappers)
         if kwargs.get("max_episode_steps") is not None:  # gym.make's TimeLimit, which .unwrapped would drop
             limit = kwargs.pop("max_episode_steps")
@@ -270,9 +261,9 @@ class SnakePoleVectorEnv(VectorEnv):
                 env = wrapper(env)
             self.envs.append(env)
         for env in self.envs:
-            env.unwrapped.world_cache_size = int(world_cache_size)
+            env.unwrapped.world_cache_size = world_cache_size
         self._split = self._split_steps()
-        self.num_threads = int(num_threads)
+        self.num_threads = num_threads
         # This thread and num_threads - 1 workers: this one runs the Python of the worlds' steps, and physics
         # when it has none to run; the workers run physics (and resets).
         self._pool = Workers(self.num_threads - 1)
@@ -394,9 +385,10 @@ class SnakePoleVectorEnv(VectorEnv):
                 self._pool.run_all([reset_world(i) for i in worlds],
                                    here=frozenset(k for k, i in enumerate(worlds) if i in here))
             except BaseException as err:
-                self._broken = f"a reset raised {type(err).__name__}: {err}"
+                self._fail(f"a reset raised {type(err).__name__}: {err}")
                 raise
-        if mask is None or mask.all():
+        self._unreset.difference_update(worlds)
+        if not self._unreset:
             self._broken = None
         for i in worlds:
             self._autoreset[i] = False
@@ -493,9 +485,14 @@ class SnakePoleVectorEnv(VectorEnv):
                 except BaseException as err:  # noqa: BLE001 -- raised once every world has stopped
                     error = err
         if error is not None:
-            self._broken = f"{type(error).__name__}: {error}"
+            self._fail(f"{type(error).__name__}: {error}")
             raise error
         np.logical_or(terms, truncs, out=autoreset)
+
+    def _fail(self, what: str) -> None:
+        """Refuse to step until every world has been reset (all at once, or by masks)."""
+        self._broken = what
+        self._unreset = set(range(self.num_envs))
 
     def _here_set(self) -> frozenset:
         """The worlds whose resets and whole steps run in this thread: the one that renders, if any."""

@@ -140,16 +140,20 @@ def test_same_step_autoreset_matches_gymnasium():
     assert _play_both(ours, ref, 50, seed=2) >= 3
 
 
+def _step_until_an_episode_ends(vec, action) -> np.ndarray:
+    """Step ``vec`` with ``action`` until some world's episode ends; the mask of the worlds whose did."""
+    for _ in range(200):
+        _, _, term, trunc, _ = vec.step(action)
+        if (term | trunc).any():
+            return term | trunc
+    raise AssertionError("no episode ended in 200 steps")
+
+
 def test_next_step_autoreset_ignores_the_ended_worlds_action_and_pays_nothing():
     vec = SnakePoleVectorEnv(CLIMB, 2, **SHORT)
     vec.reset(seed=0)
     action = np.zeros((2, 2), dtype=np.float32)
-    for _ in range(200):
-        _, _, term, trunc, _ = vec.step(action)
-        if (term | trunc).any():
-            break
-    ended = term | trunc
-    assert ended.any()
+    ended = _step_until_an_episode_ends(vec, action)
     _, reward, term, trunc, info = vec.step(np.where(ended[:, None], np.nan, action))  # NaN: ignored
     assert np.all(reward[ended] == 0) and not term[ended].any() and not trunc[ended].any()
     assert np.all(info["time"][ended] == 0.0)  # the reset's info
@@ -159,13 +163,9 @@ def test_disabled_autoreset_needs_a_masked_reset():
     vec = SnakePoleVectorEnv(CLIMB, 2, autoreset_mode=AutoresetMode.DISABLED, **SHORT)
     vec.reset(seed=0)
     action = np.zeros((2, 2), dtype=np.float32)
-    for _ in range(200):
-        _, _, term, trunc, _ = vec.step(action)
-        if (term | trunc).any():
-            break
+    mask = _step_until_an_episode_ends(vec, action)
     with pytest.raises(gym.error.ResetNeeded, match="reset_mask"):
         vec.step(action)
-    mask = term | trunc
     times_before = [e.sim.time_s for e in vec.unwrapped_envs]
     _, info = vec.reset(options={"reset_mask": mask})
     assert info["_time"].tolist() == mask.tolist()
