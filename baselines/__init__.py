@@ -17,6 +17,8 @@ from baselines.policies import CurvatureCompliance, FixedOffsets, OpenLoopPolicy
 
 #: The grid search's result (``scripts/tune_fixed_offsets.py``), shipped with the package.
 TUNED_FIXED_OFFSETS = Path(__file__).with_name("fixed_offsets.json")
+#: The fair selections (``scripts/fixed_baselines.py select``, :mod:`baselines.selection`), shipped with the package.
+FIXED_SELECTION = Path(__file__).with_name("fixed_selection.json")
 
 #: The paper's three controllers at their defaults, by name.
 PAPER_BASELINES = {
@@ -84,8 +86,42 @@ def most_successful_fixed_offsets(task_id: str) -> FixedOffsets:
     return best_fixed_offsets(task_id, by="success")
 
 
+@lru_cache(maxsize=1)
+def fixed_selection() -> dict:
+    """The fair selections' record (:data:`FIXED_SELECTION`): every run's searched points, seeds and winner."""
+    return json.loads(FIXED_SELECTION.read_text())
+
+
+def family_fixed_offsets(task_id: str | None = None) -> FixedOffsets:
+    """The best single fixed rho as one setting: the point of the highest success rate (the higher mean return
+    breaking ties) over the family selection runs' draws pooled, among the points every run searched (the
+    neighbourhood of run 0's winner: 5 runs x 16 draws = 80 episodes each).  One setting for every context,
+    so ``task_id`` is ignored; the residual base of the family's learned policies.
+
+    Each selection run's own winner is a run of the baseline "fixed rho (family)" in the tables over runs;
+    this pooled point is what one would ship if asked for one setting (it is also the winner of 3 of the 5
+    runs).
+    """
+    runs = fixed_selection()["family"]["runs"]
+    pooled: dict[tuple, list] = {}
+    for run in runs:
+        for row in run["rows"]:
+            key = (row["phase_reference"], float(row["rho_a"]), float(row["rho_phi"]))
+            entry = pooled.setdefault(key, [0, [], []])
+            entry[0] += 1
+            entry[1] += list(row["successes"])
+            entry[2] += list(row["returns"])
+    every = {k: v for k, v in pooled.items() if v[0] == len(runs)}
+    reference, rho_a, rho_phi = max(every, key=lambda k: (sum(every[k][1]) / len(every[k][1]),
+                                                          sum(every[k][2]) / len(every[k][2])))
+    return FixedOffsets(rho_a, rho_phi, phase_reference=reference)
+
+
 #: The tuned fixed offsets by the names the evaluation's tables give them: factories ``task_id -> policy``.
 TUNED_BASELINES = {"best fixed rho": best_fixed_offsets, "most successful fixed rho": most_successful_fixed_offsets}
+#: Baselines a name resolves to (:func:`resolve_baseline`: a residual's base, a sweep's row) that the main job
+#: does not evaluate as rows of its own: the family's single setting (its runs are in ``scripts/fixed_baselines.py``).
+SELECTED_BASELINES = {"fixed rho (family)": family_fixed_offsets}
 
 
 def named_baselines() -> dict:
@@ -102,10 +138,12 @@ def resolve_baseline(name: str, env_id: str | None = None) -> FixedOffsets:
     Raises:
         ValueError: an unknown name, or a tuned one without a task the tuning covered.
     """
-    entries = named_baselines()
+    entries = named_baselines() | SELECTED_BASELINES
     if name not in entries:
         raise ValueError(f"unknown baseline {name!r}; the names are {sorted(entries)}")
     entry = entries[name]
+    if name in SELECTED_BASELINES:
+        return entry(env_id)
     if name not in TUNED_BASELINES:
         return entry
     if env_id is None:
@@ -116,6 +154,6 @@ def resolve_baseline(name: str, env_id: str | None = None) -> FixedOffsets:
         raise ValueError(str(err)) from None
 
 
-__all__ = ["PAPER_BASELINES", "TUNED_BASELINES", "TUNING_GRID", "CurvatureCompliance", "FixedOffsets", "OpenLoopPolicy",
-           "PositionCompliance", "best_fixed_offsets", "grid_winners", "most_successful_fixed_offsets", "named_baselines",
+__all__ = ["PAPER_BASELINES", "SELECTED_BASELINES", "TUNED_BASELINES", "TUNING_GRID", "CurvatureCompliance", "FixedOffsets", "OpenLoopPolicy",
+           "PositionCompliance", "best_fixed_offsets", "family_fixed_offsets", "fixed_selection", "grid_winners", "most_successful_fixed_offsets", "named_baselines",
            "resolve_baseline", "tuned_fixed_offsets", "tuning_grid"]

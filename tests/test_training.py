@@ -17,7 +17,7 @@ import pytest
 import yaml
 
 import snake_gym
-from baselines import PositionCompliance, best_fixed_offsets
+from baselines import PositionCompliance, best_fixed_offsets, family_fixed_offsets
 from snake_gym import training as train
 from snake_gym.learned import LearnedPolicy
 from snake_gym.wrappers import ResidualAction, baseline_policy, residual_action
@@ -51,13 +51,17 @@ def test_the_residual_wrapper_refuses_an_environment_its_baseline_does_not_fit()
 def test_the_hyperparameter_files_have_every_task_and_build_their_wrappers(algo):
     path = train.default_hyperparams(algo)
     conf = yaml.safe_load(path.read_text())
-    assert set(conf) == set(snake_gym.TASK_IDS)
+    assert set(conf) == set(snake_gym.ENV_IDS)  # the six tasks and the family
     for env_id in conf:
         hp = train.load_hyperparams(path, env_id)
         assert isinstance(hp["policy_kwargs"], dict) and isinstance(hp["normalize"], dict)
         env = gym.make(env_id, **hp["env_kwargs"])
         wrapped = train.wrapper_class(hp["env_wrapper"])(env)
         assert isinstance(wrapped, ResidualAction)
+    # The family's residual base is the family selections' pooled winner, one setting for every context.
+    family = train.wrapper_class(train.load_hyperparams(path, snake_gym.FAMILY_ID)["env_wrapper"])(
+        gym.make(snake_gym.FAMILY_ID, phase_reference="estimate"))
+    assert repr(family.baseline) == repr(family_fixed_offsets())
     assert train.literal_call("dict(a=1, b=[2, 3], c=dict(d='x'))") == {"a": 1, "b": [2, 3], "c": {"d": "x"}}
     with pytest.raises(ValueError):
         train.literal_call("__import__('os').system('true')")

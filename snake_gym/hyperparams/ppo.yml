@@ -133,3 +133,28 @@ SnakeGym/PoleWideningTaper-v1:
   clip_range: 0.2
   ent_coef: 0.0
   policy_kwargs: "dict(log_std_init=-1.5, net_arch=[64, 64])"
+
+# The family (issue 24): one policy for every context of the training split, residual on the best single fixed
+# rho (baselines.family_fixed_offsets: the family selections' pooled winner).  Untuned: the specialists'
+# settings, with gamma 0.995 as for the changes of diameter (episodes of 200-1300 steps) and a rollout of 2048
+# steps (rl-zoo3's PPO default) over 8 worlds stepped on threads.
+SnakeGym/PoleFamily-v0:
+  n_timesteps: !!float 2.5e5
+  policy: MlpPolicy
+  n_envs: 8
+  normalize: "{'norm_obs': True, 'norm_reward': True}"
+  env_kwargs:
+    phase_reference: estimate
+  env_wrapper:
+    - snake_gym.wrappers.ResidualAction:
+        baseline: fixed rho (family)
+        scale: 0.5
+  n_steps: 256
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: "dict(log_std_init=-1.5, net_arch=[64, 64])"
