@@ -12,7 +12,10 @@ Statistical Precipice" (NeurIPS 2021), whose library is rliable:
 * the probability of improvement ``P(X > Y)``: the average over contexts of the probability that a run of X
   scores above a run of Y (ties count one half: the Mann-Whitney U statistic over ``m n``), with a stratified
   bootstrap interval that resamples the runs of X and of Y;
-* performance profiles: the fraction of ``runs x contexts`` scores above each threshold ``tau``.
+* performance profiles: the fraction of ``runs x contexts`` scores above each threshold ``tau``;
+* for one context, :func:`nested_interval`: the mean over runs of each run's mean over its episodes, with a
+  two-level bootstrap (runs with replacement, then each drawn run's episodes with replacement), so that a
+  policy of one run still has the interval of its episodes and one of many runs the spread of both.
 
 Written here in numpy rather than taken from rliable 1.2.0, for two reasons: it does not import under pandas 3
 (its ``arch`` dependency breaks; ``arch`` 8 drops an argument rliable passes), and its bootstrap draws from
@@ -76,6 +79,26 @@ def interval(scores, statistic=iqm, *, rng: np.random.Generator, n_resamples: in
     alpha = 100 * (1 - confidence) / 2
     low, high = np.percentile(stats, [alpha, 100 - alpha])
     return float(statistic(m)), float(low), float(high)
+
+
+def nested_interval(runs, *, rng: np.random.Generator, n_resamples: int = N_RESAMPLES,
+                    confidence: float = 0.95) -> tuple[float, float, float]:
+    """``(estimate, low, high)`` of one context's score over runs: the mean of the runs' means, where
+    ``runs`` is a sequence of each run's per-episode scores (their numbers may differ), with a two-level
+    bootstrap percentile interval (runs drawn with replacement, then each drawn run's episodes)."""
+    groups = [np.asarray(r, dtype=float).ravel() for r in runs]
+    if not groups or any(g.size == 0 for g in groups) or not all(np.all(np.isfinite(g)) for g in groups):
+        raise ValueError("nested_interval needs at least one run, each with at least one finite score")
+    if not 0 < confidence < 1 or n_resamples < 1:
+        raise ValueError("confidence must be in (0, 1) and n_resamples >= 1")
+    k = len(groups)
+    stats = np.empty(n_resamples)
+    for i in range(n_resamples):
+        drawn = rng.integers(k, size=k)
+        stats[i] = np.mean([groups[j][rng.integers(groups[j].size, size=groups[j].size)].mean() for j in drawn])
+    alpha = 100 * (1 - confidence) / 2
+    low, high = np.percentile(stats, [alpha, 100 - alpha])
+    return float(np.mean([g.mean() for g in groups])), float(low), float(high)
 
 
 def probability_of_improvement(x, y) -> float:

@@ -57,3 +57,19 @@ def test_normalised_maps_worst_to_zero_and_best_to_one():
     assert out.tolist() == [[0.0, 0.0], [1.0, 0.5]]
     with pytest.raises(ValueError, match="coincide"):
         stats.normalised([[1.0]], worst=[1.0], best=[1.0])
+
+
+def test_the_nested_interval_covers_runs_and_their_episodes():
+    rng = np.random.default_rng(0)
+    # One run: the interval of its episodes (a point only when every episode agrees).
+    estimate, low, high = stats.nested_interval([[0, 1, 1, 1]], rng=rng, n_resamples=500)
+    assert estimate == 0.75 and low < 0.75 < high
+    assert stats.nested_interval([[1, 1, 1]], rng=rng, n_resamples=50) == (1.0, 1.0, 1.0)
+    # Runs that disagree but are each constant: the spread is the runs' alone; the estimate the runs' mean
+    # (not the pooled episodes': a run of 2 episodes counts as much as one of 8).
+    estimate, low, high = stats.nested_interval([[0, 0], [1] * 8], rng=rng, n_resamples=500)
+    assert estimate == 0.5 and low == 0.0 and high == 1.0
+    with pytest.raises(ValueError):
+        stats.nested_interval([[]], rng=rng)
+    with pytest.raises(ValueError):
+        stats.nested_interval([[0.5, np.nan]], rng=rng)
