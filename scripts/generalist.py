@@ -42,7 +42,6 @@ import argparse
 import json
 import os
 import shlex
-import shutil
 import sys
 import time
 from pathlib import Path
@@ -52,15 +51,22 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-import snake_gym  # noqa: E402
-from baselines import PAPER_BASELINES, tuned_fixed_offsets  # noqa: E402
-from baselines.selection import point_key, point_name, policy_of  # noqa: E402
-from snake_gym import stats  # noqa: E402
-from snake_gym.atomic_files import replacing, save_figure, write_text  # noqa: E402
-from snake_gym.envs.context import NAMED_CONTEXTS  # noqa: E402
-from snake_gym.evaluation import EpisodeJournal, Task, code_digest, evaluate, evaluation_seeds  # noqa: E402
-from snake_gym.learned import find_learned_policies  # noqa: E402
-from snake_gym.provenance import commit, describe, stack  # noqa: E402
+import snake_gym
+from baselines import PAPER_BASELINES, tuned_fixed_offsets
+from baselines.selection import point_key, point_name, policy_of
+from snake_gym import stats
+from snake_gym.atomic_files import save_figure, write_bytes, write_text
+from snake_gym.envs.context import NAMED_CONTEXTS
+from snake_gym.evaluation import (
+    EpisodeJournal,
+    Task,
+    code_digest,
+    evaluate,
+    evaluation_seeds,
+)
+from snake_gym.learned import find_learned_policies
+from snake_gym.provenance import commit, describe, stack
+from snake_gym.training import SHIPPED_FILES, check_shippable
 
 SELECTION = ROOT / "baselines" / "fixed_selection.json"
 OUT = ROOT / "docs" / "evaluation"
@@ -105,7 +111,7 @@ def training_runs(folder: Path) -> list[dict]:
 
 def columns(args) -> list[tuple[str, Task, list[int], str | None, str]]:
     """``(name, Task, seeds, named context or None, group)`` per column of the score matrix."""
-    named = {name: f"SnakeGym/{name}-v1" for name in NAMED_CONTEXTS}
+    named = {name: f"SnakeGym/{name}-v1" for name in args.contexts}
     out = [(name, Task(name, env_id), evaluation_seeds(args.seeds), name, "named") for name, env_id in named.items()]
     for group, kwargs in VARIANTS.items():
         suffix = " x2" if group == "named x2" else f" ({group})"
@@ -116,7 +122,7 @@ def columns(args) -> list[tuple[str, Task, list[int], str | None, str]]:
                 kwargs_here = dict(kwargs)
             out.append((name + suffix, Task(name + suffix, env_id, kwargs_here), evaluation_seeds(args.variant_seeds),
                         name, group))
-    for split in SPLITS:
+    for split in args.splits:
         out.append((split, Task(split, snake_gym.FAMILY_ID, {"contexts": split}), evaluation_seeds(args.split_seeds),
                     None, split))
     return out
@@ -243,6 +249,7 @@ def table(args) -> None:
     print(f"{len(runs)} training runs in {args.runs}; {len(cols)} columns", flush=True)
     episodes, rows = evaluate_all(args, cols, runs)
     names = [c[0] for c in cols]
+    groups = [g for g in GROUPS if any(c[4] == g for c in cols)]
     success = matrices(cols, episodes, rows, lambda r: float(r.success))
     returns = matrices(cols, episodes, rows, lambda r: r.episode_return)
     tuned = tuned_fixed_offsets()["tasks"]
@@ -263,26 +270,27 @@ def table(args) -> None:
               "success": {row: m.tolist() for row, m in success.items()},
               "mean_return": {row: m.tolist() for row, m in returns.items()},
               "normalised_return_named": {row: m.tolist() for row, m in normalised.items()}}
-    held = names.index("PoleHeld")
-    peak = matrices(cols, episodes, rows, lambda r: r.peak_hold_force_n)
-    record["peak_hold_force_n_poleheld"] = {row: m[:, held].tolist() for row, m in peak.items()
-                                            if not np.isnan(m[:, held]).any()}
+    if "PoleHeld" in names:
+        held = names.index("PoleHeld")
+        peak = matrices(cols, episodes, rows, lambda r: r.peak_hold_force_n)
+        record["peak_hold_force_n_poleheld"] = {row: m[:, held].tolist() for row, m in peak.items()
+                                                if not np.isnan(m[:, held]).any()}
     summary = {}
     lines = ["# The generalist over training runs (issue 24)", "",
-             f"Made by `{record['command']}` at {record['commit'][:12]} on {record['date']}, on "
-             f"{describe(record['stack'])}.", "",
-             f"{len(runs)} PPO training runs on `SnakeGym/PoleFamily-v0`'s training distribution (seeds "
+             (f"Made by `{record['command']}` at {record['commit'][:12]} on {record['date']}, on "
+             f"{describe(record['stack'])}."), "",
+             (f"{len(runs)} PPO training runs on `SnakeGym/PoleFamily-v0`'s training distribution (seeds "
              f"{', '.join(str(r['seed']) for r in runs)}), each evaluated on evaluation seeds 100000 up: "
              f"{args.seeds} per named context, {args.variant_seeds} per named context at twice its duration, "
              f"with a 1.25 ms physics step and under domain randomisation, {args.split_seeds} draws of each "
              "family split.  A run of a fixed baseline is one selection run's winner "
              "(`baselines/fixed_selection.json`); the paper's controllers and the specialists are one run each "
-             f"and were evaluated on the named contexts only ({args.other_seeds} seeds).", "",
+             f"and were evaluated on the named contexts only ({args.other_seeds} seeds)."), "",
              "## Success rate by group (IQM; mean), 95 % stratified bootstrap intervals over runs", "",
-             "| policy | runs | " + " | ".join(GROUPS) + " |", "|---|---|" + "---|" * len(GROUPS)]
+             "| policy | runs | " + " | ".join(groups) + " |", "|---|---|" + "---|" * len(groups)]
     for row, m in success.items():
         cells = []
-        for g in GROUPS:
+        for g in groups:
             sub = m[:, [j for j, c in enumerate(cols) if c[4] == g]]
             if np.isnan(sub).any():
                 cells.append("")
@@ -292,22 +300,22 @@ def table(args) -> None:
             summary.setdefault(row, {})[g] = {"iqm": q, "mean": mu}
             cells.append(f"{fmt(q)}; {fmt(mu)}")
         lines.append(f"| {row} | {len(rows[row])} | " + " | ".join(cells) + " |")
-    lines += ["", "Normalised return on the six named contexts (0: the grid's worst point there, 1: the per-task "
-              "fixed rho's first selection on these seeds), IQM and mean:", "", "| policy | IQM | mean |",
+    lines += ["", ("Normalised return on the six named contexts (0: the grid's worst point there, 1: the per-task "
+              "fixed rho's first selection on these seeds), IQM and mean:"), "", "| policy | IQM | mean |",
               "|---|---|---|"]
     for row, m in normalised.items():
         q, mu = stats.interval(m, stats.iqm, rng=rng), stats.interval(m, stats.mean, rng=rng)
         summary.setdefault(row, {})["normalised_return_named"] = {"iqm": q, "mean": mu}
         lines.append(f"| {row} | {fmt(q)} | {fmt(mu)} |")
     if GENERALIST in success:
-        lines += ["", f"Probability that the {GENERALIST} improves on each baseline in success rate, with its 95 % "
-                  "stratified bootstrap interval (over the contexts of the group both have):", "",
-                  "| against | " + " | ".join(GROUPS) + " |", "|---|" + "---|" * len(GROUPS)]
+        lines += ["", (f"Probability that the {GENERALIST} improves on each baseline in success rate, with its 95 % "
+                  "stratified bootstrap interval (over the contexts of the group both have):"), "",
+                  "| against | " + " | ".join(groups) + " |", "|---|" + "---|" * len(groups)]
         for row in success:
             if row == GENERALIST:
                 continue
             cells = []
-            for g in GROUPS:
+            for g in groups:
                 js = [j for j, c in enumerate(cols) if c[4] == g and not np.isnan(success[row][:, j]).any()]
                 if not js:
                     cells.append("")
@@ -318,8 +326,8 @@ def table(args) -> None:
             lines.append(f"| {row} | " + " | ".join(cells) + " |")
     # Per context: the mean over runs with a two-level (runs, then episodes) bootstrap interval.
     per_context = {}
-    lines += ["", "## Success per context", "", "Mean over runs of each run's success rate, 95 % two-level bootstrap "
-              "interval (runs, then each run's episodes); in parentheses the lowest and highest run.", "",
+    lines += ["", "## Success per context", "", ("Mean over runs of each run's success rate, 95 % two-level bootstrap "
+              "interval (runs, then each run's episodes); in parentheses the lowest and highest run."), "",
               "| context | " + " | ".join(success) + " |", "|---|" + "---|" * len(success)]
     for j, name in enumerate(names):
         cells = []
@@ -348,7 +356,6 @@ def table(args) -> None:
 
 def targets(record, cols, episodes, rows, rng) -> list[str]:
     """Issue 24's targets, each as measured and met or not."""
-    names = record["columns"]
     pc, summary = record["per_context"], record["summary"]
     g, fam, per = GENERALIST, FAMILY_NAME, PER_TASK_NAME
     named = [c[0] for c in cols if c[4] == "named"]
@@ -366,24 +373,29 @@ def targets(record, cols, episodes, rows, rng) -> list[str]:
     row("P(improvement) over the best single fixed rho on the named contexts >= 0.7, interval's lower end > 0.5",
         fmt(p), p[0] >= 0.7 and p[1] > 0.5)
     inside = [n for n in named if pc[g][n][0] >= pc[per][n][1]]
-    row("within (or above) the per-task fixed rho's interval on >= 4 of 6 named contexts",
-        f"{len(inside)} of 6 ({', '.join(inside) or 'none'})", len(inside) >= 4)
-    test = {s: (summary[g][s]["mean"], summary[fam][s]["mean"]) for s in ("test_interpolation", "test_extrapolation")}
-    row("on the held-out test splits, success at least the best single fixed rho's",
-        "; ".join(f"{s}: {a[0]:.2f} vs {b[0]:.2f}" for s, (a, b) in test.items()),
-        all(a[0] >= b[0] or a[2] >= b[1] for a, b in test.values()))
-    train = summary[g]["train"]["mean"][0]
-    out.append(f"| (reported) the gap from the training distribution to the test splits | train {train:.2f}; "
-               + "; ".join(f"{s} {a[0]:.2f} ({a[0] - train:+.2f})" for s, (a, _) in test.items()) + " | |")
+    need = min(4, len(named))
+    row(f"within (or above) the per-task fixed rho's interval on >= {need} of {len(named)} named contexts",
+        f"{len(inside)} of {len(named)} ({', '.join(inside) or 'none'})", len(inside) >= need)
+    test = {s: (summary[g][s]["mean"], summary[fam][s]["mean"]) for s in ("test_interpolation", "test_extrapolation")
+            if s in summary[g]}
+    if test:
+        row("on the held-out test splits, success at least the best single fixed rho's (intervals overlapping "
+            "or above)", "; ".join(f"{s}: {fmt(a)} vs {fmt(b)}" for s, (a, b) in test.items()),
+            all(a[2] >= b[1] for a, b in test.values()))
+    if test and "train" in summary[g]:
+        train = summary[g]["train"]["mean"][0]
+        out.append(f"| (reported) the gap from the training distribution to the test splits | train {train:.2f}; "
+                   + "; ".join(f"{s} {a[0]:.2f} ({a[0] - train:+.2f})" for s, (a, _) in test.items()) + " | |")
     normal, double = summary[g]["named"]["mean"][0], summary[g]["named x2"]["mean"][0]
     row("at twice the duration, success at most 5 points below its own at the normal duration",
         f"{double:.2f} against {normal:.2f} ({100 * (double - normal):+.0f} points)", double >= normal - 0.05)
-    force = record["peak_hold_force_n_poleheld"]
-    gf, pf = float(np.mean(force[g])), float(np.mean(force[per]))
-    gs, ps = pc[g]["PoleHeld"][0], pc[per]["PoleHeld"][0]
-    row("on PoleHeld, peak force felt <= 0.7x the most successful fixed rho's at equal or better success",
-        f"{gf:.1f} N against {pf:.1f} N ({gf / pf:.2f}x), success {gs:.2f} against {ps:.2f}",
-        gf <= 0.7 * pf and gs >= ps - 1e-12)
+    force = record.get("peak_hold_force_n_poleheld", {})
+    if g in force and per in force:
+        gf, pf = float(np.mean(force[g])), float(np.mean(force[per]))
+        gs, ps = pc[g]["PoleHeld"][0], pc[per]["PoleHeld"][0]
+        row("on PoleHeld, peak force felt <= 0.7x the most successful fixed rho's at equal or better success",
+            f"{gf:.1f} N against {pf:.1f} N ({gf / pf:.2f}x), success {gs:.2f} against {ps:.2f}",
+            gf <= 0.7 * pf and gs >= ps - 1e-12)
     budgets = [r for r in record["training_runs"]]
     wall = [b["wall_s"] for b in budgets if b.get("wall_s")]
     row("training budget per run within 1 hour on 2 cores",
@@ -439,6 +451,13 @@ def replot(args) -> None:
 
 
 # --------------------------------------------------------------------------------------------- shipping
+def median_run(scores, tie_breaks) -> int:
+    """The index of the run of the median score (the lower median for an even count), ``tie_breaks`` (the
+    normalised return) ordering equal scores, then the index."""
+    order = sorted(range(len(scores)), key=lambda i: (scores[i], tie_breaks[i], i))
+    return order[(len(order) - 1) // 2]
+
+
 def ship(args) -> None:
     """The run of the median aggregate score into ``--to``, with every run's headline figures."""
     record = json.loads((args.out / "generalist.json").read_text())
@@ -448,27 +467,28 @@ def ship(args) -> None:
     named = [j for j, n in enumerate(record["columns"]) if record["groups"][n] == "named"]
     if [r["seed"] for r in runs] != [r["seed"] for r in record["training_runs"]]:
         raise SystemExit(f"{args.runs} holds other runs than {args.out / 'generalist.json'} was made from")
-    scores = [(success[i, named].mean(), normalised[i].mean(), i) for i in range(len(runs))]
-    order = sorted(scores)
-    median = order[(len(order) - 1) // 2][2]
+    median = median_run([success[i, named].mean() for i in range(len(runs))],
+                        [normalised[i].mean() for i in range(len(runs))])
     chosen = runs[median]
     headline = [{"seed": r["seed"], "trial": r["trial"], "success_named": float(success[i, named].mean()),
                  "normalised_return_named": float(normalised[i].mean()),
-                 **{g: float(np.nanmean(success[i, [j for j, n in enumerate(record["columns"])
-                                                    if record["groups"][n] == g]])) for g in GROUPS}}
+                 **{g: float(np.mean(success[i, [j for j, n in enumerate(record["columns"])
+                                                  if record["groups"][n] == g]]))
+                    for g in GROUPS if g in record["groups"].values()}}
                 for i, r in enumerate(runs)]
-    with replacing(args.to) as folder:
-        for path in chosen["model"].iterdir():
-            if path.is_file():
-                shutil.copy2(path, folder / path.name)
-        meta = json.loads((folder / "metadata.json").read_text())
-        meta["generalist"] = {
-            "rule": "the run of the median aggregate score over the training runs: mean success over the six named "
-                    "contexts, the mean normalised return breaking ties (scripts/generalist.py ship)",
-            "chosen_seed": chosen["seed"], "runs": headline,
-            "evaluation": {"file": "docs/evaluation/generalist.json", "commit": record["commit"],
-                           "command": record["command"]}}
-        write_text(folder / "metadata.json", json.dumps(meta, indent=1) + "\n")
+    meta = json.loads((chosen["model"] / "metadata.json").read_text())
+    check_shippable(args.to, meta.get("commit", ""))
+    meta["generalist"] = {
+        "rule": "the run of the median aggregate score over the training runs: mean success over the named "
+                "contexts, the mean normalised return breaking ties (scripts/generalist.py ship)",
+        "chosen_seed": chosen["seed"], "trial": chosen["trial"], "runs": headline,
+        "evaluation": {"file": "docs/evaluation/generalist.json", "commit": record["commit"],
+                       "command": record["command"]}}
+    args.to.mkdir(parents=True, exist_ok=True)
+    for name in SHIPPED_FILES:  # each file whole or not at all, metadata last
+        if name != "metadata.json" and (chosen["model"] / name).is_file():
+            write_bytes(args.to / name, (chosen["model"] / name).read_bytes())
+    write_text(args.to / "metadata.json", json.dumps(meta, indent=1) + "\n")
     print(f"shipped seed {chosen['seed']} ({chosen['trial']}) to {args.to}: success on the named contexts "
           f"{headline[median]['success_named']:.2f} (runs: "
           + ", ".join(f"{h['seed']}: {h['success_named']:.2f}" for h in headline) + ")")
@@ -487,6 +507,9 @@ def main(argv=None) -> None:
     t.add_argument("--models", type=Path, default=ROOT / "models", help="where the specialists are")
     t.add_argument("--selection", type=Path, default=SELECTION)
     t.add_argument("--bootstrap-seed", type=int, default=0)
+    t.add_argument("--contexts", nargs="+", choices=list(NAMED_CONTEXTS), default=list(NAMED_CONTEXTS),
+                   help="the named contexts (default all six)")
+    t.add_argument("--splits", nargs="*", choices=SPLITS, default=list(SPLITS), help="the family's splits (default all)")
     t.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     s = sub.add_parser("ship", help="the median run into models/")
     s.add_argument("--to", type=Path, default=SHIP)

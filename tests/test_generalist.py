@@ -1,0 +1,104 @@
+"""The generalist's table over training runs (scripts/generalist.py) and the family's single fixed rho."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import snake_gym
+from baselines import family_fixed_offsets, fixed_selection, resolve_baseline
+from snake_gym.sweep import run_sweep, training_trials
+
+ROOT = Path(__file__).resolve().parents[1]
+spec = importlib.util.spec_from_file_location("generalist", ROOT / "scripts" / "generalist.py")
+generalist = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(generalist)
+
+
+def test_the_family_fixed_rho_is_the_pooled_winner_of_the_points_every_selection_run_searched():
+    runs = fixed_selection()["family"]["runs"]
+    chosen = family_fixed_offsets()
+    key = (chosen.env_kwargs["phase_reference"], chosen.rho_a, chosen.rho_phi)
+    pooled = {}
+    for run in runs:
+        for row in run["rows"]:
+            k = (row["phase_reference"], row["rho_a"], row["rho_phi"])
+            pooled.setdefault(k, []).append(np.mean(row["successes"]) * len(row["successes"]))
+    every = {k: sum(v) for k, v in pooled.items() if len(v) == len(runs)}
+    assert key in every and every[key] == max(every.values())
+    # It is also a selection run's own winner, and the residual base the family's hyperparameters name.
+    assert key in {(r["winner"]["phase_reference"], r["winner"]["rho_a"], r["winner"]["rho_phi"]) for r in runs}
+    assert repr(resolve_baseline("fixed rho (family)")) == repr(chosen)
+
+
+def test_the_median_run_is_the_middle_score_with_ties_broken_by_the_normalised_return():
+    assert generalist.median_run([0.2, 0.9, 0.5], [0, 0, 0]) == 2
+    assert generalist.median_run([0.5, 0.5, 0.5], [3.0, 1.0, 2.0]) == 2
+    assert generalist.median_run([0.4, 0.1, 0.3, 0.2], [0, 0, 0, 0]) == 3  # the lower median of four
+    assert generalist.median_run([0.7], [0.0]) == 0
+
+
+@pytest.fixture(scope="module")
+def sweep(tmp_path_factory):
+    """Two tiny training runs of the family, through the sweep's store."""
+    out = tmp_path_factory.mktemp("family_sweep")
+    trials = training_trials(["ppo"], [snake_gym.FAMILY_ID], [0, 1], steps=64, eval_episodes=1, n_envs=1,
+                             eval_freq=10 ** 6)
+    run_sweep(trials, out, backend="serial", progress=False)
+    return out
+
+
+def test_the_table_covers_every_run_and_baseline_resumes_and_ships_the_median_run(sweep, tmp_path, capsys):
+    record = fixed_selection()
+    small = {"family": {"runs": record["family"]["runs"][:1]},
+             "per_task": {k: {"runs": v["runs"][:1]} for k, v in record["per_task"].items()}}
+    selection = tmp_path / "selection.json"
+    selection.write_text(json.dumps(small))
+    out = tmp_path / "docs"
+    argv = ["table", "--runs", str(sweep), "--out", str(out), "--selection", str(selection), "--seeds", "1",
+            "--variant-seeds", "1", "--split-seeds", "1", "--other-seeds", "0", "--contexts", "PoleClimb",
+            "PoleHeld", "--splits", "test_interpolation", "--workers", "1"]
+    generalist.main(argv)
+    first = json.loads((out / "generalist.json").read_text())
+    columns = first["columns"]
+    assert columns == ["PoleClimb", "PoleHeld", "PoleClimb x2", "PoleHeld x2", "PoleClimb (physics step 1.25 ms)",
+                       "PoleHeld (physics step 1.25 ms)", "PoleClimb (domain randomisation)",
+                       "PoleHeld (domain randomisation)", "test_interpolation"]
+    assert first["runs"] == {generalist.GENERALIST: 2, generalist.FAMILY_NAME: 1, generalist.PER_TASK_NAME: 1}
+    assert [r["seed"] for r in first["training_runs"]] == [0, 1]
+    learned = np.array(first["success"][generalist.GENERALIST])
+    per_task = np.array(first["success"][generalist.PER_TASK_NAME], dtype=float)
+    assert learned.shape == (2, len(columns)) and np.all((learned == 0) | (learned == 1))
+    # The per-task rho is told its task: entries on its contexts' columns, none on the family's split.
+    assert np.isnan(per_task[0, -1]) and not np.isnan(per_task[0, :-1]).any()
+    text = (out / "generalist.md").read_text()
+    for line in ("## The targets of issue 24, as measured", "P(improvement) over the best single fixed rho",
+                 "at twice the duration", "on PoleHeld, peak force felt"):
+        assert line in text
+    assert (out / "generalist_profile.png").stat().st_size > 0 and (out / "generalist_runs.png").stat().st_size > 0
+    capsys.readouterr()
+
+    generalist.main(argv)  # again: every episode comes from the journals, and the figures are the same
+    said = capsys.readouterr().out
+    assert "(0 from the journal" not in said and "from the journal" in said
+    again = json.loads((out / "generalist.json").read_text())
+    for key in ("success", "mean_return", "per_context", "summary"):
+        assert json.dumps(again[key], sort_keys=True) == json.dumps(first[key], sort_keys=True)
+
+    shipped = tmp_path / "models" / "family_ppo"
+    generalist.main(["ship", "--runs", str(sweep), "--out", str(out), "--to", str(shipped)])
+    meta = json.loads((shipped / "metadata.json").read_text())["generalist"]
+    named = [j for j, c in enumerate(columns) if first["groups"][c] == "named"]
+    scores = [float(np.mean(learned[i, named])) for i in range(2)]
+    ties = [float(np.mean(row)) for row in first["normalised_return_named"][generalist.GENERALIST]]
+    chosen = [0, 1][generalist.median_run(scores, ties)]
+    assert meta["chosen_seed"] == chosen and [r["seed"] for r in meta["runs"]] == [0, 1]
+    trial = first["training_runs"][chosen]["trial"]
+    assert (shipped / "model.zip").read_bytes() == (sweep / "models" / trial / "model.zip").read_bytes()
+
+
+def test_the_table_refuses_a_folder_without_runs(tmp_path):
+    with pytest.raises(SystemExit, match="no finished training trial"):
+        generalist.main(["table", "--runs", str(tmp_path), "--out", str(tmp_path / "docs")])
