@@ -482,6 +482,10 @@ def ship(args) -> None:
         "rule": "the run of the median aggregate score over the training runs: mean success over the named "
                 "contexts, the mean normalised return breaking ties (scripts/generalist.py ship)",
         "chosen_seed": chosen["seed"], "trial": chosen["trial"], "runs": headline,
+        "budget": {"steps_per_run": [r["training"].get("steps") for r in runs],
+                   "wall_s_per_run": [r["training"].get("wall_s") for r in runs],
+                   "hyperparameter_tuning": "none: the PoleFamily-v0 entry of snake_gym/hyperparams/ppo.yml as "
+                                            "written, one configuration"},
         "evaluation": {"file": "docs/evaluation/generalist.json", "commit": record["commit"],
                        "command": record["command"]}}
     args.to.mkdir(parents=True, exist_ok=True)
