@@ -159,10 +159,11 @@ def evaluate_all(args, cols, runs) -> tuple[dict, dict]:
     if runs:
         learned = {f"family PPO seed {r['seed']}": str(r["model"]) for r in runs}
         factories = {name: find_learned_policies(Path(path).parent)[Path(path).name] for name, path in learned.items()}
-        digest = {name: _files_digest(Path(path)) for name, path in learned.items()}
-        for seeds, group_cols in by_seeds.items():
-            add(_run_journalled(f"learned-{len(seeds)}", factories, [c[1] for c in group_cols], list(seeds), args,
-                                digest))
+        for name, path in learned.items():  # a journal per run: a run added later is evaluated alone
+            seed = name.rsplit(" ", 1)[1]
+            for seeds, group_cols in by_seeds.items():
+                add(_run_journalled(f"learned-seed{seed}-{len(seeds)}", {name: factories[name]},
+                                    [c[1] for c in group_cols], list(seeds), args, _files_digest(Path(path))))
         rows[GENERALIST] = [lambda name, named, p=p: p for p in learned]
     family_points = [point_key(run["winner"]) for run in selection["family"]["runs"]]
     fixed = {point_name(p): policy_of(p) for p in dict.fromkeys(family_points)}
