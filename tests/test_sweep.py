@@ -172,6 +172,30 @@ def test_a_rerun_skips_finished_trials_refuses_other_codes_results_and_restart_d
     assert len(fourth["ran"]) == 2
 
 
+def test_a_serial_sweep_keeps_each_trial_as_it_finishes_so_an_interrupted_one_loses_only_the_running_trial(
+        tmp_path, monkeypatch):
+    import snake_gym.sweep.runners as runners
+
+    trials = grid_trials(["PoleClimb-v1"], 1, POINTS)
+    calls = []
+
+    def interrupted_second(config, *args):
+        calls.append(trial_id(config))
+        if len(calls) == 2:
+            raise KeyboardInterrupt  # Ctrl-C (or a kill) during the second trial
+        return run_trial(config, *args)
+
+    monkeypatch.setattr(runners, "run_trial", interrupted_second)
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(trials, tmp_path, backend="serial", progress=False, log=lambda _: None)
+    assert calls == [trial_id(t) for t in trials]
+    store = TrialStore(tmp_path)
+    assert store.load(trial_id(trials[0]))["status"] == "done" and store.load(trial_id(trials[1])) is None
+    monkeypatch.setattr(runners, "run_trial", run_trial)
+    again = run_sweep(trials, tmp_path, backend="serial", progress=False, log=lambda _: None)
+    assert again["ran"] == [trial_id(trials[1])] and again["skipped"] == [trial_id(trials[0])]
+
+
 def test_baseline_trials_are_the_evaluations_episodes_and_a_row_of_the_tables(tmp_path):
     from baselines import PositionCompliance
     from snake_gym.evaluation import evaluate, evaluation_seeds

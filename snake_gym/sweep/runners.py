@@ -19,7 +19,7 @@ def _error_text(err: BaseException) -> str:
 
 
 class SerialRunner:
-    """Runs each trial where it is submitted, in this process: the one-after-another reference.
+    """Runs the trials in this process, one after another, each when the driver waits for it: the reference.
 
     The runner interface: ``submit(key, config, attempt)``; ``wait()``, the ``(key, result, error)`` of trials
     that finished since (a result, or the error's text); ``running()``, how many are out; ``close(cancel)``;
@@ -28,21 +28,26 @@ class SerialRunner:
     name = "serial"
 
     def __init__(self, cpus_per_trial: int, gpus_per_trial: float):
-        self.cpus, self.gpus, self.done = cpus_per_trial, gpus_per_trial, []
+        self.cpus, self.gpus, self.queue = cpus_per_trial, gpus_per_trial, []
 
     def submit(self, key, config: dict, attempt: int) -> None:
         if config.get("crash_attempts"):
             raise SweepError("crash_attempts would end this process: it tests Ray's workers, not backend='serial'")
-        try:
-            self.done.append((key, run_trial(config, attempt, self.cpus, self.gpus), None))
-        except Exception as err:  # a failing trial is the sweep's to report, not to stop at
-            self.done.append((key, None, _error_text(err)))
+        self.queue.append((key, config, attempt))
 
     def wait(self):
-        return [self.done.pop(0)] if self.done else []
+        """Run the next submitted trial and return it, so that the driver keeps each result before the next
+        trial starts (an interrupted serial sweep loses only the trial it was running)."""
+        if not self.queue:
+            return []
+        key, config, attempt = self.queue.pop(0)
+        try:
+            return [(key, run_trial(config, attempt, self.cpus, self.gpus), None)]
+        except Exception as err:  # a failing trial is the sweep's to report, not to stop at
+            return [(key, None, _error_text(err))]
 
     def running(self) -> int:
-        return 0
+        return len(self.queue)
 
     def close(self, cancel: bool = False) -> None:
         pass
