@@ -85,15 +85,17 @@ SPLITS = ("train", "test_interpolation", "test_extrapolation")
 
 
 # --------------------------------------------------------------------------------------------- the runs
-def training_runs(folder: Path) -> list[dict]:
-    """The finished training trials of a sweep folder, by training seed: ``{"seed", "trial", "model",
-    "training"}`` (the trial's model folder under ``models/``, the training's metadata).
+def training_runs(folders) -> list[dict]:
+    """The finished training trials of the family in one or more sweep folders, by training seed: ``{"seed",
+    "trial", "model", "training"}`` (the trial's model folder under ``models/``, the training's metadata).
+    Several folders let runs added later (another sitting, other code) join the first ones.
 
     Raises:
-        SystemExit: no finished training trial of the family there.
+        SystemExit: no finished training trial of the family there, or one training seed twice.
     """
+    folders = [Path(folders)] if isinstance(folders, (str, Path)) else [Path(f) for f in folders]
     runs = []
-    for path in sorted((folder / "trials").glob("*.json")):
+    for folder, path in ((f, p) for f in folders for p in sorted((f / "trials").glob("*.json"))):
         entry = json.loads(path.read_text())
         config = entry.get("config", {})
         if config.get("kind") != "train" or config.get("env_id") != snake_gym.FAMILY_ID or entry.get("status") != "done":
@@ -104,8 +106,11 @@ def training_runs(folder: Path) -> list[dict]:
         runs.append({"seed": config["seed"], "trial": path.stem, "model": model,
                      "training": entry.get("training") or json.loads((model / "metadata.json").read_text())})
     if not runs:
-        raise SystemExit(f"{folder}: no finished training trial of {snake_gym.FAMILY_ID} (run the sweep first: "
-                         "this script's docstring)")
+        raise SystemExit(f"{', '.join(map(str, folders))}: no finished training trial of {snake_gym.FAMILY_ID} "
+                         "(run the sweep first: this script's docstring)")
+    seeds = [r["seed"] for r in runs]
+    if len(set(seeds)) != len(seeds):
+        raise SystemExit(f"training seeds {sorted(seeds)}: a seed twice among the folders' runs")
     return sorted(runs, key=lambda r: r["seed"])
 
 
@@ -247,7 +252,7 @@ def table(args) -> None:
     started = time.perf_counter()
     cols = columns(args)
     runs = training_runs(args.runs)
-    print(f"{len(runs)} training runs in {args.runs}; {len(cols)} columns", flush=True)
+    print(f"{len(runs)} training runs in {', '.join(map(str, args.runs))}; {len(cols)} columns", flush=True)
     episodes, rows = evaluate_all(args, cols, runs)
     names = [c[0] for c in cols]
     groups = [g for g in GROUPS if any(c[4] == g for c in cols)]
@@ -467,7 +472,7 @@ def ship(args) -> None:
     normalised = np.asarray(record["normalised_return_named"][GENERALIST], dtype=float)
     named = [j for j, n in enumerate(record["columns"]) if record["groups"][n] == "named"]
     if [r["seed"] for r in runs] != [r["seed"] for r in record["training_runs"]]:
-        raise SystemExit(f"{args.runs} holds other runs than {args.out / 'generalist.json'} was made from")
+        raise SystemExit(f"{args.runs} hold other runs than {args.out / 'generalist.json'} was made from")
     median = median_run([success[i, named].mean() for i in range(len(runs))],
                         [normalised[i].mean() for i in range(len(runs))])
     chosen = runs[median]
@@ -526,7 +531,8 @@ def main(argv=None) -> None:
     for p in (t, s, r, b):
         p.add_argument("--out", type=Path, default=OUT)
     for p in (t, s):
-        p.add_argument("--runs", type=Path, default=RUNS, help="the sweep folder of the training runs")
+        p.add_argument("--runs", type=Path, nargs="+", default=[RUNS],
+                       help="the sweep folder(s) of the training runs")
     args = parser.parse_args(argv)
     {"table": table, "ship": ship, "replot": replot, "baselines": baselines_only}[args.command](args)
 

@@ -89,6 +89,8 @@ def test_the_table_covers_every_run_and_baseline_resumes_and_ships_the_median_ru
 
     shipped = tmp_path / "models" / "family_ppo"
     generalist.main(["ship", "--runs", str(sweep), "--out", str(out), "--to", str(shipped)])
+    with pytest.raises(SystemExit, match="a seed twice"):  # two folders may join, never with one seed twice
+        generalist.main(["ship", "--runs", str(sweep), str(sweep), "--out", str(out), "--to", str(shipped)])
     meta = json.loads((shipped / "metadata.json").read_text())["generalist"]
     named = [j for j, c in enumerate(columns) if first["groups"][c] == "named"]
     scores = [float(np.mean(learned[i, named])) for i in range(2)]

@@ -174,7 +174,7 @@ def test_a_rerun_skips_finished_trials_refuses_other_codes_results_and_restart_d
 
 def test_a_serial_sweep_keeps_each_trial_as_it_finishes_so_an_interrupted_one_loses_only_the_running_trial(
         tmp_path, monkeypatch):
-    import snake_gym.sweep.runners as runners
+    from snake_gym.sweep import runners
 
     trials = grid_trials(["PoleClimb-v1"], 1, POINTS)
     calls = []
