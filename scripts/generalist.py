@@ -421,12 +421,13 @@ def plots(record, out: Path) -> None:
     names = record["columns"]
     taus = np.linspace(0, 1, 101)
     fig, ax = plt.subplots(figsize=(7, 4.5))
+    ax.set_prop_cycle(color=plt.cm.tab20.colors[::2] + plt.cm.tab20.colors[1::2])  # 20 colours, none twice
     for row, m in record["success"].items():
         m = np.asarray(m, dtype=float)
         js = [j for j in range(m.shape[1]) if not np.isnan(m[:, j]).any()
               and record["groups"][names[j]] == "named"]
         curve, low, high = stats.profile_band(m[:, js], taus, rng=rng, n_resamples=500)
-        ax.step(taus, curve, where="post", label=f"{row} ({m.shape[0]} x {len(js)})")
+        ax.step(taus, curve, where="post", label=f"{row} ({m.shape[0]} x {len(js)})", lw=2.2 if row == GENERALIST else 1)
         ax.fill_between(taus, low, high, step="post", alpha=0.15)
     ax.set_xlabel("success rate tau")
     ax.set_ylabel("fraction of runs x named contexts above tau")
@@ -436,16 +437,16 @@ def plots(record, out: Path) -> None:
     plt.close(fig)
     m = np.asarray(record["success"][GENERALIST], dtype=float)
     fam = np.asarray(record["success"][FAMILY_NAME], dtype=float)
-    fig, ax = plt.subplots(figsize=(11, 4.5))
-    x = np.arange(len(names))
-    for i, run in enumerate(record["training_runs"]):
-        ax.plot(x, m[i], "o-", lw=0.8, ms=4, label=f"family PPO, seed {run['seed']}")
-    ax.plot(x, fam.mean(axis=0), "k--", lw=1.2, label=f"{FAMILY_NAME} (mean of {len(fam)} selections)")
-    ax.set_xticks(x, names, rotation=70, ha="right", fontsize=6)
-    ax.set_ylabel("success rate")
-    ax.set_ylim(-0.03, 1.03)
-    ax.set_title("Each training run's success per context")
-    ax.legend(fontsize=6)
+    grid = np.vstack([m, fam.mean(axis=0, keepdims=True)])
+    labels = [f"family PPO, seed {run['seed']}" for run in record["training_runs"]]
+    labels.append(f"{FAMILY_NAME}, mean of {len(fam)}")
+    fig, ax = plt.subplots(figsize=(12, 0.45 * len(labels) + 2.6))
+    ax.imshow(grid, cmap="RdYlGn", vmin=0, vmax=1, aspect="auto")
+    for (i, j), v in np.ndenumerate(grid):
+        ax.text(j, i, f"{v:.2f}".lstrip("0") if v < 1 else "1", ha="center", va="center", fontsize=6)
+    ax.set_xticks(np.arange(len(names)), names, rotation=70, ha="right", fontsize=6)
+    ax.set_yticks(np.arange(len(labels)), labels, fontsize=7)
+    ax.set_title("Each training run's success rate per context (and the family's fixed rho)")
     fig.tight_layout()
     save_figure(fig, out / "generalist_runs.png")
     plt.close(fig)
