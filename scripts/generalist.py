@@ -7,6 +7,7 @@
     python scripts/generalist.py table [--runs sweeps/family_ppo] [--seeds 50] [--workers 2]
     python scripts/generalist.py ship [--runs sweeps/family_ppo] [--to models/family_ppo]
     python scripts/generalist.py replot
+    python scripts/generalist.py shares [--split train]   # how often the split draws each kind of context
 
 The runs are the training trials of a sweep (``snake_gym.sweep``: resumable, a trial per training seed) of
 ``SnakeGym/PoleFamily-v0``'s training distribution with the shipped ``ppo.yml`` entry (untuned: residual on
@@ -134,7 +135,9 @@ def columns(args) -> list[tuple[str, Task, list[int], str | None, str]]:
 
 
 def _run_journalled(label: str, policies: dict, tasks: list, seeds: list, args, fingerprint_extra) -> list:
-    journal_path = args.out / ".journal" / f"generalist-{label}.journal"
+    # One journal per code version (the digest of snake_gym and baselines in its name): changed code runs the
+    # episodes again in a journal of its own rather than meeting the old one's fingerprint.
+    journal_path = args.out / ".journal" / f"generalist-{label}-{code_digest()}.journal"
     fingerprint = {"policies": sorted(policies), "extra": fingerprint_extra,
                    "tasks": [(t.name, t.env_id, sorted(t.kwargs.items())) for t in tasks], "seeds": seeds,
                    "code": code_digest()}
@@ -184,7 +187,11 @@ def evaluate_all(args, cols, runs) -> tuple[dict, dict]:
             mine = [c[1] for c in group_cols if c[3] == context]
             if mine:
                 add(_run_journalled(f"per-task-{context}-{len(seeds)}", policies, mine, list(seeds), args, None))
-    n_runs = len(selection["family"]["runs"])
+    n_runs = {len(points) for points in per_task.values()}
+    if len(n_runs) != 1:
+        raise SystemExit(f"{args.selection}: the per-task selections have different numbers of runs; finish "
+                         "`scripts/fixed_baselines.py select` first")
+    n_runs = n_runs.pop()
     rows[PER_TASK_NAME] = [lambda name, named, k=k: None if named is None else f"{named}|{point_name(per_task[named][k])}"
                            for k in range(n_runs)]
     if args.other_seeds:
@@ -271,8 +278,8 @@ def table(args) -> None:
               "other_seeds": args.other_seeds, "bootstrap_seed": args.bootstrap_seed,
               "runs": {row: len(fs) for row, fs in rows.items()},
               "training_runs": [{"seed": r["seed"], "trial": r["trial"], "steps": r["training"].get("steps"),
-                                 "wall_s": r["training"].get("wall_s"), "commit": r["training"].get("commit")}
-                                for r in runs],
+                                 "wall_s": r["training"].get("wall_s"), "commit": r["training"].get("commit"),
+                                 "model_digest": _files_digest(r["model"])} for r in runs],
               "success": {row: m.tolist() for row, m in success.items()},
               "mean_return": {row: m.tolist() for row, m in returns.items()},
               "normalised_return_named": {row: m.tolist() for row, m in normalised.items()}}
@@ -338,13 +345,14 @@ def table(args) -> None:
     for j, name in enumerate(names):
         cells = []
         for row in success:
-            groups = per_run_episodes(cols, episodes, rows, row, j, lambda r: float(r.success))
-            if groups is None:
+            by_run = per_run_episodes(cols, episodes, rows, row, j, lambda r: float(r.success))
+            if by_run is None:
                 cells.append("")
                 continue
-            t = stats.nested_interval(groups, rng=rng)
+            t = stats.nested_interval(by_run, rng=rng)
             per_context.setdefault(row, {})[name] = t
-            spread = f" ({min(g.mean() for g in groups):.2f}-{max(g.mean() for g in groups):.2f})" if len(groups) > 1 else ""
+            spread = (f" ({min(g.mean() for g in by_run):.2f}-{max(g.mean() for g in by_run):.2f})"
+                      if len(by_run) > 1 else "")
             cells.append(fmt(t) + spread)
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     record["per_context"] = per_context
@@ -472,8 +480,12 @@ def ship(args) -> None:
     success = np.asarray(record["success"][GENERALIST], dtype=float)
     normalised = np.asarray(record["normalised_return_named"][GENERALIST], dtype=float)
     named = [j for j, n in enumerate(record["columns"]) if record["groups"][n] == "named"]
-    if [r["seed"] for r in runs] != [r["seed"] for r in record["training_runs"]]:
-        raise SystemExit(f"{args.runs} hold other runs than {args.out / 'generalist.json'} was made from")
+    recorded = record["training_runs"]
+    same = [(r["seed"], r["trial"]) for r in runs] == [(r["seed"], r["trial"]) for r in recorded] and all(
+        "model_digest" not in e or e["model_digest"] == _files_digest(r["model"]) for r, e in zip(runs, recorded))
+    if not same:
+        raise SystemExit(f"{', '.join(map(str, args.runs))} hold other runs (or other models) than "
+                         f"{args.out / 'generalist.json'} was made from: run `table` again")
     median = median_run([success[i, named].mean() for i in range(len(runs))],
                         [normalised[i].mean() for i in range(len(runs))])
     chosen = runs[median]
@@ -496,13 +508,38 @@ def ship(args) -> None:
         "evaluation": {"file": "docs/evaluation/generalist.json", "commit": record["commit"],
                        "command": record["command"]}}
     args.to.mkdir(parents=True, exist_ok=True)
-    for name in SHIPPED_FILES:  # each file whole or not at all, metadata last
+    for name in SHIPPED_FILES:  # each file whole or not at all, metadata last; none left from an earlier ship
         if name != "metadata.json" and (chosen["model"] / name).is_file():
             write_bytes(args.to / name, (chosen["model"] / name).read_bytes())
+        elif name != "metadata.json":
+            (args.to / name).unlink(missing_ok=True)
     write_text(args.to / "metadata.json", json.dumps(meta, indent=1) + "\n")
     print(f"shipped seed {chosen['seed']} ({chosen['trial']}) to {args.to}: success on the named contexts "
           f"{headline[median]['success_named']:.2f} (runs: "
           + ", ".join(f"{h['seed']}: {h['success_named']:.2f}" for h in headline) + ")")
+
+
+def shares(args) -> None:
+    """How often a split draws each kind of context (``--draws`` draws from a generator seeded ``--seed``, as an
+    environment draws them): how much of the training the named contexts' kinds get."""
+    import collections
+
+    from snake_gym.envs.context import FAMILY_SPLITS
+
+    rng = np.random.default_rng(args.seed)
+    counts = collections.Counter()
+    for _ in range(args.draws):
+        context = FAMILY_SPLITS[args.split].sample(rng)
+        kind = context.kind
+        if context.changes:
+            first, last = context.diameters[0], context.diameters[-1]
+            kind += " widening" if last > first else " narrowing"
+            if last > first and round(first, 4) == 0.05:
+                kind += " from 5 cm" + (" by >= 5 cm" if last - first >= 0.05 - 1e-9 else "")
+        counts[kind] += 1
+    print(f"{args.draws} draws of {args.split!r} (seed {args.seed}):")
+    for kind, n in sorted(counts.items()):
+        print(f"  {kind:40s} {n / args.draws:6.3f}")
 
 
 def main(argv=None) -> None:
@@ -526,6 +563,10 @@ def main(argv=None) -> None:
     s.add_argument("--to", type=Path, default=SHIP)
     r = sub.add_parser("replot", help="the plots again from generalist.json")
     b = sub.add_parser("baselines", help="only the baselines' episodes, into the journals (table takes them)")
+    k = sub.add_parser("shares", help="how often a family split draws each kind of context")
+    k.add_argument("--split", choices=SPLITS, default="train")
+    k.add_argument("--draws", type=int, default=20_000)
+    k.add_argument("--seed", type=int, default=0)
     for option in t._actions[1:]:
         if option.dest not in ("help",):
             b._add_action(option)
@@ -535,7 +576,7 @@ def main(argv=None) -> None:
         p.add_argument("--runs", type=Path, nargs="+", default=[RUNS],
                        help="the sweep folder(s) of the training runs")
     args = parser.parse_args(argv)
-    {"table": table, "ship": ship, "replot": replot, "baselines": baselines_only}[args.command](args)
+    {"table": table, "ship": ship, "replot": replot, "baselines": baselines_only, "shares": shares}[args.command](args)
 
 
 if __name__ == "__main__":

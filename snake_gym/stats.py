@@ -85,7 +85,9 @@ def nested_interval(runs, *, rng: np.random.Generator, n_resamples: int = N_RESA
                     confidence: float = 0.95) -> tuple[float, float, float]:
     """``(estimate, low, high)`` of one context's score over runs: the mean of the runs' means, where
     ``runs`` is a sequence of each run's per-episode scores (their numbers may differ), with a two-level
-    bootstrap percentile interval (runs drawn with replacement, then each drawn run's episodes)."""
+    bootstrap percentile interval (runs drawn with replacement, then each drawn run's episodes).  The spread
+    between runs already holds their episodes' noise, so redrawing the episodes counts it twice: the interval
+    errs wide (conservative), more so the fewer the episodes per run."""
     groups = [np.asarray(r, dtype=float).ravel() for r in runs]
     if not groups or any(g.size == 0 for g in groups) or not all(np.all(np.isfinite(g)) for g in groups):
         raise ValueError("nested_interval needs at least one run, each with at least one finite score")

@@ -104,3 +104,42 @@ def test_the_table_covers_every_run_and_baseline_resumes_and_ships_the_median_ru
 def test_the_table_refuses_a_folder_without_runs(tmp_path):
     with pytest.raises(SystemExit, match="no finished training trial"):
         generalist.main(["table", "--runs", str(tmp_path), "--out", str(tmp_path / "docs")])
+
+
+def _made_up_record(learned_held=1.0, learned_force=5.0, x2=0.9, p=(0.8, 0.6, 0.9)):
+    """A record over PoleClimb and PoleHeld and one test split, as table() makes it, with chosen figures."""
+    g, fam, per = generalist.GENERALIST, generalist.FAMILY_NAME, generalist.PER_TASK_NAME
+    triple = lambda v, w=0.05: [v, max(v - w, 0.0), min(v + w, 1.0)]  # noqa: E731
+    per_context = {g: {"PoleClimb": triple(1.0), "PoleHeld": triple(learned_held)},
+                   fam: {"PoleClimb": triple(1.0), "PoleHeld": triple(0.9)},
+                   per: {"PoleClimb": triple(1.0, 0.0), "PoleHeld": triple(1.0, 0.02)}}
+    summary = {g: {"named": {"mean": triple(0.9)}, "named x2": {"mean": triple(x2)},
+                   "test_interpolation": {"mean": triple(0.8)}, "train": {"mean": triple(0.85)},
+                   "improvement": {f"{fam}, named": list(p)}},
+               fam: {"test_interpolation": {"mean": triple(0.7)}}}
+    return {"per_context": per_context, "summary": summary,
+            "peak_hold_force_n_poleheld": {g: [learned_force] * 2, per: [10.0] * 3},
+            "training_runs": [{"steps": 1000, "wall_s": 100.0}, {"steps": 1000, "wall_s": 200.0}]}
+
+
+def test_the_targets_are_met_or_missed_as_their_numbers_say():
+    import argparse
+
+    args = argparse.Namespace(contexts=["PoleClimb", "PoleHeld"], splits=["test_interpolation"], seeds=1,
+                              variant_seeds=1, split_seeds=1)
+    cols = generalist.columns(args)
+    good = _made_up_record()
+    generalist.targets(good, cols, None, None, None)
+    assert all(good["targets"].values()), good["targets"]
+
+    def missed(record):
+        generalist.targets(record, cols, None, None, None)
+        return sorted(k for k, v in record["targets"].items() if not v)
+
+    # Below the family rho and the per-task rho on PoleHeld: gentler, but not at equal success.
+    assert missed(_made_up_record(learned_held=0.5)) == sorted(
+        k for k in good["targets"] if k.startswith(("success at least the best single", "within (or above)",
+                                                     "on PoleHeld")))
+    assert missed(_made_up_record(p=(0.8, 0.45, 0.9))) == [k for k in good["targets"] if k.startswith("P(improvement)")]
+    assert missed(_made_up_record(x2=0.8)) == [k for k in good["targets"] if k.startswith("at twice the duration")]
+    assert missed(_made_up_record(learned_force=7.5)) == [k for k in good["targets"] if k.startswith("on PoleHeld")]
