@@ -102,19 +102,22 @@ def family_fixed_offsets(task_id: str | None = None) -> FixedOffsets:
     this pooled point is what one would ship if asked for one setting (it is also the winner of 3 of the 5
     runs).
     """
+    # baselines.selection imports this module, so it is imported here, not at the top
+    from baselines.selection import point_key, policy_of, winner
+
     runs = fixed_selection()["family"]["runs"]
     pooled: dict[tuple, list] = {}
     for run in runs:
         for row in run["rows"]:
-            key = (row["phase_reference"], float(row["rho_a"]), float(row["rho_phi"]))
-            entry = pooled.setdefault(key, [0, [], []])
-            entry[0] += 1
-            entry[1] += list(row["successes"])
-            entry[2] += list(row["returns"])
-    every = {k: v for k, v in pooled.items() if v[0] == len(runs)}
-    reference, rho_a, rho_phi = max(every, key=lambda k: (sum(every[k][1]) / len(every[k][1]),
-                                                          sum(every[k][2]) / len(every[k][2])))
-    return FixedOffsets(rho_a, rho_phi, phase_reference=reference)
+            pooled.setdefault(point_key(row), []).append(row)
+    rows = []
+    for key, searched in pooled.items():
+        if len(searched) == len(runs):
+            successes = [s for row in searched for s in row["successes"]]
+            returns = [r for row in searched for r in row["returns"]]
+            rows.append({"key": key, "success_rate": sum(successes) / len(successes),
+                         "mean_return": sum(returns) / len(returns)})
+    return policy_of(winner(rows)["key"])
 
 
 #: The tuned fixed offsets by the names the evaluation's tables give them: factories ``task_id -> policy``.

@@ -137,10 +137,11 @@ def columns(args) -> list[tuple[str, Task, list[int], str | None, str]]:
 def _run_journalled(label: str, policies: dict, tasks: list, seeds: list, args, fingerprint_extra) -> list:
     # One journal per code version (the digest of snake_gym and baselines in its name): changed code runs the
     # episodes again in a journal of its own rather than meeting the old one's fingerprint.
-    journal_path = args.out / ".journal" / f"generalist-{label}-{code_digest()}.journal"
+    code = code_digest()
+    journal_path = args.out / ".journal" / f"generalist-{label}-{code}.journal"
     fingerprint = {"policies": sorted(policies), "extra": fingerprint_extra,
                    "tasks": [(t.name, t.env_id, sorted(t.kwargs.items())) for t in tasks], "seeds": seeds,
-                   "code": code_digest()}
+                   "code": code}
     started = time.perf_counter()
     with EpisodeJournal(journal_path, fingerprint) as journal:
         done = len(journal.entries)
@@ -165,13 +166,14 @@ def evaluate_all(args, cols, runs) -> tuple[dict, dict]:
         by_seeds.setdefault(tuple(c[2]), []).append(c)
     rows: dict[str, list] = {}
     if runs:
-        learned = {f"family PPO seed {r['seed']}": str(r["model"]) for r in runs}
-        factories = {name: find_learned_policies(Path(path).parent)[Path(path).name] for name, path in learned.items()}
-        for name, path in learned.items():  # a journal per run: a run added later is evaluated alone
-            seed = name.rsplit(" ", 1)[1]
+        learned = []
+        for run in runs:  # a journal per run: a run added later is evaluated alone
+            name = f"family PPO seed {run['seed']}"
+            factory = find_learned_policies(run["model"].parent)[run["model"].name]
             for seeds, group_cols in by_seeds.items():
-                add(_run_journalled(f"learned-seed{seed}-{len(seeds)}", {name: factories[name]},
-                                    [c[1] for c in group_cols], list(seeds), args, _files_digest(Path(path))))
+                add(_run_journalled(f"learned-seed{run['seed']}-{len(seeds)}", {name: factory},
+                                    [c[1] for c in group_cols], list(seeds), args, _files_digest(run["model"])))
+            learned.append(name)
         rows[GENERALIST] = [lambda name, named, p=p: p for p in learned]
     family_points = [point_key(run["winner"]) for run in selection["family"]["runs"]]
     fixed = {point_name(p): policy_of(p) for p in dict.fromkeys(family_points)}
