@@ -82,11 +82,13 @@ from snake_gym.report import (  # noqa: E402
 )
 
 ROOT = Path(__file__).resolve().parents[1]
-#: The six named tasks at their defaults, then each at twice its duration (a standard row: a policy that climbs
-#: past the goal and lets go later fails there).
+#: The named tasks at their defaults, then each pole task at twice its duration (a standard row: a policy that
+#: climbs past the goal and lets go later fails there; the pipe tasks have no such row yet, to keep the job's
+#: time: a pipe's step costs about twice a pole's, scripts/benchmark.py).
 TASKS = [Task(env_id.split("/")[1], env_id) for env_id in snake_gym.TASK_IDS]
-TASKS += [Task(f"{t.name} x2", t.env_id, {"episode_duration": 2 * NAMED_CONTEXTS[t.name.removesuffix("-v1")]
-                                          .fixed_worlds()[0].duration_s}) for t in list(TASKS)]
+TASKS += [Task(f"{t.name} x2", t.env_id, {"episode_duration": 2 * NAMED_CONTEXTS[snake_gym.task_name(t.env_id)]
+                                          .fixed_worlds()[0].duration_s}) for t in list(TASKS)
+          if not NAMED_CONTEXTS[snake_gym.task_name(t.env_id)].fixed_worlds()[0].pole.inside]
 #: The folder in ``--out`` where a run keeps its finished episodes until every file is written.
 JOURNALS = ".journal"
 

@@ -67,7 +67,7 @@ TASKS = list(NAMED_CONTEXTS)
 
 def named_tasks() -> dict[str, str]:
     """Named context -> its id, for the contexts this run covers."""
-    return {name: f"SnakeGym/{name}-v1" for name in TASKS}
+    return {name: snake_gym.task_id(name) for name in TASKS}
 
 
 def rows_of(results, points) -> list[dict]:
@@ -192,7 +192,7 @@ def table(args) -> None:
               flush=True)
     per_task_points = {}
     for env_id, entry in selection["per_task"].items():
-        name = env_id.split("/")[1].removesuffix("-v1")
+        name = snake_gym.task_name(env_id)
         points = list(dict.fromkeys(point_key(run["winner"]) for run in entry["runs"]))
         per_task_points[name] = [point_key(run["winner"]) for run in entry["runs"]]
         tasks = [c[1] for c in cols if c[3] == name]

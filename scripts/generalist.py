@@ -117,7 +117,7 @@ def training_runs(folders) -> list[dict]:
 
 def columns(args) -> list[tuple[str, Task, list[int], str | None, str]]:
     """``(name, Task, seeds, named context or None, group)`` per column of the score matrix."""
-    named = {name: f"SnakeGym/{name}-v1" for name in args.contexts}
+    named = {name: snake_gym.task_id(name) for name in args.contexts}
     out = [(name, Task(name, env_id), evaluation_seeds(args.seeds), name, "named") for name, env_id in named.items()]
     for group, kwargs in VARIANTS.items():
         suffix = " x2" if group == "named x2" else f" ({group})"
@@ -182,7 +182,7 @@ def evaluate_all(args, cols, runs) -> tuple[dict, dict]:
     rows[FAMILY_NAME] = [lambda name, named, p=p: point_name(p) for p in family_points]
     per_task = {}
     for env_id, entry in selection["per_task"].items():
-        context = env_id.split("/")[1].removesuffix("-v1")
+        context = snake_gym.task_name(env_id)
         per_task[context] = [point_key(run["winner"]) for run in entry["runs"]]
         policies = {f"{context}|{point_name(p)}": policy_of(p) for p in dict.fromkeys(per_task[context])}
         for seeds, group_cols in by_seeds.items():

@@ -18,6 +18,15 @@ reference                ``"estimate"`` (compliant, default)             the oth
                          compliance)                                     with ``A_0`` the placement amplitude
 =======================  ==============================================  =========================================
 
+Inside a pipe (:class:`~snake_gym.pole.PipeProfile`) two signs turn over, and the law applies them, so that an
+offset means the same thing on either side of a wall: ``rho_A > 0`` presses the robot against the surface
+(round a pole a larger amplitude tightens the coil; inside a pipe a smaller one opens it against the wall) and
+``rho_phi > 0`` rolls it up (inside, the modules roll on their outer side, so the same roll screws the other
+way: a negative phase rate climbs, measured in ``tests/test_pipe.py``).  The commanded gait is
+``A_ref + s_A rho_A`` and ``phi_ref + s_phi rho_phi`` with ``s_A``, ``s_phi`` the wall's
+:attr:`~snake_gym.pole.PoleProfile.press_sign` and :attr:`~snake_gym.pole.PoleProfile.climb_sign` (+1 on a
+pole, -1 in a pipe).
+
 ``nu`` is held at the placement gait's.  The law does not clamp: an amplitude beyond the joint range is clipped
 joint by joint by the servos (:meth:`SnakePoleSim.step <snake_gym.sim.SnakePoleSim.step>`).
 
@@ -61,7 +70,8 @@ def check_references(phase_reference: str, amplitude_reference: str) -> None:
 
 
 def commanded_gait(estimate_alpha, previous_command, placement_alpha, rho_a: float, rho_phi: float, *,
-                   phase_reference: str = "estimate", amplitude_reference: str = "estimate") -> np.ndarray:
+                   phase_reference: str = "estimate", amplitude_reference: str = "estimate", press_sign: int = 1,
+                   climb_sign: int = 1) -> np.ndarray:
     """The commanded gait ``(phi, A, nu)`` for the next control period (the module docstring has the law).
 
     Args:
@@ -69,12 +79,14 @@ def commanded_gait(estimate_alpha, previous_command, placement_alpha, rho_a: flo
         previous_command: the last commanded gait (the placement gait before the first command).
         placement_alpha: the gait the robot was placed with.
         rho_a, rho_phi: offsets (rad); with ``phase_reference="command"`` ``rho_phi`` is this period's phase step.
+        press_sign, climb_sign: the wall's signs (+1 round a pole, -1 inside a pipe; module docstring).
     """
     if phase_reference == "estimate":
-        phi = float(estimate_alpha[0]) + rho_phi
+        phi = float(estimate_alpha[0]) + climb_sign * rho_phi
     else:
-        phi = float(previous_command[0]) + rho_phi
-    amplitude = float(estimate_alpha[1] if amplitude_reference == "estimate" else placement_alpha[1]) + rho_a
+        phi = float(previous_command[0]) + climb_sign * rho_phi
+    amplitude = (float(estimate_alpha[1] if amplitude_reference == "estimate" else placement_alpha[1])
+                 + press_sign * rho_a)
     return np.array([phi, amplitude, float(placement_alpha[2])])
 
 
@@ -180,9 +192,11 @@ class GaitControlLoop:
         if self.estimate is None:
             raise RuntimeError("call reset() before step()")
         sim = self.sim
+        wall = sim.config.pole
         self.alpha_cmd = commanded_gait(self.estimate.alpha, self.alpha_cmd, sim.placement.alpha, rho_a, rho_phi,
                                         phase_reference=self.phase_reference,
-                                        amplitude_reference=self.amplitude_reference)
+                                        amplitude_reference=self.amplitude_reference, press_sign=wall.press_sign,
+                                        climb_sign=wall.climb_sign)
         sim.begin_step(self.alpha_cmd)
 
     def end_step(self) -> LoopStep:

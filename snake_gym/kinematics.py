@@ -174,9 +174,11 @@ class PoleWrap:
         nu: spatial frequency ``nu`` (rad/joint).
         phi: the temporal position the geometry was evaluated at (rad).
         contact_radius_m: smallest distance from the pole axis to a module's centreline (m); equals
-            ``pole radius + module radius`` when the modules touch the pole.
+            ``pole radius + module radius`` when the modules touch the pole.  Inside a pipe (``inside``), the
+            largest, equal to ``bore radius - module radius`` where the outermost modules touch the wall.
         pitch_m: signed helix pitch (m) of the wrapped chain.
         fit: the :class:`HelixFit` of the chain's backbone (its axis is the pole axis, in the head's frame).
+        inside: True for a helix pressing outward inside a pipe (:func:`helix_for_pipe`).
     """
 
     amplitude: float
@@ -185,6 +187,7 @@ class PoleWrap:
     contact_radius_m: float
     pitch_m: float
     fit: HelixFit
+    inside: bool = False
 
     @property
     def alpha(self) -> np.ndarray:
@@ -207,11 +210,31 @@ MAX_WRAP_AMPLITUDE = HALF_PI
 #: falls off (seen on a 5 cm pole wrapped at A = 1.0, nu = 0.53).  At ``A = 3 nu`` a 0.1 rad squeeze shrinks the
 #: contact radius by more than 3 mm on 5-15 cm poles at every phase (tests/test_kinematics.py).
 DEFAULT_AMPLITUDE_PER_NU = 3.0
+#: The pipe map's shape rule when neither ``nu`` nor ``amplitude`` is given: ``A = 5 nu``.  Inside a pipe the
+#: chain presses the wall by *opening*, towards the radius's peak at ``A = 2 nu``, where an amplitude offset
+#: widens the coil less and less: at ``A = 3 nu`` the robot slid off the settle at 3-6 of 6 start phases in
+#: 22-30 cm pipes (0.2 rad press), at ``A = 4 nu`` it slid at most 15 mm, at ``A = 5 nu`` at most 5 mm
+#: (``tests/test_pipe.py`` checks the settle at ``A = 5 nu``).
+PIPE_AMPLITUDE_PER_NU = 5.0
+#: The inner diameters (m) the default robot spans along ``A = 5 nu`` at every one of the environments' 12 start
+#: phases ``k pi / 12``: below 22 cm the joints' +-pi/2 range runs out, above 38 cm the chain would go less than
+#: once round (measured every 5 mm; ``tests/test_pipe.py`` checks the ends and the middle).
+PIPE_DIAMETER_RANGE_M = (0.22, 0.38)
+#: The inner diameters (m) in which the default robot, placed there, also *grips* at every start phase: the
+#: settle (0.2 rad press) slides it less than 2 cm.  Measured every 2 cm at the 12 phases: at most 5.6 mm in
+#: 24-30 cm, 9.6 at 32 and 15.8 at 34; at 22 cm one phase of 12 slid 55 mm (the joints near their range), at 36
+#: cm two slid 45-54 mm and at 38 cm 110-173 mm (barely one turn).  The pipe tasks stay inside it.
+PIPE_GRIP_RANGE_M = (0.24, 0.34)
 
 
-def _wrap_geometry(gait: HelixGait, alpha, module_length_m: float) -> tuple[float, HelixFit]:
+def _wrap_geometry(gait: HelixGait, alpha, module_length_m: float, inside: bool = False) -> tuple[float, HelixFit]:
+    """``(contact radius, fit)``: the least distance from the fitted axis to a module's centreline, or with
+    ``inside`` the largest (a capsule's farthest point from an axis is at one of its segment's ends, so the
+    largest distance of a backbone point)."""
     points, _ = forward_kinematics(gait.angles(alpha), module_length_m)
     fit = fit_helix(points)
+    if inside:
+        return float(fit.distance_to_axis(points).max()), fit
     return float(fit.segment_distance_to_axis(points).min()), fit
 
 
@@ -245,12 +268,51 @@ def helix_for_pole(
             (the message gives the reachable range), or a chain that would not go once round the pole, or a
             helix whose coils would overlap (pitch under one module diameter).
     """
-    for name, value in (("pole_diameter_m", pole_diameter_m), ("module_length_m", module_length_m),
+    return _helix_for(pole_diameter_m, module_length_m, module_radius_m, n_joints=n_joints, nu=nu,
+                      amplitude=amplitude, amplitude_per_nu=amplitude_per_nu, phi=phi, inside=False)
+
+
+def helix_for_pipe(
+    inner_diameter_m: float,
+    module_length_m: float,
+    module_radius_m: float,
+    *,
+    n_joints: int = 16,
+    nu: float | None = None,
+    amplitude: float | None = None,
+    amplitude_per_nu: float = PIPE_AMPLITUDE_PER_NU,
+    phi: float = 0.0,
+) -> PoleWrap:
+    """Helix gait parameters whose chain presses outward against the inside of a pipe of ``inner_diameter_m``.
+
+    The pole's map turned inside out: the contact is on the outside of the helix, so the target is the largest
+    distance from the axis to a module's centreline, ``inner_diameter_m / 2 - module_radius_m`` (the chain's
+    outermost modules touch the wall; the discrete chain is not an even coil, and the settle's outward press
+    brings the others out).  The same shapes, search ranges and checks as :func:`helix_for_pole`, but the
+    default ray is ``A = 5 nu`` (:data:`PIPE_AMPLITUDE_PER_NU`): on the branch searched the coil *widens* as the
+    amplitude falls, so inside a pipe a negative amplitude offset presses the wall (the command law applies the
+    sign, :mod:`snake_gym.control_loop`), and far from the radius's peak at ``A = 2 nu`` it presses harder.
+    The bores the default robot spans: :data:`PIPE_DIAMETER_RANGE_M`.
+
+    Raises:
+        ValueError: as :func:`helix_for_pole`, for a bore too wide (the chain would not go once round it) or
+            too narrow (beyond the joints' range) for these modules.
+    """
+    return _helix_for(inner_diameter_m, module_length_m, module_radius_m, n_joints=n_joints, nu=nu,
+                      amplitude=amplitude, amplitude_per_nu=amplitude_per_nu, phi=phi, inside=True)
+
+
+def _helix_for(diameter_m, module_length_m, module_radius_m, *, n_joints, nu, amplitude, amplitude_per_nu, phi,
+               inside) -> PoleWrap:
+    noun, arg = ("pipe", "inner_diameter_m") if inside else ("pole", "pole_diameter_m")
+    for name, value in ((arg, diameter_m), ("module_length_m", module_length_m),
                         ("module_radius_m", module_radius_m)):
         if not np.isfinite(value) or value <= 0:
             raise ValueError(f"{name} must be positive and finite, got {value!r}")
     gait = HelixGait(n_joints)
-    target = 0.5 * pole_diameter_m + module_radius_m
+    target = 0.5 * diameter_m + (-module_radius_m if inside else module_radius_m)
+    if target <= 0:
+        raise ValueError(f"{arg} = {diameter_m!r} m is no wider than a module ({2 * module_radius_m} m)")
 
     # Each mode is a one-parameter family of shapes x -> (A, nu), searched over [lo, hi] for the target radius.
     if nu is not None:
@@ -277,7 +339,7 @@ def helix_for_pole(
         what, fixed = "nu and A", f"A = {k:g} nu"
 
     def f(x):
-        return _wrap_geometry(gait, (phi, *shape(x)), module_length_m)[0] - target
+        return _wrap_geometry(gait, (phi, *shape(x)), module_length_m, inside)[0] - target
 
     f_lo, f_hi = f(lo), f(hi)
     if f_lo * f_hi <= 0:
@@ -288,20 +350,22 @@ def helix_for_pole(
         x, gap = min((lo, f_lo), (hi, f_hi), key=lambda end: abs(end[1]))
         if abs(gap) > RADIUS_TOLERANCE_M:
             r_lo, r_hi = sorted((f_lo + target, f_hi + target))
+            which = "wall radius (axis to the outermost module's centreline)" if inside else "contact radius"
             raise ValueError(
-                f"a {pole_diameter_m * 100:.1f} cm pole needs a contact radius of {target * 100:.2f} cm, but with "
-                f"{module_length_m * 100:.1f} cm modules and {fixed} the reachable range is "
-                f"{r_lo * 100:.2f}-{r_hi * 100:.2f} cm")
+                f"{arg} = {diameter_m!r}: a {diameter_m * 100:.1f} cm {noun} needs a {which} of "
+                f"{target * 100:.2f} cm, but with {module_length_m * 100:.1f} cm modules and {fixed} the reachable "
+                f"range is {r_lo * 100:.2f}-{r_hi * 100:.2f} cm")
     amp, nu_sol = shape(x)
-    contact, fit = _wrap_geometry(gait, (phi, amp, nu_sol), module_length_m)
+    contact, fit = _wrap_geometry(gait, (phi, amp, nu_sol), module_length_m, inside)
     if fit.turns < MIN_WRAP_TURNS:
         raise ValueError(
-            f"the chain would go only {fit.turns:.2f} times round a {pole_diameter_m * 100:.1f} cm pole ({what} "
-            f"solved, {fixed}): too wide for {n_joints + 1} links of {module_length_m * 100:.1f} cm to wrap")
+            f"{arg} = {diameter_m!r}: the chain would go only {fit.turns:.2f} times round a "
+            f"{diameter_m * 100:.1f} cm {noun} ({what} solved, {fixed}): too wide for {n_joints + 1} links of "
+            f"{module_length_m * 100:.1f} cm to wrap")
     if abs(fit.pitch_m) < 2.0 * module_radius_m:
         raise ValueError(
-            f"the helix that wraps a {pole_diameter_m * 100:.1f} cm pole ({what} solved, {fixed}) has a pitch of "
+            f"the helix that wraps a {diameter_m * 100:.1f} cm {noun} ({what} solved, {fixed}) has a pitch of "
             f"{abs(fit.pitch_m) * 100:.2f} cm, under one module diameter ({2 * module_radius_m * 100:.2f} cm): "
             "its coils would overlap")
     return PoleWrap(amplitude=float(amp), nu=float(nu_sol), phi=float(phi), contact_radius_m=contact,
-                    pitch_m=fit.pitch_m, fit=fit)
+                    pitch_m=fit.pitch_m, fit=fit, inside=inside)

@@ -17,13 +17,23 @@ import mujoco
 import numpy as np
 
 from snake_gym.gait import HelixGait
-from snake_gym.kinematics import PoleWrap, forward_kinematics, helix_for_pole
+from snake_gym.kinematics import PoleWrap, forward_kinematics, helix_for_pipe, helix_for_pole
 
 #: :func:`~snake_gym.kinematics.helix_for_pole`, remembered (same arguments): it costs about 0.1 s (a root search over helix
 #: fits) and depends only on the pole's diameter, the modules' size and the placement gait, so simulations
 #: rebuilt with other servo gains, masses or rates (domain randomisation) or re-placed at a phase seen before
 #: reuse it.  The returned :class:`~snake_gym.kinematics.PoleWrap` is frozen; nothing mutates its arrays.
 wrap_for_pole = functools.lru_cache(maxsize=1024)(helix_for_pole)
+#: :func:`~snake_gym.kinematics.helix_for_pipe`, remembered in the same way.
+wrap_for_pipe = functools.lru_cache(maxsize=1024)(helix_for_pipe)
+
+
+def wrap_for(profile, diameter_m: float, robot, *, nu=None, amplitude=None, phi: float = 0.0) -> PoleWrap:
+    """The remembered helix for ``diameter_m`` (m) on ``profile``'s side: round a pole, or inside a pipe
+    (:class:`~snake_gym.pole.PipeProfile`), for ``robot`` (a :class:`~snake_gym.robot.SnakeRobotConfig`)."""
+    solve = wrap_for_pipe if profile.inside else wrap_for_pole
+    return solve(float(diameter_m), robot.module_length_m, robot.module_radius_m, n_joints=robot.n_joints, nu=nu,
+                 amplitude=amplitude, phi=float(phi))
 
 
 @dataclass(frozen=True)
@@ -66,16 +76,15 @@ def place_on_pole(config, gait: HelixGait, phi0: float) -> Placement:
         raise ValueError(f"phi0 must be finite, got {phi0!r}")
     robot = config.robot
     start_diameter = float(config.pole.diameter_at(config.start_height_m))
-    wrap = wrap_for_pole(start_diameter, robot.module_length_m, robot.module_radius_m,
-                         n_joints=robot.n_joints, nu=config.nu, amplitude=config.wrap_amplitude_rad,
-                         phi=float(phi0))
+    wrap = wrap_for(config.pole, start_diameter, robot, nu=config.nu, amplitude=config.wrap_amplitude_rad,
+                    phi=float(phi0))
     head_pos, head_quat, span = _head_pose(config, gait, wrap)
     z_check = np.linspace(span[0], span[1], 50)
     if np.ptp(config.pole.diameter_at(z_check)) > 0:
-        raise ValueError(f"the robot is placed across a change of pole diameter (it spans {span[0]:.3f}-"
+        raise ValueError(f"the robot is placed across a change of {config.pole.noun} diameter (it spans {span[0]:.3f}-"
                          f"{span[1]:.3f} m); move the change above {span[1]:.3f} m or lower start_height_m")
     if span[1] + robot.module_radius_m > config.pole.top_m:
-        raise ValueError(f"the robot reaches {span[1]:.3f} m, above the pole's top ({config.pole.top_m} m)")
+        raise ValueError(f"the robot reaches {span[1]:.3f} m, above the {config.pole.noun}'s top ({config.pole.top_m} m)")
     return Placement(wrap, head_pos, head_quat, span)
 
 

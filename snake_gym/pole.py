@@ -18,6 +18,17 @@ must not change the pole, so each end of a constant stretch is either
 
 The union of the pieces is the same solid as one cylinder; ``scripts/physics_settings.py`` and
 ``tests/test_pole.py`` show the surfaces and the climbs agree.  ``primitive="cylinder"`` builds the old one.
+
+A :class:`PipeProfile` is the same profile read as a pipe's *inner* diameter: the robot climbs inside it,
+pressing outward.  MuJoCo collides only convex shapes, and a pipe's bore is not one, so its wall is built of
+:data:`PIPE_STAVES` staves round the axis, each convex: a box on a constant stretch (MuJoCo collides a box with
+a capsule analytically) and a convex mesh (a wedge of a frustum's shell) on a change.  Each stave's inner face
+touches the nominal bore at its middle, so the built bore is a regular polygon circumscribing the circle, never
+inside it; with 24 staves the corners lie 0.86 % of the radius further out (1.1 mm on a 26 cm pipe), and two
+neighbouring faces meet at 165 degrees, far too open to catch a 5 cm module.  The staves cost time: a link near
+the wall overlaps several, and MuJoCo runs a capsule-box test for each (``scripts/benchmark.py`` measures the
+step against the pole's; 32 staves cost about 12 % more a step than 24, 16 about 12 % less).  Rays cast from the axis find the
+nominal radius (``tests/test_pole.py``).
 """
 
 from __future__ import annotations
@@ -32,6 +43,9 @@ DEFAULT_POLE_HEIGHT_M = 2.5
 _MESH_SIDES = 48
 #: Shapes a constant stretch of pole can be built from (see the module docstring).
 POLE_PRIMITIVES = ("capsule", "cylinder")
+#: How many staves make a pipe's wall, and how thick it is (m).
+PIPE_STAVES = 24
+PIPE_WALL_M = 0.01
 
 
 @dataclass(frozen=True)
@@ -43,6 +57,18 @@ class PoleProfile:
 
     height_m: tuple[float, ...]
     diameter_m: tuple[float, ...]
+
+    #: Whether the robot climbs inside (a pipe, pressing outward) rather than round the outside.
+    inside = False
+    #: What the profile is called in messages.
+    noun = "pole"
+    #: The sign of an amplitude offset that presses the robot against the surface: round a pole a larger
+    #: amplitude tightens the coil (+1); inside a pipe a smaller one opens it against the wall (-1).
+    press_sign = 1
+    #: The sign of the phase rate that climbs, with the robot placed head down (:mod:`snake_gym.placement`): round
+    #: a pole the modules roll on their inner side (+1); inside a pipe on their outer side, so the same roll
+    #: screws the other way (-1; ``tests/test_pipe.py`` measures both).
+    climb_sign = 1
 
     def __post_init__(self):
         z, d = np.asarray(self.height_m, dtype=float), np.asarray(self.diameter_m, dtype=float)
@@ -134,4 +160,56 @@ class PoleProfile:
                                np.column_stack([ring * d1 / 2 * scale, np.full(_MESH_SIDES, z1)])])
             assets.append(f'<mesh name="pole_mesh_{i}" vertex="{" ".join(f"{v:.6g}" for v in verts.ravel())}"/>')
             geoms.append(f'<geom name="pole_{i}" class="pole" type="mesh" mesh="pole_mesh_{i}"/>')
+        return "\n".join(assets), "\n".join(geoms)
+
+
+@dataclass(frozen=True)
+class PipeProfile(PoleProfile):
+    """A vertical pipe whose *inner* diameter follows a profile (the constructors are :class:`PoleProfile`'s),
+    climbed from the inside; its wall (:data:`PIPE_WALL_M` thick) is built of convex staves (module docstring).
+
+    The robot's geometry bounds the bores it can span: :func:`snake_gym.kinematics.helix_for_pipe` raises with
+    the reachable range, and :data:`snake_gym.kinematics.PIPE_DIAMETER_RANGE_M` states it for the default
+    robot.
+    """
+
+    inside = True
+    noun = "pipe"
+    press_sign = -1
+    climb_sign = -1
+
+    def mjcf(self, primitive: str = "capsule") -> tuple[str, str]:
+        """``(assets, geoms)`` of the pipe's wall: geom ``pole_i_k`` is stretch ``i``'s stave ``k`` (every wall
+        geom's name starts with ``pole_``, as a pole's, so contacts with it count as the pole's).  ``primitive``
+        is accepted for the interface's sake and checked; a wall is built of staves whatever it says."""
+        if primitive not in POLE_PRIMITIVES:
+            raise ValueError(f"primitive must be one of {POLE_PRIMITIVES}, got {primitive!r}")
+        assets, geoms = [], []
+        half = np.pi / PIPE_STAVES
+        for i, (z0, z1, d0, d1) in enumerate(zip(self.height_m[:-1], self.height_m[1:],
+                                                 self.diameter_m[:-1], self.diameter_m[1:])):
+            for k in range(PIPE_STAVES):
+                a = 2 * half * k
+                if d0 == d1:
+                    r = d0 / 2
+                    # A box whose inner face is tangent to the bore at azimuth a; its half-width reaches the
+                    # polygon's corners, where the neighbouring staves' faces meet.
+                    c, s_ = np.cos(a), np.sin(a)
+                    centre = (r + PIPE_WALL_M / 2) * np.array([c, s_])
+                    geoms.append(
+                        f'<geom name="pole_{i}_{k}" class="pole" type="box" size="{PIPE_WALL_M / 2:.6g} '
+                        f'{r * np.tan(half):.6g} {(z1 - z0) / 2:.6g}" pos="{centre[0]:.9g} {centre[1]:.9g} '
+                        f'{(z0 + z1) / 2:.9g}" quat="{np.cos(a / 2):.12g} 0 0 {np.sin(a / 2):.12g}"/>')
+                    continue
+                # A wedge of the frustum's shell: the inner face's corners on the polygon at both ends, the outer
+                # ones a wall's thickness further out.  Eight vertices, convex.
+                verts = []
+                for z, r in ((z0, d0 / 2), (z1, d1 / 2)):
+                    corner = r / np.cos(half)
+                    for rr in (corner, corner + PIPE_WALL_M / np.cos(half)):
+                        for b in (a - half, a + half):
+                            verts.append((rr * np.cos(b), rr * np.sin(b), z))
+                assets.append(f'<mesh name="pole_mesh_{i}_{k}" vertex="'
+                              f'{" ".join(f"{v:.6g}" for v in np.ravel(verts))}"/>')
+                geoms.append(f'<geom name="pole_{i}_{k}" class="pole" type="mesh" mesh="pole_mesh_{i}_{k}"/>')
         return "\n".join(assets), "\n".join(geoms)

@@ -198,7 +198,8 @@ class SnakePoleSim:
         d.qpos[self._qadr] = theta0
         if self.hold is not None:
             self.hold.release()
-        squeeze = self.placement.alpha + np.array([0.0, cfg.settle_squeeze_rad, 0.0])
+        # Inside a pipe the coil presses the wall by opening: the squeeze's sign is the wall's.
+        squeeze = self.placement.alpha + np.array([0.0, cfg.pole.press_sign * cfg.settle_squeeze_rad, 0.0])
         d.ctrl[:] = np.clip(self.gait.angles(squeeze), -self._limit, self._limit)
         mujoco.mj_forward(m, d)
         # Settle as one puts a robot on a pole by hand: it squeezes first, with its weight carried (gravity

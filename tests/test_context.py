@@ -30,7 +30,7 @@ from snake_gym.envs.success import Goal, SuccessCriteria
 from snake_gym.hold import HoldConfig
 from snake_gym.truth import SimTruth
 
-NAMED_IDS = {name: f"SnakeGym/{name}-v1" for name in NAMED_CONTEXTS}
+NAMED_IDS = {name: snake_gym.task_id(name) for name in NAMED_CONTEXTS}
 
 
 def rollout(env, seed, n_steps, options=None, action=(0.3, 0.15)):

@@ -51,7 +51,7 @@ def test_the_residual_wrapper_refuses_an_environment_its_baseline_does_not_fit()
 def test_the_hyperparameter_files_have_every_task_and_build_their_wrappers(algo):
     path = train.default_hyperparams(algo)
     conf = yaml.safe_load(path.read_text())
-    assert set(conf) == set(snake_gym.ENV_IDS)  # the six tasks and the family
+    assert set(conf) == set(snake_gym.ENV_IDS)  # the tasks and the family
     for env_id in conf:
         hp = train.load_hyperparams(path, env_id)
         assert isinstance(hp["policy_kwargs"], dict) and isinstance(hp["normalize"], dict)

@@ -54,7 +54,7 @@ import numpy as np
 from snake_gym.hand import HumanHand
 from snake_gym.hold import HOLD_GRIPS, HoldConfig
 from snake_gym.placement import wrap_for_pole
-from snake_gym.pole import DEFAULT_SHOULDER_M, PoleProfile
+from snake_gym.pole import DEFAULT_SHOULDER_M, PipeProfile, PoleProfile
 from snake_gym.robot import SnakeRobotConfig
 from snake_gym.setups import (
     TAPER_LENGTH_M,
@@ -86,6 +86,15 @@ CONSTANT_START_HEIGHT_M = 0.4
 #: One control period at the slowest feedback rate a drawn world may have (s): a hold must release this long
 #: before the episode ends.
 LONGEST_PERIOD_S = 1.0 / 16.0
+
+#: The pipe tasks' inner diameters (m): a constant 26 cm (about a 10-inch pipe's bore), and 30 <-> 24 cm
+#: for the changes, inside the bores the robot grips (:data:`snake_gym.kinematics.PIPE_GRIP_RANGE_M`).
+PIPE_CLIMB_DIAMETER_M = 0.26
+PIPE_CHANGE_DIAMETERS_M = (0.30, 0.24)
+#: The spatial frequency (rad/joint) a pipe with a change is climbed at: 0.20 wraps 24 and 30 cm at every start
+#: phase with ``A`` 4.6-4.7 ``nu`` at 30 cm and 7.0-7.2 ``nu`` at 24 cm (0.19-0.22 all wrap both; at the
+#: higher end the 30 cm amplitude nears ``A = 4 nu``, below which the grip weakens: ``PIPE_AMPLITUDE_PER_NU``).
+PIPE_TRANSITION_NU = 0.20
 
 TRAIN_DIAMETERS_M = tuple(round(0.05 + 0.01 * k, 4) for k in range(11))
 INTERPOLATION_DIAMETERS_M = tuple(round(0.055 + 0.01 * k, 4) for k in range(10))
@@ -155,7 +164,8 @@ class EpisodeContext:
     """The world of one episode: what the robot climbs, what holds it, and for how long.
 
     Attributes:
-        pole: the pole's profile (:class:`~snake_gym.pole.PoleProfile`; its changes of diameter are the goal).
+        pole: the pole's profile (:class:`~snake_gym.pole.PoleProfile`; its changes of diameter are the goal), or
+            a pipe's (:class:`~snake_gym.pole.PipeProfile`: the robot climbs inside, its inner diameter).
         duration_s: the episode's time limit (s of simulated time; truncation, never in the observation).
         hold: a hand that holds the robot (:class:`~snake_gym.hold.HoldConfig`: grip, link, start, duration), or
             None.
@@ -213,7 +223,8 @@ class EpisodeContext:
 
     @property
     def kind(self) -> str:
-        """``constant``, ``step``, ``taper`` or ``changes`` (several), with ``+hold`` when a hand holds."""
+        """``constant``, ``step``, ``taper`` or ``changes`` (several), with ``+hold`` when a hand holds, and ``pipe ``
+        before it inside a pipe."""
         changes = self.changes
         if not changes:
             kind = "constant"
@@ -221,7 +232,7 @@ class EpisodeContext:
             kind = "changes"
         else:
             kind = "step" if changes[0][1] - changes[0][0] <= DEFAULT_SHOULDER_M + 1e-12 else "taper"
-        return kind + ("+hold" if self.hold is not None else "")
+        return ("pipe " if self.pole.inside else "") + kind + ("+hold" if self.hold is not None else "")
 
     def with_duration(self, duration_s: float) -> EpisodeContext:
         """The same world for ``duration_s`` seconds."""
@@ -232,6 +243,8 @@ class EpisodeContext:
         cm = "->".join(f"{100 * d:.1f}" for d in self.diameters)
         where = ", ".join(f"{z0:.2f}-{z1:.2f} m" for z0, z1, *_ in self.changes)
         text = f"{self.kind.split('+')[0]} {cm} cm" + (f" at {where}" if where else "")
+        if self.pole.inside:
+            text = text.replace(" cm", " cm inner", 1)
         if self.hold is not None:
             text += f", {self.hold.grip} from {self.hold.start_s:.2f} s for {self.hold.duration_s:.2f} s"
         return text + f", {self.duration_s:g} s"
@@ -241,6 +254,8 @@ class EpisodeContext:
         """Plain data (JSON-able), read back by :meth:`from_dict`."""
         out = {"pole": {"height_m": list(self.pole.height_m), "diameter_m": list(self.pole.diameter_m)},
                "duration_s": self.duration_s, "start_height_m": self.start_height_m, "nu": self.nu, "hold": None}
+        if self.pole.inside:  # a pole's dict stays as it was; a pipe's says so
+            out["pole"]["inside"] = True
         if self.hold is not None:
             out["hold"] = dataclasses.asdict(self.hold)
         return out
@@ -259,7 +274,12 @@ class EpisodeContext:
                              f"{sorted(data)}")
         pole = data["pole"]
         if isinstance(pole, dict):
-            pole = PoleProfile(tuple(pole.get("height_m", ())), tuple(pole.get("diameter_m", ())))
+            unknown = sorted(set(pole) - {"height_m", "diameter_m", "inside"})
+            if unknown or not isinstance(pole.get("inside", False), bool):
+                raise ValueError(f"a context's pole dict has 'height_m', 'diameter_m' and optionally 'inside' (True "
+                                 f"for a pipe); got {pole!r}")
+            profile = PipeProfile if pole.get("inside", False) else PoleProfile
+            pole = profile(tuple(pole.get("height_m", ())), tuple(pole.get("diameter_m", ())))
         hold = config_arg("context hold", data.get("hold"), HoldConfig)
         return cls(pole=pole, duration_s=data["duration_s"], hold=hold,
                    start_height_m=data.get("start_height_m", CONSTANT_START_HEIGHT_M), nu=data.get("nu"))
@@ -267,20 +287,23 @@ class EpisodeContext:
 
 def constant_context(diameter_m: float, duration_s: float, *, height_m: float = FAMILY_CONSTANT_POLE_M,
                      hold: HoldConfig | None = None, start_height_m: float = CONSTANT_START_HEIGHT_M,
-                     nu: float | None = None) -> EpisodeContext:
-    """A constant pole of ``diameter_m`` (m), ``height_m`` tall."""
-    return EpisodeContext(PoleProfile.constant(diameter_m, height_m), duration_s, hold=hold,
+                     nu: float | None = None, pipe: bool = False) -> EpisodeContext:
+    """A constant pole of ``diameter_m`` (m), ``height_m`` tall; with ``pipe``, a pipe of that inner diameter."""
+    profile = PipeProfile if pipe else PoleProfile
+    return EpisodeContext(profile.constant(diameter_m, height_m), duration_s, hold=hold,
                           start_height_m=start_height_m, nu=nu)
 
 
 def change_context(diameters, change_height_m: float, duration_s: float, *, length_m: float = DEFAULT_SHOULDER_M,
                    nu: float | None = None, hold: HoldConfig | None = None,
-                   start_height_m: float = TRANSITION_START_HEIGHT_M, top_m: float | None = None) -> EpisodeContext:
+                   start_height_m: float = TRANSITION_START_HEIGHT_M, top_m: float | None = None,
+                   pipe: bool = False) -> EpisodeContext:
     """A pole whose diameter changes ``diameters[0] -> diameters[1] -> ...`` (m): the first change begins at
     ``change_height_m``, each lasts ``length_m`` (a scalar or one per change; the 2 cm shoulder of a step by
     default) and the next begins 0.5 m after the previous ends unless ``change_height_m`` is a sequence of
     starts.  The pole ends ``top_m`` up (default :data:`POLE_ABOVE_CHANGE_M` above the last change).  ``nu``
-    None: :func:`climbing_nu` of the diameters."""
+    None: :func:`climbing_nu` of the diameters (for a pole only: the table covers poles).  With ``pipe``, the
+    diameters are a pipe's inner ones, and ``nu`` must be given (:data:`PIPE_TRANSITION_NU` wraps 24-30 cm)."""
     diameters = tuple(float(d) for d in diameters)
     n = len(diameters) - 1
     if n < 1:
@@ -298,8 +321,12 @@ def change_context(diameters, change_height_m: float, duration_s: float, *, leng
     z.append(z[-1] + POLE_ABOVE_CHANGE_M if top_m is None else float(top_m))
     d.append(diameters[-1])
     if nu is None:
+        if pipe:
+            raise ValueError("a pipe with a change of diameter needs nu (the wrap table covers poles); "
+                             f"PIPE_TRANSITION_NU = {PIPE_TRANSITION_NU} wraps 24-30 cm")
         nu = climbing_nu(diameters)
-    return EpisodeContext(PoleProfile(tuple(z), tuple(d)), duration_s, hold=hold, start_height_m=start_height_m,
+    profile = PipeProfile if pipe else PoleProfile
+    return EpisodeContext(profile(tuple(z), tuple(d)), duration_s, hold=hold, start_height_m=start_height_m,
                           nu=float(nu))
 
 
@@ -493,11 +520,17 @@ def _named() -> dict[str, ContextDistribution]:
         "PoleWidening": FixedContext(change_context((0.05, 0.10), duration_s=30.0, **step), "PoleWidening"),
         "PoleWideningTaper": FixedContext(change_context((0.05, 0.10), duration_s=40.0, **taper),
                                           "PoleWideningTaper"),
+        "PipeClimb": FixedContext(constant_context(PIPE_CLIMB_DIAMETER_M, 10.0, height_m=2.5, pipe=True),
+                                  "PipeClimb"),
+        "PipeTransition": FixedContext(change_context(PIPE_CHANGE_DIAMETERS_M, duration_s=30.0, pipe=True,
+                                                      **{**step, "nu": PIPE_TRANSITION_NU}), "PipeTransition"),
+        "PipeWidening": FixedContext(change_context(PIPE_CHANGE_DIAMETERS_M[::-1], duration_s=30.0, pipe=True,
+                                                    **{**step, "nu": PIPE_TRANSITION_NU}), "PipeWidening"),
     }
 
 
-#: The six tasks as contexts (PoleHeld's hold start drawn from 3-5 s), by name; each is also an id
-#: ``SnakeGym/<name>-v1``.
+#: The tasks as contexts (PoleHeld's hold start drawn from 3-5 s), by name; each is also an id: the six pole
+#: tasks ``SnakeGym/<name>-v1``, the pipe tasks ``SnakeGym/<name>-v0`` (:data:`snake_gym.TASK_IDS`).
 NAMED_CONTEXTS: dict[str, ContextDistribution] = _named()
 
 

@@ -490,11 +490,12 @@ class SnakePoleEnv(gym.Env):
 
     def _placement_error(self, context: EpisodeContext, err: str) -> str:
         """The message for a context the robot cannot be placed in."""
-        if "above the pole's top" in err:
+        if "'s top (" in err:
             return f"start height {context.start_height_m} m puts the robot above the pole: {err}"
         if "across a change" in err:
-            return (f"the pole's change must be above the robot's placement ({context.describe()}): {err}")
-        return f"the robot cannot be placed on this pole ({context.describe()}): {err}"
+            return (f"the {context.pole.noun}'s change must be above the robot's placement ({context.describe()}): "
+                    f"{err}")
+        return f"the robot cannot be placed on this {context.pole.noun} ({context.describe()}): {err}"
 
     def _check_pole_randomization(self, bounds, fixed) -> None:
         if not fixed or len(fixed) != 1 or fixed[0].changes or fixed[0].hold is not None:
@@ -504,7 +505,7 @@ class SnakePoleEnv(gym.Env):
         # within one phase the reachable diameters form one interval, so the ends stand for the range).
         for diameter in bounds:
             try:
-                sim = SnakePoleSim(dataclasses.replace(self._nominal, pole=PoleProfile.constant(
+                sim = SnakePoleSim(dataclasses.replace(self._nominal, pole=type(fixed[0].pole).constant(
                     diameter, fixed[0].pole.top_m)))
                 for phi0 in self._start_phases():
                     sim.check_placement(phi0)
@@ -537,7 +538,7 @@ class SnakePoleEnv(gym.Env):
         # Drawn after the noise seed, so that a fixed context draws exactly what the v0 tasks drew.
         context = episode_context(options["context"]) if "context" in options else self.contexts.sample(rng)
         if diameter is not None:
-            context = dataclasses.replace(context, pole=PoleProfile.constant(diameter, context.pole.top_m))
+            context = dataclasses.replace(context, pole=type(context.pole).constant(diameter, context.pole.top_m))
         if config is not None:  # a drawn world, placed straight at the drawn phase
             try:
                 sim = SnakePoleSim(dataclasses.replace(self._world_key(config, context), phi0=phi0))

@@ -158,3 +158,67 @@ SnakeGym/PoleFamily-v0:
   clip_range: 0.2
   ent_coef: 0.0
   policy_kwargs: "dict(log_std_init=-1.5, net_arch=[64, 64])"
+
+# Inside a pipe: the pole tasks' settings, untuned (no model is trained on these yet).
+SnakeGym/PipeClimb-v0:
+  n_timesteps: !!float 1e5
+  policy: MlpPolicy
+  n_envs: 2
+  normalize: "{'norm_obs': True, 'norm_reward': True}"
+  env_kwargs:
+    phase_reference: estimate
+  env_wrapper:
+    - snake_gym.wrappers.ResidualAction:
+        baseline: best fixed rho
+        scale: 0.5
+  n_steps: 512
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: "dict(log_std_init=-1.5, net_arch=[64, 64])"
+
+SnakeGym/PipeTransition-v0:
+  n_timesteps: !!float 1e5
+  policy: MlpPolicy
+  n_envs: 2
+  normalize: "{'norm_obs': True, 'norm_reward': True}"
+  env_kwargs:
+    phase_reference: estimate
+  env_wrapper:
+    - snake_gym.wrappers.ResidualAction:
+        baseline: best fixed rho
+        scale: 0.5
+  n_steps: 512
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: "dict(log_std_init=-1.5, net_arch=[64, 64])"
+
+SnakeGym/PipeWidening-v0:
+  n_timesteps: !!float 1e5
+  policy: MlpPolicy
+  n_envs: 2
+  normalize: "{'norm_obs': True, 'norm_reward': True}"
+  env_kwargs:
+    phase_reference: estimate
+  env_wrapper:
+    - snake_gym.wrappers.ResidualAction:
+        baseline: best fixed rho
+        scale: 0.5
+  n_steps: 512
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: "dict(log_std_init=-1.5, net_arch=[64, 64])"
