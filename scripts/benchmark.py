@@ -22,7 +22,9 @@ pole) it measures:
   with no traffic between them, and the round trip of a small message through a pipe;
 * peak memory (RSS) of a process running one environment, and of one running a 2-worker vector env (its
   own and its workers' peaks, summed: shared pages count once per process);
-* MuJoCo's own per-stage timers (``data.timer``) per physics step during the raw replay.
+* MuJoCo's own per-stage timers (``data.timer``) per physics step during the raw replay;
+* inside a pipe (``SnakeGym/PipeClimb-v0``: a 26 cm bore of 24 box staves) against the pole, each under the
+  IV-B action: raw ``mj_step``, its collision stage, the contacts, and ``env.step`` (:func:`pipe_against_pole`).
 
 Environments start from placement phase 0 with seed 0 unless a row says otherwise; the settle cache is warmed
 before timing (a training run pays its 12 settles once).  The load average is printed before and after: the
@@ -60,7 +62,11 @@ GOALS = {"env_rtf": 35.0, "env_over_raw": 1.15, "reset_ms": 5.0, "random_over_co
          # the thread vector env's issue: over one env at N = 2 and 8, over SubprocVecEnv at equal N, memory a
          # world, and a 100k-step PPO training end to end against SubprocVecEnv's
          "thread_2_over_one": 1.6, "thread_8_over_one": 1.8, "thread_over_subproc": 1.3, "mb_per_world": 20.0,
-         "ppo_speedup": 1.3}
+         "ppo_speedup": 1.3,
+         # the pipe's issue: a pipe task's env.step against the pole task's
+         "pipe_over_pole": 1.5}
+#: The pipe task timed against :data:`TASK`.
+PIPE_TASK = "SnakeGym/PipeClimb-v0"
 
 
 def paper_action(env) -> np.ndarray:
@@ -147,6 +153,38 @@ def time_reset(make, repeats: int) -> dict:
         randomised.append(time.perf_counter() - t0)
     return {"first_at_phase_ms": 1e3 * float(np.median(first)), "cached_ms": 1e3 * float(np.median(cached)),
             "randomised_ms": 1e3 * float(np.median(randomised))}
+
+
+def pipe_against_pole(seconds: float, repeats: int) -> dict:
+    """A pipe task's step against the pole task's, each under the IV-B action from the state after reset at
+    phase 0: raw ``mj_step`` replaying the recorded commands (us a physics step, and MuJoCo's collision timer
+    in it), the mean number of contacts, and ``env.step`` (us); medians of ``repeats``."""
+    out = {}
+    for name, env_id in (("pole", TASK), ("pipe", PIPE_TASK)):
+        env = gym.make(env_id)
+        u = env.unwrapped
+        n_steps = max(int(round(seconds / u.dt)), 1)
+        state, ctrls, _ = record_constant(env, n_steps)
+        raw, stepped, contacts = [], [], []
+        for _ in range(repeats):
+            raw.append(time_raw(env, state, ctrls, zero_timers=True))
+            stepped.append(time_env(env, n_steps))
+        time_raw(env, state, ctrls, zero_timers=True)
+        timer = u.data.timer[mujoco.mjtTimer.mjTIMER_POS_COLLISION]
+        env.reset(seed=0, options={"start_phase": 0.0})
+        action = paper_action(env)
+        for _ in range(n_steps):
+            env.step(action)
+            contacts.append(u.data.ncon)
+        n_physics = n_steps * u.sim.config.n_substeps
+        out[name] = {"env_id": env_id, "raw_us_per_physics_step": 1e6 * float(np.median(raw)) / n_physics,
+                     "collision_us_per_physics_step": 1e6 * timer.duration / max(timer.number, 1),
+                     "mean_contacts": float(np.mean(contacts)), "env_step_us": 1e6 * float(np.median(stepped)) / n_steps,
+                     "geoms": int(u.model.ngeom)}
+        env.close()
+    out["env_step_ratio"] = out["pipe"]["env_step_us"] / out["pole"]["env_step_us"]
+    out["raw_ratio"] = out["pipe"]["raw_us_per_physics_step"] / out["pole"]["raw_us_per_physics_step"]
+    return out
 
 
 def family_reset(n_resets: int, n_episodes: int) -> dict:
@@ -554,6 +592,7 @@ def run(seconds: float, repeats: int, vector_window_s: float = 1.0, vector_round
         "reset": time_reset(make, repeats),
         "family_reset": family_reset(100, 10),
         "mujoco_timers_us_per_physics_step": stages,
+        "pipe_against_pole": pipe_against_pole(seconds, repeats),
     }
     rnd = random_policy(lambda: gym.make(TASK), 5 * n_steps, repeats)
     results["random_policy"] = {**rnd, "over_constant": rnd["steps_per_s"] / constant_rate}
@@ -667,6 +706,16 @@ def markdown(r: dict) -> str:
          f"{mem['vec_env_2_workers']['main_mb']:.0f} + workers "
          f"{' + '.join(f'{w:.0f}' for w in mem['vec_env_2_workers']['workers_mb'])})", ""),
     ]
+    pp = r["pipe_against_pole"]
+    for name in ("pole", "pipe"):
+        x = pp[name]
+        rows.append((f"`{x['env_id']}`: raw `mj_step`, collision, contacts, `env.step`",
+                     f"{x['raw_us_per_physics_step']:.1f} us a physics step ({x['collision_us_per_physics_step']:.1f} "
+                     f"in collision; {x['geoms']} geoms, {x['mean_contacts']:.1f} contacts), {x['env_step_us']:.0f} "
+                     "us an `env.step`", ""))
+    rows.append(("inside a pipe against the pole", f"`env.step` {pp['env_step_ratio']:.2f}x, raw `mj_step` "
+                 f"{pp['raw_ratio']:.2f}x", goal(pp["env_step_ratio"] <= GOALS["pipe_over_pole"],
+                                                  f"<= {GOALS['pipe_over_pole']}x the pole's")))
     if "vector" in r:
         rows += vector_rows(r["vector"], goal)
     if "ppo_training" in r:

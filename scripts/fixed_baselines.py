@@ -48,7 +48,7 @@ from baselines.selection import (
 )
 from snake_gym import stats
 from snake_gym.atomic_files import save_figure, write_text
-from snake_gym.envs.context import NAMED_CONTEXTS
+from snake_gym.envs.context import NAMED_CONTEXTS, POLE_CONTEXT_NAMES
 from snake_gym.evaluation import Task, evaluate, evaluation_seeds
 from snake_gym.learned import find_learned_policies
 from snake_gym.provenance import commit, describe, stack
@@ -62,7 +62,9 @@ FAMILY_NAME, PER_TASK_NAME = "fixed rho (family)", "fixed rho (per task)"
 
 
 #: The named contexts the run covers (``--tasks``; all six by default).
-TASKS = list(NAMED_CONTEXTS)
+#: The named contexts covered by default: the six round a pole, which the family's splits are made of (the pipe
+#: tasks may be named with ``--tasks``; their per-task selection runs have not been made).
+TASKS = list(POLE_CONTEXT_NAMES)
 
 
 def named_tasks() -> dict[str, str]:
@@ -407,8 +409,8 @@ def main(argv=None) -> None:
     for p in (s, t):
         p.add_argument("--workers", type=int, default=os.cpu_count() or 1)
         p.add_argument("--selection", type=Path, default=SELECTION, help="the selections' record")
-        p.add_argument("--tasks", nargs="+", choices=list(NAMED_CONTEXTS), default=list(NAMED_CONTEXTS),
-                       help="the named contexts covered (default all six)")
+        p.add_argument("--tasks", nargs="+", choices=list(NAMED_CONTEXTS), default=list(POLE_CONTEXT_NAMES),
+                       help="the named contexts covered (default the six pole tasks)")
     args = parser.parse_args(argv)
     TASKS[:] = getattr(args, "tasks", TASKS)
     {"select": select, "table": table, "replot": replot}[args.command](args)

@@ -8,6 +8,7 @@
     python scripts/generalist.py ship [--runs sweeps/family_ppo] [--to models/family_ppo]
     python scripts/generalist.py replot
     python scripts/generalist.py shares [--split train]   # how often the split draws each kind of context
+    python scripts/generalist.py held-out [--runs sweeps/family_ppo] [--seeds 20]   # the pipe tasks, never trained on
 
 The runs are the training trials of a sweep (``snake_gym.sweep``: resumable, a trial per training seed) of
 ``SnakeGym/PoleFamily-v0``'s training distribution with the shipped ``ppo.yml`` entry (untuned: residual on
@@ -35,6 +36,10 @@ intervals from a two-level bootstrap over runs and their episodes, the targets o
 the plots ``generalist_profile.png`` (performance profiles) and ``generalist_runs.png`` (each run's success per
 context).  ``ship`` copies the run of the median aggregate score (mean success over the named contexts, then
 the normalised return) into ``models/`` with every run's headline figures in its metadata.
+
+``held-out`` evaluates the runs on the tasks the family never draws (the pipe tasks, ``SnakeGym/Pipe*``: the
+robot inside a pipe), against the family rho's selection winners, each task's grid-tuned best fixed rho and the
+paper's three controllers, on the same seeds, and writes ``docs/evaluation/generalist_held_out.{md,json}``.
 """
 
 from __future__ import annotations
@@ -53,11 +58,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import snake_gym
-from baselines import PAPER_BASELINES, tuned_fixed_offsets
+from baselines import PAPER_BASELINES, best_fixed_offsets, tuned_fixed_offsets
 from baselines.selection import point_key, point_name, policy_of
 from snake_gym import stats
 from snake_gym.atomic_files import save_figure, write_bytes, write_text
-from snake_gym.envs.context import NAMED_CONTEXTS
+from snake_gym.envs.context import NAMED_CONTEXTS, PIPE_CONTEXT_NAMES, POLE_CONTEXT_NAMES
 from snake_gym.evaluation import (
     EpisodeJournal,
     Task,
@@ -83,6 +88,8 @@ GROUPS = ("named", "named x2", "physics step 1.25 ms", "domain randomisation", "
 VARIANTS = {"named x2": None, "physics step 1.25 ms": {"physics_dt": 0.00125},
             "domain randomisation": {"domain_randomization": True}}
 SPLITS = ("train", "test_interpolation", "test_extrapolation")
+#: The named contexts the family's training split covers (round a pole), and those it never draws (inside a pipe).
+POLE_CONTEXTS, HELD_OUT_CONTEXTS = list(POLE_CONTEXT_NAMES), list(PIPE_CONTEXT_NAMES)
 
 
 # --------------------------------------------------------------------------------------------- the runs
@@ -462,6 +469,55 @@ def plots(record, out: Path) -> None:
     plt.close(fig)
 
 
+def held_out(args) -> None:
+    """The runs, the family rho's winners, each task's best fixed rho and the paper's three on the held-out tasks."""
+    started = time.perf_counter()
+    runs = training_runs(args.runs)
+    selection = json.loads(args.selection.read_text())
+    tasks = [Task(name, snake_gym.task_id(name)) for name in args.contexts]
+    seeds = evaluation_seeds(args.seeds)
+    episodes: dict[tuple[str, str], list] = {}
+    for run in runs:
+        name = f"family PPO seed {run['seed']}"
+        factory = find_learned_policies(run["model"].parent)[run["model"].name]
+        for r in _run_journalled(f"held-out-learned-seed{run['seed']}", {name: factory}, tasks, seeds, args,
+                                 _files_digest(run["model"])):
+            episodes.setdefault((r.policy, r.task), []).append(r.record)
+    family_points = [point_key(run["winner"]) for run in selection["family"]["runs"]]
+    others = {f"{FAMILY_NAME}: {point_name(p)}": policy_of(p) for p in dict.fromkeys(family_points)}
+    others["best fixed rho (per task grid)"] = best_fixed_offsets  # a factory: the task's own grid winner
+    others.update({name: make() for name, make in PAPER_BASELINES.items()})
+    for r in _run_journalled("held-out-baselines", others, tasks, seeds, args, None):
+        episodes.setdefault((r.policy, r.task), []).append(r.record)
+    learned = [f"family PPO seed {run['seed']}" for run in runs]
+    rows = {}
+    for policy in learned + list(others):
+        rows[policy] = {t.name: {"success": float(np.mean([e.success for e in episodes[(policy, t.name)]])),
+                                 "mean_return": float(np.mean([e.episode_return for e in episodes[(policy, t.name)]]))}
+                        for t in tasks}
+    lines = ["# The generalist on tasks it never trained on: inside a pipe", "",
+             f"{len(runs)} training runs of `{snake_gym.FAMILY_ID}` (poles only) and the fixed baselines, "
+             f"{len(seeds)} evaluation seeds per task (from {seeds[0]}); success rate, mean return in brackets. "
+             "The family rho's rows are its selection runs' winners (each chosen on poles); the per-task grid's "
+             "best fixed rho was tuned on each pipe task itself (`baselines/fixed_offsets.json`).", "",
+             "| policy | " + " | ".join(t.name for t in tasks) + " |", "|---|" + "---|" * len(tasks)]
+    for policy, cells in rows.items():
+        lines.append(f"| {policy} | " + " | ".join(f"{c['success']:.2f} ({c['mean_return']:.0f})"
+                                                    for c in cells.values()) + " |")
+    success = np.array([[rows[p][t.name]["success"] for t in tasks] for p in learned])
+    lines += ["", f"The runs: mean success {success.mean():.2f} over the tasks (per run "
+              f"{', '.join(f'{v:.2f}' for v in success.mean(axis=1))}).", "",
+              f"`{shlex.join(['python', 'scripts/generalist.py', *sys.argv[1:]])}` at commit {commit()[:12]}, "
+              f"{time.perf_counter() - started:.0f} s, on {describe(stack())}."]
+    record = {"command": shlex.join(["python", "scripts/generalist.py", *sys.argv[1:]]), "commit": commit(),
+              "stack": stack(), "seeds": seeds, "runs": [{"seed": r["seed"], "trial": r["trial"]} for r in runs],
+              "rows": rows, "wall_s": time.perf_counter() - started}
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_text(args.out / "generalist_held_out.md", "\n".join(lines) + "\n")
+    write_text(args.out / "generalist_held_out.json", json.dumps(record, indent=1) + "\n")
+    print("\n".join(lines))
+
+
 def replot(args) -> None:
     plots(json.loads((args.out / "generalist.json").read_text()), args.out)
     print(f"wrote {args.out / 'generalist_profile.png'} and generalist_runs.png")
@@ -557,14 +613,19 @@ def main(argv=None) -> None:
     t.add_argument("--models", type=Path, default=ROOT / "models", help="where the specialists are")
     t.add_argument("--selection", type=Path, default=SELECTION)
     t.add_argument("--bootstrap-seed", type=int, default=0)
-    t.add_argument("--contexts", nargs="+", choices=list(NAMED_CONTEXTS), default=list(NAMED_CONTEXTS),
-                   help="the named contexts (default all six)")
+    t.add_argument("--contexts", nargs="+", choices=POLE_CONTEXTS, default=POLE_CONTEXTS,
+                   help="the named contexts (default all six pole tasks; the pipe tasks are held-out's)")
     t.add_argument("--splits", nargs="*", choices=SPLITS, default=list(SPLITS), help="the family's splits (default all)")
     t.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     s = sub.add_parser("ship", help="the median run into models/")
     s.add_argument("--to", type=Path, default=SHIP)
     r = sub.add_parser("replot", help="the plots again from generalist.json")
     b = sub.add_parser("baselines", help="only the baselines' episodes, into the journals (table takes them)")
+    h = sub.add_parser("held-out", help="the runs and the baselines on the tasks the family never draws (the pipes)")
+    h.add_argument("--seeds", type=int, default=20, help="evaluation seeds per task")
+    h.add_argument("--contexts", nargs="+", choices=HELD_OUT_CONTEXTS, default=HELD_OUT_CONTEXTS)
+    h.add_argument("--selection", type=Path, default=SELECTION)
+    h.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     k = sub.add_parser("shares", help="how often a family split draws each kind of context")
     k.add_argument("--split", choices=SPLITS, default="train")
     k.add_argument("--draws", type=int, default=20_000)
@@ -572,13 +633,14 @@ def main(argv=None) -> None:
     for option in t._actions[1:]:
         if option.dest not in ("help",):
             b._add_action(option)
-    for p in (t, s, r, b):
+    for p in (t, s, r, b, h):
         p.add_argument("--out", type=Path, default=OUT)
-    for p in (t, s):
+    for p in (t, s, h):
         p.add_argument("--runs", type=Path, nargs="+", default=[RUNS],
                        help="the sweep folder(s) of the training runs")
     args = parser.parse_args(argv)
-    {"table": table, "ship": ship, "replot": replot, "baselines": baselines_only, "shares": shares}[args.command](args)
+    {"table": table, "ship": ship, "replot": replot, "baselines": baselines_only, "shares": shares,
+     "held-out": held_out}[args.command](args)
 
 
 if __name__ == "__main__":

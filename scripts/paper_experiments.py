@@ -9,6 +9,9 @@
 * Experiment IV-B: position compliance (rho_A = 0.1, rho_phi = 0.05 rad) held by the hand for 3 s, against open
   loop and curvature compliance (``fig6_hold.png``: height, phase and holding force over time), and a sweep of
   rho_phi.
+* Inside a pipe (not in the paper, which names pipes as future work): the same controllers on constant pipes of
+  24-34 cm inner diameter, with the no-squeeze control, and through changes of bore both ways
+  (``--pipes-only`` runs these alone).
 * Checks: the EKF against the gait fitted to the true joint angles, the physics step, wall time.
 
 Takes about 70 s on one core.  Every number it prints is measured in that run.  Start ``k`` (``--seeds``)
@@ -39,6 +42,7 @@ from snake_gym.experiments import (
     fell_at,
     hold_sim,
     phase_rate,
+    pipe_sim,
     rollout,
     transition_sim,
 )
@@ -75,6 +79,65 @@ def climbing_table(seeds) -> None:
         print(f"| {d * 100:.1f} cm | {a[1]:.2f}, {a[2]:.3f} | {fmt(np.array(speeds) * 100)} | {fmt(loose_dz, 2)} | "
               f"{fmt(np.array(creeps) * 1000, 3)} | {np.median(run.contact_normal_force_n):.0f} | "
               f"{run.max_abs_torque_nm.max():.1f} | {8.0 / run.wall_s:.0f}x |")
+
+
+#: The inner diameters of the pipe table (m): the bores the default robot grips at every start phase, 24-34 cm.
+PIPE_DIAMETERS_M = (0.24, 0.26, 0.30, 0.34)
+
+
+def pipe_table(seeds) -> None:
+    """IV-A's table inside constant pipes, with position compliance and open loop beside it."""
+    print("\n## Inside a pipe: the paper's controllers on constant pipes (8 s runs, speeds fitted over t > 2 s; "
+          "mean [min, max] over starts; inside, rho_A > 0 presses outward and a positive phi rate climbs, the "
+          "command law applying the signs)\n")
+    print("| inner diameter | wrap A, nu (rad, rad/joint) | curvature, rho_A=0.1 (cm/s) | rho_A=0: height change (m) | "
+          "creep, phi rate 0 (mm/s) | position, rho_phi=0.05 (cm/s) | open loop, 1 rad/s (cm/s) | falls (of 5 x starts) | "
+          "median normal force, curvature (N) | max motor torque, curvature (N m) | real-time factor |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for d in PIPE_DIAMETERS_M:
+        speeds, loose_dz, creeps, position, open_loop, falls, forces, torques, factors = ([] for _ in range(9))
+        for seed in seeds:
+            sim = pipe_sim(d, phi0=start_phase(seed))
+            run = rollout(sim, CurvatureCompliance(0.1, 1.0), 8.0, seed=seed)
+            speeds.append(climb_speed(run, 2.0))
+            forces.append(np.median(run.contact_normal_force_n))
+            torques.append(run.max_abs_torque_nm.max())
+            factors.append(8.0 / run.wall_s)
+            loose = rollout(sim, CurvatureCompliance(0.0, 1.0), 8.0, seed=seed)
+            loose_dz.append(loose.com_height_m[-1] - loose.com_height_m[0])
+            still = rollout(sim, CurvatureCompliance(0.1, 0.0), 10.0, seed=seed)
+            creeps.append(climb_speed(still, 2.0))
+            pos = rollout(sim, PositionCompliance(0.1, 0.05), 8.0, seed=seed)
+            position.append(climb_speed(pos, 2.0))
+            loop = rollout(sim, OpenLoop(1.0, 0.1), 8.0, seed=seed)
+            open_loop.append(climb_speed(loop, 2.0))
+            falls.append(sum(bool(r.fell.any()) for r in (run, loose, still, pos, loop)))
+        a = pipe_sim(d).placement.alpha
+        print(f"| {d * 100:.0f} cm | {a[1]:.2f}, {a[2]:.3f} | {fmt(np.array(speeds) * 100)} | {fmt(loose_dz, 2)} | "
+              f"{fmt(np.array(creeps) * 1000, 3)} | {fmt(np.array(position) * 100)} | {fmt(np.array(open_loop) * 100)} | "
+              f"{sum(falls)} of {5 * len(seeds)} | {np.median(forces):.0f} | {max(torques):.1f} | {np.mean(factors):.0f}x |")
+
+
+def pipe_changes(seeds) -> None:
+    """Curvature and position compliance through changes of bore, both ways (30 s runs)."""
+    print(f"\n## Inside a pipe: changes of inner diameter starting at {TRANSITION_STEP_M} m (30 s runs, nu = 0.20; "
+          "past = the centre of mass passed the change's top)\n")
+    print("| pipe | controller | start | final height (m) | highest (m) | past | A_est start -> end (rad) |")
+    print("|---|---|---|---|---|---|---|")
+    controllers = {"curvature, rho_A = 0.1": lambda: CurvatureCompliance(0.1, 1.0),
+                   "position, rho_phi = 0.05": lambda: PositionCompliance(0.1, 0.05)}
+    for below, above in ((0.30, 0.24), (0.24, 0.30)):
+        for profile in ("step", "taper"):
+            for name, make in controllers.items():
+                for seed in seeds:
+                    sim = pipe_sim(below, change_to_m=above, profile=profile, phi0=start_phase(seed))
+                    run = rollout(sim, make(), 30.0, seed=seed)
+                    top = max(sim.config.pole.height_m[1:-1])
+                    a0 = np.mean(run.alpha_est[(run.t > 1) & (run.t < 5), 1])
+                    a1 = np.mean(run.alpha_est[run.t > 25, 1])
+                    print(f"| {below * 100:.0f} -> {above * 100:.0f} cm {profile} | {name} | {seed} | "
+                          f"{run.com_height_m[-1]:.2f} | {run.com_height_m.max():.2f} | "
+                          f"{'yes' if run.com_height_m.max() >= top else 'no'} | {a0:.3f} -> {a1:.3f} |")
 
 
 def after_release(run, release_s: float) -> str:
@@ -318,6 +381,7 @@ def main(argv=None) -> None:
     parser.add_argument("--seeds", type=int, default=3,
                         help="starts per experiment: start k has encoder-noise seed k and placement phase k pi/3")
     parser.add_argument("--no-plots", action="store_true")
+    parser.add_argument("--pipes-only", action="store_true", help="run only the experiments inside a pipe")
     args = parser.parse_args(argv)
     plt = None
     out = Path(args.out)
@@ -330,10 +394,18 @@ def main(argv=None) -> None:
         out.mkdir(parents=True, exist_ok=True)
     seeds = list(range(args.seeds))
     wall = time.perf_counter()
+    if args.pipes_only:
+        pipe_table(seeds)
+        pipe_changes(seeds)
+        print(f"\n(total {time.perf_counter() - wall:.0f} s)")
+        print(f"Measured at commit {commit()[:12]} on {describe(stack())}")
+        return
     climbing_table(seeds)
     transition(out, seeds, plt)
     hold(out, seeds, plt)
     human_hand(out, seeds, plt)
+    pipe_table(seeds)
+    pipe_changes(seeds)
     checks()
     print(f"\n(total {time.perf_counter() - wall:.0f} s; plots in {out}/)" if plt else "")
     print(f"Measured at commit {commit()[:12]} on {describe(stack())}")

@@ -17,7 +17,7 @@ from snake_gym.control_loop import GaitControlLoop
 from snake_gym.estimation.ekf import GaitEKF
 from snake_gym.estimation.fit import fit_gait
 from snake_gym.hand import HumanHand
-from snake_gym.pole import PoleProfile
+from snake_gym.pole import PipeProfile, PoleProfile
 from snake_gym.setups import (  # noqa: F401  (re-exported for the experiment scripts)
     HOLD_DURATION_S,
     HOLD_START_S,
@@ -169,6 +169,27 @@ def hold_sim(pole_diameter_m: float = 0.10, seed: int = 0, link: int = 0, grip: 
     hold = HoldConfig(link=link, grip=grip, start_s=HOLD_START_S, duration_s=HOLD_DURATION_S,
                       hand=hand if hand is not None else HumanHand())
     return SnakePoleSim(SimConfig(pole=PoleProfile.constant(pole_diameter_m), hold=hold, **config), seed=seed)
+
+
+def pipe_sim(inner_diameter_m: float, seed: int = 0, *, change_to_m: float | None = None, profile: str = "step",
+             **config) -> SnakePoleSim:
+    """The default robot inside a pipe of ``inner_diameter_m``, 4 m tall; with ``change_to_m``, a change of bore to
+    that diameter starting at :data:`TRANSITION_STEP_M` (a ``"step"`` or a ``"taper"`` over
+    :data:`TAPER_LENGTH_M`), the robot starting below it at ``nu`` 0.20 (the pipe tasks' ``PIPE_TRANSITION_NU``)
+    unless ``config`` says otherwise."""
+    if change_to_m is None:
+        pipe = PipeProfile.constant(inner_diameter_m, 4.0)
+    else:
+        config.setdefault("nu", 0.20)
+        config.setdefault("start_height_m", TRANSITION_START_HEIGHT_M)
+        if profile == "step":
+            pipe = PipeProfile.step(inner_diameter_m, change_to_m, TRANSITION_STEP_M, height_m=4.0)
+        elif profile == "taper":
+            pipe = PipeProfile.taper(inner_diameter_m, change_to_m, TRANSITION_STEP_M,
+                                     TRANSITION_STEP_M + TAPER_LENGTH_M, height_m=4.0)
+        else:
+            raise ValueError(f"profile must be 'step' or 'taper', got {profile!r}")
+    return SnakePoleSim(SimConfig(pole=pipe, **config), seed=seed)
 
 
 def phase_rate(run: Rollout, t_from: float, t_to: float = np.inf) -> float:

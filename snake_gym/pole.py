@@ -46,6 +46,8 @@ POLE_PRIMITIVES = ("capsule", "cylinder")
 #: How many staves make a pipe's wall, and how thick it is (m).
 PIPE_STAVES = 24
 PIPE_WALL_M = 0.01
+#: The wall's colour: translucent, so that a camera outside sees the robot inside (looks only: no physics).
+PIPE_RGBA = "0.55 0.7 0.8 0.3"
 
 
 @dataclass(frozen=True)
@@ -198,7 +200,7 @@ class PipeProfile(PoleProfile):
                     centre = (r + PIPE_WALL_M / 2) * np.array([c, s_])
                     geoms.append(
                         f'<geom name="pole_{i}_{k}" class="pole" type="box" size="{PIPE_WALL_M / 2:.6g} '
-                        f'{r * np.tan(half):.6g} {(z1 - z0) / 2:.6g}" pos="{centre[0]:.9g} {centre[1]:.9g} '
+                        f'{r * np.tan(half):.6g} {(z1 - z0) / 2:.6g}" rgba="{PIPE_RGBA}" pos="{centre[0]:.9g} {centre[1]:.9g} '
                         f'{(z0 + z1) / 2:.9g}" quat="{np.cos(a / 2):.12g} 0 0 {np.sin(a / 2):.12g}"/>')
                     continue
                 # A wedge of the frustum's shell: the inner face's corners on the polygon at both ends, the outer
@@ -211,5 +213,6 @@ class PipeProfile(PoleProfile):
                             verts.append((rr * np.cos(b), rr * np.sin(b), z))
                 assets.append(f'<mesh name="pole_mesh_{i}_{k}" vertex="'
                               f'{" ".join(f"{v:.6g}" for v in np.ravel(verts))}"/>')
-                geoms.append(f'<geom name="pole_{i}_{k}" class="pole" type="mesh" mesh="pole_mesh_{i}_{k}"/>')
+                geoms.append(f'<geom name="pole_{i}_{k}" class="pole" type="mesh" mesh="pole_mesh_{i}_{k}" '
+                             f'rgba="{PIPE_RGBA}"/>')
         return "\n".join(assets), "\n".join(geoms)

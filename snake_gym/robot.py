@@ -38,6 +38,11 @@ import numpy as np
 
 from snake_gym.gait import HALF_PI, HelixGait, lateral_mask
 
+#: The largest sliding friction coefficient taken: ten times rubber on PVC (about 1), beyond any real skin.
+#: Far larger ones blew the physics up (friction 1e300, the property tests' draw, sent MuJoCo's state to NaN,
+#: and inside a pipe it then crashed the process).
+MAX_FRICTION = 10.0
+
 
 @dataclass(frozen=True)
 class SnakeRobotConfig:
@@ -61,6 +66,8 @@ class SnakeRobotConfig:
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be positive and finite, got {value!r}")
+        if self.friction > MAX_FRICTION:
+            raise ValueError(f"friction must be at most {MAX_FRICTION:g}, got {self.friction!r}")
         if not (np.isfinite(self.armature_kg_m2) and self.armature_kg_m2 >= 0):
             raise ValueError(f"armature_kg_m2 must be non-negative, got {self.armature_kg_m2!r}")
         if self.joint_limit_rad > np.pi:

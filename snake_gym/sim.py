@@ -185,7 +185,8 @@ class SnakePoleSim:
         self._n_steps = 0
         theta = self.measure()
         if self.settle_drop_m > SETTLE_DROP_WARN_M:  # last, so that an error-raising filter leaves a clean reset
-            warnings.warn(f"the robot slid {self.settle_drop_m:.3f} m while settling: it does not grip the pole "
+            warnings.warn(f"the robot slid {self.settle_drop_m:.3f} m while settling: it does not grip the "
+                          f"{self.config.pole.noun} "
                           "from this placement (try a larger settle_squeeze_rad)", RuntimeWarning, stacklevel=2)
         return theta
 

@@ -17,13 +17,17 @@ def test_benchmark_writes_every_figure(tmp_path, monkeypatch):
     results = json.loads((tmp_path / "benchmark.json").read_text())
     table = (tmp_path / "benchmark.md").read_text()
     for key in ("raw_mj_step", "env_step", "env_step_unwrapped", "ekf_step", "reset", "random_policy", "ant_v5",
-                "subproc_vec_env", "peak_rss_mb", "mujoco_timers_us_per_physics_step"):
+                "subproc_vec_env", "peak_rss_mb", "mujoco_timers_us_per_physics_step", "pipe_against_pole"):
         assert key in results
     positive = [results["raw_mj_step"]["real_time_factor"], results["env_step"]["over_raw"],
                 results["reset"]["cached_ms"], results["reset"]["first_at_phase_ms"],
                 results["random_policy"]["steps_per_s"], results["subproc_vec_env"]["2_workers_steps_per_s"],
                 results["peak_rss_mb"]["one_env"], results["ant_v5"]["steps_per_s"],
                 results["mujoco_timers_us_per_physics_step"]["constraint"]]
+    pipe = results["pipe_against_pole"]
+    positive += [pipe[w][k] for w in ("pole", "pipe") for k in ("raw_us_per_physics_step", "env_step_us",
+                                                                "collision_us_per_physics_step", "mean_contacts")]
+    assert pipe["pipe"]["geoms"] > pipe["pole"]["geoms"] and "inside a pipe against the pole" in table
     assert all(math.isfinite(v) and v > 0 for v in positive)
     # the settle is 1 s of physics (400 steps); restoring it is one forward pass
     assert results["reset"]["cached_ms"] < results["reset"]["first_at_phase_ms"]

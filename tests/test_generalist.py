@@ -101,6 +101,23 @@ def test_the_table_covers_every_run_and_baseline_resumes_and_ships_the_median_ru
     assert (shipped / "model.zip").read_bytes() == (sweep / "models" / trial / "model.zip").read_bytes()
 
 
+def test_held_out_scores_every_run_and_baseline_on_the_pipe_tasks(sweep, tmp_path):
+    record = fixed_selection()
+    selection = tmp_path / "selection.json"
+    selection.write_text(json.dumps({"family": {"runs": record["family"]["runs"][:2]}}))
+    out = tmp_path / "docs"
+    generalist.main(["held-out", "--runs", str(sweep), "--out", str(out), "--selection", str(selection),
+                     "--seeds", "1", "--contexts", "PipeClimb", "--workers", "1"])
+    rows = json.loads((out / "generalist_held_out.json").read_text())["rows"]
+    winners = {p for p in rows if p.startswith(generalist.FAMILY_NAME)}
+    assert {"family PPO seed 0", "family PPO seed 1", "best fixed rho (per task grid)"} <= set(rows)
+    assert 1 <= len(winners) <= 2 and all(set(cells) == {"PipeClimb"} for cells in rows.values())
+    assert all(cell["success"] in (0.0, 1.0) for cells in rows.values() for cell in cells.values())
+    assert "| policy | PipeClimb |" in (out / "generalist_held_out.md").read_text()
+    assert generalist.HELD_OUT_CONTEXTS == ["PipeClimb", "PipeTransition", "PipeWidening"]
+    assert not set(generalist.HELD_OUT_CONTEXTS) & set(generalist.POLE_CONTEXTS)
+
+
 def test_the_table_refuses_a_folder_without_runs(tmp_path):
     with pytest.raises(SystemExit, match="no finished training trial"):
         generalist.main(["table", "--runs", str(tmp_path), "--out", str(tmp_path / "docs")])

@@ -75,6 +75,11 @@ TASK_ARGS = {
                              "pole_diameter": around(0.03, 0.3)},
     "SnakeGym/PoleWidening-v1": {"transition_height": around(0.2, 3.0)},
     "SnakeGym/PoleWideningTaper-v1": {"taper_length": around(0.01, 2.0)},
+    "SnakeGym/PipeClimb-v0": {"inner_diameter": around(0.05, 0.6), "success_climb": around(0.0, 2.0)},
+    "SnakeGym/PipeTransition-v0": {"diameters": st.one_of(st.tuples(around(0.15, 0.45), around(0.15, 0.45)), BAD),
+                                   "transition_height": around(0.2, 3.0), "success_margin": around(0.0, 1.0),
+                                   "profile": st.sampled_from(["step", "taper", "cone", None])},
+    "SnakeGym/PipeWidening-v0": {"transition_height": around(0.2, 3.0)},
 }
 
 
@@ -113,7 +118,10 @@ TASK_GUARDS = {"SnakeGym/PoleTaper-v1": [("taper_length", 1e300)],
                "SnakeGym/PoleTransition-v1": [("transition_height", 1e300), ("diameters", (0.125, 0.0234375)),
                                               ("diameters", (0.171875, 0.0625))],
                "SnakeGym/PoleWidening-v1": [("n_start_phases", 15)],
-               "SnakeGym/PoleHeld-v1": [("pole_diameter", 0.03125)]}
+               "SnakeGym/PoleHeld-v1": [("pole_diameter", 0.03125)],
+               # bores outside what the robot spans (22-38 cm), and a change no one nu wraps
+               "SnakeGym/PipeClimb-v0": [("inner_diameter", 0.2), ("inner_diameter", 0.4)],
+               "SnakeGym/PipeTransition-v0": [("diameters", (0.36, 0.23)), ("transition_height", 1e300)]}
 
 
 @pytest.mark.parametrize("env_id", IDS)
@@ -258,6 +266,11 @@ POLES = {
         "diameters": st.tuples(st.floats(0.05, 0.12), st.floats(0.05, 0.12)).filter(lambda d: abs(d[0] - d[1])
                                                                                       > 1e-3),
         "transition_height": st.floats(1.0, 1.6), "taper_length": st.floats(0.1, 0.8)}),
+    "SnakeGym/PipeClimb-v0": st.fixed_dictionaries({"inner_diameter": st.floats(0.24, 0.34)}),
+    "SnakeGym/PipeTransition-v0": st.fixed_dictionaries({
+        "diameters": st.tuples(st.floats(0.24, 0.30), st.floats(0.24, 0.30)).filter(lambda d: abs(d[0] - d[1])
+                                                                                      > 1e-3),
+        "transition_height": st.floats(1.0, 1.6), "profile": st.sampled_from(["step", "taper"])}),
 }
 
 
@@ -267,8 +280,9 @@ POLES = {
 @example(data=None, friction=1.0, seed=0)
 def test_any_documented_pole_and_friction_resets_cleanly_or_is_refused(env_id, data, friction, seed):
     if data is None:  # beyond what the robot wraps: the placement's guard
-        kwargs = ({"pole_diameter": 0.6} if env_id.endswith("Climb-v1")
-                  else {"diameters": (0.6, 0.05), "transition_height": 1.2})
+        wide = 0.6 if "Pole" in env_id else 0.9
+        kwargs = ({"pole_diameter" if "Pole" in env_id else "inner_diameter": wide} if "Climb" in env_id
+                  else {"diameters": (wide, 0.05 if "Pole" in env_id else 0.24), "transition_height": 1.2})
     else:
         kwargs = data.draw(POLES[env_id])
     try:

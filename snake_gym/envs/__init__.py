@@ -9,7 +9,10 @@ One environment class, :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`, dra
 * the six tasks, each a named context: ``SnakeGym/PoleClimb-v1`` (a constant pole),
   ``SnakeGym/PoleTransition-v1`` (a step), ``SnakeGym/PoleTaper-v1`` (a taper), ``SnakeGym/PoleHeld-v1`` (a
   hand holds the robot for a while), and the widening ``SnakeGym/PoleWidening-v1`` and
-  ``SnakeGym/PoleWideningTaper-v1`` (5 -> 10 cm); their classes only turn their arguments into the context.
+  ``SnakeGym/PoleWideningTaper-v1`` (5 -> 10 cm); their classes only turn their arguments into the context;
+* inside a pipe (:mod:`snake_gym.envs.pipe`): ``SnakeGym/PipeClimb-v0`` (a 26 cm bore) and
+  ``SnakeGym/PipeTransition-v0`` / ``SnakeGym/PipeWidening-v0`` (30 -> 24 cm and back), the robot pressing
+  outward against the wall, with the same interface.
 
 The ids are registered when :mod:`snake_gym` is imported; ``gym.make("snake_gym:SnakeGym/PoleClimb-v1")``
 imports it first.  The interface they share (observation, action, reward, success, episode end) is documented
@@ -17,6 +20,7 @@ on :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`.
 """
 
 from snake_gym.envs.context import FAMILY_SPLITS, NAMED_CONTEXTS, EpisodeContext
+from snake_gym.envs.pipe import PipeClimbEnv, PipeTransitionEnv
 from snake_gym.envs.pole_climb import PoleClimbEnv
 from snake_gym.envs.pole_held import PoleHeldEnv
 from snake_gym.envs.pole_taper import PoleTaperEnv
@@ -25,5 +29,6 @@ from snake_gym.envs.randomization import DomainRandomization
 from snake_gym.envs.reward import REWARD_TERMS, RewardWeights
 from snake_gym.envs.snake_pole_env import SnakePoleEnv
 
-__all__ = ["FAMILY_SPLITS", "NAMED_CONTEXTS", "REWARD_TERMS", "DomainRandomization", "EpisodeContext", "PoleClimbEnv",
+__all__ = ["FAMILY_SPLITS", "NAMED_CONTEXTS", "REWARD_TERMS", "DomainRandomization", "EpisodeContext", "PipeClimbEnv",
+           "PipeTransitionEnv", "PoleClimbEnv",
            "PoleHeldEnv", "PoleTaperEnv", "PoleTransitionEnv", "RewardWeights", "SnakePoleEnv"]

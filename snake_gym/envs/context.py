@@ -532,6 +532,10 @@ def _named() -> dict[str, ContextDistribution]:
 #: The tasks as contexts (PoleHeld's hold start drawn from 3-5 s), by name; each is also an id: the six pole
 #: tasks ``SnakeGym/<name>-v1``, the pipe tasks ``SnakeGym/<name>-v0`` (:data:`snake_gym.TASK_IDS`).
 NAMED_CONTEXTS: dict[str, ContextDistribution] = _named()
+#: The names of the named contexts round a pole (the six the family's splits are made of), and inside a pipe
+#: (which no split draws: held out of the family's training altogether).
+POLE_CONTEXT_NAMES = tuple(name for name, c in NAMED_CONTEXTS.items() if not c.fixed_worlds()[0].pole.inside)
+PIPE_CONTEXT_NAMES = tuple(name for name in NAMED_CONTEXTS if name not in POLE_CONTEXT_NAMES)
 
 
 def context_distribution(value) -> ContextDistribution:
@@ -574,6 +578,8 @@ __all__ = [
     "FAMILY_SPLITS",
     "HOLD_GRIPS",
     "NAMED_CONTEXTS",
+    "PIPE_CONTEXT_NAMES",
+    "POLE_CONTEXT_NAMES",
     "ContextDistribution",
     "DrawnHoldStart",
     "EpisodeContext",

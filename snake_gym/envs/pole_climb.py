@@ -22,8 +22,9 @@ def renamed_error(err: ValueError, start_height: float, **argument) -> ValueErro
     """A task's error in its own arguments' names: ``start_height`` for a robot above the pole, the argument
     given (``pole_diameter=0.03``, say) for a pole it cannot be placed on."""
     text = str(err)
-    if "above the pole" in text:
-        return ValueError(f"start_height = {start_height} m puts the robot above the pole: {text}")
+    for noun in ("pole", "pipe"):
+        if f"above the {noun}" in text:
+            return ValueError(f"start_height = {start_height} m puts the robot above the {noun}: {text}")
     if "cannot be placed" in text and argument:
         (name, value), = argument.items()
         return ValueError(f"{name} = {value} m cannot be wrapped: {text}")

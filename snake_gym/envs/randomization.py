@@ -34,12 +34,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from snake_gym.robot import MAX_FRICTION
 from snake_gym.sim import SimConfig
 from snake_gym.world import ENCODER_NOISE_RANGE
 
 #: What each range must lie within: (test, in words).
 _VALID = {
-    "friction": (lambda v: v > 0, "above 0"),
+    "friction": (lambda v: 0 < v <= MAX_FRICTION, f"in (0, {MAX_FRICTION:g}]"),
     "servo_gain_scale": (lambda v: v > 0, "above 0"),
     "module_mass_scale": (lambda v: v > 0, "above 0"),
     "encoder_noise_rad": ENCODER_NOISE_RANGE,

@@ -49,7 +49,7 @@ from snake_gym.envs.reward import (
 from snake_gym.envs.success import Goal, SuccessCriteria
 from snake_gym.estimation.ekf import GaitEKF, GaitEstimate
 from snake_gym.pole import PoleProfile
-from snake_gym.robot import SnakeRobotConfig
+from snake_gym.robot import MAX_FRICTION, SnakeRobotConfig
 from snake_gym.sensor_faults import SensorFaults
 from snake_gym.sim import SimConfig, SnakePoleSim
 from snake_gym.world import (
@@ -238,7 +238,7 @@ class SnakePoleEnv(gym.Env):
     |---|---|---|---|
     | ``contexts`` | str, :class:`~snake_gym.envs.context.ContextDistribution`, :class:`~snake_gym.envs.context.EpisodeContext` or dict | ``"train"`` | where episodes come from: ``"train"``, ``"test_interpolation"``, ``"test_extrapolation"`` (the family's splits), a named task (``"PoleClimb"``, ...), a distribution, or one context |
     | ``success_climb``, ``success_margin``, ``resume_climb``, ``max_safe_hold_force``, ``max_grip_slip`` | float | 0.15, 0.0, 0.02, None, 0.03 | the goal's thresholds (:class:`~snake_gym.envs.success.SuccessCriteria`) |
-    | ``friction`` | float | 1.0 | sliding friction of modules on the pole (> 0) |
+    | ``friction`` | float | 1.0 | sliding friction of modules on the pole or pipe wall (in (0, 10]) |
     | ``phase_reference`` | str | ``"estimate"`` | what the phase offset is added to: ``"estimate"`` or ``"command"`` |
     | ``amplitude_reference`` | str | ``"estimate"`` | what the amplitude offset is added to: ``"estimate"`` or ``"placement"`` |
     | ``max_rho_a``, ``max_rho_phi`` | float | 0.3, 0.4 | offsets (rad) at action +-1 |
@@ -297,7 +297,7 @@ class SnakePoleEnv(gym.Env):
         self.success = SuccessCriteria(climb_m=success_climb, past_change_m=success_margin,
                                        resume_climb_m=resume_climb, max_hold_force_n=max_safe_hold_force,
                                        max_grip_slip_m=max_grip_slip)
-        friction = real_arg("friction", friction, lambda v: v > 0, "a positive number")
+        friction = real_arg("friction", friction, lambda v: 0 < v <= MAX_FRICTION, f"in (0, {MAX_FRICTION:g}]")
         check_references(phase_reference, amplitude_reference)
         self.phase_reference = phase_reference
         self.amplitude_reference = amplitude_reference
@@ -491,7 +491,7 @@ class SnakePoleEnv(gym.Env):
     def _placement_error(self, context: EpisodeContext, err: str) -> str:
         """The message for a context the robot cannot be placed in."""
         if "'s top (" in err:
-            return f"start height {context.start_height_m} m puts the robot above the pole: {err}"
+            return f"start height {context.start_height_m} m puts the robot above the {context.pole.noun}: {err}"
         if "across a change" in err:
             return (f"the {context.pole.noun}'s change must be above the robot's placement ({context.describe()}): "
                     f"{err}")

@@ -1,0 +1,82 @@
+"""Render frames of a seeded episode into one PNG strip: what the robot looks like doing a task.
+
+    MUJOCO_GL=egl python scripts/render.py --task SnakeGym/PipeClimb-v0 [--policy NAME] [--seed 0]
+        [--times 0 4 8] [--size 360] [--out docs/figures/pipe_climb.png]
+
+The episode is the task's at its defaults, reset with ``--seed`` under ``--policy`` (a baseline's name, as
+:func:`baselines.resolve_baseline` takes; default the paper's IV-A curvature compliance), and a frame is taken
+from the environment's tracking camera (``render_mode="rgb_array"``) at each of ``--times`` (s of simulated time;
+0 is the settled robot after reset).  A pipe's wall is drawn translucent (:data:`snake_gym.pole.PIPE_RGBA`), so
+the robot shows inside it.  Headless rendering needs an OpenGL backend: ``MUJOCO_GL=egl`` (a GPU's or Mesa's
+EGL) or ``MUJOCO_GL=osmesa`` (software; slower); MuJoCo reads the variable when it is first imported.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo is first imported
+
+import gymnasium as gym  # noqa: E402
+
+import snake_gym  # noqa: E402,F401  (registers the ids)
+from baselines import resolve_baseline  # noqa: E402
+from snake_gym.atomic_files import save_figure  # noqa: E402
+
+
+def frames(task: str, policy_name: str, seed: int, times, size: int) -> list[tuple[float, np.ndarray]]:
+    """``(time, frame)`` at each of ``times`` (s) of the episode; a time past the episode's end is refused."""
+    policy = resolve_baseline(policy_name, task)
+    env = gym.make(task, render_mode="rgb_array", width=size, height=size, **getattr(policy, "env_kwargs", {}))
+    obs, _ = env.reset(seed=seed)
+    u = env.unwrapped
+    if max(times) > u.episode_duration:
+        raise SystemExit(f"--times reach {max(times)} s, past the episode's {u.episode_duration} s")
+    out, done = [], False
+    for t in sorted(times):
+        while u.sim.time_s < t - 1e-9 and not done:
+            action, _ = policy.predict(obs, deterministic=True)
+            obs, _, terminated, truncated, _ = env.step(action)
+            done = terminated or truncated
+        out.append((u.sim.time_s, env.render()))
+    env.close()
+    return out
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--task", default="SnakeGym/PipeClimb-v0", choices=sorted(snake_gym.TASK_IDS))
+    parser.add_argument("--policy", default="IV-A curvature compliance")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--times", type=float, nargs="+", default=[0.0, 4.0, 8.0])
+    parser.add_argument("--size", type=int, default=360, help="frame width and height (px)")
+    parser.add_argument("--out", default=str(ROOT / "docs" / "figures" / "pipe_climb.png"))
+    args = parser.parse_args(argv)
+    if min(args.times) < 0 or args.size < 16:
+        parser.error("--times must be >= 0 and --size at least 16")
+    shots = frames(args.task, args.policy, args.seed, args.times, args.size)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(shots), figsize=(2.6 * len(shots), 2.9), squeeze=False)
+    for ax, (t, image) in zip(axes[0], shots):
+        ax.imshow(image)
+        ax.set_title(f"t = {t:.1f} s", fontsize=9)
+        ax.axis("off")
+    fig.suptitle(f"{args.task}, {args.policy}, seed {args.seed}", fontsize=9)
+    fig.tight_layout()
+    save_figure(fig, Path(args.out), dpi=110)
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
