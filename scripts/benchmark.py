@@ -170,7 +170,8 @@ def pipe_against_pole(seconds: float, repeats: int) -> dict:
             raw.append(time_raw(env, state, ctrls, zero_timers=True))
             stepped.append(time_env(env, n_steps))
         time_raw(env, state, ctrls, zero_timers=True)
-        timer = u.data.timer[mujoco.mjtTimer.mjTIMER_POS_COLLISION]
+        timer = u.data.timer[mujoco.mjtTimer.mjTIMER_POS_COLLISION]  # a live view: read it now, before reset
+        collision_us = 1e6 * timer.duration / max(timer.number, 1)
         env.reset(seed=0, options={"start_phase": 0.0})
         action = paper_action(env)
         for _ in range(n_steps):
@@ -178,7 +179,7 @@ def pipe_against_pole(seconds: float, repeats: int) -> dict:
             contacts.append(u.data.ncon)
         n_physics = n_steps * u.sim.config.n_substeps
         out[name] = {"env_id": env_id, "raw_us_per_physics_step": 1e6 * float(np.median(raw)) / n_physics,
-                     "collision_us_per_physics_step": 1e6 * timer.duration / max(timer.number, 1),
+                     "collision_us_per_physics_step": collision_us,
                      "mean_contacts": float(np.mean(contacts)), "env_step_us": 1e6 * float(np.median(stepped)) / n_steps,
                      "geoms": int(u.model.ngeom)}
         env.close()

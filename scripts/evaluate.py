@@ -6,8 +6,9 @@ The main job of the project.  Policies: the paper's three controllers (open loop
 IV-B curvature + position compliance, at the paper's offsets), the strongest fixed offsets per task
 (:func:`baselines.best_fixed_offsets`, tuned on seeds 1000-1005: ``best fixed rho`` by return, ``most
 successful fixed rho`` by success rate and then return), and every learned policy found under
-``models/`` (:mod:`snake_gym.learned`).  Tasks: the six named tasks at their defaults, and each at twice its
-duration (``PoleClimb-v1 x2``: a policy that reaches the goal and lets go later fails there).  Seeds: the
+``models/`` (:mod:`snake_gym.learned`).  Tasks: the nine named tasks at their defaults (six on a pole, three
+inside a pipe), and each pole task at twice its duration (``PoleClimb-v1 x2``: a policy that reaches the goal and
+lets go later fails there).  Seeds: the
 evaluation seeds 100000, 100001, ... (:func:`snake_gym.evaluation.evaluation_seeds`), disjoint from tuning and
 training.  Episodes run on all cores (:func:`snake_gym.evaluation.evaluate`: worker processes, or with
 ``--threads`` threads of one process, whose results are the same); the default is 10 seeds a cell

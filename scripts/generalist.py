@@ -476,18 +476,24 @@ def held_out(args) -> None:
     selection = json.loads(args.selection.read_text())
     tasks = [Task(name, snake_gym.task_id(name)) for name in args.contexts]
     seeds = evaluation_seeds(args.seeds)
+    # The journals' labels name what changes their fingerprint (seeds, tasks), so that a rerun with other
+    # options journals apart rather than meeting another evaluation's journal.
+    import hashlib
+
+    which = f"{len(seeds)}-" + hashlib.sha256(" ".join(t.name for t in tasks).encode()).hexdigest()[:8]
     episodes: dict[tuple[str, str], list] = {}
     for run in runs:
         name = f"family PPO seed {run['seed']}"
         factory = find_learned_policies(run["model"].parent)[run["model"].name]
-        for r in _run_journalled(f"held-out-learned-seed{run['seed']}", {name: factory}, tasks, seeds, args,
+        for r in _run_journalled(f"held-out-learned-seed{run['seed']}-{which}", {name: factory}, tasks, seeds, args,
                                  _files_digest(run["model"])):
             episodes.setdefault((r.policy, r.task), []).append(r.record)
     family_points = [point_key(run["winner"]) for run in selection["family"]["runs"]]
     others = {f"{FAMILY_NAME}: {point_name(p)}": policy_of(p) for p in dict.fromkeys(family_points)}
     others["best fixed rho (per task grid)"] = best_fixed_offsets  # a factory: the task's own grid winner
     others.update({name: make() for name, make in PAPER_BASELINES.items()})
-    for r in _run_journalled("held-out-baselines", others, tasks, seeds, args, None):
+    policies = hashlib.sha256(" ".join(sorted(others)).encode()).hexdigest()[:8]
+    for r in _run_journalled(f"held-out-baselines-{which}-{policies}", others, tasks, seeds, args, None):
         episodes.setdefault((r.policy, r.task), []).append(r.record)
     learned = [f"family PPO seed {run['seed']}" for run in runs]
     rows = {}

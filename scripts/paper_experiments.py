@@ -14,7 +14,7 @@
   (``--pipes-only`` runs these alone).
 * Checks: the EKF against the gait fitted to the true joint angles, the physics step, wall time.
 
-Takes about 70 s on one core.  Every number it prints is measured in that run.  Start ``k`` (``--seeds``)
+Takes about 150 s on one core (the pipe experiments about 80 of them).  Every number it prints is measured in that run.  Start ``k`` (``--seeds``)
 places the robot at temporal position ``k pi/3`` with encoder-noise seed ``k``: the physics is deterministic,
 so the spread over starts shows how much the result depends on where the modules sit on the helix at the
 start, and on the noise.

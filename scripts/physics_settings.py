@@ -1,6 +1,6 @@
 """Which physics settings keep the simulation's results, and what each costs: the evidence behind the defaults.
 
-    python scripts/physics_settings.py [--starts 3] [--json out.json] [--widening]
+    python scripts/physics_settings.py [--starts 3] [--json out.json] [--widening] [--pipe-staves]
 
 Two tables, each run from the same placements and noise seeds (start ``k``: phase ``k pi/3``, seed ``k``):
 
@@ -20,6 +20,11 @@ acceptance limits of the speed issue: climb speeds within 2 % of the 1 ms refere
 taper for 40 s at 1, 2 and 2.5 ms on both pole builds, final and highest centre-of-mass height per start.
 Which start gets past the change differs between settings that agree everywhere else: the widening outcome
 is not converged in the physics step.
+
+``--pipe-staves`` adds a fourth (about a minute): how many staves a pipe's wall needs
+(:class:`snake_gym.pole.PipeProfile`), curvature compliance in 26 and 32 cm pipes for 8 s with walls of 12-48
+staves, climb speed and contact force against 48 staves', and the wall time of a control step (the control
+loop included) and its share in MuJoCo's collision stage.
 """
 
 from __future__ import annotations
@@ -89,6 +94,44 @@ def widening(starts) -> list[str]:
     return lines
 
 
+def pipe_staves(starts) -> list[str]:
+    """Climb speed, contact force and cost against the number of staves of a pipe's wall."""
+    import dataclasses
+
+    from snake_gym.experiments import pipe_sim
+
+    counts = (12, 16, 24, 32, 48)
+    rows = {}
+    for n in counts:
+        speeds, forces, step_ms, collision_us = [], [], [], []
+        for d in (0.26, 0.32):
+            for k in starts:
+                sim = pipe_sim(d, phi0=k * np.pi / 3)
+                sim = type(sim)(dataclasses.replace(sim.config, pole=dataclasses.replace(sim.config.pole, staves=n)),
+                                seed=k)
+                run = rollout(sim, CurvatureCompliance(0.1, 1.0), 8.0, seed=k)
+                speeds.append(climb_speed(run, 2.0) * 100)
+                forces.append(float(np.median(run.contact_normal_force_n)))
+                step_ms.append(1e3 * run.wall_s / len(run.t))
+                m, data = sim.model, sim.data
+                t0 = time.perf_counter()
+                for _ in range(200):
+                    mujoco.mj_collision(m, data)
+                collision_us.append(1e6 * (time.perf_counter() - t0) / 200)
+        rows[n] = (speeds, forces, float(np.median(step_ms)), float(np.median(collision_us)))
+    ref_speed, ref_force = np.array(rows[counts[-1]][0]), np.array(rows[counts[-1]][1])
+    lines = ["\n### A pipe's wall: how many staves (curvature compliance, 26 and 32 cm, 8 s)\n",
+             "| staves | climb (cm/s), mean | largest deviation from 48 staves | median contact force (N) | "
+             "largest deviation | control step (ms) | collision, one call at the end (us) |",
+             "|---|---|---|---|---|---|---|"]
+    for n, (speeds, forces, ms, coll) in rows.items():
+        dv = 100 * np.max(np.abs(np.array(speeds) / ref_speed - 1))
+        df = 100 * np.max(np.abs(np.array(forces) / ref_force - 1))
+        lines.append(f"| {n} | {np.mean(speeds):.2f} | {dv:.1f} % | {np.mean(forces):.0f} | {df:.1f} % | {ms:.2f} | "
+                     f"{coll:.0f} |")
+    return lines
+
+
 def table(title: str, rows: list[tuple[str, dict]]) -> list[str]:
     """Markdown: means over starts, and the largest per-start deviation from the first row (%)."""
     ref = rows[0][1]
@@ -114,7 +157,12 @@ def main(argv=None) -> None:
     parser.add_argument("--starts", type=int, default=3, help="placements (phase k pi/3, noise seed k)")
     parser.add_argument("--json", help="also write the figures to this JSON file")
     parser.add_argument("--widening", action="store_true", help="add the widening table (about 90 s more)")
+    parser.add_argument("--pipe-staves", action="store_true", help="add the pipe wall's stave table (about 60 s)")
+    parser.add_argument("--pipe-staves-only", action="store_true", help="run only the pipe wall's stave table")
     args = parser.parse_args(argv)
+    if args.pipe_staves_only:
+        print("\n".join(pipe_staves(range(args.starts))))
+        return
     starts = range(args.starts)
     wall = time.perf_counter()
     options = [
@@ -132,6 +180,8 @@ def main(argv=None) -> None:
     lines += table("Physics step, capsule pole, sparse Jacobian, energy off (converged?)", rows2)
     if args.widening:
         lines += widening(starts)
+    if args.pipe_staves:
+        lines += pipe_staves(starts)
     lines.append(f"\n{args.starts} starts; load average {load:.2f} on {os.cpu_count()} cores; "
                  f"{time.perf_counter() - wall:.0f} s")
     print("\n".join(lines))

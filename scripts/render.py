@@ -1,7 +1,7 @@
 """Render frames of a seeded episode into one PNG strip: what the robot looks like doing a task.
 
     MUJOCO_GL=egl python scripts/render.py --task SnakeGym/PipeClimb-v0 [--policy NAME] [--seed 0]
-        [--times 0 4 8] [--size 360] [--out docs/figures/pipe_climb.png]
+        [--times 0 4 8] [--size 360] [--distance 1.0] [--out docs/figures/pipe_climb.png]
 
 The episode is the task's at its defaults, reset with ``--seed`` under ``--policy`` (a baseline's name, as
 :func:`baselines.resolve_baseline` takes; default the paper's IV-A curvature compliance), and a frame is taken
@@ -31,14 +31,19 @@ from baselines import resolve_baseline  # noqa: E402
 from snake_gym.atomic_files import save_figure  # noqa: E402
 
 
-def frames(task: str, policy_name: str, seed: int, times, size: int) -> list[tuple[float, np.ndarray]]:
-    """``(time, frame)`` at each of ``times`` (s) of the episode; a time past the episode's end is refused."""
+def frames(task: str, policy_name: str, seed: int, times, size: int, distance: float | None = None
+           ) -> list[tuple[float, np.ndarray]]:
+    """``(time, frame)`` at each of ``times`` (s) of the episode, the tracking camera ``distance`` m from the
+    robot's centre of mass (None: the environment's 1.6 m); a time past the episode's end is refused."""
     policy = resolve_baseline(policy_name, task)
     env = gym.make(task, render_mode="rgb_array", width=size, height=size, **getattr(policy, "env_kwargs", {}))
     obs, _ = env.reset(seed=seed)
     u = env.unwrapped
     if max(times) > u.episode_duration:
         raise SystemExit(f"--times reach {max(times)} s, past the episode's {u.episode_duration} s")
+    env.render()  # builds the renderer and its tracking camera
+    if distance is not None:
+        u._camera.distance = float(distance)
     out, done = [], False
     for t in sorted(times):
         while u.sim.time_s < t - 1e-9 and not done:
@@ -57,11 +62,12 @@ def main(argv=None) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--times", type=float, nargs="+", default=[0.0, 4.0, 8.0])
     parser.add_argument("--size", type=int, default=360, help="frame width and height (px)")
+    parser.add_argument("--distance", type=float, default=1.0, help="camera distance from the robot (m)")
     parser.add_argument("--out", default=str(ROOT / "docs" / "figures" / "pipe_climb.png"))
     args = parser.parse_args(argv)
-    if min(args.times) < 0 or args.size < 16:
-        parser.error("--times must be >= 0 and --size at least 16")
-    shots = frames(args.task, args.policy, args.seed, args.times, args.size)
+    if min(args.times) < 0 or args.size < 16 or not args.distance > 0:
+        parser.error("--times must be >= 0, --size at least 16 and --distance positive")
+    shots = frames(args.task, args.policy, args.seed, args.times, args.size, args.distance)
     import matplotlib
 
     matplotlib.use("Agg")

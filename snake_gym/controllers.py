@@ -13,7 +13,9 @@ learned policy in an environment commands the robot through the same code.
 * :class:`PositionCompliance` (eq. 18-19, experiment IV-B): ``A_cmd = A_est + rho_A`` and
   ``phi_cmd = phi_est + rho_phi``; ``nu`` as placed.
 
-Offsets are in rad (see :mod:`snake_gym.gait` for the paper's numbers in that unit).  Commands are not
+Offsets are in rad (see :mod:`snake_gym.gait` for the paper's numbers in that unit).  Inside a pipe the command
+law turns both offsets' signs over (:mod:`snake_gym.control_loop`): "above the placement" is then below it,
+the press opening the coil, and a positive ``phi_rate`` still climbs.  Commands are not
 clamped (:mod:`snake_gym.control_loop`).  These controllers keep the placement ``nu`` and ignore
 ``GaitEstimate.twin_mapped``: a climbing gait stays far from ``A = 0`` and ``|nu| = pi/2``, where the estimate
 can be mapped to its twin.

@@ -364,7 +364,8 @@ def _helix_for(diameter_m, module_length_m, module_radius_m, *, n_joints, nu, am
             f"{module_length_m * 100:.1f} cm to wrap")
     if abs(fit.pitch_m) < 2.0 * module_radius_m:
         raise ValueError(
-            f"the helix that wraps a {diameter_m * 100:.1f} cm {noun} ({what} solved, {fixed}) has a pitch of "
+            f"{arg} = {diameter_m!r}: the helix that wraps a {diameter_m * 100:.1f} cm {noun} ({what} solved, "
+            f"{fixed}) has a pitch of "
             f"{abs(fit.pitch_m) * 100:.2f} cm, under one module diameter ({2 * module_radius_m * 100:.2f} cm): "
             "its coils would overlap")
     return PoleWrap(amplitude=float(amp), nu=float(nu_sol), phi=float(phi), contact_radius_m=contact,

@@ -17,7 +17,12 @@ import mujoco
 import numpy as np
 
 from snake_gym.gait import HelixGait
-from snake_gym.kinematics import PoleWrap, forward_kinematics, helix_for_pipe, helix_for_pole
+from snake_gym.kinematics import (
+    PoleWrap,
+    forward_kinematics,
+    helix_for_pipe,
+    helix_for_pole,
+)
 
 #: :func:`~snake_gym.kinematics.helix_for_pole`, remembered (same arguments): it costs about 0.1 s (a root search over helix
 #: fits) and depends only on the pole's diameter, the modules' size and the placement gait, so simulations

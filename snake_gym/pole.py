@@ -27,8 +27,8 @@ touches the nominal bore at its middle, so the built bore is a regular polygon c
 inside it; with 24 staves the corners lie 0.86 % of the radius further out (1.1 mm on a 26 cm pipe), and two
 neighbouring faces meet at 165 degrees, far too open to catch a 5 cm module.  The staves cost time: a link near
 the wall overlaps several, and MuJoCo runs a capsule-box test for each (``scripts/benchmark.py`` measures the
-step against the pole's; 32 staves cost about 12 % more a step than 24, 16 about 12 % less).  Rays cast from the axis find the
-nominal radius (``tests/test_pole.py``).
+step against the pole's, ``scripts/physics_settings.py --pipe-staves-only`` the climb and the cost against the
+number of staves).  Rays cast from the axis find the nominal radius (``tests/test_pipe.py``).
 """
 
 from __future__ import annotations
@@ -175,10 +175,18 @@ class PipeProfile(PoleProfile):
     robot.
     """
 
+    #: How many staves the wall is built of (at least 8); :data:`PIPE_STAVES` unless a study asks otherwise.
+    staves: int = PIPE_STAVES
+
     inside = True
     noun = "pipe"
     press_sign = -1
     climb_sign = -1
+
+    def __post_init__(self):
+        super().__post_init__()
+        if isinstance(self.staves, bool) or not isinstance(self.staves, int) or self.staves < 8:
+            raise ValueError(f"a pipe's wall needs an integer number of staves of at least 8, got {self.staves!r}")
 
     def mjcf(self, primitive: str = "capsule") -> tuple[str, str]:
         """``(assets, geoms)`` of the pipe's wall: geom ``pole_i_k`` is stretch ``i``'s stave ``k`` (every wall
@@ -187,10 +195,10 @@ class PipeProfile(PoleProfile):
         if primitive not in POLE_PRIMITIVES:
             raise ValueError(f"primitive must be one of {POLE_PRIMITIVES}, got {primitive!r}")
         assets, geoms = [], []
-        half = np.pi / PIPE_STAVES
+        half = np.pi / self.staves
         for i, (z0, z1, d0, d1) in enumerate(zip(self.height_m[:-1], self.height_m[1:],
                                                  self.diameter_m[:-1], self.diameter_m[1:])):
-            for k in range(PIPE_STAVES):
+            for k in range(self.staves):
                 a = 2 * half * k
                 if d0 == d1:
                     r = d0 / 2

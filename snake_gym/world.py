@@ -56,14 +56,17 @@ class SimConfig:
         feedback_latency_s: age of the reported joint angles at the end of a control period (s): the encoders
             are read this long before the period ends (a whole number of physics steps, less than a period).
         nu: spatial frequency of the gait the robot is placed with (rad/joint), its amplitude solved for the
-            pole; ``None`` lets :func:`~snake_gym.kinematics.helix_for_pole` choose both.
+            pole; ``None`` lets :func:`~snake_gym.kinematics.helix_for_pole` (inside a pipe
+            :func:`~snake_gym.kinematics.helix_for_pipe`) choose both.
         wrap_amplitude_rad: with ``nu = None``, fixes the placement amplitude and solves ``nu``; ``None`` (the
-            default) solves both along ``A = 3 nu``, which keeps a squeeze tightening the coil.
+            default) solves both along ``A = 3 nu`` (in a pipe ``A = 5 nu``), which keeps a squeeze tightening
+            the coil (a press opening it).
         phi0: temporal position (rad) of the placement gait: where the modules sit along the helix at the start.
         start_height_m: height of the robot's lowest point above the ground at placement.
         settle_s: time to settle on the pole at reset, squeezing by ``settle_squeeze_rad``: the first half with
             the robot's weight carried (as a hand places it), the second hanging on by friction.
-        settle_squeeze_rad: amplitude above the placement gait held while settling.  0.2 rad, twice the
+        settle_squeeze_rad: amplitude above the placement gait held while settling (below it inside a pipe:
+            the press opens the coil against the wall, :attr:`~snake_gym.pole.PoleProfile.press_sign`).  0.2 rad, twice the
             paper's rho_A: the discrete chain's coil is uneven (at placement its links sit 0-12 mm off the
             pole), and at some phases 0.1 rad did not close the gap on a 5 cm pole; 0.2 gripped at every one
             of 12 phases tried on 5-15 cm poles, 6 of which ``tests/test_sim.py`` checks.

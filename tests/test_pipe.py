@@ -7,10 +7,17 @@ import mujoco
 import numpy as np
 import pytest
 
-from snake_gym.controllers import CurvatureCompliance
-from snake_gym.experiments import climb_speed, rollout
+from snake_gym.control_loop import commanded_gait
+from snake_gym.controllers import CurvatureCompliance, PositionCompliance
+from snake_gym.experiments import climb_speed, pipe_sim, rollout
 from snake_gym.gait import HelixGait
-from snake_gym.kinematics import PIPE_DIAMETER_RANGE_M, PIPE_GRIP_RANGE_M, forward_kinematics, helix_for_pipe, helix_for_pole
+from snake_gym.kinematics import (
+    PIPE_DIAMETER_RANGE_M,
+    PIPE_GRIP_RANGE_M,
+    forward_kinematics,
+    helix_for_pipe,
+    helix_for_pole,
+)
 from snake_gym.pole import PIPE_STAVES, PipeProfile, PoleProfile
 from snake_gym.robot import SnakeRobotConfig
 from snake_gym.sim import SimConfig, SnakePoleSim
@@ -87,10 +94,18 @@ def test_pipe_diameter_range_is_what_the_map_reaches():
         with pytest.raises(ValueError, match=f"inner_diameter_m = {d!r}.*{words}"):
             for phi in phases:
                 helix_for_pipe(d, ROBOT.module_length_m, ROBOT.module_radius_m, phi=phi)
-    with pytest.raises(ValueError, match="inner_diameter_m"):
+    with pytest.raises(ValueError, match="inner_diameter_m = 0.04 m is no wider than a module"):
         helix_for_pipe(0.04, ROBOT.module_length_m, ROBOT.module_radius_m)
-    with pytest.raises(ValueError, match="pipe"):
+    with pytest.raises(ValueError, match="inner_diameter_m = 0.18: a 18.0 cm pipe needs a wall radius"):
         SnakePoleSim(SimConfig(pole=PipeProfile.constant(0.18)))
+    # The tasks name their own arguments.
+    import gymnasium as gym
+
+    for bad in (0.2, 0.4):
+        with pytest.raises(ValueError, match=f"inner_diameter = {bad} m cannot be wrapped"):
+            gym.make("SnakeGym/PipeClimb-v0", inner_diameter=bad)
+    with pytest.raises(ValueError, match=r"diameters \(0.36, 0.23\) cannot both be wrapped at nu = 0.2"):
+        gym.make("SnakeGym/PipeTransition-v0", diameters=(0.36, 0.23))
 
 
 @pytest.mark.parametrize("diameter", [PIPE_GRIP_RANGE_M[0], 0.29, PIPE_GRIP_RANGE_M[1]])
@@ -106,20 +121,90 @@ def test_robot_settles_inside_and_grips(diameter, phi0):
     assert truth.com_radius_m < 0.03  # on the pipe's axis, inside it
 
 
+def test_the_command_law_turns_both_offsets_over_inside():
+    estimate, previous, placement = np.array([1.0, 1.2, 0.3]), np.array([0.9, 1.1, 0.3]), np.array([0.0, 1.0, 0.3])
+    for reference, phi_ref in (("estimate", 1.0), ("command", 0.9)):
+        for amplitude_reference, a_ref in (("estimate", 1.2), ("placement", 1.0)):
+            kw = dict(phase_reference=reference, amplitude_reference=amplitude_reference)
+            pole = commanded_gait(estimate, previous, placement, 0.1, 0.05, **kw)
+            pipe = commanded_gait(estimate, previous, placement, 0.1, 0.05, press_sign=-1, climb_sign=-1, **kw)
+            np.testing.assert_allclose(pole, [phi_ref + 0.05, a_ref + 0.1, 0.3])
+            np.testing.assert_allclose(pipe, [phi_ref - 0.05, a_ref - 0.1, 0.3])
+
+
 def test_inside_a_pipe_the_signs_turn_over():
-    """The same roll climbs a pole and descends a pipe; the law's climb_sign makes rho_phi > 0 climb in both,
-    and press_sign makes rho_A > 0 press: without it (rho_A = 0) the robot climbs less."""
+    """The same raw roll climbs a pole and descends a pipe; the law's climb_sign makes rho_phi > 0 climb in
+    both, and press_sign makes rho_A > 0 press: without it (rho_A = 0) the robot climbs less."""
     def run(profile, rho_a, rate, **config):
         sim = SnakePoleSim(SimConfig(pole=profile, **config), seed=0)
         return climb_speed(rollout(sim, CurvatureCompliance(rho_a, rate), 6.0, seed=0), 2.0)
 
     pipe = PipeProfile.constant(0.30, 4.0)
     assert run(pipe, 0.1, 1.0) > 0.01  # climbs more than 1 cm/s
-    # The raw gait: a positive phase rate (climb_sign undone) descends inside a pipe.
+    # The raw gait (the law's signs undone): a positive phase rate climbs a pole and descends a pipe.
+    for profile, press in ((PoleProfile.constant(0.10, 4.0), 0.1), (pipe, -0.1)):
+        sim = SnakePoleSim(SimConfig(pole=profile), seed=0)
+        sim.reset()
+        z0, alpha = sim.truth().com_height_m, sim.placement.alpha
+        for k in range(60):
+            sim.step(alpha + [0.05 * (k + 1), press, 0.0])
+        rise = sim.truth().com_height_m - z0
+        assert (rise > 0.02) if profile is not pipe else (rise < -0.02), (profile, rise)
+    # Position compliance (the estimate branch of the law) climbs inside too.
     sim = SnakePoleSim(SimConfig(pole=pipe), seed=0)
-    sim.reset()
-    z0, alpha = sim.truth().com_height_m, sim.placement.alpha
-    for k in range(60):
-        sim.step(alpha + [0.05 * (k + 1), -0.1, 0.0])
-    assert sim.truth().com_height_m < z0 - 0.02
+    assert climb_speed(rollout(sim, PositionCompliance(0.1, 0.2), 6.0, seed=0), 2.0) > 0.005
     assert run(pipe, 0.0, 1.0) < run(pipe, 0.1, 1.0) - 0.01
+
+
+def test_inside_a_pipe_the_widening_is_followed_and_the_narrowing_stalls():
+    """The pole's experiment IV-A turned inside out: pressing outward, curvature compliance opens the coil as
+    the bore widens (the estimated amplitude falls, and it climbs past the change), while a narrowing bore's
+    shoulder stops it below (the press holds the coil open against it).  On a pole it is the other way round
+    (tests/test_paper_experiments.py)."""
+    def run(below, above):
+        sim = pipe_sim(below, change_to_m=above)
+        record = rollout(sim, CurvatureCompliance(0.1, 1.0), 30.0, seed=0)
+        a_start = np.mean(record.alpha_est[(record.t > 1) & (record.t < 5), 1])
+        return record.com_height_m.max(), a_start, np.mean(record.alpha_est[record.t > 25, 1]), sim
+
+    top, a0, a1, sim = run(0.24, 0.30)
+    assert top > max(sim.config.pole.height_m[1:-1]) + 0.1 and a1 < a0 - 0.25
+    top, a0, a1, sim = run(0.30, 0.24)
+    assert top < max(sim.config.pole.height_m[1:-1]) and abs(a1 - a0) < 0.05
+
+
+def test_render_script_shows_the_robot_inside_the_translucent_pipe(tmp_path, monkeypatch):
+    import importlib
+    from pathlib import Path
+
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "scripts"))
+    render = importlib.import_module("render")
+    shots = render.frames("SnakeGym/PipeClimb-v0", "IV-A curvature compliance", 0, [0.0, 0.5], 96, 1.0)
+    assert [round(t, 2) for t, _ in shots] == [0.0, 0.5]
+    for _, frame in shots:  # the modules' orange shows through the wall
+        assert int(((frame[..., 0] > 150) & (frame[..., 1] < 140) & (frame[..., 2] < 100)).sum()) > 50
+    out = tmp_path / "strip.png"
+    render.main(["--task", "SnakeGym/PipeClimb-v0", "--times", "0", "--size", "48", "--out", str(out)])
+    assert out.stat().st_size > 1000
+    with pytest.raises(SystemExit):
+        render.main(["--task", "SnakeGym/PipeClimb-v0", "--times", "11", "--size", "48", "--out", str(out)])
+
+
+def test_a_pipe_context_round_trips_and_refuses_a_hand():
+    import dataclasses
+
+    from snake_gym.envs.context import NAMED_CONTEXTS, EpisodeContext
+    from snake_gym.hold import HoldConfig
+
+    for name in ("PipeClimb", "PipeTransition", "PipeWidening"):
+        context = NAMED_CONTEXTS[name].context
+        assert EpisodeContext.from_dict(context.to_dict()) == context and context.kind.startswith("pipe ")
+    finer = dataclasses.replace(context, pole=dataclasses.replace(context.pole, staves=32))
+    back = EpisodeContext.from_dict(finer.to_dict())
+    assert back == finer and back.pole.staves == 32 and isinstance(back.pole, PipeProfile)
+    pole = NAMED_CONTEXTS["PoleClimb"].context
+    assert "inside" not in pole.to_dict()["pole"] and type(EpisodeContext.from_dict(pole.to_dict()).pole) is PoleProfile
+    with pytest.raises(ValueError, match="staves"):
+        EpisodeContext.from_dict({**pole.to_dict(), "pole": {**pole.to_dict()["pole"], "staves": 16}})
+    with pytest.raises(ValueError, match="inside a pipe"):
+        dataclasses.replace(NAMED_CONTEXTS["PipeClimb"].context, hold=HoldConfig(duration_s=1.0))

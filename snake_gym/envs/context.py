@@ -2,7 +2,7 @@
 
 Every snake_gym environment is one class, :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`, driven by a
 :class:`ContextDistribution`; at each reset it draws an :class:`EpisodeContext` (``self.np_random``), builds
-(or takes from its cache) the world it describes, and reports it in ``info["context"]``.  The six task ids are
+(or takes from its cache) the world it describes, and reports it in ``info["context"]``.  The nine task ids are
 fixed contexts (:data:`NAMED_CONTEXTS`; PoleHeld's hold start is drawn), ``SnakeGym/PoleFamily-v0`` draws
 from :data:`FAMILY_SPLITS`' ``"train"`` distribution, and ``reset(options={"context": c})`` fixes one episode's.
 Domain randomisation (the robot, friction, sensing) is a separate argument and draws on top of any context.
@@ -194,6 +194,8 @@ class EpisodeContext:
             raise ValueError("a pole with a change of diameter needs the context's nu (only A adapts, so one nu must "
                              "wrap every diameter; climbing_nu() gives one)")
         if self.hold is not None:
+            if self.pole.inside:
+                raise ValueError("context hold must be None inside a pipe (no hand reaches a robot in one here)")
             if not isinstance(self.hold, HoldConfig):
                 raise ValueError(f"context hold must be a HoldConfig or None, got {self.hold!r}")
             release = self.hold.start_s + self.hold.duration_s + LONGEST_PERIOD_S
@@ -254,8 +256,9 @@ class EpisodeContext:
         """Plain data (JSON-able), read back by :meth:`from_dict`."""
         out = {"pole": {"height_m": list(self.pole.height_m), "diameter_m": list(self.pole.diameter_m)},
                "duration_s": self.duration_s, "start_height_m": self.start_height_m, "nu": self.nu, "hold": None}
-        if self.pole.inside:  # a pole's dict stays as it was; a pipe's says so
+        if self.pole.inside:  # a pole's dict stays as it was; a pipe's says so, and how many staves its wall has
             out["pole"]["inside"] = True
+            out["pole"]["staves"] = self.pole.staves
         if self.hold is not None:
             out["hold"] = dataclasses.asdict(self.hold)
         return out
@@ -274,12 +277,14 @@ class EpisodeContext:
                              f"{sorted(data)}")
         pole = data["pole"]
         if isinstance(pole, dict):
-            unknown = sorted(set(pole) - {"height_m", "diameter_m", "inside"})
-            if unknown or not isinstance(pole.get("inside", False), bool):
+            inside = pole.get("inside", False)
+            unknown = sorted(set(pole) - {"height_m", "diameter_m", "inside", "staves"})
+            if unknown or not isinstance(inside, bool) or ("staves" in pole and not inside):
                 raise ValueError(f"a context's pole dict has 'height_m', 'diameter_m' and optionally 'inside' (True "
-                                 f"for a pipe); got {pole!r}")
-            profile = PipeProfile if pole.get("inside", False) else PoleProfile
-            pole = profile(tuple(pole.get("height_m", ())), tuple(pole.get("diameter_m", ())))
+                                 f"for a pipe) and, for a pipe, 'staves'; got {pole!r}")
+            shape = (tuple(pole.get("height_m", ())), tuple(pole.get("diameter_m", ())))
+            pole = PipeProfile(*shape, **({"staves": pole["staves"]} if "staves" in pole else {})) if inside \
+                else PoleProfile(*shape)
         hold = config_arg("context hold", data.get("hold"), HoldConfig)
         return cls(pole=pole, duration_s=data["duration_s"], hold=hold,
                    start_height_m=data.get("start_height_m", CONSTANT_START_HEIGHT_M), nu=data.get("nu"))

@@ -10,7 +10,7 @@ observation is the new estimate.  The paper's controllers are constant actions o
 
 What an episode climbs is its *context* (:mod:`snake_gym.envs.context`: the pole, the hold, the duration),
 drawn per reset from the environment's ``contexts``: the family's training distribution
-(``SnakeGym/PoleFamily-v0``), a test split, or one of the six named tasks.  The task ids' classes
+(``SnakeGym/PoleFamily-v0``), a test split, or one of the nine named tasks (six on a pole, three inside a pipe).  The task ids' classes
 (``pole_climb.py``, ``pole_transition.py``, ``pole_taper.py``, ``pole_held.py``) only turn their arguments into
 a context; their docstrings are the tasks' manuals.  Success is in ``success.py``, the reward in ``reward.py``,
 domain randomisation in ``randomization.py``.
@@ -48,7 +48,6 @@ from snake_gym.envs.reward import (
 )
 from snake_gym.envs.success import Goal, SuccessCriteria
 from snake_gym.estimation.ekf import GaitEKF, GaitEstimate
-from snake_gym.pole import PoleProfile
 from snake_gym.robot import MAX_FRICTION, SnakeRobotConfig
 from snake_gym.sensor_faults import SensorFaults
 from snake_gym.sim import SimConfig, SnakePoleSim
@@ -505,8 +504,8 @@ class SnakePoleEnv(gym.Env):
         # within one phase the reachable diameters form one interval, so the ends stand for the range).
         for diameter in bounds:
             try:
-                sim = SnakePoleSim(dataclasses.replace(self._nominal, pole=type(fixed[0].pole).constant(
-                    diameter, fixed[0].pole.top_m)))
+                sim = SnakePoleSim(dataclasses.replace(self._nominal, pole=dataclasses.replace(
+                    fixed[0].pole, height_m=(0.0, fixed[0].pole.top_m), diameter_m=(diameter, diameter))))
                 for phi0 in self._start_phases():
                     sim.check_placement(phi0)
             except ValueError as err:
@@ -538,7 +537,8 @@ class SnakePoleEnv(gym.Env):
         # Drawn after the noise seed, so that a fixed context draws exactly what the v0 tasks drew.
         context = episode_context(options["context"]) if "context" in options else self.contexts.sample(rng)
         if diameter is not None:
-            context = dataclasses.replace(context, pole=type(context.pole).constant(diameter, context.pole.top_m))
+            context = dataclasses.replace(context, pole=dataclasses.replace(  # a pipe keeps its class and staves
+                context.pole, height_m=(0.0, context.pole.top_m), diameter_m=(diameter, diameter)))
         if config is not None:  # a drawn world, placed straight at the drawn phase
             try:
                 sim = SnakePoleSim(dataclasses.replace(self._world_key(config, context), phi0=phi0))

@@ -187,7 +187,7 @@ SnakeGym/PipeTransition-v0:
   n_envs: 2
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   env_kwargs:
-    phase_reference: estimate
+    phase_reference: command  # its best fixed rho rolls open-loop (baselines/fixed_offsets.json)
   env_wrapper:
     - snake_gym.wrappers.ResidualAction:
         baseline: best fixed rho
