@@ -1,6 +1,6 @@
 """Benchmark: what a simulated step costs, from raw MuJoCo to vectorised environments, in one run.
 
-    python scripts/benchmark.py [--seconds 20] [--repeats 5] [--out outputs/benchmark]
+    python scripts/benchmark.py [--seconds 20] [--repeats 5] [--out outputs/benchmark] [--pipe-only]
 
 Prints one Markdown table and writes it, with the same figures as JSON, to ``--out`` (``benchmark.md``,
 ``benchmark.json``).  On the default task (``SnakeGym/PoleClimb-v1``: the default robot wrapped on a 10 cm
@@ -760,9 +760,23 @@ def main(argv=None) -> None:
     parser.add_argument("--ppo-steps", type=int, default=100_000,
                         help="steps of the PPO training timed with each vector env (0 skips it)")
     parser.add_argument("--child-memory", help=argparse.SUPPRESS)
+    parser.add_argument("--pipe-only", action="store_true",
+                        help="measure only the pipe task against the pole task, and print that (nothing written)")
     args = parser.parse_args(argv)
     if args.child_memory:
         child_memory(args.child_memory)
+        return
+    if args.pipe_only:
+        load = os.getloadavg()[0]
+        pp = pipe_against_pole(args.seconds, args.repeats)
+        for name in ("pole", "pipe"):
+            x = pp[name]
+            print(f"{x['env_id']}: raw mj_step {x['raw_us_per_physics_step']:.1f} us a physics step "
+                  f"({x['collision_us_per_physics_step']:.1f} in collision; {x['geoms']} geoms, "
+                  f"{x['mean_contacts']:.1f} contacts), env.step {x['env_step_us']:.0f} us")
+        print(f"pipe against pole: env.step {pp['env_step_ratio']:.2f}x, raw mj_step {pp['raw_ratio']:.2f}x (goal "
+              f"<= {GOALS['pipe_over_pole']}x); load average {load:.2f} before, {os.getloadavg()[0]:.2f} after; "
+              f"{describe(stack())}")
         return
     if args.seconds <= 0 or args.repeats < 1:
         parser.error("--seconds must be positive and --repeats at least 1")

@@ -43,7 +43,7 @@ TASK_IDS = {
     "SnakeGym/PipeWidening-v0": "snake_gym.envs.pipe:PipeTransitionEnv",
 }
 #: The family: a context drawn per reset from the training distribution (``contexts="test_interpolation"`` or
-#: ``"test_extrapolation"`` for the test splits; :mod:`snake_gym.envs.context`).
+#: ``"test_extrapolation"`` for the test splits, ``"test_pipe"`` for pipes; :mod:`snake_gym.envs.context`).
 FAMILY_ID = "SnakeGym/PoleFamily-v0"
 #: Every registered id, with its class.
 ENV_IDS = {**TASK_IDS, FAMILY_ID: "snake_gym.envs.snake_pole_env:SnakePoleEnv"}

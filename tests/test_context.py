@@ -263,3 +263,33 @@ def test_a_model_trained_on_a_v0_task_names_its_v1_id():
     assert current_env_id("SnakeGym/PoleWideningTaper-v0") == "SnakeGym/PoleWideningTaper-v1"
     assert current_env_id("SnakeGym/PoleFamily-v0") == "SnakeGym/PoleFamily-v0"
     assert current_env_id("SnakeGym/PoleHeld-v1") == "SnakeGym/PoleHeld-v1"
+
+
+def test_the_pipe_split_draws_only_pipes_every_one_placeable_and_a_family_env_plays_them():
+    from snake_gym.envs.context import PIPE_SPLIT_DIAMETERS_M, PIPE_TRANSITION_NU, wraps_at_every_phase  # noqa: F401
+    from snake_gym.kinematics import PIPE_GRIP_RANGE_M
+    from snake_gym.placement import wrap_for
+    from snake_gym.pole import PipeProfile
+    from snake_gym.robot import SnakeRobotConfig
+
+    pipes = draws("test_pipe", 300)
+    assert all(c.pole.inside and c.hold is None for c in pipes)
+    assert {c.kind for c in pipes} == {"pipe constant", "pipe step", "pipe taper"}
+    bores = {round(d, 4) for c in pipes for d in c.diameters}
+    assert bores == set(PIPE_SPLIT_DIAMETERS_M)
+    assert PIPE_GRIP_RANGE_M[0] <= min(bores) and max(bores) <= PIPE_GRIP_RANGE_M[1]
+    assert not any(c.pole.inside for split in ("train", "test_interpolation", "test_extrapolation")
+                   for c in draws(split, 200))
+    robot, probe = SnakeRobotConfig(), PipeProfile.constant(0.3)
+    for d in sorted({d for c in pipes if c.changes for d in c.diameters}):  # every bore of a change at its nu
+        for phi in CONTEXT_START_PHASES:
+            wrap_for(probe, d, robot, nu=PIPE_TRANSITION_NU, phi=phi)
+    for d in PIPE_SPLIT_DIAMETERS_M:  # every constant bore along the pipe's ray
+        for phi in CONTEXT_START_PHASES:
+            wrap_for(probe, d, robot, phi=phi)
+    env = gym.make("SnakeGym/PoleFamily-v0", contexts="test_pipe").unwrapped
+    for seed in range(3):
+        obs, info = env.reset(seed=seed)
+        assert info["context"].pole.inside and env.sim.config.pole.inside
+        obs, *_ = env.step(np.zeros(2, np.float32))
+        assert np.all(np.isfinite(obs))

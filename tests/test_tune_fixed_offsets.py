@@ -88,7 +88,7 @@ def test_verify_records_the_machine_only_when_every_winner_reproduces(tune, tmp_
     made = json.loads(out.read_text())
     tune.main(["--verify", "--out", str(out)])  # the same (fake) physics: every winner identical
     verified = json.loads(out.read_text())
-    assert verified["verified_on"]["stack"]["packages"]["numpy"] and "12 winners identical" in capsys.readouterr().out
+    assert verified["verified_on"]["stack"]["packages"]["numpy"] and f"{2 * len(snake_gym.TASK_IDS)} winners identical" in capsys.readouterr().out
     assert {k: v for k, v in verified.items() if k != "verified_on"} == made
     for change, word in ((1e-9, "within"), (10.0, "OUTSIDE")):  # a return moved, by a little and by a lot
         record = json.loads(json.dumps(made))

@@ -21,6 +21,11 @@ split                  what it draws (each kind with equal probability)
                        episode ``U(12, 20)``
 ``test_interpolation`` the same kinds and ranges on diameters ``5.5, 6.5, ..., 14.5 cm``
                        (:data:`INTERPOLATION_DIAMETERS_M`), which ``train`` never draws
+``test_pipe``          *inside a pipe*, which no other split draws: a constant pipe of inner diameter
+                       ``24, 26, ..., 34 cm`` (:data:`PIPE_SPLIT_DIAMETERS_M`), episode ``U(10, 20)``; a step or
+                       a taper between two different bores of ``24, 26, 28, 30 cm`` at ``nu`` 0.20, as
+                       ``train``'s (the change at ``U(1.15, 1.45)``, taper ``U(0.25, 0.75)``, episodes
+                       ``U(35, 55)`` and ``U(45, 65)``)
 ``test_extrapolation`` *outside*: a constant pole of 4-4.5 or 16-20 cm, or a step or taper between a diameter
                        inside 5-15 cm and one outside it, where one ``nu`` wraps both;
                        *two changes*: two steps on one pole (three training diameters, the first at
@@ -446,13 +451,18 @@ def _triples(diameters: tuple[float, ...]) -> tuple[tuple[float, float, float], 
 #: The kinds of each split of the family, drawn with equal probability.
 FAMILY_KINDS = {"train": ("constant", "step", "taper", "held"),
                 "test_interpolation": ("constant", "step", "taper", "held"),
-                "test_extrapolation": ("outside", "two changes", "held at a change")}
+                "test_extrapolation": ("outside", "two changes", "held at a change"),
+                "test_pipe": ("pipe constant", "pipe step", "pipe taper")}
+#: The ``test_pipe`` split's bores (m): constant pipes, and the changes' (between any two of the first four, which
+#: ``PIPE_TRANSITION_NU`` wraps at every start phase: ``tests/test_context.py``).
+PIPE_SPLIT_DIAMETERS_M = (0.24, 0.26, 0.28, 0.30, 0.32, 0.34)
+PIPE_SPLIT_CHANGE_DIAMETERS_M = (0.24, 0.26, 0.28, 0.30)
 
 
 @dataclass(frozen=True, repr=False)
 class FamilyDistribution(ContextDistribution):
-    """One split of the pole family (the table in this module's docstring): ``"train"``,
-    ``"test_interpolation"`` or ``"test_extrapolation"``."""
+    """One split of the family (the table in this module's docstring): ``"train"``, ``"test_interpolation"``,
+    ``"test_extrapolation"`` or ``"test_pipe"`` (inside a pipe)."""
 
     split: str = "train"
 
@@ -472,6 +482,16 @@ class FamilyDistribution(ContextDistribution):
         kind = kinds[int(rng.integers(len(kinds)))]
         diameters = self._diameters()
         pick = lambda options: options[int(rng.integers(len(options)))]
+        if kind == "pipe constant":
+            return constant_context(pick(PIPE_SPLIT_DIAMETERS_M), _uniform(rng, 10.0, 20.0), pipe=True)
+        if kind in ("pipe step", "pipe taper"):
+            bores = PIPE_SPLIT_CHANGE_DIAMETERS_M
+            pair = pick([(a, b) for a in bores for b in bores if a != b])
+            height = _uniform(rng, MIN_CHANGE_HEIGHT_M, MIN_CHANGE_HEIGHT_M + 0.3)
+            if kind == "pipe step":
+                return change_context(pair, height, _uniform(rng, 35.0, 55.0), nu=PIPE_TRANSITION_NU, pipe=True)
+            return change_context(pair, height, _uniform(rng, 45.0, 65.0), length_m=_uniform(rng, 0.25, 0.75),
+                                  nu=PIPE_TRANSITION_NU, pipe=True)
         if kind == "constant":
             return constant_context(pick(diameters), _uniform(rng, 10.0, 20.0))
         if kind == "held":
@@ -584,6 +604,7 @@ __all__ = [
     "HOLD_GRIPS",
     "NAMED_CONTEXTS",
     "PIPE_CONTEXT_NAMES",
+    "PIPE_SPLIT_DIAMETERS_M",
     "POLE_CONTEXT_NAMES",
     "ContextDistribution",
     "DrawnHoldStart",

@@ -235,7 +235,7 @@ class SnakePoleEnv(gym.Env):
 
     | name | type | default | meaning |
     |---|---|---|---|
-    | ``contexts`` | str, :class:`~snake_gym.envs.context.ContextDistribution`, :class:`~snake_gym.envs.context.EpisodeContext` or dict | ``"train"`` | where episodes come from: ``"train"``, ``"test_interpolation"``, ``"test_extrapolation"`` (the family's splits), a named task (``"PoleClimb"``, ...), a distribution, or one context |
+    | ``contexts`` | str, :class:`~snake_gym.envs.context.ContextDistribution`, :class:`~snake_gym.envs.context.EpisodeContext` or dict | ``"train"`` | where episodes come from: ``"train"``, ``"test_interpolation"``, ``"test_extrapolation"``, ``"test_pipe"`` (the family's splits), a named task (``"PoleClimb"``, ...), a distribution, or one context |
     | ``success_climb``, ``success_margin``, ``resume_climb``, ``max_safe_hold_force``, ``max_grip_slip`` | float | 0.15, 0.0, 0.02, None, 0.03 | the goal's thresholds (:class:`~snake_gym.envs.success.SuccessCriteria`) |
     | ``friction`` | float | 1.0 | sliding friction of modules on the pole or pipe wall (in (0, 10]) |
     | ``phase_reference`` | str | ``"estimate"`` | what the phase offset is added to: ``"estimate"`` or ``"command"`` |
