@@ -10,7 +10,7 @@
   loop and curvature compliance (``fig6_hold.png``: height, phase and holding force over time), and a sweep of
   rho_phi.
 * Inside a pipe (not in the paper, which names pipes as future work): the same controllers on constant pipes of
-  24-34 cm inner diameter, with the no-squeeze control, and through changes of bore both ways
+  24-34 cm inner diameter (the robot grips at every start phase up to 32), with the no-squeeze control, and through changes of bore both ways
   (``--pipes-only`` runs these alone).
 * Checks: the EKF against the gait fitted to the true joint angles, the physics step, wall time.
 
@@ -81,7 +81,8 @@ def climbing_table(seeds) -> None:
               f"{run.max_abs_torque_nm.max():.1f} | {8.0 / run.wall_s:.0f}x |")
 
 
-#: The inner diameters of the pipe table (m): the bores the default robot grips at every start phase, 24-34 cm.
+#: The inner diameters of the pipe table (m): 24-32 cm the default robot grips at every start phase; at 34 one
+#: phase of 12 slides 25 mm in the settle (``snake_gym.kinematics.PIPE_GRIP_RANGE_M``).
 PIPE_DIAMETERS_M = (0.24, 0.26, 0.30, 0.34)
 
 

@@ -1,6 +1,7 @@
 """Which physics settings keep the simulation's results, and what each costs: the evidence behind the defaults.
 
     python scripts/physics_settings.py [--starts 3] [--json out.json] [--widening] [--pipe-staves]
+    python scripts/physics_settings.py --pipe-staves-only | --pipe-settles
 
 Two tables, each run from the same placements and noise seeds (start ``k``: phase ``k pi/3``, seed ``k``):
 
@@ -25,6 +26,11 @@ is not converged in the physics step.
 (:class:`snake_gym.pole.PipeProfile`), curvature compliance in 26 and 32 cm pipes for 8 s with walls of 12-48
 staves, climb speed and contact force against 48 staves', and the wall time of a control step (the control
 loop included) and its share in MuJoCo's collision stage.
+
+``--pipe-settles`` prints the evidence for the pipe's shape rule and bore range (about 30 s): how far the robot
+slides in its settle (mm, per start phase) inside 22, 26 and 30 cm pipes placed along ``A = 3, 4, 5 nu`` at 6
+phases ``k pi / 6``, and along the default ``A = 5 nu`` in 22-38 cm pipes at the environments' 12 phases
+``k pi / 12`` (a slide over 20 mm: it does not grip).
 """
 
 from __future__ import annotations
@@ -132,6 +138,45 @@ def pipe_staves(starts) -> list[str]:
     return lines
 
 
+def pipe_settles() -> list[str]:
+    """The settle's slide (mm) inside pipes, by shape rule and by bore (the module docstring)."""
+    import warnings
+
+    from snake_gym.kinematics import helix_for_pipe
+    from snake_gym.pole import PipeProfile
+    from snake_gym.robot import SnakeRobotConfig
+    from snake_gym.sim import SimConfig, SnakePoleSim
+
+    robot = SnakeRobotConfig()
+
+    def slides(diameter, phases, nu=None):
+        out = []
+        for phi in phases:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # a slide is what is measured here
+                sim = SnakePoleSim(SimConfig(pole=PipeProfile.constant(diameter, 4.0), phi0=phi, nu=nu))
+                sim.reset()
+            out.append(1000 * sim.settle_drop_m)
+        return out
+
+    lines = ["\n### Inside a pipe: the settle's slide (mm) by shape rule, 6 phases k pi/6\n",
+             "| bore | A = k nu | nu (rad/joint) | slide per phase (mm) | phases over 20 mm |", "|---|---|---|---|---|"]
+    six = [k * np.pi / 6 for k in range(6)]
+    for d in (0.22, 0.26, 0.30):
+        for k in (3.0, 4.0, 5.0):
+            nu = helix_for_pipe(d, robot.module_length_m, robot.module_radius_m, amplitude_per_nu=k).nu
+            mm = slides(d, six, nu)
+            lines.append(f"| {d * 100:.0f} cm | {k:g} | {nu:.3f} | {' '.join(f'{v:.0f}' for v in mm)} | "
+                         f"{sum(v > 20 for v in mm)} |")
+    lines += ["\n### Inside a pipe: the settle's slide (mm) along A = 5 nu, the 12 start phases k pi/12\n",
+              "| bore | largest slide (mm) | phases over 20 mm |", "|---|---|---|"]
+    twelve = [k * np.pi / 12 for k in range(12)]
+    for d in np.arange(0.22, 0.381, 0.02):
+        mm = slides(float(d), twelve)
+        lines.append(f"| {d * 100:.0f} cm | {max(mm):.1f} | {sum(v > 20 for v in mm)} |")
+    return lines
+
+
 def table(title: str, rows: list[tuple[str, dict]]) -> list[str]:
     """Markdown: means over starts, and the largest per-start deviation from the first row (%)."""
     ref = rows[0][1]
@@ -159,7 +204,12 @@ def main(argv=None) -> None:
     parser.add_argument("--widening", action="store_true", help="add the widening table (about 90 s more)")
     parser.add_argument("--pipe-staves", action="store_true", help="add the pipe wall's stave table (about 60 s)")
     parser.add_argument("--pipe-staves-only", action="store_true", help="run only the pipe wall's stave table")
+    parser.add_argument("--pipe-settles", action="store_true",
+                        help="run only the pipe's settle tables (shape rule, bore range; about 30 s)")
     args = parser.parse_args(argv)
+    if args.pipe_settles:
+        print("\n".join(pipe_settles()))
+        return
     if args.pipe_staves_only:
         print("\n".join(pipe_staves(range(args.starts))))
         return

@@ -212,8 +212,9 @@ MAX_WRAP_AMPLITUDE = HALF_PI
 DEFAULT_AMPLITUDE_PER_NU = 3.0
 #: The pipe map's shape rule when neither ``nu`` nor ``amplitude`` is given: ``A = 5 nu``.  Inside a pipe the
 #: chain presses the wall by *opening*, towards the radius's peak at ``A = 2 nu``, where an amplitude offset
-#: widens the coil less and less: at ``A = 3 nu`` the robot slid off the settle at 3-6 of 6 start phases in
-#: 22-30 cm pipes (0.2 rad press), at ``A = 4 nu`` it slid at most 15 mm, at ``A = 5 nu`` at most 5 mm
+#: widens the coil less and less: at ``A = 3 nu`` the robot slid over 2 cm in the settle at 4-6 of 6 start phases
+#: in 22, 26 and 30 cm pipes (0.2 rad press), at ``A = 4 nu`` at most 14 mm, at ``A = 5 nu`` at most 4 mm
+#: (``scripts/physics_settings.py --pipe-settles``)
 #: (``tests/test_pipe.py`` checks the settle at ``A = 5 nu``).
 PIPE_AMPLITUDE_PER_NU = 5.0
 #: The inner diameters (m) the default robot spans along ``A = 5 nu`` at every one of the environments' 12 start
@@ -221,10 +222,11 @@ PIPE_AMPLITUDE_PER_NU = 5.0
 #: once round (measured every 5 mm; ``tests/test_pipe.py`` checks the ends and the middle).
 PIPE_DIAMETER_RANGE_M = (0.22, 0.38)
 #: The inner diameters (m) in which the default robot, placed there, also *grips* at every start phase: the
-#: settle (0.2 rad press) slides it less than 2 cm.  Measured every 2 cm at the 12 phases: at most 5.6 mm in
-#: 24-30 cm, 9.6 at 32 and 15.8 at 34; at 22 cm one phase of 12 slid 55 mm (the joints near their range), at 36
-#: cm two slid 45-54 mm and at 38 cm 110-173 mm (barely one turn).  The pipe tasks stay inside it.
-PIPE_GRIP_RANGE_M = (0.24, 0.34)
+#: settle (0.2 rad press) slides it less than 2 cm.  Measured every 2 cm at the 12 phases with the 24-stave wall
+#: (``scripts/physics_settings.py --pipe-settles``): at most 4.2 mm in 24-30 cm and 10.1 at 32; at 22 cm one
+#: phase of 12 slid 37 mm (the joints near their range), at 34 cm one slid 25 mm, at 36 and 38 cm three slid up
+#: to 61 and 152 mm (barely one turn).  The pipe tasks and the ``test_pipe`` split stay inside it.
+PIPE_GRIP_RANGE_M = (0.24, 0.32)
 
 
 def _wrap_geometry(gait: HelixGait, alpha, module_length_m: float, inside: bool = False) -> tuple[float, HelixFit]:

@@ -266,7 +266,7 @@ POLES = {
         "diameters": st.tuples(st.floats(0.05, 0.12), st.floats(0.05, 0.12)).filter(lambda d: abs(d[0] - d[1])
                                                                                       > 1e-3),
         "transition_height": st.floats(1.0, 1.6), "taper_length": st.floats(0.1, 0.8)}),
-    "SnakeGym/PipeClimb-v0": st.fixed_dictionaries({"inner_diameter": st.floats(0.24, 0.34)}),
+    "SnakeGym/PipeClimb-v0": st.fixed_dictionaries({"inner_diameter": st.floats(0.24, 0.32)}),
     "SnakeGym/PipeTransition-v0": st.fixed_dictionaries({
         "diameters": st.tuples(st.floats(0.24, 0.30), st.floats(0.24, 0.30)).filter(lambda d: abs(d[0] - d[1])
                                                                                       > 1e-3),

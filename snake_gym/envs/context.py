@@ -22,7 +22,7 @@ split                  what it draws (each kind with equal probability)
 ``test_interpolation`` the same kinds and ranges on diameters ``5.5, 6.5, ..., 14.5 cm``
                        (:data:`INTERPOLATION_DIAMETERS_M`), which ``train`` never draws
 ``test_pipe``          *inside a pipe*, which no other split draws: a constant pipe of inner diameter
-                       ``24, 26, ..., 34 cm`` (:data:`PIPE_SPLIT_DIAMETERS_M`), episode ``U(10, 20)``; a step or
+                       ``24, 26, ..., 32 cm`` (:data:`PIPE_SPLIT_DIAMETERS_M`), episode ``U(10, 20)``; a step or
                        a taper between two different bores of ``24, 26, 28, 30 cm`` at ``nu`` 0.20, as
                        ``train``'s (the change at ``U(1.15, 1.45)``, taper ``U(0.25, 0.75)``, episodes
                        ``U(35, 55)`` and ``U(45, 65)``)
@@ -455,7 +455,7 @@ FAMILY_KINDS = {"train": ("constant", "step", "taper", "held"),
                 "test_pipe": ("pipe constant", "pipe step", "pipe taper")}
 #: The ``test_pipe`` split's bores (m): constant pipes, and the changes' (between any two of the first four, which
 #: ``PIPE_TRANSITION_NU`` wraps at every start phase: ``tests/test_context.py``).
-PIPE_SPLIT_DIAMETERS_M = (0.24, 0.26, 0.28, 0.30, 0.32, 0.34)
+PIPE_SPLIT_DIAMETERS_M = (0.24, 0.26, 0.28, 0.30, 0.32)
 PIPE_SPLIT_CHANGE_DIAMETERS_M = (0.24, 0.26, 0.28, 0.30)
 
 

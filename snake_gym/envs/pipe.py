@@ -12,7 +12,7 @@ context of :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv` (the named conte
 ``"PipeTransition"`` and ``"PipeWidening"``).
 
 The bores the default robot spans are :data:`~snake_gym.kinematics.PIPE_DIAMETER_RANGE_M` (22-38 cm); it grips
-at every start phase in :data:`~snake_gym.kinematics.PIPE_GRIP_RANGE_M` (24-34 cm).  No hand holds a robot
+at every start phase in :data:`~snake_gym.kinematics.PIPE_GRIP_RANGE_M` (24-32 cm).  No hand holds a robot
 inside a pipe here (``hold`` is not an argument).
 """
 
@@ -60,7 +60,7 @@ class PipeClimbEnv(SnakePoleEnv):
 
     | name | type | default | meaning |
     |---|---|---|---|
-    | ``inner_diameter`` | float | 0.26 | the pipe's inner diameter (m); the default robot is placed in 0.22-0.38 m and grips at every start phase in 0.24-0.34 m |
+    | ``inner_diameter`` | float | 0.26 | the pipe's inner diameter (m); the default robot is placed in 0.22-0.38 m and grips at every start phase in 0.24-0.32 m |
     | ``episode_duration`` | float | 10.0 | time limit (s) |
     | ``success_climb`` | float | 0.15 | climb (m) that counts as success |
     | ``start_height`` | float | 0.4 | height of the robot's lowest point at placement (m) |
