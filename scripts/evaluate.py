@@ -85,7 +85,7 @@ from snake_gym.report import (  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 #: The named tasks at their defaults, then each pole task at twice its duration (a standard row: a policy that
 #: climbs past the goal and lets go later fails there; the pipe tasks have no such row yet, to keep the job's
-#: time: a pipe's step costs about twice a pole's, scripts/benchmark.py).
+#: time: a pipe's step costs 1.75x a pole's, scripts/benchmark.py --pipe-only).
 TASKS = [Task(env_id.split("/")[1], env_id) for env_id in snake_gym.TASK_IDS]
 TASKS += [Task(f"{t.name} x2", t.env_id, {"episode_duration": 2 * NAMED_CONTEXTS[snake_gym.task_name(t.env_id)]
                                           .fixed_worlds()[0].duration_s}) for t in list(TASKS)

@@ -42,7 +42,10 @@ the ray ``A = 3 nu`` (``nu=None``, as ``PoleClimb``); a pole with changes is cli
 adapts), ``WINDOW_FRACTION`` of the way up the window that wraps all its diameters at every start phase,
 read from the shipped table (``snake_gym/envs/data/wrap_windows.json``, ``scripts/wrap_windows.py``), so no
 draw has to solve for it.  Poles reach 3 m above their last change (4 m when constant), more than any
-controller here climbs in twice the longest episode.
+controller here climbs in twice the longest episode.  Pipes (``test_pipe`` and the pipe tasks) differ: a
+constant pipe is placed along ``A = 5 nu`` (:func:`~snake_gym.kinematics.helix_for_pipe`), a pipe with changes
+at :data:`PIPE_TRANSITION_NU` (0.20, not from the table, which covers poles), and its tallest placement below a
+change reaches 0.773 m (30 cm, at the 12 start phases).
 """
 
 from __future__ import annotations

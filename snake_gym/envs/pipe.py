@@ -7,7 +7,7 @@ wall, ``rho_phi > 0`` rolls up; :mod:`snake_gym.control_loop`), the observation,
 criterion, the episode end, the randomisation and the faults.  The observation is the estimate as the
 encoders give it, signs and all: inside, a climbing robot's phase rate is negative, and the commanded leads
 (observation 13 and 14) are the pole's turned over; a policy can tell the side of the wall from the gait (a
-pipe's coil is placed along ``A = 5 nu``, 4.6-7 ``nu`` at the changes' ``nu`` 0.20, a pole's along ``A = 3 nu``).  Each class only turns its arguments into a
+pipe's coil is placed along ``A = 5 nu``, 4.6-7.2 ``nu`` at the changes' ``nu`` 0.20, a pole's along ``A = 3 nu``).  Each class only turns its arguments into a
 context of :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv` (the named contexts ``"PipeClimb"``,
 ``"PipeTransition"`` and ``"PipeWidening"``).
 
