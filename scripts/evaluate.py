@@ -1,8 +1,18 @@
-"""Compare every baseline and every learned policy on every task, on the same seeds: tables, plots, videos.
+"""Compare baselines and learned policies on the tasks, on the same seeds: tables, plots, videos.
 
-    python scripts/evaluate.py [--seeds 10] [--full] [--workers N | --threads N] [--out docs/evaluation] [--video]
+    python scripts/evaluate.py [--full | --all] [--seeds N] [--workers N | --threads N] [--out DIR] [--video]
 
-The main job of the project.  Policies: the paper's three controllers (open loop, IV-A curvature compliance,
+The main job of the project.  By default it runs **the headline comparison**: the generalist (the learned
+policy of the task family, ``models/`` folders whose ``metadata.json`` names ``SnakeGym/PoleFamily-v0``), the
+best single fixed rho (``fixed rho (family)``: one setting for every task, :func:`baselines.family_fixed_offsets`),
+the per-task fixed rho (``most successful fixed rho``: each task's own grid winner by success) and the paper's
+three controllers, on the nine named tasks at their defaults, with :data:`HEADLINE_SEEDS` seeds a cell, into
+``docs/evaluation/headline/``, without the fixed-offset fronts.  ``--full`` runs everything: every policy
+(the specialists off their tasks too), the named tasks and each pole task at twice its duration, 50 seeds,
+the fronts, into ``docs/evaluation/full/``; ``--all`` is ``--full`` at 10 seeds into ``docs/evaluation/``.
+``--seeds``, ``--tasks``, ``--policies`` and ``--out`` override any of these.
+
+What ``--full`` and ``--all`` compare.  Policies: the paper's three controllers (open loop, IV-A curvature compliance,
 IV-B curvature + position compliance, at the paper's offsets), the strongest fixed offsets per task
 (:func:`baselines.best_fixed_offsets`, tuned on seeds 1000-1005: ``best fixed rho`` by return, ``most
 successful fixed rho`` by success rate and then return), and every learned policy found under
@@ -11,9 +21,12 @@ inside a pipe), and each pole task at twice its duration (``PoleClimb-v1 x2``: a
 lets go later fails there).  Seeds: the
 evaluation seeds 100000, 100001, ... (:func:`snake_gym.evaluation.evaluation_seeds`), disjoint from tuning and
 training.  Episodes run on all cores (:func:`snake_gym.evaluation.evaluate`: worker processes, or with
-``--threads`` threads of one process, whose results are the same); the default is 10 seeds a cell
-(20 before the twice-duration rows came, which cost twice the episodes' length), ``--full`` 50.  The README
-gives the measured times.
+``--threads`` threads of one process, whose results are the same).  The comparison page of the docs
+(``docs/comparison.md``) gives the measured times.
+
+Progress goes to stderr: a bar on a terminal, and where stderr is not one (a log file, CI, ``nohup``) a line
+each time another tenth of the episodes is done, with the time elapsed and an estimate of the rest
+(:mod:`snake_gym.progress`).
 
 It prints one table per task (mean with a 95 % bootstrap interval, the return's interquartile mean, success
 and fall rates, climb speed, time to success, energy per metre, peak torque, and on PoleHeld the force and
@@ -45,6 +58,7 @@ from __future__ import annotations
 import argparse
 import functools
 import hashlib
+import json
 import os
 import shlex
 import shutil
@@ -56,7 +70,13 @@ if "--video" in sys.argv:  # before MuJoCo is imported: headless rendering
     os.environ.setdefault("MUJOCO_GL", "egl")
 
 import snake_gym  # noqa: E402
-from baselines import FixedOffsets, named_baselines, tuned_fixed_offsets  # noqa: E402
+from baselines import (  # noqa: E402
+    PAPER_BASELINES,
+    SELECTED_BASELINES,
+    FixedOffsets,
+    named_baselines,
+    tuned_fixed_offsets,
+)
 from snake_gym.atomic_files import replacing, write_text  # noqa: E402
 from snake_gym.evaluation import (  # noqa: E402
     EpisodeJournal,
@@ -71,6 +91,7 @@ from snake_gym.evaluation import (  # noqa: E402
 )
 from snake_gym.envs.context import NAMED_CONTEXTS  # noqa: E402
 from snake_gym.learned import find_learned_policies  # noqa: E402
+from snake_gym.progress import progress  # noqa: E402
 from snake_gym.provenance import commit, describe, stack  # noqa: E402
 from snake_gym.report import (  # noqa: E402
     FRONTS,
@@ -86,21 +107,46 @@ ROOT = Path(__file__).resolve().parents[1]
 #: The named tasks at their defaults, then each pole task at twice its duration (a standard row: a policy that
 #: climbs past the goal and lets go later fails there; the pipe tasks have no such row yet, to keep the job's
 #: time: a pipe's step costs 1.75x a pole's, scripts/benchmark.py --pipe-only).
-TASKS = [Task(env_id.split("/")[1], env_id) for env_id in snake_gym.TASK_IDS]
+NAMED_TASKS = [Task(env_id.split("/")[1], env_id) for env_id in snake_gym.TASK_IDS]
+TASKS = list(NAMED_TASKS)
 TASKS += [Task(f"{t.name} x2", t.env_id, {"episode_duration": 2 * NAMED_CONTEXTS[snake_gym.task_name(t.env_id)]
                                           .fixed_worlds()[0].duration_s}) for t in list(TASKS)
           if not NAMED_CONTEXTS[snake_gym.task_name(t.env_id)].fixed_worlds()[0].pole.inside]
 #: The folder in ``--out`` where a run keeps its finished episodes until every file is written.
 JOURNALS = ".journal"
+#: Episodes a cell in the headline comparison (the default run): what fits the main job in about 5 minutes
+#: with its install on 2 cores (docs/comparison.md gives the time measured).
+HEADLINE_SEEDS = 5
+#: The baselines of the headline comparison, by their names in the tables: the best single fixed rho, the
+#: per-task fixed rho (by success, the objective) and the paper's three controllers.
+HEADLINE_BASELINES = ("fixed rho (family)", "most successful fixed rho", *PAPER_BASELINES)
+#: Where each run writes unless ``--out`` says: the headline, ``--all`` and ``--full``.
+OUT = {"headline": ROOT / "docs" / "evaluation" / "headline", "all": ROOT / "docs" / "evaluation",
+       "full": ROOT / "docs" / "evaluation" / "full"}
 
 
 def policies(models_dir: Path) -> dict:
-    """The policies compared: the paper's three, the tuned fixed offsets (by return and by success), and the
-    learned ones found."""
+    """The policies compared by ``--all`` and ``--full``: the paper's three, the tuned fixed offsets (by
+    return and by success), and the learned ones found."""
     found = named_baselines()
     for name, factory in find_learned_policies(models_dir).items():
         found[f"learned: {name}"] = factory
     return found
+
+
+def is_generalist(folder: Path) -> bool:
+    """Whether the learned policy in ``folder`` was trained on the task family (its ``metadata.json`` names
+    :data:`snake_gym.FAMILY_ID`) rather than on one task."""
+    return json.loads((Path(folder) / "metadata.json").read_text()).get("env_id") == snake_gym.FAMILY_ID
+
+
+def headline_policies(models_dir: Path) -> dict:
+    """The policies of the headline comparison: the generalists found (``learned: <folder>``; none if there
+    is none), then :data:`HEADLINE_BASELINES`."""
+    found = {f"learned: {name}": factory for name, factory in find_learned_policies(models_dir).items()
+             if is_generalist(factory.args[0])}
+    entries = named_baselines() | SELECTED_BASELINES
+    return found | {name: entries[name] for name in HEADLINE_BASELINES}
 
 
 def _describe(entry):
@@ -162,15 +208,22 @@ def videos(entries: dict, tasks, seed: int, out: Path) -> list[Path]:
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--seeds", type=int, default=10, help="episodes per policy and task (default 10)")
-    parser.add_argument("--full", action="store_true", help="50 episodes per cell")
+    scope = parser.add_mutually_exclusive_group()
+    scope.add_argument("--full", action="store_true",
+                       help="everything: every policy on every task (and twice as long), 50 seeds, the fronts")
+    scope.add_argument("--all", action="store_true", help="every policy on every task at 10 seeds, the fronts")
+    parser.add_argument("--seeds", type=int, default=None,
+                        help=f"episodes per policy and task (default {HEADLINE_SEEDS}; --all 10, --full 50)")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes (default: all cores)")
     parser.add_argument("--threads", type=int, default=1,
                         help="run the episodes on this many threads of one process instead of --workers processes "
                              "(the same results; faster for fixed-offset policies, slower for learned ones)")
-    parser.add_argument("--grid-seeds", type=int, default=2, help="episodes per fixed-offset grid point (0: none)")
+    parser.add_argument("--grid-seeds", type=int, default=None,
+                        help="episodes per fixed-offset grid point of the fronts (0: no fronts; default 0, "
+                             "with --all or --full 2)")
     parser.add_argument("--models", default=str(ROOT / "models"), help="folder of learned policies")
-    parser.add_argument("--out", default=str(ROOT / "docs" / "evaluation"))
+    parser.add_argument("--out", help="the folder written (default docs/evaluation/headline; --all "
+                                      "docs/evaluation, --full docs/evaluation/full)")
     parser.add_argument("--video", action="store_true", help="an mp4 per policy and task (first seed)")
     parser.add_argument("--no-plots", action="store_true")
     parser.add_argument("--tasks", nargs="+", metavar="TASK", help=f"a subset of {[t.name for t in TASKS]}")
@@ -178,38 +231,40 @@ def main(argv=None) -> None:
     parser.add_argument("--restart", action="store_true",
                         help="discard the episodes an interrupted run of the same evaluation left in --out")
     args = parser.parse_args(argv)
-    n_seeds = 50 if args.full else args.seeds
-    if n_seeds < 1 or args.workers < 1 or args.threads < 1 or args.grid_seeds < 0:
+    run = "full" if args.full else "all" if args.all else "headline"
+    n_seeds = args.seeds if args.seeds is not None else {"headline": HEADLINE_SEEDS, "all": 10, "full": 50}[run]
+    grid_seeds = args.grid_seeds if args.grid_seeds is not None else 0 if run == "headline" else 2
+    if n_seeds < 1 or args.workers < 1 or args.threads < 1 or grid_seeds < 0:
         parser.error("--seeds, --workers and --threads must be >= 1, --grid-seeds >= 0")
     parallel = {"n_threads": args.threads} if args.threads > 1 else {"n_workers": args.workers}
     where = f"{args.threads} threads" if args.threads > 1 else f"{args.workers} worker(s)"
     if args.video:
         _video_module()  # fail now, not after the evaluation
-    out = Path(args.out)
+    out = Path(args.out) if args.out else OUT[run]
     out.mkdir(parents=True, exist_ok=True)
-    entries = policies(Path(args.models))
-    tasks = TASKS
+    entries = headline_policies(Path(args.models)) if run == "headline" else policies(Path(args.models))
+    tasks = NAMED_TASKS if run == "headline" else TASKS
     if args.tasks:
-        unknown = sorted(set(args.tasks) - {t.name for t in TASKS})
+        unknown = sorted(set(args.tasks) - {t.name for t in tasks})
         if unknown:
-            parser.error(f"unknown task(s) {unknown}; the tasks are {[t.name for t in TASKS]}")
-        tasks = [t for t in TASKS if t.name in args.tasks]
+            more = "" if run != "headline" else " (the twice-duration rows with --all or --full)"
+            parser.error(f"unknown task(s) {unknown}; the tasks are {[t.name for t in tasks]}{more}")
+        tasks = [t for t in tasks if t.name in args.tasks]
     if args.policies:
         unknown = sorted(set(args.policies) - set(entries))
         if unknown:
-            parser.error(f"unknown polic(ies) {unknown}; the policies are {list(entries)}")
+            more = "" if run != "headline" else " (every policy with --all or --full)"
+            parser.error(f"unknown polic(ies) {unknown}; the policies are {list(entries)}{more}")
         entries = {n: e for n, e in entries.items() if n in args.policies}
     names = list(entries)
     seeds = evaluation_seeds(n_seeds)
     wall = time.perf_counter()
     total = len(names) * len(tasks) * n_seeds
     print(f"{len(names)} policies x {len(tasks)} tasks x {n_seeds} seeds = {total} episodes on {where}", flush=True)
-    from tqdm import tqdm
-
     journals = out / JOURNALS
     if args.restart and journals.is_dir():
         shutil.rmtree(journals)
-    run_fingerprint = fingerprint(entries, tasks, seeds, Path(args.models), args.grid_seeds)
+    run_fingerprint = fingerprint(entries, tasks, seeds, Path(args.models), grid_seeds)
 
     def journal(name: str) -> EpisodeJournal:
         try:
@@ -221,20 +276,21 @@ def main(argv=None) -> None:
                   flush=True)
         return j
 
-    with tqdm(total=total, unit="episode", file=sys.stderr, disable=None) as bar, journal("episodes") as j:
+    with journal("episodes") as j, progress(total, "episodes", initial=len(j.entries)) as bar:
         resumed = len(j.entries)
-        results = evaluate(entries, tasks, seeds, **parallel, trace_seeds=seeds[:1],
-                           progress=lambda done: bar.update(done - bar.n), journal=j)
+        results = evaluate(entries, tasks, seeds, **parallel, trace_seeds=seeds[:1], progress=bar.update_to,
+                           journal=j)
     grid_results = []
     front_tasks = [t for t in tasks if t.name in FRONTS]
-    if args.grid_seeds and not args.no_plots and front_tasks:
+    if grid_seeds and not args.no_plots and front_tasks:
         grid = tuned_fixed_offsets()["grid"]
         grid_policies = {f"{ref}:{a}:{p}": FixedOffsets(a, p, phase_reference=ref)
                          for ref, values in grid["rho_phi"].items() for a in grid["rho_a"] for p in values}
-        with (tqdm(total=len(grid_policies) * len(front_tasks) * args.grid_seeds, unit="episode", file=sys.stderr,
-                   disable=None, desc="fixed-offset grid") as bar, journal("grid") as j):
-            grid_results = evaluate(grid_policies, front_tasks, seeds[:args.grid_seeds], **parallel,
-                                    progress=lambda done: bar.update(done - bar.n), journal=j)
+        with (journal("grid") as j,
+              progress(len(grid_policies) * len(front_tasks) * grid_seeds, "fixed-offset grid episodes",
+                       initial=len(j.entries)) as bar):
+            grid_results = evaluate(grid_policies, front_tasks, seeds[:grid_seeds], **parallel,
+                                    progress=bar.update_to, journal=j)
     summary = {name: {task.name: summarize([r.record for r in results if r.policy == name and r.task == task.name])
                       for task in tasks} for name in names}
     episodes_s = time.perf_counter() - wall

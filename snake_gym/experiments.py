@@ -82,7 +82,7 @@ def rollout(sim: SnakePoleSim, controller, duration_s: float, *, ekf: GaitEKF | 
     offsets go through the one command law.  The run goes on after a fall (``fell`` marks it) and stops early,
     leaving NaN, if the physics diverges or the filter fails (``failed``).  ``fit_every = k > 0`` also fits the
     gait to the true joint angles every ``k`` steps (for scoring the estimator; it costs about 1.2 ms a fit,
-    ``scripts/bench_ekf.py``).
+    ``probes/bench_ekf.py``).
     """
     wall0 = time.perf_counter()
     dt = sim.config.control_dt_s

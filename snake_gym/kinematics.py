@@ -214,7 +214,7 @@ DEFAULT_AMPLITUDE_PER_NU = 3.0
 #: chain presses the wall by *opening*, towards the radius's peak at ``A = 2 nu``, where an amplitude offset
 #: widens the coil less and less: at ``A = 3 nu`` the robot slid over 2 cm in the settle at 4-6 of 6 start phases
 #: in 22, 26 and 30 cm pipes (0.2 rad press), at ``A = 4 nu`` at most 14 mm, at ``A = 5 nu`` at most 4 mm
-#: (``scripts/physics_settings.py --pipe-settles``)
+#: (``probes/physics_settings.py --pipe-settles``)
 #: (``tests/test_pipe.py`` checks the settle at ``A = 5 nu``).
 PIPE_AMPLITUDE_PER_NU = 5.0
 #: The inner diameters (m) the default robot spans along ``A = 5 nu`` at every one of the environments' 12 start
@@ -223,7 +223,7 @@ PIPE_AMPLITUDE_PER_NU = 5.0
 PIPE_DIAMETER_RANGE_M = (0.22, 0.38)
 #: The inner diameters (m) in which the default robot, placed there, also *grips* at every start phase: the
 #: settle (0.2 rad press) slides it less than 2 cm.  Measured every 2 cm at the 12 phases with the 24-stave wall
-#: (``scripts/physics_settings.py --pipe-settles``): at most 4.2 mm in 24-30 cm and 10.1 at 32; at 22 cm one
+#: (``probes/physics_settings.py --pipe-settles``): at most 4.2 mm in 24-30 cm and 10.1 at 32; at 22 cm one
 #: phase of 12 slid 37 mm (the joints near their range), at 34 cm one slid 25 mm, at 36 and 38 cm three slid up
 #: to 61 and 152 mm (barely one turn).  The pipe tasks and the ``test_pipe`` split stay inside it.
 PIPE_GRIP_RANGE_M = (0.24, 0.32)

@@ -16,7 +16,7 @@ must not change the pole, so each end of a constant stretch is either
 * neither (the top of the pole, or a narrowing above or below): there a cylinder one radius long ends the
   stretch, and the capsule's side stops where that cylinder starts, so the cap lies inside it.
 
-The union of the pieces is the same solid as one cylinder; ``scripts/physics_settings.py`` and
+The union of the pieces is the same solid as one cylinder; ``probes/physics_settings.py`` and
 ``tests/test_pole.py`` show the surfaces and the climbs agree.  ``primitive="cylinder"`` builds the old one.
 
 A :class:`PipeProfile` is the same profile read as a pipe's *inner* diameter: the robot climbs inside it,
@@ -27,7 +27,7 @@ touches the nominal bore at its middle, so the built bore is a regular polygon c
 inside it; with 24 staves the corners lie 0.86 % of the radius further out (1.1 mm on a 26 cm pipe), and two
 neighbouring faces meet at 165 degrees, far too open to catch a 5 cm module.  The staves cost time: a link near
 the wall overlaps several, and MuJoCo runs a capsule-box test for each (``scripts/benchmark.py`` measures the
-step against the pole's, ``scripts/physics_settings.py --pipe-staves-only`` the climb and the cost against the
+step against the pole's, ``probes/physics_settings.py --pipe-staves-only`` the climb and the cost against the
 number of staves).  Rays cast from the axis find the nominal radius (``tests/test_pipe.py``).
 """
 

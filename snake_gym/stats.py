@@ -20,7 +20,7 @@ Statistical Precipice" (NeurIPS 2021), whose library is rliable:
 Written here in numpy rather than taken from rliable 1.2.0, for two reasons: it does not import under pandas 3
 (its ``arch`` dependency breaks; ``arch`` 8 drops an argument rliable passes), and its bootstrap draws from
 numpy's global generator, where every draw here comes from a ``numpy.random.Generator`` the caller seeds.
-``tests/test_stats.py`` checks the figures against hand-computed cases; ``scripts/check_rliable.py`` compares
+``tests/test_stats.py`` checks the figures against hand-computed cases; ``probes/check_rliable.py`` compares
 the point estimates with rliable's in a virtual environment with pandas < 3.
 """
 

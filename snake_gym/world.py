@@ -4,7 +4,7 @@ Physics (method.md sections 1 and 5).  Capsule links with condim 4 (sliding and 
 is free, as a round module rolls on a pole), an elliptic friction cone and ``impratio`` 10 so that a squeezed
 grip holds with little creep, the ``implicitfast`` integrator for the servo and back-EMF damping, gravity
 9.81 m/s^2, a 2.5 ms step, MuJoCo's sparse Jacobian (the same results as dense, faster), and the pole's
-constant stretches built from capsules (:mod:`snake_gym.pole`).  ``scripts/physics_settings.py`` is the
+constant stretches built from capsules (:mod:`snake_gym.pole`).  ``probes/physics_settings.py`` is the
 evidence for the step and the options.  Nothing pushes the robot along the pole: it climbs only if rolling
 inside a helix that squeezes the pole, with friction, makes it climb.
 
@@ -29,7 +29,7 @@ CONTROL_DT_S = 0.05
 
 # The ranges of the simulation's settings, defined once: SimConfig checks them, and so do the environments
 # (naming their own arguments) and the domain randomisation (its ranges).
-#: Longest physics step (s) taken; the default 2.5 ms and the 1-5 ms checked (scripts/physics_settings.py)
+#: Longest physics step (s) taken; the default 2.5 ms and the 1-5 ms checked (probes/physics_settings.py)
 #: lie well inside it.
 MAX_PHYSICS_DT_S = 0.01
 #: Longest control period (s): 20 times the paper's 50 ms.  Far longer ones overflowed MuJoCo's step count
@@ -50,7 +50,7 @@ class SimConfig:
         robot: the snake.
         pole: the pole's diameter profile.
         physics_dt_s: MuJoCo time step.  2.5 ms, the coarsest step dividing the 50 ms period whose results
-            stay within 2 % (climb speeds) and 5 % (held forces) of a 1 ms step (``scripts/physics_settings.py``).
+            stay within 2 % (climb speeds) and 5 % (held forces) of a 1 ms step (``probes/physics_settings.py``).
         control_dt_s: command and feedback period (0.05 s: the paper's ~20 Hz); a multiple of the physics step.
         encoder_noise_rad: standard deviation of the Gaussian noise on every reported joint angle.
         feedback_latency_s: age of the reported joint angles at the end of a control period (s): the encoders

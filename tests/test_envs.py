@@ -372,7 +372,7 @@ def test_falling_terminates_without_an_exception():
 
 
 def test_a_fall_from_high_up_forfeits_the_height_climbed():
-    """Open loop over the widening taper climbs about a metre, then lets go of the pole (scripts/
+    """Open loop over the widening taper climbs about a metre, then lets go of the pole (probes/
     constant_policies.py): the fall gives back what the climb earned."""
     env = make("SnakeGym/PoleTaper-v1", diameters=(0.05, 0.10), phase_reference="command")
     action = env.unwrapped.action_from_offsets(snake_gym.PAPER_RHO_A, 0.05)

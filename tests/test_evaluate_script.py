@@ -17,17 +17,17 @@ from snake_gym.learned import LearnedPolicy, find_learned_policies, learning_cur
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "scripts" / "evaluate.py"
-TINY = ["--tasks", "PoleClimb-v1", "PoleHeld-v1", "--seeds", "2", "--grid-seeds", "1", "--workers", "2"]
+TINY = ["--all", "--tasks", "PoleClimb-v1", "PoleHeld-v1", "--seeds", "2", "--grid-seeds", "1", "--workers", "2"]
 
 
-def save_untrained_model(folder: Path) -> None:
+def save_untrained_model(folder: Path, env_id: str = "SnakeGym/PoleClimb-v1") -> None:
     from stable_baselines3 import PPO
 
     folder.mkdir(parents=True)
     env = gym.make("SnakeGym/PoleClimb-v1", phase_reference="estimate", max_rho_phi=0.2)
     PPO("MlpPolicy", env, n_steps=8, batch_size=8, seed=0, device="cpu").save(folder / "model.zip")
     (folder / "metadata.json").write_text(json.dumps({
-        "algorithm": "PPO", "env_id": "SnakeGym/PoleClimb-v1",
+        "algorithm": "PPO", "env_id": env_id,
         "env_kwargs": {"phase_reference": "estimate", "max_rho_phi": 0.2, "pole_diameter": 0.1}}))
     (folder / "learning_curve.csv").write_text("timesteps,mean_return\n0,1.0\n100,2.5\n200,3.0\n")
 
@@ -83,6 +83,41 @@ def test_the_evaluation_script_writes_its_tables_and_plots(tmp_path):
                 and not line.startswith("| policy")] == policies
     assert "hand force (N)" in table.split("### PoleHeld-v1")[1]
     assert "PoleClimb-v1" in proc.stdout and "best fixed rho" in proc.stdout
+    # stderr is not a terminal here: progress comes as lines, the last at the end
+    lines = [line for line in proc.stderr.splitlines() if line.startswith("episodes: ")]
+    assert lines[0].startswith(f"episodes: 0/{len(rows)} (0 %)") and lines[-1].endswith("done")
+    assert len(lines) >= 2 and "s left" in proc.stderr
+
+
+def test_the_default_run_is_the_headline_comparison(tmp_path):
+    """Without --all or --full: the generalists found (not the specialists), the best single fixed rho, the
+    per-task fixed rho and the paper's three, on the named tasks only, without the fronts; progress lines
+    at every tenth of the episodes when stderr is not a terminal."""
+    save_untrained_model(tmp_path / "models" / "specialist")
+    save_untrained_model(tmp_path / "models" / "generalist", env_id=snake_gym.FAMILY_ID)
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, str(SCRIPT), "--tasks", "PoleClimb-v1", "PoleClimb-v1 x2", "--seeds", "2",
+                           "--models", str(tmp_path / "models"), "--out", str(out), "--workers", "2"],
+                          capture_output=True, text=True, cwd=ROOT, timeout=600)
+    # the twice-duration rows are not part of the headline
+    assert proc.returncode == 2 and "PoleClimb-v1 x2" in proc.stderr
+    proc = subprocess.run([sys.executable, str(SCRIPT), "--tasks", "PoleClimb-v1", "--seeds", "2",
+                           "--models", str(tmp_path / "models"), "--out", str(out), "--workers", "2"],
+                          capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    with open(out / "episodes.csv") as f:
+        rows = list(csv.DictReader(f))
+    policies = ["learned: generalist", "fixed rho (family)", "most successful fixed rho", "open loop",
+                "IV-A curvature compliance", "IV-B position compliance"]
+    assert list(dict.fromkeys(r["policy"] for r in rows)) == policies and len(rows) == 12
+    assert not list(out.glob("front_*.png")) and (out / "bars.png").is_file()
+    # 12 episodes: a line at 0 and at each tenth passed (2, 3, 4, 5, 6, 8, 9, 10, 11, 12 episodes)
+    lines = [line for line in proc.stderr.splitlines() if line.startswith("episodes: ")]
+    done = [int(line.split()[1].split("/")[0]) for line in lines]
+    assert done == [0, 2, 3, 4, 5, 6, 8, 9, 10, 11, 12], proc.stderr
+    assert all(" s elapsed" in line for line in lines) and all("s left" in line for line in lines[1:-1])
+    family = json.loads((out / "summary.json").read_text())["policies"]["fixed rho (family)"]
+    assert "family_fixed_offsets" in family
 
 
 def test_bad_arguments_are_refused():

@@ -133,7 +133,7 @@ def test_ekf_tracks_the_true_shape_in_simulation():
 
 def test_physics_step_is_converged():
     """The default step against a 1 ms reference, under both paper controllers (the speed issue's limit is 2 %;
-    ``scripts/physics_settings.py`` measures it over three starts)."""
+    ``probes/physics_settings.py`` measures it over three starts)."""
     for controller in (CurvatureCompliance(rho_a=0.1, phi_rate=1.0), PositionCompliance(0.1, 0.05)):
         speeds = []
         for dt in (SimConfig().physics_dt_s, 0.001):

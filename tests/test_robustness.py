@@ -175,7 +175,7 @@ def digest_of(path: Path) -> str:
 
 
 def test_the_evaluation_script_gives_identical_files_run_to_run(tmp_path):
-    tiny = ["--tasks", "PoleClimb-v1", "--seeds", "2", "--grid-seeds", "0", "--no-plots",
+    tiny = ["--all", "--tasks", "PoleClimb-v1", "--seeds", "2", "--grid-seeds", "0", "--no-plots",
             "--policies", "IV-B position compliance", "best fixed rho"]
     digests = []
     for run, workers in (("a", "1"), ("b", "2")):

@@ -244,7 +244,7 @@ def test_capsule_and_cylinder_poles_give_the_same_contacts():
     """The capsule pole is the cylinder pole's solid (tests/test_pole.py); here its contacts.  The two colliders
     find the same contacts to within micrometres of depth, so a link that only grazes the pole (depth near 0)
     may count in one and not the other, and the runs drift apart by a fraction of a millimetre: the climb, the
-    contact count and the squeeze agree to the tolerances below over 3 s (scripts/physics_settings.py: whole
+    contact count and the squeeze agree to the tolerances below over 3 s (probes/physics_settings.py: whole
     runs agree to 5 digits in climb speed and 0.65 % in median contact force)."""
     runs = [_contact_record(SnakePoleSim(SimConfig(pole_primitive=p), seed=0)) for p in ("capsule", "cylinder")]
     (capsule_z, capsule_n, capsule_f, capsule_pen), (cyl_z, cyl_n, cyl_f, cyl_pen) = (r.T for r in runs)

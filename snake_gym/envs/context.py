@@ -40,7 +40,7 @@ reaches 1.096 m (measured at each diameter's window ends and middle, at the 12 s
 robot spans at its start would leave no task.  On a constant pole it is placed along
 the ray ``A = 3 nu`` (``nu=None``, as ``PoleClimb``); a pole with changes is climbed at one ``nu`` (only ``A``
 adapts), ``WINDOW_FRACTION`` of the way up the window that wraps all its diameters at every start phase,
-read from the shipped table (``snake_gym/envs/data/wrap_windows.json``, ``scripts/wrap_windows.py``), so no
+read from the shipped table (``snake_gym/envs/data/wrap_windows.json``, ``probes/wrap_windows.py``), so no
 draw has to solve for it.  Poles reach 3 m above their last change (4 m when constant), more than any
 controller here climbs in twice the longest episode.  Pipes (``test_pipe`` and the pipe tasks) differ: a
 constant pipe is placed along ``A = 5 nu`` (:func:`~snake_gym.kinematics.helix_for_pipe`), a pipe with changes
@@ -71,7 +71,7 @@ from snake_gym.setups import (
     TRANSITION_STEP_M,
 )
 
-#: The shipped table of the spatial frequencies that wrap each diameter (``scripts/wrap_windows.py``).
+#: The shipped table of the spatial frequencies that wrap each diameter (``probes/wrap_windows.py``).
 WRAP_WINDOWS_PATH = Path(__file__).with_name("data") / "wrap_windows.json"
 #: The diameters the table covers (m): 4-20 cm every 5 mm.
 WRAP_WINDOW_GRID_M = tuple(round(0.04 + 0.005 * k, 4) for k in range(33))

@@ -42,7 +42,7 @@ from snake_gym.gait import HALF_PI, HelixGait, canonical_alpha
 
 #: Process noise intensities (psi_phi, psi_A, psi_nu).  psi_phi is ten times the paper's upper value 1e-2 so
 #: that a 1 rad/s roll lags by well under the position-compliance offset (lag against psi_phi is measured by
-#: ``scripts/bench_ekf.py --lag``); psi_A and psi_nu sit in the paper's 1e-2..1e-3 range.
+#: ``probes/bench_ekf.py --lag``); psi_A and psi_nu sit in the paper's 1e-2..1e-3 range.
 DEFAULT_PSI = (1e-1, 1e-2, 1e-3)
 #: Encoder variance (rad^2): the paper's sigma = 1e-4, i.e. 0.01 rad standard deviation.
 DEFAULT_SIGMA = 1e-4

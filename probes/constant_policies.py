@@ -1,6 +1,6 @@
 """The paper's controllers as constant actions on every registered task: returns, successes, reward terms.
 
-    python scripts/constant_policies.py [--seeds 3]
+    python probes/constant_policies.py [--seeds 3]
 
 The tasks are the registered ids at their defaults, and the widening (5 -> 10 cm) step and taper over longer
 episodes (60 and 80 s).  Each

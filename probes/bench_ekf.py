@@ -1,6 +1,6 @@
 """Benchmark: the cost of the gait EKF, and (``--lag``) the phase lag it leaves against psi_phi.
 
-    python scripts/bench_ekf.py [--steps 20000] [--repeats 5] [--lag] [--batched 2 8 16]
+    python probes/bench_ekf.py [--steps 20000] [--repeats 5] [--lag] [--batched 2 8 16]
 
 Prints the median over repeats of the wall time per call, on one core.  ``--batched N ...`` times one
 predict + update of N filters as stacked numpy calls (:func:`batched_step`, what a vector environment could do

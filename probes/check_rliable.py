@@ -1,7 +1,7 @@
 """Compare snake_gym.stats with rliable (Agarwal et al. 2021) on seeded score matrices.
 
     python3 -m venv /tmp/rliable && /tmp/rliable/bin/pip install rliable 'pandas<3'
-    python scripts/check_rliable.py --python /tmp/rliable/bin/python [--out docs/evaluation/check_rliable.md]
+    python probes/check_rliable.py --python /tmp/rliable/bin/python [--out docs/evaluation/check_rliable.md]
 
 rliable 1.2.0 does not import under pandas 3, so it runs in its own virtual environment (``--python``), fed
 the same matrices as JSON.  The point estimates (IQM, mean, probability of improvement, performance profile)
@@ -80,7 +80,7 @@ def main(argv=None) -> int:
     rng = np.random.default_rng(0)
     lines = [f"snake_gym.stats against rliable {version[0] if version else '?'} (pandas "
              f"{version[1] if len(version) > 1 else '?'}), on {args.cases} seeded matrices "
-             f"(`python scripts/check_rliable.py --cases {args.cases}`): largest differences.", "",
+             f"(`python probes/check_rliable.py --cases {args.cases}`): largest differences.", "",
              "| case | runs x contexts | IQM | mean | P(X > Y) | profile | IQM interval ends | mean interval ends | "
              "P(X > Y) interval ends |", "|---|---|---|---|---|---|---|---|---|"]
     worst_point = worst_interval = 0.0

@@ -1,6 +1,6 @@
 """Check that the training hyperparameter files train unchanged in rl-zoo3.
 
-    python scripts/check_rl_zoo3.py [--python /path/to/venv/bin/python] [--steps 512]
+    python probes/check_rl_zoo3.py [--python /path/to/venv/bin/python] [--steps 512]
 
 rl-zoo3 is an optional, separate install (it pins pillow below 12 through moviepy, so keep it in its own
 environment: ``python -m venv zoo && zoo/bin/pip install torch==2.13.0 rl_zoo3 -e .``).  For every algorithm

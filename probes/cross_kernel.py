@@ -1,6 +1,6 @@
 """The same evaluation under other floating-point kernels: how far the results move when the machine changes.
 
-    python scripts/cross_kernel.py [--seeds 5] [--tasks ID ...] [--policies NAME ...] [--workers 2]
+    python probes/cross_kernel.py [--seeds 5] [--tasks ID ...] [--policies NAME ...] [--workers 2]
 
 Runs the evaluation once with this machine's own kernels and once under each variant of
 :func:`snake_gym.reproducibility.kernel_variants` (OpenBLAS's Haswell and Sandybridge kernels, numpy without
@@ -54,7 +54,7 @@ def main(argv=None) -> None:
     base = runs["this machine"]
     lines = [table(runs)]
     n = len(base["episodes"])
-    command = shlex.join(["python", "scripts/cross_kernel.py", *(argv if argv is not None else sys.argv[1:])])
+    command = shlex.join(["python", "probes/cross_kernel.py", *(argv if argv is not None else sys.argv[1:])])
     lines.append(f"\n{n} episodes per run ({len(policies)} policies x {len(args.tasks)} tasks x {len(seeds)} "
                  f"seeds), {time.perf_counter() - wall:.0f} s, `{command}`, at commit {commit()[:12]}; "
                  f"{describe(stack())}.")

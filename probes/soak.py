@@ -1,7 +1,7 @@
 """Soak benchmark: many environment steps with random actions and resets across every task, to find leaks,
 warnings and exceptions that short tests miss.
 
-    python scripts/soak.py [--steps 100000] [--modes nominal randomized] [--seed 0] [--out outputs/soak]
+    python probes/soak.py [--steps 100000] [--modes nominal randomized] [--seed 0] [--out outputs/soak]
 
 For each mode it builds one environment of every registered id (``snake_gym.ENV_IDS``) and steps them in
 turn, 100 steps at a time, until ``--steps`` steps in all have been taken in that mode.  Each episode is, at
@@ -189,7 +189,7 @@ def main(argv=None) -> int:
     text = table(records)
     print(text)
     args.out.mkdir(parents=True, exist_ok=True)
-    meta = {"command": shlex.join(["python", "scripts/soak.py", *(argv if argv is not None else sys.argv[1:])]),
+    meta = {"command": shlex.join(["python", "probes/soak.py", *(argv if argv is not None else sys.argv[1:])]),
             "seed": args.seed, "python": sys.version.split()[0], "records": records}
     write_text(args.out / "soak.json", json.dumps(meta, indent=1))
     write_text(args.out / "soak.md", f"# Soak run\n\n`{meta['command']}`\n\n{text}\n")

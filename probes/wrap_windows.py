@@ -7,8 +7,8 @@ environments' start phases ``k pi / 12``: below ``nu_low`` the narrow pole would
 ``A`` adapts) if and only if the windows of its diameters overlap; :mod:`snake_gym.envs.context` reads the table
 to draw such poles without solving a single placement.  The edges are found by bisection to 1e-4 rad/joint.
 
-    python scripts/wrap_windows.py            # writes snake_gym/envs/data/wrap_windows.json (about 8 min)
-    python scripts/wrap_windows.py --check 5  # re-solves 5 random entries and compares (a minute)
+    python probes/wrap_windows.py            # writes snake_gym/envs/data/wrap_windows.json (about 8 min)
+    python probes/wrap_windows.py --check 5  # re-solves 5 random entries and compares (a minute)
 """
 
 from __future__ import annotations
@@ -82,7 +82,7 @@ def main(argv=None) -> int:
         windows = list(pool.map(window, diameters))
     for d, w in zip(diameters, windows):
         print(f"{d:.3f} m: {w}")
-    record = {"command": "python scripts/wrap_windows.py", "tolerance_rad_per_joint": TOLERANCE,
+    record = {"command": "python probes/wrap_windows.py", "tolerance_rad_per_joint": TOLERANCE,
               "wall_s": time.perf_counter() - started, "commit": commit(), "stack": stack(),
               "windows": {f"{d:.4f}": (None if w is None else [round(w[0], 6), round(w[1], 6)])
                           for d, w in zip(diameters, windows)}}

@@ -1,7 +1,7 @@
 """Mutation scores per module from mutmut's results, over the functions the robustness issue names.
 
     mutmut run --max-children 2 <the patterns below>   # see pyproject.toml's [tool.mutmut]
-    python scripts/mutation_scores.py [--results FILE]  # FILE: the output of `mutmut results --all true`
+    python probes/mutation_scores.py [--results FILE]  # FILE: the output of `mutmut results --all true`
 
 Prints, per module, killed / (killed + survived + no tests) over the functions in :data:`SCOPE` (a
 timeout counts as killed; mutants not yet run are listed as such), then every surviving mutant's name.

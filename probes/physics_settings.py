@@ -1,7 +1,7 @@
 """Which physics settings keep the simulation's results, and what each costs: the evidence behind the defaults.
 
-    python scripts/physics_settings.py [--starts 3] [--json out.json] [--widening] [--pipe-staves]
-    python scripts/physics_settings.py --pipe-staves-only | --pipe-settles
+    python probes/physics_settings.py [--starts 3] [--json out.json] [--widening] [--pipe-staves]
+    python probes/physics_settings.py --pipe-staves-only | --pipe-settles
 
 Two tables, each run from the same placements and noise seeds (start ``k``: phase ``k pi/3``, seed ``k``):
 
