@@ -78,10 +78,11 @@ from baselines import (  # noqa: E402
     tuned_fixed_offsets,
 )
 from snake_gym.atomic_files import replacing, write_text  # noqa: E402
+from snake_gym.envs.context import NAMED_CONTEXTS  # noqa: E402
 from snake_gym.evaluation import (  # noqa: E402
     EpisodeJournal,
-    code_digest,
     Task,
+    code_digest,
     evaluate,
     evaluation_seeds,
     make_env,
@@ -89,7 +90,6 @@ from snake_gym.evaluation import (  # noqa: E402
     run_episode,
     summarize,
 )
-from snake_gym.envs.context import NAMED_CONTEXTS  # noqa: E402
 from snake_gym.learned import find_learned_policies  # noqa: E402
 from snake_gym.progress import progress  # noqa: E402
 from snake_gym.provenance import commit, describe, stack  # noqa: E402

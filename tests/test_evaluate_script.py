@@ -12,7 +12,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import snake_gym  # noqa: F401
+import snake_gym
 from snake_gym.learned import LearnedPolicy, find_learned_policies, learning_curve
 
 ROOT = Path(__file__).resolve().parents[1]
