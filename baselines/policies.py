@@ -37,7 +37,8 @@ class FixedOffsets:
         rho_a: amplitude offset, added to ``amplitude_reference`` (``"estimate"`` or ``"placement"``).
         rho_phi: phase offset, added to ``phase_reference`` (``"estimate"``; or ``"command"``, where it is the
             phase step per control period, ``phi_rate * control_dt``).
-        max_rho_a, max_rho_phi: the environment's action bounds (rad), passed to it in ``env_kwargs``.
+        max_rho_a: the environment's bound on ``rho_A`` at action +-1 (rad), passed to it in ``env_kwargs``.
+        max_rho_phi: the same for ``rho_phi`` (rad).
         control_dt: the environment's control period (s), passed to it as well.
 
     Raises:

@@ -58,11 +58,14 @@ def neighbourhood(point) -> list[tuple[str, float, float]]:
 
 
 def policy_of(point) -> FixedOffsets:
+    """The :class:`~baselines.FixedOffsets` policy of a grid row or point (its phase reference, ``rho_a`` and
+    ``rho_phi``, rad)."""
     reference, rho_a, rho_phi = point_key(point)
     return FixedOffsets(rho_a, rho_phi, phase_reference=reference)
 
 
 def point_name(point) -> str:
+    """A grid row's or point's name, ``<phase_reference>:<rho_a>:<rho_phi>`` (``estimate:0.1:0.125``, say)."""
     reference, rho_a, rho_phi = point_key(point)
     return f"{reference}:{rho_a:g}:{rho_phi:g}"
 

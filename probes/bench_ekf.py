@@ -6,8 +6,8 @@ Prints the median over repeats of the wall time per call, on one core.  ``--batc
 predict + update of N filters as stacked numpy calls (:func:`batched_step`, what a vector environment could do
 instead of N filter steps) against N steps of :class:`GaitEKF`, and says how far the stacked arithmetic's
 results are from the filter's (the thread vector env keeps each world bit for bit the single environment's,
-so it steps the filters one by one; README, "Speed").  At 20 Hz feedback the budget per step
-is 50 ms.  Figures are machine dependent; the README quotes the ones measured on the project's machine.
+so it steps the filters one by one; docs/speed.md).  At 20 Hz feedback the budget per step
+is 50 ms.  Figures are machine dependent; docs/speed.md quotes the ones measured on the project's machine.
 """
 
 from __future__ import annotations
@@ -124,7 +124,7 @@ def main(argv=None) -> None:
     for name, us in rows:
         print(f"{name:36s} {us:10.1f}")
     print(f"EKF step uses {rows[0][1] / 50e3:.3%} of a 20 Hz control period")
-    print(f"Measured on {describe(stack())}")  # OPENBLAS_NUM_THREADS=N sets the BLAS threads (README, "Speed")
+    print(f"Measured on {describe(stack())}")  # OPENBLAS_NUM_THREADS=N sets the BLAS threads (docs/speed.md)
 
     if args.batched is not None:
         print("\none predict + update of N filters, one by one (GaitEKF.step) and stacked (batched_step):")

@@ -7,7 +7,7 @@ Runs the evaluation once with this machine's own kernels and once under each var
 AVX-512), each in a fresh interpreter, and prints, against the machine's own run: whether every episode is
 identical, the episodes whose success or fall changed, and the largest change of a return among the episodes
 that did not fall and among those that did.  Writes ``outputs/cross_kernel/cross_kernel.json`` (every episode of
-every run, with the machine and versions).  The README's "Reproducibility" quotes its figures.
+every run, with the machine and versions).  docs/reproducibility.md quotes its figures.
 """
 
 from __future__ import annotations

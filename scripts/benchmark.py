@@ -786,7 +786,7 @@ def main(argv=None) -> None:
         parser.error("--vector-ns must be at least 1, --memory-worlds at least 2")
     results = run(args.seconds, args.repeats, args.vector_window, args.vector_rounds, args.ppo_steps,
                   tuple(args.vector_ns), args.memory_worlds)
-    results["stack"] = stack()  # the figures are this machine's (README, "Speed")
+    results["stack"] = stack()  # the figures are this machine's (docs/speed.md)
     table = markdown(results) + f"\n\nMeasured on {describe(results['stack'])}."
     print(table)
     out = Path(args.out)

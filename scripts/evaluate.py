@@ -99,6 +99,7 @@ from snake_gym.report import (  # noqa: E402
     front_plot,
     learning_curve_plot,
     markdown_tables,
+    success_table,
     trace_plots,
     write_files,
 )
@@ -300,9 +301,12 @@ def main(argv=None) -> None:
             "threads": args.threads, "cpu_count": os.cpu_count(), "wall_s": round(episodes_s, 1), "snake_gym": snake_gym.__version__,
             "resumed_episodes": resumed, "commit": commit(), "stack": stack()}
     tables = markdown_tables(summary, names, tasks, n_seeds)
+    headline = success_table(summary, names, [t.name for t in tasks])
     write_text(out / "summary.md", f"# Evaluation\n\n`{meta['command']}`, {episodes_s:.0f} s on {where}, "
                                     f"at commit {meta['commit'][:12]}.\n\nMachine and versions: "
-                                    f"{describe(meta['stack'])}.\n\n{tables}")
+                                    f"{describe(meta['stack'])}.\n\n## Success\n\nSuccess % [95 % bootstrap "
+                                    f"interval] over {n_seeds} episodes a cell:\n\n{headline}\n## Every metric\n\n"
+                                    f"{tables}")
     write_files(out, results, summary, names, tasks, meta)
     print(tables)
     written = ["summary.md", "summary.csv", "summary.json", "episodes.csv"]

@@ -15,7 +15,7 @@ named and merges them into the existing file (the other tasks' entries, and the 
 commit that produced them, are kept; each task's entry names its own command and commit).  The file records
 the machine and versions it was made with (``stack``).  ``--verify`` tunes nothing: it reruns every task's two
 winners on the file's seeds and says whether each episode is identical, or within the reproducibility
-contract (README, "Reproducibility"); when all are identical it records this machine under ``verified_on``.
+contract (docs/reproducibility.md); when all are identical it records this machine under ``verified_on``.
 """
 
 from __future__ import annotations
@@ -63,8 +63,8 @@ def verify(out: Path, workers: int) -> None:
         if not same:
             moved.append(key)
     if moved:
-        print(f"{len(moved)} of {len(rows)} winners differ on this machine and these versions (README, "
-              f"\"Reproducibility\"): {out} is not changed")
+        print(f"{len(moved)} of {len(rows)} winners differ on this machine and these versions ("
+              f"docs/reproducibility.md): {out} is not changed")
         return
     record["verified_on"] = {"date": datetime.date.today().isoformat(), "commit": commit(), "stack": stack(),
                              "what": "every task's best and most successful grid point rerun on the file's "

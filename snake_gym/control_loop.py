@@ -78,8 +78,10 @@ def commanded_gait(estimate_alpha, previous_command, placement_alpha, rho_a: flo
         estimate_alpha: the filter's ``(phi, A, nu)``.
         previous_command: the last commanded gait (the placement gait before the first command).
         placement_alpha: the gait the robot was placed with.
-        rho_a, rho_phi: offsets (rad); with ``phase_reference="command"`` ``rho_phi`` is this period's phase step.
-        press_sign, climb_sign: the wall's signs (+1 round a pole, -1 inside a pipe; module docstring).
+        rho_a: the amplitude offset (rad).
+        rho_phi: the phase offset (rad); with ``phase_reference="command"`` this period's phase step.
+        press_sign: the wall's sign of the press (+1 round a pole, -1 inside a pipe; module docstring).
+        climb_sign: the wall's sign of the climb (+1 round a pole, -1 inside a pipe).
     """
     if phase_reference == "estimate":
         phi = float(estimate_alpha[0]) + climb_sign * rho_phi
@@ -131,7 +133,8 @@ class GaitControlLoop:
 
     Args:
         sim: the world (``loop.sim`` may be replaced by a rebuilt one between episodes, as a drawn world is).
-        phase_reference, amplitude_reference: what the offsets are added to (module docstring).
+        phase_reference: what the phase offset is added to (module docstring).
+        amplitude_reference: what the amplitude offset is added to (module docstring).
         ekf: the filter; by default :meth:`GaitEKF.from_encoder_std` with the simulator's encoder noise.
 
     Raises:

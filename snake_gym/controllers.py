@@ -94,7 +94,7 @@ class PositionCompliance(GaitOffsetController):
     """``A_cmd = A_est + rho_A`` and ``phi_cmd = phi_est + rho_phi``.
 
     The default ``rho_phi`` = :data:`~snake_gym.gait.PAPER_RHO_PHI` = 0.05 rad is the paper's number read in
-    radians, the reading the simulated hold supports (README); read in cycles it would be
+    radians, the reading the simulated hold supports (the docs); read in cycles it would be
     ``PAPER_RHO_PHI_RAD`` = 0.314 rad."""
 
     def __init__(self, rho_a: float = PAPER_RHO_A, rho_phi: float = PAPER_RHO_PHI):

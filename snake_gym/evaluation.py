@@ -407,6 +407,7 @@ class EpisodeJournal:
         self.entries[key] = result
 
     def close(self) -> None:
+        """Close the file (every entry is already on disk)."""
         self._file.close()
 
     def __enter__(self):

@@ -3,7 +3,7 @@
 :func:`rollout` runs the loop the paper's robot runs at 20 Hz (measured joint angles -> :class:`GaitEKF` ->
 controller's offsets -> commanded gait -> servos; :mod:`snake_gym.control_loop`, the environments' loop too)
 and records what a figure or a test needs.  :func:`climb_speed`
-and friends turn a record into the numbers the README reports.
+and friends turn a record into the numbers the docs report.
 """
 
 from __future__ import annotations

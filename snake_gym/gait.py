@@ -22,7 +22,7 @@ Conventions (stated once for the whole package)
   unit: ``nu = 0.015`` cycles/module = 0.0942 rad/joint and ``rho_phi = 0.05`` cycles = 0.314 rad.  Read as
   radians, ``nu = 0.015`` would twist the whole 16-joint body by only 0.24 rad: no helix wraps a pole with
   that.  The amplitude offset ``rho_A = 0.1`` is an angle and stays 0.1 rad.  The constants below carry
-  both forms.  What the simulation shows (README, "The paper's units"): only the cycles reading of ``nu``
+  both forms.  What the simulation shows (docs/paper.md, "The paper's units"): only the cycles reading of ``nu``
   makes a helix, though the paper's value belongs to its own robot; for ``rho_phi`` the radian reading
   (0.05 rad) climbs and is held with the least force, while 0.314 rad pushes a hand with about 500 N.
 * **Canonical domain.**  The helix gait has exact twins (same joint angles, different parameters), derived
@@ -63,7 +63,7 @@ PAPER_RHO_PHI_RAD = float(cycles_to_rad(PAPER_RHO_PHI_CYCLES))
 
 #: The project's reading of the paper's controller offsets, in radians, used as the defaults of its controllers
 #: and environments: ``rho_A = 0.1`` rad, and ``rho_phi = 0.05`` read as radians, the reading under which the
-#: simulated hold halts with the least force (README, "The paper's units"); the cycles reading is
+#: simulated hold halts with the least force (docs/paper.md, "The paper's units"); the cycles reading is
 #: :data:`PAPER_RHO_PHI_RAD`.
 PAPER_RHO_A = 0.1  # an amplitude, so an angle in radians in either reading
 PAPER_RHO_PHI = 0.05

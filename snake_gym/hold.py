@@ -122,8 +122,8 @@ class Hold:
     """The hold of a built world at run time (its MJCF from :func:`hold_mjcf`).
 
     Args:
-        model, data: the world's MuJoCo model and data (the hold writes the hand's grip limits into the model
-            and its mocap pose, joints and the equality's state into the data).
+        model: the world's MuJoCo model (the hold writes the hand's grip limits into it).
+        data: the world's MuJoCo data (the hold writes its mocap pose, joints and the equality's state into it).
         config: the hold.
         robot: the robot (the module's size sets the held point and the twist grip).
     """

@@ -85,6 +85,7 @@ class PoleProfile:
 
     @classmethod
     def constant(cls, diameter_m: float, height_m: float = DEFAULT_POLE_HEIGHT_M) -> "PoleProfile":
+        """A profile of one diameter ``diameter_m`` (m) from the ground to ``height_m`` (m)."""
         return cls((0.0, float(height_m)), (float(diameter_m), float(diameter_m)))
 
     @classmethod
@@ -108,6 +109,7 @@ class PoleProfile:
 
     @property
     def top_m(self) -> float:
+        """Height of the top of the pole (m): the last of ``height_m``."""
         return float(self.height_m[-1])
 
     def diameter_at(self, z_m):

@@ -3,7 +3,7 @@
 Every results file the project writes carries :func:`stack` (``summary.json``, ``fixed_offsets.json``, a
 trained model's ``metadata.json``, the benchmark's output), because the figures depend on them: the BLAS
 kernel OpenBLAS selects for the CPU changes the last bits of the filter's products, and the contacts amplify
-them into a different episode (the README's "Reproducibility" says what holds where).
+them into a different episode (docs/reproducibility.md says what holds where).
 
     >>> from snake_gym.provenance import stack, describe
     >>> print(describe(stack()))  # doctest: +SKIP

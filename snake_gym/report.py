@@ -63,6 +63,16 @@ def markdown_tables(summary: dict, names, tasks, n_seeds: int, episodes: str | N
     return "\n".join(lines) + "\n"
 
 
+def success_table(summary: dict, names, tasks) -> str:
+    """One Markdown table of the success rate (%, with its 95 % bootstrap interval): a row per policy of
+    ``names``, a column per task, from :func:`~snake_gym.evaluation.summarize` cells ``summary[policy][task]``
+    (``tasks``: names).  The headline of an evaluation, as the README shows it."""
+    lines = ["| policy | " + " | ".join(tasks) + " |", "|---" * (len(tasks) + 1) + "|"]
+    for name in names:
+        lines.append(f"| {name} | " + " | ".join(fmt(summary[name][t]["success"], 100, 0) for t in tasks) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def write_files(out: Path, results, summary: dict, names, tasks, meta: dict, extra: dict | None = None) -> None:
     """``episodes.csv`` (a row per :class:`~snake_gym.evaluation.EpisodeResult` of ``results``, with the
     columns of ``extra``, ``{column: values parallel to results}``, at the end), ``summary.csv`` (a row per
@@ -138,6 +148,10 @@ def pareto(points):
 
 
 def front_plot(plt, task: str, grid_results, summary: dict, names, path: Path) -> None:
+    """The plot at ``path`` of climb speed (cm/s) against ``task``'s cost (:data:`FRONTS`): the fixed-offset grid
+    points of ``grid_results`` (their episodes' means; a point with any fall is left out and counted in the
+    title), their Pareto front (:func:`pareto`), and each policy of ``names`` from its ``summary`` cell with its
+    intervals; ``plt`` is ``matplotlib.pyplot`` under a non-interactive backend."""
     metric, field_name, xlabel, log, limit = FRONTS[task]
     cells, fell = {}, 0
     for r in grid_results:
@@ -181,6 +195,10 @@ def front_plot(plt, task: str, grid_results, summary: dict, names, path: Path) -
 
 
 def trace_plots(plt, results, names, out: Path) -> list[str]:
+    """``traces_transition.png``, ``traces_widening.png`` and ``traces_held.png`` in ``out``, from the traces of
+    ``results`` (a line per policy of ``names``): estimated and commanded amplitude or phase (rad), height (m)
+    and the hand's force (N) against time (s), as the paper's Fig. 5 and 6; a plot whose task has no trace is
+    skipped.  Returns the names of the files written."""
     traces = {(r.policy, r.task): r.record.trace for r in results if r.record.trace is not None}
     specs = {
         "transition": ("PoleTransition-v1", [("A (rad)", lambda t: t["alpha_est"][:, 1], lambda t: t["alpha_cmd"][:, 1]),

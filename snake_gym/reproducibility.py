@@ -11,7 +11,7 @@ got with its default kernel: 108.75545936590784 on PoleClimb's six tuning seeds.
 
 :func:`kernel_variants` names the variants this machine can run, :func:`run_variant` evaluates in a
 subprocess under one, :func:`compare` says how two runs differ.  ``probes/cross_kernel.py`` is the command
-line; ``tests/test_reproducibility.py`` holds the project to the contract the README states
+line; ``tests/test_reproducibility.py`` holds the project to the contract docs/reproducibility.md states
 ("Reproducibility"): bit for bit on one machine and set of versions; elsewhere the same successes and
 falls but in rare episodes, and the returns of episodes that do not fall within :data:`RETURN_TOLERANCE`.
 """
@@ -29,8 +29,8 @@ from snake_gym.provenance import numpy_simd
 
 #: How far (in reward units) an episode's return may move with the floating-point kernel, for an episode that
 #: does not fall.  Measured (``probes/cross_kernel.py --seeds 5``: 10 policies x 6 tasks x 5 seeds, each run
-#: under OpenBLAS's SkylakeX, Haswell and Sandybridge kernels and numpy without AVX-512, README
-#: "Reproducibility"): over 690 pairs of episodes that did not fall the largest change was 1.57 (a return of
+#: under OpenBLAS's SkylakeX, Haswell and Sandybridge kernels and numpy without AVX-512,
+#: docs/reproducibility.md): over 690 pairs of episodes that did not fall the largest change was 1.57 (a return of
 #: 171; the median 0.009, the 99th percentile 0.97); the tolerance is three times that.  An episode that falls
 #: can move much more (up to 74 there: the fall comes at another moment), so only its fall is compared.
 RETURN_TOLERANCE = 5.0

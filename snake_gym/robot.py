@@ -24,7 +24,7 @@ kp_nm_per_rad             20.0       *tuned*: the paper's squeeze rho_A = 0.1 ra
                                      a third of peak ("enough squeeze to grip the pole, without straining
                                      the modules", paper IV-A); SnakeLib's "gain 5" has no published unit.
                                      5 barely climbs, 10 climbs but halves position compliance's speed
-                                     (README, servo gain table)
+                                     (docs/paper.md, the servo gain table)
 armature_kg_m2            0.01       *estimate*: a small motor's rotor inertia through a ~300:1 gearbox
 friction                  1.0        *assumed*: rubber-skinned modules on PVC; configurable
 ========================  =========  ==========================================================
@@ -75,6 +75,7 @@ class SnakeRobotConfig:
 
     @property
     def n_links(self) -> int:
+        """Number of links: one more than the joints."""
         return self.n_joints + 1
 
     @property
@@ -84,6 +85,7 @@ class SnakeRobotConfig:
 
     @property
     def total_mass_kg(self) -> float:
+        """Mass of the whole robot (kg): ``n_joints`` modules."""
         return self.module_mass_kg * self.n_joints
 
     @property

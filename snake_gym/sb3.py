@@ -66,6 +66,7 @@ class ThreadVecEnv(VecEnv):
 
     @property
     def num_threads(self) -> int:
+        """How many threads step the worlds."""
         return self.venv.num_threads
 
     def reset(self):

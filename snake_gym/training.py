@@ -112,6 +112,8 @@ def literal_or_word(text: str):
 
 
 def linear_schedule(initial: float):
+    """rl-zoo3's ``lin_<initial>``: a schedule from ``initial`` at the start down to 0 at the end of training
+    (SB3's ``progress_remaining`` times ``initial``)."""
     def schedule(progress_remaining: float) -> float:
         return progress_remaining * initial
 
@@ -183,6 +185,8 @@ def make_envs(env_id: str, hp: dict, n_envs: int, seed: int, eval_env: bool = Fa
 
 
 def progress_callback(total: int):
+    """An SB3 callback showing a tqdm progress bar of the steps towards ``total`` on stderr (off when stderr is
+    not a terminal), starting from the steps a resumed model already has."""
     from stable_baselines3.common.callbacks import BaseCallback
     from tqdm import tqdm
 
@@ -229,6 +233,9 @@ def learning_curve_files(run: Path, title: str) -> dict | None:
 
 
 def save_result(model, run: Path, meta: dict) -> None:
+    """Write a run's outcome into ``run``, each file atomically: ``model.zip``, ``vecnormalize.pkl`` (if the
+    model normalizes), the learning curve (:func:`learning_curve_files`, if it was evaluated) and
+    ``metadata.json`` (``meta``, to which it adds ``steps`` and ``last_evaluation``)."""
     with replacing(run / "model.zip") as tmp:
         model.save(tmp)
     vec = model.get_vec_normalize_env()
@@ -324,7 +331,8 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
         n_envs: vectorised environments (default: the entry's ``n_envs``, else one per core).
         vec_env: ``"auto"``, ``"thread"``, ``"subproc"`` or ``"dummy"`` (:func:`make_envs`).
         num_threads: threads of a ``"thread"`` vector env (default: the cores this process may use).
-        eval_freq, eval_episodes: evaluate every this many steps, on this many episodes.
+        eval_freq: evaluate every this many steps.
+        eval_episodes: episodes an evaluation runs.
         checkpoint_freq: save a checkpoint every this many steps.
         resume: a checkpoint ``.zip`` to carry on from, or ``"latest"`` (the run's newest).
         command: the command line to record (default: this process's).
@@ -441,6 +449,7 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
 
 
 def threading_is_main() -> bool:
+    """Whether this is the main thread (the only one that may set a signal handler)."""
     import threading
 
     return threading.current_thread() is threading.main_thread()

@@ -74,4 +74,5 @@ class SimTruth:
 
     @property
     def mechanical_energy_j(self) -> float:
+        """Kinetic plus potential energy of the world (J)."""
         return self.kinetic_energy_j + self.potential_energy_j

@@ -32,7 +32,7 @@ is kept as ``gym.make`` keeps it (a ``TimeLimit`` on each world).
 ended; the worlds are then at different points of the step, so stepping again raises ``ResetNeeded`` until
 every world has been reset (:meth:`~SnakePoleVectorEnv.reset`, at once or by masks).
 
-**What it costs** (``scripts/benchmark.py``, the README's "Speed"): steps per second and memory per added world
+**What it costs** (``scripts/benchmark.py``, docs/speed.md): steps per second and memory per added world
 against one environment and SB3's ``SubprocVecEnv`` at the same N.
 
 **Where a GPU back end would plug in.**  A step has three parts: each world's Python before the physics (the
@@ -205,7 +205,8 @@ class SnakePoleVectorEnv(VectorEnv):
             ``NEXT_STEP``).
         wrappers: Gymnasium wrappers (callables ``env -> env``) applied to each world, in order, as
             ``gym.make_vec``'s ``wrappers`` are in its sync mode.
-        render_mode, render_world: the world that renders, and how (the others are made without).
+        render_mode: how the rendering world renders (the others are made without).
+        render_world: the index of the world that renders.
         copy: return copies of the observation buffer (default; False returns the buffer itself, which the
             next step overwrites).
         world_cache_size: built worlds each world keeps for the contexts it draws again (default: the single
@@ -316,10 +317,12 @@ class SnakePoleVectorEnv(VectorEnv):
 
     @property
     def np_random_seed(self) -> tuple:
+        """Each world's ``np_random_seed``."""
         return tuple(env.unwrapped.np_random_seed for env in self.envs)
 
     @property
     def np_random(self) -> tuple:
+        """Each world's random generator (``np_random``)."""
         return tuple(env.unwrapped.np_random for env in self.envs)
 
     def get_attr(self, name: str) -> tuple:

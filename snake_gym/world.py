@@ -121,10 +121,12 @@ class SimConfig:
 
     @property
     def n_substeps(self) -> int:
+        """Physics steps per control period: ``control_dt_s / physics_dt_s``."""
         return int(round(self.control_dt_s / self.physics_dt_s))
 
     @property
     def n_latency_steps(self) -> int:
+        """The feedback latency in physics steps: ``feedback_latency_s / physics_dt_s``."""
         return int(round(self.feedback_latency_s / self.physics_dt_s))
 
 

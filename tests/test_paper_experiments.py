@@ -1,6 +1,6 @@
 """The paper's experiments on the default robot: these fail if the robot does not climb for the paper's reasons.
 
-Thresholds sit well inside what the runs measure (measured values in the README, from
+Thresholds sit well inside what the runs measure (measured values in docs/paper.md, from
 ``scripts/paper_experiments.py``), and each claim has its counterpart that must fail: no squeeze, no grip;
 open-loop phase, no halt.
 """
@@ -78,8 +78,8 @@ def test_narrowing_is_climbed_and_amplitude_rises_by_itself(profile):
 def test_widening_step_is_not_reliably_climbed():
     # A documented limit, as in the paper (its 5 -> 10 cm climb used a richer gait, Fig. 1): squeezing cannot
     # open the coil over the shoulder.  In a sweep of six placement phases k pi/6 only phi0 = 0 got through
-    # (the README's three starts k pi/3: one); from these two it climbs onto the shoulder and falls back to the
-    # ground.  If the physics improves so that it passes, update the README's account and this test.
+    # (docs/paper.md's three starts k pi/3: one); from these two it climbs onto the shoulder and falls back to the
+    # ground.  If the physics improves so that it passes, update docs/paper.md's account and this test.
     for phi0 in (np.pi / 2, 5 * np.pi / 6):
         sim = transition_sim(0.05, 0.10, phi0=phi0)
         run = rollout(sim, CurvatureCompliance(rho_a=0.1, phi_rate=1.0), 40.0, seed=0)

@@ -1,4 +1,4 @@
-"""The reproducibility contract (README, "Reproducibility"): bit for bit on one machine with one set of
+"""The reproducibility contract (docs/reproducibility.md): bit for bit on one machine with one set of
 versions (tests/test_robustness.py); on another machine the same successes and falls (but in rare episodes),
 and the return of an episode that does not fall within RETURN_TOLERANCE.  Another machine is played here by other floating-point kernels in
 subprocesses (snake_gym.reproducibility)."""

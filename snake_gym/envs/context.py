@@ -355,9 +355,11 @@ class ContextDistribution:
     name = "contexts"
 
     def sample(self, rng: np.random.Generator) -> EpisodeContext:
+        """Draw one episode's context with ``rng`` (the environment's ``np_random``); subclasses implement it."""
         raise NotImplementedError
 
     def fixed_worlds(self) -> tuple[EpisodeContext, ...] | None:
+        """The finite few worlds this distribution draws from, or None (the default) for one that draws its worlds."""
         return None
 
     def scaled(self, factor: float) -> ContextDistribution:
@@ -376,9 +378,11 @@ class FixedContext(ContextDistribution):
     name: str = "fixed"
 
     def sample(self, rng) -> EpisodeContext:
+        """The fixed context (``rng`` is not used)."""
         return self.context
 
     def fixed_worlds(self):
+        """The one world: ``(context,)``."""
         return (self.context,)
 
 
@@ -401,10 +405,13 @@ class DrawnHoldStart(ContextDistribution):
         dataclasses.replace(self.context, hold=dataclasses.replace(self.context.hold, start_s=self.high))
 
     def sample(self, rng) -> EpisodeContext:
+        """The context with its hold's ``start_s`` drawn uniformly from ``[low, high]`` (s; ``low`` when they
+        are equal, drawing nothing from ``rng``)."""
         start = self.low if self.high == self.low else float(self.low + (self.high - self.low) * rng.random())
         return dataclasses.replace(self.context, hold=dataclasses.replace(self.context.hold, start_s=start))
 
     def fixed_worlds(self):
+        """The one world, ``(context,)``: the drawn hold start is set at reset, not in the world."""
         return (self.context,)  # the hold's start is set at reset, not in the world
 
 
@@ -475,12 +482,15 @@ class FamilyDistribution(ContextDistribution):
 
     @property
     def name(self):
+        """The split's name (``split``), as tables and ``info`` call the distribution."""
         return self.split
 
     def _diameters(self) -> tuple[float, ...]:
         return INTERPOLATION_DIAMETERS_M if self.split == "test_interpolation" else TRAIN_DIAMETERS_M
 
     def sample(self, rng) -> EpisodeContext:
+        """Draw a kind of the split (:data:`FAMILY_KINDS`, equally likely), then its diameters, change heights,
+        taper length, hold and duration as the module docstring's table gives."""
         kinds = FAMILY_KINDS[self.split]
         kind = kinds[int(rng.integers(len(kinds)))]
         diameters = self._diameters()

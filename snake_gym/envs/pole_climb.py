@@ -32,6 +32,11 @@ def renamed_error(err: ValueError, start_height: float, **argument) -> ValueErro
 
 
 def placement_args(start_height, nu) -> tuple[float, float | None]:
+    """A task's ``start_height`` (m, >= 0) and ``nu`` (rad/joint, None or in (0, pi/2)) checked, as floats.
+
+    Raises:
+        ValueError: either is out of range or not a real number.
+    """
     start_height = real_arg("start_height", start_height, lambda v: v >= 0, "a height >= 0 (m)")
     if nu is not None:
         nu = real_arg("nu", nu, lambda v: 0 < v < np.pi / 2, "None or in (0, pi/2) rad/joint")

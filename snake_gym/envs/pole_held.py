@@ -28,7 +28,7 @@ class PoleHeldEnv(SnakePoleEnv):
     (:mod:`snake_gym.envs.reward`): the force the arm supplies over time (``reward_hold``), the largest force
     felt (``reward_hold_peak``) and the rubbing of the module slipping and turning in the grip
     (``reward_grip_slip``).  A robot that pushes gently when held and climbs when free scores best: measured
-    on the default hand (README), the paper's position compliance (rho_phi = 0.05 rad) returns more than
+    on the default hand (the docs), the paper's position compliance (rho_phi = 0.05 rad) returns more than
     curvature compliance with an open-loop phase and than position compliance at 0.314 rad, though both
     climb further.  ``hold_grip="vise"`` is the vise of the paper experiments (a weld to a fixed point),
     against which position compliance halts and open loop falls.

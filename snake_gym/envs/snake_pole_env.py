@@ -247,7 +247,7 @@ class SnakePoleEnv(gym.Env):
     | ``n_start_phases`` | int | 12 | placement phases ``k pi / n`` to draw from |
     | ``encoder_noise`` | float | 0.01 | encoder noise standard deviation (rad, > 0; the filter assumes it) |
     | ``control_dt`` | float | 0.05 | control period (s), a multiple of the physics step, at most 1 s |
-    | ``physics_dt`` | float | 0.0025 | MuJoCo's step (s); 2.5 ms is the converged coarsest (README, "Speed"): a finer one checks that a result is not a simulator artefact |
+    | ``physics_dt`` | float | 0.0025 | MuJoCo's step (s); 2.5 ms is the converged coarsest (docs/speed.md): a finer one checks that a result is not a simulator artefact |
     | ``robot`` | :class:`~snake_gym.robot.SnakeRobotConfig` or dict | default | the robot (``friction`` overrides its own) |
     | ``sensor_faults`` | :class:`~snake_gym.sensor_faults.SensorFaults`, dict or None | None | faults of the joint feedback (dropped samples, stuck and dead encoders, latency, a corrupted stream) and how the loop handles them (:mod:`snake_gym.sensor_faults`) |
     | ``fault_detection`` | bool | True | the loop's handling of faulty feedback (:mod:`snake_gym.estimation.monitor`); False feeds every reading to the filter as it is (a NaN then fails it) |
@@ -401,10 +401,12 @@ class SnakePoleEnv(gym.Env):
     # ---------------------------------------------------------------------------------------- user helpers
     @property
     def model(self) -> mujoco.MjModel:
+        """The current world's MuJoCo model (another object after a reset that builds or takes another world)."""
         return self.sim.model
 
     @property
     def data(self) -> mujoco.MjData:
+        """The current world's MuJoCo data (another object after a reset that builds or takes another world)."""
         return self.sim.data
 
     @property

@@ -31,7 +31,7 @@ from snake_gym.envs.arguments import real_arg
 #: allows on the hand and fingers (N), the success limit on the force a person's hand feels.
 ISO_TS_15066_HAND_N = 140.0
 #: The vise's success limit (N): between what position compliance needs to be held by it (about 220 N at
-#: most) and what open loop pulls (480-750 N; README).  Not a figure for what a person can take.
+#: most) and what open loop pulls (480-750 N; the docs).  Not a figure for what a person can take.
 VISE_MAX_HOLD_FORCE_N = 300.0
 
 
@@ -111,5 +111,7 @@ class Goal:
         return self.reached and not was
 
     def info(self) -> dict:
+        """The goal's ``info`` entries: ``goal_reached`` (latched), ``peak_holding_force`` (N),
+        ``hold_start`` (s, or None without a hold) and ``peak_grip_slip`` (m); the hand's are 0 without one."""
         return {"goal_reached": self.reached, "peak_holding_force": self.peak_hold_force_n,
                 "hold_start": self.hold_start_s, "peak_grip_slip": self.worst_slip_m}

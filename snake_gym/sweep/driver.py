@@ -27,7 +27,8 @@ def run_sweep(trials: list[dict], out, *, backend: str = "ray", address: str | N
         address: the Ray cluster to join (default ``RAY_ADDRESS``, else a local instance started here);
             ignored when Ray is already initialised in this process.
         num_cpus: CPUs of a local instance (default: all).
-        cpus_per_trial, gpus_per_trial: what Ray reserves for each trial.
+        cpus_per_trial: the CPUs Ray reserves for each trial.
+        gpus_per_trial: the GPUs Ray reserves for each trial.
         retries: submissions after a trial's first failure.
         ship_code: send the driver's ``snake_gym`` and ``baselines`` to the workers (``runtime_env``
             ``py_modules``), for nodes that do not have this version installed.

@@ -31,6 +31,11 @@ class SerialRunner:
         self.cpus, self.gpus, self.queue = cpus_per_trial, gpus_per_trial, []
 
     def submit(self, key, config: dict, attempt: int) -> None:
+        """Queue trial ``key`` (attempt ``attempt``) to run at a later :meth:`wait`.
+
+        Raises:
+            SweepError: ``config`` asks for ``crash_attempts``, which would end this process.
+        """
         if config.get("crash_attempts"):
             raise SweepError("crash_attempts would end this process: it tests Ray's workers, not backend='serial'")
         self.queue.append((key, config, attempt))
@@ -47,12 +52,15 @@ class SerialRunner:
             return [(key, None, _error_text(err))]
 
     def running(self) -> int:
+        """How many submitted trials have not run yet."""
         return len(self.queue)
 
     def close(self, cancel: bool = False) -> None:
+        """Nothing to release: trials run only inside :meth:`wait` (``cancel`` is ignored)."""
         pass
 
     def describe(self) -> str:
+        """Where the trials run, in words."""
         return "in this process, one trial after another"
 
 
@@ -90,9 +98,13 @@ class RayRunner:
         self.pending: dict = {}
 
     def submit(self, key, config: dict, attempt: int) -> None:
+        """Start trial ``key`` (attempt ``attempt``) as a Ray task with the per-trial CPUs and GPUs."""
         self.pending[self.remote.remote(config, attempt, self.cpus, self.gpus)] = key
 
     def wait(self):
+        """The ``(key, result, error)`` of at most one finished trial (a result, or the error's text): waits up
+        to 1 s for one, so that Ctrl-C gets through, and returns an empty list if none finished by then (at once
+        if none is out)."""
         if not self.pending:
             return []
         ready, _ = self.ray.wait(list(self.pending), num_returns=1, timeout=1.0)  # 1 s: Ctrl-C gets through
@@ -106,9 +118,12 @@ class RayRunner:
         return out
 
     def running(self) -> int:
+        """How many submitted trials have not been returned by :meth:`wait`."""
         return len(self.pending)
 
     def close(self, cancel: bool = False) -> None:
+        """Forget the trials still out (with ``cancel``, force-cancel their tasks first) and shut Ray down if
+        this runner started it."""
         if cancel:
             for ref in self.pending:
                 try:
@@ -120,6 +135,7 @@ class RayRunner:
             self.ray.shutdown()
 
     def describe(self) -> str:
+        """The cluster in words: its live nodes, CPUs and GPUs, and each trial's share."""
         resources = self.ray.cluster_resources()
         nodes = len([n for n in self.ray.nodes() if n.get("Alive")])
         return (f"on Ray: {nodes} node(s), {resources.get('CPU', 0):g} CPUs, {resources.get('GPU', 0):g} GPUs; "

@@ -32,6 +32,7 @@ class TrialStore:
         self.trials_dir, self.models_dir = self.out / "trials", self.out / "models"
 
     def path(self, tid: str) -> Path:
+        """The entry file of trial ``tid``: ``trials/<tid>.json``."""
         return self.trials_dir / f"{tid}.json"
 
     def load(self, tid: str) -> dict | None:
@@ -61,6 +62,7 @@ class TrialStore:
         return entry
 
     def clear(self) -> None:
+        """Delete every stored trial: the ``trials/`` and ``models/`` folders."""
         for folder in (self.trials_dir, self.models_dir):
             shutil.rmtree(folder, ignore_errors=True)
 

@@ -1,0 +1,202 @@
+"""The front door: the README is short, its links and pictures exist, its headline table is the committed
+evaluation's; the docs site's pages are all in its navigation, its generated pages are current, every public
+module has an API page and every public name a docstring.  (CI builds the site with ``mkdocs build --strict``,
+which fails on a broken link; ``.ci/run``.)"""
+
+import importlib
+import importlib.util
+import inspect
+import json
+import pkgutil
+import re
+from pathlib import Path
+
+import pytest
+import yaml
+
+import baselines
+import snake_gym
+from snake_gym.report import success_table
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+README = (ROOT / "README.md").read_text(encoding="utf-8")
+#: The README's length, at most: "a README a reader finishes" (issue 26: about 250 lines).
+README_MAX_LINES = 250
+#: The rendered pictures, in all at most (issue 26: under 2 MB).
+PICTURES_MAX_BYTES = 2_000_000
+
+
+def load_script(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def relative_links(text: str) -> list[str]:
+    """The targets of a Markdown text's links and images that are paths, not URLs or anchors."""
+    targets = re.findall(r"\]\(([^)\s]+)\)", text)
+    return [t.split("#")[0] for t in targets if not re.match(r"[a-z]+:", t) and not t.startswith("#")]
+
+
+def test_the_readme_is_short_and_every_link_and_picture_in_it_exists():
+    assert len(README.splitlines()) <= README_MAX_LINES
+    links = relative_links(README)
+    assert "docs/figures/robot.png" in links and "docs/evaluation/headline/bars.png" in links
+    missing = [t for t in links if not (ROOT / t).exists()]
+    assert not missing
+
+
+def test_the_quickstart_is_two_commands_the_second_the_one_ci_runs():
+    quickstart = README.split("## Quickstart")[1].split("\n## ")[0]
+    commands = re.findall(r"```bash\n(.*?)\n```", quickstart, re.S)
+    assert len(commands) == 2
+    assert commands[0].endswith(".venv/bin/python scripts/evaluate.py")
+    test_command = commands[1].rsplit("&& ", 1)[1]
+    assert test_command == ".venv/bin/python -m pytest"
+    assert test_command in (ROOT / ".ci" / "run").read_text()
+
+
+def test_the_readme_headline_is_the_committed_headline_evaluation():
+    """The table between the README's headline markers is what the committed run's summary gives."""
+    record = json.loads((DOCS / "evaluation" / "headline" / "summary.json").read_text())
+    assert record["command"] == "python scripts/evaluate.py"  # the main job's default, as the README says
+    table = README.split("<!-- headline:")[1].split("-->", 1)[1].split("<!-- /headline -->")[0].strip()
+    assert table == success_table(record["summary"], list(record["policies"]), list(record["tasks"])).strip()
+    assert f"over {record['episodes_per_cell']} episodes a cell" in README
+    first, last = record["seeds"][0], record["seeds"][-1]
+    assert f"evaluation seeds {first}-{last}" in README
+
+
+def test_the_pictures_are_small_and_the_readme_picture_is_the_render_scripts():
+    pictures = [DOCS / "figures" / "robot.png", DOCS / "figures" / "pipe_climb.png"]
+    assert sum(p.stat().st_size for p in pictures) < PICTURES_MAX_BYTES
+    render = load_script("render")
+    assert len(render.ROBOT_ROWS) == 3
+    assert {task for task, *_ in render.ROBOT_ROWS} == {"SnakeGym/PoleClimb-v1", "SnakeGym/PoleTransition-v1",
+                                                        "SnakeGym/PoleHeld-v1"}
+
+
+def nav_files(nav) -> list[str]:
+    out = []
+    for entry in nav:
+        value = next(iter(entry.values())) if isinstance(entry, dict) else entry
+        out += nav_files(value) if isinstance(value, list) else [value]
+    return out
+
+
+def test_every_page_is_in_the_navigation_and_every_navigation_entry_exists():
+    config = yaml.safe_load((ROOT / "mkdocs.yml").read_text())
+    listed = nav_files(config["nav"])
+    assert len(listed) == len(set(listed))
+    assert [f for f in listed if not (DOCS / f).is_file()] == []
+    pages = {str(p.relative_to(DOCS)) for p in DOCS.rglob("*.md") if "hooks" not in p.parts}
+    assert sorted(pages - set(listed)) == []
+    # every page the README links to is a page of the site
+    linked = {t.removeprefix("docs/") for t in relative_links(README) if t.endswith(".md")}
+    assert linked and linked <= set(listed)
+
+
+def test_the_generated_pages_are_what_the_code_and_the_readme_give():
+    """The task cards and the home page, as ``scripts/docs_pages.py`` writes them (run it after a change)."""
+    pages = load_script("docs_pages").pages()
+    assert set(pages) == {f"tasks/{snake_gym.task_name(i)}.md" for i in snake_gym.ENV_IDS} | {"index.md"}
+    stale = [name for name, text in pages.items() if (DOCS / name).read_text(encoding="utf-8") != text]
+    assert stale == []
+    # a card says what its task is: the held task's hand limit and drawn start, a pipe's inner diameter
+    assert "140 N" in pages["tasks/PoleHeld.md"] and "U(3, 5) s" in pages["tasks/PoleHeld.md"]
+    assert "26.0 cm inner" in pages["tasks/PipeClimb.md"] and "Version History" in pages["tasks/PipeClimb.md"]
+
+
+def public_modules() -> list[str]:
+    names = []
+    for package in (snake_gym, baselines):
+        names.append(package.__name__)
+        names += [m.name for m in pkgutil.walk_packages(package.__path__, package.__name__ + ".")]
+    return [n for n in names if not any(part.startswith("_") for part in n.split("."))]
+
+
+def test_every_public_module_has_an_api_page():
+    documented = set()
+    for page in (DOCS / "api").glob("*.md"):
+        documented |= set(re.findall(r"^::: ([\w.]+)$", page.read_text(), re.M))
+    assert sorted(set(public_modules()) - documented) == []
+    assert sorted(documented - set(public_modules())) == []
+
+
+def undocumented(module) -> list[str]:
+    """The public functions, classes, methods and properties of ``module`` without a docstring (a method's
+    inherited one counts; the names of ``__all__``, or else those defined in the module)."""
+    names = getattr(module, "__all__", None)
+    if names is None:
+        names = [n for n, o in vars(module).items() if not n.startswith("_")
+                 and (inspect.isclass(o) or inspect.isfunction(o)) and o.__module__ == module.__name__]
+    out = [] if inspect.getdoc(module) else [module.__name__]
+    for name in names:
+        obj = getattr(module, name)
+        if not (inspect.isclass(obj) or inspect.isfunction(obj)):
+            continue
+        if not obj.__doc__:
+            out.append(f"{module.__name__}.{name}")
+        if inspect.isclass(obj):
+            for attr, member in vars(obj).items():
+                if attr.startswith("_"):
+                    continue
+                if isinstance(member, property):
+                    if not member.fget.__doc__:
+                        out.append(f"{module.__name__}.{name}.{attr}")
+                elif inspect.isfunction(getattr(member, "__func__", member)):
+                    if not inspect.getdoc(getattr(obj, attr)):
+                        out.append(f"{module.__name__}.{name}.{attr}")
+    return out
+
+
+@pytest.mark.parametrize("name", public_modules())
+def test_every_public_name_has_a_docstring(name):
+    assert undocumented(importlib.import_module(name)) == []
+
+
+def test_the_docstring_check_finds_a_missing_docstring():
+    import types
+
+    module = types.ModuleType("fake", "A module.")
+
+    def documented():
+        """Yes."""
+
+    def bare():
+        pass
+
+    class Thing:
+        """A thing."""
+
+        def method(self):
+            pass
+
+        @property
+        def size(self):
+            return 1
+
+    module.__all__ = ["documented", "bare", "Thing"]
+    for obj in (documented, bare, Thing):
+        obj.__module__ = "fake"
+        setattr(module, obj.__name__, obj)
+    assert undocumented(module) == ["fake.bare", "fake.Thing.method", "fake.Thing.size"]
+
+
+def test_the_render_script_draws_the_readme_picture_from_seeded_episodes(tmp_path, monkeypatch):
+    """``render.py --robot`` at a small size: a frame per time of each row, the robot's orange in each."""
+    import os
+
+    monkeypatch.setenv("MUJOCO_GL", os.environ.get("MUJOCO_GL", "egl"))
+    render = load_script("render")
+    task, policy, seed, times, _ = render.ROBOT_ROWS[2]
+    shots = render.frames(task, policy, seed, times, 64)
+    assert [round(t, 2) for t, _ in shots] == list(times)
+    for _, frame in shots:
+        assert frame.shape == (64, 64, 3)
+        assert int(((frame[..., 0] > 150) & (frame[..., 1] < 140) & (frame[..., 2] < 100)).sum()) > 5
+    assert not (shots[0][1] == shots[-1][1]).all()  # the robot moved
+    render.main(["--robot", "--size", "48", "--out", str(tmp_path / "robot.png")])
+    assert (tmp_path / "robot.png").stat().st_size > 10_000
