@@ -5,8 +5,8 @@
 * ``docs/tasks/<Task>.md``, one per registered id, built from the environment as ``gym.make`` builds it: its
   context (the pole or pipe, the hold, the time limit), the goal that decides success, the observation and
   action spaces with their units, the reward's terms and weights, the start, the arguments the id fixes, and
-  the fixed offsets tuned for it (``baselines/fixed_offsets.json``); below that, the class's docstring (its
-  description, arguments and version history) through mkdocstrings.
+  the fixed offsets tuned for it (``baselines/fixed_offsets.json``); below that, the task class's docstring
+  (its description, success, arguments and version history), its Sphinx roles shown as inline code.
 * ``docs/index.md``, the site's home page: the README, its links made relative to ``docs/``.
 
 ``--check`` writes nothing and exits 1 if a committed page is not what the code and README give

@@ -10,6 +10,7 @@ three controllers, on the nine named tasks at their defaults, with :data:`HEADLI
 ``docs/evaluation/headline/``, without the fixed-offset fronts.  ``--full`` runs everything: every policy
 (the specialists off their tasks too), the named tasks and each pole task at twice its duration, 50 seeds,
 the fronts, into ``docs/evaluation/full/``; ``--all`` is ``--full`` at 10 seeds into ``docs/evaluation/``.
+Both compare the headline's policies too.
 ``--seeds``, ``--tasks``, ``--policies`` and ``--out`` override any of these.
 
 What ``--full`` and ``--all`` compare.  Policies: the paper's three controllers (open loop, IV-A curvature compliance,
@@ -128,8 +129,9 @@ OUT = {"headline": ROOT / "docs" / "evaluation" / "headline", "all": ROOT / "doc
 
 def policies(models_dir: Path) -> dict:
     """The policies compared by ``--all`` and ``--full``: the paper's three, the tuned fixed offsets (by
-    return and by success), and the learned ones found."""
-    found = named_baselines()
+    return and by success), the family's single fixed rho, and the learned ones found (the headline's
+    policies among them)."""
+    found = named_baselines() | SELECTED_BASELINES
     for name, factory in find_learned_policies(models_dir).items():
         found[f"learned: {name}"] = factory
     return found
@@ -227,7 +229,8 @@ def main(argv=None) -> None:
                                       "docs/evaluation, --full docs/evaluation/full)")
     parser.add_argument("--video", action="store_true", help="an mp4 per policy and task (first seed)")
     parser.add_argument("--no-plots", action="store_true")
-    parser.add_argument("--tasks", nargs="+", metavar="TASK", help=f"a subset of {[t.name for t in TASKS]}")
+    parser.add_argument("--tasks", nargs="+", metavar="TASK", help=f"a subset of the scope's tasks: the headline's {[t.name for t in NAMED_TASKS]}; "
+                             "--all and --full add the twice-duration rows ('PoleClimb-v1 x2', ...)")
     parser.add_argument("--policies", nargs="+", metavar="POLICY", help="a subset of the policies, by name")
     parser.add_argument("--restart", action="store_true",
                         help="discard the episodes an interrupted run of the same evaluation left in --out")
@@ -242,7 +245,6 @@ def main(argv=None) -> None:
     if args.video:
         _video_module()  # fail now, not after the evaluation
     out = Path(args.out) if args.out else OUT[run]
-    out.mkdir(parents=True, exist_ok=True)
     entries = headline_policies(Path(args.models)) if run == "headline" else policies(Path(args.models))
     tasks = NAMED_TASKS if run == "headline" else TASKS
     if args.tasks:
@@ -258,6 +260,7 @@ def main(argv=None) -> None:
             parser.error(f"unknown polic(ies) {unknown}; the policies are {list(entries)}{more}")
         entries = {n: e for n, e in entries.items() if n in args.policies}
     names = list(entries)
+    out.mkdir(parents=True, exist_ok=True)
     seeds = evaluation_seeds(n_seeds)
     wall = time.perf_counter()
     total = len(names) * len(tasks) * n_seeds
@@ -322,7 +325,8 @@ def main(argv=None) -> None:
             path = f"front_{task.name.split('-')[0].removeprefix('Pole').lower()}.png"
             front_plot(plt, task.name, grid_results, summary, names, out / path)
             written.append(path)
-        if learning_curve_plot(plt, Path(args.models), out / "learning_curves.png"):
+        compared = {n.removeprefix("learned: ") for n in names if n.startswith("learned: ")}
+        if learning_curve_plot(plt, Path(args.models), out / "learning_curves.png", only=compared):
             written.append("learning_curves.png")
     if args.video:
         written += [str(p.relative_to(out)) for p in videos(entries, tasks, seeds[0], out)]

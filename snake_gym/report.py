@@ -241,12 +241,15 @@ def trace_plots(plt, results, names, out: Path) -> list[str]:
     return written
 
 
-def learning_curve_plot(plt, models_dir: Path, path: Path) -> bool:
-    """The learning curves of the learned policies under ``models_dir`` in one plot; False if none has one."""
+def learning_curve_plot(plt, models_dir: Path, path: Path, only=None) -> bool:
+    """The learning curves of the learned policies under ``models_dir`` (those named in ``only``, if given) in
+    one plot; False if none has one."""
     from snake_gym.learned import find_learned_policies, learning_curve
 
     curves = {}
     for name, factory in find_learned_policies(models_dir).items():
+        if only is not None and name not in only:
+            continue
         curve = learning_curve(Path(factory.args[0]))
         if curve is not None:
             curves[name] = curve

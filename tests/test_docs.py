@@ -78,6 +78,18 @@ def test_the_pictures_are_small_and_the_readme_picture_is_the_render_scripts():
                                                         "SnakeGym/PoleHeld-v1"}
 
 
+def tracked(folder: str) -> list[str]:
+    """The files git tracks under ``folder`` (what a clone has; an evaluation's own output is not a page), or
+    every file there where this is not a git checkout."""
+    import subprocess
+
+    try:
+        out = subprocess.run(["git", "ls-files", folder], cwd=ROOT, capture_output=True, text=True, check=True)
+        return out.stdout.split()
+    except (OSError, subprocess.CalledProcessError):
+        return [str(p.relative_to(ROOT)) for p in (ROOT / folder).rglob("*") if p.is_file()]
+
+
 def nav_files(nav) -> list[str]:
     out = []
     for entry in nav:
@@ -91,7 +103,8 @@ def test_every_page_is_in_the_navigation_and_every_navigation_entry_exists():
     listed = nav_files(config["nav"])
     assert len(listed) == len(set(listed))
     assert [f for f in listed if not (DOCS / f).is_file()] == []
-    pages = {str(p.relative_to(DOCS)) for p in DOCS.rglob("*.md") if "hooks" not in p.parts}
+    pages = {name.removeprefix("docs/") for name in tracked("docs") if name.endswith(".md")}
+    assert "index.md" in pages and "tasks/PoleClimb.md" in pages
     assert sorted(pages - set(listed)) == []
     # every page the README links to is a page of the site
     linked = {t.removeprefix("docs/") for t in relative_links(README) if t.endswith(".md")}
@@ -185,11 +198,9 @@ def test_the_docstring_check_finds_a_missing_docstring():
     assert undocumented(module) == ["fake.bare", "fake.Thing.method", "fake.Thing.size"]
 
 
-def test_the_render_script_draws_the_readme_picture_from_seeded_episodes(tmp_path, monkeypatch):
-    """``render.py --robot`` at a small size: a frame per time of each row, the robot's orange in each."""
-    import os
-
-    monkeypatch.setenv("MUJOCO_GL", os.environ.get("MUJOCO_GL", "egl"))
+def test_the_render_script_draws_the_readme_picture_from_seeded_episodes(tmp_path):
+    """``render.py --robot`` at a small size: a frame per time of each row, the robot's orange in each
+    (headless: ``tests/conftest.py`` sets ``MUJOCO_GL=egl`` unless it is set)."""
     render = load_script("render")
     task, policy, seed, times, _ = render.ROBOT_ROWS[2]
     shots = render.frames(task, policy, seed, times, 64)

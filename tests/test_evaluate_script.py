@@ -58,7 +58,7 @@ def test_the_evaluation_script_writes_its_tables_and_plots(tmp_path):
                            "--out", str(out)], capture_output=True, text=True, cwd=ROOT, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     policies = ["open loop", "IV-A curvature compliance", "IV-B position compliance", "best fixed rho",
-                "most successful fixed rho", "learned: tiny"]
+                "most successful fixed rho", "fixed rho (family)", "learned: tiny"]
     for name in ("summary.md", "summary.csv", "summary.json", "episodes.csv", "bars.png", "front_held.png",
                  "front_climb.png", "traces_held.png", "learning_curves.png"):
         assert (out / name).stat().st_size > 0, name
@@ -118,6 +118,24 @@ def test_the_default_run_is_the_headline_comparison(tmp_path):
     assert all(" s elapsed" in line for line in lines) and all("s left" in line for line in lines[1:-1])
     family = json.loads((out / "summary.json").read_text())["policies"]["fixed rho (family)"]
     assert "family_fixed_offsets" in family
+
+
+def test_everything_compares_the_headlines_policies_too(tmp_path):
+    """``--all`` and ``--full`` run every policy: the headline's among them, and the specialists beside the
+    generalist; the headline takes only the generalists."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("evaluate_script", SCRIPT)
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    save_untrained_model(tmp_path / "models" / "specialist")
+    save_untrained_model(tmp_path / "models" / "generalist", env_id=snake_gym.FAMILY_ID)
+    everything = script.policies(tmp_path / "models")
+    headline = script.headline_policies(tmp_path / "models")
+    assert set(headline) <= set(everything) and "learned: specialist" in set(everything) - set(headline)
+    assert list(headline)[0] == "learned: generalist" and len(headline) == 1 + len(script.HEADLINE_BASELINES)
+    assert {t.name for t in script.NAMED_TASKS} == {snake_gym.task_name(i) + i[-3:] for i in snake_gym.TASK_IDS}
+    assert len(script.TASKS) == len(script.NAMED_TASKS) + 6  # the six pole tasks twice as long
 
 
 def test_bad_arguments_are_refused():
