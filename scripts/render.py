@@ -85,7 +85,7 @@ def strip(plt, rows, path: Path, title: str | None = None) -> None:
         line[0].text(0.0, 1.16, label, transform=line[0].transAxes, fontsize=9, fontweight="bold")
     if title:
         fig.suptitle(title, fontsize=9)
-    fig.subplots_adjust(left=0.01, right=0.99, bottom=0.01, top=0.86 if len(rows) == 1 else 0.93, wspace=0.04,
+    fig.subplots_adjust(left=0.01, right=0.99, bottom=0.01, top=0.78 if title else 0.93, wspace=0.04,
                         hspace=0.35)
     save_figure(fig, path, dpi=100)
 
