@@ -21,7 +21,7 @@ What a run does, all of it under ``--run`` (default ``runs/<algo>_<task>_seed<se
   ``900 + seed`` (training seeds stay below 1000: tuning uses 1000 up and the evaluation script 100000 up);
 * checkpoints every ``--checkpoint-freq`` steps with the VecNormalize statistics beside them
   (``checkpoints/``), the best evaluated model (``best_model.zip``), CSV logs (and TensorBoard's where
-  ``tensorboard`` is installed: ``pip install -e '.[train]'``), a progress bar;
+  ``tensorboard`` is installed: ``pip install -e '.[train]'``), a progress bar (a line at every tenth of the steps where stderr is not a terminal);
 * at the end, or on Ctrl-C: ``model.zip``, ``vecnormalize.pkl`` and ``metadata.json`` (command, seed, commit,
   steps, wall time, the hyperparameters, the last evaluation), ``learning_curve.csv`` and ``.png``;
 * ``--resume CHECKPOINT.zip`` (or ``--resume latest``, the run's newest) carries on from a checkpoint (its

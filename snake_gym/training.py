@@ -185,18 +185,21 @@ def make_envs(env_id: str, hp: dict, n_envs: int, seed: int, eval_env: bool = Fa
 
 
 def progress_callback(total: int):
-    """An SB3 callback showing a tqdm progress bar of the steps towards ``total`` on stderr (off when stderr is
-    not a terminal), starting from the steps a resumed model already has."""
+    """An SB3 callback reporting the steps towards ``total`` on stderr (:func:`snake_gym.progress.progress`:
+    a tqdm bar on a terminal, else a line at every tenth with the time elapsed and left), starting from the
+    steps a resumed model already has."""
     from stable_baselines3.common.callbacks import BaseCallback
-    from tqdm import tqdm
+
+    from snake_gym.progress import progress
 
     class Progress(BaseCallback):
         def _on_training_start(self):
-            self.bar = tqdm(total=total, initial=self.model.num_timesteps, unit="step", file=sys.stderr,
-                            disable=None, dynamic_ncols=True)
+            total_steps = max(1, int(total))
+            self.bar = progress(total_steps, "training steps", initial=min(self.model.num_timesteps, total_steps),
+                                file=sys.stderr)
 
         def _on_step(self):
-            self.bar.update(self.model.num_timesteps - self.bar.n)
+            self.bar.update_to(self.model.num_timesteps)
             return True
 
         def _on_training_end(self):
@@ -336,7 +339,7 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
         checkpoint_freq: save a checkpoint every this many steps.
         resume: a checkpoint ``.zip`` to carry on from, or ``"latest"`` (the run's newest).
         command: the command line to record (default: this process's).
-        progress: show a progress bar on stderr.
+        progress: report the steps on stderr (a bar on a terminal, else a line at every tenth).
         torch_threads: torch's threads (1 where the cores run the environments).
         device: torch's device for the networks (``"cpu"``, ``"cuda"``).
 

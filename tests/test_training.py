@@ -77,6 +77,10 @@ def run_train(tmp_path, *extra, timeout=600):
 def test_a_tiny_training_run_end_to_end_and_its_policy_reloads_with_the_same_actions(tmp_path):
     proc = run_train(tmp_path, "--steps", "512", "--ship", str(tmp_path / "models" / "tiny"))
     assert proc.returncode == 0, proc.stderr[-3000:]
+    # stderr is not a terminal: the progress comes as lines, from the start to the last step
+    lines = [line for line in proc.stderr.splitlines() if line.startswith("training steps: ")]
+    assert lines[0].startswith("training steps: 0/512 (0 %)") and lines[-1].startswith("training steps: 512/512")
+    assert 2 <= len(lines) <= 11
     run, ship = tmp_path / "run", tmp_path / "models" / "tiny"
     for name in ("model.zip", "vecnormalize.pkl", "metadata.json", "learning_curve.csv", "learning_curve.png",
                  "best_model.zip", "checkpoints/rl_model_256_steps.zip",
