@@ -17,9 +17,10 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import importlib
+import importlib.util
 import inspect
-import re
 import sys
 from pathlib import Path
 
@@ -144,15 +145,19 @@ def card(env_id: str) -> str:
     return "\n".join(lines)
 
 
-#: A Sphinx role in a docstring (``:class:`~snake_gym.sim.SnakePoleSim```), shown on a card as inline code.
-ROLE = re.compile(r":(?:py:)?(?:mod|class|func|meth|attr|data|obj|exc|const):`(~?)([^`]+)`")
+@functools.lru_cache(maxsize=1)
+def _roles_as_code():
+    """The API pages' rewrite of Sphinx roles (``docs/hooks/sphinx_roles.py``), so the cards show them alike."""
+    spec = importlib.util.spec_from_file_location("sphinx_roles", ROOT / "docs" / "hooks" / "sphinx_roles.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.roles_as_code
 
 
 def class_manual(cls) -> list[str]:
     """The lines of ``cls``'s docstring (its summary line, then its sections: description, success,
     arguments, version history), each Sphinx role as inline code of the name it shows."""
-    text = ROLE.sub(lambda m: f"`{m.group(2).rsplit('.', 1)[-1] if m.group(1) else m.group(2)}`",
-                    inspect.getdoc(cls) or "")
+    text = _roles_as_code()(inspect.getdoc(cls) or "")
     return [("#" + line) if line.startswith("## ") else line for line in text.splitlines()]
 
 

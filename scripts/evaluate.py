@@ -146,10 +146,10 @@ def is_generalist(folder: Path) -> bool:
 def headline_policies(models_dir: Path) -> dict:
     """The policies of the headline comparison: the generalists found (``learned: <folder>``; none if there
     is none), then :data:`HEADLINE_BASELINES`."""
-    found = {f"learned: {name}": factory for name, factory in find_learned_policies(models_dir).items()
-             if is_generalist(factory.args[0])}
-    entries = named_baselines() | SELECTED_BASELINES
-    return found | {name: entries[name] for name in HEADLINE_BASELINES}
+    every = policies(models_dir)
+    generalists = {name: entry for name, entry in every.items()
+                   if name.startswith("learned: ") and is_generalist(entry.args[0])}
+    return generalists | {name: every[name] for name in HEADLINE_BASELINES}
 
 
 def _describe(entry):
@@ -229,7 +229,8 @@ def main(argv=None) -> None:
                                       "docs/evaluation, --full docs/evaluation/full)")
     parser.add_argument("--video", action="store_true", help="an mp4 per policy and task (first seed)")
     parser.add_argument("--no-plots", action="store_true")
-    parser.add_argument("--tasks", nargs="+", metavar="TASK", help=f"a subset of the scope's tasks: the headline's {[t.name for t in NAMED_TASKS]}; "
+    parser.add_argument("--tasks", nargs="+", metavar="TASK",
+                        help=f"a subset of the scope's tasks: the headline's {[t.name for t in NAMED_TASKS]}; "
                              "--all and --full add the twice-duration rows ('PoleClimb-v1 x2', ...)")
     parser.add_argument("--policies", nargs="+", metavar="POLICY", help="a subset of the policies, by name")
     parser.add_argument("--restart", action="store_true",

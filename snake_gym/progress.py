@@ -95,7 +95,7 @@ class _Bar:
         self._bar = tqdm(total=total, initial=initial, desc=desc, unit="", file=file)
 
     def update_to(self, done: int) -> None:
-        self._bar.update(done - self._bar.n)
+        self._bar.update(max(0, min(done, self._bar.total) - self._bar.n))  # as ProgressLines: never back
 
     def close(self) -> None:
         self._bar.close()

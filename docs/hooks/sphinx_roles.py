@@ -9,7 +9,10 @@ from __future__ import annotations
 
 import re
 
-import griffe
+try:
+    import griffe
+except ImportError:  # scripts/docs_pages.py uses roles_as_code without the docs extra
+    griffe = None
 
 ROLE = re.compile(r":(?:py:)?(?:mod|class|func|meth|attr|data|obj|exc|const):`(~?)([^`]+)`")
 
@@ -19,9 +22,15 @@ def shown(match: re.Match) -> str:
     return f"`{target.rsplit('.', 1)[-1] if short else target}`"
 
 
-class SphinxRoles(griffe.Extension):
-    """Rewrite every docstring's Sphinx roles once the object tree is loaded."""
+def roles_as_code(text: str) -> str:
+    """``text`` with each Sphinx role as inline code of the name it shows."""
+    return ROLE.sub(shown, text)
 
-    def on_object(self, *, obj, **kwargs) -> None:
-        if obj.docstring is not None:
-            obj.docstring.value = ROLE.sub(shown, obj.docstring.value)
+
+if griffe is not None:
+    class SphinxRoles(griffe.Extension):
+        """Rewrite every docstring's Sphinx roles once the object tree is loaded."""
+
+        def on_object(self, *, obj, **kwargs) -> None:
+            if obj.docstring is not None:
+                obj.docstring.value = roles_as_code(obj.docstring.value)
