@@ -52,6 +52,7 @@ nav:
   - Home: index.md
   - Tasks:
       - The environments: tasks/index.md
+      # tasks: written by scripts/docs_pages.py from the registry
       - PoleClimb: tasks/PoleClimb.md
       - PoleTransition: tasks/PoleTransition.md
       - PoleTaper: tasks/PoleTaper.md
@@ -62,6 +63,7 @@ nav:
       - PipeTransition: tasks/PipeTransition.md
       - PipeWidening: tasks/PipeWidening.md
       - PoleFamily: tasks/PoleFamily.md
+      # tasks: end
   - Results:
       - The comparison: comparison.md
       - Fixed baselines over runs: fixed-baselines.md

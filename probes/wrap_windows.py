@@ -5,7 +5,7 @@ placement (:func:`~snake_gym.kinematics.helix_for_pole` at fixed ``nu``) succeed
 environments' start phases ``k pi / 12``: below ``nu_low`` the narrow pole would need ``A > pi/2``, above
 ``nu_high`` the chain would not go round.  A pole with several diameters can be climbed at one ``nu`` (only
 ``A`` adapts) if and only if the windows of its diameters overlap; :mod:`snake_gym.envs.context` reads the table
-to draw such poles without solving a single placement.  The edges are found by bisection to 1e-4 rad/joint.
+to draw such poles without solving a single placement.  The edges are found by bisection to 1e-4 rad/joint (:func:`snake_gym.envs.windows.solve_window`).
 
     python probes/wrap_windows.py            # writes snake_gym/envs/data/wrap_windows.json (about 8 min)
     python probes/wrap_windows.py --check 5  # re-solves 5 random entries and compares (a minute)
@@ -24,37 +24,19 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from snake_gym.envs.context import WRAP_WINDOWS_PATH, WRAP_WINDOW_GRID_M, wraps_at_every_phase  # noqa: E402
-from snake_gym.kinematics import helix_for_pole  # noqa: E402
+from snake_gym.envs.windows import (  # noqa: E402
+    WINDOW_TOLERANCE as TOLERANCE,
+    WRAP_WINDOW_GRID_M,
+    WRAP_WINDOWS_PATH,
+    solve_window,
+)
 from snake_gym.provenance import commit, stack  # noqa: E402
-from snake_gym.robot import SnakeRobotConfig  # noqa: E402
-
-TOLERANCE = 1e-4
 
 
 def window(diameter: float) -> tuple[float, float] | None:
-    """``(nu_low, nu_high)`` for ``diameter`` (m), or None if no nu wraps it at every phase."""
-    robot = SnakeRobotConfig()
-    try:
-        own = helix_for_pole(diameter, robot.module_length_m, robot.module_radius_m, n_joints=robot.n_joints).nu
-    except ValueError:
-        return None
-    if not wraps_at_every_phase(diameter, own, robot):
-        # The ray's own nu fails at some phase: search a coarse scan for any nu that wraps at all of them.
-        candidates = [nu for nu in np.linspace(0.05, 1.2, 47) if wraps_at_every_phase(diameter, nu, robot)]
-        if not candidates:
-            return None
-        own = candidates[len(candidates) // 2]
-
-    def edge(good: float, bad: float) -> float:
-        while abs(bad - good) > TOLERANCE:
-            mid = 0.5 * (good + bad)
-            good, bad = (mid, bad) if wraps_at_every_phase(diameter, mid, robot) else (good, mid)
-        return good
-
-    low = edge(own, 0.02)
-    high = edge(own, float(np.pi / 2 - 1e-6))
-    return low, high
+    """``(nu_low, nu_high)`` for ``diameter`` (m) and the default robot, or None if no nu wraps it at every
+    phase (:func:`snake_gym.envs.windows.solve_window`, the library's one definition)."""
+    return solve_window(diameter)
 
 
 def main(argv=None) -> int:

@@ -1,177 +1,29 @@
-"""Write the docs site's generated pages from the code and the README: a card per task, and the home page.
+"""Write the docs site's generated pages from the code and the README: a card per task, the tasks'
+navigation, and the home page.
 
     python scripts/docs_pages.py [--out docs] [--check]
 
-* ``docs/tasks/<Task>.md``, one per registered id, built from the environment as ``gym.make`` builds it: its
-  context (the pole or pipe, the hold, the time limit), the goal that decides success, the observation and
-  action spaces with their units, the reward's terms and weights, the start, the arguments the id fixes, and
-  the fixed offsets tuned for it (``baselines/fixed_offsets.json``); below that, the task class's docstring
-  (its description, success, arguments and version history), its Sphinx roles shown as inline code.
+* ``docs/tasks/<Task>.md``, one per registered id (the task registry, :mod:`snake_gym.registry`, then the
+  family), as :mod:`snake_gym.cards` writes them, with the fixed offsets tuned per task
+  (``baselines/fixed_offsets.json``);
+* the cards' entries in ``mkdocs.yml``'s navigation, between its two ``# tasks:`` marker lines;
 * ``docs/index.md``, the site's home page: the README, its links made relative to ``docs/``.
 
-``--check`` writes nothing and exits 1 if a committed page is not what the code and README give
-(``tests/test_docs.py`` runs the same check).
+``--check`` writes nothing and exits 1 if a committed page or the navigation is not what the code and README
+give (``tests/test_docs.py`` checks the same through :mod:`snake_gym.cards`).
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import functools
-import importlib
-import importlib.util
-import inspect
 import sys
 from pathlib import Path
-
-import gymnasium as gym
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-import snake_gym  # noqa: E402
 from baselines import tuned_fixed_offsets  # noqa: E402
-from snake_gym.envs.context import FAMILY_SPLITS  # noqa: E402
-from snake_gym.envs.reward import REWARD_TERMS  # noqa: E402
-from snake_gym.envs.snake_pole_env import OBSERVATION_ELEMENTS  # noqa: E402
-
-#: The reward weight that scales each term (:class:`snake_gym.envs.reward.RewardWeights`), with its unit.
-TERM_WEIGHTS = {
-    "reward_climb": ("climb_reward_weight", "per m the centre of mass rises (a fall gives it back)"),
-    "reward_grip": ("grip_reward", "per s not fallen"),
-    "reward_energy": ("energy_cost_weight", "cost per N^2 m^2 s of squared motor torque"),
-    "reward_torque": ("torque_cost_weight", "cost per s of full servo saturation"),
-    "reward_hold": ("hold_force_cost_weight", "cost per N s of the force the hand supplies"),
-    "reward_hold_peak": ("hold_peak_cost_weight", "cost per N of the largest force the hand has felt"),
-    "reward_grip_slip": ("grip_slip_cost_weight", "cost per J of slip work against a person's grip"),
-    "reward_goal": ("goal_reward", "once, on the step the goal is reached"),
-    "reward_fall": ("fall_cost", "cost once, on the step the robot falls"),
-}
-
-
-def card_name(env_id: str) -> str:
-    """The card's file stem: the task's name (``SnakeGym/PoleClimb-v1`` -> ``PoleClimb``)."""
-    return snake_gym.task_name(env_id)
-
-
-def _goal(env, context) -> str:
-    s = env.success
-    parts = []
-    if context.changes:
-        noun = "pipe" if context.pole.inside else "pole"
-        parts.append(f"the centre of mass {s.past_change_m:g} m past the top of the {noun}'s last change "
-                     f"({context.goal_height_m:.2f} m)")
-    if context.hold is not None:
-        limit = env.max_safe_hold_force
-        parts.append(f"after the release, a climb of {s.resume_climb_m:g} m, the hand having felt at most "
-                     f"{limit:g} N and the module slipped under {s.max_grip_slip_m:g} m in the grip")
-    if not parts:
-        parts.append(f"a climb of {s.climb_m:g} m above where the robot settled")
-    return "; ".join(parts) + ", and still on the " + ("pipe's wall" if context.pole.inside else "pole") + \
-        " when the episode ends (each part latched when first met)"
-
-
-def _context_rows(env) -> list[tuple[str, str]]:
-    contexts = env.contexts
-    worlds = contexts.fixed_worlds()
-    if worlds is None:
-        splits = ", ".join(f"`{s}`" for s in FAMILY_SPLITS)
-        return [("context", f"drawn per reset from `contexts` (default `{contexts.name}`; the splits {splits}; "
-                            "the table in [the environments](index.md))"),
-                ("goal", "the drawn context's (as the named tasks')"), ("time limit", "drawn with the context")]
-    (context,) = worlds
-    where = "inside a pipe (inner diameter)" if context.pole.inside else "on a pole"
-    text = f"{context.describe()}, {where}; the robot starts at {context.start_height_m:g} m"
-    low, high = getattr(contexts, "low", None), getattr(contexts, "high", None)
-    if context.hold is not None and low is not None and low != high:
-        text += f"; the hold's start is drawn from U({low:g}, {high:g}) s"
-    if context.nu is not None:
-        text += f"; climbed at nu = {context.nu:g} rad/joint"
-    return [("context", text), ("goal (success)", _goal(env, context)),
-            ("time limit", f"{context.duration_s:g} s of simulated time (truncation)")]
-
-
-def _tuned(env_id: str) -> str:
-    tasks = tuned_fixed_offsets()["tasks"]
-    if env_id not in tasks:
-        return "none (the family's single setting is `baselines.family_fixed_offsets()`)"
-    out = []
-    for key, label in (("best", "by return"), ("most_successful", "by success")):
-        w = tasks[env_id][key]
-        kind = "position" if w["phase_reference"] == "estimate" else "open-loop phase"
-        out.append(f"{label}: {kind}, rho_A {w['rho_a']:g}, rho_phi {w['rho_phi']:g} rad "
-                   f"({100 * w['success_rate']:.0f} % of the tuning episodes)")
-    return "; ".join(out)
-
-
-def card(env_id: str) -> str:
-    """The card of ``env_id`` as markdown."""
-    env = gym.make(env_id)
-    u = env.unwrapped
-    entry = snake_gym.ENV_IDS[env_id]
-    module, cls = entry.split(":")
-    fixed = snake_gym.ENV_KWARGS.get(env_id, {})
-    obs, act = env.observation_space, env.action_space
-    elements = ", ".join(f"{i} `{name}` ({unit})" for i, (name, unit) in enumerate(OBSERVATION_ELEMENTS))
-    rows = [("id", f"`{env_id}`"), ("class", f"`{module}.{cls}`"),
-            ("arguments the id fixes", ", ".join(f"`{k}={v!r}`" for k, v in fixed.items()) or "none")]
-    rows += _context_rows(u)
-    rows += [
-        ("observation", f"`Box{obs.shape}`, {obs.dtype}, the EKF's estimate only: {elements}"),
-        ("action", f"`Box({act.low.min():g}, {act.high.max():g}, {act.shape})`, {act.dtype}: `rho_A` = a[0] x "
-                   f"{u.max_rho_a:g} rad on `A_est`, `rho_phi` = a[1] x {u.max_rho_phi:g} rad on the phase reference "
-                   f"(`phase_reference={u.phase_reference!r}` by default; `\"command\"`: an open-loop phase rate "
-                   f"`rho_phi / control_dt`)"),
-        ("control period", f"{u.control_dt:g} s ({1 / u.control_dt:g} Hz feedback)"),
-        ("start", f"placed wrapped at one of {u.n_start_phases} phases `k pi / {u.n_start_phases}` drawn from the "
-                  "seed, settled for 1 s"),
-        ("episode end", "terminated at a fall, a diverged simulation or a failed filter; truncated at the time "
-                        "limit"),
-        ("tuned fixed rho", _tuned(env_id)),
-    ]
-    weights = dataclasses.asdict(u.reward_weights)
-    terms = [f"| `{term}` | {weights[TERM_WEIGHTS[term][0]]:g} | `{TERM_WEIGHTS[term][0]}` | "
-             f"{TERM_WEIGHTS[term][1]} |" for term in REWARD_TERMS]
-    env.close()
-    lines = [f"# {card_name(env_id)}", "",
-             "<!-- written by scripts/docs_pages.py from the code; run it again rather than edit -->", "",
-             "| | |", "|---|---|", *[f"| {k} | {v} |" for k, v in rows], "",
-             "**Reward**: the sum of nine terms, each in `info` (formulas in `snake_gym.envs.reward`):", "",
-             "| term | weight | argument | what it pays |", "|---|---|---|---|", *terms, "",
-             "The interface every task shares (the observation's and the action's tables, `info`'s keys, the "
-             "common arguments) is `SnakePoleEnv`'s "
-             "([API](../api/envs.md#snake_gym.envs.snake_pole_env.SnakePoleEnv)).", "",
-             f"## `{cls}`", "", *class_manual(getattr(importlib.import_module(module), cls)), ""]
-    return "\n".join(lines)
-
-
-@functools.lru_cache(maxsize=1)
-def _roles_as_code():
-    """The API pages' rewrite of Sphinx roles (``docs/hooks/sphinx_roles.py``), so the cards show them alike."""
-    spec = importlib.util.spec_from_file_location("sphinx_roles", ROOT / "docs" / "hooks" / "sphinx_roles.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module.roles_as_code
-
-
-def class_manual(cls) -> list[str]:
-    """The lines of ``cls``'s docstring (its summary line, then its sections: description, success,
-    arguments, version history), each Sphinx role as inline code of the name it shows."""
-    text = _roles_as_code()(inspect.getdoc(cls) or "")
-    return [("#" + line) if line.startswith("## ") else line for line in text.splitlines()]
-
-
-def home_page(readme: str) -> str:
-    """The site's home page from the README's text: the same, with links into ``docs/`` made relative to it."""
-    note = "<!-- written by scripts/docs_pages.py from README.md; edit the README and run it again -->\n\n"
-    return note + readme.replace("](docs/", "](")
-
-
-def pages() -> dict[str, str]:
-    """Every generated page, ``{path relative to docs/: text}``."""
-    out = {f"tasks/{card_name(env_id)}.md": card(env_id) for env_id in snake_gym.ENV_IDS}
-    out["index.md"] = home_page((ROOT / "README.md").read_text(encoding="utf-8"))
-    return out
+from snake_gym.cards import pages, with_task_nav  # noqa: E402
 
 
 def main(argv=None) -> int:
@@ -180,13 +32,16 @@ def main(argv=None) -> int:
     parser.add_argument("--check", action="store_true", help="compare with the committed pages, write nothing")
     args = parser.parse_args(argv)
     out = Path(args.out)
+    written = {out / name: text for name, text in
+               pages((ROOT / "README.md").read_text(encoding="utf-8"), tuned_fixed_offsets()).items()}
+    mkdocs = ROOT / "mkdocs.yml"
+    written[mkdocs] = with_task_nav(mkdocs.read_text(encoding="utf-8"))
     stale = []
-    for name, text in pages().items():
-        path = out / name
+    for path, text in written.items():
         if args.check:
             if not path.is_file() or path.read_text(encoding="utf-8") != text:
-                stale.append(name)
-        else:
+                stale.append(str(path))
+        elif not path.is_file() or path.read_text(encoding="utf-8") != text:
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_text(text, encoding="utf-8")
             print(f"wrote {path}")

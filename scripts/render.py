@@ -4,7 +4,8 @@
         [--times 0 4 8] [--size 360] [--distance 1.0] [--out docs/figures/pipe_climb.png]
     MUJOCO_GL=egl python scripts/render.py --robot [--out docs/figures/robot.png]
 
-``--robot`` renders the picture at the top of the README and of the docs site (:data:`ROBOT_ROWS`): a row
+``--robot`` renders the picture at the top of the README and of the docs site
+(:data:`snake_gym.pictures.ROBOT_ROWS`): a row
 of frames each of the climb, the narrowing and the hand's hold, one seeded episode a row.
 
 The episode is the task's at its defaults, reset with ``--seed`` under ``--policy`` (a baseline's name, as
@@ -24,70 +25,13 @@ import os
 import sys
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo is first imported
 
-import gymnasium as gym  # noqa: E402
-
-import snake_gym  # noqa: E402,F401  (registers the ids)
+import snake_gym  # noqa: E402
 from baselines import resolve_baseline  # noqa: E402
-from snake_gym.atomic_files import save_figure  # noqa: E402
-
-
-def frames(task: str, policy_name: str, seed: int, times, size: int, distance: float | None = None
-           ) -> list[tuple[float, np.ndarray]]:
-    """``(time, frame)`` at each of ``times`` (s) of the episode, the tracking camera ``distance`` m from the
-    robot's centre of mass (None: the environment's 1.6 m); a time past the episode's end is refused."""
-    policy = resolve_baseline(policy_name, task)
-    env = gym.make(task, render_mode="rgb_array", width=size, height=size, **getattr(policy, "env_kwargs", {}))
-    obs, _ = env.reset(seed=seed)
-    u = env.unwrapped
-    if max(times) > u.episode_duration:
-        raise SystemExit(f"--times reach {max(times)} s, past the episode's {u.episode_duration} s")
-    env.render()  # builds the renderer and its tracking camera
-    if distance is not None:
-        u._camera.distance = float(distance)
-    out, done = [], False
-    for t in sorted(times):
-        while u.sim.time_s < t - 1e-9 and not done:
-            action, _ = policy.predict(obs, deterministic=True)
-            obs, _, terminated, truncated, _ = env.step(action)
-            done = terminated or truncated
-        out.append((u.sim.time_s, env.render()))
-    env.close()
-    return out
-
-
-#: The README's picture, one row per seeded episode: ``(task, policy, seed, times (s), what the row shows)``.
-ROBOT_ROWS = (
-    ("SnakeGym/PoleClimb-v1", "IV-A curvature compliance", 0, (0.0, 3.0, 6.0, 9.0),
-     "climbing a 10 cm pole (IV-A curvature compliance)"),
-    ("SnakeGym/PoleTransition-v1", "IV-A curvature compliance", 0, (0.0, 10.0, 20.0, 30.0),
-     "through the narrowing, 10 to 5 cm (IV-A)"),
-    ("SnakeGym/PoleHeld-v1", "IV-B position compliance", 0, (3.0, 4.5, 6.5, 9.0),
-     "held by a person's hand, yielding, then climbing on (IV-B)"),
-)
-
-
-def strip(plt, rows, path: Path, title: str | None = None) -> None:
-    """Save ``rows`` (each ``(label, [(time, frame), ...])``) as one figure of a row of frames per label."""
-    n = max(len(shots) for _, shots in rows)
-    fig, axes = plt.subplots(len(rows), n, figsize=(2.1 * n, 2.25 * len(rows)), squeeze=False)
-    for (label, shots), line in zip(rows, axes):
-        for ax in line:
-            ax.axis("off")
-        for ax, (t, image) in zip(line, shots):
-            ax.imshow(image)
-            ax.set_title(f"t = {t:.1f} s", fontsize=8)
-        line[0].text(0.0, 1.16, label, transform=line[0].transAxes, fontsize=9, fontweight="bold")
-    if title:
-        fig.suptitle(title, fontsize=9)
-    fig.subplots_adjust(left=0.01, right=0.99, bottom=0.01, top=0.78 if title else 0.93, wspace=0.04,
-                        hspace=0.35)
-    save_figure(fig, path, dpi=100)
+from snake_gym.pictures import ROBOT_ROWS, frames, strip  # noqa: E402
 
 
 def main(argv=None) -> None:
@@ -113,12 +57,16 @@ def main(argv=None) -> None:
 
     if args.robot:
         out = Path(args.out or ROOT / "docs" / "figures" / "robot.png")
-        rows = [(label, frames(task, policy, seed, times, args.size, args.distance))
+        rows = [(label, frames(task, resolve_baseline(policy, task), seed, times, args.size, args.distance))
                 for task, policy, seed, times, label in ROBOT_ROWS]
         strip(plt, rows, out)
     else:
         out = Path(args.out or ROOT / "docs" / "figures" / "pipe_climb.png")
-        shots = frames(args.task, args.policy, args.seed, args.times, args.size, args.distance)
+        try:
+            shots = frames(args.task, resolve_baseline(args.policy, args.task), args.seed, args.times, args.size,
+                           args.distance)
+        except ValueError as err:
+            parser.error(str(err))
         strip(plt, [("", shots)], out, title=f"{args.task}, {args.policy}, seed {args.seed}")
     print(f"wrote {out} ({out.stat().st_size / 1e3:.0f} kB)")
 

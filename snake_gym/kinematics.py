@@ -24,6 +24,42 @@ from scipy import optimize
 from snake_gym.gait import HALF_PI, TWO_PI, HelixGait, lateral_mask
 
 
+class PlacementError(ValueError):
+    """The robot cannot be placed where it was asked to be: a ``ValueError`` whose fields say why and where, so
+    that callers reword it for their own arguments without matching its text.
+
+    Attributes:
+        reason: ``"cannot wrap"`` (no helix of these modules wraps the diameter at this ``nu`` and phase),
+            ``"across change"`` (the placed robot would span a change of diameter) or ``"above top"`` (it would
+            reach above the pole's or pipe's top).
+        diameter_m: the diameter it was to be wrapped round, or inside (m).
+        nu: the spatial frequency asked for (rad/joint), or None where it was to be solved.
+        phase_rad: the placement's temporal position (rad), or None where it was not yet known.
+        inside: True inside a pipe.
+    """
+
+    REASONS = ("cannot wrap", "across change", "above top")
+
+    def __init__(self, message: str, *, reason: str, diameter_m: float, nu: float | None = None,
+                 phase_rad: float | None = None, inside: bool = False):
+        if reason not in self.REASONS:
+            raise ValueError(f"reason must be one of {self.REASONS}, got {reason!r}")
+        super().__init__(message)
+        self.reason, self.diameter_m, self.nu, self.phase_rad, self.inside = reason, diameter_m, nu, phase_rad, inside
+
+    def reworded(self, message: str) -> PlacementError:
+        """The same failure (its fields kept) with another message."""
+        return PlacementError(message, reason=self.reason, diameter_m=self.diameter_m, nu=self.nu,
+                              phase_rad=self.phase_rad, inside=self.inside)
+
+    def __reduce__(self):  # pickles with its fields (a worker process raises it to its parent)
+        return (_placement_error, (str(self), self.reason, self.diameter_m, self.nu, self.phase_rad, self.inside))
+
+
+def _placement_error(message, reason, diameter_m, nu, phase_rad, inside) -> PlacementError:
+    return PlacementError(message, reason=reason, diameter_m=diameter_m, nu=nu, phase_rad=phase_rad, inside=inside)
+
+
 def _rot_z(a: float) -> np.ndarray:
     c, s = np.cos(a), np.sin(a)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -313,8 +349,10 @@ def _helix_for(diameter_m, module_length_m, module_radius_m, *, n_joints, nu, am
             raise ValueError(f"{name} must be positive and finite, got {value!r}")
     gait = HelixGait(n_joints)
     target = 0.5 * diameter_m + (-module_radius_m if inside else module_radius_m)
+    where = {"reason": "cannot wrap", "diameter_m": float(diameter_m), "nu": nu, "phase_rad": float(phi),
+             "inside": inside}
     if target <= 0:
-        raise ValueError(f"{arg} = {diameter_m!r} m is no wider than a module ({2 * module_radius_m} m)")
+        raise PlacementError(f"{arg} = {diameter_m!r} m is no wider than a module ({2 * module_radius_m} m)", **where)
 
     # Each mode is a one-parameter family of shapes x -> (A, nu), searched over [lo, hi] for the target radius.
     if nu is not None:
@@ -353,22 +391,22 @@ def _helix_for(diameter_m, module_length_m, module_radius_m, *, n_joints, nu, am
         if abs(gap) > RADIUS_TOLERANCE_M:
             r_lo, r_hi = sorted((f_lo + target, f_hi + target))
             which = "wall radius (axis to the outermost module's centreline)" if inside else "contact radius"
-            raise ValueError(
+            raise PlacementError(
                 f"{arg} = {diameter_m!r}: a {diameter_m * 100:.1f} cm {noun} needs a {which} of "
                 f"{target * 100:.2f} cm, but with {module_length_m * 100:.1f} cm modules and {fixed} the reachable "
-                f"range is {r_lo * 100:.2f}-{r_hi * 100:.2f} cm")
+                f"range is {r_lo * 100:.2f}-{r_hi * 100:.2f} cm", **where)
     amp, nu_sol = shape(x)
     contact, fit = _wrap_geometry(gait, (phi, amp, nu_sol), module_length_m, inside)
     if fit.turns < MIN_WRAP_TURNS:
-        raise ValueError(
+        raise PlacementError(
             f"{arg} = {diameter_m!r}: the chain would go only {fit.turns:.2f} times round a "
             f"{diameter_m * 100:.1f} cm {noun} ({what} solved, {fixed}): too wide for {n_joints + 1} links of "
-            f"{module_length_m * 100:.1f} cm to wrap")
+            f"{module_length_m * 100:.1f} cm to wrap", **where)
     if abs(fit.pitch_m) < 2.0 * module_radius_m:
-        raise ValueError(
+        raise PlacementError(
             f"{arg} = {diameter_m!r}: the helix that wraps a {diameter_m * 100:.1f} cm {noun} ({what} solved, "
             f"{fixed}) has a pitch of "
             f"{abs(fit.pitch_m) * 100:.2f} cm, under one module diameter ({2 * module_radius_m * 100:.2f} cm): "
-            "its coils would overlap")
+            "its coils would overlap", **where)
     return PoleWrap(amplitude=float(amp), nu=float(nu_sol), phi=float(phi), contact_radius_m=contact,
                     pitch_m=fit.pitch_m, fit=fit, inside=inside)

@@ -18,6 +18,7 @@ import numpy as np
 
 from snake_gym.gait import HelixGait
 from snake_gym.kinematics import (
+    PlacementError,
     PoleWrap,
     forward_kinematics,
     helix_for_pipe,
@@ -74,8 +75,9 @@ def place_on_pole(config, gait: HelixGait, phi0: float) -> Placement:
     ``phi0`` (rad).
 
     Raises:
-        ValueError: ``phi0`` is not finite, the pole cannot be wrapped there, the robot would span a change of
-            the pole's diameter, or it would reach above the pole's top.
+        ValueError: ``phi0`` is not finite.
+        PlacementError: the pole cannot be wrapped there, the robot would span a change of the pole's diameter,
+            or it would reach above the pole's top (a ``ValueError`` with the reason and where as fields).
     """
     if not np.isfinite(phi0):
         raise ValueError(f"phi0 must be finite, got {phi0!r}")
@@ -85,11 +87,14 @@ def place_on_pole(config, gait: HelixGait, phi0: float) -> Placement:
                     phi=float(phi0))
     head_pos, head_quat, span = _head_pose(config, gait, wrap)
     z_check = np.linspace(span[0], span[1], 50)
+    where = {"diameter_m": start_diameter, "nu": config.nu, "phase_rad": float(phi0), "inside": config.pole.inside}
     if np.ptp(config.pole.diameter_at(z_check)) > 0:
-        raise ValueError(f"the robot is placed across a change of {config.pole.noun} diameter (it spans {span[0]:.3f}-"
-                         f"{span[1]:.3f} m); move the change above {span[1]:.3f} m or lower start_height_m")
+        raise PlacementError(f"the robot is placed across a change of {config.pole.noun} diameter (it spans "
+                             f"{span[0]:.3f}-{span[1]:.3f} m); move the change above {span[1]:.3f} m or lower "
+                             "start_height_m", reason="across change", **where)
     if span[1] + robot.module_radius_m > config.pole.top_m:
-        raise ValueError(f"the robot reaches {span[1]:.3f} m, above the {config.pole.noun}'s top ({config.pole.top_m} m)")
+        raise PlacementError(f"the robot reaches {span[1]:.3f} m, above the {config.pole.noun}'s top "
+                             f"({config.pole.top_m} m)", reason="above top", **where)
     return Placement(wrap, head_pos, head_quat, span)
 
 

@@ -80,7 +80,7 @@ class ThreadVecEnv(VecEnv):
                 obs, _ = self.venv.reset(seed=seeds, options={**self._options[i], "reset_mask": mask})
         self._episode_returns = [0.0] * self.num_envs
         self._episode_lengths = [0] * self.num_envs
-        self.reset_infos = [dict(info) for info in self.venv._infos]
+        self.reset_infos = [dict(info) for info in self.venv.world_infos]
         self._reset_seeds()
         self._reset_options()
         return obs
@@ -93,27 +93,27 @@ class ThreadVecEnv(VecEnv):
             raise RuntimeError("step_wait() without step_async()")
         actions, self._actions = self._actions, None
         venv = self.venv
-        venv._step_worlds(actions.reshape(venv.action_space.shape))
-        obs = venv._observations.copy()
-        dones = venv._terminations | venv._truncations
+        step = venv.step_each(actions.reshape(venv.action_space.shape))
+        obs = step.observations.copy()
+        dones = step.terminations | step.truncations
         infos = []
-        returns, lengths, rewards = self._episode_returns, self._episode_lengths, venv._rewards.tolist()
+        returns, lengths, rewards = self._episode_returns, self._episode_lengths, step.rewards.tolist()
         for i in range(self.num_envs):
             returns[i] += rewards[i]  # Monitor's sum of the rewards, in order, as floats
             lengths[i] += 1
-            final = venv._finals[i]
+            final = step.finals[i]
             if final is not None:  # the episode ended at this step and the world was reset
                 info = dict(final[1])
                 info["terminal_observation"] = final[0]
                 info["episode"] = {"r": round(returns[i], 6), "l": lengths[i],
                                    "t": round(time.time() - self._t_start, 6)}
                 returns[i], lengths[i] = 0.0, 0
-                self.reset_infos[i] = venv._infos[i]
+                self.reset_infos[i] = step.infos[i]
             else:
-                info = dict(venv._infos[i])
-            info["TimeLimit.truncated"] = bool(venv._truncations[i] and not venv._terminations[i])
+                info = dict(step.infos[i])
+            info["TimeLimit.truncated"] = bool(step.truncations[i] and not step.terminations[i])
             infos.append(info)
-        return obs, venv._rewards.copy(), dones, infos
+        return obs, step.rewards.copy(), dones, infos
 
     def close(self) -> None:
         self.venv.close()

@@ -35,10 +35,11 @@ every world has been reset (:meth:`~SnakePoleVectorEnv.reset`, at once or by mas
 **What it costs** (``scripts/benchmark.py``, docs/speed.md): steps per second and memory per added world
 against one environment and SB3's ``SubprocVecEnv`` at the same N.
 
-**Where a GPU back end would plug in.**  A step has three parts: each world's Python before the physics (the
-command law turns the action and the estimate into joint targets; the hand's schedule), the physics (one
-control period of ``mj_step`` per world), and each world's Python after it (the encoders read, the filter
-updates, the truth is read for the reward).  The middle part is the only one this class runs outside the GIL,
+**Where a GPU back end would plug in.**  A step has three parts, each a public method of the world
+(:meth:`~snake_gym.envs.snake_pole_env.SnakePoleEnv.begin_step`, ``physics``, ``end_step``): each world's
+Python before the physics (the command law turns the action and the estimate into joint targets; the hand's
+schedule), the physics (one control period of ``mj_step`` per world), and each world's Python after it (the
+encoders read, the filter updates, the truth is read for the reward).  The middle part is the only one this class runs outside the GIL,
 and it is a function of every world's controls that returns every world's joint readings and truth: that is
 the interface a batched back end such as MuJoCo Warp (``mujoco-warp``, which steps many worlds of one model on
 a GPU) would fill, with the worlds' models made one batched model and the Python before and after batched in
@@ -48,17 +49,17 @@ numpy around it.
 from __future__ import annotations
 
 import contextlib
-import os
-import queue
 import sys
 import threading
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
+
+from snake_gym.workers import Workers, available_cores  # noqa: F401  (available_cores: public here too)
 
 #: How long a thread may hold the GIL before another that waits for it may take it, while a vector env steps
 #: (s; Python's default is 0.005).  A thread that comes back from ``mj_step`` waits for the GIL until the
@@ -68,99 +69,6 @@ SWITCH_INTERVAL_S = 0.0001
 #: How many vector envs are stepping now, and the switch interval to restore when none is.
 _TURNS = [0, 0.005]
 _TURNS_LOCK = threading.Lock()
-
-
-def available_cores() -> int:
-    """The cores this process may run on (its affinity where the OS has one, else the machine's)."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
-
-
-class Workers:
-    """``n`` threads that run the jobs given to :meth:`submit`, each taking the next one waiting, and report
-    each one's end to :meth:`wait` (in the order they end).  The thread that submits can take a job too
-    (:meth:`help`): with ``n`` workers and itself, ``n + 1`` threads run the jobs, and with ``n = 0`` it runs
-    them all.  A job's exception is reported, not raised, so that the caller can wait for the rest."""
-
-    def __init__(self, n: int):
-        self.n = int(n)
-        self._jobs: queue.SimpleQueue = queue.SimpleQueue()
-        self._done: queue.SimpleQueue = queue.SimpleQueue()
-        self._threads = [threading.Thread(target=self._serve, name=f"snake_gym-world-{k + 1}", daemon=True)
-                         for k in range(self.n)]
-        for thread in self._threads:
-            thread.start()
-        self.closed = False
-
-    def _serve(self) -> None:
-        jobs = self._jobs
-        while True:
-            job = jobs.get()
-            if job is None:
-                return
-            self._run(*job)
-
-    def submit(self, fn: Callable[[], Any], tag, here: bool = False) -> None:
-        """Queue ``fn()`` (or, ``here``, run it now in this thread); :meth:`wait` returns ``tag`` once it has
-        run."""
-        if self.closed:
-            raise RuntimeError("the vector env is closed")
-        if here:
-            self._run(fn, tag)
-        else:
-            self._jobs.put((fn, tag))
-
-    def _run(self, fn, tag) -> None:
-        try:
-            fn()
-            self._done.put((tag, None))
-        except BaseException as err:  # noqa: BLE001 -- reported, as a worker's is
-            self._done.put((tag, err))
-
-    def help(self) -> bool:
-        """Run one queued job in this thread, if one waits (True), else return False."""
-        try:
-            fn, tag = self._jobs.get_nowait()
-        except queue.Empty:
-            return False
-        self._run(fn, tag)
-        return True
-
-    def wait(self) -> tuple[Any, BaseException | None]:
-        """The next job to end (its tag, and its exception or None), helping with the queued ones meanwhile."""
-        while True:
-            try:
-                return self._done.get_nowait()
-            except queue.Empty:
-                if not self.help():
-                    return self._done.get()
-
-    def run_all(self, fns: Sequence[Callable[[], Any]], here=frozenset()) -> None:
-        """Run every one of ``fns`` (those whose index is in ``here`` in this thread) and return when all are
-        done, raising the first exception; every job is waited for, whatever is raised."""
-        submitted, error = 0, None
-        try:
-            for k, fn in enumerate(fns):
-                self.submit(fn, k, here=k in here)
-                submitted += 1
-        finally:
-            for _ in range(submitted):
-                _, err = self.wait()
-                error = error or err
-        if error is not None:
-            raise error
-
-    def close(self) -> None:
-        """Stop the threads (idempotent)."""
-        if self.closed:
-            return
-        self.closed = True
-        for _ in self._threads:
-            self._jobs.put(None)
-        for thread in self._threads:
-            thread.join()
 
 
 def _batch_values(values: list, n: int) -> Any:
@@ -191,6 +99,24 @@ def batch_infos(infos: Sequence[dict], n: int | None = None) -> dict:
         out[key] = _batch_values([info[key] for info in infos], n)
         out["_" + key] = mask.copy()
     return out
+
+
+class WorldsStep(NamedTuple):
+    """What every world gave at a step, unbatched (:meth:`SnakePoleVectorEnv.step_each`).
+
+    Attributes:
+        observations, rewards, terminations, truncations: ``(num_envs, ...)`` arrays (the vector env's buffers).
+        infos: each world's info dict.
+        finals: per world, ``(final observation, final info)`` where its episode ended at this step and it
+            was reset in the same step (``AutoresetMode.SAME_STEP``), else None.
+    """
+
+    observations: np.ndarray
+    rewards: np.ndarray
+    terminations: np.ndarray
+    truncations: np.ndarray
+    infos: list
+    finals: list
 
 
 class SnakePoleVectorEnv(VectorEnv):
@@ -285,10 +211,11 @@ class SnakePoleVectorEnv(VectorEnv):
 
     # ---------------------------------------------------------------------------------------- worlds
     def _split_steps(self) -> list | None:
-        """Per world, its :class:`SnakePoleEnv` and the map of an action through its wrappers, when every
-        wrapper only maps the action (``gym.ActionWrapper``; the wrapper's ``action`` is what its ``step``
-        applies): then a step can be taken in parts.  None if any world has another kind of wrapper."""
-        from snake_gym.envs.snake_pole_env import SnakePoleEnv
+        """Per world, its environment and the map of an action through its wrappers, when the environment
+        offers the step's parts (:class:`~snake_gym.envs.snake_pole_env.StepParts`) and every wrapper only maps
+        the action (``gym.ActionWrapper``; the wrapper's ``action`` is what its ``step`` applies): then a step
+        can be taken in parts.  None if any world has another kind of wrapper."""
+        from snake_gym.envs.snake_pole_env import StepParts
 
         split = []
         for env in self.envs:
@@ -299,13 +226,13 @@ class SnakePoleVectorEnv(VectorEnv):
                     return None
                 chain.append(env.action)
                 env = env.env
-            if not isinstance(env, SnakePoleEnv):
+            if not isinstance(env, StepParts):
                 return None
 
             def to_base(action, chain=tuple(chain), base=env):
                 for action_map in chain:
                     action = action_map(action)
-                return base._checked_action(action)
+                return base.check_action(action)
 
             split.append((env, to_base))
         return split
@@ -419,12 +346,25 @@ class SnakePoleVectorEnv(VectorEnv):
         return ((self._observations.copy() if self.copy else self._observations), self._rewards.copy(),
                 self._terminations.copy(), self._truncations.copy(), info)
 
+    def step_each(self, actions: np.ndarray) -> WorldsStep:
+        """Step every world as :meth:`step` does, and return what each world gave, unbatched: the buffers
+        themselves (the next step overwrites them) and each world's own info dict (SB3's per-world infos,
+        :class:`snake_gym.sb3.ThreadVecEnv`).  ``actions`` must have the shape of :attr:`action_space`."""
+        self._step_worlds(actions)
+        return WorldsStep(self._observations, self._rewards, self._terminations, self._truncations,
+                          list(self._infos), list(self._finals))
+
+    @property
+    def world_infos(self) -> list[dict | None]:
+        """Each world's last info dict, as its reset or step gave it (None before the first reset)."""
+        return list(self._infos)
+
     def _step_worlds(self, actions: np.ndarray) -> None:
         """Step every world, filling the buffers, ``_infos`` and (SAME_STEP) ``_finals``.
 
-        Each world's Python before its physics (:meth:`SnakePoleEnv._begin_step`) runs here, world by world,
-        each world's physics is handed to the workers as soon as it can start, and each world's Python after
-        it (``_end_step``) runs here as soon as its physics has ended, while the workers go on with the
+        Each world's Python before its physics (:meth:`SnakePoleEnv.begin_step`) runs here, world by world,
+        each world's physics (:meth:`SnakePoleEnv.physics`) is handed to the workers as soon as it can start,
+        and each world's Python after it (:meth:`SnakePoleEnv.end_step`) runs here as soon as its physics has ended, while the workers go on with the
         others'; resets run on the workers (the rendering world's here: its GL context belongs to this thread).
         Without the split (wrappers that do more than map the action) the workers take whole steps.
 
@@ -459,8 +399,8 @@ class SnakePoleVectorEnv(VectorEnv):
                 else:
                     for i, action in zip(stepping, mapped):
                         base = split[i][0]
-                        base._begin_step(action)
-                        pool.submit(base.sim.physics, ("physics", i))
+                        base.begin_step(action)
+                        pool.submit(base.physics, ("physics", i))
                         pending += 1
                 for i in range(self.num_envs):
                     if resetting[i]:
@@ -480,7 +420,7 @@ class SnakePoleVectorEnv(VectorEnv):
                     continue
                 try:
                     if kind == "physics":
-                        obs_buf[i], rewards[i], terms[i], truncs[i], infos[i] = split[i][0]._end_step()
+                        obs_buf[i], rewards[i], terms[i], truncs[i], infos[i] = split[i][0].end_step()
                     if same_step and kind != "reset" and (terms[i] or truncs[i]):
                         finals[i] = (obs_buf[i].copy(), infos[i])
                         pool.submit(self._reset_job(i, keep_step=True), ("reset", i), here=i in here)

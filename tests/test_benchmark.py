@@ -1,43 +1,86 @@
-"""scripts/benchmark.py runs end to end and writes its table and JSON (figures are not checked: speed is a
-benchmark's business, not a test's)."""
+"""The benchmark measures what it says it does: its raw replay is the environment's own physics, its profile of
+the step's parts changes no episode, its table marks each goal by the figure, and ``scripts/benchmark.py`` runs
+end to end.  (How fast anything is, is the benchmark's output, never a test's assertion.)"""
 
-import importlib
+import copy
 import json
-import math
+import subprocess
+import sys
 from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from snake_gym.benchmarking import GOALS, TASK
+from snake_gym.benchmarking.single import paper_action, record_constant, time_raw
+from snake_gym.benchmarking.table import markdown
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "benchmark.py"
 
 
-def test_benchmark_writes_every_figure(tmp_path, monkeypatch):
-    monkeypatch.syspath_prepend(str(SCRIPT.parent))  # importable by name: its subprocesses import it again
-    benchmark = importlib.import_module("benchmark")
-    benchmark.main(["--seconds", "0.5", "--repeats", "1", "--vector-window", "0.1", "--vector-rounds", "1",
-                    "--vector-ns", "2", "3", "--memory-worlds", "3", "--ppo-steps", "1024", "--out", str(tmp_path)])
-    results = json.loads((tmp_path / "benchmark.json").read_text())
-    table = (tmp_path / "benchmark.md").read_text()
-    for key in ("raw_mj_step", "env_step", "env_step_unwrapped", "ekf_step", "reset", "random_policy", "ant_v5",
-                "subproc_vec_env", "peak_rss_mb", "mujoco_timers_us_per_physics_step", "pipe_against_pole"):
-        assert key in results
-    positive = [results["raw_mj_step"]["real_time_factor"], results["env_step"]["over_raw"],
-                results["reset"]["cached_ms"], results["reset"]["first_at_phase_ms"],
-                results["random_policy"]["steps_per_s"], results["subproc_vec_env"]["2_workers_steps_per_s"],
-                results["peak_rss_mb"]["one_env"], results["ant_v5"]["steps_per_s"],
-                results["mujoco_timers_us_per_physics_step"]["constraint"]]
-    pipe = results["pipe_against_pole"]
-    positive += [pipe[w][k] for w in ("pole", "pipe") for k in ("raw_us_per_physics_step", "env_step_us",
-                                                                "collision_us_per_physics_step", "mean_contacts")]
-    assert pipe["pipe"]["geoms"] > pipe["pole"]["geoms"] and "inside a pipe against the pole" in table
-    assert all(math.isfinite(v) and v > 0 for v in positive)
-    # the settle is 1 s of physics (400 steps); restoring it is one forward pass
-    assert results["reset"]["cached_ms"] < results["reset"]["first_at_phase_ms"]
-    assert table.count("\n| ") >= 16 and "Ant-v5" in table and results["subproc_vec_env"]["pipe_round_trip_us"] > 0
-    vector = results["vector"]
-    assert set(vector["scaling"]) == {"2", "3"}
-    assert all(x["thread_steps_per_s"] > 0 and x["subproc_steps_per_s"] > 0 for x in vector["scaling"].values())
-    assert all(vector["profile"][n]["parts_us"]["physics"] > 0 for n in ("2", "8"))
-    memory = vector["memory_mb"]
-    assert memory["worlds"] == 3 and min(memory["thread_1"], memory["thread_3"], memory["family_3"]) > 50
-    assert math.isfinite(memory["thread_per_added_world"]) and math.isfinite(memory["family_per_added_world"])
-    assert results["ppo_training"]["steps"] == 1024 and results["ppo_training"]["thread_s"] > 0
-    assert "thread vector env, 3 worlds" in table and "PPO, 1024 steps" in table
+def test_the_raw_replay_is_the_environments_own_physics():
+    """``time_raw`` replays the commands ``record_constant`` recorded, from the state after reset: it must end
+    in the very state the environment reached, or the raw row would time other physics than the env's."""
+    env = gym.make(TASK)
+    u = env.unwrapped
+    state, ctrls, thetas = record_constant(env, 40)
+    reached = u.data.qpos.copy(), u.data.qvel.copy()
+    assert ctrls.shape == (40, u.model.nu) and thetas.shape == (40, u.sim.gait.n_joints)
+    time_raw(env, state, ctrls)
+    assert np.array_equal(u.data.qpos, reached[0]) and np.array_equal(u.data.qvel, reached[1])
+    time_raw(env, state, ctrls[:-1])  # one command short: somewhere else
+    assert not np.array_equal(u.data.qpos, reached[0])
+
+
+def test_timing_the_steps_parts_changes_no_episode():
+    def rollout(part_times):
+        env = gym.make(TASK).unwrapped
+        env.part_times = part_times
+        obs, _ = env.reset(seed=3)
+        action = paper_action(env)
+        out = [obs]
+        for _ in range(30):
+            out.append(env.step(action)[0])
+        return np.array(out)
+
+    times = {"begin": 0.0, "physics": 0.0, "end": 0.0}
+    assert np.array_equal(rollout(None), rollout(times))
+    assert all(v > 0 for v in times.values())  # each part was timed
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    """One run of the command line at tiny sizes (its JSON)."""
+    out = tmp_path_factory.mktemp("benchmark")
+    done = subprocess.run([sys.executable, str(SCRIPT), "--seconds", "0.5", "--repeats", "1", "--vector-window",
+                           "0.1", "--vector-rounds", "1", "--vector-ns", "2", "3", "--memory-worlds", "3",
+                           "--ppo-steps", "1024", "--out", str(out)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return json.loads((out / "benchmark.json").read_text()), (out / "benchmark.md").read_text()
+
+
+def test_the_command_line_writes_every_row(results):
+    record, table = results
+    assert record["setup"]["steps"] == 10 and record["setup"]["task"] == TASK  # 0.5 s at 20 Hz
+    assert set(record["vector"]["scaling"]) == {"2", "3"} and record["vector"]["memory_mb"]["worlds"] == 3
+    assert record["ppo_training"]["steps"] == 1024
+    assert record["pipe_against_pole"]["pipe"]["geoms"] > record["pipe_against_pole"]["pole"]["geoms"]
+    assert markdown(record) in table and "Measured on" in table
+
+
+def test_the_table_marks_each_goal_by_its_figure(results):
+    record, _ = results
+
+    def row(r, label):
+        return next(line for line in markdown(r).splitlines() if label in line)
+
+    r = copy.deepcopy(record)
+    r["env_step"]["real_time_factor"], r["env_step"]["over_raw"] = GOALS["env_rtf"] + 1, GOALS["env_over_raw"] - 0.01
+    assert "| met" in row(r, "`env.step` through `gym.make`")
+    r["env_step"]["over_raw"] = GOALS["env_over_raw"] + 0.01
+    assert "NOT met" in row(r, "`env.step` through `gym.make`")
+    r["reset"]["cached_ms"] = GOALS["reset_ms"] + 1
+    assert "NOT met" in row(r, "`reset`, settled state restored")
+    r["vector"]["memory_mb"]["thread_per_added_world"] = GOALS["mb_per_world"] - 1
+    assert "| met" in row(r, "peak RSS, thread vector env")

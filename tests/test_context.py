@@ -95,8 +95,6 @@ def test_bad_contexts_raise_naming_what_is_wrong():
         constant_context(0.10, 5.0, hold=HoldConfig(start_s=3.0, duration_s=3.0, grip="hand"))
     with pytest.raises(ValueError, match="no single nu"):
         change_context((0.05, 0.15), 1.15, 30.0)
-    with pytest.raises(ValueError, match="grid"):
-        climbing_nu((0.1, 0.0512))
     with pytest.raises(ValueError, match="sets its context"):
         gym.make("SnakeGym/PoleClimb-v1", contexts="train")
     with pytest.raises(ValueError, match="above the robot's placement"):  # a change the robot would span

@@ -4,7 +4,6 @@ module has an API page and every public name a docstring.  (CI builds the site w
 which fails on a broken link; ``.ci/run``.)"""
 
 import importlib
-import importlib.util
 import inspect
 import json
 import pkgutil
@@ -16,6 +15,7 @@ import yaml
 
 import baselines
 import snake_gym
+from snake_gym import cards
 from snake_gym.report import success_table
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -25,13 +25,6 @@ README = (ROOT / "README.md").read_text(encoding="utf-8")
 README_MAX_LINES = 250
 #: The rendered pictures, in all at most (issue 26: under 2 MB).
 PICTURES_MAX_BYTES = 2_000_000
-
-
-def load_script(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def relative_links(text: str) -> list[str]:
@@ -72,9 +65,10 @@ def test_the_readme_headline_is_the_committed_headline_evaluation():
 def test_the_pictures_are_small_and_the_readme_picture_is_the_render_scripts():
     pictures = [DOCS / "figures" / "robot.png", DOCS / "figures" / "pipe_climb.png"]
     assert sum(p.stat().st_size for p in pictures) < PICTURES_MAX_BYTES
-    render = load_script("render")
-    assert len(render.ROBOT_ROWS) == 3
-    assert {task for task, *_ in render.ROBOT_ROWS} == {"SnakeGym/PoleClimb-v1", "SnakeGym/PoleTransition-v1",
+    from snake_gym.pictures import ROBOT_ROWS
+
+    assert len(ROBOT_ROWS) == 3
+    assert {task for task, *_ in ROBOT_ROWS} == {"SnakeGym/PoleClimb-v1", "SnakeGym/PoleTransition-v1",
                                                         "SnakeGym/PoleHeld-v1"}
 
 
@@ -112,11 +106,14 @@ def test_every_page_is_in_the_navigation_and_every_navigation_entry_exists():
 
 
 def test_the_generated_pages_are_what_the_code_and_the_readme_give():
-    """The task cards and the home page, as ``scripts/docs_pages.py`` writes them (run it after a change)."""
-    pages = load_script("docs_pages").pages()
+    """The task cards, their navigation and the home page, as ``scripts/docs_pages.py`` writes them (run it after
+    a change)."""
+    pages = cards.pages(README, baselines.tuned_fixed_offsets())
     assert set(pages) == {f"tasks/{snake_gym.task_name(i)}.md" for i in snake_gym.ENV_IDS} | {"index.md"}
     stale = [name for name, text in pages.items() if (DOCS / name).read_text(encoding="utf-8") != text]
     assert stale == []
+    mkdocs = (ROOT / "mkdocs.yml").read_text(encoding="utf-8")
+    assert cards.with_task_nav(mkdocs) == mkdocs
     # a card says what its task is: the held task's hand limit and drawn start, a pipe's inner diameter
     assert "140 N" in pages["tasks/PoleHeld.md"] and "U(3, 5) s" in pages["tasks/PoleHeld.md"]
     assert "26.0 cm inner" in pages["tasks/PipeClimb.md"] and "Version History" in pages["tasks/PipeClimb.md"]
@@ -201,13 +198,22 @@ def test_the_docstring_check_finds_a_missing_docstring():
 def test_the_render_script_draws_the_readme_picture_from_seeded_episodes(tmp_path):
     """``render.py --robot`` at a small size: a frame per time of each row, the robot's orange in each
     (headless: ``tests/conftest.py`` sets ``MUJOCO_GL=egl`` unless it is set)."""
-    render = load_script("render")
-    task, policy, seed, times, _ = render.ROBOT_ROWS[2]
-    shots = render.frames(task, policy, seed, times, 64)
+    import subprocess
+    import sys
+
+    from baselines import resolve_baseline
+    from snake_gym.pictures import ROBOT_ROWS, frames
+
+    task, policy, seed, times, _ = ROBOT_ROWS[2]
+    shots = frames(task, resolve_baseline(policy, task), seed, times, 64)
     assert [round(t, 2) for t, _ in shots] == list(times)
     for _, frame in shots:
         assert frame.shape == (64, 64, 3)
         assert int(((frame[..., 0] > 150) & (frame[..., 1] < 140) & (frame[..., 2] < 100)).sum()) > 5
     assert not (shots[0][1] == shots[-1][1]).all()  # the robot moved
-    render.main(["--robot", "--size", "48", "--out", str(tmp_path / "robot.png")])
+    with pytest.raises(ValueError, match="past the episode"):
+        frames(task, resolve_baseline(policy, task), seed, (0.0, 1e3), 16)
+    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "render.py"), "--robot", "--size", "48", "--out",
+                           str(tmp_path / "robot.png")], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
     assert (tmp_path / "robot.png").stat().st_size > 10_000

@@ -735,17 +735,23 @@ def test_a_robot_that_slides_to_the_ground_while_settling_is_reported():
 @pytest.mark.parametrize("diameters", [(0.10, 0.05), (0.15, 0.10), (0.06, 0.12), (0.075, 0.05)])
 def test_diameter_change_tasks_choose_a_nu_that_wraps_both_diameters(diameters):
     from snake_gym.envs import PoleTransitionEnv
-    from snake_gym.setups import TRANSITION_NU
-    from snake_gym.sim import wrap_for_pole
+    from snake_gym.envs.windows import climbing_nu, wraps_at_every_phase
 
     env = PoleTransitionEnv(diameters=diameters, episode_duration=1.0)
-    nu, robot = env.sim.config.nu, env.sim.config.robot
-    for d in diameters:  # both wrapped at the one nu the robot keeps (wrap_for_pole raises otherwise)
-        assert wrap_for_pole(d, robot.module_length_m, robot.module_radius_m, n_joints=16, nu=nu).amplitude > 0
-    if sorted(diameters) == [0.05, 0.10]:
-        assert nu == TRANSITION_NU  # the paper set-up's, shared with the experiments
+    nu = env.sim.config.nu
+    assert nu == climbing_nu(diameters)  # the one rule, the family's
+    for d in diameters:  # both wrapped at the one nu the robot keeps, at every start phase
+        assert wraps_at_every_phase(d, nu)
     _, info = env.reset(seed=0)
     assert not info["on_ground_at_start"]
+
+
+def test_the_paper_tasks_ids_fix_the_paper_nu():
+    from snake_gym.setups import TRANSITION_NU
+
+    for env_id in ("SnakeGym/PoleTransition-v1", "SnakeGym/PoleTaper-v1", "SnakeGym/PoleWidening-v1",
+                   "SnakeGym/PoleWideningTaper-v1"):
+        assert gym.make(env_id).unwrapped.sim.config.nu == TRANSITION_NU, env_id
 
 
 def test_an_impossible_pair_of_diameters_is_a_clear_error():

@@ -420,3 +420,26 @@ def test_thread_vec_env_takes_options_per_world():
     assert venv.venv.unwrapped_envs[0].context == held and venv.venv.unwrapped_envs[1].context != held
     assert venv.reset_infos[0]["context"] == held
     venv.close()
+
+
+def test_a_world_stepped_in_its_public_parts_steps_as_step_does():
+    """The seam (``StepParts``): ``begin_step``, ``physics``, ``end_step`` in a row are ``step``, bit for bit, and
+    a bad action refused by ``begin_step`` changes nothing."""
+    from snake_gym.envs.snake_pole_env import StepParts
+
+    whole, parts = (gym.make("SnakeGym/PoleHeld-v1").unwrapped for _ in range(2))
+    assert isinstance(parts, StepParts) and not isinstance(object(), StepParts)
+    whole.reset(seed=4)
+    parts.reset(seed=4)
+    rng = np.random.default_rng(0)
+    for k in range(60):
+        action = rng.uniform(-1.2, 1.2, 2)
+        if k == 30:
+            with pytest.raises(ValueError, match="finite"):
+                parts.begin_step([np.nan, 0.0])
+        a = whole.step(action)
+        parts.begin_step(action)
+        parts.physics()
+        b = parts.end_step()
+        assert np.array_equal(a[0], b[0]) and a[1:4] == b[1:4]
+        assert {k: v for k, v in a[4].items() if np.isscalar(v)} == {k: v for k, v in b[4].items() if np.isscalar(v)}

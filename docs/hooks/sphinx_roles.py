@@ -7,24 +7,12 @@ mkdocstrings shows as typed.  This turns each into inline code of the name it sh
 
 from __future__ import annotations
 
-import re
-
 try:
     import griffe
-except ImportError:  # scripts/docs_pages.py uses roles_as_code without the docs extra
+except ImportError:  # roles_as_code is importable without the docs extra
     griffe = None
 
-ROLE = re.compile(r":(?:py:)?(?:mod|class|func|meth|attr|data|obj|exc|const):`(~?)([^`]+)`")
-
-
-def shown(match: re.Match) -> str:
-    short, target = match.group(1), match.group(2)
-    return f"`{target.rsplit('.', 1)[-1] if short else target}`"
-
-
-def roles_as_code(text: str) -> str:
-    """``text`` with each Sphinx role as inline code of the name it shows."""
-    return ROLE.sub(shown, text)
+from snake_gym.cards import roles_as_code  # the cards' rewrite: one definition for the cards and these pages
 
 
 if griffe is not None:

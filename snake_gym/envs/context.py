@@ -2,37 +2,12 @@
 
 Every snake_gym environment is one class, :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv`, driven by a
 :class:`ContextDistribution`; at each reset it draws an :class:`EpisodeContext` (``self.np_random``), builds
-(or takes from its cache) the world it describes, and reports it in ``info["context"]``.  The nine task ids are
-fixed contexts (:data:`NAMED_CONTEXTS`; PoleHeld's hold start is drawn), ``SnakeGym/PoleFamily-v0`` draws
+(or takes from its cache) the world it describes, and reports it in ``info["context"]``.  The tasks' ids are
+fixed contexts (:data:`NAMED_CONTEXTS`, from the task registry :mod:`snake_gym.registry`; PoleHeld's hold start is drawn), ``SnakeGym/PoleFamily-v0`` draws
 from :data:`FAMILY_SPLITS`' ``"train"`` distribution, and ``reset(options={"context": c})`` fixes one episode's.
 Domain randomisation (the robot, friction, sensing) is a separate argument and draws on top of any context.
 
-The family's distributions (lengths in m, times in s; ``U(a, b)`` uniform):
-
-=====================  ===================================================================================
-split                  what it draws (each kind with equal probability)
-=====================  ===================================================================================
-``train``              on diameters ``5, 6, ..., 15 cm`` (:data:`TRAIN_DIAMETERS_M`):
-                       *constant*: a pole of one diameter, episode ``U(10, 20)``;
-                       *step*: an ordered pair of different diameters (narrowing or widening) that one
-                       ``nu`` wraps (:func:`common_window`), the change at ``U(1.15, 1.45)``, episode
-                       ``U(35, 55)``; *taper*: the same pairs, over ``U(0.25, 0.75)``, episode ``U(45, 65)``;
-                       *held*: a constant pole and a person's hand on link 0 from ``U(2, 6)`` for ``U(2, 4)``,
-                       episode ``U(12, 20)``
-``test_interpolation`` the same kinds and ranges on diameters ``5.5, 6.5, ..., 14.5 cm``
-                       (:data:`INTERPOLATION_DIAMETERS_M`), which ``train`` never draws
-``test_pipe``          *inside a pipe*, which no other split draws: a constant pipe of inner diameter
-                       ``24, 26, ..., 32 cm`` (:data:`PIPE_SPLIT_DIAMETERS_M`), episode ``U(10, 20)``; a step or
-                       a taper between two different bores of ``24, 26, 28, 30 cm`` at ``nu`` 0.20, as
-                       ``train``'s (the change at ``U(1.15, 1.45)``, taper ``U(0.25, 0.75)``, episodes
-                       ``U(35, 55)`` and ``U(45, 65)``)
-``test_extrapolation`` *outside*: a constant pole of 4-4.5 or 16-20 cm, or a step or taper between a diameter
-                       inside 5-15 cm and one outside it, where one ``nu`` wraps both;
-                       *two changes*: two steps on one pole (three training diameters, the first at
-                       ``U(1.15, 1.35)``, the second ``U(0.4, 0.6)`` above it), episode ``U(55, 75)``;
-                       *held at a change*: a step of training diameters and a hand from ``U(16, 24)`` s,
-                       when the paper's controllers are near the change, for ``U(2, 4)``, episode ``U(45, 65)``
-=====================  ===================================================================================
+The family's splits (what each draws) are in :mod:`snake_gym.envs.family`.
 
 The robot starts 0.4 m up on a constant pole and 0.3 m up below a change, which begins at least
 :data:`MIN_CHANGE_HEIGHT_M` up: the tallest placement of any split's start diameter, at any ``nu`` of its window,
@@ -51,37 +26,27 @@ change reaches 0.773 m (30 cm, at the 12 start phases).
 from __future__ import annotations
 
 import dataclasses
-import functools
-import json
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from snake_gym.hand import HumanHand
-from snake_gym.hold import HOLD_GRIPS, HoldConfig
-from snake_gym.placement import wrap_for_pole
-from snake_gym.pole import DEFAULT_SHOULDER_M, PipeProfile, PoleProfile
-from snake_gym.robot import SnakeRobotConfig
-from snake_gym.setups import (
-    TAPER_LENGTH_M,
-    TRANSITION_NU,
-    TRANSITION_START_HEIGHT_M,
-    TRANSITION_STEP_M,
+# The one rule for nu, and the shipped table of windows it reads (its own module; these names are kept here).
+from snake_gym.envs.windows import (  # noqa: F401  (public here too)
+    CONTEXT_START_PHASES,
+    WINDOW_FRACTION,
+    WRAP_WINDOW_GRID_M,
+    WRAP_WINDOWS_PATH,
+    climbing_nu,
+    common_window,
+    wrap_windows,
+    wraps_at_every_phase,
 )
+from snake_gym.hold import HOLD_GRIPS, HoldConfig
+from snake_gym.pole import DEFAULT_SHOULDER_M, PipeProfile, PoleProfile
+from snake_gym.setups import TRANSITION_START_HEIGHT_M
 
-#: The shipped table of the spatial frequencies that wrap each diameter (``probes/wrap_windows.py``).
-WRAP_WINDOWS_PATH = Path(__file__).with_name("data") / "wrap_windows.json"
-#: The diameters the table covers (m): 4-20 cm every 5 mm.
-WRAP_WINDOW_GRID_M = tuple(round(0.04 + 0.005 * k, 4) for k in range(33))
-#: The start phases every context must wrap at (rad): the environments' default ``k pi / 12``.
-CONTEXT_START_PHASES = tuple(k * np.pi / 12 for k in range(12))
-#: Where in the common window of nu a pole with changes is climbed (0: the narrow pole's limit, 1: the wide
-#: pole's), here and by :func:`snake_gym.envs.pole_transition.common_nu`.  The narrow pole's limit moves with the
-#: placement phase (at 10 -> 5 cm, 0.38 failed at 2 of 12 phases while 0.385, 0.83 of the way up the 0.36-0.39
-#: window, wrapped all 12), so stay near the top.
-WINDOW_FRACTION = 0.8
 #: The lowest change the family draws (m): above every placement's span (the module docstring), and the named
 #: tasks' 1.15 m.
 MIN_CHANGE_HEIGHT_M = 1.15
@@ -103,67 +68,6 @@ PIPE_CHANGE_DIAMETERS_M = (0.30, 0.24)
 #: phase with ``A`` 4.6-4.7 ``nu`` at 30 cm and 7.0-7.2 ``nu`` at 24 cm (0.19-0.22 all wrap both; at the
 #: higher end the 30 cm amplitude nears ``A = 4 nu``, below which the grip weakens: ``PIPE_AMPLITUDE_PER_NU``).
 PIPE_TRANSITION_NU = 0.20
-
-TRAIN_DIAMETERS_M = tuple(round(0.05 + 0.01 * k, 4) for k in range(11))
-INTERPOLATION_DIAMETERS_M = tuple(round(0.055 + 0.01 * k, 4) for k in range(10))
-#: Diameters outside the training band (m) for the extrapolation split (those the table says wrap).
-OUTSIDE_DIAMETERS_M = (0.04, 0.045, 0.16, 0.17, 0.18, 0.19, 0.20)
-
-
-def wraps_at_every_phase(diameter: float, nu: float, robot: SnakeRobotConfig | None = None,
-                         phases=CONTEXT_START_PHASES) -> bool:
-    """Whether the robot can be placed on a pole of ``diameter`` (m) at spatial frequency ``nu`` (rad/joint) at
-    every one of ``phases`` (rad)."""
-    robot = robot or SnakeRobotConfig()
-    for phi in phases:
-        try:
-            wrap_for_pole(float(diameter), robot.module_length_m, robot.module_radius_m, n_joints=robot.n_joints,
-                          nu=float(nu), phi=float(phi))
-        except ValueError:
-            return False
-    return True
-
-
-@functools.lru_cache(maxsize=1)
-def wrap_windows() -> dict[float, tuple[float, float] | None]:
-    """The shipped table: diameter (m) -> ``(nu_low, nu_high)`` (rad/joint) wrapping it at every start phase,
-    or None where no nu does (default robot)."""
-    table = json.loads(WRAP_WINDOWS_PATH.read_text())["windows"]
-    return {float(d): (None if w is None else (float(w[0]), float(w[1]))) for d, w in table.items()}
-
-
-def _window_of(diameter: float) -> tuple[float, float] | None:
-    windows = wrap_windows()
-    key = round(float(diameter), 4)
-    if key not in windows:
-        raise ValueError(f"{diameter} m is not on the wrap table's grid (4-20 cm every 5 mm)")
-    return windows[key]
-
-
-def common_window(diameters) -> tuple[float, float] | None:
-    """The window of nu (rad/joint) that wraps every one of ``diameters`` (m, on the table's grid) at every
-    start phase, or None if they share none."""
-    lows, highs = [], []
-    for d in diameters:
-        w = _window_of(d)
-        if w is None:
-            return None
-        lows.append(w[0])
-        highs.append(w[1])
-    low, high = max(lows), min(highs)
-    return (low, high) if low <= high else None
-
-
-def climbing_nu(diameters) -> float:
-    """The nu (rad/joint) a pole of ``diameters`` is climbed at: :data:`WINDOW_FRACTION` up their common window.
-
-    Raises:
-        ValueError: they share no window (or a diameter is off the table's grid).
-    """
-    window = common_window(diameters)
-    if window is None:
-        raise ValueError(f"no single nu wraps all of {tuple(diameters)} m at every start phase")
-    return window[0] + WINDOW_FRACTION * (window[1] - window[0])
 
 
 # --------------------------------------------------------------------------------------------- the context
@@ -433,152 +337,57 @@ class _Scaled(ContextDistribution):
         return None if worlds is None else tuple(c.with_duration(c.duration_s * self.factor) for c in worlds)
 
 
-def _uniform(rng, low: float, high: float) -> float:
-    return float(low + (high - low) * rng.random())
-
-
-def _hand(start_s: float, duration_s: float) -> HoldConfig:
-    return HoldConfig(link=0, grip="hand", start_s=start_s, duration_s=duration_s, hand=HumanHand())
-
-
-@functools.cache
-def _pairs(diameters: tuple[float, ...], others: tuple[float, ...] | None = None) -> tuple[tuple[float, float], ...]:
-    """Ordered pairs of different diameters (both from ``diameters``, or one from each of ``diameters`` and
-    ``others``) that one nu wraps, both ways."""
-    if others is None:
-        candidates = [(a, b) for a in diameters for b in diameters if a != b]
-    else:
-        candidates = [p for a in diameters for b in others for p in ((a, b), (b, a))]
-    return tuple(p for p in candidates if common_window(p) is not None)
-
-
-@functools.cache
-def _triples(diameters: tuple[float, ...]) -> tuple[tuple[float, float, float], ...]:
-    return tuple((a, b, c) for a in diameters for b in diameters for c in diameters
-                 if a != b and b != c and common_window((a, b, c)) is not None)
-
-
-#: The kinds of each split of the family, drawn with equal probability.
-FAMILY_KINDS = {"train": ("constant", "step", "taper", "held"),
-                "test_interpolation": ("constant", "step", "taper", "held"),
-                "test_extrapolation": ("outside", "two changes", "held at a change"),
-                "test_pipe": ("pipe constant", "pipe step", "pipe taper")}
-#: The ``test_pipe`` split's bores (m): constant pipes, and the changes' (between any two of the first four, which
-#: ``PIPE_TRANSITION_NU`` wraps at every start phase: ``tests/test_context.py``).
-PIPE_SPLIT_DIAMETERS_M = (0.24, 0.26, 0.28, 0.30, 0.32)
-PIPE_SPLIT_CHANGE_DIAMETERS_M = (0.24, 0.26, 0.28, 0.30)
-
-
-@dataclass(frozen=True, repr=False)
-class FamilyDistribution(ContextDistribution):
-    """One split of the family (the table in this module's docstring): ``"train"``, ``"test_interpolation"``,
-    ``"test_extrapolation"`` or ``"test_pipe"`` (inside a pipe)."""
-
-    split: str = "train"
-
-    def __post_init__(self):
-        if self.split not in FAMILY_KINDS:
-            raise ValueError(f"the family's splits are {sorted(FAMILY_KINDS)}, got {self.split!r}")
-
-    @property
-    def name(self):
-        """The split's name (``split``), as tables and ``info`` call the distribution."""
-        return self.split
-
-    def _diameters(self) -> tuple[float, ...]:
-        return INTERPOLATION_DIAMETERS_M if self.split == "test_interpolation" else TRAIN_DIAMETERS_M
-
-    def sample(self, rng) -> EpisodeContext:
-        """Draw a kind of the split (:data:`FAMILY_KINDS`, equally likely), then its diameters, change heights,
-        taper length, hold and duration as the module docstring's table gives."""
-        kinds = FAMILY_KINDS[self.split]
-        kind = kinds[int(rng.integers(len(kinds)))]
-        diameters = self._diameters()
-        pick = lambda options: options[int(rng.integers(len(options)))]
-        if kind == "pipe constant":
-            return constant_context(pick(PIPE_SPLIT_DIAMETERS_M), _uniform(rng, 10.0, 20.0), pipe=True)
-        if kind in ("pipe step", "pipe taper"):
-            bores = PIPE_SPLIT_CHANGE_DIAMETERS_M
-            pair = pick([(a, b) for a in bores for b in bores if a != b])
-            height = _uniform(rng, MIN_CHANGE_HEIGHT_M, MIN_CHANGE_HEIGHT_M + 0.3)
-            if kind == "pipe step":
-                return change_context(pair, height, _uniform(rng, 35.0, 55.0), nu=PIPE_TRANSITION_NU, pipe=True)
-            return change_context(pair, height, _uniform(rng, 45.0, 65.0), length_m=_uniform(rng, 0.25, 0.75),
-                                  nu=PIPE_TRANSITION_NU, pipe=True)
-        if kind == "constant":
-            return constant_context(pick(diameters), _uniform(rng, 10.0, 20.0))
-        if kind == "held":
-            start, length = _uniform(rng, 2.0, 6.0), _uniform(rng, 2.0, 4.0)
-            return constant_context(pick(diameters), _uniform(rng, 12.0, 20.0), hold=_hand(start, length))
-        if kind in ("step", "taper"):
-            pair = pick(_pairs(diameters))
-            height = _uniform(rng, MIN_CHANGE_HEIGHT_M, MIN_CHANGE_HEIGHT_M + 0.3)
-            if kind == "step":
-                return change_context(pair, height, _uniform(rng, 35.0, 55.0))
-            return change_context(pair, height, _uniform(rng, 45.0, 65.0), length_m=_uniform(rng, 0.25, 0.75))
-        if kind == "outside":
-            outside = tuple(d for d in OUTSIDE_DIAMETERS_M if _window_of(d) is not None)
-            which = int(rng.integers(3))
-            if which == 0:
-                return constant_context(pick(outside), _uniform(rng, 10.0, 20.0))
-            pair = pick(_pairs(TRAIN_DIAMETERS_M, outside))
-            height = _uniform(rng, MIN_CHANGE_HEIGHT_M, MIN_CHANGE_HEIGHT_M + 0.3)
-            if which == 1:
-                return change_context(pair, height, _uniform(rng, 35.0, 55.0))
-            return change_context(pair, height, _uniform(rng, 45.0, 65.0), length_m=_uniform(rng, 0.25, 0.75))
-        if kind == "two changes":
-            triple = pick(_triples(TRAIN_DIAMETERS_M))
-            first = _uniform(rng, MIN_CHANGE_HEIGHT_M, MIN_CHANGE_HEIGHT_M + 0.2)
-            second = first + DEFAULT_SHOULDER_M + _uniform(rng, 0.4, 0.6)
-            return change_context(triple, (first, second), _uniform(rng, 55.0, 75.0))
-        # held at a change
-        pair = pick(_pairs(TRAIN_DIAMETERS_M))
-        hold = _hand(_uniform(rng, 16.0, 24.0), _uniform(rng, 2.0, 4.0))
-        return change_context(pair, _uniform(rng, MIN_CHANGE_HEIGHT_M, MIN_CHANGE_HEIGHT_M + 0.3),
-                              _uniform(rng, 45.0, 65.0), hold=hold)
-
-
-#: The family's distributions by name.
-FAMILY_SPLITS = {split: FamilyDistribution(split) for split in FAMILY_KINDS}
-
-
 # --------------------------------------------------------------------------------------------- named contexts
-def _named() -> dict[str, ContextDistribution]:
-    climb = constant_context(0.10, 10.0, height_m=2.5)
-    # The step's pole ends 3 m above where the step begins, the taper's 3 m above its end (as in v0).
-    step = dict(nu=TRANSITION_NU, change_height_m=TRANSITION_STEP_M, top_m=TRANSITION_STEP_M + POLE_ABOVE_CHANGE_M)
-    taper = dict(nu=TRANSITION_NU, change_height_m=TRANSITION_STEP_M, length_m=TAPER_LENGTH_M,
-                 top_m=TRANSITION_STEP_M + TAPER_LENGTH_M + POLE_ABOVE_CHANGE_M)
-    return {
-        "PoleClimb": FixedContext(climb, "PoleClimb"),
-        "PoleTransition": FixedContext(change_context((0.10, 0.05), duration_s=30.0, **step), "PoleTransition"),
-        "PoleTaper": FixedContext(change_context((0.10, 0.05), duration_s=40.0, **taper), "PoleTaper"),
-        "PoleHeld": DrawnHoldStart(constant_context(0.10, 10.0, height_m=2.5, hold=_hand(3.0, 3.0)), 3.0, 5.0,
-                                   "PoleHeld"),
-        "PoleWidening": FixedContext(change_context((0.05, 0.10), duration_s=30.0, **step), "PoleWidening"),
-        "PoleWideningTaper": FixedContext(change_context((0.05, 0.10), duration_s=40.0, **taper),
-                                          "PoleWideningTaper"),
-        "PipeClimb": FixedContext(constant_context(PIPE_CLIMB_DIAMETER_M, 10.0, height_m=2.5, pipe=True),
-                                  "PipeClimb"),
-        "PipeTransition": FixedContext(change_context(PIPE_CHANGE_DIAMETERS_M, duration_s=30.0, pipe=True,
-                                                      **{**step, "nu": PIPE_TRANSITION_NU}), "PipeTransition"),
-        "PipeWidening": FixedContext(change_context(PIPE_CHANGE_DIAMETERS_M[::-1], duration_s=30.0, pipe=True,
-                                                    **{**step, "nu": PIPE_TRANSITION_NU}), "PipeWidening"),
-    }
+class _NamedContexts(Mapping):
+    """The tasks' contexts by name, read from the task registry at each look-up (:mod:`snake_gym.registry`):
+    each is what the task's class builds from its id's arguments, built once."""
+
+    def __init__(self):
+        self._built: dict = {}
+
+    def __getitem__(self, name: str) -> ContextDistribution:
+        from snake_gym import registry
+
+        entry = next((e for e in registry.tasks() if e.name == name), None)
+        if entry is None:
+            raise KeyError(name)
+        if self._built.get(name, (None,))[0] is not entry:
+            self._built[name] = (entry, entry.contexts())
+        return self._built[name][1]
+
+    def __iter__(self):
+        from snake_gym import registry
+
+        return iter([e.name for e in registry.tasks()])
+
+    def __len__(self) -> int:
+        from snake_gym import registry
+
+        return len(registry.tasks())
+
+    def __repr__(self) -> str:
+        return f"NAMED_CONTEXTS({list(self)})"
 
 
-#: The tasks as contexts (PoleHeld's hold start drawn from 3-5 s), by name; each is also an id: the six pole
-#: tasks ``SnakeGym/<name>-v1``, the pipe tasks ``SnakeGym/<name>-v0`` (:data:`snake_gym.TASK_IDS`).
-NAMED_CONTEXTS: dict[str, ContextDistribution] = _named()
-#: The names of the named contexts round a pole (the six the family's splits are made of), and inside a pipe
-#: (which no split draws: held out of the family's training altogether).
-POLE_CONTEXT_NAMES = tuple(name for name, c in NAMED_CONTEXTS.items() if not c.fixed_worlds()[0].pole.inside)
-PIPE_CONTEXT_NAMES = tuple(name for name in NAMED_CONTEXTS if name not in POLE_CONTEXT_NAMES)
+#: The tasks as contexts, by name (PoleHeld's hold start drawn from 3-5 s); each is also an id
+#: (:data:`snake_gym.TASK_IDS`), and each is what its class builds from its registry entry's arguments.
+NAMED_CONTEXTS: Mapping[str, ContextDistribution] = _NamedContexts()
+
+
+def pole_context_names() -> tuple[str, ...]:
+    """The names of the named contexts round a pole (those the family's splits are made of)."""
+    return tuple(name for name, c in NAMED_CONTEXTS.items() if not c.fixed_worlds()[0].pole.inside)
+
+
+def pipe_context_names() -> tuple[str, ...]:
+    """The names of the named contexts inside a pipe (only the ``test_pipe`` split draws pipes)."""
+    return tuple(name for name, c in NAMED_CONTEXTS.items() if c.fixed_worlds()[0].pole.inside)
 
 
 def context_distribution(value) -> ContextDistribution:
     """``value`` as a :class:`ContextDistribution`: one already, an :class:`EpisodeContext` (fixed), a dict of a
-    context's fields (fixed), or a name from :data:`NAMED_CONTEXTS` or :data:`FAMILY_SPLITS`.
+    context's fields (fixed), or a name from :data:`NAMED_CONTEXTS` or
+    :data:`~snake_gym.envs.family.FAMILY_SPLITS`.
 
     Raises:
         ValueError: anything else (the message lists the names).
@@ -589,6 +398,8 @@ def context_distribution(value) -> ContextDistribution:
         return FixedContext(value)
     if isinstance(value, dict):
         return FixedContext(EpisodeContext.from_dict(value))
+    from snake_gym.envs.family import FAMILY_SPLITS
+
     if isinstance(value, str):
         if value in NAMED_CONTEXTS:
             return NAMED_CONTEXTS[value]
@@ -611,18 +422,33 @@ def episode_context(value) -> EpisodeContext:
                      f"{sorted(k for k, v in NAMED_CONTEXTS.items() if isinstance(v, FixedContext))}; got {value!r}")
 
 
+#: Names of :mod:`snake_gym.envs.family` that were first defined here, still importable from here.
+_FAMILY_NAMES = ("FAMILY_KINDS", "FAMILY_SPLITS", "FamilyDistribution", "INTERPOLATION_DIAMETERS_M",
+                 "OUTSIDE_DIAMETERS_M", "PIPE_SPLIT_CHANGE_DIAMETERS_M", "PIPE_SPLIT_DIAMETERS_M", "TRAIN_DIAMETERS_M")
+
+
+def __getattr__(name: str):
+    """The family's names (:mod:`snake_gym.envs.family`, which imports this module), and
+    ``POLE_CONTEXT_NAMES`` / ``PIPE_CONTEXT_NAMES`` (:func:`pole_context_names`, :func:`pipe_context_names`
+    when first asked for), imported on first use."""
+    if name in _FAMILY_NAMES:
+        from snake_gym.envs import family
+
+        return getattr(family, name)
+    if name == "POLE_CONTEXT_NAMES":
+        return pole_context_names()
+    if name == "PIPE_CONTEXT_NAMES":
+        return pipe_context_names()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 __all__ = [
     "CONTEXT_START_PHASES",
-    "FAMILY_SPLITS",
     "HOLD_GRIPS",
     "NAMED_CONTEXTS",
-    "PIPE_CONTEXT_NAMES",
-    "PIPE_SPLIT_DIAMETERS_M",
-    "POLE_CONTEXT_NAMES",
     "ContextDistribution",
     "DrawnHoldStart",
     "EpisodeContext",
-    "FamilyDistribution",
     "FixedContext",
     "change_context",
     "climbing_nu",
@@ -630,6 +456,8 @@ __all__ = [
     "constant_context",
     "context_distribution",
     "episode_context",
+    "pipe_context_names",
+    "pole_context_names",
     "wrap_windows",
     "wraps_at_every_phase",
 ]

@@ -18,7 +18,7 @@ inside a pipe here (``hold`` is not an argument).
 
 from __future__ import annotations
 
-from snake_gym.envs.arguments import real_arg, robot_kwarg
+from snake_gym.envs.arguments import config_arg, real_arg, robot_kwarg
 from snake_gym.envs.context import (
     PIPE_CHANGE_DIAMETERS_M,
     PIPE_CLIMB_DIAMETER_M,
@@ -29,7 +29,11 @@ from snake_gym.envs.context import (
     constant_context,
 )
 from snake_gym.envs.pole_climb import no_contexts, placement_args, renamed_error
-from snake_gym.envs.pole_transition import _check_diameters
+from snake_gym.envs.pole_transition import (
+    build_change_env,
+    check_diameters,
+    success_margin_arg,
+)
 from snake_gym.envs.snake_pole_env import SnakePoleEnv
 from snake_gym.placement import wrap_for
 from snake_gym.pole import DEFAULT_POLE_HEIGHT_M, PipeProfile
@@ -76,15 +80,24 @@ class PipeClimbEnv(SnakePoleEnv):
     def __init__(self, inner_diameter: float = PIPE_CLIMB_DIAMETER_M, *, episode_duration: float = 10.0,
                  success_climb: float = 0.15, start_height: float = 0.4, nu: float | None = None, **kwargs):
         no_contexts(kwargs, "PipeClimb")
-        self.inner_diameter = real_arg("inner_diameter", inner_diameter, lambda v: v > 0, "a positive diameter (m)")
+        contexts = self.task_contexts(inner_diameter, episode_duration=episode_duration, start_height=start_height,
+                                      nu=nu)
+        self.inner_diameter = float(inner_diameter)  # checked by task_contexts
+        try:
+            super().__init__(contexts, success_climb=success_climb, **kwargs)
+        except ValueError as err:
+            raise renamed_error(err, contexts.context.start_height_m, inner_diameter=self.inner_diameter) from None
+
+    @classmethod
+    def task_contexts(cls, inner_diameter: float = PIPE_CLIMB_DIAMETER_M, *, episode_duration: float = 10.0,
+                      start_height: float = 0.4, nu: float | None = None, name: str = "PipeClimb") -> FixedContext:
+        """The task's context from its arguments (checked; the table above), as a distribution named ``name``:
+        what the registry's named context is, and what :meth:`__init__` runs."""
+        inner_diameter = real_arg("inner_diameter", inner_diameter, lambda v: v > 0, "a positive diameter (m)")
         duration = real_arg("episode_duration", episode_duration, lambda v: v > 0, "a positive time (s)")
         start_height, nu = placement_args(start_height, nu)
-        context = constant_context(self.inner_diameter, duration, height_m=DEFAULT_POLE_HEIGHT_M,
-                                   start_height_m=start_height, nu=nu, pipe=True)
-        try:
-            super().__init__(FixedContext(context, "PipeClimb"), success_climb=success_climb, **kwargs)
-        except ValueError as err:
-            raise renamed_error(err, start_height, inner_diameter=self.inner_diameter) from None
+        return FixedContext(constant_context(inner_diameter, duration, height_m=DEFAULT_POLE_HEIGHT_M,
+                                             start_height_m=start_height, nu=nu, pipe=True), name)
 
 
 class PipeTransitionEnv(SnakePoleEnv):
@@ -125,38 +138,43 @@ class PipeTransitionEnv(SnakePoleEnv):
                  profile: str = "step", nu: float = PIPE_TRANSITION_NU, episode_duration: float = 30.0,
                  success_margin: float = 0.0, start_height: float = TRANSITION_START_HEIGHT_M, **kwargs):
         no_contexts(kwargs, "PipeTransition")
-        self.diameters, self.transition_height, self.success_margin = _check_diameters(
-            diameters, transition_height, success_margin)
+        robot_kwarg(kwargs)
+        self.diameters, self.transition_height = check_diameters(diameters, transition_height)
+        self.success_margin = success_margin_arg(success_margin)
+        contexts = self.task_contexts(diameters, transition_height, profile=profile, nu=nu,
+                                      episode_duration=episode_duration, start_height=start_height,
+                                      robot=kwargs.get("robot"))
+        self.profile = profile
+        self.change_top = contexts.context.goal_height_m
+        build_change_env(self, contexts, self.success_margin, kwargs)
+
+    @classmethod
+    def task_contexts(cls, diameters=PIPE_CHANGE_DIAMETERS_M, transition_height: float = TRANSITION_STEP_M, *,
+                      profile: str = "step", nu: float = PIPE_TRANSITION_NU, episode_duration: float = 30.0,
+                      start_height: float = TRANSITION_START_HEIGHT_M, robot=None,
+                      name: str | None = None) -> FixedContext:
+        """The task's context from its arguments (checked; the table above), as a distribution named ``name``
+        (None: ``"PipeTransition"`` for a narrowing, ``"PipeWidening"`` for a widening): what the registry's
+        named contexts are, and what :meth:`__init__` runs."""
+        diameters, transition_height = check_diameters(diameters, transition_height)
         if profile not in PIPE_CHANGE_PROFILES:
             raise ValueError(f"profile must be one of {PIPE_CHANGE_PROFILES}, got {profile!r}")
-        self.profile = profile
         if profile == "step":
-            pipe = PipeProfile.step(*self.diameters, self.transition_height,
-                                    height_m=self.transition_height + POLE_ABOVE_CHANGE_M)
+            pipe = PipeProfile.step(*diameters, transition_height, height_m=transition_height + POLE_ABOVE_CHANGE_M)
         else:
-            end = self.transition_height + PIPE_TAPER_LENGTH_M
-            pipe = PipeProfile.taper(*self.diameters, self.transition_height, end, height_m=end + POLE_ABOVE_CHANGE_M)
-        robot_kwarg(kwargs)
-        robot = kwargs.get("robot") or SnakeRobotConfig()
+            end = transition_height + PIPE_TAPER_LENGTH_M
+            pipe = PipeProfile.taper(*diameters, transition_height, end, height_m=end + POLE_ABOVE_CHANGE_M)
+        robot = config_arg("robot", robot, SnakeRobotConfig) or SnakeRobotConfig()
         duration = real_arg("episode_duration", episode_duration, lambda v: v > 0, "a positive time (s)")
         start_height, nu = placement_args(start_height, nu)
         if nu is None:
             raise ValueError(f"nu must be given for a pipe with a change (PIPE_TRANSITION_NU = {PIPE_TRANSITION_NU} "
                              "wraps 24 and 30 cm)")
-        for diameter in self.diameters:  # both bores must be wrapped at the one nu the robot keeps
+        for diameter in diameters:  # both bores must be wrapped at the one nu the robot keeps
             try:
                 wrap_for(pipe, diameter, robot, nu=nu)
             except ValueError as err:
-                raise ValueError(f"diameters {self.diameters} cannot both be wrapped at nu = {nu} rad/joint (only A "
+                raise ValueError(f"diameters {diameters} cannot both be wrapped at nu = {nu} rad/joint (only A "
                                  f"adapts, so one nu must wrap both; for 24 and 30 cm nu = 0.19-0.22): {err}") from None
         context = EpisodeContext(pipe, duration, start_height_m=start_height, nu=nu)
-        self.change_top = context.goal_height_m
-        name = "PipeTransition" if self.diameters[0] > self.diameters[1] else "PipeWidening"
-        try:
-            super().__init__(FixedContext(context, name), success_margin=self.success_margin, **kwargs)
-        except ValueError as err:
-            if "above the robot's placement" in str(err):
-                raise ValueError(f"transition_height must be above the robot's placement: {err}") from None
-            if "cannot be placed" in str(err):
-                raise ValueError(f"diameters = {context.diameters}: {err}") from None
-            raise renamed_error(err, start_height) from None
+        return FixedContext(context, name or ("PipeTransition" if diameters[0] > diameters[1] else "PipeWidening"))

@@ -8,6 +8,7 @@ from snake_gym.envs.arguments import config_arg, real_arg
 from snake_gym.envs.context import FixedContext, constant_context
 from snake_gym.envs.snake_pole_env import SnakePoleEnv
 from snake_gym.hold import HoldConfig
+from snake_gym.kinematics import PlacementError
 from snake_gym.pole import DEFAULT_POLE_HEIGHT_M
 
 
@@ -19,15 +20,20 @@ def no_contexts(kwargs: dict, task: str) -> None:
 
 
 def renamed_error(err: ValueError, start_height: float, **argument) -> ValueError:
-    """A task's error in its own arguments' names: ``start_height`` for a robot above the pole, the argument
-    given (``pole_diameter=0.03``, say) for a pole it cannot be placed on."""
-    text = str(err)
-    for noun in ("pole", "pipe"):
-        if f"above the {noun}" in text:
-            return ValueError(f"start_height = {start_height} m puts the robot above the {noun}: {text}")
-    if "cannot be placed" in text and argument:
+    """A task's placement failure in its own arguments' names, from the
+    :class:`~snake_gym.kinematics.PlacementError`'s ``reason``: ``start_height`` for a robot above the pole's
+    top, ``transition_height`` for a change it would span, and the argument given (``pole_diameter=0.03``,
+    say) for a diameter it cannot wrap.  Any other error is returned as it is."""
+    if not isinstance(err, PlacementError):
+        return err
+    noun = "pipe" if err.inside else "pole"
+    if err.reason == "above top":
+        return err.reworded(f"start_height = {start_height} m puts the robot above the {noun}: {err}")
+    if err.reason == "across change":
+        return err.reworded(f"transition_height must be above the robot's placement: {err}")
+    if argument:
         (name, value), = argument.items()
-        return ValueError(f"{name} = {value} m cannot be wrapped: {text}")
+        return err.reworded(f"{name} = {value}{' m' if np.ndim(value) == 0 else ''} cannot be wrapped: {err}")
     return err
 
 
@@ -88,13 +94,22 @@ class PoleClimbEnv(SnakePoleEnv):
                  success_climb: float = 0.15, start_height: float = 0.4, nu: float | None = None, hold=None,
                  **kwargs):
         no_contexts(kwargs, "PoleClimb")
-        self.pole_diameter = real_arg("pole_diameter", pole_diameter, lambda v: v > 0, "a positive diameter (m)")
+        contexts = self.task_contexts(pole_diameter, episode_duration=episode_duration, start_height=start_height,
+                                      nu=nu, hold=hold)
+        self.pole_diameter = float(pole_diameter)  # checked by task_contexts
+        try:
+            super().__init__(contexts, success_climb=success_climb, **kwargs)
+        except ValueError as err:
+            raise renamed_error(err, contexts.context.start_height_m, pole_diameter=self.pole_diameter) from None
+
+    @classmethod
+    def task_contexts(cls, pole_diameter: float = 0.10, *, episode_duration: float = 10.0, start_height: float = 0.4,
+                      nu: float | None = None, hold=None, name: str = "PoleClimb") -> FixedContext:
+        """The task's context from its arguments (checked; the table above), as a distribution named ``name``:
+        what the registry's named context is, and what :meth:`__init__` runs."""
+        pole_diameter = real_arg("pole_diameter", pole_diameter, lambda v: v > 0, "a positive diameter (m)")
         duration = real_arg("episode_duration", episode_duration, lambda v: v > 0, "a positive time (s)")
         start_height, nu = placement_args(start_height, nu)
         hold = config_arg("hold", hold, HoldConfig)
-        context = constant_context(self.pole_diameter, duration, height_m=DEFAULT_POLE_HEIGHT_M, hold=hold,
-                                   start_height_m=start_height, nu=nu)
-        try:
-            super().__init__(FixedContext(context, "PoleClimb"), success_climb=success_climb, **kwargs)
-        except ValueError as err:
-            raise renamed_error(err, start_height, pole_diameter=self.pole_diameter) from None
+        return FixedContext(constant_context(pole_diameter, duration, height_m=DEFAULT_POLE_HEIGHT_M, hold=hold,
+                                             start_height_m=start_height, nu=nu), name)

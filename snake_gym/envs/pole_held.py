@@ -79,7 +79,33 @@ class PoleHeldEnv(SnakePoleEnv):
                  max_safe_hold_force: float | None = None, max_grip_slip: float = 0.03,
                  resume_climb: float = 0.02, start_height: float = 0.4, nu: float | None = None, **kwargs):
         no_contexts(kwargs, "PoleHeld")
-        self.pole_diameter = real_arg("pole_diameter", pole_diameter, lambda v: v > 0, "a positive diameter (m)")
+        if "hold" in kwargs:
+            raise ValueError("hold is set from hold_start, hold_duration, hold_link, hold_grip and hand; "
+                             "do not pass it")
+        robot_kwarg(kwargs)  # a dict from a config becomes the robot it describes
+        contexts = self.task_contexts(pole_diameter, hold_start=hold_start, hold_duration=hold_duration,
+                                      hold_link=hold_link, hold_grip=hold_grip, hand=hand,
+                                      episode_duration=episode_duration, start_height=start_height, nu=nu,
+                                      robot=kwargs.get("robot"))
+        self.pole_diameter = float(pole_diameter)  # checked by task_contexts
+        self.hold_start_range = (contexts.low, contexts.high)
+        try:
+            super().__init__(contexts, resume_climb=resume_climb, max_safe_hold_force=max_safe_hold_force,
+                             max_grip_slip=max_grip_slip, **kwargs)
+        except ValueError as err:
+            raise renamed_error(err, contexts.context.start_height_m, pole_diameter=self.pole_diameter) from None
+        self.max_safe_hold_force = self.success.hold_force_limit(hold_grip)
+        self.max_grip_slip, self.resume_climb = self.success.max_grip_slip_m, self.success.resume_climb_m
+
+    @classmethod
+    def task_contexts(cls, pole_diameter: float = 0.10, *, hold_start: float | tuple[float, float] = (3.0, 5.0),
+                      hold_duration: float = 3.0, hold_link: int = 0, hold_grip: str = "hand",
+                      hand: HumanHand | None = None, episode_duration: float = 10.0, start_height: float = 0.4,
+                      nu: float | None = None, robot=None, name: str = "PoleHeld") -> DrawnHoldStart:
+        """The task's contexts from its arguments (checked; the table above): the pole and hand, the hold's
+        start drawn per reset, as a distribution named ``name``; what the registry's named context is, and
+        what :meth:`__init__` runs."""
+        pole_diameter = real_arg("pole_diameter", pole_diameter, lambda v: v > 0, "a positive diameter (m)")
         if isinstance(hold_start, (tuple, list)):
             if len(hold_start) != 2:
                 raise ValueError(f"hold_start must be a time or a (low, high) range (s), got {hold_start!r}")
@@ -87,7 +113,6 @@ class PoleHeldEnv(SnakePoleEnv):
             high = real_arg("hold_start", hold_start[1], lambda v: v >= low, "a range (low, high) with low <= high")
         else:
             low = high = real_arg("hold_start", hold_start, lambda v: v >= 0, "a time >= 0 (s)")
-        self.hold_start_range = (low, high)
         hold_duration = real_arg("hold_duration", hold_duration, lambda v: v > 0, "a positive time (s)")
         # The hand closes, and so lets go, at a control period's boundary: allow one period (the longest a
         # drawn feedback rate can give, 1/16 s) after the latest release.
@@ -95,25 +120,15 @@ class PoleHeldEnv(SnakePoleEnv):
         duration = real_arg("episode_duration", episode_duration, lambda v: v > latest_release,
                             f"longer than the latest hold_start + hold_duration + one control period "
                             f"({latest_release:g} s)")
-        if "hold" in kwargs:
-            raise ValueError("hold is set from hold_start, hold_duration, hold_link, hold_grip and hand; "
-                             "do not pass it")
         if hold_grip not in HOLD_GRIPS:
             raise ValueError(f"hold_grip must be one of {HOLD_GRIPS}, got {hold_grip!r}")
         hand = config_arg("hand", hand, HumanHand)
-        robot_kwarg(kwargs)  # a dict from a config becomes the robot it describes
-        n_joints = (kwargs.get("robot") or SnakeRobotConfig()).n_joints
+        n_joints = (config_arg("robot", robot, SnakeRobotConfig) or SnakeRobotConfig()).n_joints
         hold_link = int_arg("hold_link", hold_link, lambda v: 0 <= v <= n_joints,
                             f"an integer link index 0-{n_joints}")
         start_height, nu = placement_args(start_height, nu)
         hold = HoldConfig(link=hold_link, grip=hold_grip, start_s=low, duration_s=hold_duration,
                           hand=hand if hand is not None else HumanHand())
-        context = constant_context(self.pole_diameter, duration, height_m=DEFAULT_POLE_HEIGHT_M, hold=hold,
+        context = constant_context(pole_diameter, duration, height_m=DEFAULT_POLE_HEIGHT_M, hold=hold,
                                    start_height_m=start_height, nu=nu)
-        try:
-            super().__init__(DrawnHoldStart(context, low, high, "PoleHeld"), resume_climb=resume_climb,
-                             max_safe_hold_force=max_safe_hold_force, max_grip_slip=max_grip_slip, **kwargs)
-        except ValueError as err:
-            raise renamed_error(err, start_height, pole_diameter=self.pole_diameter) from None
-        self.max_safe_hold_force = self.success.hold_force_limit(hold_grip)
-        self.max_grip_slip, self.resume_climb = self.success.max_grip_slip_m, self.success.resume_climb_m
+        return DrawnHoldStart(context, low, high, name)

@@ -18,20 +18,26 @@ domain randomisation in ``randomization.py``.
 
 from __future__ import annotations
 
-import collections
 import dataclasses
-import math
-import os
-import sys
+import time
 import warnings
+from typing import Protocol, runtime_checkable
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from snake_gym.control_loop import GaitControlLoop, check_references
-from snake_gym.envs.arguments import config_arg, int_arg, real_arg
+from snake_gym.control_loop import GaitControlLoop
+from snake_gym.envs.config import (  # noqa: F401  (public here too, where they were first defined)
+    DEFAULT_MAX_RHO_A,
+    DEFAULT_MAX_RHO_PHI,
+    DEFAULT_START_PHASES,
+    MAX_START_PHASE_RAD,
+    PHYSICS_DT_S,
+    EnvConfig,
+    phase_arg,
+)
 from snake_gym.envs.context import (
     NAMED_CONTEXTS,
     ContextDistribution,
@@ -39,71 +45,45 @@ from snake_gym.envs.context import (
     context_distribution,
     episode_context,
 )
-from snake_gym.envs.randomization import DomainRandomization
-from snake_gym.envs.reward import (
-    REWARD_TERMS,
-    RewardWeights,
-    reward_terms,
-    servo_effort,
+from snake_gym.envs.outputs import (  # noqa: F401  (OBSERVATION_ELEMENTS: public here too)
+    OBSERVATION_ELEMENTS,
+    feedback_info,
+    observation,
+    observation_space,
 )
-from snake_gym.envs.success import Goal, SuccessCriteria
+from snake_gym.envs.rendering import TrackingRenderer
+from snake_gym.envs.reward import REWARD_TERMS, reward_terms, servo_effort
+from snake_gym.envs.success import Goal
+from snake_gym.envs.worlds import WORLD_CACHE_SIZE, WorldCache, placement_error
 from snake_gym.estimation.ekf import GaitEKF, GaitEstimate
-from snake_gym.robot import MAX_FRICTION, SnakeRobotConfig
-from snake_gym.sensor_faults import SensorFaults
 from snake_gym.sim import SimConfig, SnakePoleSim
-from snake_gym.world import (
-    CONTROL_DT_S,
-    ENCODER_NOISE_RANGE,
-    MAX_CONTROL_DT_S,
-    PHYSICS_DT_RANGE,
-)
 
-#: Default bounds of the offsets the normalised action maps to (rad).  They contain the paper's values in both
-#: readings (rho_A = 0.1; rho_phi = 0.05 and 0.314) and, for ``phase_reference="command"``, phase steps up to
-#: 8 rad/s at 20 Hz, beyond what the 2.2 rad/s servos can follow.
-DEFAULT_MAX_RHO_A = 0.3
-DEFAULT_MAX_RHO_PHI = 0.4
-#: Placement phases an episode starts from, by default: ``k pi / n`` for a ``k`` drawn per reset (the motion
-#: repeats with period pi in phi).  A finite set, so that each placement is solved once and then remembered.
-DEFAULT_START_PHASES = 12
-#: The largest placement phase taken (rad): at 1e15 rad the spacing of floats (0.125 rad) passes the phase step
-#: between neighbouring joints (nu ~ 0.1-0.4 rad/joint), and the placement's helix degenerates.
-MAX_START_PHASE_RAD = 1e6
+#: The three parts of a step, as :attr:`SnakePoleEnv.part_times` names them.
+STEP_PARTS = ("begin", "physics", "end")
 
 
-def _phase_arg(name: str, value) -> float:
-    """A placement phase (rad) given as ``name``: finite and within :data:`MAX_START_PHASE_RAD`."""
-    return real_arg(name, value, lambda v: abs(v) <= MAX_START_PHASE_RAD,
-                    f"a phase within +-{MAX_START_PHASE_RAD:g} rad")
+@runtime_checkable
+class StepParts(Protocol):
+    """What a world offers to be stepped in three parts, the seam of :mod:`snake_gym.vector` and
+    ``scripts/benchmark.py`` (:class:`SnakePoleEnv` is one): ``begin_step(action)`` (the Python before the
+    physics), ``physics()`` (one control period, run where the GIL is released, so many worlds' run on threads)
+    and ``end_step()`` (the Python after it, returning ``step``'s five values); ``check_action`` checks an
+    action before any world begins, and ``part_times`` (None, or a dict of :data:`STEP_PARTS` to seconds)
+    times the parts.  ``begin_step``, ``physics``, ``end_step`` in a row must be ``step``, bit for bit."""
 
+    part_times: dict | None
 
-#: How many worlds (pole, hold, start) an environment keeps built, with their placements and settled states,
-#: for the contexts it draws again: a world costs about 1 MB, and rebuilding one about 20 ms plus its placement.
-WORLD_CACHE_SIZE = 32
+    def check_action(self, action) -> np.ndarray:
+        """``action`` checked (raises ``ValueError``)."""
 
-#: Observation layout: ``(name, unit)`` per element, in order (the class docstring has the table).
-OBSERVATION_ELEMENTS = (
-    ("sin(phi_est)", "-"), ("cos(phi_est)", "-"), ("A_est", "rad"), ("nu_est", "rad/joint"),
-    ("phi_dot_est", "rad/s"), ("A_dot_est", "rad/s"), ("nu_dot_est", "rad/joint/s"),
-    ("std phi", "rad"), ("std A", "rad"), ("std nu", "rad/joint"),
-    ("std phi_dot", "rad/s"), ("std A_dot", "rad/s"), ("std nu_dot", "rad/joint/s"),
-    ("phi_cmd - phi_est", "rad"), ("A_cmd - A_est", "rad"),
-    ("last action[0]", "-"), ("last action[1]", "-"),
-)
+    def begin_step(self, action) -> None:
+        """Before the physics."""
 
+    def physics(self) -> None:
+        """One control period of physics."""
 
-#: The physics step the environments run at (s); ``control_dt`` must be a multiple of it.
-PHYSICS_DT_S = SimConfig.__dataclass_fields__["physics_dt_s"].default
-
-
-def _feedback_info(loop_step) -> dict:
-    """The feedback faults of a control period (none at reset)."""
-    if loop_step is None:
-        return {"sample_dropped": False, "encoders_left_out": (), "update_refused": False,
-                "estimator_reset": False, "feedback_delay_periods": 0}
-    return {"sample_dropped": loop_step.sample_dropped, "encoders_left_out": loop_step.encoders_left_out,
-            "update_refused": loop_step.update_refused, "estimator_reset": loop_step.estimator_reset,
-            "feedback_delay_periods": loop_step.feedback_delay_periods}
+    def end_step(self) -> tuple:
+        """After the physics: ``(observation, reward, terminated, truncated, info)``."""
 
 
 class SnakePoleEnv(gym.Env):
@@ -276,83 +256,38 @@ class SnakePoleEnv(gym.Env):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
 
-    def __init__(self, contexts="train", *, success_climb: float = 0.15, success_margin: float = 0.0,
-                 resume_climb: float = 0.02, max_safe_hold_force: float | None = None, max_grip_slip: float = 0.03,
-                 friction: float = 1.0,
-                 phase_reference: str = "estimate", amplitude_reference: str = "estimate",
-                 max_rho_a: float = DEFAULT_MAX_RHO_A,
-                 max_rho_phi: float = DEFAULT_MAX_RHO_PHI, climb_reward_weight: float | None = None,
-                 grip_reward: float | None = None, energy_cost_weight: float | None = None,
-                 torque_cost_weight: float | None = None, hold_force_cost_weight: float | None = None,
-                 hold_peak_cost_weight: float | None = None, grip_slip_cost_weight: float | None = None,
-                 goal_reward: float | None = None, fall_cost: float | None = None,
-                 domain_randomization: bool | DomainRandomization = False, start_phase: float | None = None,
-                 n_start_phases: int = DEFAULT_START_PHASES, encoder_noise: float = 0.01,
-                 control_dt: float = CONTROL_DT_S, physics_dt: float = PHYSICS_DT_S,
-                 robot: SnakeRobotConfig | None = None, sensor_faults: SensorFaults | None = None,
-                 fault_detection: bool = True,
-                 render_mode: str | None = None, width: int = 480, height: int = 480):
+    def __init__(self, contexts="train", *, config: EnvConfig | None = None, **arguments):
         self.contexts: ContextDistribution = context_distribution(contexts)
-        self.success = SuccessCriteria(climb_m=success_climb, past_change_m=success_margin,
-                                       resume_climb_m=resume_climb, max_hold_force_n=max_safe_hold_force,
-                                       max_grip_slip_m=max_grip_slip)
-        friction = real_arg("friction", friction, lambda v: 0 < v <= MAX_FRICTION, f"in (0, {MAX_FRICTION:g}]")
-        check_references(phase_reference, amplitude_reference)
-        self.phase_reference = phase_reference
-        self.amplitude_reference = amplitude_reference
-        self.max_rho_a = real_arg("max_rho_a", max_rho_a, lambda v: 0 < v <= 1.0, "in (0, 1] rad")
-        self.max_rho_phi = real_arg("max_rho_phi", max_rho_phi, lambda v: 0 < v <= np.pi, "in (0, pi] rad")
-        encoder_noise = real_arg("encoder_noise", encoder_noise, *ENCODER_NOISE_RANGE)
-        physics_dt = real_arg("physics_dt", physics_dt, *PHYSICS_DT_RANGE)
-        control_dt = real_arg("control_dt", control_dt,
-                              lambda v: 0 < v <= MAX_CONTROL_DT_S and abs(v / physics_dt - round(v / physics_dt)) < 1e-6,
-                              f"a multiple of the {physics_dt} s physics step, at most {MAX_CONTROL_DT_S:g} s")
-        self.n_start_phases = int_arg("n_start_phases", n_start_phases, lambda v: v >= 1, "a positive integer")
-        if start_phase is not None:
-            start_phase = _phase_arg("start_phase", start_phase)
-        self.start_phase = start_phase
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, "
-                             f"got {render_mode!r}")
-        self.render_mode = render_mode
-        self.width = int_arg("width", width, lambda v: v > 0, "a positive number of pixels")
-        self.height = int_arg("height", height, lambda v: v > 0, "a positive number of pixels")
-        if domain_randomization is True:
-            domain_randomization = DomainRandomization()
-        elif domain_randomization is False:
-            domain_randomization = None
-        elif not isinstance(domain_randomization, (DomainRandomization, dict, type(None))):
-            raise ValueError(f"domain_randomization must be a bool, a DomainRandomization or a dict of its "
-                             f"fields, got {domain_randomization!r}")
-        self.randomization: DomainRandomization | None = config_arg("domain_randomization", domain_randomization,
-                                                                    DomainRandomization)
-        robot = config_arg("robot", robot, SnakeRobotConfig)
-        self.sensor_faults: SensorFaults | None = config_arg("sensor_faults", sensor_faults, SensorFaults)
-        if not isinstance(fault_detection, (bool, np.bool_)):
-            raise ValueError(f"fault_detection must be True or False, got {fault_detection!r}")
-        weights = {k: v for k, v in dict(climb_reward_weight=climb_reward_weight, grip_reward=grip_reward,
-                                         energy_cost_weight=energy_cost_weight,
-                                         torque_cost_weight=torque_cost_weight,
-                                         hold_force_cost_weight=hold_force_cost_weight,
-                                         hold_peak_cost_weight=hold_peak_cost_weight,
-                                         grip_slip_cost_weight=grip_slip_cost_weight,
-                                         goal_reward=goal_reward, fall_cost=fall_cost).items() if v is not None}
-        self.reward_weights = RewardWeights(**weights)
+        if config is None:
+            config = EnvConfig.from_arguments(**arguments)
+        elif arguments:
+            raise ValueError(f"pass the arguments {sorted(arguments)} in the config, or no config")
+        elif not isinstance(config, EnvConfig):
+            raise ValueError(f"config must be an EnvConfig, got {config!r}")
+        #: The environment's configuration (:class:`~snake_gym.envs.config.EnvConfig`), checked.
+        self.config = config
+        self.success = config.success
+        self.phase_reference, self.amplitude_reference = config.phase_reference, config.amplitude_reference
+        self.max_rho_a, self.max_rho_phi = config.max_rho_a_rad, config.max_rho_phi_rad
+        self.n_start_phases, self.start_phase = config.n_start_phases, config.start_phase_rad
+        self.render_mode, self.width, self.height = config.render_mode, config.width_px, config.height_px
+        self.randomization, self.sensor_faults = config.randomization, config.sensor_faults
+        self.reward_weights = config.reward_weights
+        #: Seconds spent in each of the step's parts (:data:`STEP_PARTS`) since it was set to a dict of zeros
+        #: (a profile: ``scripts/benchmark.py``); None (the default) times nothing.
+        self.part_times: dict[str, float] | None = None
 
-        robot = robot if robot is not None else SnakeRobotConfig()
         fixed = self.contexts.fixed_worlds()
         #: The world the environment starts in: a fixed distribution's (first) world, else PoleClimb's.
         first = fixed[0] if fixed else NAMED_CONTEXTS["PoleClimb"].context
         #: What every world shares (the robot, rates, noise); each context sets the pole, hold, start and nu.
-        self._nominal = self._world_key(SimConfig(robot=dataclasses.replace(robot, friction=friction),
-                                                  pole=first.pole, control_dt_s=control_dt, physics_dt_s=physics_dt,
-                                                  encoder_noise_rad=encoder_noise), first)
+        self._nominal = WorldCache.key(SimConfig(robot=config.robot, pole=first.pole, control_dt_s=config.control_dt_s,
+                                                 physics_dt_s=config.physics_dt_s,
+                                                 encoder_noise_rad=config.encoder_noise_rad), first)
         #: The control period asked for (s); :attr:`dt` is the current one, which a drawn feedback rate changes.
-        self.control_dt = control_dt
-        self._worlds: collections.OrderedDict[SimConfig, SnakePoleSim] = collections.OrderedDict()
-        #: How many built worlds the cache keeps (:data:`WORLD_CACHE_SIZE`; a vector env of many worlds keeps
-        #: fewer a world).  Which worlds are cached never changes an episode, only the time a reset takes.
-        self.world_cache_size = WORLD_CACHE_SIZE
+        self.control_dt = config.control_dt_s
+        #: The built worlds (:class:`~snake_gym.envs.worlds.WorldCache`, :data:`WORLD_CACHE_SIZE` of them).
+        self.worlds = WorldCache(WORLD_CACHE_SIZE, 0.0 if self.start_phase is None else self.start_phase)
         #: The context of the current episode (before the first reset: the starting world's).
         self.context: EpisodeContext = first
         #: The current episode's time limit (s): its context's ``duration_s``; before the first reset, the fixed
@@ -361,38 +296,29 @@ class SnakePoleEnv(gym.Env):
             [self.contexts.sample(np.random.default_rng(k)).duration_s for k in range(64)]))
         # Every phase a reset may start from is solved now for each fixed world, so that no seed can make
         # reset() fail later (and each placement is then remembered).  A drawing distribution's worlds are
-        # known to wrap at every phase from the shipped table (snake_gym.envs.context).
+        # known to wrap at every phase from the shipped table (snake_gym.envs.windows).
         for world in fixed or (first,):
-            sim = self._sim_for(self._world_key(self._nominal, world), context=world)
-            for phi0 in self._start_phases():
+            sim = self.worlds.get(WorldCache.key(self._nominal, world), world)
+            for phi0 in config.start_phases():
                 try:
                     sim.check_placement(phi0)
                 except ValueError as err:
-                    raise ValueError(self._placement_error(world, f"at start phase {phi0:.3f} rad: {err}")) from None
-        self.sim = self._sim_for(self._nominal, context=first)
+                    raise placement_error(world, err, f"at start phase {phi0:.3f} rad: ") from None
+        self.sim = self.worlds.get(self._nominal, first)
         if self.randomization is not None and self.randomization.pole_diameter is not None:
             self._check_pole_randomization(self.randomization.pole_diameter, fixed)
         try:
-            self.loop = GaitControlLoop(self.sim, phase_reference=phase_reference,
-                                        amplitude_reference=amplitude_reference, sensor_faults=self.sensor_faults,
-                                        fault_detection=bool(fault_detection))
+            self.loop = GaitControlLoop(self.sim, phase_reference=self.phase_reference,
+                                        amplitude_reference=self.amplitude_reference, sensor_faults=self.sensor_faults,
+                                        fault_detection=config.fault_detection)
         except ValueError as err:
             raise ValueError(f"sensor_faults: {err}") from None
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
 
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        # Bounds where they are exact (sin, cos; A >= 0 and |nu| <= pi/2 in the filter's canonical domain;
-        # standard deviations >= 0; the last action), none on rates and leads.
-        low = np.full(len(OBSERVATION_ELEMENTS), -np.inf)
-        high = np.full(len(OBSERVATION_ELEMENTS), np.inf)
-        low[[0, 1, 15, 16]], high[[0, 1, 15, 16]] = -1.0, 1.0
-        low[2], low[3], high[3] = 0.0, -np.pi / 2, np.pi / 2
-        low[7:13] = 0.0
-        self.observation_space = spaces.Box(low, high, dtype=np.float64)
+        self.observation_space = observation_space()
 
-        self._renderer = None
-        self._viewer = None
-        self._camera = None
+        self._frames = TrackingRenderer(self.width, self.height)
         self._last_action = np.zeros(2)
         self._obs = np.zeros(self.observation_space.shape)
         self._info: dict = {}
@@ -446,11 +372,16 @@ class SnakePoleEnv(gym.Env):
         Raises:
             ValueError: an action that is not two finite numbers.
         """
-        a = np.clip(self._checked_action(action), -1.0, 1.0)
+        a = np.clip(self.check_action(action), -1.0, 1.0)
         return float(a[0] * self.max_rho_a), float(a[1] * self.max_rho_phi)
 
     @staticmethod
-    def _checked_action(action) -> np.ndarray:
+    def check_action(action) -> np.ndarray:
+        """``action`` as a float64 array of shape ``(2,)`` (not yet clipped).
+
+        Raises:
+            ValueError: another shape, or an element that is not finite.
+        """
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (2,):
             raise ValueError(f"action must have shape (2,), got {a.shape}")
@@ -459,44 +390,15 @@ class SnakePoleEnv(gym.Env):
         return a
 
     # ---------------------------------------------------------------------------------------- worlds
-    @staticmethod
-    def _world_key(base: SimConfig, context: EpisodeContext) -> SimConfig:
-        """The world of ``context`` on ``base``'s robot and rates, as a cache key: the placement phase and the
-        hold's times are left at fixed values (they are set at reset, not in the world)."""
-        hold = context.hold
-        if hold is not None:
-            hold = dataclasses.replace(hold, start_s=0.0, duration_s=1.0)
-        return dataclasses.replace(base, pole=context.pole, nu=context.nu, start_height_m=context.start_height_m,
-                                   hold=hold, phi0=0.0)
+    @property
+    def world_cache_size(self) -> int:
+        """How many built worlds the cache keeps (:data:`WORLD_CACHE_SIZE`; a vector env of many worlds keeps
+        fewer a world).  Which worlds are cached never changes an episode, only the time a reset takes."""
+        return self.worlds.size
 
-    def _sim_for(self, key: SimConfig, *, context: EpisodeContext) -> SnakePoleSim:
-        """The simulation of world ``key``, from the cache (its placements and settled states kept) or built;
-        at most :attr:`world_cache_size` are kept, the least recently used dropped.
-
-        A world is always built placed at the same phase (``start_phase``, else 0), whatever phase the reset
-        then places it at: the model's reference pose comes from that first placement and changes the last
-        bits of what follows, so an episode must not depend on which phase a world happened to be built at."""
-        sim = self._worlds.get(key)
-        if sim is not None:
-            self._worlds.move_to_end(key)
-            return sim
-        try:
-            sim = SnakePoleSim(dataclasses.replace(key, phi0=0.0 if self.start_phase is None else self.start_phase))
-        except ValueError as err:
-            raise ValueError(self._placement_error(context, str(err))) from None
-        self._worlds[key] = sim
-        while len(self._worlds) > max(self.world_cache_size, 1):
-            self._worlds.popitem(last=False)
-        return sim
-
-    def _placement_error(self, context: EpisodeContext, err: str) -> str:
-        """The message for a context the robot cannot be placed in."""
-        if "'s top (" in err:
-            return f"start height {context.start_height_m} m puts the robot above the {context.pole.noun}: {err}"
-        if "across a change" in err:
-            return (f"the {context.pole.noun}'s change must be above the robot's placement ({context.describe()}): "
-                    f"{err}")
-        return f"the robot cannot be placed on this {context.pole.noun} ({context.describe()}): {err}"
+    @world_cache_size.setter
+    def world_cache_size(self, size: int) -> None:
+        self.worlds.size = size
 
     def _check_pole_randomization(self, bounds, fixed) -> None:
         if not fixed or len(fixed) != 1 or fixed[0].changes or fixed[0].hold is not None:
@@ -508,16 +410,11 @@ class SnakePoleEnv(gym.Env):
             try:
                 sim = SnakePoleSim(dataclasses.replace(self._nominal, pole=dataclasses.replace(
                     fixed[0].pole, height_m=(0.0, fixed[0].pole.top_m), diameter_m=(diameter, diameter))))
-                for phi0 in self._start_phases():
+                for phi0 in self.config.start_phases():
                     sim.check_placement(phi0)
             except ValueError as err:
                 raise ValueError(f"domain_randomization.pole_diameter = {bounds}: {diameter} m cannot be "
                                  f"wrapped at every start phase: {err}") from None
-
-    def _start_phases(self) -> list[float]:
-        if self.start_phase is not None:
-            return [self.start_phase]
-        return [k * np.pi / self.n_start_phases for k in range(self.n_start_phases)]
 
     # ---------------------------------------------------------------------------------------- gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -531,9 +428,9 @@ class SnakePoleEnv(gym.Env):
         if self.randomization is not None:
             config, diameter = self.randomization.sample(rng, self._nominal)
         if "start_phase" in options:
-            phi0 = _phase_arg("options['start_phase']", options["start_phase"])
+            phi0 = phase_arg("options['start_phase']", options["start_phase"])
         else:
-            phases = self._start_phases()
+            phases = self.config.start_phases()
             phi0 = phases[int(rng.integers(len(phases)))] if len(phases) > 1 else phases[0]
         noise_seed = int(rng.integers(2**63))
         # Drawn after the noise seed, so that a fixed context draws exactly what the v0 tasks drew.
@@ -543,14 +440,14 @@ class SnakePoleEnv(gym.Env):
                 context.pole, height_m=(0.0, context.pole.top_m), diameter_m=(diameter, diameter)))
         if config is not None:  # a drawn world, placed straight at the drawn phase
             try:
-                sim = SnakePoleSim(dataclasses.replace(self._world_key(config, context), phi0=phi0))
+                sim = SnakePoleSim(dataclasses.replace(WorldCache.key(config, context), phi0=phi0))
             except ValueError as err:
-                raise ValueError(self._placement_error(context, str(err))) from None
+                raise placement_error(context, err) from None
         else:
-            sim = self._sim_for(self._world_key(self._nominal, context), context=context)
+            sim = self.worlds.get(WorldCache.key(self._nominal, context), context)
         if sim is not self.sim:
             self.sim = self.loop.sim = sim
-            self._close_renderers()  # bound to the old model
+            self._frames.close()  # bound to the old model
             self.metadata["render_fps"] = int(round(1.0 / self.dt))
         self.context, self.episode_duration = context, context.duration_s
         hold = context.hold
@@ -558,7 +455,7 @@ class SnakePoleEnv(gym.Env):
             self.loop.reset(seed=noise_seed, phi0=phi0, hold_start_s=None if hold is None else hold.start_s,
                             hold_duration_s=None if hold is None else hold.duration_s)
         except ValueError as err:
-            raise ValueError(self._placement_error(context, str(err))) from None
+            raise placement_error(context, err) from None
         self._last_action = np.zeros(2)
         self._peak_felt, self._grip_work = 0.0, 0.0
         truth = self.sim.truth()
@@ -577,16 +474,30 @@ class SnakePoleEnv(gym.Env):
         return self._obs.copy(), dict(self._info)
 
     def step(self, action):
-        self._begin_step(action)
-        self.sim.physics()
-        return self._end_step()
+        self.begin_step(action)
+        self.physics()
+        return self.end_step()
 
-    # A step in three parts: a vector environment (snake_gym.vector) runs many worlds' physics on threads between
-    # their _begin_step and _end_step; step() is the three in a row, so the two step the same.
-    def _begin_step(self, action) -> None:
+    # ---------------------------------------------------------------------------------------- the step's parts
+    # A step is three parts (the seam of snake_gym.vector and scripts/benchmark.py): begin_step (the Python
+    # before the physics: the action checked, mapped to offsets, and the commanded gait computed), physics (one
+    # control period of MuJoCo, which releases the GIL, so other worlds' parts run beside it on other threads)
+    # and end_step (the Python after it: the filter's update, the monitor, the reward, the observation and info).
+    # step() is the three in a row, so a world stepped in parts steps as step() does, bit for bit.  Each part
+    # reads and writes this world's state only; a batched step (many worlds' begin or end as one call) must
+    # give each world what these give it.
+    def begin_step(self, action) -> None:
+        """The step's first part: check ``action`` (:meth:`check_action`), clip it, and set the commands of the
+        control period that :meth:`physics` runs.
+
+        Raises:
+            gymnasium.error.ResetNeeded: before the first :meth:`reset`.
+            ValueError: a bad action (nothing changes).
+        """
+        started = time.perf_counter() if self.part_times is not None else 0.0
         if self._estimate is None:
             raise gym.error.ResetNeeded("call reset() before step()")
-        a0, a1 = self._checked_action(action).tolist()  # plain floats from here: this runs every step
+        a0, a1 = self.check_action(action).tolist()  # plain floats from here: this runs every step
         c0, c1 = min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)
         n_clipped = (c0 != a0) + (c1 != a1)
         rho_a, rho_phi = c0 * self.max_rho_a, c1 * self.max_rho_phi
@@ -597,6 +508,28 @@ class SnakePoleEnv(gym.Env):
         self._last_action = np.array([c0, c1])
         self._pending = (rho_a, rho_phi, n_clipped)
         self.loop.begin_step(rho_a, rho_phi_step)
+        if self.part_times is not None:
+            self.part_times["begin"] += time.perf_counter() - started
+
+    def physics(self) -> None:
+        """The step's second part: one control period of the simulation, at the commands :meth:`begin_step` set
+        (MuJoCo releases the GIL: another thread may run another world's parts meanwhile)."""
+        if self.part_times is None:
+            self.sim.physics()
+            return
+        started = time.perf_counter()
+        self.sim.physics()
+        self.part_times["physics"] += time.perf_counter() - started
+
+    def end_step(self):
+        """The step's last part: the feedback, the filter's update, the reward and the episode's end; returns
+        what :meth:`step` returns, ``(observation, reward, terminated, truncated, info)``."""
+        if self.part_times is None:
+            return self._end_step()
+        started = time.perf_counter()
+        result = self._end_step()
+        self.part_times["end"] += time.perf_counter() - started
+        return result
 
     def _end_step(self):
         rho_a, rho_phi, n_clipped = self._pending
@@ -607,10 +540,10 @@ class SnakePoleEnv(gym.Env):
                         time=self.sim.time_s, rho_a=float(rho_a),
                         rho_phi=float(rho_phi), alpha_cmd=self._alpha_cmd.copy(), action_clipped=n_clipped,
                         is_success=False, sim_unstable=result.unstable, estimator_failed=result.estimator_failed,
-                        physics_warnings=self.sim.describe_warnings(), **_feedback_info(result))
+                        physics_warnings=self.sim.describe_warnings(), **feedback_info(result))
             self._info = info
             if result.unstable:
-                self._warn_unstable("during this step; the episode ends (info['sim_unstable'])", stacklevel=4)
+                self._warn_unstable("during this step; the episode ends (info['sim_unstable'])", stacklevel=5)
             return self._obs.copy(), 0.0, True, False, dict(info)
 
         truth, fell = result.truth, result.fell
@@ -660,31 +593,20 @@ class SnakePoleEnv(gym.Env):
             "fell": bool(fell), "sim_unstable": unstable, "estimator_failed": False,
             "joint_targets_clipped": self.sim.joint_targets_clipped, "settle_drop": self.sim.settle_drop_m,
             "on_ground_at_start": self._on_ground_at_start, "physics_warnings": self.sim.describe_warnings(),
-            **_feedback_info(loop_step),
+            **feedback_info(loop_step),
             **terms, **self._goal.info(), "context": self.context,
         }
 
     def _observation(self) -> np.ndarray:
-        """A new observation array, in :data:`OBSERVATION_ELEMENTS`' order."""
-        est = self._estimate
-        phi, amplitude, nu = est.alpha.tolist()
-        phi_cmd, amplitude_cmd, _ = self._alpha_cmd.tolist()
-        obs = np.empty(len(OBSERVATION_ELEMENTS))
-        obs[:4] = math.sin(phi), math.cos(phi), amplitude, nu
-        obs[4:7] = est.alpha_dot
-        np.sqrt(est.cov.diagonal(), out=obs[7:13])  # the standard deviations, as GaitEstimate.std
-        obs[13:15] = phi_cmd - phi, amplitude_cmd - amplitude
-        obs[15:] = self._last_action
-        return obs
+        """A new observation array, in :data:`~snake_gym.envs.outputs.OBSERVATION_ELEMENTS`' order."""
+        return observation(self._estimate, self._alpha_cmd, self._last_action)
 
-    # ---------------------------------------------------------------------------------------- world
     # ---------------------------------------------------------------------------------------- rendering
-    def _tracking_camera(self) -> mujoco.MjvCamera:
-        cam = mujoco.MjvCamera()
-        cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-        cam.trackbodyid = self.model.body("link_0").id  # the robot's whole subtree: follows its centre of mass
-        cam.distance, cam.azimuth, cam.elevation = 1.6, 60.0, -15.0
-        return cam
+    @property
+    def camera(self) -> mujoco.MjvCamera | None:
+        """The ``rgb_array`` renderer's tracking camera (set its ``distance``, ``azimuth``, ``elevation``), or
+        None before the first :meth:`render` and after a reset that takes another world."""
+        return self._frames.camera
 
     def render(self):
         """A frame from a camera that follows the robot (``rgb_array``: ``(height, width, 3)`` uint8), or an
@@ -692,41 +614,12 @@ class SnakePoleEnv(gym.Env):
         if self.render_mode is None:
             gym.logger.warn("render() was called with render_mode=None: pass render_mode to gym.make")
             return None
-        if self.render_mode == "rgb_array":
-            if self._renderer is None:
-                self._renderer = mujoco.Renderer(self.model, height=self.height, width=self.width)
-                self._camera = self._tracking_camera()
-            self._renderer.update_scene(self.data, camera=self._camera)
-            return self._renderer.render()
-        if self._viewer is None:
-            if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY")
-                                                         or os.environ.get("WAYLAND_DISPLAY")):
-                # Checked here: without a display MuJoCo's viewer ends the whole process.
-                raise gym.error.DependencyNotInstalled(
-                    "render_mode='human' needs a display (DISPLAY is not set); render headless with "
-                    "render_mode='rgb_array' and MUJOCO_GL=egl")
-            from mujoco import viewer  # imported only when asked for
-
-            self._viewer = viewer.launch_passive(self.model, self.data)
-            cam = self._tracking_camera()
-            self._viewer.cam.type, self._viewer.cam.trackbodyid = cam.type, cam.trackbodyid
-            self._viewer.cam.distance, self._viewer.cam.azimuth = cam.distance, cam.azimuth
-            self._viewer.cam.elevation = cam.elevation
-        self._viewer.sync()
-        return None
-
-    def _close_renderers(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
-        if self._viewer is not None:
-            self._viewer.close()
-            self._viewer = None
+        return self._frames.render(self.render_mode, self.model, self.data)
 
     def close(self):
-        self._close_renderers()
+        self._frames.close()
 
     def __getstate__(self):
         state = self.__dict__.copy()
-        state["_renderer"] = state["_viewer"] = state["_camera"] = None  # GL contexts and windows do not pickle
+        state["_frames"] = TrackingRenderer(self.width, self.height)  # GL contexts and windows do not pickle
         return state
