@@ -99,6 +99,7 @@ nav:
       - Gait, kinematics and control: api/gait.md
       - Estimation: api/estimation.md
       - Evaluation and results: api/evaluation.md
+      - The comparison over runs: api/comparison.md
       - Learning: api/learning.md
       - Sweeps: api/sweep.md
       - Baselines: api/baselines.md

@@ -124,7 +124,9 @@ def family_fixed_offsets(task_id: str | None = None) -> FixedOffsets:
 TUNED_BASELINES = {"best fixed rho": best_fixed_offsets, "most successful fixed rho": most_successful_fixed_offsets}
 #: Baselines a name resolves to (:func:`resolve_baseline`: a residual's base, a sweep's row) that the main job
 #: does not evaluate as rows of its own: the family's single setting (its runs are in ``scripts/fixed_baselines.py``).
-SELECTED_BASELINES = {"fixed rho (family)": family_fixed_offsets}
+#: The best single fixed rho's name in every table (the family's selection, :func:`family_fixed_offsets`).
+FAMILY_RHO = "fixed rho (family)"
+SELECTED_BASELINES = {FAMILY_RHO: family_fixed_offsets}
 
 
 def named_baselines() -> dict:
@@ -157,6 +159,6 @@ def resolve_baseline(name: str, env_id: str | None = None) -> FixedOffsets:
         raise ValueError(str(err)) from None
 
 
-__all__ = ["PAPER_BASELINES", "SELECTED_BASELINES", "TUNED_BASELINES", "TUNING_GRID", "CurvatureCompliance", "FixedOffsets", "OpenLoopPolicy",
+__all__ = ["FAMILY_RHO", "PAPER_BASELINES", "SELECTED_BASELINES", "TUNED_BASELINES", "TUNING_GRID", "CurvatureCompliance", "FixedOffsets", "OpenLoopPolicy",
            "PositionCompliance", "best_fixed_offsets", "family_fixed_offsets", "fixed_selection", "grid_winners", "most_successful_fixed_offsets", "named_baselines",
            "resolve_baseline", "tuned_fixed_offsets", "tuning_grid"]

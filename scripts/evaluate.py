@@ -57,9 +57,6 @@ tasks, seeds, learned models or code is refused (``--restart`` discards it).
 from __future__ import annotations
 
 import argparse
-import functools
-import hashlib
-import json
 import os
 import shlex
 import shutil
@@ -71,19 +68,13 @@ if "--video" in sys.argv:  # before MuJoCo is imported: headless rendering
     os.environ.setdefault("MUJOCO_GL", "egl")
 
 import snake_gym  # noqa: E402
-from baselines import (  # noqa: E402
-    PAPER_BASELINES,
-    SELECTED_BASELINES,
-    FixedOffsets,
-    named_baselines,
-    tuned_fixed_offsets,
-)
+from baselines import FixedOffsets, tuned_fixed_offsets  # noqa: E402
 from snake_gym.atomic_files import replacing, write_text  # noqa: E402
-from snake_gym.envs.context import NAMED_CONTEXTS  # noqa: E402
+from snake_gym.comparison import main_job_tasks  # noqa: E402
+from snake_gym.comparison.names import headline_policies, main_job_policies  # noqa: E402
+from snake_gym.comparison.runs import evaluation_fingerprint  # noqa: E402
 from snake_gym.evaluation import (  # noqa: E402
     EpisodeJournal,
-    Task,
-    code_digest,
     evaluate,
     evaluation_seeds,
     make_env,
@@ -91,7 +82,7 @@ from snake_gym.evaluation import (  # noqa: E402
     run_episode,
     summarize,
 )
-from snake_gym.learned import find_learned_policies  # noqa: E402
+from snake_gym.learned import LEARNED_PREFIX  # noqa: E402
 from snake_gym.progress import progress  # noqa: E402
 from snake_gym.provenance import commit, describe, stack  # noqa: E402
 from snake_gym.report import (  # noqa: E402
@@ -106,81 +97,17 @@ from snake_gym.report import (  # noqa: E402
 )
 
 ROOT = Path(__file__).resolve().parents[1]
-#: The named tasks at their defaults, then each pole task at twice its duration (a standard row: a policy that
-#: climbs past the goal and lets go later fails there; the pipe tasks have no such row yet, to keep the job's
-#: time: a pipe's step costs 1.75x a pole's, scripts/benchmark.py --pipe-only).
-NAMED_TASKS = [Task(env_id.split("/")[1], env_id) for env_id in snake_gym.TASK_IDS]
-TASKS = list(NAMED_TASKS)
-TASKS += [Task(f"{t.name} x2", t.env_id, {"episode_duration": 2 * NAMED_CONTEXTS[snake_gym.task_name(t.env_id)]
-                                          .fixed_worlds()[0].duration_s}) for t in list(TASKS)
-          if not NAMED_CONTEXTS[snake_gym.task_name(t.env_id)].fixed_worlds()[0].pole.inside]
+#: The named tasks at their defaults, and those followed by each pole task at twice its duration (a standard row:
+#: a policy that climbs past the goal and lets go later fails there; :func:`snake_gym.comparison.main_job_tasks`).
+NAMED_TASKS, TASKS = main_job_tasks()
 #: The folder in ``--out`` where a run keeps its finished episodes until every file is written.
 JOURNALS = ".journal"
 #: Episodes a cell in the headline comparison (the default run): what fits the main job in about 5 minutes
 #: with its install on 2 cores (docs/comparison.md gives the time measured).
 HEADLINE_SEEDS = 5
-#: The baselines of the headline comparison, by their names in the tables: the best single fixed rho, the
-#: per-task fixed rho (by success, the objective) and the paper's three controllers.
-HEADLINE_BASELINES = ("fixed rho (family)", "most successful fixed rho", *PAPER_BASELINES)
 #: Where each run writes unless ``--out`` says: the headline, ``--all`` and ``--full``.
 OUT = {"headline": ROOT / "docs" / "evaluation" / "headline", "all": ROOT / "docs" / "evaluation",
        "full": ROOT / "docs" / "evaluation" / "full"}
-
-
-def policies(models_dir: Path) -> dict:
-    """The policies compared by ``--all`` and ``--full``: the paper's three, the tuned fixed offsets (by
-    return and by success), the family's single fixed rho, and the learned ones found (the headline's
-    policies among them)."""
-    found = named_baselines() | SELECTED_BASELINES
-    for name, factory in find_learned_policies(models_dir).items():
-        found[f"learned: {name}"] = factory
-    return found
-
-
-def is_generalist(folder: Path) -> bool:
-    """Whether the learned policy in ``folder`` was trained on the task family (its ``metadata.json`` names
-    :data:`snake_gym.FAMILY_ID`) rather than on one task."""
-    return json.loads((Path(folder) / "metadata.json").read_text()).get("env_id") == snake_gym.FAMILY_ID
-
-
-def headline_policies(models_dir: Path) -> dict:
-    """The policies of the headline comparison: the generalists found (``learned: <folder>``; none if there
-    is none), then :data:`HEADLINE_BASELINES`."""
-    every = policies(models_dir)
-    generalists = {name: entry for name, entry in every.items()
-                   if name.startswith("learned: ") and is_generalist(entry.args[0])}
-    return generalists | {name: every[name] for name in HEADLINE_BASELINES}
-
-
-def _describe(entry):
-    """A policy entry in words that name what it computes (no memory addresses)."""
-    if isinstance(entry, functools.partial):
-        return [_describe(entry.func), [str(a) for a in entry.args], sorted(entry.keywords.items())]
-    if hasattr(entry, "predict"):
-        return repr(entry)
-    return f"{getattr(entry, '__module__', '?')}.{getattr(entry, '__qualname__', repr(entry))}"
-
-
-def _digest(paths) -> str:
-    h = hashlib.sha256()
-    for path in sorted(paths):
-        h.update(str(path.relative_to(ROOT) if path.is_relative_to(ROOT) else path).encode())
-        h.update(path.read_bytes())
-    return h.hexdigest()
-
-
-def fingerprint(entries: dict, tasks, seeds, models_dir: Path, grid_seeds: int) -> dict:
-    """What the results depend on, for the resume journals: the policies (the learned ones by the bytes of
-    their files), the tasks and seeds, the tuned offsets and the package's source.  A journal written under
-    another fingerprint is not resumed from."""
-    learned = [Path(e.args[0]) for e in entries.values() if isinstance(e, functools.partial) and e.args]
-    return {
-        "policies": {name: _describe(e) for name, e in entries.items()},
-        "tasks": [(t.name, t.env_id, sorted(t.kwargs.items())) for t in tasks], "seeds": list(seeds),
-        "grid_seeds": grid_seeds,
-        "models": _digest([f for folder in learned for f in folder.rglob("*") if f.is_file()]),
-        "code": code_digest(),
-    }
 
 
 def _video_module():
@@ -246,7 +173,7 @@ def main(argv=None) -> None:
     if args.video:
         _video_module()  # fail now, not after the evaluation
     out = Path(args.out) if args.out else OUT[run]
-    entries = headline_policies(Path(args.models)) if run == "headline" else policies(Path(args.models))
+    entries = (headline_policies if run == "headline" else main_job_policies)(Path(args.models))
     tasks = NAMED_TASKS if run == "headline" else TASKS
     if args.tasks:
         unknown = sorted(set(args.tasks) - {t.name for t in tasks})
@@ -269,7 +196,7 @@ def main(argv=None) -> None:
     journals = out / JOURNALS
     if args.restart and journals.is_dir():
         shutil.rmtree(journals)
-    run_fingerprint = fingerprint(entries, tasks, seeds, Path(args.models), grid_seeds)
+    run_fingerprint = evaluation_fingerprint(entries, tasks, seeds, grid_seeds, ROOT)
 
     def journal(name: str) -> EpisodeJournal:
         try:
@@ -326,7 +253,7 @@ def main(argv=None) -> None:
             path = f"front_{task.name.split('-')[0].removeprefix('Pole').lower()}.png"
             front_plot(plt, task.name, grid_results, summary, names, out / path)
             written.append(path)
-        compared = {n.removeprefix("learned: ") for n in names if n.startswith("learned: ")}
+        compared = {n.removeprefix(LEARNED_PREFIX) for n in names if n.startswith(LEARNED_PREFIX)}
         if learning_curve_plot(plt, Path(args.models), out / "learning_curves.png", only=compared):
             written.append("learning_curves.png")
     if args.video:

@@ -32,7 +32,7 @@ from snake_gym.atomic_files import write_text
 from snake_gym.provenance import commit, describe, stack
 from baselines import TUNED_BASELINES, PositionCompliance
 from snake_gym.evaluation import Task, evaluate, evaluation_seeds, summarize
-from snake_gym.learned import LearnedPolicy, current_env_id, find_learned_policies
+from snake_gym.learned import LearnedPolicy, current_env_id, find_learned_policies, learned_name
 
 ROOT = Path(__file__).resolve().parents[1]
 COMMON = [("nominal", {}), ("physics step 1.25 ms", {"physics_dt": 0.00125}),
@@ -79,7 +79,7 @@ def main(argv=None) -> None:
     for name, factory in found.items():
         env_id = current_env_id(LearnedPolicy(factory.args[0]).metadata["env_id"])
         held = "Held" in env_id
-        policies = {f"learned: {name}": factory, **TUNED_BASELINES,
+        policies = {learned_name(name): factory, **TUNED_BASELINES,
                     "IV-B position compliance": PositionCompliance()}
         tasks = [Task(label, env_id, kwargs) for label, kwargs in COMMON + VARIANTS.get(env_id, [])]
         results = evaluate(policies, tasks, seeds, n_workers=args.workers)

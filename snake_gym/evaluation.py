@@ -313,18 +313,16 @@ def _run_on_threads(policies: dict, jobs: list, order: list, n_threads: int, rec
 def code_digest() -> str:
     """A digest of the ``snake_gym`` and ``baselines`` sources (``.py`` and ``.json``) as imported here: what an
     evaluation's or a sweep trial's results depend on besides their configuration (the resume journals'
-    fingerprint, :mod:`snake_gym.sweep`'s stale-trial check)."""
+    fingerprint, :mod:`snake_gym.sweep`'s stale-trial check); :func:`snake_gym.provenance.files_digest` of them,
+    named from the folder that holds both packages."""
     import baselines
     import snake_gym
+    from snake_gym.provenance import files_digest
 
-    h = hashlib.sha256()
-    for package in (snake_gym, baselines):
-        root = Path(package.__file__).parent
-        for path in sorted(root.rglob("*")):
-            if path.suffix in (".py", ".json") and path.is_file() and "__pycache__" not in path.parts:
-                h.update(f"{package.__name__}/{path.relative_to(root).as_posix()}".encode())
-                h.update(path.read_bytes())
-    return h.hexdigest()[:16]
+    roots = [Path(package.__file__).parent for package in (snake_gym, baselines)]
+    files = [path for root in roots for path in root.rglob("*")
+             if path.suffix in (".py", ".json") and path.is_file() and "__pycache__" not in path.parts]
+    return files_digest(files, roots[0].parent)
 
 
 class EpisodeJournal:

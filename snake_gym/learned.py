@@ -123,6 +123,34 @@ def find_learned_policies(models_dir) -> dict:
             for meta in sorted(root.glob("*/metadata.json"))}
 
 
+#: How the tables name a learned policy: this prefix and its folder's name (``learned: family_ppo``).
+LEARNED_PREFIX = "learned: "
+
+
+def learned_name(folder: str) -> str:
+    """The display name of the learned policy saved in the folder named ``folder``: ``"learned: <folder>"``."""
+    return LEARNED_PREFIX + str(folder)
+
+
+def named_learned_policies(models_dir) -> dict:
+    """:func:`find_learned_policies` under their display names (:func:`learned_name`)."""
+    return {learned_name(name): factory for name, factory in find_learned_policies(models_dir).items()}
+
+
+#: The files of a model folder that make the policy (what :func:`model_digest` reads).
+MODEL_FILE_SUFFIXES = (".zip", ".pkl", ".json")
+
+
+def model_digest(folder) -> str:
+    """A digest of a saved policy's files (``model.zip``, ``vecnormalize.pkl``, ``metadata.json``: the folder's
+    files ending in :data:`MODEL_FILE_SUFFIXES`), :func:`snake_gym.provenance.files_digest`: which model an
+    evaluation ran."""
+    from snake_gym.provenance import files_digest
+
+    folder = Path(folder)
+    return files_digest([p for p in folder.glob("*") if p.is_file() and p.suffix in MODEL_FILE_SUFFIXES], folder)
+
+
 def learning_curve(folder):
     """``(timesteps, mean_return)`` arrays from ``folder/learning_curve.csv``, or None if there is none."""
     path = Path(folder) / "learning_curve.csv"

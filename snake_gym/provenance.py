@@ -12,6 +12,7 @@ them into a different episode (docs/reproducibility.md says what holds where).
 
 from __future__ import annotations
 
+import hashlib
 import os
 import platform
 import subprocess
@@ -23,6 +24,22 @@ from pathlib import Path
 PACKAGES = ("numpy", "scipy", "mujoco", "gymnasium", "torch", "stable_baselines3")
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def files_digest(paths, root) -> str:
+    """A digest of files: each one's path relative to ``root`` (its full path where it lies outside) and its
+    bytes, in the order of those paths; 16 hex digits.  The one digest of files: the code's
+    (:func:`snake_gym.evaluation.code_digest`), a learned model's (:func:`snake_gym.learned.model_digest`) and
+    the main job's journals' fingerprint of its learned models."""
+    root = Path(root)
+    named = []
+    for path in map(Path, paths):
+        named.append((path.relative_to(root).as_posix() if path.is_relative_to(root) else str(path), path))
+    h = hashlib.sha256()
+    for name, path in sorted(named):
+        h.update(name.encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
 
 
 def commit() -> str:

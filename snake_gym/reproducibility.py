@@ -88,10 +88,10 @@ def policy_entries(names: list[str] | None = None) -> dict:
     ``"best fixed rho"``, ``"most successful fixed rho"`` and ``"learned: NAME"`` for a model under
     ``models/``."""
     from baselines import named_baselines
-    from snake_gym.learned import find_learned_policies
+    from snake_gym.learned import named_learned_policies
 
     known = named_baselines()
-    known.update({f"learned: {n}": f for n, f in find_learned_policies(ROOT / "models").items()})
+    known.update(named_learned_policies(ROOT / "models"))
     if names is None:
         return known
     missing = [n for n in names if n not in known]

@@ -26,6 +26,8 @@ the point estimates with rliable's in a virtual environment with pandas < 3.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 #: The default number of bootstrap resamples (rliable's default is 2000 as well).
@@ -153,3 +155,11 @@ def normalised(scores, worst, best) -> np.ndarray:
     if np.any(span == 0):
         raise ValueError("the normalisation's worst and best coincide on a context")
     return (m - worst) / span
+
+
+def wilson(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """The Wilson score interval of a success rate of ``successes`` in ``n`` trials (95 % at the default ``z``)."""
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return centre - half, centre + half

@@ -42,6 +42,12 @@ class TrialStore:
         except (OSError, ValueError):
             return None
 
+    def entries(self) -> dict[str, dict]:
+        """Every stored entry, ``{trial id: entry}`` in the order of the ids (a file that is not a whole entry
+        is left out)."""
+        ids = sorted(p.stem for p in self.trials_dir.glob("*.json"))
+        return {tid: entry for tid in ids if (entry := self.load(tid)) is not None}
+
     def save(self, tid: str, config: dict, status: str, attempts: int, errors: list, result: dict | None) -> dict:
         """Write a trial's entry: its model files first, its ``.json`` last (the mark that it finished)."""
         entry = {"id": tid, "config": config, "status": status, "attempts": attempts, "errors": errors,

@@ -1,0 +1,184 @@
+"""The fixed baselines' comparison over runs (``scripts/fixed_baselines.py table``): its columns, episodes and
+record (``docs/evaluation/fixed_baselines.json``), and the report and profile made from that record.
+
+The record holds every row's ``runs x columns`` matrices; :func:`report` derives the aggregates, the
+normalised return's and the probabilities of improvement from them, so a committed record's derived numbers
+can be made again from its matrices.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+import snake_gym
+from baselines.selection import point_name
+from snake_gym.comparison.columns import SPLITS, columns
+from snake_gym.comparison.names import FAMILY_NAME, PER_TASK_NAME
+from snake_gym.comparison.plots import profile_plot
+from snake_gym.comparison.runs import (
+    add_episodes,
+    family_points,
+    fixed_rows,
+    own_rows,
+    per_task_points,
+    point_policies,
+)
+from snake_gym.comparison.scores import (
+    episode_return,
+    normalised_named,
+    score_matrices,
+    success,
+)
+from snake_gym.comparison.tables import (
+    group_table,
+    improvement_table,
+    normalised_table,
+    spread_table,
+)
+from snake_gym.evaluation import evaluate
+from snake_gym.provenance import commit, describe, stack
+from snake_gym.stats import wilson
+
+#: The family's splits the table covers (the per-task rho, told its task, has no entry there).
+TEST_SPLITS = SPLITS[1:]
+#: The groups of the aggregate table, in its order.
+TABLE_GROUPS = ("named", "named x2", *TEST_SPLITS)
+
+
+def fixed_columns(contexts, seeds: int, test_seeds: int):
+    """The table's columns: each named context and each at twice its duration on ``seeds`` seeds, then the
+    family's two test splits on ``test_seeds`` draws."""
+    return columns(contexts, named_seeds=seeds, variants=("named x2",), variant_seeds=seeds, splits=TEST_SPLITS,
+                   split_seeds=test_seeds)
+
+
+def group_of(name: str) -> str:
+    """The group of a column of this table by its name (the record keeps the names only)."""
+    return "named x2" if name.endswith(" x2") else name if name in SPLITS else "named"
+
+
+def evaluate_table(cols, selection: dict, others: dict, workers: int, started: float) -> tuple[dict, dict]:
+    """``(episodes, rows)``: the family rho's winners and ``others`` (policies of one run) on every column, the
+    per-task rho's winners on their own contexts' (``selection``: ``baselines/fixed_selection.json``)."""
+    everywhere = point_policies(family_points(selection)) | others
+    episodes: dict[tuple[str, str], list] = {}
+    for seeds_kind in sorted({len(c.seeds) for c in cols}):
+        tasks = [c.task for c in cols if len(c.seeds) == seeds_kind]
+        seeds = next(list(c.seeds) for c in cols if len(c.seeds) == seeds_kind)
+        add_episodes(episodes, evaluate(everywhere, tasks, seeds, n_workers=workers))
+        print(f"evaluated {len(everywhere)} policies on {len(tasks)} columns ({time.perf_counter() - started:.0f} s)",
+              flush=True)
+    for context, points in per_task_points(selection).items():
+        mine = [c for c in cols if c.context == context]
+        add_episodes(episodes, evaluate(point_policies(points, context), [c.task for c in mine], list(mine[0].seeds),
+                                        n_workers=workers))
+    print(f"evaluated the per-task winners ({time.perf_counter() - started:.0f} s)", flush=True)
+    return episodes, fixed_rows(selection) | own_rows(others)
+
+
+def make_record(cols, episodes: dict, rows: dict, selection: dict, *, command: str, bootstrap_seed: int) -> dict:
+    """The table's record up to its derived figures (:func:`report` adds them): provenance, columns, runs,
+    matrices, the winners (and the place of the normalised return, which :func:`report` fills)."""
+    names = [c.name for c in cols]
+    returns = {row: m.tolist() for row, m in score_matrices(cols, episodes, rows, episode_return).items()}
+    return {"command": command, "commit": commit(), "stack": stack(), "date": time.strftime("%Y-%m-%d"),
+            "columns": names, "seeds": {c.name: [c.seeds[0], c.seeds[-1]] for c in cols},
+            "bootstrap_seed": bootstrap_seed, "runs": {name: len(fs) for name, fs in rows.items()},
+            "success": {row: m.tolist() for row, m in score_matrices(cols, episodes, rows, success).items()},
+            "mean_return": returns,
+            "normalised_return_named": {},
+            "winners": {FAMILY_NAME: [point_name(p) for p in family_points(selection)],
+                        PER_TASK_NAME: {n: [point_name(p) for p in ps] for n, ps in per_task_points(selection).items()}}}
+
+
+def report(record: dict, tuned: dict, wall_s: float) -> list[str]:
+    """The aggregate tables as Markdown lines, from a record (:func:`make_record`); sets its
+    ``normalised_return_named`` (``tuned``: ``baselines/fixed_offsets.json``) and adds its ``summary``."""
+    rng = np.random.default_rng(record["bootstrap_seed"])
+    success = {row: np.asarray(m, dtype=float) for row, m in record["success"].items()}
+    col_groups = [group_of(n) for n in record["columns"]]
+    normalised = normalised_named(record["mean_return"], record["columns"], col_groups, tuned)
+    record["normalised_return_named"] = {row: m.tolist() for row, m in normalised.items()}
+    seeds = list(record["seeds"].values())
+    summary = {}
+    lines = ["# Fixed baselines over runs", "",
+             f"Made by `{record['command']}` at {record['commit'][:12]} on {record['date']} "
+             f"({wall_s:.0f} s), on {describe(record['stack'])}.", "",
+             "Success rate per `runs x contexts` (a run: one selection of a fixed baseline; the paper's "
+             "controllers are not selected, and each shipped learned policy is one training run, so they have "
+             "one run and a point interval), with 95 % stratified "
+             "bootstrap intervals over runs (`snake_gym.stats`). Evaluation seeds "
+             f"{seeds[0][0]}-{seeds[0][-1]} on each named context and at twice its duration, "
+             f"{seeds[-1][0]}-{seeds[-1][-1]} on each test split; every selection seed is below 100000. "
+             "The per-task fixed rho is told its task, so it has no entry on the test splits.", ""]
+    lines += group_table(success, col_groups, TABLE_GROUPS, record["runs"], rng=rng, summary=summary,
+                         first="baseline", labels=[f"success, {g} (IQM; mean)" for g in TABLE_GROUPS], missing="n/a")
+    lines += ["", "Normalised return on the six named contexts (0: the grid's worst point there, 1: the per-task "
+              "fixed rho's first selection), IQM and mean with the same intervals:", ""]
+    lines += normalised_table(normalised, rng=rng, summary=summary, first="baseline")
+    lines += ["", f"Probability that the {FAMILY_NAME} improves on each other baseline in success rate, over "
+              "the named contexts, with its 95 % stratified bootstrap interval:", ""]
+    lines += improvement_table(success, FAMILY_NAME, col_groups, ("named", "named x2"), rng=rng, summary=summary,
+                               labels=["P(family > it), named", "P(family > it), named x2"])
+    lines += ["", "Success rate per context (mean over runs; in brackets the lowest and highest run):", ""]
+    lines += spread_table(success, record["columns"])
+    record["summary"] = summary
+    return lines
+
+
+def selection_lines(selection: dict) -> list[str]:
+    """The selections' table: each run's winner and its budget."""
+    lines = ["| baseline | run | searched | budget (points x episodes) | winner | its success, return |",
+             "|---|---|---|---|---|---|"]
+    named = [(FAMILY_NAME, run) for run in selection["family"]["runs"]]
+    named += [(f"{PER_TASK_NAME}: {env_id.split('/')[1]}", run) for env_id, entry in selection["per_task"].items()
+              for run in entry["runs"]]
+    for name, run in named:
+        b, w = run["budget"], run["winner"]
+        lines.append(f"| {name} | {run['run']} | {run['searched']} | {b['points']} x {b['episodes_per_point']} = "
+                     f"{b['episodes']} | {point_name(w)} | {w['success_rate']:.2f}, {w['mean_return']:.1f} |")
+    return lines
+
+
+def grid_agreement(tuned: dict) -> str:
+    """Per named context, the grid point of the highest mean return against the most successful one (the
+    shipped grid search's rows, ``tuned``): does the return rank as success does?"""
+    lines = ["## Does the return rank as success does?", "",
+             f"The grid search (`baselines/fixed_offsets.json`: {len(tuned['seeds'])} seeds per point, "
+             f"{tuned['seeds'][0]}-{tuned['seeds'][-1]}): on each named context the point of the highest mean "
+             "return, and the most successful point with its 95 % Wilson interval; the reward agrees with success "
+             "when the first's success rate lies in the second's interval.", "",
+             "| context | highest return: point, return, success | most successful: point, success [interval], "
+             "return | agrees |", "|---|---|---|---|"]
+    for env_id, entry in tuned["tasks"].items():
+        best, most = entry["best"], entry["most_successful"]
+        low, high = wilson(sum(most["successes"]), len(most["successes"]))
+        agrees = low - 1e-12 <= best["success_rate"] <= high + 1e-12
+        lines.append(f"| {env_id.split('/')[1]} | {point_name(best)}, {best['mean_return']:.1f}, "
+                     f"{best['success_rate']:.2f} | {point_name(most)}, {most['success_rate']:.2f} "
+                     f"[{low:.2f}, {high:.2f}], {most['mean_return']:.1f} | {'yes' if agrees else 'NO'} |")
+    lines += ["", "Every grid point, return and success side by side:", ""]
+    tasks = list(tuned["tasks"])
+    lines += ["| point | " + " | ".join(t.split("/")[1] for t in tasks) + " |", "|---|" + "---|" * len(tasks)]
+    for k, row in enumerate(tuned["tasks"][tasks[0]]["grid"]):
+        cells = [f"{tuned['tasks'][t]['grid'][k]['mean_return']:.0f}, {tuned['tasks'][t]['grid'][k]['success_rate']:.2f}"
+                 for t in tasks]
+        lines.append(f"| {point_name(row)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def profile(record: dict, path) -> None:
+    """``fixed_baselines_profile.png``: each baseline's performance profile of success rates over its
+    ``runs x contexts`` (the contexts it has an entry on: the per-task rho has none on the test splits), with a
+    95 % stratified bootstrap band."""
+    profile_plot(record["success"], path, rng=np.random.default_rng(record["bootstrap_seed"] + 1),
+                 title=f"Performance profiles over {len(record['columns'])} contexts (named, x2, test splits)",
+                 ylabel="fraction of runs x contexts above tau")
+
+
+def per_task_env_ids(selection: dict, contexts) -> dict:
+    """``selection`` with its per-task entries cut to ``contexts`` (named contexts)."""
+    ids = {snake_gym.task_id(name) for name in contexts}
+    return {**selection, "per_task": {k: v for k, v in selection["per_task"].items() if k in ids}}

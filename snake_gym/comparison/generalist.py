@@ -1,0 +1,256 @@
+"""The generalist's comparison over training runs (``scripts/generalist.py``): its episodes, its record
+(``docs/evaluation/generalist.json``), the report and plots made from that record, the held-out tasks, and
+the record of the shipped run.
+
+The record holds every row's ``runs x columns`` matrices (``success``, ``mean_return``, the normalised
+return on the named contexts, the peak force felt on PoleHeld); :func:`report` derives the rest from them
+(the group aggregates, the probabilities of improvement, the targets), and the per-context intervals from
+each run's episodes.  So the derived numbers of a committed record can be made again from its matrices
+(:func:`report` without the episodes keeps its per-context intervals).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import snake_gym
+from baselines import PAPER_BASELINES
+from snake_gym.comparison.columns import GROUPS, by_seeds, indices
+from snake_gym.comparison.names import FAMILY_NAME, GENERALIST, SPECIALISTS, run_name
+from snake_gym.comparison.plots import profile_plot, runs_plot
+from snake_gym.comparison.runs import (
+    add_episodes,
+    family_points,
+    fixed_rows,
+    journalled,
+    learned_run,
+    per_task_points,
+    point_policies,
+    runs_row,
+)
+from snake_gym.comparison.scores import normalised_named
+from snake_gym.comparison.tables import (
+    group_table,
+    improvement_table,
+    normalised_table,
+    per_context_table,
+)
+from snake_gym.comparison.targets import targets
+from snake_gym.learned import learned_name, model_digest, named_learned_policies
+from snake_gym.provenance import describe
+
+
+def evaluate_all(cols, runs, selection: dict, *, journals, workers: int, other_seeds: int = 0, models=None,
+                 source="the selection") -> tuple[dict, dict]:
+    """Every policy's episodes, ``{(policy, column): [records]}``, and the rows
+    (:mod:`snake_gym.comparison.runs`): the training ``runs``, the fixed baselines of ``selection``, and with
+    ``other_seeds`` the paper's three and the specialists under ``models`` on the named columns.  Every
+    evaluation is journalled in ``journals``: a journal per run, so a run added later is evaluated alone."""
+    episodes: dict[tuple[str, str], list] = {}
+    groups = by_seeds(cols)
+    rows: dict[str, list] = {}
+    if runs:
+        for run in runs:
+            for seeds, group_cols in groups.items():
+                add_episodes(episodes, journalled(f"learned-seed{run['seed']}-{len(seeds)}",
+                                                  {run_name(run["seed"]): learned_run(run)},
+                                                  [c.task for c in group_cols], seeds, folder=journals,
+                                                  workers=workers, extra=model_digest(run["model"])))
+        rows[GENERALIST] = runs_row([run_name(run["seed"]) for run in runs])
+    fixed = point_policies(family_points(selection))
+    for seeds, group_cols in groups.items():
+        add_episodes(episodes, journalled(f"family-{len(seeds)}", fixed, [c.task for c in group_cols], seeds,
+                                          folder=journals, workers=workers))
+    for context, points in per_task_points(selection).items():
+        policies = point_policies(points, context)
+        for seeds, group_cols in groups.items():
+            mine = [c.task for c in group_cols if c.context == context]
+            if mine:
+                add_episodes(episodes, journalled(f"per-task-{context}-{len(seeds)}", policies, mine, seeds,
+                                                  folder=journals, workers=workers))
+    rows |= fixed_rows(selection, source)
+    if other_seeds:
+        others = {name: make() for name, make in PAPER_BASELINES.items()}
+        found = named_learned_policies(models)
+        learned = {learned_name(n): n for n in SPECIALISTS if learned_name(n) in found}
+        others |= {name: found[name] for name in learned}
+        named_cols = [c for c in cols if c.group == "named"]
+        add_episodes(episodes, journalled(f"others-{other_seeds}", others, [c.task for c in named_cols],
+                                          named_cols[0].seeds[:other_seeds], folder=journals, workers=workers,
+                                          extra={name: model_digest(models / n) for name, n in learned.items()}))
+        for name in others:
+            rows[name] = [lambda c, named, name=name: name if (name, c) in episodes else None]
+    return episodes, rows
+
+
+def report(record: dict, seeds: tuple[int, int, int], tuned: dict, by_run=None) -> list[str]:
+    """The generalist's table as Markdown lines, from its ``record`` (:func:`make_record`: the matrices and the
+    provenance); sets its ``normalised_return_named`` (:func:`~snake_gym.comparison.scores.normalised_named`,
+    ``tuned``: ``baselines/fixed_offsets.json``) and adds ``summary``, ``per_context`` and ``targets``.
+    ``seeds``: the seeds per named
+    context, per variant and per split.  ``by_run(row, j)``: each run's per-episode success on column ``j``
+    (:func:`snake_gym.comparison.scores.run_episodes`), for the per-context intervals; without it (a record
+    read back) the record's own are kept and their table left out."""
+    rng = np.random.default_rng(record["bootstrap_seed"])
+    success = {row: np.asarray(m, dtype=float) for row, m in record["success"].items()}
+    col_groups = [record["groups"][n] for n in record["columns"]]
+    normalised = normalised_named(record["mean_return"], record["columns"], col_groups, tuned)
+    record["normalised_return_named"] = {row: m.tolist() for row, m in normalised.items()}
+    groups = [g for g in GROUPS if g in col_groups]
+    runs = record["training_runs"]
+    summary = {}
+    lines = ["# The generalist over training runs (issue 24)", "",
+             (f"Made by `{record['command']}` at {record['commit'][:12]} on {record['date']}, on "
+              f"{describe(record['stack'])}."), "",
+             (f"{len(runs)} PPO training runs on `SnakeGym/PoleFamily-v0`'s training distribution (seeds "
+              f"{', '.join(str(r['seed']) for r in runs)}), each evaluated on evaluation seeds 100000 up: "
+              f"{seeds[0]} per named context, {seeds[1]} per named context at twice its duration, "
+              f"with a 1.25 ms physics step and under domain randomisation, {seeds[2]} draws of each "
+              "family split.  A run of a fixed baseline is one selection run's winner "
+              "(`baselines/fixed_selection.json`); the paper's controllers and the specialists are one run each "
+              f"and were evaluated on the named contexts only ({record['other_seeds']} seeds)."), "",
+             "## Success rate by group (IQM; mean), 95 % stratified bootstrap intervals over runs", ""]
+    lines += group_table(success, col_groups, groups, record["runs"], rng=rng, summary=summary)
+    lines += ["", ("Normalised return on the six named contexts (0: the grid's worst point there, 1: the per-task "
+              "fixed rho's first selection on these seeds), IQM and mean:"), ""]
+    lines += normalised_table(normalised, rng=rng, summary=summary)
+    if GENERALIST in success:
+        lines += ["", (f"Probability that the {GENERALIST} improves on each baseline in success rate, with its 95 % "
+                  "stratified bootstrap interval (over the contexts of the group both have):"), ""]
+        lines += improvement_table(success, GENERALIST, col_groups, groups, rng=rng, summary=summary)
+    if by_run is not None:
+        per_context = {}
+        lines += ["", "## Success per context", "", ("Mean over runs of each run's success rate, 95 % two-level "
+                  "bootstrap interval (runs, then each run's episodes); in parentheses the lowest and highest "
+                  "run."), ""]
+        lines += per_context_table(success, record["columns"], by_run, rng=rng, per_context=per_context)
+        record["per_context"] = per_context
+    record["summary"] = summary
+    if GENERALIST in success:
+        lines += ["", *targets(record)]
+    return lines
+
+
+def plots(record: dict, out) -> None:
+    """``generalist_profile.png`` (the performance profiles on the named contexts) and ``generalist_runs.png``
+    (each run's success per context, and the family rho's mean) in ``out``, from a table's record."""
+    names, success = record["columns"], record["success"]
+    profile_plot(success, out / "generalist_profile.png", rng=np.random.default_rng(record["bootstrap_seed"] + 1),
+                 title="Performance profiles on the six named contexts",
+                 ylabel="fraction of runs x named contexts above tau",
+                 keep=lambda j: record["groups"][names[j]] == "named", highlight=GENERALIST, distinct_colours=True)
+    m = np.asarray(success[GENERALIST], dtype=float)
+    fam = np.asarray(success[FAMILY_NAME], dtype=float)
+    labels = [f"family PPO, seed {run['seed']}" for run in record["training_runs"]]
+    labels.append(f"{FAMILY_NAME}, mean of {len(fam)}")
+    runs_plot(np.vstack([m, fam.mean(axis=0, keepdims=True)]), labels, names, out / "generalist_runs.png",
+              "Each training run's success rate per context (and the family's fixed rho)")
+
+
+def make_record(cols, episodes: dict, rows: dict, runs: list, *, command: str, bootstrap_seed: int,
+                other_seeds: int) -> dict:
+    """A table's record (``generalist.json``) up to its derived figures (:func:`report` adds them): the
+    provenance, the columns, the runs and every row's matrices (success, mean return, the peak force felt on
+    PoleHeld; the normalised return's place, which :func:`report` fills)."""
+    import time
+
+    from snake_gym.comparison.scores import episode_return, score_matrices, success
+    from snake_gym.provenance import commit, stack
+
+    names = [c.name for c in cols]
+    record = {"command": command, "commit": commit(), "stack": stack(), "date": time.strftime("%Y-%m-%d"),
+              "columns": names, "groups": {c.name: c.group for c in cols},
+              "seeds": {c.name: [c.seeds[0], c.seeds[-1]] for c in cols}, "other_seeds": other_seeds,
+              "bootstrap_seed": bootstrap_seed, "runs": {row: len(fs) for row, fs in rows.items()},
+              "training_runs": [{"seed": r["seed"], "trial": r["trial"], "steps": r["training"].get("steps"),
+                                 "wall_s": r["training"].get("wall_s"), "commit": r["training"].get("commit"),
+                                 "model_digest": model_digest(r["model"])} for r in runs],
+              "success": {row: m.tolist() for row, m in score_matrices(cols, episodes, rows, success).items()},
+              "mean_return": {row: m.tolist() for row, m in
+                              score_matrices(cols, episodes, rows, episode_return).items()},
+              "normalised_return_named": {}}
+    if "PoleHeld" in names:
+        held = names.index("PoleHeld")
+        peak = score_matrices(cols, episodes, rows, lambda r: r.peak_hold_force_n)
+        record["peak_hold_force_n_poleheld"] = {row: m[:, held].tolist() for row, m in peak.items()
+                                                if not np.isnan(m[:, held]).any()}
+    return record
+
+
+# -------------------------------------------------------------------------------------------- shipping
+#: How ``ship`` picks the run it ships, in the shipped metadata's words.
+SHIP_RULE = ("the run of the median aggregate score over the training runs: mean success over the named "
+             "contexts, the mean normalised return breaking ties (scripts/generalist.py ship)")
+
+
+def run_headlines(record: dict) -> list[dict]:
+    """Each training run's headline figures from a table's record: its mean success over the named contexts,
+    its mean normalised return, and its mean success in every group."""
+    success = np.asarray(record["success"][GENERALIST], dtype=float)
+    normalised = np.asarray(record["normalised_return_named"][GENERALIST], dtype=float)
+    col_groups = record["groups"]
+    named = indices(col_groups, "named")
+    return [{"seed": r["seed"], "trial": r["trial"], "success_named": float(success[i, named].mean()),
+             "normalised_return_named": float(normalised[i].mean()),
+             **{g: float(np.mean(success[i, indices(col_groups, g)])) for g in GROUPS if g in col_groups.values()}}
+            for i, r in enumerate(record["training_runs"])]
+
+
+def median_of(headlines: list[dict]) -> int:
+    """The index of the run :data:`SHIP_RULE` ships (:func:`snake_gym.comparison.scores.median_run`)."""
+    from snake_gym.comparison.scores import median_run
+
+    return median_run([h["success_named"] for h in headlines], [h["normalised_return_named"] for h in headlines])
+
+
+def same_runs(runs: list, record: dict) -> bool:
+    """Whether ``runs`` (:func:`snake_gym.comparison.runs.training_runs`) are the runs (and models) a table's
+    record was made from."""
+    recorded = record["training_runs"]
+    return [(r["seed"], r["trial"]) for r in runs] == [(r["seed"], r["trial"]) for r in recorded] and all(
+        "model_digest" not in e or e["model_digest"] == model_digest(r["model"]) for r, e in zip(runs, recorded))
+
+
+# ----------------------------------------------------------------------------------------- the held-out tasks
+def held_out_rows(episodes: dict, policies, tasks) -> dict:
+    """``{policy: {task: {"success", "mean_return"}}}``: each policy's means over its episodes on each task."""
+    return {p: {t.name: {"success": float(np.mean([e.success for e in episodes[(p, t.name)]])),
+                         "mean_return": float(np.mean([e.episode_return for e in episodes[(p, t.name)]]))}
+                for t in tasks} for p in policies}
+
+
+def held_out_lines(rows: dict, learned: list, tasks, seeds, n_runs: int) -> list[str]:
+    """The held-out table as Markdown lines (without the line of its provenance)."""
+    lines = ["# The generalist on tasks it never trained on: inside a pipe", "",
+             f"{n_runs} training runs of `{snake_gym.FAMILY_ID}` (poles only) and the fixed baselines, "
+             f"{len(seeds)} evaluation seeds per task (from {seeds[0]}); success rate, mean return in brackets. "
+             "The family rho's rows are its selection runs' winners (each chosen on poles); the per-task grid's "
+             "best fixed rho was tuned on each pipe task itself (`baselines/fixed_offsets.json`).", "",
+             "| policy | " + " | ".join(t.name for t in tasks) + " |", "|---|" + "---|" * len(tasks)]
+    for policy, cells in rows.items():
+        lines.append(f"| {policy} | " + " | ".join(f"{c['success']:.2f} ({c['mean_return']:.0f})"
+                                                    for c in cells.values()) + " |")
+    success = np.array([[rows[p][t.name]["success"] for t in tasks] for p in learned])
+    return lines + ["", f"The runs: mean success {success.mean():.2f} over the tasks (per run "
+                    f"{', '.join(f'{v:.2f}' for v in success.mean(axis=1))}).", ""]
+
+
+def kind_counts(split: str, draws: int, rng) -> dict[str, int]:
+    """How many of ``draws`` contexts of the family's ``split`` (drawn from ``rng``, as an environment draws
+    them) are of each kind (``"pole widening from 5 cm by >= 5 cm"``, ...): how much of the training the named
+    contexts' kinds get."""
+    import collections
+
+    from snake_gym.envs.context import FAMILY_SPLITS
+
+    counts = collections.Counter()
+    for _ in range(draws):
+        context = FAMILY_SPLITS[split].sample(rng)
+        kind = context.kind
+        if context.changes:
+            first, last = context.diameters[0], context.diameters[-1]
+            kind += " widening" if last > first else " narrowing"
+            if last > first and round(first, 4) == 0.05:
+                kind += " from 5 cm" + (" by >= 5 cm" if last - first >= 0.05 - 1e-9 else "")
+        counts[kind] += 1
+    return counts

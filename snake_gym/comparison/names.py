@@ -1,0 +1,81 @@
+"""The display names of the policies and runs in the comparison's tables, each defined once.
+
+The learned policies are named by :func:`snake_gym.learned.learned_name` (``learned: <folder>``), so the
+generalist is ``learned: family_ppo`` in every table: the headline's, the main job's and the tables over runs.
+The tables over runs that were written before this name was the only one (``docs/evaluation/generalist.json``
+of 2026-12-18) call it ``learned: family PPO``; :func:`current_names` reads them under today's name.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import snake_gym
+from baselines import FAMILY_RHO, PAPER_BASELINES, SELECTED_BASELINES, named_baselines
+from snake_gym.learned import LEARNED_PREFIX, learned_name, named_learned_policies
+
+#: The generalist's folder under ``models/``: where ``scripts/generalist.py ship`` puts the median run.
+GENERALIST_FOLDER = "family_ppo"
+#: The generalist's name in every table.
+GENERALIST = learned_name(GENERALIST_FOLDER)
+#: The best single fixed rho's row: one selection run's winner per run (:data:`baselines.FAMILY_RHO`).
+FAMILY_NAME = FAMILY_RHO
+#: The per-task fixed rho's row in the tables over runs: each selection run's winner on its own task.
+PER_TASK_NAME = "fixed rho (per task)"
+#: The specialists: shipped policies trained on one task each (the generalist's folder is not one).
+SPECIALISTS = ("climb_ppo", "held_ppo", "taper_ppo", "widening_ppo", "widening_taper_ppo")
+#: Names that earlier records gave a policy, and the policy's name today.
+RENAMED = {"learned: family PPO": GENERALIST}
+
+
+def run_name(seed: int) -> str:
+    """The name of the generalist's training run of training seed ``seed`` (a policy of one run)."""
+    return f"family PPO seed {seed}"
+
+
+def current_names(record):
+    """``record`` (a table's JSON, or any part of it) with every dictionary key that :data:`RENAMED` lists
+    under its name today, and every key that holds one (``"<name>, <group>"``) likewise."""
+    if isinstance(record, dict):
+        return {_renamed(k): current_names(v) for k, v in record.items()}
+    if isinstance(record, list):
+        return [current_names(v) for v in record]
+    return record
+
+
+def _renamed(key):
+    if not isinstance(key, str):
+        return key
+    for old, new in RENAMED.items():
+        if key == old or key.startswith(old + ", "):
+            return new + key[len(old):]
+    return key
+
+
+# ------------------------------------------------------------------------------------ the main job's policies
+#: The baselines of the headline comparison, by their names in the tables: the best single fixed rho, the
+#: per-task fixed rho (by success, the objective) and the paper's three controllers.
+HEADLINE_BASELINES = (FAMILY_NAME, "most successful fixed rho", *PAPER_BASELINES)
+
+
+def main_job_policies(models_dir) -> dict:
+    """The policies the main job compares with ``--all`` and ``--full`` (``scripts/evaluate.py``), by name: the
+    paper's three, the tuned fixed offsets (by return and by success), the family's single fixed rho, and the
+    learned ones found under ``models_dir`` (the headline's policies among them)."""
+    return named_baselines() | SELECTED_BASELINES | named_learned_policies(models_dir)
+
+
+def is_generalist(folder) -> bool:
+    """Whether the learned policy in ``folder`` was trained on the task family (its ``metadata.json`` names
+    :data:`snake_gym.FAMILY_ID`) rather than on one task."""
+    return json.loads((Path(folder) / "metadata.json").read_text()).get("env_id") == snake_gym.FAMILY_ID
+
+
+def headline_policies(models_dir) -> dict:
+    """The policies of the headline comparison: the generalists found (``learned: <folder>``; none if there
+    is none), then :data:`HEADLINE_BASELINES`."""
+    every = main_job_policies(models_dir)
+    generalists = {name: entry for name, entry in every.items()
+                   if name.startswith(LEARNED_PREFIX) and is_generalist(entry.args[0])}
+    return generalists | {name: every[name] for name in HEADLINE_BASELINES}
