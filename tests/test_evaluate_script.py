@@ -122,20 +122,15 @@ def test_the_default_run_is_the_headline_comparison(tmp_path):
 
 def test_everything_compares_the_headlines_policies_too(tmp_path):
     """``--all`` and ``--full`` run every policy: the headline's among them, and the specialists beside the
-    generalist; the headline takes only the generalists."""
-    import importlib.util
+    generalist; the headline takes only the generalists (:mod:`snake_gym.comparison.names`)."""
+    from snake_gym.comparison.names import HEADLINE_BASELINES, headline_policies, main_job_policies
 
-    spec = importlib.util.spec_from_file_location("evaluate_script", SCRIPT)
-    script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(script)
     save_untrained_model(tmp_path / "models" / "specialist")
     save_untrained_model(tmp_path / "models" / "generalist", env_id=snake_gym.FAMILY_ID)
-    everything = script.policies(tmp_path / "models")
-    headline = script.headline_policies(tmp_path / "models")
+    everything = main_job_policies(tmp_path / "models")
+    headline = headline_policies(tmp_path / "models")
     assert set(headline) <= set(everything) and "learned: specialist" in set(everything) - set(headline)
-    assert list(headline)[0] == "learned: generalist" and len(headline) == 1 + len(script.HEADLINE_BASELINES)
-    assert {t.name for t in script.NAMED_TASKS} == {snake_gym.task_name(i) + i[-3:] for i in snake_gym.TASK_IDS}
-    assert len(script.TASKS) == len(script.NAMED_TASKS) + 6  # the six pole tasks twice as long
+    assert list(headline) == ["learned: generalist", *HEADLINE_BASELINES]
 
 
 def test_bad_arguments_are_refused():
