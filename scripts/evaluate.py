@@ -69,7 +69,7 @@ if "--video" in sys.argv:  # before MuJoCo is imported: headless rendering
 
 import snake_gym  # noqa: E402
 from baselines import FixedOffsets, tuned_fixed_offsets  # noqa: E402
-from snake_gym.atomic_files import replacing, write_text  # noqa: E402
+from snake_gym.atomic_files import write_text  # noqa: E402
 from snake_gym.comparison import main_job_tasks  # noqa: E402
 from snake_gym.comparison.names import headline_policies, main_job_policies  # noqa: E402
 from snake_gym.comparison.runs import evaluation_fingerprint  # noqa: E402
@@ -77,9 +77,6 @@ from snake_gym.evaluation import (  # noqa: E402
     EpisodeJournal,
     evaluate,
     evaluation_seeds,
-    make_env,
-    resolve_policy,
-    run_episode,
     summarize,
 )
 from snake_gym.learned import LEARNED_PREFIX  # noqa: E402
@@ -93,6 +90,8 @@ from snake_gym.report import (  # noqa: E402
     markdown_tables,
     success_table,
     trace_plots,
+    video_module,
+    videos,
     write_files,
 )
 
@@ -108,32 +107,6 @@ HEADLINE_SEEDS = 5
 #: Where each run writes unless ``--out`` says: the headline, ``--all`` and ``--full``.
 OUT = {"headline": ROOT / "docs" / "evaluation" / "headline", "all": ROOT / "docs" / "evaluation",
        "full": ROOT / "docs" / "evaluation" / "full"}
-
-
-def _video_module():
-    try:
-        import imageio.v2 as imageio
-        import imageio_ffmpeg  # noqa: F401  (the mp4 writer)
-    except ImportError:
-        raise SystemExit("--video needs imageio and imageio-ffmpeg: pip install -e '.[video]'") from None
-    return imageio
-
-
-def videos(entries: dict, tasks, seed: int, out: Path) -> list[Path]:
-    imageio = _video_module()
-    written = []
-    (out / "videos").mkdir(exist_ok=True)
-    for name, entry in entries.items():
-        for task in tasks:
-            policy = resolve_policy(entry, task)
-            env = make_env(task, policy, render_mode="rgb_array")
-            path = out / "videos" / f"{name.replace(' ', '_').replace(':', '')}__{task.name}.mp4"
-            with (replacing(path) as tmp,
-                  imageio.get_writer(tmp, fps=env.metadata["render_fps"], macro_block_size=8) as writer):
-                run_episode(env, policy, seed, on_step=lambda *_: writer.append_data(env.render()))
-            env.close()
-            written.append(path)
-    return written
 
 
 def main(argv=None) -> None:
@@ -171,7 +144,7 @@ def main(argv=None) -> None:
     parallel = {"n_threads": args.threads} if args.threads > 1 else {"n_workers": args.workers}
     where = f"{args.threads} threads" if args.threads > 1 else f"{args.workers} worker(s)"
     if args.video:
-        _video_module()  # fail now, not after the evaluation
+        video_module()  # fail now, not after the evaluation
     out = Path(args.out) if args.out else OUT[run]
     entries = (headline_policies if run == "headline" else main_job_policies)(Path(args.models))
     tasks = NAMED_TASKS if run == "headline" else TASKS

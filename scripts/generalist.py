@@ -45,7 +45,6 @@ paper's three controllers, on the same seeds, and writes ``docs/evaluation/gener
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import os
 import shlex
@@ -59,28 +58,15 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import snake_gym  # noqa: E402
-from baselines import PAPER_BASELINES, best_fixed_offsets, tuned_fixed_offsets  # noqa: E402
+from baselines import tuned_fixed_offsets  # noqa: E402
 from snake_gym.atomic_files import write_bytes, write_text  # noqa: E402
 from snake_gym.comparison import generalist  # noqa: E402
 from snake_gym.comparison.columns import SPLITS, VARIANTS, columns  # noqa: E402
-from snake_gym.comparison.names import (  # noqa: E402
-    FAMILY_NAME,
-    GENERALIST_FOLDER,
-    current_names,
-    run_name,
-)
-from snake_gym.comparison.runs import (  # noqa: E402
-    add_episodes,
-    family_points,
-    journalled,
-    learned_run,
-    point_policies,
-    training_runs,
-)
+from snake_gym.comparison.names import GENERALIST_FOLDER, current_names  # noqa: E402
+from snake_gym.comparison.runs import training_runs  # noqa: E402
 from snake_gym.comparison.scores import run_episodes  # noqa: E402
 from snake_gym.envs.context import PIPE_CONTEXT_NAMES, POLE_CONTEXT_NAMES  # noqa: E402
 from snake_gym.evaluation import Task, evaluation_seeds  # noqa: E402
-from snake_gym.learned import model_digest  # noqa: E402
 from snake_gym.provenance import commit, describe, stack  # noqa: E402
 from snake_gym.training import SHIPPED_FILES, check_shippable  # noqa: E402
 
@@ -139,22 +125,9 @@ def held_out(args) -> None:
     selection = json.loads(args.selection.read_text())
     tasks = [Task(name, snake_gym.task_id(name)) for name in args.contexts]
     seeds = evaluation_seeds(args.seeds)
-    # The journals' labels name what changes their fingerprint (seeds, tasks), so that a rerun with other
-    # options journals apart rather than meeting another evaluation's journal.
-    which = f"{len(seeds)}-" + hashlib.sha256(" ".join(t.name for t in tasks).encode()).hexdigest()[:8]
-    where = {"folder": args.out / ".journal", "workers": args.workers}
-    episodes: dict[tuple[str, str], list] = {}
-    for run in runs:
-        add_episodes(episodes, journalled(f"held-out-learned-seed{run['seed']}-{which}",
-                                          {run_name(run["seed"]): learned_run(run)}, tasks, seeds,
-                                          extra=model_digest(run["model"]), **where))
-    others = {f"{FAMILY_NAME}: {name}": policy for name, policy in point_policies(family_points(selection)).items()}
-    others["best fixed rho (per task grid)"] = best_fixed_offsets  # a factory: the task's own grid winner
-    others.update({name: make() for name, make in PAPER_BASELINES.items()})
-    policies = hashlib.sha256(" ".join(sorted(others)).encode()).hexdigest()[:8]
-    add_episodes(episodes, journalled(f"held-out-baselines-{which}-{policies}", others, tasks, seeds, **where))
-    learned = [run_name(run["seed"]) for run in runs]
-    rows = generalist.held_out_rows(episodes, learned + list(others), tasks)
+    episodes, learned, others = generalist.evaluate_held_out(runs, selection, tasks, seeds, journals=args.out / ".journal",
+                                                             workers=args.workers)
+    rows = generalist.held_out_rows(episodes, learned + others, tasks)
     lines = generalist.held_out_lines(rows, learned, tasks, seeds, len(runs))
     lines.append(f"`{_command()}` at commit {commit()[:12]}, {time.perf_counter() - started:.0f} s, on "
                  f"{describe(stack())}.")

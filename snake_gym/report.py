@@ -3,7 +3,8 @@
 the bar chart of return, success and climb speed, all from :func:`snake_gym.evaluation.summarize` cells
 (``summary[policy][task]``) and written whole or not at all (:mod:`snake_gym.atomic_files`); and the main
 job's other plots: the fixed-offset fronts with their Pareto points (:func:`front_plot`), the traces like the
-paper's Fig. 5 and 6 (:func:`trace_plots`) and the learning curves (:func:`learning_curve_plot`).
+paper's Fig. 5 and 6 (:func:`trace_plots`), the learning curves (:func:`learning_curve_plot`) and the videos
+(:func:`videos`).
 """
 
 from __future__ import annotations
@@ -265,3 +266,39 @@ def learning_curve_plot(plt, models_dir: Path, path: Path, only=None) -> bool:
     save_figure(fig, path, dpi=100)
     plt.close(fig)
     return True
+
+
+def video_module():
+    """``imageio.v2``, with the mp4 writer (``pip install -e '.[video]'``).
+
+    Raises:
+        SystemExit: imageio or imageio-ffmpeg is not installed.
+    """
+    try:
+        import imageio.v2 as imageio
+        import imageio_ffmpeg  # noqa: F401  (the mp4 writer)
+    except ImportError:
+        raise SystemExit("--video needs imageio and imageio-ffmpeg: pip install -e '.[video]'") from None
+    return imageio
+
+
+def videos(entries: dict, tasks, seed: int, out: Path) -> list[Path]:
+    """An mp4 of one episode (seed ``seed``) per policy entry and task, ``out/videos/<policy>__<task>.mp4``, a
+    frame per step; the paths written."""
+    from snake_gym.atomic_files import replacing
+    from snake_gym.evaluation import make_env, resolve_policy, run_episode
+
+    imageio = video_module()
+    written = []
+    (out / "videos").mkdir(exist_ok=True)
+    for name, entry in entries.items():
+        for task in tasks:
+            policy = resolve_policy(entry, task)
+            env = make_env(task, policy, render_mode="rgb_array")
+            path = out / "videos" / f"{name.replace(' ', '_').replace(':', '')}__{task.name}.mp4"
+            with (replacing(path) as tmp,
+                  imageio.get_writer(tmp, fps=env.metadata["render_fps"], macro_block_size=8) as writer):
+                run_episode(env, policy, seed, on_step=lambda *_: writer.append_data(env.render()))
+            env.close()
+            written.append(path)
+    return written

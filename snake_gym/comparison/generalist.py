@@ -212,6 +212,31 @@ def same_runs(runs: list, record: dict) -> bool:
 
 
 # ----------------------------------------------------------------------------------------- the held-out tasks
+def evaluate_held_out(runs, selection: dict, tasks, seeds, *, journals, workers: int) -> tuple[dict, list, list]:
+    """``(episodes, learned, others)``: the training ``runs``, the family rho's selection winners, each task's
+    grid-tuned best fixed rho and the paper's three on the held-out ``tasks`` (journalled in ``journals``), and
+    the names of the runs and of the baselines."""
+    import hashlib
+
+    from baselines import best_fixed_offsets
+
+    # The journals' labels name what changes their fingerprint (seeds, tasks), so that a rerun with other
+    # options journals apart rather than meeting another evaluation's journal.
+    which = f"{len(seeds)}-" + hashlib.sha256(" ".join(t.name for t in tasks).encode()).hexdigest()[:8]
+    where = {"folder": journals, "workers": workers}
+    episodes: dict[tuple[str, str], list] = {}
+    for run in runs:
+        add_episodes(episodes, journalled(f"held-out-learned-seed{run['seed']}-{which}",
+                                          {run_name(run["seed"]): learned_run(run)}, tasks, seeds,
+                                          extra=model_digest(run["model"]), **where))
+    others = {f"{FAMILY_NAME}: {name}": policy for name, policy in point_policies(family_points(selection)).items()}
+    others["best fixed rho (per task grid)"] = best_fixed_offsets  # a factory: the task's own grid winner
+    others.update({name: make() for name, make in PAPER_BASELINES.items()})
+    policies = hashlib.sha256(" ".join(sorted(others)).encode()).hexdigest()[:8]
+    add_episodes(episodes, journalled(f"held-out-baselines-{which}-{policies}", others, tasks, seeds, **where))
+    return episodes, [run_name(run["seed"]) for run in runs], list(others)
+
+
 def held_out_rows(episodes: dict, policies, tasks) -> dict:
     """``{policy: {task: {"success", "mean_return"}}}``: each policy's means over its episodes on each task."""
     return {p: {t.name: {"success": float(np.mean([e.success for e in episodes[(p, t.name)]])),
