@@ -59,22 +59,23 @@ def group_of(name: str) -> str:
     return "named x2" if name.endswith(" x2") else name if name in SPLITS else "named"
 
 
-def evaluate_table(cols, selection: dict, others: dict, workers: int, started: float) -> tuple[dict, dict]:
+def evaluate_table(cols, selection: dict, others: dict, workers: int, started_s: float) -> tuple[dict, dict]:
     """``(episodes, rows)``: the family rho's winners and ``others`` (policies of one run) on every column, the
-    per-task rho's winners on their own contexts' (``selection``: ``baselines/fixed_selection.json``)."""
+    per-task rho's winners on their own contexts' (``selection``: ``baselines/fixed_selection.json``); the
+    progress lines give the time since ``started_s`` (:func:`time.perf_counter`, s)."""
     everywhere = point_policies(family_points(selection)) | others
     episodes: dict[tuple[str, str], list] = {}
     for seeds_kind in sorted({len(c.seeds) for c in cols}):
         tasks = [c.task for c in cols if len(c.seeds) == seeds_kind]
         seeds = next(list(c.seeds) for c in cols if len(c.seeds) == seeds_kind)
         add_episodes(episodes, evaluate(everywhere, tasks, seeds, n_workers=workers))
-        print(f"evaluated {len(everywhere)} policies on {len(tasks)} columns ({time.perf_counter() - started:.0f} s)",
+        print(f"evaluated {len(everywhere)} policies on {len(tasks)} columns ({time.perf_counter() - started_s:.0f} s)",
               flush=True)
     for context, points in per_task_points(selection).items():
         mine = [c for c in cols if c.context == context]
         add_episodes(episodes, evaluate(point_policies(points, context), [c.task for c in mine], list(mine[0].seeds),
                                         n_workers=workers))
-    print(f"evaluated the per-task winners ({time.perf_counter() - started:.0f} s)", flush=True)
+    print(f"evaluated the per-task winners ({time.perf_counter() - started_s:.0f} s)", flush=True)
     return episodes, fixed_rows(selection) | own_rows(others)
 
 
