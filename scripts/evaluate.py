@@ -10,7 +10,9 @@ three controllers, on the nine named tasks at their defaults, with :data:`HEADLI
 ``docs/evaluation/headline/``, without the fixed-offset fronts.  ``--full`` runs everything: every policy
 (the specialists off their tasks too), the named tasks and each pole task at twice its duration, 50 seeds,
 the fronts, into ``docs/evaluation/full/``; ``--all`` is ``--full`` at 10 seeds into ``docs/evaluation/``.
-Both compare the headline's policies too.
+Both compare the headline's policies too.  The policies, by their one name each, and the tasks are
+:mod:`snake_gym.comparison`'s (:func:`~snake_gym.comparison.names.headline_policies`,
+:func:`~snake_gym.comparison.names.main_job_policies`, :func:`~snake_gym.comparison.columns.main_job_tasks`).
 ``--seeds``, ``--tasks``, ``--policies`` and ``--out`` override any of these.
 
 What ``--full`` and ``--all`` compare.  Policies: the paper's three controllers (open loop, IV-A curvature compliance,

@@ -17,6 +17,7 @@ contexts and each at twice its duration (``--seeds`` episodes each), and the fam
 profile ``docs/evaluation/fixed_baselines_profile.png``: success rate first, then normalised return, as IQM and
 mean over ``runs x contexts`` with 95 % stratified bootstrap intervals over runs (:mod:`snake_gym.stats`), and
 the grid table of each named context (return and success side by side: does the return rank as success does?).
+The tables are :mod:`snake_gym.comparison.fixed`; this is their command line.
 """
 
 from __future__ import annotations
@@ -146,7 +147,7 @@ def select(args) -> None:
 # --------------------------------------------------------------------------------------------- the table
 def table(args) -> None:
     started = time.perf_counter()
-    selection = fixed.per_task_env_ids(json.loads(args.selection.read_text()), TASKS)
+    selection = fixed.selection_for(json.loads(args.selection.read_text()), TASKS)
     n_runs = len(selection["family"]["runs"])
     if any(len(e["runs"]) != n_runs for e in selection["per_task"].values()):
         raise SystemExit(f"{args.selection}: the per-task selections do not all have {n_runs} runs; finish "

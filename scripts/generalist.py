@@ -40,6 +40,10 @@ the normalised return) into ``models/`` with every run's headline figures in its
 ``held-out`` evaluates the runs on the tasks the family never draws (the pipe tasks, ``SnakeGym/Pipe*``: the
 robot inside a pipe), against the family rho's selection winners, each task's grid-tuned best fixed rho and the
 paper's three controllers, on the same seeds, and writes ``docs/evaluation/generalist_held_out.{md,json}``.
+
+This is the command line; the comparison is :mod:`snake_gym.comparison` (:mod:`snake_gym.comparison.generalist`).
+The generalist's row is ``learned: family_ppo``; a record that calls it ``learned: family PPO`` (made before
+the names were one) is read under that name by ``ship`` and ``replot``.
 """
 
 from __future__ import annotations

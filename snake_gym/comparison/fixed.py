@@ -179,7 +179,8 @@ def profile(record: dict, path) -> None:
                  ylabel="fraction of runs x contexts above tau")
 
 
-def per_task_env_ids(selection: dict, contexts) -> dict:
-    """``selection`` with its per-task entries cut to ``contexts`` (named contexts)."""
+def selection_for(selection: dict, contexts) -> dict:
+    """``selection`` (``baselines/fixed_selection.json``) with its per-task entries cut to ``contexts`` (named
+    contexts)."""
     ids = {snake_gym.task_id(name) for name in contexts}
     return {**selection, "per_task": {k: v for k, v in selection["per_task"].items() if k in ids}}

@@ -10,6 +10,7 @@ no entry on a family split; a policy of one run (the paper's controllers, a spec
 from __future__ import annotations
 
 import functools
+import json
 import time
 from pathlib import Path
 
@@ -29,8 +30,6 @@ def training_runs(folders) -> list[dict]:
     Raises:
         SystemExit: no finished training trial of the family there, or one training seed twice.
     """
-    import json
-
     folders = [Path(folders)] if isinstance(folders, (str, Path)) else [Path(f) for f in folders]
     runs = []
     for store in map(TrialStore, folders):
