@@ -9,6 +9,8 @@ import pytest
 
 from baselines import TUNING_GRID, tuned_fixed_offsets, tuning_grid
 from baselines.selection import neighbourhood, selection_seeds, winner
+from snake_gym.comparison import fixed
+from snake_gym.stats import wilson
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "fixed_baselines.py"
 
@@ -35,6 +37,36 @@ def test_the_winner_is_chosen_by_success_then_return():
     rows = [{"success_rate": 0.5, "mean_return": 300.0}, {"success_rate": 1.0, "mean_return": 10.0},
             {"success_rate": 1.0, "mean_return": 20.0}]
     assert winner(rows) is rows[2]
+
+
+def test_the_wilson_interval_is_the_hand_computed_one():
+    # 3 of 6 at z = 1.96: centre (0.5 + z^2 / 12) / (1 + z^2 / 6) = 0.5, half-width 0.3124
+    assert wilson(3, 6) == pytest.approx((0.18762, 0.81238), abs=1e-5)
+    assert wilson(0, 6) == pytest.approx((0.0, 0.39033), abs=1e-5) and wilson(6, 6)[1] == pytest.approx(1.0)
+
+
+def test_the_return_agrees_with_success_only_inside_the_wilson_interval():
+    def point(rho_a, success_rate, mean_return, successes=None):
+        return {"phase_reference": "estimate", "rho_a": rho_a, "rho_phi": 0.05, "success_rate": success_rate,
+                "mean_return": mean_return, **({"successes": successes} if successes else {})}
+
+    def agrees(best_rate):
+        most = point(0.1, 1.0, 200.0, [True] * 6)
+        tuned = {"seeds": list(range(1000, 1006)), "tasks": {"SnakeGym/PoleClimb-v1": {
+            "best": point(0.2, best_rate, 250.0), "most_successful": most,
+            "grid": [most, point(0.2, best_rate, 250.0)]}}}
+        row = [line for line in fixed.grid_agreement(tuned).splitlines() if line.startswith("| PoleClimb-v1 |")]
+        return row[0].rsplit("|", 2)[1].strip()
+
+    assert agrees(5 / 6) == "yes" and agrees(0.5) == "NO"  # the interval of 6 of 6 is [0.61, 1]
+
+
+def test_the_tables_columns_and_groups():
+    cols = fixed.fixed_columns(["PoleClimb", "PoleHeld"], 10, 20)
+    assert [c.name for c in cols] == ["PoleClimb", "PoleHeld", "PoleClimb x2", "PoleHeld x2", "test_interpolation",
+                                      "test_extrapolation"]
+    assert [fixed.group_of(c.name) for c in cols] == [c.group for c in cols]
+    assert [len(c.seeds) for c in cols] == [10, 10, 10, 10, 20, 20]
 
 
 def test_select_then_table_end_to_end_on_a_small_budget(tmp_path):
