@@ -33,8 +33,6 @@ from typing import Any
 
 from gymnasium.envs.registration import register, registry
 
-from snake_gym.setups import TRANSITION_NU
-
 #: The namespace of every id.
 NAMESPACE = "SnakeGym"
 _NAME = re.compile(r"[A-Z][A-Za-z0-9]*\Z")
@@ -190,25 +188,22 @@ TASK_IDS: Mapping[str, str] = RegistryView(lambda: ((e.id, e.entry_point) for e 
 
 
 # --------------------------------------------------------------------------------------------- the tasks
-# The pole tasks with a change are climbed at the paper's set-up's nu (TRANSITION_NU, 0.385 rad/joint: it wraps
-# 10 and 5 cm at every start phase), fixed by their ids rather than chosen by a rule.
-_PAPER_NU = TRANSITION_NU
 for _entry in (
     TaskEntry("PoleClimb", 1, "snake_gym.envs.pole_climb:PoleClimbEnv",
               summary="Climb a constant 10 cm pole 0.15 m (the paper's experiment IV-A)."),
-    TaskEntry("PoleTransition", 1, "snake_gym.envs.pole_transition:PoleTransitionEnv", kwargs={"nu": _PAPER_NU},
+    TaskEntry("PoleTransition", 1, "snake_gym.envs.pole_transition:PoleTransitionEnv",
               summary="Climb past a step from 10 to 5 cm at 1.15 m (the paper's narrowing, Fig. 5), at the "
                       "paper's one nu."),
-    TaskEntry("PoleTaper", 1, "snake_gym.envs.pole_taper:PoleTaperEnv", kwargs={"nu": _PAPER_NU},
+    TaskEntry("PoleTaper", 1, "snake_gym.envs.pole_taper:PoleTaperEnv",
               summary="Climb past a taper from 10 to 5 cm over 0.5 m from 1.15 m."),
     TaskEntry("PoleHeld", 1, "snake_gym.envs.pole_held:PoleHeldEnv",
               summary="Climb a 10 cm pole while a person's hand holds the lowest module for 3 s from a start "
                       "drawn in 3-5 s, then climb on (the paper's experiment IV-B)."),
     TaskEntry("PoleWidening", 1, "snake_gym.envs.pole_transition:PoleTransitionEnv",
-              kwargs={"diameters": (0.05, 0.10), "nu": _PAPER_NU},
+              kwargs={"diameters": (0.05, 0.10)},
               summary="Climb past a step widening from 5 to 10 cm at 1.15 m, the narrowing mirrored."),
     TaskEntry("PoleWideningTaper", 1, "snake_gym.envs.pole_taper:PoleTaperEnv",
-              kwargs={"diameters": (0.05, 0.10), "nu": _PAPER_NU},
+              kwargs={"diameters": (0.05, 0.10)},
               summary="Climb past a taper widening from 5 to 10 cm over 0.5 m from 1.15 m."),
     TaskEntry("PipeClimb", 0, "snake_gym.envs.pipe:PipeClimbEnv",
               summary="Climb the inside of a 26 cm pipe 0.15 m, pressing outward against the wall."),

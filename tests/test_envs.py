@@ -736,17 +736,20 @@ def test_a_robot_that_slides_to_the_ground_while_settling_is_reported():
 def test_diameter_change_tasks_choose_a_nu_that_wraps_both_diameters(diameters):
     from snake_gym.envs import PoleTransitionEnv
     from snake_gym.envs.windows import climbing_nu, wraps_at_every_phase
+    from snake_gym.setups import TRANSITION_NU
 
     env = PoleTransitionEnv(diameters=diameters, episode_duration=1.0)
     nu = env.sim.config.nu
-    assert nu == climbing_nu(diameters)  # the one rule, the family's
+    assert nu == climbing_nu(diameters, preferred_nu=TRANSITION_NU)  # the one rule, the family's
     for d in diameters:  # both wrapped at the one nu the robot keeps, at every start phase
         assert wraps_at_every_phase(d, nu)
+    if sorted(diameters) == [0.05, 0.10]:
+        assert nu == TRANSITION_NU  # the paper set-up's, shared with the experiments
     _, info = env.reset(seed=0)
     assert not info["on_ground_at_start"]
 
 
-def test_the_paper_tasks_ids_fix_the_paper_nu():
+def test_the_paper_tasks_climb_at_the_paper_nu():
     from snake_gym.setups import TRANSITION_NU
 
     for env_id in ("SnakeGym/PoleTransition-v1", "SnakeGym/PoleTaper-v1", "SnakeGym/PoleWidening-v1",

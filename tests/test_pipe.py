@@ -173,21 +173,29 @@ def test_inside_a_pipe_the_widening_is_followed_and_the_narrowing_stalls():
     assert top < max(sim.config.pole.height_m[1:-1]) and abs(a1 - a0) < 0.05
 
 
-def test_render_script_shows_the_robot_inside_the_translucent_pipe(tmp_path, monkeypatch):
-    import importlib
+def test_render_script_shows_the_robot_inside_the_translucent_pipe(tmp_path):
+    import subprocess
+    import sys
     from pathlib import Path
 
-    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "scripts"))
-    render = importlib.import_module("render")
-    shots = render.frames("SnakeGym/PipeClimb-v0", "IV-A curvature compliance", 0, [0.0, 0.5], 96, 1.0)
+    from baselines import resolve_baseline
+    from snake_gym.pictures import frames
+
+    task = "SnakeGym/PipeClimb-v0"
+    shots = frames(task, resolve_baseline("IV-A curvature compliance", task), 0, [0.0, 0.5], 96, 1.0)
     assert [round(t, 2) for t, _ in shots] == [0.0, 0.5]
     for _, frame in shots:  # the modules' orange shows through the wall
         assert int(((frame[..., 0] > 150) & (frame[..., 1] < 140) & (frame[..., 2] < 100)).sum()) > 50
+    script = Path(__file__).resolve().parents[1] / "scripts" / "render.py"
     out = tmp_path / "strip.png"
-    render.main(["--task", "SnakeGym/PipeClimb-v0", "--times", "0", "--size", "48", "--out", str(out)])
-    assert out.stat().st_size > 1000
-    with pytest.raises(SystemExit):
-        render.main(["--task", "SnakeGym/PipeClimb-v0", "--times", "11", "--size", "48", "--out", str(out)])
+
+    def render(*args):
+        return subprocess.run([sys.executable, str(script), "--task", task, "--size", "48", "--out", str(out),
+                               *args], capture_output=True, text=True)
+
+    assert render("--times", "0").returncode == 0 and out.stat().st_size > 1000
+    late = render("--times", "11")  # past the 10 s episode: a usage error
+    assert late.returncode == 2 and "past the episode" in late.stderr
 
 
 def test_a_pipe_context_round_trips_and_refuses_a_hand():

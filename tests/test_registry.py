@@ -11,7 +11,7 @@ from gymnasium.utils.env_checker import check_env
 import snake_gym
 from snake_gym import cards, registry
 from snake_gym.envs.context import NAMED_CONTEXTS, FixedContext, pole_context_names
-from snake_gym.envs.windows import climbing_nu, solve_window, wrap_window, wrap_windows
+from snake_gym.envs.windows import climbing_nu, common_window, solve_window, wrap_window, wrap_windows
 from snake_gym.kinematics import PlacementError
 from snake_gym.registry import TaskEntry, register_task, unregister_task
 
@@ -132,13 +132,19 @@ def test_the_family_and_the_tasks_share_the_rule():
     from snake_gym.envs.context import change_context
     from snake_gym.envs.pole_taper import PoleTaperEnv
 
-    pair = (0.12, 0.06)
-    assert change_context(pair, 1.15, 30.0).nu == climbing_nu(pair)
-    assert PoleTaperEnv.task_contexts(pair).context.nu == climbing_nu(pair)
     from snake_gym.envs.pole_transition import common_nu
+    from snake_gym.setups import TRANSITION_NU
 
+    pair = (0.12, 0.06)  # a window that does not hold the paper's 0.385: both take 0.8 of the way up it
+    low, high = common_window(pair)
+    assert not low <= TRANSITION_NU <= high
+    assert change_context(pair, 1.15, 30.0).nu == climbing_nu(pair) == pytest.approx(low + 0.8 * (high - low))
+    assert PoleTaperEnv.task_contexts(pair).context.nu == climbing_nu(pair)
+    # where the window holds it, the tasks keep the paper's nu and the family does not prefer it
+    assert PoleTaperEnv.task_contexts((0.10, 0.06)).context.nu == TRANSITION_NU
+    assert change_context((0.10, 0.06), 1.15, 30.0).nu != TRANSITION_NU
     with pytest.warns(DeprecationWarning):
-        assert common_nu(pair) == climbing_nu(pair)
+        assert common_nu(pair) == climbing_nu(pair, preferred_nu=TRANSITION_NU)
 
 
 # --------------------------------------------------------------------------------------------- placement errors
@@ -157,7 +163,7 @@ def test_a_placement_failure_is_an_exception_with_fields():
         failed.value)
     with pytest.raises(PlacementError) as failed:
         gym.make("SnakeGym/PoleTransition-v1", transition_height=0.5)
-    assert failed.value.reason == "across change" and failed.value.nu == pytest.approx(0.385)
+    assert failed.value.reason == "across change" and failed.value.nu == pytest.approx(0.385)  # the paper's
     assert "transition_height must be above the robot's placement" in str(failed.value)
     with pytest.raises(PlacementError) as failed:
         gym.make("SnakeGym/PipeClimb-v0", inner_diameter=0.5)

@@ -99,8 +99,8 @@ def test_same_episodes_with_the_familys_drawn_contexts():
     assert _play_both(ours, ref, 45, seed=5) >= 5
     drawn = {e.context.describe() for e in ours.unwrapped_envs}
     assert len(drawn) > 1
-    assert all(len(e._worlds) <= 2 for e in ours.unwrapped_envs)
-    assert max(len(e.unwrapped._worlds) for e in ref.envs) > 2
+    assert all(len(e.worlds) <= 2 for e in ours.unwrapped_envs)
+    assert max(len(e.unwrapped.worlds) for e in ref.envs) > 2
 
 
 def test_many_worlds_share_out_the_cache_of_built_worlds():

@@ -77,6 +77,9 @@ def time_raw(env, state, ctrls, zero_timers: bool = False) -> float:
 
 
 def time_reset(make, repeats: int) -> dict:
+    """What a reset costs (ms, medians): the first at a phase on a new env (it settles), later ones (the settled
+    state restored), and one of a randomised world (rebuilt and settled afresh); ``make(**kwargs)`` makes the
+    env."""
     first = []
     for k in range(repeats):  # a new env each time: placements are remembered across envs, settles are not
         env = make()
@@ -191,6 +194,8 @@ def random_policy(make, n_steps: int, repeats: int) -> dict:
 
 
 def ant_reference(n_steps: int, repeats: int) -> dict | None:
+    """Gymnasium's ``Ant-v5`` under a random policy for ``n_steps``: steps/s and real-time factor (medians of
+    ``repeats``), or None where Gymnasium's MuJoCo environments are not installed (``snake_gym[bench]``)."""
     try:
         env = gym.make("Ant-v5")
     except (gym.error.Error, ImportError) as err:

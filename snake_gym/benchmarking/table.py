@@ -36,6 +36,10 @@ from snake_gym.estimation.ekf import GaitEKF
 
 def run(seconds: float, repeats: int, vector_window_s: float = 1.0, vector_rounds: int = 5,
         ppo_steps: int = 100_000, vector_ns=VECTOR_NS, memory_worlds: int = 16) -> dict:
+    """Every measurement, at ``seconds`` of simulated time per timed run and ``repeats`` runs per figure
+    (medians); the vector rows (``vector_rounds`` rounds of ``vector_window_s`` s at ``vector_ns`` worlds, 0
+    rounds: none), PPO's wall time (``ppo_steps``, 0: none) and memory at ``memory_worlds`` worlds.  Returns the
+    figures as the JSON ``scripts/benchmark.py`` writes."""
     load_before = os.getloadavg()
     wall0 = time.perf_counter()
     make = lambda **kw: gym.make(TASK, episode_duration=seconds + 1.0, **kw)  # noqa: E731
@@ -159,6 +163,7 @@ def vector_rows(v: dict, goal) -> list[tuple[str, str, str]]:
 
 
 def markdown(r: dict) -> str:
+    """The table of :func:`run`'s figures ``r``: a row each, with the goal met or not where there is one."""
     def goal(ok: bool, text: str) -> str:
         return f"{'met' if ok else 'NOT met'} ({text})"
 

@@ -269,6 +269,7 @@ def child_memory(kind: str) -> None:
 
 
 def memory(kind: str) -> dict:
+    """:func:`child_memory`'s figures for ``kind``, measured in a fresh interpreter."""
     out = subprocess.run([sys.executable, "-c", f"from {__name__} import child_memory; child_memory({kind!r})"],
                          capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])

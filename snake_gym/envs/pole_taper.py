@@ -45,7 +45,7 @@ class PoleTaperEnv(SnakePoleEnv):
     | ``diameters`` | (float, float) | (0.10, 0.05) | diameter below and above the taper (m) |
     | ``transition_height`` | float | 1.15 | height where the taper begins (m, at most 1000) |
     | ``taper_length`` | float | 0.5 | height over which the diameter changes (m, at most 1000) |
-    | ``nu`` | float or None | None | spatial frequency (rad/joint) the robot is placed with and keeps; None: :func:`~snake_gym.envs.windows.climbing_nu` of the diameters; the registered ids fix the paper's 0.385 |
+    | ``nu`` | float or None | None | spatial frequency (rad/joint) the robot is placed with and keeps; None: :func:`~snake_gym.envs.windows.climbing_nu` of the diameters, the paper's 0.385 where it wraps both at every start phase |
     | ``episode_duration`` | float | 40.0 | time limit (s) |
     | ``success_margin`` | float | 0.0 | how far past the taper the centre of mass must be (m) |
     | ``start_height`` | float | 0.3 | height of the robot's lowest point at placement (m) |
@@ -55,8 +55,8 @@ class PoleTaperEnv(SnakePoleEnv):
 
     ## Version History
 
-    * The class (not the ids): ``nu=None`` is :func:`~snake_gym.envs.windows.climbing_nu`, as
-      :class:`~snake_gym.envs.pole_transition.PoleTransitionEnv`'s.
+    * ``nu=None`` is :func:`~snake_gym.envs.windows.climbing_nu` preferring the paper's 0.385, as
+      :class:`~snake_gym.envs.pole_transition.PoleTransitionEnv`'s (the same ``nu`` wherever 0.385 wraps both).
     * v1: as ``PoleTransition-v1`` (latched success, goal and fall terms, ``info["context"]``).
     * v0: initial release.
     """

@@ -14,7 +14,7 @@ from snake_gym.envs.windows import climbing_nu
 from snake_gym.hold import HoldConfig
 from snake_gym.pole import PoleProfile
 from snake_gym.robot import SnakeRobotConfig
-from snake_gym.setups import TRANSITION_START_HEIGHT_M, TRANSITION_STEP_M
+from snake_gym.setups import TRANSITION_NU, TRANSITION_START_HEIGHT_M, TRANSITION_STEP_M
 from snake_gym.sim import wrap_for_pole
 
 #: The highest change of diameter, and the longest taper, taken (m): a kilometre is past any robot's climb, and
@@ -23,11 +23,11 @@ MAX_CHANGE_HEIGHT_M = 1000.0
 
 
 def common_nu(diameters, robot: SnakeRobotConfig | None = None) -> float:
-    """Deprecated: :func:`snake_gym.envs.windows.climbing_nu`, the one rule (this function searched the window
-    at placement phase 0 only, preferring the paper's 0.385, and is kept so that old code runs)."""
+    """Deprecated: :func:`snake_gym.envs.windows.climbing_nu` preferring the paper's 0.385, the one rule (this
+    function searched the window at placement phase 0 only, and is kept so that old code runs)."""
     warnings.warn("common_nu is deprecated; use snake_gym.envs.windows.climbing_nu (the window at every start "
                   "phase)", DeprecationWarning, stacklevel=2)
-    return climbing_nu(diameters, robot)
+    return climbing_nu(diameters, robot, preferred_nu=TRANSITION_NU)
 
 
 def check_diameters(diameters, transition_height) -> tuple[tuple[float, float], float]:
@@ -58,7 +58,7 @@ def change_task_context(pole: PoleProfile, diameters, nu, episode_duration, star
     duration = real_arg("episode_duration", episode_duration, lambda v: v > 0, "a positive time (s)")
     start_height, nu = placement_args(start_height, nu)
     if nu is None:
-        nu = climbing_nu(diameters, robot)
+        nu = climbing_nu(diameters, robot, preferred_nu=TRANSITION_NU)
     for diameter in diameters:  # both diameters must be wrapped at the one nu the robot keeps
         try:
             wrap_for_pole(diameter, robot.module_length_m, robot.module_radius_m, n_joints=robot.n_joints, nu=nu)
@@ -102,7 +102,7 @@ class PoleTransitionEnv(SnakePoleEnv):
     |---|---|---|---|
     | ``diameters`` | (float, float) | (0.10, 0.05) | diameter below and above the step (m) |
     | ``transition_height`` | float | 1.15 | height where the step begins (m, at most 1000); above the robot's placement |
-    | ``nu`` | float or None | None | spatial frequency (rad/joint) the robot is placed with and keeps; None: :func:`~snake_gym.envs.windows.climbing_nu` of the diameters (0.387 for 10 and 5 cm); the registered ids fix the paper's 0.385 |
+    | ``nu`` | float or None | None | spatial frequency (rad/joint) the robot is placed with and keeps; None: :func:`~snake_gym.envs.windows.climbing_nu` of the diameters, the paper's 0.385 where it wraps both at every start phase (as for 10 and 5 cm) |
     | ``episode_duration`` | float | 30.0 | time limit (s) |
     | ``success_margin`` | float | 0.0 | how far past the change the centre of mass must be (m) |
     | ``start_height`` | float | 0.3 | height of the robot's lowest point at placement (m) |
@@ -112,9 +112,10 @@ class PoleTransitionEnv(SnakePoleEnv):
 
     ## Version History
 
-    * The class (not the ids): ``nu=None`` is :func:`~snake_gym.envs.windows.climbing_nu`, the family's rule
-      (the window at every start phase), where it was ``common_nu`` (phase 0 only, preferring the paper's
-      0.385); the registered ids fix ``nu=0.385``, so their episodes are unchanged.
+    * ``nu=None`` is :func:`~snake_gym.envs.windows.climbing_nu` preferring the paper's 0.385, the family's
+      rule (the window at every start phase), where it was ``common_nu`` (the window at phase 0): the same
+      ``nu`` wherever 0.385 wraps both diameters at every start phase (every id's, and every variant the
+      docs' robustness tables ran), and a ``nu`` that wraps at every phase where ``common_nu``'s might not.
     * v1: success is latched (once past the change, a robot still on the pole at the end succeeds, where v0
       asked for the height at the last step), and reaching the change and then falling fails; the reward adds
       the goal and fall terms; ``info`` adds ``context``, ``goal_reached`` and the hold's entries.

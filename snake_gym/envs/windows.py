@@ -5,13 +5,13 @@ the pole.  For each diameter, the *window* ``[nu_low, nu_high]`` (rad/joint) is 
 the placement (:func:`~snake_gym.kinematics.helix_for_pole` at that ``nu``) succeeds at every start phase the
 environments draw (``k pi / 12``): below ``nu_low`` the narrow pole would need ``A > pi/2``, above ``nu_high``
 the chain would not go round.  A pole is climbed :data:`WINDOW_FRACTION` of the way up the common window of
-its diameters (:func:`climbing_nu`): the family's draws, and the tasks' ``nu=None``.
+its diameters (:func:`climbing_nu`): the family's draws, and the tasks' ``nu=None``, which prefer the paper's
+``nu`` where it lies in the window.
 
 For the default robot on the table's grid (4-20 cm every 5 mm) the windows are read from the shipped table
 (``snake_gym/envs/data/wrap_windows.json``, written by ``probes/wrap_windows.py`` with :func:`solve_window`);
 any other diameter or robot is solved by the same bisection (about 45 s a diameter on a 2-core AMD EPYC, then
-remembered for the process).  The named tasks fix the paper's ``nu`` (:data:`~snake_gym.setups.TRANSITION_NU`,
-0.385, inside the 10 and 5 cm window 0.3825-0.3886) in their registry entries rather than by a rule.
+remembered for the process).
 """
 
 from __future__ import annotations
@@ -127,9 +127,12 @@ def common_window(diameters, robot: SnakeRobotConfig | None = None) -> tuple[flo
     return (low, high) if low <= high else None
 
 
-def climbing_nu(diameters, robot: SnakeRobotConfig | None = None) -> float:
-    """The nu (rad/joint) a pole of ``diameters`` (m) is climbed at: :data:`WINDOW_FRACTION` up their common
-    window (:func:`common_window`).
+def climbing_nu(diameters, robot: SnakeRobotConfig | None = None, *, preferred_nu: float | None = None) -> float:
+    """The nu (rad/joint) a pole of ``diameters`` (m) is climbed at: ``preferred_nu`` where it lies in their
+    common window (:func:`common_window`), else :data:`WINDOW_FRACTION` up that window.
+
+    The family draws with no preference; the pole tasks prefer the paper's set-up's
+    :data:`~snake_gym.setups.TRANSITION_NU` (0.385), which the 10 and 5 cm window 0.3825-0.3886 holds.
 
     Raises:
         ValueError: they share no window (the message names the diameters).
@@ -140,6 +143,8 @@ def climbing_nu(diameters, robot: SnakeRobotConfig | None = None) -> float:
         which = "both" if len(diameters) == 2 else "all of"
         raise ValueError(f"no single nu wraps {which} {diameters} m at every start phase with these modules (only A "
                          "adapts, so one nu must wrap every diameter); choose closer diameters")
+    if preferred_nu is not None and window[0] <= preferred_nu <= window[1]:
+        return float(preferred_nu)
     return window[0] + WINDOW_FRACTION * (window[1] - window[0])
 
 
