@@ -44,57 +44,11 @@ import sys
 import threading
 from pathlib import Path
 
-from snake_gym.sweep import SweepError, baseline_policies, baseline_trials, grid_trials, run_sweep, training_trials
-from snake_gym.training import ALGOS, literal_or_word
+from snake_gym.sweep import (SweepError, baseline_policies, baseline_trials, grid_trials, parse_hp, parse_points,
+                             run_sweep, training_trials)
+from snake_gym.training import ALGOS
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def parse_hp(items) -> dict:
-    """``["learning_rate=1e-4,3e-4", "env_kwargs.phase_reference=estimate"]`` -> ``{key: [values]}``."""
-    overrides = {}
-    for item in items:
-        key, sep, values = item.partition("=")
-        if not sep or not key or not values:
-            raise ValueError(f"--hp takes KEY=VALUE[,VALUE...], got {item!r}")
-        overrides[key] = [literal_or_word(v) for v in _split(values)]
-    return overrides
-
-
-def parse_points(items):
-    """``["estimate:0.1:0.05"]`` -> ``[("estimate", 0.1, 0.05)]``; None stays None (the whole grid)."""
-    if items is None:
-        return None
-    points = []
-    for item in items:
-        parts = item.split(":")
-        try:
-            points.append((parts[0], float(parts[1]), float(parts[2])))
-        except (IndexError, ValueError):
-            raise ValueError(f"--grid-points takes REF:RHO_A:RHO_PHI, e.g. estimate:0.1:0.05, got {item!r}") from None
-        if len(parts) != 3:
-            raise ValueError(f"--grid-points takes REF:RHO_A:RHO_PHI, e.g. estimate:0.1:0.05, got {item!r}")
-    return points
-
-
-def _split(text: str) -> list[str]:
-    """Split on the commas outside brackets and quotes (``[64, 64],[128, 128]`` is two values)."""
-    parts, depth, quote, current = [], 0, None, ""
-    for ch in text:
-        if quote:
-            quote = None if ch == quote else quote
-        elif ch in "'\"":
-            quote = ch
-        elif ch in "[({":
-            depth += 1
-        elif ch in "])}":
-            depth -= 1
-        elif ch == "," and depth == 0:
-            parts.append(current)
-            current = ""
-            continue
-        current += ch
-    return parts + [current]
 
 
 def main(argv=None) -> int:

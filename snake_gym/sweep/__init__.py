@@ -63,8 +63,9 @@ from snake_gym.sweep.report import TRIAL_COLUMNS, fixed_offsets_record, write_re
 from snake_gym.sweep.runners import RUNNERS, RayRunner, SerialRunner
 from snake_gym.sweep.store import TrialStore
 from snake_gym.sweep.trials import (KINDS, InjectedFailure, SweepError, baseline_policies, baseline_trials, grid_trials,
-                                    policy_label, run_trial, trial_id, training_trials)
+                                    parse_hp, parse_points, policy_label, run_trial, trial_id, training_trials)
 
 __all__ = ["KINDS", "RUNNERS", "TRIAL_COLUMNS", "InjectedFailure", "RayRunner", "SerialRunner", "SweepError",
-           "TrialStore", "baseline_policies", "baseline_trials", "fixed_offsets_record", "grid_trials", "policy_label",
+           "TrialStore", "baseline_policies", "baseline_trials", "fixed_offsets_record", "grid_trials", "parse_hp",
+           "parse_points", "policy_label",
            "run_sweep", "run_trial", "trial_id", "training_trials", "write_report"]

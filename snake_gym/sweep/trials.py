@@ -118,6 +118,65 @@ def training_trials(algos, tasks, seeds, steps: int, overrides: dict | None = No
     return trials
 
 
+def parse_hp(items) -> dict:
+    """``scripts/sweep.py --hp``: ``["learning_rate=1e-4,3e-4", "env_kwargs.phase_reference=estimate"]`` ->
+    ``{key: [values]}``, the ``overrides`` of :func:`training_trials` (values as Python literals, else words).
+
+    Raises:
+        ValueError: an item is not ``KEY=VALUE[,VALUE...]``.
+    """
+    from snake_gym.training import literal_or_word
+
+    overrides = {}
+    for item in items:
+        key, sep, values = item.partition("=")
+        if not sep or not key or not values:
+            raise ValueError(f"--hp takes KEY=VALUE[,VALUE...], got {item!r}")
+        overrides[key] = [literal_or_word(v) for v in _split(values)]
+    return overrides
+
+
+def parse_points(items):
+    """``scripts/sweep.py --grid-points``: ``["estimate:0.1:0.05"]`` -> ``[("estimate", 0.1, 0.05)]``, the
+    ``points`` of :func:`grid_trials`; None stays None (the whole grid).
+
+    Raises:
+        ValueError: an item is not ``REF:RHO_A:RHO_PHI``.
+    """
+    if items is None:
+        return None
+    points = []
+    for item in items:
+        parts = item.split(":")
+        try:
+            points.append((parts[0], float(parts[1]), float(parts[2])))
+        except (IndexError, ValueError):
+            raise ValueError(f"--grid-points takes REF:RHO_A:RHO_PHI, e.g. estimate:0.1:0.05, got {item!r}") from None
+        if len(parts) != 3:
+            raise ValueError(f"--grid-points takes REF:RHO_A:RHO_PHI, e.g. estimate:0.1:0.05, got {item!r}")
+    return points
+
+
+def _split(text: str) -> list[str]:
+    """Split on the commas outside brackets and quotes (``[64, 64],[128, 128]`` is two values)."""
+    parts, depth, quote, current = [], 0, None, ""
+    for ch in text:
+        if quote:
+            quote = None if ch == quote else quote
+        elif ch in "'\"":
+            quote = ch
+        elif ch in "[({":
+            depth += 1
+        elif ch in "])}":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            parts.append(current)
+            current = ""
+            continue
+        current += ch
+    return parts + [current]
+
+
 def grid_trials(tasks, n_seeds: int = 6, points=None) -> list[dict]:
     """One trial per grid point and task over the tuning seeds 1000 up, as ``scripts/tune_fixed_offsets.py``
     searches them.
