@@ -24,6 +24,8 @@ from snake_gym.sweep import (
     TrialStore,
     fixed_offsets_record,
     grid_trials,
+    parse_hp,
+    parse_points,
     policy_label,
     run_sweep,
     run_trial,
@@ -33,8 +35,6 @@ from snake_gym.sweep import (
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "scripts" / "sweep.py"
-sys.path.insert(0, str(SCRIPT.parent))
-import sweep as sweep_script  # noqa: E402
 
 #: A training as small as gives a model: 512 steps (two PPO updates of 256), two evaluation episodes.
 TINY = dict(steps=512, overrides={"n_steps": [256]}, eval_episodes=2)
@@ -54,7 +54,10 @@ def ray_available() -> bool:
     return True
 
 
-needs_ray = pytest.mark.skipif(not ray_available(), reason=NO_RAY)
+def needs_ray(test):
+    """A test on a local Ray: skipped without Ray, and in the xdist group ``ray``, so that the suite's workers
+    run these one after another on one worker (tests/conftest.py) rather than start two Rays at once."""
+    return pytest.mark.xdist_group("ray")(pytest.mark.skipif(not ray_available(), reason=NO_RAY)(test))
 
 
 @pytest.fixture
@@ -107,16 +110,16 @@ def test_the_grid_trials_are_the_tuning_scripts_grid_on_its_seeds():
 
 
 def test_hp_and_grid_point_arguments_parse_lists_and_words():
-    assert sweep_script.parse_hp(["policy_kwargs.net_arch=[64, 64],[128, 128]", "env_kwargs.phase_reference=estimate",
+    assert parse_hp(["policy_kwargs.net_arch=[64, 64],[128, 128]", "env_kwargs.phase_reference=estimate",
                                   "learning_rate=1e-4,3e-4"]) == {
         "policy_kwargs.net_arch": [[64, 64], [128, 128]], "env_kwargs.phase_reference": ["estimate"],
         "learning_rate": [1e-4, 3e-4]}
     with pytest.raises(ValueError, match="KEY=VALUE"):
-        sweep_script.parse_hp(["learning_rate"])
-    assert sweep_script.parse_points(["command:0.1:0.05"]) == [("command", 0.1, 0.05)]
+        parse_hp(["learning_rate"])
+    assert parse_points(["command:0.1:0.05"]) == [("command", 0.1, 0.05)]
     for bad in ("estimate:0.1", "estimate:x:0.1", "estimate:0.1:0.1:0.1"):
         with pytest.raises(ValueError, match="REF:RHO_A:RHO_PHI"):
-            sweep_script.parse_points([bad])
+            parse_points([bad])
 
 
 # ---------------------------------------------------------------------------------------------- serial runs
