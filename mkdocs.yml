@@ -91,6 +91,7 @@ nav:
       - The simulated robot: simulator.md
       - Conventions: conventions.md
       - Layout: layout.md
+      - Maintaining: maintaining.md
   - Method notes: method.md
   - Sources: sources.md
   - API reference:
