@@ -3,7 +3,9 @@
 The Ray tests need the ``ray`` extra (part of ``dev``, which CI installs); without it they are skipped with
 that reason.  Each starts a local Ray of 2 CPUs (about 5 s) and trains for 512 steps: the 2-trial sweep
 takes about 37 s and the interrupted one 30 s on 2 idle cores.  Ray runs its workers at nice 15, so beside
-other work on the machine they take much longer (407 s for the first beside a run of the evaluation).
+other work on the machine they take much longer (407 s for the first beside a run of the evaluation); the
+suite runs them at nice 0 (``no_cluster``), since its other xdist worker is always beside them, and on one
+worker (``needs_ray``).
 """
 
 import csv
@@ -62,8 +64,11 @@ def needs_ray(test):
 
 @pytest.fixture
 def no_cluster(monkeypatch):
-    """No RAY_ADDRESS: the sweep starts its own local Ray."""
+    """No RAY_ADDRESS: the sweep starts its own local Ray; its workers at the tests' priority (Ray's
+    ``worker_niceness`` config, 15 by default, starves them beside the suite's other xdist worker: a 512-step
+    trial took 254 s there, and the interrupted sweep's 300 s timeout ran out)."""
     monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    monkeypatch.setenv("RAY_worker_niceness", "0")
 
 
 # ---------------------------------------------------------------------------------------------- trials
