@@ -3,6 +3,7 @@ test, alone, and an xdist group's tests run on one worker.  A small suite of sle
 conftest, is run on two workers; each test writes when it ran and where."""
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -29,9 +30,10 @@ def test_timed(i): record("timing")
 
 
 def run(folder, *args):
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PYTEST_XDIST")}  # not this worker's name
     proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--strict-markers",
                            "-o", "markers=timing: t", *args], cwd=folder, capture_output=True, text=True,
-                          timeout=300)
+                          timeout=300, env=env)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     rows = [json.loads(line) for line in (folder / "log.jsonl").read_text().splitlines()]
     (folder / "log.jsonl").unlink()
