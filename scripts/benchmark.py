@@ -68,6 +68,10 @@ def main(argv=None) -> None:
                         help="worlds of the vector env whose memory is measured against one (default 16)")
     parser.add_argument("--ppo-steps", type=int, default=100_000,
                         help="steps of the PPO training timed with each vector env (0 skips it)")
+    parser.add_argument("--family-resets", type=int, default=100,
+                        help="draws of the family whose resets are timed, cold and warm (default 100)")
+    parser.add_argument("--family-episodes", type=int, default=10,
+                        help="whole family episodes stepped for the reset's share of one (default 10)")
     parser.add_argument("--pipe-only", action="store_true",
                         help="measure only the pipe task against the pole task, and print that (nothing written)")
     args = parser.parse_args(argv)
@@ -89,8 +93,10 @@ def main(argv=None) -> None:
         parser.error("--vector-window must be positive, --vector-rounds and --ppo-steps at least 0")
     if min(args.vector_ns) < 1 or args.memory_worlds < 2:
         parser.error("--vector-ns must be at least 1, --memory-worlds at least 2")
+    if args.family_resets < 1 or args.family_episodes < 1:
+        parser.error("--family-resets and --family-episodes must be at least 1")
     results = run(args.seconds, args.repeats, args.vector_window, args.vector_rounds, args.ppo_steps,
-                  tuple(args.vector_ns), args.memory_worlds)
+                  tuple(args.vector_ns), args.memory_worlds, args.family_resets, args.family_episodes)
     results["stack"] = stack()  # the figures are this machine's (docs/speed.md)
     table = markdown(results) + f"\n\nMeasured on {describe(results['stack'])}."
     print(table)

@@ -51,11 +51,12 @@ def test_timing_the_steps_parts_changes_no_episode():
 
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
-    """One run of the command line at tiny sizes (its JSON)."""
+    """One run of the command line at tiny sizes, without the vector rows and PPO's trainings (its JSON and
+    table; :func:`test_the_vector_measurements_time_every_world` covers those)."""
     out = tmp_path_factory.mktemp("benchmark")
-    done = subprocess.run([sys.executable, str(SCRIPT), "--seconds", "0.5", "--repeats", "1", "--vector-window",
-                           "0.1", "--vector-rounds", "1", "--vector-ns", "2", "3", "--memory-worlds", "3",
-                           "--ppo-steps", "1024", "--out", str(out)], capture_output=True, text=True)
+    done = subprocess.run([sys.executable, str(SCRIPT), "--seconds", "0.5", "--repeats", "1", "--vector-rounds", "0",
+                           "--ppo-steps", "0", "--family-resets", "3", "--family-episodes", "1", "--out", str(out)],
+                          capture_output=True, text=True)
     assert done.returncode == 0, done.stderr[-3000:]
     return json.loads((out / "benchmark.json").read_text()), (out / "benchmark.md").read_text()
 
@@ -63,10 +64,21 @@ def results(tmp_path_factory):
 def test_the_command_line_writes_every_row(results):
     record, table = results
     assert record["setup"]["steps"] == 10 and record["setup"]["task"] == TASK  # 0.5 s at 20 Hz
-    assert set(record["vector"]["scaling"]) == {"2", "3"} and record["vector"]["memory_mb"]["worlds"] == 3
-    assert record["ppo_training"]["steps"] == 1024
+    assert record["family_reset"]["resets"] == 3 and record["family_reset"]["episodes_stepped"] == 1
+    assert "vector" not in record and "ppo_training" not in record  # asked for none
     assert record["pipe_against_pole"]["pipe"]["geoms"] > record["pipe_against_pole"]["pole"]["geoms"]
     assert markdown(record) in table and "Measured on" in table
+
+
+def test_the_vector_measurements_time_every_world():
+    from snake_gym.benchmarking.vectors import vector_profile, vector_scaling
+
+    scaling = vector_scaling(0.05, 1, ns=(2,))
+    assert set(scaling) == {"2"} and scaling["2"]["threads"] == 2
+    profile = vector_profile(20, ns=(2,))
+    assert set(profile) == {"cores", "alone_us", "2"}
+    for parts in (profile["alone_us"], profile["2"]["parts_us"]):  # each part timed, in every world
+        assert set(parts) == {"begin", "physics", "end"} and min(parts.values()) > 0
 
 
 def test_the_table_marks_each_goal_by_its_figure(results):
@@ -82,5 +94,15 @@ def test_the_table_marks_each_goal_by_its_figure(results):
     assert "NOT met" in row(r, "`env.step` through `gym.make`")
     r["reset"]["cached_ms"] = GOALS["reset_ms"] + 1
     assert "NOT met" in row(r, "`reset`, settled state restored")
-    r["vector"]["memory_mb"]["thread_per_added_world"] = GOALS["mb_per_world"] - 1
-    assert "| met" in row(r, "peak RSS, thread vector env")
+    parts = {"begin": 30.0, "physics": 800.0, "end": 300.0}
+    r["vector"] = {"scaling": {"2": {"threads": 2, "thread_steps_per_s": 900.0, "thread_over_one": 1.7,
+                                     "subproc_steps_per_s": 600.0, "subproc_over_one": 1.1,
+                                     "thread_over_subproc": 1.5}},
+                   "profile": {"cores": 2, "alone_us": parts, "2": {"parts_us": parts, "bound_over_one": 1.4}},
+                   "memory_mb": {"worlds": 16, "thread_1": 100.0, "thread_16": 130.0,
+                                 "thread_per_added_world": GOALS["mb_per_world"] - 1, "family_1": 120.0,
+                                 "family_16": 500.0, "family_per_added_world": GOALS["mb_per_world"] + 5}}
+    assert "| met" in row(r, "thread vector env, 2 worlds")  # 1.7x one >= 1.6 and 1.5x subproc >= 1.3
+    r["vector"]["scaling"]["2"]["thread_over_one"] = GOALS["thread_2_over_one"] - 0.1
+    assert "NOT met" in row(r, "thread vector env, 2 worlds")
+    assert "| met" in row(r, "peak RSS, thread vector env") and "NOT met" in row(r, "the same on the family")

@@ -107,17 +107,21 @@ def test_the_window_is_found_by_bisection_to_its_tolerance():
     assert calls  # the stand-in decided it
 
 
-def test_the_window_comes_from_the_table_on_its_grid_and_is_solved_elsewhere(monkeypatch):
+def test_the_window_comes_from_the_table_on_its_grid_between_its_points_and_is_solved_elsewhere(monkeypatch):
     from snake_gym.envs import windows
 
     assert wrap_window(0.10) == wrap_windows()[0.1]
+    below, above = wrap_windows()[0.05], wrap_windows()[0.055]
+    between = wrap_window(0.0512)  # 24 % of the way from 5 to 5.5 cm: the neighbours' edges interpolated
+    assert between == pytest.approx((below[0] + 0.24 * (above[0] - below[0]), below[1] + 0.24 * (above[1] - below[1])))
     solved = []
     monkeypatch.setattr(windows, "solve_window", lambda d, robot=None: solved.append(d) or (0.1, 0.2))
     windows._solved.cache_clear()
     try:
-        assert wrap_window(0.0512) == (0.1, 0.2)  # off the grid: solved
+        assert wrap_window(0.0512, exact=True) == (0.1, 0.2)  # asked for exactly: solved
         assert wrap_window(0.10, snake_gym.robot.SnakeRobotConfig(module_length_m=0.07)) == (0.1, 0.2)
-        assert solved == [0.0512, 0.10]
+        assert wrap_window(0.25) == (0.1, 0.2)  # off the table's range
+        assert solved == [0.0512, 0.10, 0.25]
         # the servos' gains change no geometry: still the table
         assert wrap_window(0.10, snake_gym.robot.SnakeRobotConfig(kp_nm_per_rad=5.0)) == wrap_windows()[0.1]
     finally:
@@ -126,6 +130,17 @@ def test_the_window_comes_from_the_table_on_its_grid_and_is_solved_elsewhere(mon
     assert climbing_nu((0.10,)) == pytest.approx(low + 0.8 * (high - low))
     with pytest.raises(ValueError, match="no single nu wraps both"):
         climbing_nu((0.20, 0.05))
+
+
+def test_off_the_table_the_nu_chosen_wraps_every_diameter_at_every_phase():
+    from snake_gym.envs.windows import wraps_at_every_phase
+    from snake_gym.setups import TRANSITION_NU
+
+    pair = (0.1132, 0.0617)  # neither on the grid, and 0.385 does not wrap both
+    assert not all(wraps_at_every_phase(d, TRANSITION_NU) for d in pair)
+    nu = climbing_nu(pair, preferred_nu=TRANSITION_NU)
+    assert all(wraps_at_every_phase(d, nu) for d in pair)
+    assert climbing_nu((0.1013, 0.0523), preferred_nu=TRANSITION_NU) == TRANSITION_NU  # it wraps these: kept
 
 
 def test_the_family_and_the_tasks_share_the_rule():

@@ -35,10 +35,12 @@ from snake_gym.estimation.ekf import GaitEKF
 
 
 def run(seconds: float, repeats: int, vector_window_s: float = 1.0, vector_rounds: int = 5,
-        ppo_steps: int = 100_000, vector_ns=VECTOR_NS, memory_worlds: int = 16) -> dict:
+        ppo_steps: int = 100_000, vector_ns=VECTOR_NS, memory_worlds: int = 16, family_resets: int = 100,
+        family_episodes: int = 10) -> dict:
     """Every measurement, at ``seconds`` of simulated time per timed run and ``repeats`` runs per figure
     (medians); the vector rows (``vector_rounds`` rounds of ``vector_window_s`` s at ``vector_ns`` worlds, 0
-    rounds: none), PPO's wall time (``ppo_steps``, 0: none) and memory at ``memory_worlds`` worlds.  Returns the
+    rounds: none), PPO's wall time (``ppo_steps``, 0: none), memory at ``memory_worlds`` worlds, and the family's
+    resets over ``family_resets`` draws against ``family_episodes`` episodes' stepping.  Returns the
     figures as the JSON ``scripts/benchmark.py`` writes."""
     load_before = os.getloadavg()
     wall0 = time.perf_counter()
@@ -90,7 +92,7 @@ def run(seconds: float, repeats: int, vector_window_s: float = 1.0, vector_round
                      "steps_per_s": constant_rate, "us_per_step": 1e6 * wrapped_s / n_steps},
         "ekf_step": {"us": ekf_us, "share_of_env_step": ekf_us / (1e6 * wrapped_s / n_steps)},
         "reset": time_reset(make, repeats),
-        "family_reset": family_reset(100, 10),
+        "family_reset": family_reset(family_resets, family_episodes),
         "mujoco_timers_us_per_physics_step": stages,
         "pipe_against_pole": pipe_against_pole(seconds, repeats),
     }

@@ -10,8 +10,9 @@ its diameters (:func:`climbing_nu`): the family's draws, and the tasks' ``nu=Non
 
 For the default robot on the table's grid (4-20 cm every 5 mm) the windows are read from the shipped table
 (``snake_gym/envs/data/wrap_windows.json``, written by ``probes/wrap_windows.py`` with :func:`solve_window`);
-any other diameter or robot is solved by the same bisection (about 45 s a diameter on a 2-core AMD EPYC, then
-remembered for the process).
+between its points they are interpolated from the two neighbours, and the ``nu`` drawn from them is checked to
+wrap every diameter at every start phase (solved exactly where it does not).  Other modules are solved by the
+same bisection (about 45 s a diameter on a 2-core AMD EPYC, then remembered for the process).
 """
 
 from __future__ import annotations
@@ -103,22 +104,51 @@ def _solved(diameter: float, geometry: tuple[float, float, int]) -> tuple[float,
                                                    n_joints=n_joints))
 
 
-def wrap_window(diameter: float, robot: SnakeRobotConfig | None = None) -> tuple[float, float] | None:
-    """The window of ``nu`` (rad/joint) wrapping ``diameter`` (m) at every start phase, or None: the shipped
-    table's for modules of the default robot's size on the table's grid, else :func:`solve_window`'s
-    (remembered)."""
+def _between_table_points(diameter: float) -> tuple[float, float] | None:
+    """For the default modules, the window between the table's two grid points either side of ``diameter``
+    (m), interpolated linearly edge by edge; None where ``diameter`` is outside the grid or a neighbour has no
+    window."""
+    grid = WRAP_WINDOW_GRID_M
+    if not grid[0] < diameter < grid[-1]:
+        return None
+    k = int((diameter - grid[0]) // 0.005)
+    below, above = wrap_windows()[grid[k]], wrap_windows()[grid[k + 1]]
+    if below is None or above is None:
+        return None
+    w = (diameter - grid[k]) / (grid[k + 1] - grid[k])
+    return below[0] + w * (above[0] - below[0]), below[1] + w * (above[1] - below[1])
+
+
+def wrap_window(diameter: float, robot: SnakeRobotConfig | None = None, *, exact: bool = False
+                ) -> tuple[float, float] | None:
+    """The window of ``nu`` (rad/joint) wrapping ``diameter`` (m) at every start phase, or None.  For modules
+    of the default robot's size: the shipped table's on its grid, and between its points (unless ``exact``)
+    the two neighbours' windows interpolated (the edges move smoothly with the diameter; :func:`climbing_nu`
+    checks the ``nu`` it draws from one).  Otherwise :func:`solve_window`'s, remembered (about 45 s a
+    diameter)."""
+    diameter = float(diameter)
+    if _geometry(robot) == _geometry(None):
+        key = round(diameter, 4)
+        if key in wrap_windows() and abs(key - diameter) < 1e-9:
+            return wrap_windows()[key]
+        between = None if exact else _between_table_points(diameter)
+        if between is not None:
+            return between
+    return _solved(diameter, _geometry(robot))
+
+
+def _on_table(diameter: float, robot: SnakeRobotConfig | None) -> bool:
     key = round(float(diameter), 4)
-    if _geometry(robot) == _geometry(None) and key in wrap_windows() and abs(key - float(diameter)) < 1e-9:
-        return wrap_windows()[key]
-    return _solved(float(diameter), _geometry(robot))
+    return _geometry(robot) == _geometry(None) and key in wrap_windows() and abs(key - float(diameter)) < 1e-9
 
 
-def common_window(diameters, robot: SnakeRobotConfig | None = None) -> tuple[float, float] | None:
-    """The window of nu (rad/joint) that wraps every one of ``diameters`` (m) at every start phase, or None if
-    they share none."""
+def common_window(diameters, robot: SnakeRobotConfig | None = None, *, exact: bool = False
+                  ) -> tuple[float, float] | None:
+    """The window of nu (rad/joint) that wraps every one of ``diameters`` (m) at every start phase
+    (:func:`wrap_window`'s, ``exact`` as there), or None if they share none."""
     lows, highs = [], []
     for d in diameters:
-        w = wrap_window(d, robot)
+        w = wrap_window(d, robot, exact=exact)
         if w is None:
             return None
         lows.append(w[0])
@@ -138,7 +168,18 @@ def climbing_nu(diameters, robot: SnakeRobotConfig | None = None, *, preferred_n
         ValueError: they share no window (the message names the diameters).
     """
     diameters = tuple(float(d) for d in diameters)
-    window = common_window(diameters, robot)
+    tabled = all(_on_table(d, robot) for d in diameters)
+    if preferred_nu is not None and not tabled:  # off the table: whether it wraps is a direct question
+        if all(wraps_at_every_phase(d, preferred_nu, robot) for d in diameters):
+            return float(preferred_nu)
+        preferred_nu = None
+    nu = _fraction_up(diameters, common_window(diameters, robot), preferred_nu)
+    if not tabled and not all(wraps_at_every_phase(d, nu, robot) for d in diameters):
+        nu = _fraction_up(diameters, common_window(diameters, robot, exact=True), None)  # interpolated too far
+    return nu
+
+
+def _fraction_up(diameters, window, preferred_nu) -> float:
     if window is None:
         which = "both" if len(diameters) == 2 else "all of"
         raise ValueError(f"no single nu wraps {which} {diameters} m at every start phase with these modules (only A "
