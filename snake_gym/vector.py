@@ -105,7 +105,10 @@ class WorldsStep(NamedTuple):
     """What every world gave at a step, unbatched (:meth:`SnakePoleVectorEnv.step_each`).
 
     Attributes:
-        observations, rewards, terminations, truncations: ``(num_envs, ...)`` arrays (the vector env's buffers).
+        observations: ``(num_envs, 17)``, the vector env's buffer.
+        rewards: ``(num_envs,)``, the buffer.
+        terminations: ``(num_envs,)``, the buffer.
+        truncations: ``(num_envs,)``, the buffer.
         infos: each world's info dict.
         finals: per world, ``(final observation, final info)`` where its episode ended at this step and it
             was reset in the same step (``AutoresetMode.SAME_STEP``), else None.

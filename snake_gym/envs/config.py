@@ -62,19 +62,22 @@ class EnvConfig:
     Attributes:
         success: the goal's thresholds.
         robot: the robot, its friction set from the ``friction`` argument.
-        phase_reference, amplitude_reference: what the offsets are added to (``"estimate"``, ``"command"`` or
-            ``"placement"``).
-        max_rho_a_rad, max_rho_phi_rad: the offsets at action +-1 (rad).
+        phase_reference: what the phase offset is added to (``"estimate"`` or ``"command"``).
+        amplitude_reference: what the amplitude offset is added to (``"estimate"`` or ``"placement"``).
+        max_rho_a_rad: the amplitude offset at action +-1 (rad).
+        max_rho_phi_rad: the phase offset at action +-1 (rad).
         reward_weights: the reward's weights.
         randomization: domain randomisation, or None.
         start_phase_rad: a fixed placement phase (rad), or None to draw one of ``n_start_phases``.
         n_start_phases: placement phases ``k pi / n`` drawn from.
         encoder_noise_rad: the encoders' noise (rad, standard deviation).
-        control_dt_s, physics_dt_s: the control period and MuJoCo's step (s).
+        control_dt_s: the control period (s).
+        physics_dt_s: MuJoCo's step (s).
         sensor_faults: faults of the joint feedback, or None.
         fault_detection: whether the loop handles faulty feedback.
         render_mode: None, ``"rgb_array"`` or ``"human"``.
-        width_px, height_px: the frame's size (pixels).
+        width_px: the frame's width (pixels).
+        height_px: the frame's height (pixels).
     """
 
     success: SuccessCriteria

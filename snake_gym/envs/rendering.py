@@ -31,7 +31,8 @@ class TrackingRenderer:
     :meth:`render` and bound to that model; :meth:`close` drops them (a reset that takes another world does).
 
     Args:
-        width_px, height_px: the frame's size (pixels).
+        width_px: the frame's width (pixels).
+        height_px: the frame's height (pixels).
     """
 
     def __init__(self, width_px: int, height_px: int):
