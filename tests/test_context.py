@@ -20,7 +20,6 @@ from snake_gym.envs.context import (
     EpisodeContext,
     FixedContext,
     change_context,
-    climbing_nu,
     common_window,
     constant_context,
     wrap_windows,

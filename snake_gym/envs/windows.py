@@ -127,11 +127,10 @@ def wrap_window(diameter: float, robot: SnakeRobotConfig | None = None, *, exact
     checks the ``nu`` it draws from one).  Otherwise :func:`solve_window`'s, remembered (about 45 s a
     diameter)."""
     diameter = float(diameter)
-    if _geometry(robot) == _geometry(None):
-        key = round(diameter, 4)
-        if key in wrap_windows() and abs(key - diameter) < 1e-9:
-            return wrap_windows()[key]
-        between = None if exact else _between_table_points(diameter)
+    if _on_table(diameter, robot):
+        return wrap_windows()[round(diameter, 4)]
+    if _geometry(robot) == _geometry(None) and not exact:
+        between = _between_table_points(diameter)
         if between is not None:
             return between
     return _solved(diameter, _geometry(robot))
