@@ -52,7 +52,7 @@ from snake_gym.atomic_files import write_text  # noqa: E402
 from snake_gym.comparison import fixed  # noqa: E402
 from snake_gym.envs.context import NAMED_CONTEXTS  # noqa: E402
 from snake_gym.evaluation import Task, evaluate  # noqa: E402
-from snake_gym.learned import named_learned_policies  # noqa: E402
+from snake_gym.learned import named_learned_policies, trained_on  # noqa: E402
 from snake_gym.provenance import commit, stack  # noqa: E402
 
 SELECTION = ROOT / "baselines" / "fixed_selection.json"
@@ -164,10 +164,12 @@ def table(args) -> None:
         raise SystemExit(f"{args.selection}: the per-task selections do not all have {n_runs} runs; finish "
                          "`select` first")
     cols = fixed.fixed_columns(TASKS, args.seeds, args.test_seeds)
-    others = {name: make() for name, make in PAPER_BASELINES.items()} | named_learned_policies(args.models)
+    found = named_learned_policies(args.models)
+    others = {name: make() for name, make in PAPER_BASELINES.items()} | found
     episodes, rows = fixed.evaluate_table(cols, selection, others, args.workers, started)
     out = fixed.make_record(cols, episodes, rows, selection, command="python scripts/fixed_baselines.py "
-                            + shlex.join(sys.argv[1:]), bootstrap_seed=args.bootstrap_seed)
+                            + shlex.join(sys.argv[1:]), bootstrap_seed=args.bootstrap_seed,
+                            learned={name: trained_on(entry.args[0]) for name, entry in found.items()})
     lines = fixed.report(out, tuned_fixed_offsets(), time.perf_counter() - started)
     lines += ["", "The selections (`baselines/fixed_selection.json`): each run's winner and its budget.", "",
               *fixed.selection_lines(selection), "", fixed.grid_agreement(tuned_fixed_offsets()), ""]

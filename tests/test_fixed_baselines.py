@@ -130,6 +130,15 @@ def test_select_then_table_end_to_end_on_a_small_budget(tmp_path):
     assert per_task[0][2] is None or per_task[0][2] != per_task[0][2]  # no entry on the test splits (NaN)
     text = (out / "fixed_baselines.md").read_text()
     assert "Does the return rank as success does?" in text and (out / "fixed_baselines_profile.png").exists()
+    # each run's successes seed by seed, and the paired verdicts over runs made from them
+    assert len(result["outcomes"]["fixed rho (family)"]["PoleClimb"]) == 2
+    assert [len(run) for run in result["outcomes"]["fixed rho (per task)"]["PoleClimb"]] == [1, 1]
+    assert "test_interpolation" not in result["outcomes"]["fixed rho (per task)"]
+    assert set(result["paired"]) == {"fixed rho (family) vs fixed rho (per task)",
+                                     "IV-A curvature compliance vs fixed rho (family)"}  # no generalist here
+    assert result["paired"]["fixed rho (family) vs fixed rho (per task)"]["PoleClimb"]["runs"] == [2, 2]
+    assert "## Paired verdicts over runs" in text and "(ceiling " in text
+    assert result["learned"] == {} and "## Learned policies" not in text
 
 
 def test_every_committed_selection_run_searched_the_whole_grid_on_seeds_of_its_own():

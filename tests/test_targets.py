@@ -2,6 +2,7 @@
 the verdict flips."""
 
 import math
+from types import SimpleNamespace
 
 import pytest
 
@@ -123,3 +124,86 @@ def test_the_paired_comparisons_leave_out_a_pair_whose_policy_is_missing_and_tab
     text = paired_section(out)
     assert "### L vs B" in text and text.count("\n| T |") == 1 and "(1 vs 0)" in text
     assert paired_section({}) == ""
+
+
+# ------------------------------------------------------------------------------------------------ over runs
+def _column(name, seeds):
+    return SimpleNamespace(name=name, context=name, seeds=list(seeds))
+
+
+def _episodes(by_policy):
+    """``{(policy, column): [records]}`` from ``{(policy, column): {seed: success}}``, the seeds shuffled."""
+    return {key: [SimpleNamespace(seed=seed, success=bool(s)) for seed, s in sorted(v.items(), reverse=True)]
+            for key, v in by_policy.items()}
+
+
+def test_run_outcomes_order_each_run_by_the_columns_seeds_and_leave_out_a_column_without_entry():
+    from snake_gym.comparison.scores import run_outcomes
+
+    cols = [_column("T", [7, 8, 9]), _column("U", [7, 8, 9])]
+    episodes = _episodes({("a", "T"): {7: 1, 8: 0, 9: 1}, ("b", "T"): {7: 0, 8: 0, 9: 1}, ("a", "U"): {7: 1, 8: 1, 9: 1}})
+    rows = {"two runs": [lambda c, ctx: "a", lambda c, ctx: "b"], "one": [lambda c, ctx: "a"]}
+    out = run_outcomes(cols, episodes, rows)
+    assert out["two runs"] == {"T": [[1.0, 0.0, 1.0], [0.0, 0.0, 1.0]]}  # "b" has no entry on U
+    assert out["one"] == {"T": [[1.0, 0.0, 1.0]], "U": [[1.0, 1.0, 1.0]]}
+    with pytest.raises(ValueError, match="not the column's"):
+        run_outcomes([_column("T", [7, 8, 10])], episodes, {"one": [lambda c, ctx: "a"]})
+
+
+def test_the_paired_verdict_over_runs_is_the_stratified_bootstrap_and_flips_with_the_policy():
+    import numpy as np
+
+    from snake_gym.comparison.paired import paired_over_runs, paired_runs_table
+    from snake_gym.stats import stratified_paired_interval
+
+    rng = np.random.default_rng(0)
+    base = (rng.random((5, 20)) < 0.5).astype(float)  # five runs of a baseline near 50 %
+    outcomes = {"good": {"T": np.ones((1, 20)).tolist()}, "bad": {"T": np.zeros((1, 20)).tolist()},
+                "base": {"T": base.tolist()}}
+    good = paired_over_runs(outcomes, "good", "base", ["T"], rng=np.random.default_rng(3))["T"]
+    d, low, high = stratified_paired_interval(np.ones((1, 1, 20)), base[:, None, :], rng=np.random.default_rng(3))
+    assert (good["difference"], good["low"], good["high"]) == (d, low, high)
+    assert good["baseline_success"] == base.mean() and good["runs"] == [1, 5] and good["seeds"] == 20
+    assert good["test"] == "superiority" and good["met"] and good["interval"] == "stratified bootstrap"
+    bad = paired_over_runs(outcomes, "bad", "base", ["T"], rng=np.random.default_rng(3))["T"]
+    assert bad["difference"] < 0 and not bad["met"]
+    lines = paired_runs_table({"T": good})
+    assert len(lines) == 3 and lines[2].startswith("| T | 1, 5 x 20 | 100 |") and "**met**" in lines[2]
+    with pytest.raises(KeyError, match="no outcomes"):
+        paired_over_runs(outcomes, "good", "base", ["U"], rng=rng)
+    with pytest.raises(ValueError, match="seeds must be the same"):
+        paired_over_runs({"a": {"T": [[1, 0]]}, "b": {"T": [[1, 0, 1]]}}, "a", "b", ["T"], rng=rng)
+
+
+def test_ties_in_every_episode_take_newcombes_bound_not_the_bootstraps_point():
+    import numpy as np
+
+    from snake_gym.comparison.paired import paired_over_runs, paired_runs_table
+    from snake_gym.stats import paired_difference_interval
+
+    outcomes = {"a": {"T": np.ones((1, 10)).tolist()}, "b": {"T": np.ones((5, 10)).tolist()}}
+    row = paired_over_runs(outcomes, "a", "b", ["T"], rng=np.random.default_rng(0))["T"]
+    assert row["interval"].startswith("Newcombe") and row["test"] == "non-inferiority"
+    assert row["low"] == paired_difference_interval([1] * 10, [1] * 10)[1] < -0.05 and not row["met"]
+    assert "(Newcombe: every episode alike)" in paired_runs_table({"T": row})[2]
+    # one failure among the baseline's 50 episodes: the bootstrap again
+    outcomes["b"]["T"][4][9] = 0.0
+    assert paired_over_runs(outcomes, "a", "b", ["T"], rng=np.random.default_rng(0))["T"]["interval"] == \
+        "stratified bootstrap"
+
+
+def test_the_improvement_table_adds_each_rows_ceiling_without_moving_its_intervals():
+    import numpy as np
+
+    from snake_gym import stats
+    from snake_gym.comparison.tables import improvement_table
+
+    success = {"ref": np.array([[1.0, 0.5], [0.9, 0.4]]), "tied": np.array([[1.0, 0.2], [1.0, 0.3]])}
+    plain, with_ceiling = {}, {}
+    a = improvement_table(success, "ref", ["g", "g"], ["g"], rng=np.random.default_rng(1), summary=plain)
+    b = improvement_table(success, "ref", ["g", "g"], ["g"], rng=np.random.default_rng(1), summary=with_ceiling,
+                          ceiling=True)
+    assert plain["ref"]["improvement"] == with_ceiling["ref"]["improvement"]
+    ceiling = stats.improvement_ceiling(success["tied"])
+    assert ceiling == 0.75 and with_ceiling["ref"]["improvement_ceiling"] == {"tied, g": 0.75}
+    assert b[2] == a[2][:-2] + " (ceiling 0.75) |" and "ceiling" not in "".join(a)

@@ -1,9 +1,10 @@
 """The fixed baselines' comparison over runs (``scripts/fixed_baselines.py table``): its columns, episodes and
 record (``docs/evaluation/fixed_baselines.json``), and the report and profile made from that record.
 
-The record holds every row's ``runs x columns`` matrices; :func:`report` derives the aggregates, the
-normalised return's and the probabilities of improvement from them, so a committed record's derived numbers
-can be made again from its matrices.
+The record holds every row's ``runs x columns`` matrices and each run's per-seed successes (``outcomes``);
+:func:`report` derives the aggregates, the normalised return's, the probabilities of improvement (with their
+ceilings) and the paired verdicts over runs (:data:`FIXED_PAIRS`) from them, so a committed record's derived
+numbers can be made again from it.
 """
 
 from __future__ import annotations
@@ -15,7 +16,8 @@ import numpy as np
 import snake_gym
 from baselines.selection import point_name, spread_text, winners_spread
 from snake_gym.comparison.columns import SPLITS, columns
-from snake_gym.comparison.names import FAMILY_NAME, PER_TASK_NAME
+from snake_gym.comparison.names import FAMILY_NAME, GENERALIST, PER_TASK_NAME
+from snake_gym.comparison.paired import paired_over_runs, paired_runs_table
 from snake_gym.comparison.plots import profile_plot
 from snake_gym.comparison.runs import (
     add_episodes,
@@ -29,6 +31,7 @@ from snake_gym.comparison.scores import (
     episode_return,
     grid_worst,
     normalised_named,
+    run_outcomes,
     score_matrices,
     success,
 )
@@ -46,6 +49,10 @@ from snake_gym.stats import wilson
 TEST_SPLITS = SPLITS[1:]
 #: The groups of the aggregate table, in its order.
 TABLE_GROUPS = ("named", "named x2", *TEST_SPLITS)
+#: The paired comparisons over runs of the report, ``(policy, baseline)``, on each named context: how much the
+#: single rho loses against being told the task, and the paper's IV-A and the generalist against the single rho.
+#: A pair whose policy is not in the table is left out.
+FIXED_PAIRS = ((FAMILY_NAME, PER_TASK_NAME), ("IV-A curvature compliance", FAMILY_NAME), (GENERALIST, FAMILY_NAME))
 
 
 def fixed_columns(contexts, seeds: int, test_seeds: int):
@@ -80,15 +87,18 @@ def evaluate_table(cols, selection: dict, others: dict, workers: int, started_s:
     return episodes, fixed_rows(selection) | own_rows(others)
 
 
-def make_record(cols, episodes: dict, rows: dict, selection: dict, *, command: str, bootstrap_seed: int) -> dict:
+def make_record(cols, episodes: dict, rows: dict, selection: dict, *, command: str, bootstrap_seed: int,
+                learned: dict | None = None) -> dict:
     """The table's record up to its derived figures (:func:`report` adds them): provenance, columns, runs,
-    matrices, the winners (and the place of the normalised return, which :func:`report` fills)."""
+    matrices, each run's successes seed by seed, the winners (and the place of the normalised return, which
+    :func:`report` fills); ``learned``: ``{row: what it was trained on}`` (:func:`snake_gym.learned.trained_on`)."""
     names = [c.name for c in cols]
     returns = {row: m.tolist() for row, m in score_matrices(cols, episodes, rows, episode_return).items()}
     return {"command": command, "commit": commit(), "stack": stack(), "date": time.strftime("%Y-%m-%d"),
             "columns": names, "seeds": {c.name: [c.seeds[0], c.seeds[-1]] for c in cols},
             "bootstrap_seed": bootstrap_seed, "runs": {name: len(fs) for name, fs in rows.items()},
             "success": {row: m.tolist() for row, m in score_matrices(cols, episodes, rows, success).items()},
+            "outcomes": run_outcomes(cols, episodes, rows), "learned": dict(learned or {}),
             "mean_return": returns,
             "normalised_return_named": {},
             "winners": {FAMILY_NAME: [point_name(p) for p in family_points(selection)],
@@ -124,11 +134,47 @@ def report(record: dict, tuned: dict, wall_s: float) -> list[str]:
     lines += ["", f"Probability that the {FAMILY_NAME} improves on each other baseline in success rate, over "
               "the named contexts, with its 95 % stratified bootstrap interval:", ""]
     lines += improvement_table(success, FAMILY_NAME, col_groups, ("named", "named x2"), rng=rng, summary=summary,
-                               labels=["P(family > it), named", "P(family > it), named x2"])
-    lines += ["", "Success rate per context (mean over runs; in brackets the lowest and highest run):", ""]
+                               labels=["P(family > it), named", "P(family > it), named x2"], ceiling=True)
+    lines += ["", "The ceiling is the most any policy could score against that row (one at 100 % on every "
+              "run and context, `snake_gym.stats.improvement_ceiling`): where the row succeeds always on a "
+              "context, a tie counts one half.", ""]
+    lines += ["Success rate per context (mean over runs; in brackets the lowest and highest run):", ""]
     lines += spread_table(success, record["columns"])
+    lines += ["", *paired_lines(record)]
+    learned = record.get("learned") or {}
+    if learned:
+        lines += ["", "## Learned policies", "", *(f"- `{name}`: {text}." for name, text in learned.items())]
     record["summary"] = summary
     return lines
+
+
+def paired_lines(record: dict) -> list[str]:
+    """The paired verdicts over runs of :data:`FIXED_PAIRS` on the named contexts, as Markdown lines; sets
+    ``record["paired"]`` (``{"<policy> vs <baseline>": {context: row}}``, :func:`paired_over_runs`).  Their
+    bootstrap draws from a generator of their own (``[bootstrap_seed, 2]``), so that they do not move the
+    tables before them."""
+    lines = ["## Paired verdicts over runs", ""]
+    outcomes = record.get("outcomes")
+    if not outcomes:
+        record["paired"] = {}
+        return lines + ["This record keeps no per-seed successes (made before issue 35): no paired verdict."]
+    rng = np.random.default_rng([record["bootstrap_seed"], 2])
+    named = [n for n in record["columns"] if group_of(n) == "named"]
+    lines += ["Per named context, the policy's success less the baseline's over both rows' runs and the seeds "
+              "they share, with a 95 % stratified paired bootstrap interval (`snake_gym.stats."
+              "stratified_paired_interval`: the runs of each resampled apart, one draw of seeds for both). The "
+              "verdict (`snake_gym.comparison.verdicts`) asks non-inferiority (lower bound above -5 points) where "
+              "the baseline succeeds >= 90 %, superiority (above 0) below.", ""]
+    record["paired"] = {}
+    for policy, baseline in FIXED_PAIRS:
+        if policy not in outcomes or baseline not in outcomes:
+            continue
+        rows = paired_over_runs(outcomes, policy, baseline, named, rng=rng)
+        record["paired"][f"{policy} vs {baseline}"] = rows
+        met = sum(r["met"] for r in rows.values())
+        lines += [f"### {policy} vs {baseline}", "", *paired_runs_table(rows), "",
+                  f"Met on {met} of {len(rows)} named contexts.", ""]
+    return lines[:-1] if lines[-1] == "" else lines
 
 
 def selection_lines(selection: dict) -> list[str]:

@@ -5,14 +5,18 @@ by seed: the difference of the two success rates with Newcombe's paired score in
 (:func:`snake_gym.stats.paired_difference_interval`), McNemar's exact test of the discordant seeds
 (:func:`snake_gym.stats.mcnemar_exact`), and the verdict of :mod:`snake_gym.comparison.verdicts` (non-inferiority
 where the baseline succeeds >= 90 %, superiority below).  These are the intervals of one run of each policy over
-its episodes; the tables over runs (:mod:`snake_gym.comparison.generalist`) add the runs' variance.
+its episodes.  Over runs (:func:`paired_over_runs`: the tables over runs, :mod:`snake_gym.comparison.fixed`),
+the interval is the stratified bootstrap of :func:`snake_gym.stats.stratified_paired_interval`, which adds the
+variance of the runs (independent selection or training runs) to that of the seeds.
 """
 
 from __future__ import annotations
 
+import numpy as np
+
 from snake_gym.comparison.names import FAMILY_NAME, GENERALIST
 from snake_gym.comparison.verdicts import verdict
-from snake_gym.stats import mcnemar_exact, paired_difference_interval
+from snake_gym.stats import mcnemar_exact, paired_difference_interval, stratified_paired_interval
 
 #: The headline's pairs, ``(policy, baseline)``: the generalist against the best single fixed rho (the fair
 #: baseline: one setting, selected on the family's training split) and against the paper's IV-A.
@@ -75,4 +79,61 @@ def paired_section(comparisons: dict) -> str:
     return "\n".join(parts)
 
 
-__all__ = ["HEADLINE_PAIRS", "paired_comparisons", "paired_row", "paired_section", "paired_table"]
+# ------------------------------------------------------------------------------------------------ over runs
+def paired_over_runs(outcomes: dict, policy: str, baseline: str, columns, *, rng: np.random.Generator) -> dict:
+    """``{column: row}``: ``policy`` against ``baseline`` on each of ``columns`` over their runs and common seeds,
+    from ``outcomes`` (``{row: {column: runs x seeds}}`` of successes, the seeds in the same order for every
+    row: :func:`snake_gym.comparison.scores.run_outcomes`).  A row is ``{"runs": [policy's, baseline's],
+    "seeds", "policy_success", "baseline_success", "difference", "low", "high", "test", "met", "verdict"}``:
+    the success rates are the means over runs and seeds, the interval the 95 % stratified bootstrap of
+    :func:`~snake_gym.stats.stratified_paired_interval` (runs of each resampled apart, one draw of seeds for
+    both), and the verdict that of :mod:`snake_gym.comparison.verdicts` on the baseline's mean success.
+
+    Where every episode of both rows on a column has the same outcome, every resample is that point, so
+    the bootstrap would claim non-inferiority from ties on a handful of seeds; there the interval is
+    Newcombe's paired score interval over the seeds instead (``"interval"`` says which), as for one run of
+    each: 10 concordant seeds give a lower bound of about -0.28, not met.
+
+    Raises:
+        KeyError: ``policy`` or ``baseline`` has no outcomes on a column.
+        ValueError: the two have different seeds on a column.
+    """
+    out = {}
+    for column in columns:
+        for name in (policy, baseline):
+            if column not in outcomes.get(name, {}):
+                raise KeyError(f"{name!r} has no outcomes on {column!r}")
+        x = np.asarray(outcomes[policy][column], dtype=float)
+        y = np.asarray(outcomes[baseline][column], dtype=float)
+        if x.ndim != 2 or y.ndim != 2 or x.shape[1] != y.shape[1]:
+            raise ValueError(f"{column!r}: {policy!r} has {x.shape} and {baseline!r} {y.shape} (runs x seeds); "
+                             "the seeds must be the same")
+        difference, low, high = stratified_paired_interval(x[:, None, :], y[:, None, :], rng=rng)
+        interval = "stratified bootstrap"
+        if np.unique(np.concatenate([x.ravel(), y.ravel()])).size == 1:
+            # every episode of both alike: the bootstrap's interval is a point and measures nothing; the bound
+            # is then Newcombe's over the seeds, as for one run of each (all seeds concordant)
+            one = x[0].astype(bool)
+            difference, low, high = paired_difference_interval(one, one)
+            interval = "Newcombe (every episode alike)"
+        v = verdict(float(y.mean()), max(-1.0, min(1.0, low)))
+        out[column] = {"runs": [x.shape[0], y.shape[0]], "seeds": x.shape[1], "policy_success": float(x.mean()),
+                       "baseline_success": float(y.mean()), "difference": difference, "low": low, "high": high,
+                       "interval": interval, "test": v.test, "met": v.met, "verdict": v.text}
+    return out
+
+
+def paired_runs_table(rows: dict) -> list[str]:
+    """A pair's :func:`paired_over_runs` rows as Markdown lines, one per column."""
+    lines = ["| context | runs (policy, baseline) x seeds | policy % | baseline % | difference, points [95 % "
+             "stratified paired interval] | test | verdict |", "|---|---|---|---|---|---|---|"]
+    for column, r in rows.items():
+        lines.append(f"| {column} | {r['runs'][0]}, {r['runs'][1]} x {r['seeds']} | {100 * r['policy_success']:.0f} | "
+                     f"{100 * r['baseline_success']:.0f} | {100 * r['difference']:+.0f} [{100 * r['low']:+.0f}, "
+                     f"{100 * r['high']:+.0f}]{'' if r['interval'] == 'stratified bootstrap' else ' (Newcombe: every episode alike)'}"
+                     f" | {r['test']} | {'**met**' if r['met'] else 'not met'} |")
+    return lines
+
+
+__all__ = ["HEADLINE_PAIRS", "paired_comparisons", "paired_over_runs", "paired_row", "paired_runs_table",
+           "paired_section", "paired_table"]

@@ -45,6 +45,35 @@ def run_episodes(cols, episodes: dict, rows: dict, row: str, j: int, metric=succ
     return out
 
 
+def run_outcomes(cols, episodes: dict, rows: dict, metric=success) -> dict[str, dict[str, list[list[float]]]]:
+    """``{row: {column name: runs x seeds}}``: each run's per-episode ``metric`` on each column, ordered by the
+    column's seeds (``cols[j].seeds``), so that seed ``k`` of one row is seed ``k`` of every other (the paired
+    comparisons over runs, :func:`snake_gym.comparison.paired.paired_over_runs`).  A column where a run of the
+    row has no entry is left out of the row.
+
+    Raises:
+        ValueError: a run's episodes on a column are not the column's seeds, each once.
+    """
+    out = {}
+    for row, run_policies in rows.items():
+        mine = {}
+        for c in cols:
+            runs = []
+            for policy_for in run_policies:
+                policy = policy_for(c.name, c.context)
+                if policy is None or (policy, c.name) not in episodes:
+                    break
+                records = sorted(episodes[(policy, c.name)], key=lambda r: r.seed)
+                if [r.seed for r in records] != sorted(c.seeds):
+                    raise ValueError(f"{policy!r} on {c.name!r}: seeds {[r.seed for r in records]}, not the "
+                                     f"column's {sorted(c.seeds)}")
+                runs.append([metric(r) for r in records])
+            else:
+                mine[c.name] = runs
+        out[row] = mine
+    return out
+
+
 def worst_grid_returns(env_ids, tuned: dict) -> np.ndarray:
     """Per task, the fixed-offset grid's worst mean return (``tuned``: ``baselines/fixed_offsets.json``)."""
     return np.array([min(r["mean_return"] for r in tuned["tasks"][env_id]["grid"]) for env_id in env_ids])

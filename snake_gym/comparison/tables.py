@@ -55,9 +55,13 @@ def normalised_table(normalised: dict, *, rng, summary: dict, first: str = "poli
 
 
 def improvement_table(success: dict, reference: str, col_groups, groups, *, rng, summary: dict,
-                      labels=None) -> list[str]:
+                      labels=None, ceiling: bool = False) -> list[str]:
     """The probability that ``reference`` improves on each other row in success rate, per group, over the
-    group's columns both have (``summary[reference]["improvement"]["<row>, <group>"]``)."""
+    group's columns both have (``summary[reference]["improvement"]["<row>, <group>"]``).
+
+    With ``ceiling``, each cell adds the most any policy could score there against that row
+    (:func:`snake_gym.stats.improvement_ceiling`: a policy at 100 % on every run and column; below 1 where the
+    row ties at 100 %), kept in ``summary[reference]["improvement_ceiling"]``; it draws nothing from ``rng``."""
     lines = ["| against | " + " | ".join(labels or groups) + " |", "|---|" + "---|" * len(groups)]
     ours = np.asarray(success[reference], dtype=float)
     for row, m in success.items():
@@ -73,6 +77,10 @@ def improvement_table(success: dict, reference: str, col_groups, groups, *, rng,
             p = stats.improvement_interval(ours[:, js], m[:, js], rng=rng)
             summary.setdefault(reference, {}).setdefault("improvement", {})[f"{row}, {g}"] = p
             cells.append(fmt(p))
+            if ceiling:
+                c = stats.improvement_ceiling(m[:, js])
+                summary[reference].setdefault("improvement_ceiling", {})[f"{row}, {g}"] = c
+                cells[-1] += f" (ceiling {c:.2f})"
         lines.append(f"| {row} | " + " | ".join(cells) + " |")
     return lines
 
