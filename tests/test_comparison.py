@@ -226,3 +226,15 @@ def test_the_targets_are_met_or_missed_as_their_numbers_say():
     assert missed(_made_up_record(p=(0.8, 0.45, 0.9))) == [k for k in good["targets"] if k.startswith("P(improvement)")]
     assert missed(_made_up_record(x2=0.8)) == [k for k in good["targets"] if k.startswith("at twice the duration")]
     assert missed(_made_up_record(learned_force=7.5)) == [k for k in good["targets"] if k.startswith("on PoleHeld")]
+
+
+def test_the_generalists_report_names_the_ids_its_runs_were_trained_on():
+    from snake_gym.comparison.generalist import trained_on_text
+
+    assert trained_on_text([{"env_id": "SnakeGym/PoleFamily-v1"}] * 2) == "`SnakeGym/PoleFamily-v1`"
+    assert trained_on_text([{"env_id": "SnakeGym/PoleFamily-v0"}, {"env_id": "SnakeGym/PoleFamily-v1"}]) == \
+        "`SnakeGym/PoleFamily-v0`, `SnakeGym/PoleFamily-v1`"
+    assert "does not name the version" in trained_on_text([{"env_id": "SnakeGym/PoleFamily-v1"}, {}])
+    committed = json.loads((EVALUATION / "generalist.json").read_text())
+    assert trained_on_text(committed["training_runs"]) == "`SnakeGym/PoleFamily-v0`"
+    assert "`SnakeGym/PoleFamily-v0`'s training distribution" in (EVALUATION / "generalist.md").read_text()

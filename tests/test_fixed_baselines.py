@@ -131,8 +131,9 @@ def test_select_then_table_end_to_end_on_a_small_budget(tmp_path):
     text = (out / "fixed_baselines.md").read_text()
     assert "Does the return rank as success does?" in text and (out / "fixed_baselines_profile.png").exists()
     # each run's successes seed by seed, and the paired verdicts over runs made from them
-    assert len(result["outcomes"]["fixed rho (family)"]["PoleClimb"]) == 2
-    assert [len(run) for run in result["outcomes"]["fixed rho (per task)"]["PoleClimb"]] == [1, 1]
+    assert len(result["outcomes"]["fixed rho (family)"]["PoleClimb"]["runs"]) == 2
+    assert result["outcomes"]["fixed rho (per task)"]["PoleClimb"]["seeds"] == [100000]
+    assert [len(run) for run in result["outcomes"]["fixed rho (per task)"]["PoleClimb"]["runs"]] == [1, 1]
     assert "test_interpolation" not in result["outcomes"]["fixed rho (per task)"]
     assert set(result["paired"]) == {"fixed rho (family) vs fixed rho (per task)",
                                      "IV-A curvature compliance vs fixed rho (family)"}  # no generalist here

@@ -99,6 +99,14 @@ def test_the_table_scores_every_run_by_its_own_episodes_and_resumes(table, selec
     for line in ("## The targets of issue 24, as measured", "| P(improvement) over the best single fixed rho",
                  "| at twice the duration", "| on PoleHeld, peak force felt"):
         assert any(x.startswith(line) for x in lines), line
+    # each run's successes seed by seed, and the paired verdicts over runs against the family rho made of them
+    outcomes = record["outcomes"][GENERALIST]["PoleClimb"]
+    assert outcomes["runs"] == [[learned[i, 0]] for i in range(len(runs))] and len(outcomes["seeds"]) == 1
+    pair = record["paired"][f"{GENERALIST} vs {FAMILY_NAME}"]
+    assert list(pair) == ["PoleClimb", "PoleHeld"] and pair["PoleClimb"]["runs"] == [2, 1]
+    assert "## Paired verdicts over runs" in lines and any("(ceiling " in x for x in lines)
+    assert record["training_runs"][0]["env_id"] == snake_gym.FAMILY_ID
+    assert f"on `{snake_gym.FAMILY_ID}`'s training distribution" in lines[4]
     capsys.readouterr()
     again, _ = generalist.evaluate_all(cols, runs, json.loads(selection.read_text()), journals=out / ".journal",
                                        workers=1, models=ROOT / "models")

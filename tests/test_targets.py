@@ -144,10 +144,12 @@ def test_run_outcomes_order_each_run_by_the_columns_seeds_and_leave_out_a_column
     episodes = _episodes({("a", "T"): {7: 1, 8: 0, 9: 1}, ("b", "T"): {7: 0, 8: 0, 9: 1}, ("a", "U"): {7: 1, 8: 1, 9: 1}})
     rows = {"two runs": [lambda c, ctx: "a", lambda c, ctx: "b"], "one": [lambda c, ctx: "a"]}
     out = run_outcomes(cols, episodes, rows)
-    assert out["two runs"] == {"T": [[1.0, 0.0, 1.0], [0.0, 0.0, 1.0]]}  # "b" has no entry on U
-    assert out["one"] == {"T": [[1.0, 0.0, 1.0]], "U": [[1.0, 1.0, 1.0]]}
-    with pytest.raises(ValueError, match="not the column's"):
-        run_outcomes([_column("T", [7, 8, 10])], episodes, {"one": [lambda c, ctx: "a"]})
+    assert out["two runs"] == {"T": {"seeds": [7, 8, 9], "runs": [[1.0, 0.0, 1.0], [0.0, 0.0, 1.0]]}}  # no b on U
+    assert out["one"] == {"T": {"seeds": [7, 8, 9], "runs": [[1.0, 0.0, 1.0]]},
+                          "U": {"seeds": [7, 8, 9], "runs": [[1.0, 1.0, 1.0]]}}
+    episodes[("b", "T")].pop()  # one run on other seeds than the other's
+    with pytest.raises(ValueError, match="the same in every run"):
+        run_outcomes(cols, episodes, rows)
 
 
 def test_the_paired_verdict_over_runs_is_the_stratified_bootstrap_and_flips_with_the_policy():
@@ -158,8 +160,10 @@ def test_the_paired_verdict_over_runs_is_the_stratified_bootstrap_and_flips_with
 
     rng = np.random.default_rng(0)
     base = (rng.random((5, 20)) < 0.5).astype(float)  # five runs of a baseline near 50 %
-    outcomes = {"good": {"T": np.ones((1, 20)).tolist()}, "bad": {"T": np.zeros((1, 20)).tolist()},
-                "base": {"T": base.tolist()}}
+    seeds = list(range(20))
+    outcomes = {"good": {"T": {"seeds": seeds, "runs": np.ones((1, 20)).tolist()}},
+                "bad": {"T": {"seeds": seeds, "runs": np.zeros((1, 20)).tolist()}},
+                "base": {"T": {"seeds": seeds, "runs": base.tolist()}}}
     good = paired_over_runs(outcomes, "good", "base", ["T"], rng=np.random.default_rng(3))["T"]
     d, low, high = stratified_paired_interval(np.ones((1, 1, 20)), base[:, None, :], rng=np.random.default_rng(3))
     assert (good["difference"], good["low"], good["high"]) == (d, low, high)
@@ -171,8 +175,13 @@ def test_the_paired_verdict_over_runs_is_the_stratified_bootstrap_and_flips_with
     assert len(lines) == 3 and lines[2].startswith("| T | 1, 5 x 20 | 100 |") and "**met**" in lines[2]
     with pytest.raises(KeyError, match="no outcomes"):
         paired_over_runs(outcomes, "good", "base", ["U"], rng=rng)
-    with pytest.raises(ValueError, match="seeds must be the same"):
-        paired_over_runs({"a": {"T": [[1, 0]]}, "b": {"T": [[1, 0, 1]]}}, "a", "b", ["T"], rng=rng)
+    # only the seeds both played are paired: the first ten of the baseline's
+    some = {"few": {"T": {"seeds": seeds[:10], "runs": np.ones((1, 10)).tolist()}}, "base": outcomes["base"]}
+    row = paired_over_runs(some, "few", "base", ["T"], rng=np.random.default_rng(3))["T"]
+    assert row["seeds"] == 10 and row["baseline_success"] == base[:, :10].mean()
+    with pytest.raises(ValueError, match="share no seed"):
+        paired_over_runs({"a": {"T": {"seeds": [1], "runs": [[1]]}}, "b": {"T": {"seeds": [2], "runs": [[1]]}}},
+                         "a", "b", ["T"], rng=rng)
 
 
 def test_ties_in_every_episode_take_newcombes_bound_not_the_bootstraps_point():
@@ -181,13 +190,15 @@ def test_ties_in_every_episode_take_newcombes_bound_not_the_bootstraps_point():
     from snake_gym.comparison.paired import paired_over_runs, paired_runs_table
     from snake_gym.stats import paired_difference_interval
 
-    outcomes = {"a": {"T": np.ones((1, 10)).tolist()}, "b": {"T": np.ones((5, 10)).tolist()}}
+    seeds = list(range(10))
+    outcomes = {"a": {"T": {"seeds": seeds, "runs": np.ones((1, 10)).tolist()}},
+                "b": {"T": {"seeds": seeds, "runs": np.ones((5, 10)).tolist()}}}
     row = paired_over_runs(outcomes, "a", "b", ["T"], rng=np.random.default_rng(0))["T"]
     assert row["interval"].startswith("Newcombe") and row["test"] == "non-inferiority"
     assert row["low"] == paired_difference_interval([1] * 10, [1] * 10)[1] < -0.05 and not row["met"]
     assert "(Newcombe: every episode alike)" in paired_runs_table({"T": row})[2]
     # one failure among the baseline's 50 episodes: the bootstrap again
-    outcomes["b"]["T"][4][9] = 0.0
+    outcomes["b"]["T"]["runs"][4][9] = 0.0
     assert paired_over_runs(outcomes, "a", "b", ["T"], rng=np.random.default_rng(0))["T"]["interval"] == \
         "stratified bootstrap"
 

@@ -17,7 +17,7 @@ import snake_gym
 from baselines.selection import point_name, spread_text, winners_spread
 from snake_gym.comparison.columns import SPLITS, columns
 from snake_gym.comparison.names import FAMILY_NAME, GENERALIST, PER_TASK_NAME
-from snake_gym.comparison.paired import paired_over_runs, paired_runs_table
+from snake_gym.comparison.paired import paired_runs_lines
 from snake_gym.comparison.plots import profile_plot
 from snake_gym.comparison.runs import (
     add_episodes,
@@ -149,32 +149,9 @@ def report(record: dict, tuned: dict, wall_s: float) -> list[str]:
 
 
 def paired_lines(record: dict) -> list[str]:
-    """The paired verdicts over runs of :data:`FIXED_PAIRS` on the named contexts, as Markdown lines; sets
-    ``record["paired"]`` (``{"<policy> vs <baseline>": {context: row}}``, :func:`paired_over_runs`).  Their
-    bootstrap draws from a generator of their own (``[bootstrap_seed, 2]``), so that they do not move the
-    tables before them."""
-    lines = ["## Paired verdicts over runs", ""]
-    outcomes = record.get("outcomes")
-    if not outcomes:
-        record["paired"] = {}
-        return lines + ["This record keeps no per-seed successes (made before issue 35): no paired verdict."]
-    rng = np.random.default_rng([record["bootstrap_seed"], 2])
-    named = [n for n in record["columns"] if group_of(n) == "named"]
-    lines += ["Per named context, the policy's success less the baseline's over both rows' runs and the seeds "
-              "they share, with a 95 % stratified paired bootstrap interval (`snake_gym.stats."
-              "stratified_paired_interval`: the runs of each resampled apart, one draw of seeds for both). The "
-              "verdict (`snake_gym.comparison.verdicts`) asks non-inferiority (lower bound above -5 points) where "
-              "the baseline succeeds >= 90 %, superiority (above 0) below.", ""]
-    record["paired"] = {}
-    for policy, baseline in FIXED_PAIRS:
-        if policy not in outcomes or baseline not in outcomes:
-            continue
-        rows = paired_over_runs(outcomes, policy, baseline, named, rng=rng)
-        record["paired"][f"{policy} vs {baseline}"] = rows
-        met = sum(r["met"] for r in rows.values())
-        lines += [f"### {policy} vs {baseline}", "", *paired_runs_table(rows), "",
-                  f"Met on {met} of {len(rows)} named contexts.", ""]
-    return lines[:-1] if lines[-1] == "" else lines
+    """The paired verdicts over runs of :data:`FIXED_PAIRS` on the named contexts, as Markdown lines
+    (:func:`~snake_gym.comparison.paired.paired_runs_lines`; sets ``record["paired"]``)."""
+    return paired_runs_lines(record, FIXED_PAIRS, [n for n in record["columns"] if group_of(n) == "named"])
 
 
 def selection_lines(selection: dict) -> list[str]:

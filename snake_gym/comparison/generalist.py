@@ -3,9 +3,10 @@
 the record of the shipped run.
 
 The record holds every row's ``runs x columns`` matrices (``success``, ``mean_return``, the normalised
-return on the named contexts, the peak force felt on PoleHeld); :func:`report` derives the rest from them
-(the group aggregates, the probabilities of improvement, the targets), and the per-context intervals from
-each run's episodes.  So the derived numbers of a committed record can be made again from its matrices
+return on the named contexts, the peak force felt on PoleHeld) and, since issue 35, each run's successes seed
+by seed (``outcomes``); :func:`report` derives the rest from them (the group aggregates, the probabilities of
+improvement with their ceilings, the paired verdicts over runs against :data:`~snake_gym.comparison.paired.HEADLINE_PAIRS`'
+baselines, the targets), and the per-context intervals from each run's episodes.  So the derived numbers of a committed record can be made again from its matrices
 (:func:`report` without the episodes keeps its per-context intervals).
 """
 
@@ -17,6 +18,7 @@ import snake_gym
 from baselines import PAPER_BASELINES
 from snake_gym.comparison.columns import GROUPS, by_seeds, indices
 from snake_gym.comparison.names import FAMILY_NAME, GENERALIST, SPECIALISTS, run_name
+from snake_gym.comparison.paired import HEADLINE_PAIRS, paired_runs_lines
 from snake_gym.comparison.plots import profile_plot, runs_plot
 from snake_gym.comparison.runs import (
     add_episodes,
@@ -103,7 +105,7 @@ def report(record: dict, seeds: tuple[int, int, int], tuned: dict, by_run=None) 
     lines = ["# The generalist over training runs (issue 24)", "",
              (f"Made by `{record['command']}` at {record['commit'][:12]} on {record['date']}, on "
               f"{describe(record['stack'])}."), "",
-             (f"{len(runs)} PPO training runs on `SnakeGym/PoleFamily-v1`'s training distribution (seeds "
+             (f"{len(runs)} PPO training runs on {trained_on_text(runs)}'s training distribution (seeds "
               f"{', '.join(str(r['seed']) for r in runs)}), each evaluated on evaluation seeds 100000 up: "
               f"{seeds[0]} per named context, {seeds[1]} per named context at twice its duration, "
               f"with a 1.25 ms physics step and under domain randomisation, {seeds[2]} draws of each "
@@ -118,7 +120,11 @@ def report(record: dict, seeds: tuple[int, int, int], tuned: dict, by_run=None) 
     if GENERALIST in success:
         lines += ["", (f"Probability that the {GENERALIST} improves on each baseline in success rate, with its 95 % "
                   "stratified bootstrap interval (over the contexts of the group both have):"), ""]
-        lines += improvement_table(success, GENERALIST, col_groups, groups, rng=rng, summary=summary)
+        lines += improvement_table(success, GENERALIST, col_groups, groups, rng=rng, summary=summary,
+                                   ceiling=True)
+        lines += ["", "The ceiling is the most any policy could score against that row (one at 100 % on every "
+                  "run and context, `snake_gym.stats.improvement_ceiling`): where the row succeeds always on a "
+                  "context, a tie counts one half."]
     if by_run is not None:
         per_context = {}
         lines += ["", "## Success per context", "", ("Mean over runs of each run's success rate, 95 % two-level "
@@ -128,8 +134,19 @@ def report(record: dict, seeds: tuple[int, int, int], tuned: dict, by_run=None) 
         record["per_context"] = per_context
     record["summary"] = summary
     if GENERALIST in success:
+        named = [n for n, g in zip(record["columns"], col_groups) if g == "named"]
+        lines += ["", *paired_runs_lines(record, HEADLINE_PAIRS, named)]
         lines += ["", *targets(record)]
     return lines
+
+
+def trained_on_text(runs: list) -> str:
+    """The ids the training ``runs`` of a record (its ``training_runs``) were trained on, for the report's
+    first lines: each run's ``env_id``, or the words of a record that does not name it."""
+    ids = sorted({r.get("env_id") or "" for r in runs})
+    if "" in ids:
+        return "the task family (a record that does not name the version)"
+    return ", ".join(f"`{i}`" for i in ids)
 
 
 def plots(record: dict, out) -> None:
@@ -155,7 +172,7 @@ def make_record(cols, episodes: dict, rows: dict, runs: list, *, command: str, b
     PoleHeld; the normalised return's place, which :func:`report` fills)."""
     import time
 
-    from snake_gym.comparison.scores import episode_return, score_matrices, success
+    from snake_gym.comparison.scores import episode_return, run_outcomes, score_matrices, success
     from snake_gym.provenance import commit, stack
 
     names = [c.name for c in cols]
@@ -163,10 +180,12 @@ def make_record(cols, episodes: dict, rows: dict, runs: list, *, command: str, b
               "columns": names, "groups": {c.name: c.group for c in cols},
               "seeds": {c.name: [c.seeds[0], c.seeds[-1]] for c in cols}, "other_seeds": other_seeds,
               "bootstrap_seed": bootstrap_seed, "runs": {row: len(fs) for row, fs in rows.items()},
-              "training_runs": [{"seed": r["seed"], "trial": r["trial"], "steps": r["training"].get("steps"),
+              "training_runs": [{"seed": r["seed"], "trial": r["trial"], "env_id": r.get("env_id") or r["training"].get("env_id"),
+                                 "steps": r["training"].get("steps"),
                                  "wall_s": r["training"].get("wall_s"), "commit": r["training"].get("commit"),
                                  "model_digest": model_digest(r["model"])} for r in runs],
               "success": {row: m.tolist() for row, m in score_matrices(cols, episodes, rows, success).items()},
+              "outcomes": run_outcomes(cols, episodes, rows),
               "mean_return": {row: m.tolist() for row, m in
                               score_matrices(cols, episodes, rows, episode_return).items()},
               "normalised_return_named": {}}

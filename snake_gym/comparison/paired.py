@@ -81,11 +81,11 @@ def paired_section(comparisons: dict) -> str:
 
 # ------------------------------------------------------------------------------------------------ over runs
 def paired_over_runs(outcomes: dict, policy: str, baseline: str, columns, *, rng: np.random.Generator) -> dict:
-    """``{column: row}``: ``policy`` against ``baseline`` on each of ``columns`` over their runs and common seeds,
-    from ``outcomes`` (``{row: {column: runs x seeds}}`` of successes, the seeds in the same order for every
-    row: :func:`snake_gym.comparison.scores.run_outcomes`).  A row is ``{"runs": [policy's, baseline's],
-    "seeds", "policy_success", "baseline_success", "difference", "low", "high", "test", "met", "verdict"}``:
-    the success rates are the means over runs and seeds, the interval the 95 % stratified bootstrap of
+    """``{column: row}``: ``policy`` against ``baseline`` on each of ``columns`` over their runs and the seeds
+    both played there, from ``outcomes`` (``{row: {column: {"seeds", "runs"}}}`` of successes:
+    :func:`snake_gym.comparison.scores.run_outcomes`).  A row is ``{"runs": [policy's, baseline's], "seeds",
+    "policy_success", "baseline_success", "difference", "low", "high", "interval", "test", "met", "verdict"}``:
+    the success rates are the means over runs and common seeds, the interval the 95 % stratified bootstrap of
     :func:`~snake_gym.stats.stratified_paired_interval` (runs of each resampled apart, one draw of seeds for
     both), and the verdict that of :mod:`snake_gym.comparison.verdicts` on the baseline's mean success.
 
@@ -96,18 +96,19 @@ def paired_over_runs(outcomes: dict, policy: str, baseline: str, columns, *, rng
 
     Raises:
         KeyError: ``policy`` or ``baseline`` has no outcomes on a column.
-        ValueError: the two have different seeds on a column.
+        ValueError: the two share no seed on a column.
     """
     out = {}
     for column in columns:
         for name in (policy, baseline):
             if column not in outcomes.get(name, {}):
                 raise KeyError(f"{name!r} has no outcomes on {column!r}")
-        x = np.asarray(outcomes[policy][column], dtype=float)
-        y = np.asarray(outcomes[baseline][column], dtype=float)
-        if x.ndim != 2 or y.ndim != 2 or x.shape[1] != y.shape[1]:
-            raise ValueError(f"{column!r}: {policy!r} has {x.shape} and {baseline!r} {y.shape} (runs x seeds); "
-                             "the seeds must be the same")
+        a, b = outcomes[policy][column], outcomes[baseline][column]
+        common = sorted(set(a["seeds"]) & set(b["seeds"]))
+        if not common:
+            raise ValueError(f"{column!r}: {policy!r} and {baseline!r} share no seed")
+        x = np.asarray(a["runs"], dtype=float)[:, [a["seeds"].index(s) for s in common]]
+        y = np.asarray(b["runs"], dtype=float)[:, [b["seeds"].index(s) for s in common]]
         difference, low, high = stratified_paired_interval(x[:, None, :], y[:, None, :], rng=rng)
         interval = "stratified bootstrap"
         if np.unique(np.concatenate([x.ravel(), y.ravel()])).size == 1:
@@ -117,7 +118,7 @@ def paired_over_runs(outcomes: dict, policy: str, baseline: str, columns, *, rng
             difference, low, high = paired_difference_interval(one, one)
             interval = "Newcombe (every episode alike)"
         v = verdict(float(y.mean()), max(-1.0, min(1.0, low)))
-        out[column] = {"runs": [x.shape[0], y.shape[0]], "seeds": x.shape[1], "policy_success": float(x.mean()),
+        out[column] = {"runs": [x.shape[0], y.shape[0]], "seeds": len(common), "policy_success": float(x.mean()),
                        "baseline_success": float(y.mean()), "difference": difference, "low": low, "high": high,
                        "interval": interval, "test": v.test, "met": v.met, "verdict": v.text}
     return out
@@ -135,5 +136,33 @@ def paired_runs_table(rows: dict) -> list[str]:
     return lines
 
 
-__all__ = ["HEADLINE_PAIRS", "paired_comparisons", "paired_over_runs", "paired_row", "paired_runs_table",
-           "paired_section", "paired_table"]
+def paired_runs_lines(record: dict, pairs, columns) -> list[str]:
+    """The paired verdicts over runs of ``pairs`` (``(policy, baseline)``; a pair with a row missing from the
+    record is left out) on ``columns``, as Markdown lines under a heading; sets ``record["paired"]``
+    (``{"<policy> vs <baseline>": {column: row}}``, :func:`paired_over_runs`) from ``record["outcomes"]``
+    (:func:`snake_gym.comparison.scores.run_outcomes`).  The bootstrap draws from a generator of its own,
+    ``[record["bootstrap_seed"], 2]``, so that it moves no table drawn before it."""
+    lines = ["## Paired verdicts over runs", ""]
+    outcomes = record.get("outcomes")
+    record["paired"] = {}
+    if not outcomes:
+        return lines + ["This record keeps no per-seed successes (made before issue 35): no paired verdict."]
+    rng = np.random.default_rng([record["bootstrap_seed"], 2])
+    lines += ["Per context, the policy's success less the baseline's over both rows' runs and the seeds they "
+              "share, with a 95 % stratified paired bootstrap interval (`snake_gym.stats."
+              "stratified_paired_interval`: the runs of each resampled apart, one draw of seeds for both). The "
+              "verdict (`snake_gym.comparison.verdicts`) asks non-inferiority (lower bound above -5 points) where "
+              "the baseline succeeds >= 90 %, superiority (above 0) below."]
+    for policy, baseline in pairs:
+        if policy not in outcomes or baseline not in outcomes:
+            continue
+        rows = paired_over_runs(outcomes, policy, baseline, columns, rng=rng)
+        record["paired"][f"{policy} vs {baseline}"] = rows
+        met = sum(r["met"] for r in rows.values())
+        lines += ["", f"### {policy} vs {baseline}", "", *paired_runs_table(rows), "",
+                  f"Met on {met} of {len(rows)} contexts."]
+    return lines
+
+
+__all__ = ["HEADLINE_PAIRS", "paired_comparisons", "paired_over_runs", "paired_row", "paired_runs_lines",
+           "paired_runs_table", "paired_section", "paired_table"]

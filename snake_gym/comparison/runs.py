@@ -24,7 +24,7 @@ from snake_gym.sweep.store import TrialStore
 
 def training_runs(folders) -> list[dict]:
     """The finished training trials of the family in one or more sweep folders (:class:`TrialStore`), by
-    training seed: ``{"seed", "trial", "model", "training"}`` (the trial's model folder under ``models/``, the
+    training seed: ``{"seed", "trial", "model", "env_id", "training"}`` (the trial's model folder under ``models/``, the
     training's metadata).  Several folders let runs added later (another sitting, other code) join the first.
 
     Raises:
@@ -41,7 +41,7 @@ def training_runs(folders) -> list[dict]:
             model = store.models_dir / tid
             if not (model / "model.zip").is_file():
                 continue
-            runs.append({"seed": config["seed"], "trial": tid, "model": model,
+            runs.append({"seed": config["seed"], "trial": tid, "model": model, "env_id": config["env_id"],
                          "training": entry.get("training") or json.loads((model / "metadata.json").read_text())})
     if not runs:
         raise SystemExit(f"{', '.join(map(str, folders))}: no finished training trial of {snake_gym.FAMILY_ID} "

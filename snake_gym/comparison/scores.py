@@ -45,31 +45,33 @@ def run_episodes(cols, episodes: dict, rows: dict, row: str, j: int, metric=succ
     return out
 
 
-def run_outcomes(cols, episodes: dict, rows: dict, metric=success) -> dict[str, dict[str, list[list[float]]]]:
-    """``{row: {column name: runs x seeds}}``: each run's per-episode ``metric`` on each column, ordered by the
-    column's seeds (``cols[j].seeds``), so that seed ``k`` of one row is seed ``k`` of every other (the paired
-    comparisons over runs, :func:`snake_gym.comparison.paired.paired_over_runs`).  A column where a run of the
-    row has no entry is left out of the row.
+def run_outcomes(cols, episodes: dict, rows: dict, metric=success) -> dict[str, dict[str, dict]]:
+    """``{row: {column name: {"seeds": [...], "runs": runs x seeds}}}``: each run's per-episode ``metric`` on
+    each column, in the order of the seeds it played there (sorted), so that two rows are compared seed by
+    seed on the seeds they share (:func:`snake_gym.comparison.paired.paired_over_runs`).  A column where a
+    run of the row has no entry is left out of the row.
 
     Raises:
-        ValueError: a run's episodes on a column are not the column's seeds, each once.
+        ValueError: a seed twice in a run's episodes on a column, or two runs of a row on other seeds there.
     """
     out = {}
     for row, run_policies in rows.items():
         mine = {}
         for c in cols:
-            runs = []
+            runs, seeds = [], None
             for policy_for in run_policies:
                 policy = policy_for(c.name, c.context)
                 if policy is None or (policy, c.name) not in episodes:
                     break
                 records = sorted(episodes[(policy, c.name)], key=lambda r: r.seed)
-                if [r.seed for r in records] != sorted(c.seeds):
-                    raise ValueError(f"{policy!r} on {c.name!r}: seeds {[r.seed for r in records]}, not the "
-                                     f"column's {sorted(c.seeds)}")
+                played = [r.seed for r in records]
+                if len(set(played)) != len(played) or (seeds is not None and played != seeds):
+                    raise ValueError(f"{row!r} on {c.name!r}: a run's seeds {played} (each once, and the same "
+                                     "in every run of a row)")
+                seeds = played
                 runs.append([metric(r) for r in records])
             else:
-                mine[c.name] = runs
+                mine[c.name] = {"seeds": seeds, "runs": runs}
         out[row] = mine
     return out
 
