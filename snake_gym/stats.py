@@ -24,6 +24,8 @@ of one beside seed ``k`` of the other), and the paired figures use that:
   the exact two-sided p-value of a fair split between the two;
 * :func:`paired_difference_interval`: the difference of two success rates on common seeds with Newcombe's
   score interval for paired proportions, which stays an interval when either rate is 0 or 1;
+* :func:`independent_difference_interval`: the same difference for outcomes that are not paired (the pooled
+  episodes of several runs), with Newcombe's square-and-add interval of two Wilson intervals;
 * :func:`paired_bootstrap`: the mean over seeds of the per-seed difference (of successes or of returns), with
   a bootstrap over the seeds, each drawn seed taken for both policies at once;
 * :func:`stratified_paired_interval`: the same difference over runs, with a bootstrap that redraws, per
@@ -294,6 +296,33 @@ def paired_difference_interval(x, y, confidence: float = 0.95, *,
     below = math.sqrt(max(0.0, (px - lx) ** 2 - 2 * phi * (px - lx) * (uy - py) + (uy - py) ** 2))
     above = math.sqrt(max(0.0, (ux - px) ** 2 - 2 * phi * (ux - px) * (py - ly) + (py - ly) ** 2))
     difference = (b - c) / n
+    return difference, max(-1.0, difference - below), min(1.0, difference + above)
+
+
+def independent_difference_interval(x, y, confidence: float = 0.95) -> tuple[float, float, float]:
+    """``(difference, low, high)``: the difference ``p_x - p_y`` of the success rates of two independent
+    samples of binary outcomes (1-D, of any two sizes), with Newcombe's hybrid score interval for independent
+    proportions.
+
+    R. G. Newcombe, "Interval estimation for the difference between independent proportions: comparison of
+    eleven methods", Statistics in Medicine 17 (1998) 873-890, method 10.  With Wilson intervals ``(l_x,
+    u_x)`` and ``(l_y, u_y)`` of the two rates and ``D = p_x - p_y``::
+
+        low  = D - sqrt((p_x - l_x)^2 + (u_y - p_y)^2)
+        high = D + sqrt((u_x - p_x)^2 + (p_y - l_y)^2)
+
+    the paired interval of :func:`paired_difference_interval` with ``phi = 0``.  It stays an interval where
+    both samples succeed every time: then ``low = -(1 - l_x)``, about -0.071 for 50 of 50 against 50 of 50
+    and -0.015 for 250 of 250, so it is how many episodes show no failure that bounds the difference there.
+    The limits lie in [-1, 1]."""
+    a, b = _binary(x, "x"), _binary(y, "y")
+    z = _z(confidence)
+    px, py = a.mean(), b.mean()
+    lx, ux = wilson(int(a.sum()), a.size, z)
+    ly, uy = wilson(int(b.sum()), b.size, z)
+    difference = float(px - py)
+    below = math.sqrt((px - lx) ** 2 + (uy - py) ** 2)
+    above = math.sqrt((ux - px) ** 2 + (py - ly) ** 2)
     return difference, max(-1.0, difference - below), min(1.0, difference + above)
 
 

@@ -189,6 +189,49 @@ def test_the_paired_difference_interval_does_not_collapse_where_both_always_succ
     assert low < -0.1 and high > 0.1 and low == pytest.approx(-high)
 
 
+def independent_by_hand(kx, nx, ky, ny, confidence=0.95):
+    """Newcombe's method 10 for independent proportions from the paper's formula, with scipy's Wilson limits."""
+    scipy_stats = pytest.importorskip("scipy.stats")
+    p1, p2 = kx / nx, ky / ny
+    l1, u1 = scipy_stats.binomtest(kx, nx).proportion_ci(confidence, method="wilson")
+    l2, u2 = scipy_stats.binomtest(ky, ny).proportion_ci(confidence, method="wilson")
+    return p1 - p2, p1 - p2 - np.sqrt((p1 - l1) ** 2 + (u2 - p2) ** 2), p1 - p2 + np.sqrt((u1 - p1) ** 2 + (p2 - l2) ** 2)
+
+
+def binary(k, n):
+    return np.r_[np.ones(k), np.zeros(n - k)]
+
+
+@pytest.mark.parametrize("kx, nx, ky, ny, low, high", [
+    # Newcombe (1998), "Interval estimation for the difference between independent proportions", Table II,
+    # method 10, examples (a)-(d); the formula's values (as recalled, not checked against a copy of the paper)
+    (56, 70, 48, 80, 0.0524, 0.3339),
+    (9, 10, 3, 10, 0.1705, 0.8090),
+    (6, 7, 2, 7, 0.0582, 0.8062),
+    (5, 56, 0, 29, -0.0381, 0.1926),
+])
+def test_the_independent_difference_interval_of_newcombes_examples(kx, nx, ky, ny, low, high):
+    difference, lo, hi = stats.independent_difference_interval(binary(kx, nx), binary(ky, ny))
+    assert difference == pytest.approx(kx / nx - ky / ny) and (lo, hi) == pytest.approx((low, high), abs=5e-5)
+
+
+def test_the_independent_difference_interval_is_the_formula_and_bounds_ties_by_their_count():
+    rng = np.random.default_rng(8)
+    for _ in range(200):
+        nx, ny = (int(v) for v in rng.integers(1, 80, size=2))
+        kx, ky = int(rng.integers(0, nx + 1)), int(rng.integers(0, ny + 1))
+        confidence = float(rng.choice([0.8, 0.95, 0.99]))
+        got = stats.independent_difference_interval(rng.permutation(binary(kx, nx)), binary(ky, ny), confidence)
+        assert got == pytest.approx(independent_by_hand(kx, nx, ky, ny, confidence), abs=1e-9)
+        assert -1 <= got[1] <= got[0] <= got[2] <= 1
+    for n, low in ((10, -0.2775), (50, -0.0713), (250, -0.0151)):  # all succeed, n episodes each
+        assert stats.independent_difference_interval(np.ones(n), np.ones(n))[1] == pytest.approx(low, abs=1e-4)
+    with pytest.raises(ValueError, match="binary"):
+        stats.independent_difference_interval([0.5, 1], [1])
+    with pytest.raises(ValueError, match="at least one"):
+        stats.independent_difference_interval([], [1])
+
+
 def test_the_paired_bootstrap_resamples_seeds_for_both_policies_at_once():
     rng = np.random.default_rng(6)
     difficulty = rng.uniform(0, 100, size=40)  # seeds differ far more than the policies do

@@ -184,19 +184,24 @@ def test_the_paired_verdict_over_runs_is_the_stratified_bootstrap_and_flips_with
                          "a", "b", ["T"], rng=rng)
 
 
-def test_ties_in_every_episode_take_newcombes_bound_not_the_bootstraps_point():
+def test_ties_in_every_episode_take_newcombes_bound_over_the_episodes_not_the_bootstraps_point():
     import numpy as np
 
     from snake_gym.comparison.paired import paired_over_runs, paired_runs_table
-    from snake_gym.stats import paired_difference_interval
+    from snake_gym.stats import independent_difference_interval, wilson
 
-    seeds = list(range(10))
-    outcomes = {"a": {"T": {"seeds": seeds, "runs": np.ones((1, 10)).tolist()}},
-                "b": {"T": {"seeds": seeds, "runs": np.ones((5, 10)).tolist()}}}
-    row = paired_over_runs(outcomes, "a", "b", ["T"], rng=np.random.default_rng(0))["T"]
+    def tied(runs_a, runs_b, seeds):
+        s = list(range(seeds))
+        outcomes = {"a": {"T": {"seeds": s, "runs": np.ones((runs_a, seeds)).tolist()}},
+                    "b": {"T": {"seeds": s, "runs": np.ones((runs_b, seeds)).tolist()}}}
+        return outcomes, paired_over_runs(outcomes, "a", "b", ["T"], rng=np.random.default_rng(0))["T"]
+
+    outcomes, row = tied(1, 5, 10)
     assert row["interval"].startswith("Newcombe") and row["test"] == "non-inferiority"
-    assert row["low"] == paired_difference_interval([1] * 10, [1] * 10)[1] < -0.05 and not row["met"]
+    assert row["low"] == independent_difference_interval(np.ones(10), np.ones(50))[1]
+    assert row["low"] == pytest.approx(-(1 - wilson(10, 10)[0])) and not row["met"]  # one run of 10 seeds
     assert "(Newcombe: every episode alike)" in paired_runs_table({"T": row})[2]
+    assert not tied(5, 5, 10)[1]["met"] and tied(5, 5, 50)[1]["met"]  # 50 of 50 each: -0.071; 250 of 250: -0.015
     # one failure among the baseline's 50 episodes: the bootstrap again
     outcomes["b"]["T"]["runs"][4][9] = 0.0
     assert paired_over_runs(outcomes, "a", "b", ["T"], rng=np.random.default_rng(0))["T"]["interval"] == \

@@ -16,7 +16,12 @@ import numpy as np
 
 from snake_gym.comparison.names import FAMILY_NAME, GENERALIST
 from snake_gym.comparison.verdicts import verdict
-from snake_gym.stats import mcnemar_exact, paired_difference_interval, stratified_paired_interval
+from snake_gym.stats import (
+    independent_difference_interval,
+    mcnemar_exact,
+    paired_difference_interval,
+    stratified_paired_interval,
+)
 
 #: The headline's pairs, ``(policy, baseline)``: the generalist against the best single fixed rho (the fair
 #: baseline: one setting, selected on the family's training split) and against the paper's IV-A.
@@ -90,9 +95,12 @@ def paired_over_runs(outcomes: dict, policy: str, baseline: str, columns, *, rng
     both), and the verdict that of :mod:`snake_gym.comparison.verdicts` on the baseline's mean success.
 
     Where every episode of both rows on a column has the same outcome, every resample is that point, so
-    the bootstrap would claim non-inferiority from ties on a handful of seeds; there the interval is
-    Newcombe's paired score interval over the seeds instead (``"interval"`` says which), as for one run of
-    each: 10 concordant seeds give a lower bound of about -0.28, not met.
+    the bootstrap would claim non-inferiority from ties on a handful of seeds.  No seed is discordant there,
+    so the interval is instead Newcombe's for independent proportions over all the episodes of each row
+    (:func:`~snake_gym.stats.independent_difference_interval`; ``"interval"`` says which): it is the number of
+    episodes without a failure that bounds the difference.  One run of 10 seeds against any number gives a
+    lower bound of -0.28 (not met), five runs of 10 against five of 10 -0.071 (not met), five runs of 50
+    against five of 50 -0.015 (met).
 
     Raises:
         KeyError: ``policy`` or ``baseline`` has no outcomes on a column.
@@ -112,10 +120,9 @@ def paired_over_runs(outcomes: dict, policy: str, baseline: str, columns, *, rng
         difference, low, high = stratified_paired_interval(x[:, None, :], y[:, None, :], rng=rng)
         interval = "stratified bootstrap"
         if np.unique(np.concatenate([x.ravel(), y.ravel()])).size == 1:
-            # every episode of both alike: the bootstrap's interval is a point and measures nothing; the bound
-            # is then Newcombe's over the seeds, as for one run of each (all seeds concordant)
-            one = x[0].astype(bool)
-            difference, low, high = paired_difference_interval(one, one)
+            # every episode of both alike: the bootstrap's interval is a point and measures nothing, and no
+            # seed is discordant; the bound is how many episodes of each show no other outcome
+            difference, low, high = independent_difference_interval(x.ravel(), y.ravel())
             interval = "Newcombe (every episode alike)"
         v = verdict(float(y.mean()), max(-1.0, min(1.0, low)))
         out[column] = {"runs": [x.shape[0], y.shape[0]], "seeds": len(common), "policy_success": float(x.mean()),
