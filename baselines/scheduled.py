@@ -87,8 +87,10 @@ class ScheduledRho:
         theta: the law's :data:`N_PARAMETERS` numbers, a ``(2, 6)`` matrix or flat in its row order (the
             ``rho_A`` row first).
         phase_reference: ``"command"`` or ``"estimate"`` (the environment's, in ``env_kwargs``).
-        amplitude_reference, max_rho_a, max_rho_phi, control_dt: the environment's, as
-            :class:`baselines.FixedOffsets` takes them.
+        amplitude_reference: the environment's, as :class:`baselines.FixedOffsets` takes it.
+        max_rho_a: the environment's bound on ``rho_A`` at action +-1 (rad).
+        max_rho_phi: the same for ``rho_phi`` (rad).
+        control_dt: the environment's control period (s).
 
     Raises:
         ValueError: ``theta`` of another size or not finite, a bound or period out of range, or an unknown
