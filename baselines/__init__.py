@@ -19,6 +19,8 @@ from baselines.policies import CurvatureCompliance, FixedOffsets, OpenLoopPolicy
 TUNED_FIXED_OFFSETS = Path(__file__).with_name("fixed_offsets.json")
 #: The fair selections (``scripts/fixed_baselines.py select``, :mod:`baselines.selection`), shipped with the package.
 FIXED_SELECTION = Path(__file__).with_name("fixed_selection.json")
+#: The scheduled rho's shipped law (``scripts/fit_schedule.py ship``, :mod:`baselines.schedule_fit`), once fitted.
+SCHEDULED_RHO = Path(__file__).with_name("scheduled_rho.json")
 
 #: The paper's three controllers at their defaults, by name.
 PAPER_BASELINES = {
@@ -119,6 +121,21 @@ def family_fixed_offsets(task_id: str | None = None) -> FixedOffsets:
     return policy_of(winner(rows)["key"])
 
 
+def scheduled_rho(task_id: str | None = None):
+    """The shipped scheduled rho (:class:`baselines.scheduled.ScheduledRho`, :data:`SCHEDULED_RHO`): one law for
+    every context, so ``task_id`` is ignored.
+
+    Raises:
+        FileNotFoundError: no law shipped yet (the message says how to fit and ship one).
+    """
+    from baselines.scheduled import ScheduledRho
+
+    if not SCHEDULED_RHO.is_file():
+        raise FileNotFoundError(f"{SCHEDULED_RHO} does not exist: no scheduled rho is shipped yet (python "
+                                "scripts/fit_schedule.py fit, then validate, then ship)")
+    return ScheduledRho.from_record(json.loads(SCHEDULED_RHO.read_text()))
+
+
 #: The tuned fixed offsets by the names the evaluation's tables give them: factories ``task_id -> policy``.
 TUNED_BASELINES = {"best fixed rho": best_fixed_offsets, "most successful fixed rho": most_successful_fixed_offsets}
 #: Baselines a name resolves to (:func:`resolve_baseline`: a residual's base, a sweep's row) that the main job
@@ -160,4 +177,4 @@ def resolve_baseline(name: str, env_id: str | None = None) -> FixedOffsets:
 
 __all__ = ["FAMILY_RHO", "PAPER_BASELINES", "SELECTED_BASELINES", "TUNED_BASELINES", "TUNING_GRID", "CurvatureCompliance", "FixedOffsets", "OpenLoopPolicy",
            "PositionCompliance", "best_fixed_offsets", "family_fixed_offsets", "fixed_selection", "grid_winners", "most_successful_fixed_offsets", "named_baselines",
-           "resolve_baseline", "tuned_fixed_offsets", "tuning_grid"]
+           "resolve_baseline", "scheduled_rho", "tuned_fixed_offsets", "tuning_grid"]

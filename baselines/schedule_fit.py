@@ -191,3 +191,68 @@ def run_fit(config: FitConfig, folder, *, workers: int = 1, evaluate_population=
 def final_law(record: dict) -> ScheduledRho:
     """The law a fit's record (``fit.json``) gives: its distribution's final mean."""
     return ScheduledRho(record["final"]["theta"], phase_reference=record["config"]["phase_reference"])
+
+
+# ------------------------------------------------------------------------------------ validation and shipping
+#: How ``scripts/fit_schedule.py ship`` picks the fit whose law ships, in the shipped file's words.
+SHIP_RULE = ("the fit of the highest validation success (the family's validation split, poles and pipes weighted "
+             "by its shares, on the validation seeds 50000 up), the mean validation return breaking ties; no "
+             "evaluation seed is read (scripts/fit_schedule.py validate, then ship)")
+
+
+def fit_records(folder) -> list[dict]:
+    """The finished fits' records under ``folder`` (``fit-<k>/fit.json`` with ``done``), by fit.
+
+    Raises:
+        SystemExit: no finished fit there.
+    """
+    records = [json.loads(p.read_text()) for p in sorted(Path(folder).glob("fit-*/fit.json"))]
+    done = sorted((r for r in records if r.get("done")), key=lambda r: r["config"]["fit"])
+    if not done:
+        raise SystemExit(f"{folder}: no finished fit (scripts/fit_schedule.py fit)")
+    return done
+
+
+def validate_fits(records: list[dict], episodes: int, *, workers: int = 1) -> list[dict]:
+    """Each fit's final law (:func:`final_law`) on the validation split's poles and pipes apart, ``episodes``
+    validation seeds each: ``[{"fit", "theta", **run_scores}]`` (:func:`snake_gym.comparison.validation.run_scores`:
+    each part's success and return, and their share-weighted ``success`` and ``mean_return``)."""
+    from snake_gym.comparison.validation import VALIDATION_TASKS, run_scores
+    from snake_gym.evaluation import evaluate, validation_seeds
+
+    laws = {f"fit {r['config']['fit']}": final_law(r) for r in records}
+    results = evaluate(laws, [task for task, _ in VALIDATION_TASKS.values()], validation_seeds(episodes),
+                       n_workers=workers)
+    cells: dict[tuple[str, str], list] = {}
+    for r in results:
+        cells.setdefault((r.policy, r.task), []).append(r.record)
+    return [{"fit": r["config"]["fit"], "theta": r["final"]["theta"], **run_scores(cells, name)}
+            for name, r in zip(laws, records)]
+
+
+def chosen_fit(scores: list[dict]) -> int:
+    """The index in ``scores`` (:func:`validate_fits`) of the fit :data:`SHIP_RULE` ships."""
+    if not scores:
+        raise ValueError("no validated fit to choose from")
+    return max(range(len(scores)), key=lambda i: (scores[i]["success"], scores[i]["mean_return"], -i))
+
+
+def shipped_law(records: list[dict], validation: dict) -> dict:
+    """The shipped file's contents (``baselines/scheduled_rho.json``): the chosen fit's law
+    (:meth:`ScheduledRho.record`), the rule, every fit's validation figures, the budget, and provenance.
+
+    Raises:
+        ValueError: the validation record was made from other fits than ``records``.
+    """
+    if [s["fit"] for s in validation["fits"]] != [r["config"]["fit"] for r in records] or any(
+            s["theta"] != r["final"]["theta"] for s, r in zip(validation["fits"], records)):
+        raise ValueError("the validation record was made from other fits: run `validate` again")
+    k = chosen_fit(validation["fits"])
+    law = final_law(records[k])
+    return {**law.record(), "rule": SHIP_RULE, "chosen_fit": records[k]["config"]["fit"],
+            "validation": {"commit": validation["commit"], "command": validation["command"],
+                           "episodes_per_part": validation["episodes_per_part"], "fits": validation["fits"]},
+            "budget": {"episodes_per_fit": [r["budget"]["episodes"] for r in records],
+                       "episodes": sum(r["budget"]["episodes"] for r in records),
+                       "wall_s_per_fit": [round(sum(g["wall_s"] for g in r["generations"]), 1) for r in records]},
+            "fits": [{"fit": r["config"]["fit"], "config": r["config"], "made_by": r["made_by"]} for r in records]}

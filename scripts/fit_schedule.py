@@ -2,6 +2,8 @@
 
     python scripts/fit_schedule.py fit [--fits 0 1 2 3 4] [--generations 20] [--draws 12] [--population 11]
                                        [--sigma 0.5] [--phase-reference command] [--workers 2] [--out baselines/schedule_fits]
+    python scripts/fit_schedule.py validate [--episodes 30] [--workers 2]    # every finished fit's law
+    python scripts/fit_schedule.py ship                                       # -> baselines/scheduled_rho.json
     python scripts/fit_schedule.py figure baselines/schedule_fits/fit-0/fit.json [--to docs/evaluation/scheduled_rho.png]
 
 ``fit`` runs each fit of ``--fits`` in turn, in ``--out/fit-<k>/`` (:func:`baselines.schedule_fit.run_fit`):
@@ -9,6 +11,10 @@ every generation plays ``--population`` laws on the same ``--draws`` draws of th
 seeds of the fit and generation of their own (20000 up), and writes the fit's record ``fit.json``, so that an
 interrupted fit resumes where it stopped when run again with the same arguments.  Its budget is
 ``generations x population x draws`` episodes a fit (the defaults: 2640), printed before it starts.
+``validate`` plays every finished fit's law (its final mean) on the family's validation split, poles and pipes
+apart (``--episodes`` validation seeds each, 50000 up), into ``--out/validation.json``; ``ship`` reads only that
+record and writes the law of the highest validation success (:data:`baselines.schedule_fit.SHIP_RULE`) with
+every fit's figures, the budget and the provenance to ``baselines/scheduled_rho.json``.
 ``figure`` draws the law of a fit's final mean against ``A_est`` and ``A_dot_est``, round a pole and inside a
 pipe (:func:`baselines.scheduled.schedule_figure`).  The library is :mod:`baselines.scheduled` and
 :mod:`baselines.schedule_fit`; this is their command line.
@@ -18,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import sys
 import time
 from pathlib import Path
@@ -25,7 +32,17 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from baselines.schedule_fit import FitConfig, final_law, run_fit  # noqa: E402
+from baselines import SCHEDULED_RHO  # noqa: E402
+from baselines.schedule_fit import (  # noqa: E402
+    FitConfig,
+    final_law,
+    fit_records,
+    run_fit,
+    shipped_law,
+    validate_fits,
+)
+from snake_gym.atomic_files import write_text  # noqa: E402
+from snake_gym.provenance import commit, stack  # noqa: E402
 from baselines.scheduled import schedule_figure  # noqa: E402
 
 
@@ -42,6 +59,31 @@ def fit(args) -> None:
             raise SystemExit(str(err)) from None
         print(f"fit {k}: done={record['done']}, {time.perf_counter() - started:.0f} s; "
               f"{args.out / f'fit-{k}' / 'fit.json'}", flush=True)
+
+
+def validate(args) -> None:
+    started = time.perf_counter()
+    records = fit_records(args.out)
+    scores = validate_fits(records, args.episodes, workers=args.workers)
+    record = {"command": "python scripts/fit_schedule.py " + shlex.join(sys.argv[1:]), "commit": commit(),
+              "stack": stack(), "episodes_per_part": args.episodes, "fits": scores,
+              "wall_s": round(time.perf_counter() - started, 1)}
+    write_text(args.out / "validation.json", json.dumps(record, indent=1) + "\n")
+    for s in scores:
+        print(f"fit {s['fit']}: validation success {s['success']:.3f} (poles {s['validation poles']['success']:.2f}, "
+              f"pipes {s['validation pipes']['success']:.2f})")
+
+
+def ship(args) -> None:
+    path = args.out / "validation.json"
+    if not path.is_file():
+        raise SystemExit(f"{path} does not exist: run `validate` first (ship reads the validation split only)")
+    try:
+        shipped = shipped_law(fit_records(args.out), json.loads(path.read_text()))
+    except ValueError as err:
+        raise SystemExit(str(err)) from None
+    write_text(args.to, json.dumps(shipped, indent=1) + "\n")
+    print(f"shipped fit {shipped['chosen_fit']}'s law to {args.to}")
 
 
 def figure(args) -> None:
@@ -63,11 +105,18 @@ def main(argv=None) -> None:
     f.add_argument("--workers", type=int, default=2)
     f.add_argument("--out", type=Path, default=ROOT / "baselines" / "schedule_fits",
                    help="the fits' records (small JSON, committed: the next session resumes from them)")
+    v = sub.add_parser("validate", help="every finished fit's law on the validation split")
+    v.add_argument("--episodes", type=int, default=30, help="validation seeds per part (poles, pipes)")
+    v.add_argument("--workers", type=int, default=2)
+    s = sub.add_parser("ship", help="the law of the best validated fit, into --to")
+    s.add_argument("--to", type=Path, default=SCHEDULED_RHO)
+    for p in (v, s):
+        p.add_argument("--out", type=Path, default=ROOT / "baselines" / "schedule_fits", help="the fits' records")
     g = sub.add_parser("figure", help="draw a fit's final law")
     g.add_argument("record", help="a fit's fit.json")
     g.add_argument("--to", type=Path, default=ROOT / "docs" / "evaluation" / "scheduled_rho.png")
     args = parser.parse_args(argv)
-    {"fit": fit, "figure": figure}[args.command](args)
+    {"fit": fit, "validate": validate, "ship": ship, "figure": figure}[args.command](args)
 
 
 if __name__ == "__main__":

@@ -191,12 +191,17 @@ def test_an_interrupted_fit_resumes_from_its_record_to_the_same_last_bit(tmp_pat
         run_fit(other, tmp_path / "cut", evaluate_population=made_up, log=lambda line: None)
 
 
-def test_the_command_line_fits_on_the_family_and_draws_the_law(tmp_path):
-    """Two laws, one draw, one generation of the real family (two episodes), then the figure."""
+def test_the_command_line_fits_validates_ships_and_draws_the_law(tmp_path):
+    """Two fits of two laws, one draw and one generation of the real family each (four episodes), the two laws
+    on the validation split (four), the ship and the figure."""
     script = ROOT / "scripts" / "fit_schedule.py"
-    run = subprocess.run([sys.executable, str(script), "fit", "--fits", "3", "--generations", "1", "--draws", "1",
-                          "--population", "2", "--workers", "1", "--out", str(tmp_path)], capture_output=True,
-                         text=True, timeout=600, cwd=ROOT)
+
+    def command(*args, timeout=600):
+        return subprocess.run([sys.executable, str(script), *args], capture_output=True, text=True,
+                              timeout=timeout, cwd=ROOT)
+
+    run = command("fit", "--fits", "3", "4", "--generations", "1", "--draws", "1", "--population", "2", "--workers",
+                  "1", "--out", str(tmp_path))
     assert run.returncode == 0, run.stderr[-3000:]
     assert "1 generations x 2 laws x 1 draws = 2 episodes" in run.stdout
     record = json.loads((tmp_path / "fit-3" / "fit.json").read_text())
@@ -204,7 +209,44 @@ def test_the_command_line_fits_on_the_family_and_draws_the_law(tmp_path):
     assert generation["seeds"] == [35000, 35000] and len(generation["candidates"]) == 2
     assert all(c["success_rate"] in (0.0, 1.0) for c in generation["candidates"])
     assert record["made_by"][0]["stack"]["packages"]["mujoco"]
-    figure = subprocess.run([sys.executable, str(script), "figure", str(tmp_path / "fit-3" / "fit.json"), "--to",
-                             str(tmp_path / "law.png")], capture_output=True, text=True, timeout=300, cwd=ROOT)
+    refused = command("ship", "--out", str(tmp_path), "--to", str(tmp_path / "law.json"))
+    assert refused.returncode != 0 and "run `validate` first" in refused.stderr
+    validated = command("validate", "--episodes", "1", "--workers", "1", "--out", str(tmp_path))
+    assert validated.returncode == 0, validated.stderr[-3000:]
+    validation = json.loads((tmp_path / "validation.json").read_text())
+    assert [f["fit"] for f in validation["fits"]] == [3, 4]
+    assert all(f["validation poles"]["episodes"] == f["validation pipes"]["episodes"] == 1 for f in validation["fits"])
+    shipped = command("ship", "--out", str(tmp_path), "--to", str(tmp_path / "law.json"))
+    assert shipped.returncode == 0, shipped.stderr[-3000:]
+    law = json.loads((tmp_path / "law.json").read_text())
+    best = max(validation["fits"], key=lambda f: (f["success"], f["mean_return"]))
+    assert law["chosen_fit"] == best["fit"] and law["budget"]["episodes"] == 4
+    assert np.array_equal(ScheduledRho.from_record(law).theta.ravel(), best["theta"])
+    figure = command("figure", str(tmp_path / "fit-3" / "fit.json"), "--to", str(tmp_path / "law.png"), timeout=300)
     assert figure.returncode == 0, figure.stderr[-3000:]
     assert (tmp_path / "law.png").stat().st_size > 10_000
+
+
+def test_the_ship_rule_reads_the_validation_figures_and_refuses_other_fits():
+    from baselines.schedule_fit import chosen_fit, shipped_law
+
+    scores = [{"success": 0.8, "mean_return": 10.0}, {"success": 0.9, "mean_return": 1.0},
+              {"success": 0.9, "mean_return": 2.0}]
+    assert chosen_fit(scores) == 2 and chosen_fit(scores[:2]) == 1
+    with pytest.raises(ValueError, match="no validated fit"):
+        chosen_fit([])
+    record = {"config": {"fit": 0, "phase_reference": "command"}, "final": {"theta": [0.0] * N_PARAMETERS}}
+    validation = {"fits": [{"fit": 0, "theta": [0.1] * N_PARAMETERS, "success": 1.0, "mean_return": 0.0}]}
+    with pytest.raises(ValueError, match="other fits"):
+        shipped_law([record], validation)
+
+
+def test_no_shipped_law_says_how_to_make_one(monkeypatch, tmp_path):
+    import baselines
+
+    monkeypatch.setattr(baselines, "SCHEDULED_RHO", tmp_path / "scheduled_rho.json")
+    with pytest.raises(FileNotFoundError, match="fit_schedule.py fit, then validate, then ship"):
+        baselines.scheduled_rho()
+    law = ScheduledRho(np.arange(N_PARAMETERS) / 100)
+    (tmp_path / "scheduled_rho.json").write_text(json.dumps(law.record()))
+    assert np.array_equal(baselines.scheduled_rho("SnakeGym/PoleClimb-v2").theta, law.theta)
