@@ -69,6 +69,7 @@ nav:
       - The comparison: comparison.md
       - Fixed baselines over runs: fixed-baselines.md
       - The generalist: generalist.md
+      - The scheduled rho: scheduled-rho.md
       - The paper's experiments: paper.md
       - Inside a pipe: pipe.md
       - Robustness and faults: robustness.md
