@@ -136,6 +136,19 @@ def scheduled_rho(task_id: str | None = None):
     return ScheduledRho.from_record(json.loads(SCHEDULED_RHO.read_text()))
 
 
+#: The scheduled rho's name in every table (the shipped law; in the tables over runs, each fit's law a run).
+SCHEDULED_NAME = "scheduled rho"
+#: Where the scheduled rho's fits keep their records (``scripts/fit_schedule.py``).
+SCHEDULE_FITS = Path(__file__).with_name("schedule_fits")
+
+
+def scheduled_baselines() -> dict:
+    """``{"scheduled rho": scheduled_rho}`` once a law is shipped (:data:`SCHEDULED_RHO`), else empty: the
+    comparisons that name the baselines (the main job, the headline, a residual's base) take the scheduled rho
+    from the moment it exists, and none is asked for a law that does not."""
+    return {SCHEDULED_NAME: scheduled_rho} if SCHEDULED_RHO.is_file() else {}
+
+
 #: The tuned fixed offsets by the names the evaluation's tables give them: factories ``task_id -> policy``.
 TUNED_BASELINES = {"best fixed rho": best_fixed_offsets, "most successful fixed rho": most_successful_fixed_offsets}
 #: Baselines a name resolves to (:func:`resolve_baseline`: a residual's base, a sweep's row) that the main job
@@ -159,11 +172,11 @@ def resolve_baseline(name: str, env_id: str | None = None) -> FixedOffsets:
     Raises:
         ValueError: an unknown name, or a tuned one without a task the tuning covered.
     """
-    entries = named_baselines() | SELECTED_BASELINES
+    entries = named_baselines() | SELECTED_BASELINES | scheduled_baselines()
     if name not in entries:
         raise ValueError(f"unknown baseline {name!r}; the names are {sorted(entries)}")
     entry = entries[name]
-    if name in SELECTED_BASELINES:
+    if name in SELECTED_BASELINES or name == SCHEDULED_NAME:
         return entry(env_id)
     if name not in TUNED_BASELINES:
         return entry
@@ -177,4 +190,4 @@ def resolve_baseline(name: str, env_id: str | None = None) -> FixedOffsets:
 
 __all__ = ["FAMILY_RHO", "PAPER_BASELINES", "SELECTED_BASELINES", "TUNED_BASELINES", "TUNING_GRID", "CurvatureCompliance", "FixedOffsets", "OpenLoopPolicy",
            "PositionCompliance", "best_fixed_offsets", "family_fixed_offsets", "fixed_selection", "grid_winners", "most_successful_fixed_offsets", "named_baselines",
-           "resolve_baseline", "scheduled_rho", "tuned_fixed_offsets", "tuning_grid"]
+           "resolve_baseline", "scheduled_baselines", "scheduled_rho", "SCHEDULED_NAME", "SCHEDULE_FITS", "tuned_fixed_offsets", "tuning_grid"]

@@ -12,7 +12,8 @@ of their own each.  ``--family-only`` stops after the family's runs.  The record
 winners' spread over its runs (:func:`baselines.selection.winners_spread`).
 
 ``table`` evaluates every selection run's winner, the paper's three controllers (one run each: nothing is
-selected) and the learned policies under ``--models`` (one training run each), on evaluation seeds 100000, 100001, ... (disjoint from every selection seed): the six named
+selected), the learned policies under ``--models`` (one training run each) and the scheduled rho's finished fits
+under ``--schedule-fits`` (each fit's law a run), on evaluation seeds 100000, 100001, ... (disjoint from every selection seed): the six named
 contexts and each at twice its duration (``--seeds`` episodes each), and the family's two test splits
 (``--test-seeds`` draws each).  It writes ``docs/evaluation/fixed_baselines.{md,json}`` and the performance
 profile ``docs/evaluation/fixed_baselines_profile.png``: success rate first, then normalised return, as IQM and
@@ -166,7 +167,8 @@ def table(args) -> None:
     cols = fixed.fixed_columns(TASKS, args.seeds, args.test_seeds)
     found = named_learned_policies(args.models)
     others = {name: make() for name, make in PAPER_BASELINES.items()} | found
-    episodes, rows = fixed.evaluate_table(cols, selection, others, args.workers, started)
+    scheduled = fixed.scheduled_runs(args.schedule_fits)
+    episodes, rows = fixed.evaluate_table(cols, selection, others, args.workers, started, scheduled=scheduled)
     out = fixed.make_record(cols, episodes, rows, selection, command="python scripts/fixed_baselines.py "
                             + shlex.join(sys.argv[1:]), bootstrap_seed=args.bootstrap_seed,
                             learned={name: trained_on(entry.args[0]) for name, entry in found.items()})
@@ -197,6 +199,8 @@ def main(argv=None) -> None:
     t.add_argument("--seeds", type=int, default=10, help="evaluation seeds per named context (and x2)")
     t.add_argument("--test-seeds", type=int, default=20, help="evaluation draws per test split")
     t.add_argument("--bootstrap-seed", type=int, default=0)
+    t.add_argument("--schedule-fits", type=Path, default=ROOT / "baselines" / "schedule_fits",
+                   help="the scheduled rho's fits (each finished fit's law a run of its row; none: no row)")
     r = sub.add_parser("replot", help="the profile again from --out's fixed_baselines.json")
     r.add_argument("--out", type=Path, default=OUT)
     t.add_argument("--out", type=Path, default=OUT, help="folder for the table, its record and the profile")

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from baselines import TUNING_GRID, tuned_fixed_offsets, tuning_grid
+from baselines.scheduled import ScheduledRho
 from baselines.selection import check_independent, neighbourhood, selection_seeds, spread_text, winner, winners_spread
 from snake_gym.comparison import fixed
 from snake_gym.stats import wilson
@@ -119,9 +120,16 @@ def test_select_then_table_end_to_end_on_a_small_budget(tmp_path):
     assert again.returncode == 0 and "family run" not in again.stdout  # resumed: nothing left to run
     out = tmp_path / "table"
     (tmp_path / "no_models").mkdir()
+    fits = tmp_path / "fits"  # two finished fits of the scheduled rho, each a constant law (a fixed rho)
+    for k, rho in enumerate(((0.05, 0.05), (0.1, 0.05))):
+        law = ScheduledRho.constant(*rho, phase_reference="command")
+        (fits / f"fit-{k}").mkdir(parents=True)
+        (fits / f"fit-{k}" / "fit.json").write_text(json.dumps({
+            "config": {"fit": k, "phase_reference": "command"}, "done": True,
+            "final": {"theta": law.theta.ravel().tolist()}}))
     table = subprocess.run([sys.executable, str(SCRIPT), "table", "--seeds", "1", "--test-seeds", "1", "--out",
-                            str(out), "--models", str(tmp_path / "no_models"), *common], capture_output=True,
-                           text=True, timeout=600)
+                            str(out), "--models", str(tmp_path / "no_models"), "--schedule-fits", str(fits), *common],
+                           capture_output=True, text=True, timeout=600)
     assert table.returncode == 0, table.stderr
     result = json.loads((out / "fixed_baselines.json").read_text())
     assert result["columns"] == ["PoleClimb", "PoleClimb x2", "test_interpolation", "test_extrapolation"]
@@ -136,7 +144,10 @@ def test_select_then_table_end_to_end_on_a_small_budget(tmp_path):
     assert [len(run) for run in result["outcomes"]["fixed rho (per task)"]["PoleClimb"]["runs"]] == [1, 1]
     assert "test_interpolation" not in result["outcomes"]["fixed rho (per task)"]
     assert set(result["paired"]) == {"fixed rho (family) vs fixed rho (per task)",
-                                     "IV-A curvature compliance vs fixed rho (family)"}  # no generalist here
+                                     "IV-A curvature compliance vs fixed rho (family)",
+                                     "scheduled rho vs fixed rho (family)"}  # no generalist here
+    assert result["runs"]["scheduled rho"] == 2 and len(result["success"]["scheduled rho"][0]) == 4
+    assert result["paired"]["scheduled rho vs fixed rho (family)"]["PoleClimb"]["runs"] == [2, 2]
     assert result["paired"]["fixed rho (family) vs fixed rho (per task)"]["PoleClimb"]["runs"] == [2, 2]
     assert "## Paired verdicts over runs" in text and "(ceiling " in text
     assert result["learned"] == {} and "## Learned policies" not in text

@@ -250,3 +250,24 @@ def test_no_shipped_law_says_how_to_make_one(monkeypatch, tmp_path):
     law = ScheduledRho(np.arange(N_PARAMETERS) / 100)
     (tmp_path / "scheduled_rho.json").write_text(json.dumps(law.record()))
     assert np.array_equal(baselines.scheduled_rho("SnakeGym/PoleClimb-v2").theta, law.theta)
+
+
+def test_the_shipped_law_joins_the_main_job_the_headline_and_the_resolver_and_none_before(monkeypatch, tmp_path):
+    import baselines
+    from snake_gym.comparison.names import headline_policies, main_job_policies
+    from snake_gym.comparison.paired import HEADLINE_PAIRS
+
+    monkeypatch.setattr(baselines, "SCHEDULED_RHO", tmp_path / "scheduled_rho.json")
+    assert "scheduled rho" not in main_job_policies(tmp_path / "no_models")
+    with pytest.raises(ValueError, match="unknown baseline"):
+        baselines.resolve_baseline("scheduled rho")
+    law = ScheduledRho.constant(0.1, 0.05)
+    (tmp_path / "scheduled_rho.json").write_text(json.dumps(law.record()))
+    models = ROOT / "models"
+    names = list(headline_policies(models))
+    assert names[:2] == ["learned: family_ppo", "scheduled rho"] and "fixed rho (family)" in names
+    assert "scheduled rho" in main_job_policies(models)
+    resolved = baselines.resolve_baseline("scheduled rho", "SnakeGym/PipeClimb-v1")
+    assert np.array_equal(resolved.theta, law.theta)
+    assert ("scheduled rho", "fixed rho (family)") in HEADLINE_PAIRS
+    assert ("learned: family_ppo", "scheduled rho") in HEADLINE_PAIRS

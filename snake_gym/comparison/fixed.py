@@ -16,6 +16,7 @@ import numpy as np
 import snake_gym
 from baselines.selection import point_name, spread_text, winners_spread
 from snake_gym.comparison.columns import SPLITS, columns
+from baselines import SCHEDULED_NAME
 from snake_gym.comparison.names import FAMILY_NAME, GENERALIST, PER_TASK_NAME
 from snake_gym.comparison.paired import paired_runs_lines
 from snake_gym.comparison.plots import profile_plot
@@ -26,6 +27,7 @@ from snake_gym.comparison.runs import (
     own_rows,
     per_task_points,
     point_policies,
+    runs_row,
 )
 from snake_gym.comparison.scores import (
     episode_return,
@@ -50,9 +52,11 @@ TEST_SPLITS = SPLITS[1:]
 #: The groups of the aggregate table, in its order.
 TABLE_GROUPS = ("named", "named x2", *TEST_SPLITS)
 #: The paired comparisons over runs of the report, ``(policy, baseline)``, on each named context: how much the
-#: single rho loses against being told the task, and the paper's IV-A and the generalist against the single rho.
-#: A pair whose policy is not in the table is left out.
-FIXED_PAIRS = ((FAMILY_NAME, PER_TASK_NAME), ("IV-A curvature compliance", FAMILY_NAME), (GENERALIST, FAMILY_NAME))
+#: single rho loses against being told the task; the paper's IV-A, the scheduled rho (its fits the runs) and
+#: the generalist against the single rho; the generalist against the scheduled rho.  A pair whose policy is not
+#: in the table is left out.
+FIXED_PAIRS = ((FAMILY_NAME, PER_TASK_NAME), ("IV-A curvature compliance", FAMILY_NAME), (SCHEDULED_NAME, FAMILY_NAME),
+               (GENERALIST, FAMILY_NAME), (GENERALIST, SCHEDULED_NAME))
 
 
 def fixed_columns(contexts, seeds: int, test_seeds: int):
@@ -67,11 +71,14 @@ def group_of(name: str) -> str:
     return "named x2" if name.endswith(" x2") else name if name in SPLITS else "named"
 
 
-def evaluate_table(cols, selection: dict, others: dict, workers: int, started_s: float) -> tuple[dict, dict]:
+def evaluate_table(cols, selection: dict, others: dict, workers: int, started_s: float,
+                   scheduled: dict | None = None) -> tuple[dict, dict]:
     """``(episodes, rows)``: the family rho's winners and ``others`` (policies of one run) on every column, the
-    per-task rho's winners on their own contexts' (``selection``: ``baselines/fixed_selection.json``); the
+    per-task rho's winners on their own contexts' (``selection``: ``baselines/fixed_selection.json``), and
+    the scheduled rho's fits (``scheduled``: ``{name: law}``, each fit a run of its row, on every column); the
     progress lines give the time since ``started_s`` (:func:`time.perf_counter`, s)."""
-    everywhere = point_policies(family_points(selection)) | others
+    scheduled = dict(scheduled or {})
+    everywhere = point_policies(family_points(selection)) | others | scheduled
     episodes: dict[tuple[str, str], list] = {}
     for seeds_kind in sorted({len(c.seeds) for c in cols}):
         tasks = [c.task for c in cols if len(c.seeds) == seeds_kind]
@@ -84,7 +91,22 @@ def evaluate_table(cols, selection: dict, others: dict, workers: int, started_s:
         add_episodes(episodes, evaluate(point_policies(points, context), [c.task for c in mine], list(mine[0].seeds),
                                         n_workers=workers))
     print(f"evaluated the per-task winners ({time.perf_counter() - started_s:.0f} s)", flush=True)
-    return episodes, fixed_rows(selection) | own_rows(others)
+    rows = fixed_rows(selection) | own_rows(others)
+    if scheduled:
+        rows[SCHEDULED_NAME] = runs_row(list(scheduled))
+    return episodes, rows
+
+
+def scheduled_runs(folder) -> dict:
+    """``{"scheduled rho: fit <k>": law}``: each finished fit's law under ``folder``
+    (:func:`baselines.schedule_fit.fit_records`), none if there is none."""
+    from baselines.schedule_fit import fit_records, final_law
+
+    try:
+        records = fit_records(folder)
+    except SystemExit:
+        return {}
+    return {f"{SCHEDULED_NAME}: fit {r['config']['fit']}": final_law(r) for r in records}
 
 
 def make_record(cols, episodes: dict, rows: dict, selection: dict, *, command: str, bootstrap_seed: int,

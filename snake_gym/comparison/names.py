@@ -12,7 +12,7 @@ import json
 from pathlib import Path
 
 import snake_gym
-from baselines import FAMILY_RHO, PAPER_BASELINES, SELECTED_BASELINES, named_baselines
+from baselines import FAMILY_RHO, PAPER_BASELINES, SCHEDULED_NAME, SELECTED_BASELINES, named_baselines, scheduled_baselines
 from snake_gym.learned import LEARNED_PREFIX, learned_name, named_learned_policies
 
 #: The generalist's folder under ``models/``: where ``scripts/generalist.py ship`` puts the median run.
@@ -62,8 +62,9 @@ HEADLINE_BASELINES = (FAMILY_NAME, "most successful fixed rho", *PAPER_BASELINES
 def main_job_policies(models_dir) -> dict:
     """The policies the main job compares with ``--all`` and ``--full`` (``scripts/evaluate.py``), by name: the
     paper's three, the tuned fixed offsets (by return and by success), the family's single fixed rho, and the
-    learned ones found under ``models_dir`` (the headline's policies among them)."""
-    return named_baselines() | SELECTED_BASELINES | named_learned_policies(models_dir)
+    learned ones found under ``models_dir`` (the headline's policies among them); the scheduled rho once
+    shipped (:func:`baselines.scheduled_baselines`)."""
+    return named_baselines() | SELECTED_BASELINES | scheduled_baselines() | named_learned_policies(models_dir)
 
 
 def is_generalist(folder) -> bool:
@@ -78,8 +79,9 @@ def is_generalist(folder) -> bool:
 
 def headline_policies(models_dir) -> dict:
     """The policies of the headline comparison: the generalists found (``learned: <folder>``; none if there
-    is none), then :data:`HEADLINE_BASELINES`."""
+    is none), the scheduled rho once shipped, then :data:`HEADLINE_BASELINES`."""
     every = main_job_policies(models_dir)
     generalists = {name: entry for name, entry in every.items()
                    if name.startswith(LEARNED_PREFIX) and is_generalist(entry.args[0])}
-    return generalists | {name: every[name] for name in HEADLINE_BASELINES}
+    scheduled = {SCHEDULED_NAME: every[SCHEDULED_NAME]} if SCHEDULED_NAME in every else {}
+    return generalists | scheduled | {name: every[name] for name in HEADLINE_BASELINES}

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from baselines import SCHEDULED_NAME
 from snake_gym.comparison.names import FAMILY_NAME, GENERALIST
 from snake_gym.comparison.verdicts import verdict
 from snake_gym.stats import (
@@ -24,8 +25,12 @@ from snake_gym.stats import (
 )
 
 #: The headline's pairs, ``(policy, baseline)``: the generalist against the best single fixed rho (the fair
-#: baseline: one setting, selected on the family's training split) and against the paper's IV-A.
-HEADLINE_PAIRS = ((GENERALIST, FAMILY_NAME), (GENERALIST, "IV-A curvature compliance"))
+#: baseline: one setting, selected on the family's training split) and against the paper's IV-A; once the
+#: scheduled rho is shipped, the generalist against it (a learner that cannot beat a law of 12 numbers has
+#: learned nothing worth shipping) and it against the best single fixed rho (issue 36's targets).  A pair
+#: with a policy missing from a table is left out.
+HEADLINE_PAIRS = ((GENERALIST, FAMILY_NAME), (GENERALIST, "IV-A curvature compliance"), (GENERALIST, SCHEDULED_NAME),
+                  (SCHEDULED_NAME, FAMILY_NAME))
 
 
 def _successes(results, policy: str, task: str) -> dict[int, bool]:
