@@ -82,8 +82,10 @@ class FitConfig:
     draws: int
     #: Candidates per generation (CMA-ES's lambda; its default for 12 parameters is 11).
     population: int
-    #: CMA-ES's initial step size, in the law's parameters (a tanh's argument).
-    sigma: float = 0.5
+    #: CMA-ES's initial step size, in the law's parameters (a tanh's argument).  0.1: at 0.5 and 0.2 nearly
+    #: every candidate of a first generation fell off (mean success 2 % and 8 %, the start's 67 % on the same
+    #: draws); at 0.1, 14 % and then 37 % in the second generation (docs/scheduled-rho.md, "A pilot").
+    sigma: float = 0.1
     phase_reference: str = "command"
     #: The initial mean, the law's parameters flat (default: the best single fixed rho's, as a constant law).
     start: tuple = field(default=())

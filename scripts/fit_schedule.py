@@ -1,7 +1,7 @@
 """Fit the scheduled rho by CMA-ES (issue 36), and draw a fit's law.
 
     python scripts/fit_schedule.py fit [--fits 0 1 2 3 4] [--generations 20] [--draws 12] [--population 11]
-                                       [--sigma 0.5] [--phase-reference command] [--workers 2] [--out baselines/schedule_fits]
+                                       [--sigma 0.1] [--phase-reference command] [--workers 2] [--out baselines/schedule_fits]
     python scripts/fit_schedule.py validate [--episodes 30] [--workers 2]    # every finished fit's law
     python scripts/fit_schedule.py ship                                       # -> baselines/scheduled_rho.json
     python scripts/fit_schedule.py figure baselines/schedule_fits/fit-0/fit.json [--to docs/evaluation/scheduled_rho.png]
@@ -100,7 +100,7 @@ def main(argv=None) -> None:
     f.add_argument("--generations", type=int, default=20)
     f.add_argument("--draws", type=int, default=12, help="family draws per law and generation")
     f.add_argument("--population", type=int, default=11, help="laws per generation (CMA-ES's lambda)")
-    f.add_argument("--sigma", type=float, default=0.5)
+    f.add_argument("--sigma", type=float, default=0.1)
     f.add_argument("--phase-reference", choices=("command", "estimate"), default="command")
     f.add_argument("--workers", type=int, default=2)
     f.add_argument("--out", type=Path, default=ROOT / "baselines" / "schedule_fits",
