@@ -138,8 +138,6 @@ def scheduled_rho(task_id: str | None = None):
 
 #: The scheduled rho's name in every table (the shipped law; in the tables over runs, each fit's law a run).
 SCHEDULED_NAME = "scheduled rho"
-#: Where the scheduled rho's fits keep their records (``scripts/fit_schedule.py``).
-SCHEDULE_FITS = Path(__file__).with_name("schedule_fits")
 
 
 def scheduled_baselines() -> dict:
@@ -190,4 +188,4 @@ def resolve_baseline(name: str, env_id: str | None = None) -> FixedOffsets:
 
 __all__ = ["FAMILY_RHO", "PAPER_BASELINES", "SELECTED_BASELINES", "TUNED_BASELINES", "TUNING_GRID", "CurvatureCompliance", "FixedOffsets", "OpenLoopPolicy",
            "PositionCompliance", "best_fixed_offsets", "family_fixed_offsets", "fixed_selection", "grid_winners", "most_successful_fixed_offsets", "named_baselines",
-           "resolve_baseline", "scheduled_baselines", "scheduled_rho", "SCHEDULED_NAME", "SCHEDULE_FITS", "tuned_fixed_offsets", "tuning_grid"]
+           "resolve_baseline", "scheduled_baselines", "scheduled_rho", "SCHEDULED_NAME", "tuned_fixed_offsets", "tuning_grid"]

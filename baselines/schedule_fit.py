@@ -9,7 +9,8 @@ within a generation is not made by the draws), seeds of the fit and generation o
 (:func:`fit_seeds`: 20000 up, a block of 5000 a fit, below the validation seeds).  The objective is the
 success rate, with the mean return breaking ties (:func:`score`).
 
-A fit is resumable: after every generation it writes ``<folder>/fit-<k>/fit.json``, its configuration,
+A fit is resumable: after every generation it writes ``<folder>/fit-<k>/fit.json`` (``scripts/fit_schedule.py``:
+``docs/sweeps/schedule_fits/``, outside the packages, whose JSON files the code digest reads), its configuration,
 provenance and every generation's candidates with their scores (small: the record to commit).  That record
 is the fit's whole state: run again with the same configuration, the fit makes the strategy again by telling
 it each recorded generation (the candidates played and their scores; JSON keeps every float exactly) and
@@ -163,7 +164,9 @@ def run_fit(config: FitConfig, folder, *, workers: int = 1, evaluate_population=
         record = {"config": settings, "features": list(FEATURES), "offsets": list(OFFSETS), "generations": [],
                   "budget": {"generations": config.generations, "population": config.population,
                              "draws": config.draws, "episodes": config.episodes}}
-    record.setdefault("made_by", []).append({"commit": commit(), "stack": stack(), "date": time.strftime("%Y-%m-%d")})
+    if len(record["generations"]) < config.generations:  # a finished fit run again writes nothing
+        record.setdefault("made_by", []).append({"commit": commit(), "stack": stack(),
+                                                 "date": time.strftime("%Y-%m-%d")})
     for generation in range(len(record["generations"]), config.generations):
         started = time.perf_counter()
         seeds = fit_seeds(config.fit, generation, config.draws)
@@ -186,7 +189,8 @@ def run_fit(config: FitConfig, folder, *, workers: int = 1, evaluate_population=
             f"(return {best['mean_return']:.1f}), population mean success "
             f"{np.mean([c['success_rate'] for c in candidates]):.0%} ({record['generations'][-1]['wall_s']:.0f} s)")
     record["done"] = len(record["generations"]) == config.generations
-    write_text(record_path, json.dumps(record, indent=1) + "\n")
+    if not record_path.exists():  # a fit of no generation (none asked): its configuration, to resume from
+        write_text(record_path, json.dumps(record, indent=1) + "\n")
     return record
 
 

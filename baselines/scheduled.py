@@ -16,10 +16,12 @@ feature ``f_i``                           what it reads                   centre
                                                                           0.81-1.13 in pipes
 ``(nu_est - 0.28) / 0.08``                the helix's pitch (rad/joint)   0.24-0.42 round poles, 0.18-0.25
                                                                           in pipes
-``tanh(A_dot_est / 0.03)``                a wrap that loosens or          -0.05 to 0.06 rad/s (1st-99th
-                                          tightens (rad/s): a change      percentile), 0.03 at the 90th
-``tanh((s - 0.9) / 0.1)``, ``s =          how fast it rolls the way it    0.74-1.04 rad/s, median 0.91
-phi_dot_est (1 - 2 wall)``                climbs (rad/s): held, stalled
+``tanh(A_dot_est / 0.03)``                a wrap that loosens or          -0.05 to 0.06 rad/s round poles,
+                                          tightens (rad/s): a change      -0.07 to 0.05 in pipes; 0.03 at
+                                                                          the 90th percentile
+``tanh((s - 0.9) / 0.1)``, ``s =          how fast it rolls the way it    0.74-1.04 rad/s round poles
+phi_dot_est (1 - 2 wall)``                climbs (rad/s): held, stalled   (median 0.92), 0.55-1.04 in pipes
+                                                                          (median 0.91; saturated below 0.7)
 ========================================  ==============================  ==================================
 
 The ranges are the 1st and 99th percentiles over the control steps of 12 draws of ``PoleFamily-v1``'s

@@ -1,10 +1,10 @@
 """Fit the scheduled rho by CMA-ES (issue 36), and draw a fit's law.
 
     python scripts/fit_schedule.py fit [--fits 0 1 2 3 4] [--generations 20] [--draws 12] [--population 11]
-                                       [--sigma 0.1] [--phase-reference command] [--workers 2] [--out baselines/schedule_fits]
+                                       [--sigma 0.1] [--phase-reference command] [--workers 2] [--out docs/sweeps/schedule_fits]
     python scripts/fit_schedule.py validate [--episodes 30] [--workers 2]    # every finished fit's law
     python scripts/fit_schedule.py ship                                       # -> baselines/scheduled_rho.json
-    python scripts/fit_schedule.py figure baselines/schedule_fits/fit-0/fit.json [--to docs/evaluation/scheduled_rho.png]
+    python scripts/fit_schedule.py figure docs/sweeps/schedule_fits/fit-0/fit.json [--to docs/evaluation/scheduled_rho.png]
 
 ``fit`` runs each fit of ``--fits`` in turn, in ``--out/fit-<k>/`` (:func:`baselines.schedule_fit.run_fit`):
 every generation plays ``--population`` laws on the same ``--draws`` draws of the family's ``train`` split,
@@ -31,6 +31,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+#: The fits' records: results beside the sweeps', outside the packages (whose .json files are part of the code
+#: digest that the journals and the sweeps' stale-trial check read, so a fit must not change it every generation).
+FITS = ROOT / "docs" / "sweeps" / "schedule_fits"
 
 from baselines import SCHEDULED_RHO  # noqa: E402
 from baselines.schedule_fit import (  # noqa: E402
@@ -103,7 +106,7 @@ def main(argv=None) -> None:
     f.add_argument("--sigma", type=float, default=0.1)
     f.add_argument("--phase-reference", choices=("command", "estimate"), default="command")
     f.add_argument("--workers", type=int, default=2)
-    f.add_argument("--out", type=Path, default=ROOT / "baselines" / "schedule_fits",
+    f.add_argument("--out", type=Path, default=FITS,
                    help="the fits' records (small JSON, committed: the next session resumes from them)")
     v = sub.add_parser("validate", help="every finished fit's law on the validation split")
     v.add_argument("--episodes", type=int, default=30, help="validation seeds per part (poles, pipes)")
@@ -111,7 +114,7 @@ def main(argv=None) -> None:
     s = sub.add_parser("ship", help="the law of the best validated fit, into --to")
     s.add_argument("--to", type=Path, default=SCHEDULED_RHO)
     for p in (v, s):
-        p.add_argument("--out", type=Path, default=ROOT / "baselines" / "schedule_fits", help="the fits' records")
+        p.add_argument("--out", type=Path, default=FITS, help="the fits' records")
     g = sub.add_parser("figure", help="draw a fit's final law")
     g.add_argument("record", help="a fit's fit.json")
     g.add_argument("--to", type=Path, default=ROOT / "docs" / "evaluation" / "scheduled_rho.png")

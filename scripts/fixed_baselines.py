@@ -199,7 +199,7 @@ def main(argv=None) -> None:
     t.add_argument("--seeds", type=int, default=10, help="evaluation seeds per named context (and x2)")
     t.add_argument("--test-seeds", type=int, default=20, help="evaluation draws per test split")
     t.add_argument("--bootstrap-seed", type=int, default=0)
-    t.add_argument("--schedule-fits", type=Path, default=ROOT / "baselines" / "schedule_fits",
+    t.add_argument("--schedule-fits", type=Path, default=ROOT / "docs" / "sweeps" / "schedule_fits",
                    help="the scheduled rho's fits (each finished fit's law a run of its row; none: no row)")
     r = sub.add_parser("replot", help="the profile again from --out's fixed_baselines.json")
     r.add_argument("--out", type=Path, default=OUT)

@@ -24,8 +24,9 @@ of one beside seed ``k`` of the other), and the paired figures use that:
   the exact two-sided p-value of a fair split between the two;
 * :func:`paired_difference_interval`: the difference of two success rates on common seeds with Newcombe's
   score interval for paired proportions, which stays an interval when either rate is 0 or 1;
-* :func:`independent_difference_interval`: the same difference for outcomes that are not paired (the pooled
-  episodes of several runs), with Newcombe's square-and-add interval of two Wilson intervals;
+* :func:`independent_difference_interval` and :func:`rate_difference_interval`: the same difference for two
+  independent samples (or two rates over a number of draws), with Newcombe's square-and-add interval of two
+  Wilson intervals;
 * :func:`paired_bootstrap`: the mean over seeds of the per-seed difference (of successes or of returns), with
   a bootstrap over the seeds, each drawn seed taken for both policies at once;
 * :func:`stratified_paired_interval`: the same difference over runs, with a bootstrap that redraws, per
@@ -302,7 +303,7 @@ def paired_difference_interval(x, y, confidence: float = 0.95, *,
 def independent_difference_interval(x, y, confidence: float = 0.95) -> tuple[float, float, float]:
     """``(difference, low, high)``: the difference ``p_x - p_y`` of the success rates of two independent
     samples of binary outcomes (1-D, of any two sizes), with Newcombe's hybrid score interval for independent
-    proportions.
+    proportions (:func:`rate_difference_interval` of the two samples' rates and sizes).
 
     R. G. Newcombe, "Interval estimation for the difference between independent proportions: comparison of
     eleven methods", Statistics in Medicine 17 (1998) 873-890, method 10.  With Wilson intervals ``(l_x,
@@ -312,17 +313,27 @@ def independent_difference_interval(x, y, confidence: float = 0.95) -> tuple[flo
         high = D + sqrt((u_x - p_x)^2 + (p_y - l_y)^2)
 
     the paired interval of :func:`paired_difference_interval` with ``phi = 0``.  It stays an interval where
-    both samples succeed every time: then ``low = -(1 - l_x)``, about -0.071 for 50 of 50 against 50 of 50
-    and -0.015 for 250 of 250, so it is how many episodes show no failure that bounds the difference there.
-    The limits lie in [-1, 1]."""
+    both samples succeed every time: then ``low = -(1 - l_x)``, about -0.28 for 10 of 10 against 10 of 10 and
+    -0.071 for 50 of 50 against 50 of 50.  The limits lie in [-1, 1]."""
     a, b = _binary(x, "x"), _binary(y, "y")
+    return rate_difference_interval(float(a.mean()), a.size, float(b.mean()), b.size, confidence)
+
+
+def rate_difference_interval(p_x: float, n_x: int, p_y: float, n_y: int,
+                             confidence: float = 0.95) -> tuple[float, float, float]:
+    """``(difference, low, high)``: :func:`independent_difference_interval` from two success rates in [0, 1]
+    and the numbers of independent draws behind them (``n >= 1``).  A rate may be a mean of several runs'
+    outcomes on the same ``n`` draws (a fraction of a success per draw): the Wilson limits take ``p n``
+    successes in ``n``, so the runs count as the draws they share, not as more draws."""
     z = _z(confidence)
-    px, py = a.mean(), b.mean()
-    lx, ux = wilson(int(a.sum()), a.size, z)
-    ly, uy = wilson(int(b.sum()), b.size, z)
-    difference = float(px - py)
-    below = math.sqrt((px - lx) ** 2 + (uy - py) ** 2)
-    above = math.sqrt((ux - px) ** 2 + (py - ly) ** 2)
+    for name, p, n in (("p_x", p_x, n_x), ("p_y", p_y, n_y)):
+        if not (0 <= p <= 1 and n >= 1):
+            raise ValueError(f"{name} must be a rate in [0, 1] of n >= 1 draws, got {p!r} of {n!r}")
+    lx, ux = wilson(min(p_x * n_x, n_x), n_x, z)
+    ly, uy = wilson(min(p_y * n_y, n_y), n_y, z)
+    difference = float(p_x - p_y)
+    below = math.sqrt((p_x - lx) ** 2 + (uy - p_y) ** 2)
+    above = math.sqrt((ux - p_x) ** 2 + (p_y - ly) ** 2)
     return difference, max(-1.0, difference - below), min(1.0, difference + above)
 
 

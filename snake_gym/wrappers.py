@@ -71,6 +71,10 @@ class ResidualAction(gym.ActionWrapper):
             if getattr(u, key) != value:
                 raise ValueError(f"the baseline {self.baseline!r} needs {key}={value!r} but the environment has "
                                  f"{getattr(u, key)!r}: make it with gym.make(..., **baseline.env_kwargs)")
+        if not isinstance(getattr(self.baseline, "action", None), np.ndarray):
+            raise ValueError(f"the baseline {self.baseline!r} has no constant action to add a residual to (the "
+                             "scheduled rho's offsets change with the observation): a residual's base is a fixed "
+                             "offset or one of the paper's controllers")
         self.base = self.baseline.action.astype(np.float32)
 
     def action(self, action):

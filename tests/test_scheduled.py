@@ -186,6 +186,9 @@ def test_an_interrupted_fit_resumes_from_its_record_to_the_same_last_bit(tmp_pat
     resumed = run_fit(config, tmp_path / "cut", evaluate_population=made_up, log=lambda line: None)
     assert resumed["generations"] == whole["generations"] and resumed["final"] == whole["final"]
     assert len(resumed["made_by"]) == 2
+    before = (tmp_path / "cut" / "fit-1" / "fit.json").read_bytes()
+    again = run_fit(config, tmp_path / "cut", evaluate_population=made_up, log=lambda line: None)
+    assert again["done"] and (tmp_path / "cut" / "fit-1" / "fit.json").read_bytes() == before  # nothing written
     other = FitConfig(fit=1, generations=6, draws=8, population=7)
     with pytest.raises(ValueError, match="is a fit of"):
         run_fit(other, tmp_path / "cut", evaluate_population=made_up, log=lambda line: None)
@@ -271,3 +274,17 @@ def test_the_shipped_law_joins_the_main_job_the_headline_and_the_resolver_and_no
     assert np.array_equal(resolved.theta, law.theta)
     assert ("scheduled rho", "fixed rho (family)") in HEADLINE_PAIRS
     assert ("learned: family_ppo", "scheduled rho") in HEADLINE_PAIRS
+
+
+def test_the_scheduled_rho_is_refused_as_a_residuals_base_with_the_reason():
+    import gymnasium as gym
+
+    from snake_gym.wrappers import ResidualAction
+
+    law = ScheduledRho.constant(0.1, 0.05)
+    env = gym.make("SnakeGym/PoleClimb-v2", **law.env_kwargs)
+    try:
+        with pytest.raises(ValueError, match="no constant action"):
+            ResidualAction(env, baseline=law)
+    finally:
+        env.close()

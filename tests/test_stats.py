@@ -226,6 +226,16 @@ def test_the_independent_difference_interval_is_the_formula_and_bounds_ties_by_t
         assert -1 <= got[1] <= got[0] <= got[2] <= 1
     for n, low in ((10, -0.2775), (50, -0.0713), (250, -0.0151)):  # all succeed, n episodes each
         assert stats.independent_difference_interval(np.ones(n), np.ones(n))[1] == pytest.approx(low, abs=1e-4)
+    # from rates: a mean over runs on the same draws counts those draws, fractions of a success included
+    assert stats.rate_difference_interval(0.8, 70, 0.6, 80) == pytest.approx(
+        stats.independent_difference_interval(binary(56, 70), binary(48, 80)))
+    assert stats.rate_difference_interval(0.55, 20, 0.5, 20) == pytest.approx(independent_by_hand(11, 20, 10, 20))
+    between = stats.rate_difference_interval(0.525, 20, 0.5, 20)  # 10.5 successes of 20
+    assert between[0] == pytest.approx(0.025) and between[1] < between[0] < between[2]
+    with pytest.raises(ValueError, match="rate in"):
+        stats.rate_difference_interval(1.2, 10, 0.5, 10)
+    with pytest.raises(ValueError, match="rate in"):
+        stats.rate_difference_interval(0.5, 0, 0.5, 10)
     with pytest.raises(ValueError, match="binary"):
         stats.independent_difference_interval([0.5, 1], [1])
     with pytest.raises(ValueError, match="at least one"):

@@ -156,7 +156,7 @@ def test_the_paired_verdict_over_runs_is_the_stratified_bootstrap_and_flips_with
     import numpy as np
 
     from snake_gym.comparison.paired import paired_over_runs, paired_runs_table
-    from snake_gym.stats import stratified_paired_interval
+    from snake_gym.stats import rate_difference_interval, stratified_paired_interval
 
     rng = np.random.default_rng(0)
     base = (rng.random((5, 20)) < 0.5).astype(float)  # five runs of a baseline near 50 %
@@ -166,9 +166,12 @@ def test_the_paired_verdict_over_runs_is_the_stratified_bootstrap_and_flips_with
                 "base": {"T": {"seeds": seeds, "runs": base.tolist()}}}
     good = paired_over_runs(outcomes, "good", "base", ["T"], rng=np.random.default_rng(3))["T"]
     d, low, high = stratified_paired_interval(np.ones((1, 1, 20)), base[:, None, :], rng=np.random.default_rng(3))
-    assert (good["difference"], good["low"], good["high"]) == (d, low, high)
+    _, seeds_low, seeds_high = rate_difference_interval(1.0, 20, float(base.mean()), 20)
+    assert good["difference"] == d and good["bootstrap"] == [low, high]
+    assert good["seeds_interval"] == [seeds_low, seeds_high]
+    assert (good["low"], good["high"]) == (min(low, seeds_low), max(high, seeds_high))  # the wider of the two
     assert good["baseline_success"] == base.mean() and good["runs"] == [1, 5] and good["seeds"] == 20
-    assert good["test"] == "superiority" and good["met"] and good["interval"] == "stratified bootstrap"
+    assert good["test"] == "superiority" and good["met"]
     bad = paired_over_runs(outcomes, "bad", "base", ["T"], rng=np.random.default_rng(3))["T"]
     assert bad["difference"] < 0 and not bad["met"]
     lines = paired_runs_table({"T": good})
@@ -184,28 +187,34 @@ def test_the_paired_verdict_over_runs_is_the_stratified_bootstrap_and_flips_with
                          "a", "b", ["T"], rng=rng)
 
 
-def test_ties_in_every_episode_take_newcombes_bound_over_the_episodes_not_the_bootstraps_point():
+def test_the_verdict_over_runs_reads_newcombes_bound_over_the_seeds_where_the_bootstrap_collapses():
     import numpy as np
 
     from snake_gym.comparison.paired import paired_over_runs, paired_runs_table
-    from snake_gym.stats import independent_difference_interval, wilson
+    from snake_gym.stats import wilson
 
-    def tied(runs_a, runs_b, seeds):
-        s = list(range(seeds))
-        outcomes = {"a": {"T": {"seeds": s, "runs": np.ones((runs_a, seeds)).tolist()}},
-                    "b": {"T": {"seeds": s, "runs": np.ones((runs_b, seeds)).tolist()}}}
-        return outcomes, paired_over_runs(outcomes, "a", "b", ["T"], rng=np.random.default_rng(0))["T"]
+    def pair(a, b):
+        """``a`` and ``b``: runs x seeds of successes on the same seeds."""
+        seeds = list(range(np.shape(a)[1]))
+        outcomes = {"a": {"T": {"seeds": seeds, "runs": np.asarray(a, float).tolist()}},
+                    "b": {"T": {"seeds": seeds, "runs": np.asarray(b, float).tolist()}}}
+        return paired_over_runs(outcomes, "a", "b", ["T"], rng=np.random.default_rng(0))["T"]
 
-    outcomes, row = tied(1, 5, 10)
-    assert row["interval"].startswith("Newcombe") and row["test"] == "non-inferiority"
-    assert row["low"] == independent_difference_interval(np.ones(10), np.ones(50))[1]
-    assert row["low"] == pytest.approx(-(1 - wilson(10, 10)[0])) and not row["met"]  # one run of 10 seeds
-    assert "(Newcombe: every episode alike)" in paired_runs_table({"T": row})[2]
-    assert not tied(5, 5, 10)[1]["met"] and tied(5, 5, 50)[1]["met"]  # 50 of 50 each: -0.071; 250 of 250: -0.015
-    # one failure among the baseline's 50 episodes: the bootstrap again
-    outcomes["b"]["T"]["runs"][4][9] = 0.0
-    assert paired_over_runs(outcomes, "a", "b", ["T"], rng=np.random.default_rng(0))["T"]["interval"] == \
-        "stratified bootstrap"
+    # 10 of 10 against 9 of 10: no seed goes against the policy, so every resample is >= 0 and the bootstrap's
+    # lower bound is 0; Newcombe's over the 10 seeds is -0.19, and non-inferiority is not shown
+    row = pair(np.ones((1, 10)), [[1] * 9 + [0]])
+    assert row["bootstrap"][0] == 0.0 and row["low"] == row["seeds_interval"][0] == pytest.approx(-0.1895, abs=1e-4)
+    assert row["interval"] == "Newcombe over the seeds" and row["test"] == "non-inferiority" and not row["met"]
+    assert "(Newcombe over the seeds)" in paired_runs_table({"T": row})[2]
+    # ties in every episode: the bound is that of the seeds, however many runs share them
+    tied = pair(np.ones((1, 10)), np.ones((5, 10)))
+    assert tied["low"] == pytest.approx(-(1 - wilson(10, 10)[0])) and not tied["met"]
+    assert pair(np.ones((5, 10)), np.ones((5, 10)))["low"] == tied["low"]  # five runs are one run's evidence
+    assert not pair(np.ones((5, 50)), np.ones((5, 50)))["met"]  # 50 tied seeds: -0.071
+    assert pair(np.ones((1, 100)), np.ones((1, 100)))["met"]  # 100: -0.037
+    # a difference the seeds show clearly still shows: 100 % against 0 % on 10 seeds, +0.61
+    clear = pair(np.ones((2, 10)), np.zeros((3, 10)))
+    assert clear["test"] == "superiority" and clear["met"] and clear["low"] == pytest.approx(0.6075, abs=1e-4)
 
 
 def test_the_improvement_table_adds_each_rows_ceiling_without_moving_its_intervals():

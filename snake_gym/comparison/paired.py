@@ -18,9 +18,9 @@ from baselines import SCHEDULED_NAME
 from snake_gym.comparison.names import FAMILY_NAME, GENERALIST
 from snake_gym.comparison.verdicts import verdict
 from snake_gym.stats import (
-    independent_difference_interval,
     mcnemar_exact,
     paired_difference_interval,
+    rate_difference_interval,
     stratified_paired_interval,
 )
 
@@ -94,18 +94,24 @@ def paired_over_runs(outcomes: dict, policy: str, baseline: str, columns, *, rng
     """``{column: row}``: ``policy`` against ``baseline`` on each of ``columns`` over their runs and the seeds
     both played there, from ``outcomes`` (``{row: {column: {"seeds", "runs"}}}`` of successes:
     :func:`snake_gym.comparison.scores.run_outcomes`).  A row is ``{"runs": [policy's, baseline's], "seeds",
-    "policy_success", "baseline_success", "difference", "low", "high", "interval", "test", "met", "verdict"}``:
-    the success rates are the means over runs and common seeds, the interval the 95 % stratified bootstrap of
-    :func:`~snake_gym.stats.stratified_paired_interval` (runs of each resampled apart, one draw of seeds for
-    both), and the verdict that of :mod:`snake_gym.comparison.verdicts` on the baseline's mean success.
+    "policy_success", "baseline_success", "difference", "low", "high", "bootstrap", "seeds_interval",
+    "interval", "test", "met", "verdict"}``; the success rates are the means over runs and common seeds.
 
-    Where every episode of both rows on a column has the same outcome, every resample is that point, so
-    the bootstrap would claim non-inferiority from ties on a handful of seeds.  No seed is discordant there,
-    so the interval is instead Newcombe's for independent proportions over all the episodes of each row
-    (:func:`~snake_gym.stats.independent_difference_interval`; ``"interval"`` says which): it is the number of
-    episodes without a failure that bounds the difference.  One run of 10 seeds against any number gives a
-    lower bound of -0.28 (not met), five runs of 10 against five of 10 -0.071 (not met), five runs of 50
-    against five of 50 -0.015 (met).
+    Two intervals of the difference, and the verdict (:mod:`snake_gym.comparison.verdicts`, on the baseline's
+    mean success) reads the lower of their lower bounds (``low``; ``high`` the higher upper bound;
+    ``"interval"`` names the one whose lower bound it is):
+
+    * ``"bootstrap"``: the 95 % stratified bootstrap of :func:`~snake_gym.stats.stratified_paired_interval`
+      (the runs of each resampled apart, one draw of seeds for both), which carries the runs' variance;
+    * ``"seeds_interval"``: Newcombe's interval of the two rates (:func:`~snake_gym.stats.rate_difference_interval`)
+      over the number of common seeds: every run of both plays the same seeds, so the seeds are the
+      independent draws, however many runs there are (five identical runs are one run's evidence).
+
+    The bootstrap alone is not enough at the boundary: where the policy loses no seed to the baseline every
+    resample is >= 0 and its lower bound is 0 (10 of 10 against 9 of 10 would be "non-inferior"), and where
+    every episode of both is alike it is a point.  Newcombe's bound stays below: 10 of 10 against 9 of 10 gives
+    -0.19, 50 tied seeds -0.071, both not met; so with 50 seeds ties cannot show non-inferiority, and a
+    difference the seeds show clearly (100 % against 0 % on 10 seeds: +0.61) still shows superiority.
 
     Raises:
         KeyError: ``policy`` or ``baseline`` has no outcomes on a column.
@@ -122,17 +128,15 @@ def paired_over_runs(outcomes: dict, policy: str, baseline: str, columns, *, rng
             raise ValueError(f"{column!r}: {policy!r} and {baseline!r} share no seed")
         x = np.asarray(a["runs"], dtype=float)[:, [a["seeds"].index(s) for s in common]]
         y = np.asarray(b["runs"], dtype=float)[:, [b["seeds"].index(s) for s in common]]
-        difference, low, high = stratified_paired_interval(x[:, None, :], y[:, None, :], rng=rng)
-        interval = "stratified bootstrap"
-        if np.unique(np.concatenate([x.ravel(), y.ravel()])).size == 1:
-            # every episode of both alike: the bootstrap's interval is a point and measures nothing, and no
-            # seed is discordant; the bound is how many episodes of each show no other outcome
-            difference, low, high = independent_difference_interval(x.ravel(), y.ravel())
-            interval = "Newcombe (every episode alike)"
+        difference, boot_low, boot_high = stratified_paired_interval(x[:, None, :], y[:, None, :], rng=rng)
+        _, seeds_low, seeds_high = rate_difference_interval(float(x.mean()), len(common), float(y.mean()), len(common))
+        low, high = min(boot_low, seeds_low), max(boot_high, seeds_high)
         v = verdict(float(y.mean()), max(-1.0, min(1.0, low)))
         out[column] = {"runs": [x.shape[0], y.shape[0]], "seeds": len(common), "policy_success": float(x.mean()),
                        "baseline_success": float(y.mean()), "difference": difference, "low": low, "high": high,
-                       "interval": interval, "test": v.test, "met": v.met, "verdict": v.text}
+                       "bootstrap": [boot_low, boot_high], "seeds_interval": [seeds_low, seeds_high],
+                       "interval": "stratified bootstrap" if boot_low <= seeds_low else "Newcombe over the seeds",
+                       "test": v.test, "met": v.met, "verdict": v.text}
     return out
 
 
@@ -143,7 +147,7 @@ def paired_runs_table(rows: dict) -> list[str]:
     for column, r in rows.items():
         lines.append(f"| {column} | {r['runs'][0]}, {r['runs'][1]} x {r['seeds']} | {100 * r['policy_success']:.0f} | "
                      f"{100 * r['baseline_success']:.0f} | {100 * r['difference']:+.0f} [{100 * r['low']:+.0f}, "
-                     f"{100 * r['high']:+.0f}]{'' if r['interval'] == 'stratified bootstrap' else ' (Newcombe: every episode alike)'}"
+                     f"{100 * r['high']:+.0f}]{'' if r['interval'] == 'stratified bootstrap' else ' (Newcombe over the seeds)'}"
                      f" | {r['test']} | {'**met**' if r['met'] else 'not met'} |")
     return lines
 
@@ -161,8 +165,10 @@ def paired_runs_lines(record: dict, pairs, columns) -> list[str]:
         return lines + ["This record keeps no per-seed successes (made before issue 35): no paired verdict."]
     rng = np.random.default_rng([record["bootstrap_seed"], 2])
     lines += ["Per context, the policy's success less the baseline's over both rows' runs and the seeds they "
-              "share, with a 95 % stratified paired bootstrap interval (`snake_gym.stats."
-              "stratified_paired_interval`: the runs of each resampled apart, one draw of seeds for both). The "
+              "share. The interval is the wider of a 95 % stratified paired bootstrap (`snake_gym.stats."
+              "stratified_paired_interval`: the runs of each resampled apart, one draw of seeds for both) and "
+              "Newcombe's interval of the two rates over the common seeds (`rate_difference_interval`: the runs "
+              "share their seeds, so the seeds are the independent draws), marked where it is the second. The "
               "verdict (`snake_gym.comparison.verdicts`) asks non-inferiority (lower bound above -5 points) where "
               "the baseline succeeds >= 90 %, superiority (above 0) below."]
     for policy, baseline in pairs:
