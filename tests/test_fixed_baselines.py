@@ -169,3 +169,8 @@ def test_every_committed_selection_run_searched_the_whole_grid_on_seeds_of_its_o
     assert record["family"]["spread"] == winners_spread(family)
     for entry in record["per_task"].values():
         assert entry.get("spread", winners_spread(entry["runs"])) == winners_spread(entry["runs"])
+    # every named task has its five runs, run 0 the grid search and runs 1-4 the whole grid again
+    from baselines.selection import SELECTION_RUNS
+
+    assert len(record["per_task"]) == 9
+    assert all([r["run"] for r in e["runs"]] == list(range(SELECTION_RUNS)) for e in record["per_task"].values())
