@@ -188,9 +188,6 @@ def run_fit(config: FitConfig, folder, *, workers: int = 1, evaluate_population=
         log(f"fit {config.fit} generation {generation}: best {best['success_rate']:.0%} "
             f"(return {best['mean_return']:.1f}), population mean success "
             f"{np.mean([c['success_rate'] for c in candidates]):.0%} ({record['generations'][-1]['wall_s']:.0f} s)")
-    record["done"] = len(record["generations"]) == config.generations
-    if not record_path.exists():  # a fit of no generation (none asked): its configuration, to resume from
-        write_text(record_path, json.dumps(record, indent=1) + "\n")
     return record
 
 
@@ -207,16 +204,10 @@ SHIP_RULE = ("the fit of the highest validation success (the family's validation
 
 
 def fit_records(folder) -> list[dict]:
-    """The finished fits' records under ``folder`` (``fit-<k>/fit.json`` with ``done``), by fit.
-
-    Raises:
-        SystemExit: no finished fit there.
-    """
+    """The finished fits' records under ``folder`` (``fit-<k>/fit.json`` with ``done``), by fit; none if
+    there is none."""
     records = [json.loads(p.read_text()) for p in sorted(Path(folder).glob("fit-*/fit.json"))]
-    done = sorted((r for r in records if r.get("done")), key=lambda r: r["config"]["fit"])
-    if not done:
-        raise SystemExit(f"{folder}: no finished fit (scripts/fit_schedule.py fit)")
-    return done
+    return sorted((r for r in records if r.get("done")), key=lambda r: r["config"]["fit"])
 
 
 def validate_fits(records: list[dict], episodes: int, *, workers: int = 1) -> list[dict]:

@@ -45,7 +45,7 @@ from baselines.schedule_fit import (  # noqa: E402
     validate_fits,
 )
 from snake_gym.atomic_files import write_text  # noqa: E402
-from snake_gym.provenance import commit, stack  # noqa: E402
+from snake_gym.comparison.validation import summary_line, validation_record  # noqa: E402
 from baselines.scheduled import schedule_figure  # noqa: E402
 
 
@@ -66,15 +66,21 @@ def fit(args) -> None:
 
 def validate(args) -> None:
     started = time.perf_counter()
-    records = fit_records(args.out)
+    records = finished(args.out)
     scores = validate_fits(records, args.episodes, workers=args.workers)
-    record = {"command": "python scripts/fit_schedule.py " + shlex.join(sys.argv[1:]), "commit": commit(),
-              "stack": stack(), "episodes_per_part": args.episodes, "fits": scores,
-              "wall_s": round(time.perf_counter() - started, 1)}
+    record = validation_record("python scripts/fit_schedule.py " + shlex.join(sys.argv[1:]), scores, "fits",
+                               args.episodes, round(time.perf_counter() - started, 1))
     write_text(args.out / "validation.json", json.dumps(record, indent=1) + "\n")
     for s in scores:
-        print(f"fit {s['fit']}: validation success {s['success']:.3f} (poles {s['validation poles']['success']:.2f}, "
-              f"pipes {s['validation pipes']['success']:.2f})")
+        print(summary_line(f"fit {s['fit']}", s))
+
+
+def finished(folder) -> list[dict]:
+    """The finished fits under ``folder``; exits with a message where there is none."""
+    records = fit_records(folder)
+    if not records:
+        raise SystemExit(f"{folder}: no finished fit (scripts/fit_schedule.py fit)")
+    return records
 
 
 def ship(args) -> None:
@@ -82,7 +88,7 @@ def ship(args) -> None:
     if not path.is_file():
         raise SystemExit(f"{path} does not exist: run `validate` first (ship reads the validation split only)")
     try:
-        shipped = shipped_law(fit_records(args.out), json.loads(path.read_text()))
+        shipped = shipped_law(finished(args.out), json.loads(path.read_text()))
     except ValueError as err:
         raise SystemExit(str(err)) from None
     write_text(args.to, json.dumps(shipped, indent=1) + "\n")

@@ -158,14 +158,12 @@ def validate(args) -> None:
     started = time.perf_counter()
     runs = training_runs(args.runs)
     scores = validation.evaluate_validation(runs, args.episodes, journals=args.out / ".journal", workers=args.workers)
-    record = {"command": "python scripts/generalist.py " + shlex.join(sys.argv[1:]), "commit": commit(),
-              "stack": stack(), "episodes_per_part": args.episodes, "runs": scores,
-              "wall_s": time.perf_counter() - started}
+    record = validation.validation_record("python scripts/generalist.py " + shlex.join(sys.argv[1:]), scores, "runs",
+                                          args.episodes, time.perf_counter() - started)
     args.out.mkdir(parents=True, exist_ok=True)
     write_text(args.out / "generalist_validation.json", json.dumps(record, indent=1) + "\n")
     for s in scores:
-        print(f"seed {s['seed']}: validation success {s['success']:.3f} (poles "
-              f"{s['validation poles']['success']:.2f}, pipes {s['validation pipes']['success']:.2f})")
+        print(validation.summary_line(f"seed {s['seed']}", s))
 
 
 def ship(args) -> None:

@@ -102,11 +102,7 @@ def scheduled_runs(folder) -> dict:
     (:func:`baselines.schedule_fit.fit_records`), none if there is none."""
     from baselines.schedule_fit import fit_records, final_law
 
-    try:
-        records = fit_records(folder)
-    except SystemExit:
-        return {}
-    return {f"{SCHEDULED_NAME}: fit {r['config']['fit']}": final_law(r) for r in records}
+    return {f"{SCHEDULED_NAME}: fit {r['config']['fit']}": final_law(r) for r in fit_records(folder)}
 
 
 def make_record(cols, episodes: dict, rows: dict, selection: dict, *, command: str, bootstrap_seed: int,

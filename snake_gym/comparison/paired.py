@@ -142,8 +142,9 @@ def paired_over_runs(outcomes: dict, policy: str, baseline: str, columns, *, rng
 
 def paired_runs_table(rows: dict) -> list[str]:
     """A pair's :func:`paired_over_runs` rows as Markdown lines, one per column."""
-    lines = ["| context | runs (policy, baseline) x seeds | policy % | baseline % | difference, points [95 % "
-             "stratified paired interval] | test | verdict |", "|---|---|---|---|---|---|---|"]
+    lines = ["| context | runs (policy, baseline) x seeds | policy % | baseline % | difference, points [95 %: "
+             "the wider of the stratified paired bootstrap and Newcombe's over the seeds] | test | verdict |",
+             "|---|---|---|---|---|---|---|"]
     for column, r in rows.items():
         lines.append(f"| {column} | {r['runs'][0]}, {r['runs'][1]} x {r['seeds']} | {100 * r['policy_success']:.0f} | "
                      f"{100 * r['baseline_success']:.0f} | {100 * r['difference']:+.0f} [{100 * r['low']:+.0f}, "

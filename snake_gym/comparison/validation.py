@@ -49,6 +49,21 @@ def run_scores(episodes: dict, name: str) -> dict:
     return out
 
 
+def validation_record(command: str, scores: list[dict], key: str, episodes: int, wall_s: float) -> dict:
+    """A validation record as ``validate`` writes it: the command, provenance, episodes per part, the scored
+    entries under ``key`` (``"runs"``, ``"fits"``) and the wall time (s)."""
+    from snake_gym.provenance import commit, stack
+
+    return {"command": command, "commit": commit(), "stack": stack(), "episodes_per_part": episodes, key: scores,
+            "wall_s": wall_s}
+
+
+def summary_line(label: str, scores: dict) -> str:
+    """One entry's validation figures in a line: ``"<label>: validation success 0.833 (poles 0.90, pipes 0.70)"``."""
+    return (f"{label}: validation success {scores['success']:.3f} (poles {scores['validation poles']['success']:.2f}, "
+            f"pipes {scores['validation pipes']['success']:.2f})")
+
+
 def evaluate_validation(runs, episodes: int = VALIDATION_EPISODES, *, journals, workers: int) -> list[dict]:
     """Every training run (:func:`snake_gym.comparison.runs.training_runs`) on the validation split's two
     parts, ``episodes`` validation seeds each (journalled, so an interrupted evaluation resumes): a list of
@@ -101,4 +116,4 @@ def shipped_record(record: dict, runs, chosen: int) -> dict:
                            "command": record["command"]}}
 
 
-__all__ = ["same_runs", "shipped_record", "SHIP_RULE", "VALIDATION_EPISODES", "VALIDATION_TASKS", "evaluate_validation", "median_run", "run_scores"]
+__all__ = ["summary_line", "validation_record", "same_runs", "shipped_record", "SHIP_RULE", "VALIDATION_EPISODES", "VALIDATION_TASKS", "evaluate_validation", "median_run", "run_scores"]
