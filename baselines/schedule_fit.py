@@ -15,7 +15,9 @@ provenance and every generation's candidates with their scores (small: the recor
 is the fit's whole state: run again with the same configuration, the fit makes the strategy again by telling
 it each recorded generation (the candidates played and their scores; JSON keeps every float exactly) and
 goes on.  CMA-ES's generator is reseeded before each generation's draws from the fit's seeds, so an
-interrupted fit ends where an uninterrupted one does, bit for bit (``tests/test_scheduled.py``).  The law a fit gives is its distribution's final mean (``fit.json``'s
+interrupted fit ends where an uninterrupted one does, bit for bit (``tests/test_scheduled.py``).  Asked
+for more generations than it holds, a finished fit goes on in the same way: a fit of 11 generations extended
+to 20 is the fit of 20.  The law a fit gives is its distribution's final mean (``fit.json``'s
 ``final``); which fit's law ships is chosen on the validation split, as every other choice.
 """
 
@@ -83,10 +85,11 @@ class FitConfig:
     draws: int
     #: Candidates per generation (CMA-ES's lambda; its default for 12 parameters is 11).
     population: int
-    #: CMA-ES's initial step size, in the law's parameters (a tanh's argument).  0.1: at 0.5 and 0.2 nearly
-    #: every candidate of a first generation fell off (mean success 2 % and 8 %, the start's 67 % on the same
-    #: draws); at 0.1, 14 % and then 37 % in the second generation (docs/scheduled-rho.md, "A pilot").
-    sigma: float = 0.1
+    #: CMA-ES's initial step size, in the law's parameters (a tanh's argument).  0.02: on fit 0's first 12
+    #: draws, where the start succeeds on 8, a first generation's 11 laws succeeded on 2 %, 8 %, 14 %, 27 % and
+    #: 56 % of them on average at 0.5, 0.2, 0.1, 0.05 and 0.02, the best law on 25 %, 33 %, 42 %, 58 % and 83 %
+    #: (docs/scheduled-rho.md, "A pilot").  CMA-ES widens the step where the steps agree.
+    sigma: float = 0.02
     phase_reference: str = "command"
     #: The initial mean, the law's parameters flat (default: the best single fixed rho's, as a constant law).
     start: tuple = field(default=())
@@ -156,8 +159,16 @@ def run_fit(config: FitConfig, folder, *, workers: int = 1, evaluate_population=
              seed=FIT_SEED_START + FIT_SEED_STRIDE * config.fit)
     if record_path.exists():
         record = json.loads(record_path.read_text())
-        if record["config"] != settings:
+        same = {k: v for k, v in record["config"].items() if k != "generations"}
+        if same != {k: v for k, v in settings.items() if k != "generations"}:
             raise ValueError(f"{record_path} is a fit of {record['config']}, not of {settings}")
+        if len(record["generations"]) > config.generations:
+            raise ValueError(f"{record_path} has {len(record['generations'])} generations, more than the "
+                             f"{config.generations} asked for")
+        # more generations than the record's: the fit goes on, as the longer fit would have (its seeds and
+        # CMA-ES's reseeding depend on the generation only)
+        record["config"]["generations"] = config.generations
+        record["budget"].update(generations=config.generations, episodes=config.episodes)
         for done in record["generations"]:  # the strategy again, from what each generation played
             es.tell([(np.array(c["theta"]), -c["score"]) for c in done["candidates"]])
     else:

@@ -1,7 +1,7 @@
 """Fit the scheduled rho by CMA-ES (issue 36), and draw a fit's law.
 
-    python scripts/fit_schedule.py fit [--fits 0 1 2 3 4] [--generations 20] [--draws 12] [--population 11]
-                                       [--sigma 0.1] [--phase-reference command] [--workers 2] [--out docs/sweeps/schedule_fits]
+    python scripts/fit_schedule.py fit [--fits 0 1 2 3 4] [--generations 11] [--draws 12] [--population 11]
+                                       [--sigma 0.02] [--phase-reference command] [--workers 2] [--out docs/sweeps/schedule_fits]
     python scripts/fit_schedule.py validate [--episodes 30] [--workers 2]    # every finished fit's law
     python scripts/fit_schedule.py ship                                       # -> baselines/scheduled_rho.json
     python scripts/fit_schedule.py figure docs/sweeps/schedule_fits/fit-0/fit.json [--to docs/evaluation/scheduled_rho.png]
@@ -9,8 +9,9 @@
 ``fit`` runs each fit of ``--fits`` in turn, in ``--out/fit-<k>/`` (:func:`baselines.schedule_fit.run_fit`):
 every generation plays ``--population`` laws on the same ``--draws`` draws of the family's ``train`` split,
 seeds of the fit and generation of their own (20000 up), and writes the fit's record ``fit.json``, so that an
-interrupted fit resumes where it stopped when run again with the same arguments.  Its budget is
-``generations x population x draws`` episodes a fit (the defaults: 2640), printed before it starts.
+interrupted fit resumes where it stopped when run again with the same arguments, and a finished one goes on
+when given more ``--generations``.  Its budget is ``generations x population x draws`` episodes a fit (the
+defaults: 1452, about 27 min on 2 cores, so that five fit in issue 36's two hours), printed before it starts.
 ``validate`` plays every finished fit's law (its final mean) on the family's validation split, poles and pipes
 apart (``--episodes`` validation seeds each, 50000 up), into ``--out/validation.json``; ``ship`` reads only that
 record and writes the law of the highest validation success (:data:`baselines.schedule_fit.SHIP_RULE`) with
@@ -106,10 +107,10 @@ def main(argv=None) -> None:
     sub = parser.add_subparsers(dest="command", required=True)
     f = sub.add_parser("fit", help="run or resume fits, into --out/fit-<k>/fit.json")
     f.add_argument("--fits", type=int, nargs="+", default=[0, 1, 2, 3, 4])
-    f.add_argument("--generations", type=int, default=20)
+    f.add_argument("--generations", type=int, default=11)
     f.add_argument("--draws", type=int, default=12, help="family draws per law and generation")
     f.add_argument("--population", type=int, default=11, help="laws per generation (CMA-ES's lambda)")
-    f.add_argument("--sigma", type=float, default=0.1)
+    f.add_argument("--sigma", type=float, default=0.02, help="CMA-ES's initial step size (FitConfig.sigma)")
     f.add_argument("--phase-reference", choices=("command", "estimate"), default="command")
     f.add_argument("--workers", type=int, default=2)
     f.add_argument("--out", type=Path, default=FITS,

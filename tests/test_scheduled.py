@@ -194,6 +194,21 @@ def test_an_interrupted_fit_resumes_from_its_record_to_the_same_last_bit(tmp_pat
         run_fit(other, tmp_path / "cut", evaluate_population=made_up, log=lambda line: None)
 
 
+def test_a_finished_fit_given_more_generations_goes_on_as_the_longer_fit(tmp_path):
+    long = run_fit(FitConfig(fit=3, generations=5, draws=6, population=5), tmp_path / "long",
+                   evaluate_population=made_up, log=lambda line: None)
+    short = run_fit(FitConfig(fit=3, generations=2, draws=6, population=5), tmp_path / "short",
+                    evaluate_population=made_up, log=lambda line: None)
+    assert short["done"] and short["final"] != long["final"]
+    extended = run_fit(FitConfig(fit=3, generations=5, draws=6, population=5), tmp_path / "short",
+                       evaluate_population=made_up, log=lambda line: None)
+    assert extended["generations"] == long["generations"] and extended["final"] == long["final"]
+    assert extended["config"] == long["config"] and extended["budget"] == long["budget"] and extended["done"]
+    with pytest.raises(ValueError, match="5 generations, more than the 4"):
+        run_fit(FitConfig(fit=3, generations=4, draws=6, population=5), tmp_path / "short",
+                evaluate_population=made_up, log=lambda line: None)
+
+
 def test_the_command_line_fits_validates_ships_and_draws_the_law(tmp_path):
     """Two fits of two laws, one draw and one generation of the real family each (four episodes), the two laws
     on the validation split (four), the ship and the figure."""
