@@ -13,9 +13,10 @@ winners' spread over its runs (:func:`baselines.selection.winners_spread`).
 
 ``table`` evaluates every selection run's winner, the paper's three controllers (one run each: nothing is
 selected), the learned policies under ``--models`` (one training run each) and the scheduled rho's finished fits
-under ``--schedule-fits`` (each fit's law a run), on evaluation seeds 100000, 100001, ... (disjoint from every selection seed): the six named
-contexts and each at twice its duration (``--seeds`` episodes each), and the family's two test splits
-(``--test-seeds`` draws each).  It writes ``docs/evaluation/fixed_baselines.{md,json}`` and the performance
+under ``--schedule-fits`` (each fit's law a run), on evaluation seeds 100000, 100001, ... (disjoint from every
+selection seed): the nine named contexts and each at twice its duration (``--seeds`` episodes each), and the
+family's three test splits, ``test_interpolation``, ``test_extrapolation`` and ``test_pipe`` (``--test-seeds``
+draws each; a record made before issue 36 has the first two only).  It writes ``docs/evaluation/fixed_baselines.{md,json}`` and the performance
 profile ``docs/evaluation/fixed_baselines_profile.png``: success rate first, then normalised return, as IQM and
 mean over ``runs x contexts`` with 95 % stratified bootstrap intervals over runs (:mod:`snake_gym.stats`), and
 the grid table of each named context (return and success side by side: does the return rank as success does?).

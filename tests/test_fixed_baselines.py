@@ -92,9 +92,10 @@ def test_the_return_agrees_with_success_only_inside_the_wilson_interval():
 def test_the_tables_columns_and_groups():
     cols = fixed.fixed_columns(["PoleClimb", "PoleHeld"], 10, 20)
     assert [c.name for c in cols] == ["PoleClimb", "PoleHeld", "PoleClimb x2", "PoleHeld x2", "test_interpolation",
-                                      "test_extrapolation"]
+                                      "test_extrapolation", "test_pipe"]
     assert [fixed.group_of(c.name) for c in cols] == [c.group for c in cols]
-    assert [len(c.seeds) for c in cols] == [10, 10, 10, 10, 20, 20]
+    assert [len(c.seeds) for c in cols] == [10, 10, 10, 10, 20, 20, 20]
+    assert cols[-1].task.kwargs == {"contexts": "test_pipe"} and cols[-1].context is None
 
 
 def test_select_then_table_end_to_end_on_a_small_budget(tmp_path):
@@ -132,7 +133,7 @@ def test_select_then_table_end_to_end_on_a_small_budget(tmp_path):
                            capture_output=True, text=True, timeout=600)
     assert table.returncode == 0, table.stderr
     result = json.loads((out / "fixed_baselines.json").read_text())
-    assert result["columns"] == ["PoleClimb", "PoleClimb x2", "test_interpolation", "test_extrapolation"]
+    assert result["columns"] == ["PoleClimb", "PoleClimb x2", "test_interpolation", "test_extrapolation", "test_pipe"]
     assert result["runs"]["fixed rho (family)"] == 2 and result["runs"]["IV-B position compliance"] == 1
     per_task = result["success"]["fixed rho (per task)"]
     assert per_task[0][2] is None or per_task[0][2] != per_task[0][2]  # no entry on the test splits (NaN)
@@ -146,7 +147,8 @@ def test_select_then_table_end_to_end_on_a_small_budget(tmp_path):
     assert set(result["paired"]) == {"fixed rho (family) vs fixed rho (per task)",
                                      "IV-A curvature compliance vs fixed rho (family)",
                                      "scheduled rho vs fixed rho (family)"}  # no generalist here
-    assert result["runs"]["scheduled rho"] == 2 and len(result["success"]["scheduled rho"][0]) == 4
+    assert result["runs"]["scheduled rho"] == 2 and len(result["success"]["scheduled rho"][0]) == 5
+    assert "success, test_pipe (IQM; mean)" in text
     assert result["paired"]["scheduled rho vs fixed rho (family)"]["PoleClimb"]["runs"] == [2, 2]
     assert result["paired"]["fixed rho (family) vs fixed rho (per task)"]["PoleClimb"]["runs"] == [2, 2]
     assert "## Paired verdicts over runs" in text and "(ceiling " in text

@@ -9,7 +9,8 @@ belongs to (None for a family split) and its group.  The groups, in the tables' 
   later fails there;
 * ``physics step 1.25 ms`` and ``domain randomisation``: each with MuJoCo's step at 1.25 ms instead of 2.5,
   and under domain randomisation;
-* the family's splits (``train``, ``test_interpolation``, ``test_extrapolation``), drawn per episode.
+* the family's splits (``train``, ``test_interpolation``, ``test_extrapolation``, ``test_pipe``), drawn per
+  episode.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from snake_gym.evaluation import Task, evaluation_seeds
 VARIANTS = {"named x2": (" x2", None), "physics step 1.25 ms": (" (physics step 1.25 ms)", {"physics_dt": 0.00125}),
             "domain randomisation": (" (domain randomisation)", {"domain_randomization": True})}
 #: The family's splits, in the tables' order.
-SPLITS = ("train", "test_interpolation", "test_extrapolation")
+SPLITS = ("train", "test_interpolation", "test_extrapolation", "test_pipe")
 #: Every group, in the tables' order.
 GROUPS = ("named", *VARIANTS, *SPLITS)
 

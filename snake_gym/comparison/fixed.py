@@ -61,7 +61,7 @@ FIXED_PAIRS = ((FAMILY_NAME, PER_TASK_NAME), ("IV-A curvature compliance", FAMIL
 
 def fixed_columns(contexts, seeds: int, test_seeds: int):
     """The table's columns: each named context and each at twice its duration on ``seeds`` seeds, then the
-    family's two test splits on ``test_seeds`` draws."""
+    family's three test splits (:data:`TEST_SPLITS`) on ``test_seeds`` draws."""
     return columns(contexts, named_seeds=seeds, variants=("named x2",), variant_seeds=seeds, splits=TEST_SPLITS,
                    split_seeds=test_seeds)
 
@@ -144,8 +144,9 @@ def report(record: dict, tuned: dict, wall_s: float) -> list[str]:
              f"{seeds[0][0]}-{seeds[0][-1]} on each named context and at twice its duration, "
              f"{seeds[-1][0]}-{seeds[-1][-1]} on each test split; every selection seed is below 100000. "
              "The per-task fixed rho is told its task, so it has no entry on the test splits.", ""]
-    lines += group_table(success, col_groups, TABLE_GROUPS, record["runs"], rng=rng, summary=summary,
-                         first="baseline", labels=[f"success, {g} (IQM; mean)" for g in TABLE_GROUPS], missing="n/a")
+    groups = [g for g in TABLE_GROUPS if g in col_groups]  # a record made before test_pipe has no such column
+    lines += group_table(success, col_groups, groups, record["runs"], rng=rng, summary=summary,
+                         first="baseline", labels=[f"success, {g} (IQM; mean)" for g in groups], missing="n/a")
     lines += ["", "Normalised return on the six named contexts (0: the grid's worst point there, 1: the per-task "
               "fixed rho's first selection), IQM and mean with the same intervals:", ""]
     lines += normalised_table(normalised, rng=rng, summary=summary, first="baseline")
