@@ -1,7 +1,8 @@
 """Fixed baselines selected fairly, and the table that compares them over runs (issue 22).
 
     python scripts/fixed_baselines.py select [--episodes 16] [--workers 2]   # ~20 min on 2 cores
-    python scripts/fixed_baselines.py table [--seeds 10] [--test-seeds 20]   # ~12 min on 2 cores
+    python scripts/fixed_baselines.py table [--seeds 10] [--test-seeds 20]   # ~2 h on 2 cores (7000 s, nine contexts)
+    python scripts/fixed_baselines.py render                                 # the report again from its record
 
 ``select`` makes the selections of :mod:`baselines.selection` and writes them, run by run (an interrupted
 ``select`` resumes at the next run), to ``baselines/fixed_selection.json``: for the best single fixed rho,
@@ -184,6 +185,23 @@ def table(args) -> None:
     print("\n".join(lines))
 
 
+def render(args) -> None:
+    """The report again from ``--out``'s ``fixed_baselines.json`` (no episode is run): after a change of the
+    report's text, the record's derived figures and the Markdown as the library now makes them."""
+    path = args.out / "fixed_baselines.json"
+    if not path.is_file():
+        raise SystemExit(f"{path} does not exist: run `table` first")
+    out = json.loads(path.read_text())
+    selection = json.loads(args.selection.read_text())
+    lines = fixed.report(out, tuned_fixed_offsets(), out["wall_s"])
+    lines += ["", "The selections (`baselines/fixed_selection.json`): each run's winner and its budget.", "",
+              *fixed.selection_lines(fixed.selection_for(selection, [c for c in out["columns"] if fixed.group_of(c) == "named"])),
+              "", fixed.grid_agreement(tuned_fixed_offsets()), ""]
+    write_text(args.out / "fixed_baselines.md", "\n".join(lines) + "\n")
+    write_text(path, json.dumps(out, indent=1) + "\n")
+    print(f"wrote {args.out / 'fixed_baselines.md'} and {path}")
+
+
 def replot(args) -> None:
     """The profile again from ``fixed_baselines.json`` (no episode is run)."""
     fixed.profile(json.loads((args.out / "fixed_baselines.json").read_text()), args.out / "fixed_baselines_profile.png")
@@ -204,6 +222,9 @@ def main(argv=None) -> None:
                    help="the scheduled rho's fits (each finished fit's law a run of its row; none: no row)")
     r = sub.add_parser("replot", help="the profile again from --out's fixed_baselines.json")
     r.add_argument("--out", type=Path, default=OUT)
+    m = sub.add_parser("render", help="the report again from --out's fixed_baselines.json (no episode)")
+    m.add_argument("--out", type=Path, default=OUT)
+    m.add_argument("--selection", type=Path, default=SELECTION, help="the selections' record")
     t.add_argument("--out", type=Path, default=OUT, help="folder for the table, its record and the profile")
     t.add_argument("--models", type=Path, default=ROOT / "models",
                    help="learned policies to add, one run each (an empty folder: none)")
@@ -218,7 +239,7 @@ def main(argv=None) -> None:
                        help="the named contexts covered (default all nine)")
     args = parser.parse_args(argv)
     TASKS[:] = getattr(args, "tasks", TASKS)
-    {"select": select, "table": table, "replot": replot}[args.command](args)
+    {"select": select, "table": table, "replot": replot, "render": render}[args.command](args)
 
 
 if __name__ == "__main__":

@@ -147,7 +147,8 @@ def report(record: dict, tuned: dict, wall_s: float) -> list[str]:
     groups = [g for g in TABLE_GROUPS if g in col_groups]  # a record made before test_pipe has no such column
     lines += group_table(success, col_groups, groups, record["runs"], rng=rng, summary=summary,
                          first="baseline", labels=[f"success, {g} (IQM; mean)" for g in groups], missing="n/a")
-    lines += ["", "Normalised return on the six named contexts (0: the grid's worst point there, 1: the per-task "
+    n_named = sum(g == "named" for g in col_groups)
+    lines += ["", f"Normalised return on the {n_named} named contexts (0: the grid's worst point there, 1: the per-task "
               "fixed rho's first selection), IQM and mean with the same intervals:", ""]
     lines += normalised_table(normalised, rng=rng, summary=summary, first="baseline")
     lines += ["", f"Probability that the {FAMILY_NAME} improves on each other baseline in success rate, over "
