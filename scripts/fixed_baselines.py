@@ -174,15 +174,13 @@ def table(args) -> None:
     out = fixed.make_record(cols, episodes, rows, selection, command="python scripts/fixed_baselines.py "
                             + shlex.join(sys.argv[1:]), bootstrap_seed=args.bootstrap_seed,
                             learned={name: trained_on(entry.args[0]) for name, entry in found.items()})
-    lines = fixed.report(out, tuned_fixed_offsets(), time.perf_counter() - started)
-    lines += ["", "The selections (`baselines/fixed_selection.json`): each run's winner and its budget.", "",
-              *fixed.selection_lines(selection), "", fixed.grid_agreement(tuned_fixed_offsets()), ""]
     out["wall_s"] = time.perf_counter() - started
+    text = fixed.markdown(out, selection, tuned_fixed_offsets(), out["wall_s"])
     args.out.mkdir(parents=True, exist_ok=True)
-    write_text(args.out / "fixed_baselines.md", "\n".join(lines) + "\n")
+    write_text(args.out / "fixed_baselines.md", text)
     write_text(args.out / "fixed_baselines.json", json.dumps(out, indent=1) + "\n")
     fixed.profile(out, args.out / "fixed_baselines_profile.png")
-    print("\n".join(lines))
+    print(text, end="")
 
 
 def render(args) -> None:
@@ -192,12 +190,8 @@ def render(args) -> None:
     if not path.is_file():
         raise SystemExit(f"{path} does not exist: run `table` first")
     out = json.loads(path.read_text())
-    selection = json.loads(args.selection.read_text())
-    lines = fixed.report(out, tuned_fixed_offsets(), out["wall_s"])
-    lines += ["", "The selections (`baselines/fixed_selection.json`): each run's winner and its budget.", "",
-              *fixed.selection_lines(fixed.selection_for(selection, [c for c in out["columns"] if fixed.group_of(c) == "named"])),
-              "", fixed.grid_agreement(tuned_fixed_offsets()), ""]
-    write_text(args.out / "fixed_baselines.md", "\n".join(lines) + "\n")
+    text = fixed.markdown(out, json.loads(args.selection.read_text()), tuned_fixed_offsets(), out["wall_s"])
+    write_text(args.out / "fixed_baselines.md", text)
     write_text(path, json.dumps(out, indent=1) + "\n")
     print(f"wrote {args.out / 'fixed_baselines.md'} and {path}")
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import snake_gym
-from baselines import tuned_fixed_offsets
+from baselines import fixed_selection, tuned_fixed_offsets
 from snake_gym.comparison import fixed, generalist
 from snake_gym.comparison.columns import columns, main_job_tasks, scaled_task
 from snake_gym.comparison.names import (
@@ -87,6 +87,9 @@ def test_the_committed_fixed_baselines_tables_figures_come_again_from_its_matric
     assert same(record["summary"], committed["summary"])
     text = (EVALUATION / "fixed_baselines.md").read_text()
     assert all(line in text for line in lines[4:])  # every table line, below the provenance
+    again = copy.deepcopy(committed)
+    again["normalised_return_named"], again["summary"] = None, None
+    assert fixed.markdown(again, fixed_selection(), tuned_fixed_offsets(), committed["wall_s"]) == text  # the whole page
 
 
 # ------------------------------------------------------------------------------------------ the columns

@@ -176,3 +176,11 @@ def test_every_committed_selection_run_searched_the_whole_grid_on_seeds_of_its_o
 
     assert len(record["per_task"]) == 9
     assert all([r["run"] for r in e["runs"]] == list(range(SELECTION_RUNS)) for e in record["per_task"].values())
+
+
+def test_render_without_a_record_says_what_to_run(tmp_path):
+    """``render`` (the report again from a record; the Markdown itself is ``fixed.markdown``, which
+    ``tests/test_comparison.py`` checks against the committed record) refuses a folder with no record."""
+    missing = subprocess.run([sys.executable, str(SCRIPT), "render", "--out", str(tmp_path / "none")],
+                             capture_output=True, text=True, timeout=300)
+    assert missing.returncode != 0 and "run `table` first" in missing.stderr

@@ -168,6 +168,18 @@ def report(record: dict, tuned: dict, wall_s: float) -> list[str]:
     return lines
 
 
+def markdown(record: dict, selection: dict, tuned: dict, wall_s: float) -> str:
+    """``docs/evaluation/fixed_baselines.md`` from a record (:func:`make_record`): the :func:`report`, the
+    selections' table of ``selection`` (``baselines/fixed_selection.json``, cut to the record's named contexts)
+    and the grid's agreement of ``tuned`` (``baselines/fixed_offsets.json``).  Sets the record's derived
+    figures, as :func:`report` does."""
+    lines = report(record, tuned, wall_s)
+    named = [c for c in record["columns"] if group_of(c) == "named"]
+    lines += ["", "The selections (`baselines/fixed_selection.json`): each run's winner and its budget.", "",
+              *selection_lines(selection_for(selection, named)), "", grid_agreement(tuned), ""]
+    return "\n".join(lines) + "\n"
+
+
 def paired_lines(record: dict) -> list[str]:
     """The paired verdicts over runs of :data:`FIXED_PAIRS` on the named contexts, as Markdown lines
     (:func:`~snake_gym.comparison.paired.paired_runs_lines`; sets ``record["paired"]``)."""
