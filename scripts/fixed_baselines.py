@@ -21,6 +21,13 @@ draws each; a record made before issue 36 has the first two only).  It writes ``
 profile ``docs/evaluation/fixed_baselines_profile.png``: success rate first, then normalised return, as IQM and
 mean over ``runs x contexts`` with 95 % stratified bootstrap intervals over runs (:mod:`snake_gym.stats`), and
 the grid table of each named context (return and success side by side: does the return rank as success does?).
+``table --extend docs/evaluation/fixed_baselines.json`` makes the same table without playing again what a record
+of it made on the same stack holds (:func:`snake_gym.comparison.fixed.known_cells`): a row of as many runs (the
+fixed rows with the same winners), on a column of the same seeds.  It plays only the rest (a new row such as
+the scheduled rho's fits, a new column such as ``test_pipe``), after playing one cell of each row it takes
+again and refusing if that cell is not the record's to the last bit (a changed physics or policy).  Its record
+says which cells it took from which record; a table extended is tested equal, cell for cell, to the same
+table made whole.  After a change of the physics, run it whole.
 The tables are :mod:`snake_gym.comparison.fixed`; this is their command line.
 """
 
@@ -170,10 +177,26 @@ def table(args) -> None:
     found = named_learned_policies(args.models)
     others = {name: make() for name, make in PAPER_BASELINES.items()} | found
     scheduled = fixed.scheduled_runs(args.schedule_fits)
-    episodes, rows = fixed.evaluate_table(cols, selection, others, args.workers, started, scheduled=scheduled)
+    known, base = {}, None
+    if args.extend is not None:
+        if not args.extend.is_file():
+            raise SystemExit(f"{args.extend} does not exist: nothing to extend (run `table` without --extend)")
+        base = json.loads(args.extend.read_text())
+        _, rows = fixed.table_rows(selection, others, scheduled)
+        known = fixed.known_cells(base, cols, rows, selection, stack())
+        policies = fixed.table_policies(selection, others, scheduled)
+        checked = fixed.spot_check(base, known, cols, rows, policies, args.workers)
+        print(f"extending {args.extend}: {sum(map(len, known.values()))} cells of {len(known)} rows taken from it, "
+              f"one cell of each played again and found the same ({time.perf_counter() - started:.0f} s)", flush=True)
+    episodes, rows = fixed.evaluate_table(cols, selection, others, args.workers, started, scheduled=scheduled,
+                                          known=known)
     out = fixed.make_record(cols, episodes, rows, selection, command="python scripts/fixed_baselines.py "
                             + shlex.join(sys.argv[1:]), bootstrap_seed=args.bootstrap_seed,
                             learned={name: trained_on(entry.args[0]) for name, entry in found.items()})
+    if base is not None:
+        fixed.merge_known(out, base, known)
+        out["extends"] = [*base.get("extends", []), {k: base[k] for k in ("command", "commit", "date", "wall_s")}]
+        out["taken"] = {"cells": known, "checked": checked}
     out["wall_s"] = time.perf_counter() - started
     text = fixed.markdown(out, selection, tuned_fixed_offsets(), out["wall_s"])
     args.out.mkdir(parents=True, exist_ok=True)
@@ -212,6 +235,10 @@ def main(argv=None) -> None:
     t.add_argument("--seeds", type=int, default=10, help="evaluation seeds per named context (and x2)")
     t.add_argument("--test-seeds", type=int, default=20, help="evaluation draws per test split")
     t.add_argument("--bootstrap-seed", type=int, default=0)
+    t.add_argument("--extend", type=Path, default=None, metavar="RECORD",
+                   help="a record of this table (its fixed_baselines.json) made on this stack: take its cells "
+                        "and play only those it lacks (new rows, new columns), after playing one cell of each "
+                        "row again to check it")
     t.add_argument("--schedule-fits", type=Path, default=ROOT / "docs" / "sweeps" / "schedule_fits",
                    help="the scheduled rho's fits (each finished fit's law a run of its row; none: no row)")
     r = sub.add_parser("replot", help="the profile again from --out's fixed_baselines.json")

@@ -153,6 +153,60 @@ def test_select_then_table_end_to_end_on_a_small_budget(tmp_path):
     assert result["paired"]["fixed rho (family) vs fixed rho (per task)"]["PoleClimb"]["runs"] == [2, 2]
     assert "## Paired verdicts over runs" in text and "(ceiling " in text
     assert result["learned"] == {} and "## Learned policies" not in text
+    # the same table made by extending a record that lacks the scheduled rho and test_pipe: equal, cell for cell
+    base = _without(result, row="scheduled rho", column="test_pipe")
+    (tmp_path / "base.json").write_text(json.dumps(base))
+    extended_out = tmp_path / "extended"
+    extend = subprocess.run([sys.executable, str(SCRIPT), "table", "--seeds", "1", "--test-seeds", "1", "--out",
+                             str(extended_out), "--models", str(tmp_path / "no_models"), "--schedule-fits", str(fits),
+                             "--extend", str(tmp_path / "base.json"), *common],
+                            capture_output=True, text=True, timeout=600)
+    assert extend.returncode == 0, extend.stderr
+    extended = json.loads((extended_out / "fixed_baselines.json").read_text())
+    for key in ("columns", "seeds", "runs", "outcomes", "winners", "paired", "summary"):
+        assert extended[key] == result[key], key
+    for key in ("success", "mean_return", "normalised_return_named"):
+        assert json.dumps(extended[key]) == json.dumps(result[key]), key  # NaN where the full table has NaN
+    taken = extended["taken"]["cells"]
+    assert "scheduled rho" not in taken and "test_pipe" not in taken["IV-A curvature compliance"]
+    assert taken["fixed rho (family)"] == ["PoleClimb", "PoleClimb x2", "test_interpolation", "test_extrapolation"]
+    assert extended["taken"]["checked"]["fixed rho (per task)"] == "PoleClimb"
+    assert extended["extends"][-1]["commit"] == result["commit"]
+    assert "It extends the record made by" in (extended_out / "fixed_baselines.md").read_text()
+    # a record whose cell is not what this code plays is refused before any other episode
+    wrong = json.loads(json.dumps(base))
+    wrong["mean_return"]["IV-B position compliance"][0][0] += 1.0
+    (tmp_path / "wrong.json").write_text(json.dumps(wrong))
+    refused = subprocess.run([sys.executable, str(SCRIPT), "table", "--seeds", "1", "--test-seeds", "1", "--out",
+                              str(tmp_path / "refused"), "--models", str(tmp_path / "no_models"), "--schedule-fits",
+                              str(fits), "--extend", str(tmp_path / "wrong.json"), *common],
+                             capture_output=True, text=True, timeout=600)
+    assert refused.returncode != 0 and "'IV-B position compliance' on 'PoleClimb'" in refused.stderr
+    assert not (tmp_path / "refused").exists()
+
+
+def _without(record: dict, *, row: str, column: str) -> dict:
+    """A table's record as if made without ``row`` and ``column`` (an older record to extend)."""
+    out = json.loads(json.dumps(record))
+    j = out["columns"].index(column)
+    del out["columns"][j], out["seeds"][column]
+    for key in ("runs", "success", "mean_return", "outcomes", "normalised_return_named", "summary"):
+        out[key].pop(row, None)
+    for key in ("success", "mean_return"):
+        for runs in out[key].values():
+            for run in runs:
+                del run[j]
+    for cells in out["outcomes"].values():
+        cells.pop(column, None)
+    return out
+
+
+def test_a_record_of_another_stack_is_not_extended():
+    record = {"stack": {"python": "3.11.7", "packages": {"mujoco": "4.1.0"}, "blas": [], "numpy_simd": [],
+                        "torch_cpu_capability": None, "cpu": {}}}
+    now = {**record["stack"], "packages": {"mujoco": "4.2.0"}, "platform": "another kernel build"}
+    with pytest.raises(SystemExit, match="packages differ"):
+        fixed.known_cells(record, [], {}, {"family": {"runs": []}, "per_task": {}}, now)
 
 
 def test_every_committed_selection_run_searched_the_whole_grid_on_seeds_of_its_own():

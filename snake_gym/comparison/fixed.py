@@ -72,29 +72,155 @@ def group_of(name: str) -> str:
 
 
 def evaluate_table(cols, selection: dict, others: dict, workers: int, started_s: float,
-                   scheduled: dict | None = None) -> tuple[dict, dict]:
+                   scheduled: dict | None = None, known: dict | None = None) -> tuple[dict, dict]:
     """``(episodes, rows)``: the family rho's winners and ``others`` (policies of one run) on every column, the
     per-task rho's winners on their own contexts' (``selection``: ``baselines/fixed_selection.json``), and
     the scheduled rho's fits (``scheduled``: ``{name: law}``, each fit a run of its row, on every column); the
-    progress lines give the time since ``started_s`` (:func:`time.perf_counter`, s)."""
-    scheduled = dict(scheduled or {})
-    everywhere = point_policies(family_points(selection)) | others | scheduled
+    progress lines give the time since ``started_s`` (:func:`time.perf_counter`, s).  ``known``: ``{row:
+    [column names]}``, cells another record holds (:func:`known_cells`), whose episodes are not played: a
+    policy plays a column only where some row's run needs it there."""
+    everywhere, rows = table_rows(selection, others, scheduled)
+    needed = needed_cells(cols, rows, known or {})
     episodes: dict[tuple[str, str], list] = {}
     for seeds_kind in sorted({len(c.seeds) for c in cols}):
-        tasks = [c.task for c in cols if len(c.seeds) == seeds_kind]
-        seeds = next(list(c.seeds) for c in cols if len(c.seeds) == seeds_kind)
-        add_episodes(episodes, evaluate(everywhere, tasks, seeds, n_workers=workers))
-        print(f"evaluated {len(everywhere)} policies on {len(tasks)} columns ({time.perf_counter() - started_s:.0f} s)",
-              flush=True)
+        mine = [c for c in cols if len(c.seeds) == seeds_kind]
+        played = _play(everywhere, mine, needed, workers, episodes)
+        if played:
+            print(f"evaluated {played} policies on {len(mine)} columns ({time.perf_counter() - started_s:.0f} s)",
+                  flush=True)
     for context, points in per_task_points(selection).items():
-        mine = [c for c in cols if c.context == context]
-        add_episodes(episodes, evaluate(point_policies(points, context), [c.task for c in mine], list(mine[0].seeds),
-                                        n_workers=workers))
+        _play(point_policies(points, context), [c for c in cols if c.context == context], needed, workers, episodes)
     print(f"evaluated the per-task winners ({time.perf_counter() - started_s:.0f} s)", flush=True)
+    return episodes, rows
+
+
+def table_rows(selection: dict, others: dict, scheduled: dict | None = None) -> tuple[dict, dict]:
+    """``(everywhere, rows)``: the policies played on every column (the family rho's winners, ``others``, the
+    scheduled rho's fits) by name, and the table's rows (:mod:`snake_gym.comparison.runs`)."""
+    scheduled = dict(scheduled or {})
+    everywhere = point_policies(family_points(selection)) | others | scheduled
     rows = fixed_rows(selection) | own_rows(others)
     if scheduled:
         rows[SCHEDULED_NAME] = runs_row(list(scheduled))
-    return episodes, rows
+    return everywhere, rows
+
+
+def table_policies(selection: dict, others: dict, scheduled: dict | None = None) -> dict:
+    """Every policy of the table by name: :func:`table_rows`'s ``everywhere`` and the per-task winners."""
+    out = table_rows(selection, others, scheduled)[0]
+    for context, points in per_task_points(selection).items():
+        out |= point_policies(points, context)
+    return out
+
+
+def needed_cells(cols, rows: dict, known: dict) -> set[tuple[str, str]]:
+    """``{(policy, column name)}`` some run of ``rows`` needs played: every cell outside ``known`` (``{row:
+    [column names]}``)."""
+    out = set()
+    for row, run_policies in rows.items():
+        for c in cols:
+            if c.name in known.get(row, ()):
+                continue
+            out.update((p, c.name) for p in (f(c.name, c.context) for f in run_policies) if p is not None)
+    return out
+
+
+def _play(policies: dict, cols, needed: set, workers: int, episodes: dict) -> int:
+    """Play ``policies`` on ``cols`` (columns of one number of seeds) where ``needed``, into ``episodes``: one
+    :func:`evaluate` per set of policies a column needs (one call when every column needs them all); the number
+    of distinct policies played."""
+    groups: dict[tuple, list] = {}
+    for c in cols:
+        names = tuple(n for n in policies if (n, c.name) in needed)
+        if names:
+            groups.setdefault(names, []).append(c)
+    for names, mine in groups.items():
+        add_episodes(episodes, evaluate({n: policies[n] for n in names}, [c.task for c in mine], list(mine[0].seeds),
+                                        n_workers=workers))
+    return len({n for names in groups for n in names})
+
+
+#: What must be the same in two records' stacks (:func:`snake_gym.provenance.stack`) for one to take the
+#: other's episodes: every field but the platform's kernel build line (figures depend on the machine and the
+#: release, so the CPU, the BLAS kernels and the versions count).
+SAME_STACK = ("python", "packages", "blas", "numpy_simd", "torch_cpu_capability", "cpu")
+
+
+def known_cells(old: dict, cols, rows: dict, selection: dict, now_stack: dict) -> dict[str, list[str]]:
+    """``{row: [column names]}``: the cells of ``old`` (a record of this table) that a table of ``cols`` and
+    ``rows`` can take instead of playing them: a row of ``old`` with as many runs, and for the two fixed rows
+    the same selection winners; a column of ``old`` on the same seeds.  A row is trusted by its name
+    otherwise (the paper's controllers, a learned policy's folder name, a fit's number), which is why
+    :func:`spot_check` plays one cell of each such row again.
+
+    Raises:
+        SystemExit: ``old`` was made on another stack than ``now_stack`` (its fields :data:`SAME_STACK`).
+    """
+    differ = [k for k in SAME_STACK if old["stack"].get(k) != now_stack.get(k)]
+    if differ:
+        raise SystemExit(f"the record to extend was made on another stack ({', '.join(differ)} differ): its "
+                         "episodes may not be what this machine gives; run the table whole")
+    winners = {FAMILY_NAME: [point_name(p) for p in family_points(selection)],
+               PER_TASK_NAME: {n: [point_name(p) for p in ps] for n, ps in per_task_points(selection).items()}}
+    seeds = {c.name: [c.seeds[0], c.seeds[-1]] for c in cols}
+    out = {}
+    for row, run_policies in rows.items():
+        if old["runs"].get(row) != len(run_policies):
+            continue
+        if row == FAMILY_NAME and old["winners"].get(row) != winners[row]:
+            continue
+        if row == PER_TASK_NAME and any(old["winners"].get(row, {}).get(n) != ws for n, ws in winners[row].items()):
+            continue
+        names = [c.name for c in cols if old["seeds"].get(c.name) == seeds[c.name]]
+        if names:
+            out[row] = names
+    return out
+
+
+def spot_check(old: dict, known: dict, cols, rows: dict, policies: dict, workers: int) -> dict[str, str]:
+    """Play each known row's first run on its first known column again and compare it with ``old``: its
+    successes seed by seed and its mean return, to the last bit.  ``policies``: every policy of the table by
+    name.  Returns ``{row: column}`` checked.
+
+    Raises:
+        SystemExit: a replayed cell differs (the physics, a policy or the stack is not what made ``old``)."""
+    checks = {}
+    for row, names in known.items():
+        c = next(c for c in cols if c.name == names[0])
+        policy = rows[row][0](c.name, c.context)
+        if policy is not None:
+            checks[row] = (c, policy)
+    episodes: dict = {}
+    for c in {id(c): c for c, _ in checks.values()}.values():
+        mine = {p: policies[p] for row, (cc, p) in checks.items() if cc is c}
+        add_episodes(episodes, evaluate(mine, [c.task], list(c.seeds), n_workers=workers))
+    for row, (c, policy) in checks.items():
+        records = sorted(episodes[(policy, c.name)], key=lambda r: r.seed)
+        j = old["columns"].index(c.name)
+        was = old["outcomes"][row][c.name]
+        got_return = float(np.mean([r.episode_return for r in records]))
+        if ([r.seed for r in records] != was["seeds"] or [float(r.success) for r in records] != was["runs"][0]
+                or got_return != old["mean_return"][row][0][j]):
+            raise SystemExit(f"{row!r} on {c.name!r}: played again, it is not what the record to extend holds "
+                             f"(mean return {got_return!r} against {old['mean_return'][row][0][j]!r}); the physics, "
+                             "the policy or the stack changed: run the table whole")
+    return {row: c.name for row, (c, _) in checks.items()}
+
+
+def merge_known(record: dict, old: dict, known: dict) -> dict:
+    """``record`` (:func:`make_record`, its ``known`` cells unplayed) with those cells taken from ``old``: the
+    success and mean return of every run, and the runs' successes seed by seed, each row's columns in the
+    table's order."""
+    for row, names in known.items():
+        for name in names:
+            j, k = record["columns"].index(name), old["columns"].index(name)
+            for metric in ("success", "mean_return"):
+                for i, run in enumerate(record[metric][row]):
+                    run[j] = old[metric][row][i][k]
+        mine = record["outcomes"].get(row, {})
+        taken = {name: old["outcomes"][row][name] for name in names if name in old["outcomes"].get(row, {})}
+        record["outcomes"][row] = {n: (mine | taken)[n] for n in record["columns"] if n in mine or n in taken}
+    return record
 
 
 def scheduled_runs(folder) -> dict:
@@ -136,7 +262,7 @@ def report(record: dict, tuned: dict, wall_s: float) -> list[str]:
     summary = {}
     lines = ["# Fixed baselines over runs", "",
              f"Made by `{record['command']}` at {record['commit'][:12]} on {record['date']} "
-             f"({wall_s:.0f} s), on {describe(record['stack'])}.", "",
+             f"({wall_s:.0f} s), on {describe(record['stack'])}.", *extension_lines(record), "",
              "Success rate per `runs x contexts` (a run: one selection of a fixed baseline; the paper's "
              "controllers are not selected, and each shipped learned policy is one training run, so they have "
              "one run and a point interval), with 95 % stratified "
@@ -166,6 +292,24 @@ def report(record: dict, tuned: dict, wall_s: float) -> list[str]:
         lines += ["", "## Learned policies", "", *(f"- `{name}`: {text}." for name, text in learned.items())]
     record["summary"] = summary
     return lines
+
+
+def extension_lines(record: dict) -> list[str]:
+    """The caption's lines for a record made by ``table --extend``: which cells it took from which record, and
+    the cell of each row played again to check them (none for a record made whole)."""
+    if not record.get("extends"):
+        return []
+    taken = record["taken"]
+    base = record["extends"][-1]
+    by_columns: dict[tuple, list] = {}
+    for row, names in taken["cells"].items():
+        by_columns.setdefault(tuple(names), []).append(row)
+    parts = [f"{', '.join(f'`{c}`' for c in names)} of {len(rows)} rows" for names, rows in by_columns.items()]
+    return ["", f"It extends the record made by `{base['command']}` at {base['commit'][:12]} on {base['date']} "
+            f"({base['wall_s']:.0f} s) on the same stack, whose episodes it took rather than play them again: "
+            f"{'; '.join(parts)}.  One cell of each of those rows was played again and gave the record's "
+            f"successes seed by seed and its mean return to the last bit ({len(taken['checked'])} rows); the "
+            "other cells were played here."]
 
 
 def markdown(record: dict, selection: dict, tuned: dict, wall_s: float) -> str:
