@@ -207,6 +207,11 @@ def test_a_record_of_another_stack_is_not_extended():
     now = {**record["stack"], "packages": {"mujoco": "4.2.0"}, "platform": "another kernel build"}
     with pytest.raises(SystemExit, match="packages differ"):
         fixed.known_cells(record, [], {}, {"family": {"runs": []}, "per_task": {}}, now)
+    # the BLAS libraries in another order (the order they were loaded in) are the same stack
+    a, b = {"library": "openblas", "version": "0.3.30"}, {"library": "openblas", "version": "0.3.31"}
+    record["stack"]["blas"] = [a, b]
+    same = {**record["stack"], "blas": [b, a]}
+    assert fixed.known_cells(record, [], {}, {"family": {"runs": []}, "per_task": {}}, same) == {}
 
 
 def test_every_committed_selection_run_searched_the_whole_grid_on_seeds_of_its_own():

@@ -9,6 +9,7 @@ numbers can be made again from it.
 
 from __future__ import annotations
 
+import json
 import time
 
 import numpy as np
@@ -156,7 +157,7 @@ def known_cells(old: dict, cols, rows: dict, selection: dict, now_stack: dict) -
     Raises:
         SystemExit: ``old`` was made on another stack than ``now_stack`` (its fields :data:`SAME_STACK`).
     """
-    differ = [k for k in SAME_STACK if old["stack"].get(k) != now_stack.get(k)]
+    differ = [k for k in SAME_STACK if _same_form(k, old["stack"].get(k)) != _same_form(k, now_stack.get(k))]
     if differ:
         raise SystemExit(f"the record to extend was made on another stack ({', '.join(differ)} differ): its "
                          "episodes may not be what this machine gives; run the table whole")
@@ -175,6 +176,11 @@ def known_cells(old: dict, cols, rows: dict, selection: dict, now_stack: dict) -
         if names:
             out[row] = names
     return out
+
+
+def _same_form(key: str, value):
+    """A stack field as compared: the BLAS libraries in no particular order (the order they were loaded in)."""
+    return sorted(value, key=lambda b: json.dumps(b, sort_keys=True)) if key == "blas" and value else value
 
 
 def spot_check(old: dict, known: dict, cols, rows: dict, policies: dict, workers: int) -> dict[str, str]:
