@@ -28,6 +28,9 @@ the scheduled rho's fits, a new column such as ``test_pipe``), after playing one
 again and refusing if that cell is not the record's to the last bit (a changed physics or policy).  Its record
 says which cells it took from which record; a table extended is tested equal, cell for cell, to the same
 table made whole.  After a change of the physics, run it whole.
+``table``'s episodes go to journals in ``--out``'s ``.journal/`` as they end (one per evaluation, named by
+what its episodes depend on: :func:`snake_gym.comparison.fixed.journal_path`), so that a table interrupted
+(a session's end) resumes when run again with the same arguments; they are deleted once its files are written.
 The tables are :mod:`snake_gym.comparison.fixed`; this is their command line.
 """
 
@@ -188,8 +191,9 @@ def table(args) -> None:
         checked = fixed.spot_check(base, known, cols, rows, policies, args.workers)
         print(f"extending {args.extend}: {sum(map(len, known.values()))} cells of {len(known)} rows taken from it, "
               f"one cell of each played again and found the same ({time.perf_counter() - started:.0f} s)", flush=True)
+    journals = args.out / ".journal"
     episodes, rows = fixed.evaluate_table(cols, selection, others, args.workers, started, scheduled=scheduled,
-                                          known=known)
+                                          known=known, journals=journals)
     out = fixed.make_record(cols, episodes, rows, selection, command="python scripts/fixed_baselines.py "
                             + shlex.join(sys.argv[1:]), bootstrap_seed=args.bootstrap_seed,
                             learned={name: trained_on(entry.args[0]) for name, entry in found.items()})
@@ -203,6 +207,8 @@ def table(args) -> None:
     write_text(args.out / "fixed_baselines.md", text)
     write_text(args.out / "fixed_baselines.json", json.dumps(out, indent=1) + "\n")
     fixed.profile(out, args.out / "fixed_baselines_profile.png")
+    for path in journals.glob("fixed-*.journal"):  # every file written: the journals have served
+        path.unlink()
     print(text, end="")
 
 

@@ -243,3 +243,29 @@ def test_render_without_a_record_says_what_to_run(tmp_path):
     missing = subprocess.run([sys.executable, str(SCRIPT), "render", "--out", str(tmp_path / "none")],
                              capture_output=True, text=True, timeout=300)
     assert missing.returncode != 0 and "run `table` first" in missing.stderr
+
+
+def test_the_tables_evaluations_resume_from_their_journals(tmp_path, monkeypatch):
+    from baselines import FixedOffsets
+
+    cols = fixed.fixed_columns(["PoleClimb"], 1, 1)[:1]
+    policies = {"a": FixedOffsets(0.05, 0.05, phase_reference="command")}
+    needed = {("a", "PoleClimb")}
+    first: dict = {}
+    fixed._play(policies, cols, needed, 1, first, tmp_path)
+    (path,) = tmp_path.glob("fixed-*.journal")
+    assert path == fixed.journal_path(tmp_path, policies, [cols[0].task], list(cols[0].seeds))[0]
+    played = []
+    real = fixed.evaluate
+
+    def counting(policies, tasks, seeds, **kw):
+        played.append(len(kw["journal"].entries))
+        return real(policies, tasks, seeds, **kw)
+
+    monkeypatch.setattr(fixed, "evaluate", counting)
+    again: dict = {}
+    fixed._play(policies, cols, needed, 1, again, tmp_path)
+    assert played == [1]  # the episode was in the journal: not played again
+    assert [r.episode_return for r in again[("a", "PoleClimb")]] == [r.episode_return for r in first[("a", "PoleClimb")]]
+    other = {"a": FixedOffsets(0.1, 0.05, phase_reference="command")}  # another policy under the same name
+    assert fixed.journal_path(tmp_path, other, [cols[0].task], [100000])[0] != path

@@ -9,8 +9,10 @@ numbers can be made again from it.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -23,6 +25,7 @@ from snake_gym.comparison.paired import paired_runs_lines
 from snake_gym.comparison.plots import profile_plot
 from snake_gym.comparison.runs import (
     add_episodes,
+    evaluation_fingerprint,
     family_points,
     fixed_rows,
     own_rows,
@@ -44,7 +47,7 @@ from snake_gym.comparison.tables import (
     normalised_table,
     spread_table,
 )
-from snake_gym.evaluation import evaluate
+from snake_gym.evaluation import EpisodeJournal, evaluate
 from snake_gym.provenance import commit, describe, stack
 from snake_gym.stats import wilson
 
@@ -73,26 +76,38 @@ def group_of(name: str) -> str:
 
 
 def evaluate_table(cols, selection: dict, others: dict, workers: int, started_s: float,
-                   scheduled: dict | None = None, known: dict | None = None) -> tuple[dict, dict]:
+                   scheduled: dict | None = None, known: dict | None = None, journals=None) -> tuple[dict, dict]:
     """``(episodes, rows)``: the family rho's winners and ``others`` (policies of one run) on every column, the
     per-task rho's winners on their own contexts' (``selection``: ``baselines/fixed_selection.json``), and
     the scheduled rho's fits (``scheduled``: ``{name: law}``, each fit a run of its row, on every column); the
     progress lines give the time since ``started_s`` (:func:`time.perf_counter`, s).  ``known``: ``{row:
     [column names]}``, cells another record holds (:func:`known_cells`), whose episodes are not played: a
-    policy plays a column only where some row's run needs it there."""
+    policy plays a column only where some row's run needs it there.  ``journals``: a folder for the episodes'
+    journals (:func:`journal_path`), so that an interrupted table resumes; none by default."""
     everywhere, rows = table_rows(selection, others, scheduled)
     needed = needed_cells(cols, rows, known or {})
     episodes: dict[tuple[str, str], list] = {}
     for seeds_kind in sorted({len(c.seeds) for c in cols}):
         mine = [c for c in cols if len(c.seeds) == seeds_kind]
-        played = _play(everywhere, mine, needed, workers, episodes)
+        played = _play(everywhere, mine, needed, workers, episodes, journals)
         if played:
             print(f"evaluated {played} policies on {len(mine)} columns ({time.perf_counter() - started_s:.0f} s)",
                   flush=True)
     for context, points in per_task_points(selection).items():
-        _play(point_policies(points, context), [c for c in cols if c.context == context], needed, workers, episodes)
+        _play(point_policies(points, context), [c for c in cols if c.context == context], needed, workers, episodes,
+              journals)
     print(f"evaluated the per-task winners ({time.perf_counter() - started_s:.0f} s)", flush=True)
     return episodes, rows
+
+
+def journal_path(folder, policies: dict, tasks, seeds) -> tuple[Path, dict]:
+    """``(path, fingerprint)`` of the journal of one :func:`evaluate` of the table: what its episodes depend on
+    (:func:`snake_gym.comparison.runs.evaluation_fingerprint`: the policies as they compute, the learned ones by
+    their files' bytes, the tasks, the seeds, the package's source), and a file under ``folder`` named by that
+    fingerprint's digest, so that another evaluation never meets it."""
+    fingerprint = evaluation_fingerprint(policies, tasks, seeds, 0, Path(snake_gym.__file__).resolve().parents[1])
+    digest = hashlib.sha256(json.dumps(fingerprint, sort_keys=True, default=str).encode()).hexdigest()[:16]
+    return Path(folder) / f"fixed-{digest}.journal", fingerprint
 
 
 def table_rows(selection: dict, others: dict, scheduled: dict | None = None) -> tuple[dict, dict]:
@@ -126,18 +141,25 @@ def needed_cells(cols, rows: dict, known: dict) -> set[tuple[str, str]]:
     return out
 
 
-def _play(policies: dict, cols, needed: set, workers: int, episodes: dict) -> int:
+def _play(policies: dict, cols, needed: set, workers: int, episodes: dict, journals=None) -> int:
     """Play ``policies`` on ``cols`` (columns of one number of seeds) where ``needed``, into ``episodes``: one
-    :func:`evaluate` per set of policies a column needs (one call when every column needs them all); the number
-    of distinct policies played."""
+    :func:`evaluate` per set of policies a column needs (one call when every column needs them all), through a
+    journal of its own under ``journals`` if given; the number of distinct policies played."""
     groups: dict[tuple, list] = {}
     for c in cols:
         names = tuple(n for n in policies if (n, c.name) in needed)
         if names:
             groups.setdefault(names, []).append(c)
     for names, mine in groups.items():
-        add_episodes(episodes, evaluate({n: policies[n] for n in names}, [c.task for c in mine], list(mine[0].seeds),
-                                        n_workers=workers))
+        chosen, tasks, seeds = {n: policies[n] for n in names}, [c.task for c in mine], list(mine[0].seeds)
+        if journals is None:
+            add_episodes(episodes, evaluate(chosen, tasks, seeds, n_workers=workers))
+            continue
+        path, fingerprint = journal_path(journals, chosen, tasks, seeds)
+        with EpisodeJournal(path, fingerprint) as journal:
+            if journal.entries:
+                print(f"resuming: {len(journal.entries)} episodes from {path}", flush=True)
+            add_episodes(episodes, evaluate(chosen, tasks, seeds, n_workers=workers, journal=journal))
     return len({n for names in groups for n in names})
 
 
