@@ -4,7 +4,7 @@
                                        [--sigma 0.02] [--phase-reference command] [--workers 2] [--out docs/sweeps/schedule_fits]
     python scripts/fit_schedule.py validate [--episodes 30] [--workers 2]    # every finished fit's law
     python scripts/fit_schedule.py ship                                       # -> baselines/scheduled_rho.json
-    python scripts/fit_schedule.py figure docs/sweeps/schedule_fits/fit-0/fit.json [--to docs/evaluation/scheduled_rho.png]
+    python scripts/fit_schedule.py figure [docs/sweeps/schedule_fits/fit-0/fit.json] [--to docs/evaluation/scheduled_rho.png]
 
 ``fit`` runs each fit of ``--fits`` in turn, in ``--out/fit-<k>/`` (:func:`baselines.schedule_fit.run_fit`):
 every generation plays ``--population`` laws on the same ``--draws`` draws of the family's ``train`` split,
@@ -16,7 +16,7 @@ defaults: 1452; fit 0 took 885 s on 2 cores, so five fit in issue 36's two hours
 apart (``--episodes`` validation seeds each, 50000 up), into ``--out/validation.json``; ``ship`` reads only that
 record and writes the law of the highest validation success (:data:`baselines.schedule_fit.SHIP_RULE`) with
 every fit's figures, the budget and the provenance to ``baselines/scheduled_rho.json``.
-``figure`` draws the law of a fit's final mean against ``A_est`` and ``A_dot_est``, round a pole and inside a
+``figure`` draws the shipped law (or a fit's final mean, given its record) against ``A_est`` and ``A_dot_est``, round a pole and inside a
 pipe (:func:`baselines.scheduled.schedule_figure`).  The library is :mod:`baselines.scheduled` and
 :mod:`baselines.schedule_fit`; this is their command line.
 """
@@ -47,7 +47,7 @@ from baselines.schedule_fit import (  # noqa: E402
 )
 from snake_gym.atomic_files import write_text  # noqa: E402
 from snake_gym.comparison.validation import summary_line, validation_record  # noqa: E402
-from baselines.scheduled import schedule_figure  # noqa: E402
+from baselines.scheduled import ScheduledRho, schedule_figure  # noqa: E402
 
 
 def fit(args) -> None:
@@ -97,7 +97,12 @@ def ship(args) -> None:
 
 
 def figure(args) -> None:
-    law = final_law(json.loads(Path(args.record).read_text()))
+    path = Path(args.record)
+    if not path.is_file():
+        raise SystemExit(f"{path} does not exist" + (": no law is shipped yet (validate, then ship)"
+                                                     if path == SCHEDULED_RHO else ""))
+    record = json.loads(path.read_text())
+    law = final_law(record) if "final" in record else ScheduledRho.from_record(record)  # a fit's, or the shipped
     schedule_figure(law, args.to)
     print(f"wrote {args.to}")
 
@@ -123,7 +128,8 @@ def main(argv=None) -> None:
     for p in (v, s):
         p.add_argument("--out", type=Path, default=FITS, help="the fits' records")
     g = sub.add_parser("figure", help="draw a fit's final law")
-    g.add_argument("record", help="a fit's fit.json")
+    g.add_argument("record", nargs="?", default=SCHEDULED_RHO,
+                   help="a fit's fit.json, or a shipped law's file (default: the shipped law)")
     g.add_argument("--to", type=Path, default=ROOT / "docs" / "evaluation" / "scheduled_rho.png")
     args = parser.parse_args(argv)
     {"fit": fit, "validate": validate, "ship": ship, "figure": figure}[args.command](args)

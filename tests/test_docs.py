@@ -63,15 +63,17 @@ def test_the_readme_headline_is_the_committed_headline_evaluation():
 
 
 def test_the_readme_verdicts_are_the_committed_headline_s_paired_comparison():
-    """The verdicts between the README's markers are the committed headline's paired rows, as
+    """The verdicts between each pair of the README's markers are the committed headline's paired rows, as
     :func:`snake_gym.comparison.paired.paired_table` writes them."""
     from snake_gym.comparison.paired import paired_table
 
     record = json.loads((DOCS / "evaluation" / "headline" / "summary.json").read_text())
-    marker = README.split("<!-- verdicts:")[1]
-    pair = marker.split('"')[1]
-    table = marker.split("-->", 1)[1].split("<!-- /verdicts -->")[0].strip()
-    assert pair in record["paired"] and table == paired_table(record["paired"][pair]).strip()
+    markers = README.split("<!-- verdicts:")[1:]
+    assert markers
+    for marker in markers:
+        pair = marker.split('"')[1]
+        table = marker.split("-->", 1)[1].split("<!-- /verdicts -->")[0].strip()
+        assert pair in record["paired"] and table == paired_table(record["paired"][pair]).strip(), pair
 
 
 def test_the_pictures_are_small_and_the_readme_picture_is_the_render_scripts():

@@ -243,6 +243,9 @@ def test_the_command_line_fits_validates_ships_and_draws_the_law(tmp_path):
     figure = command("figure", str(tmp_path / "fit-3" / "fit.json"), "--to", str(tmp_path / "law.png"), timeout=300)
     assert figure.returncode == 0, figure.stderr[-3000:]
     assert (tmp_path / "law.png").stat().st_size > 10_000
+    drawn = command("figure", str(tmp_path / "law.json"), "--to", str(tmp_path / "shipped.png"), timeout=300)
+    assert drawn.returncode == 0, drawn.stderr[-3000:]
+    assert (tmp_path / "shipped.png").stat().st_size > 10_000
 
 
 def test_the_ship_rule_reads_the_validation_figures_and_refuses_other_fits():
