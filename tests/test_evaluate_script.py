@@ -92,7 +92,7 @@ def test_the_evaluation_script_writes_its_tables_and_plots(tmp_path, script, mon
     code, stdout, stderr = run_main(script, [*TINY, "--models", str(tmp_path / "models"), "--out", str(out)], capsys)
     assert code == 0, stderr[-3000:]
     policies = ["open loop", "IV-A curvature compliance", "IV-B position compliance", "best fixed rho",
-                "most successful fixed rho", "fixed rho (family)", "learned: tiny"]
+                "most successful fixed rho", "fixed rho (family)", "scheduled rho", "learned: tiny"]
     for name in ("summary.md", "summary.csv", "summary.json", "episodes.csv", "bars.png", "front_held.png",
                  "front_climb.png", "traces_held.png", "learning_curves.png"):
         assert (out / name).stat().st_size > 0, name
@@ -129,8 +129,8 @@ def test_the_evaluation_script_writes_its_tables_and_plots(tmp_path, script, mon
 
 def test_the_default_run_is_the_headline_comparison(tmp_path):
     """Without --all or --full: the generalists found (not the specialists), the best single fixed rho, the
-    per-task fixed rho and the paper's three, on the named tasks only, without the fronts; progress lines
-    at every tenth of the episodes when stderr is not a terminal."""
+    per-task fixed rho and the paper's three, and the shipped scheduled rho, on the named tasks only, without
+    the fronts; progress lines at every tenth of the episodes when stderr is not a terminal."""
     save_untrained_model(tmp_path / "models" / "specialist")
     save_untrained_model(tmp_path / "models" / "generalist", env_id=snake_gym.FAMILY_ID)
     out = tmp_path / "out"
@@ -145,14 +145,14 @@ def test_the_default_run_is_the_headline_comparison(tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     with open(out / "episodes.csv") as f:
         rows = list(csv.DictReader(f))
-    policies = ["learned: generalist", "fixed rho (family)", "most successful fixed rho", "open loop",
-                "IV-A curvature compliance", "IV-B position compliance"]
-    assert list(dict.fromkeys(r["policy"] for r in rows)) == policies and len(rows) == 12
+    policies = ["learned: generalist", "scheduled rho", "fixed rho (family)", "most successful fixed rho",
+                "open loop", "IV-A curvature compliance", "IV-B position compliance"]
+    assert list(dict.fromkeys(r["policy"] for r in rows)) == policies and len(rows) == 14
     assert not list(out.glob("front_*.png")) and (out / "bars.png").is_file()
-    # 12 episodes: a line at 0 and at each tenth passed (2, 3, 4, 5, 6, 8, 9, 10, 11, 12 episodes)
+    # 14 episodes: a line at 0 and at each tenth passed (1.4, 2.8, ... 14: after 2, 3, 5, 6, 7, 9, 10, 12, 13, 14)
     lines = [line for line in proc.stderr.splitlines() if line.startswith("episodes: ")]
     done = [int(line.split()[1].split("/")[0]) for line in lines]
-    assert done == [0, 2, 3, 4, 5, 6, 8, 9, 10, 11, 12], proc.stderr
+    assert done == [0, 2, 3, 5, 6, 7, 9, 10, 12, 13, 14], proc.stderr
     assert all(" s elapsed" in line for line in lines) and all("s left" in line for line in lines[1:-1])
     family = json.loads((out / "summary.json").read_text())["policies"]["fixed rho (family)"]
     assert "family_fixed_offsets" in family
@@ -168,7 +168,7 @@ def test_everything_compares_the_headlines_policies_too(tmp_path):
     everything = main_job_policies(tmp_path / "models")
     headline = headline_policies(tmp_path / "models")
     assert set(headline) <= set(everything) and "learned: specialist" in set(everything) - set(headline)
-    assert list(headline) == ["learned: generalist", *HEADLINE_BASELINES]
+    assert list(headline) == ["learned: generalist", "scheduled rho", *HEADLINE_BASELINES]  # the law is shipped
 
 
 def test_bad_arguments_are_refused():
