@@ -11,7 +11,7 @@ every generation plays ``--population`` laws on the same ``--draws`` draws of th
 seeds of the fit and generation of their own (20000 up), and writes the fit's record ``fit.json``, so that an
 interrupted fit resumes where it stopped when run again with the same arguments, and a finished one goes on
 when given more ``--generations``.  Its budget is ``generations x population x draws`` episodes a fit (the
-defaults: 1452; fit 0 took 885 s on 2 cores, so five fit in issue 36's two hours), printed before it starts.
+defaults: 1452; the five fits took 885-2208 s each, 8024 s in all, on 2 cores), printed before it starts.
 ``validate`` plays every finished fit's law (its final mean) on the family's validation split, poles and pipes
 apart (``--episodes`` validation seeds each, 50000 up), into ``--out/validation.json``; ``ship`` reads only that
 record and writes the law of the highest validation success (:data:`baselines.schedule_fit.SHIP_RULE`) with
