@@ -16,8 +16,9 @@ The runs are the training trials of a sweep (``snake_gym.sweep``: resumable, a t
 the best single fixed rho, :func:`baselines.family_fixed_offsets`).
 
 ``table`` evaluates, on evaluation seeds 100000 up (never a training seed, below 1000, or a selection seed,
-1000-99999), every run and the fixed baselines of ``baselines/fixed_selection.json`` (each selection run's
-winner is a run of its baseline), as columns of one score matrix per policy:
+1000-99999), every run, the fixed baselines of ``baselines/fixed_selection.json`` (each selection run's
+winner is a run of its baseline) and the scheduled rho's finished fits under ``--schedule-fits`` (each fit's
+law a run of the row ``scheduled rho``; issue 36), as columns of one score matrix per policy:
 
 * the six named contexts (``--seeds`` episodes each, 50 by default);
 * each at twice its duration, with MuJoCo's step at 1.25 ms instead of 2.5, and under domain randomisation
@@ -70,6 +71,7 @@ from baselines import tuned_fixed_offsets  # noqa: E402
 from snake_gym.atomic_files import write_bytes, write_text  # noqa: E402
 from snake_gym.comparison import generalist, validation  # noqa: E402
 from snake_gym.comparison.columns import SPLITS, VARIANTS, columns  # noqa: E402
+from snake_gym.comparison.fixed import scheduled_runs  # noqa: E402
 from snake_gym.comparison.names import GENERALIST_FOLDER, current_names  # noqa: E402
 from snake_gym.comparison.runs import training_runs  # noqa: E402
 from snake_gym.comparison.scores import run_episodes  # noqa: E402
@@ -94,7 +96,7 @@ def _columns(args):
 def _evaluate_all(args, cols, runs):
     return generalist.evaluate_all(cols, runs, json.loads(args.selection.read_text()), journals=args.out / ".journal",
                                    workers=args.workers, other_seeds=args.other_seeds, models=Path(args.models),
-                                   source=args.selection)
+                                   source=args.selection, scheduled=scheduled_runs(args.schedule_fits))
 
 
 def _command() -> str:
@@ -219,6 +221,8 @@ def main(argv=None) -> None:
                    help="the named contexts (default all six pole tasks; the pipe tasks are held-out's)")
     t.add_argument("--splits", nargs="*", choices=SPLITS, default=list(SPLITS), help="the family's splits (default all)")
     t.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    t.add_argument("--schedule-fits", type=Path, default=ROOT / "docs" / "sweeps" / "schedule_fits",
+                   help="the scheduled rho's fits (each finished fit's law a run of its row; an empty folder: no row)")
     s = sub.add_parser("ship", help="the run of the median validation success into models/")
     s.add_argument("--to", type=Path, default=SHIP)
     v = sub.add_parser("validate", help="every run on the validation split: docs/evaluation/generalist_validation.json")

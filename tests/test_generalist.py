@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -13,14 +14,17 @@ import snake_gym
 from baselines import family_fixed_offsets, fixed_selection, resolve_baseline, tuned_fixed_offsets
 from snake_gym.comparison import generalist, validation
 from snake_gym.comparison.columns import columns
-from snake_gym.comparison.names import FAMILY_NAME, GENERALIST, PER_TASK_NAME, run_name
+from baselines.schedule_fit import final_law
+from snake_gym.comparison.fixed import scheduled_runs
+from snake_gym.comparison.names import FAMILY_NAME, GENERALIST, PER_TASK_NAME, SCHEDULED_NAME, run_name
 from snake_gym.comparison.runs import training_runs
 from snake_gym.comparison.scores import run_episodes
-from snake_gym.evaluation import EpisodeJournal
+from snake_gym.evaluation import EpisodeJournal, run_episode
 from snake_gym.sweep import run_sweep, training_trials
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "scripts" / "generalist.py"
+FITS = ROOT / "docs" / "sweeps" / "schedule_fits"
 CONTEXTS = ["PoleClimb", "PoleHeld"]
 
 
@@ -62,18 +66,28 @@ def selection(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def table(sweep, selection, tmp_path_factory):
-    """The two runs and the fixed baselines on two contexts, their variants and a split (a seed each),
-    journalled where the command line's ``--out`` keeps its journals."""
+def schedule_fits(tmp_path_factory):
+    """A folder of one finished fit of the scheduled rho: the committed fit 4's record."""
+    out = tmp_path_factory.mktemp("schedule_fits")
+    (out / "fit-4").mkdir()
+    (out / "fit-4" / "fit.json").write_text((FITS / "fit-4" / "fit.json").read_text())
+    return out
+
+
+@pytest.fixture(scope="module")
+def table(sweep, selection, schedule_fits, tmp_path_factory):
+    """The two runs, the fixed baselines and a fit of the scheduled rho on two contexts, their variants and a
+    split (a seed each), journalled where the command line's ``--out`` keeps its journals."""
     out = tmp_path_factory.mktemp("docs")
     cols = columns(CONTEXTS, named_seeds=1, variant_seeds=1, splits=["test_interpolation"], split_seeds=1)
     runs = training_runs(sweep)
     episodes, rows = generalist.evaluate_all(cols, runs, json.loads(selection.read_text()),
-                                             journals=out / ".journal", workers=1, models=ROOT / "models")
+                                             journals=out / ".journal", workers=1, models=ROOT / "models",
+                                             scheduled=scheduled_runs(schedule_fits))
     return out, cols, runs, episodes, rows
 
 
-def test_the_table_scores_every_run_by_its_own_episodes_and_resumes(table, selection, capsys):
+def test_the_table_scores_every_run_by_its_own_episodes_and_resumes(table, selection, schedule_fits, capsys):
     out, cols, runs, episodes, rows = table
     record = generalist.make_record(cols, episodes, rows, runs, command="test", bootstrap_seed=0, other_seeds=0)
     lines = generalist.report(record, (1, 1, 1), tuned_fixed_offsets(),
@@ -82,7 +96,14 @@ def test_the_table_scores_every_run_by_its_own_episodes_and_resumes(table, selec
                                  "PoleClimb (physics step 1.25 ms)", "PoleHeld (physics step 1.25 ms)",
                                  "PoleClimb (domain randomisation)", "PoleHeld (domain randomisation)",
                                  "test_interpolation"]
-    assert record["runs"] == {GENERALIST: 2, FAMILY_NAME: 1, PER_TASK_NAME: 1}
+    assert record["runs"] == {GENERALIST: 2, FAMILY_NAME: 1, PER_TASK_NAME: 1, SCHEDULED_NAME: 1}
+    # The scheduled rho's run is the fit's own law, on every column, and the generalist is paired against it.
+    law = final_law(json.loads((FITS / "fit-4" / "fit.json").read_text()))
+    (cell,) = episodes[(f"{SCHEDULED_NAME}: fit 4", "PoleClimb")]
+    again = run_episode(gym.make(snake_gym.task_id("PoleClimb"), **law.env_kwargs), law, cell.seed)
+    assert (again.success, again.episode_return) == (cell.success, cell.episode_return)
+    assert not np.isnan(np.array(record["success"][SCHEDULED_NAME], dtype=float)).any()
+    assert f"{GENERALIST} vs {SCHEDULED_NAME}" in record["paired"]
     # Run i's cells are the episodes of training run i's own model, on each column's own task and seed.
     learned = np.array(record["success"][GENERALIST])
     returns = np.array(record["mean_return"][GENERALIST])
@@ -109,18 +130,18 @@ def test_the_table_scores_every_run_by_its_own_episodes_and_resumes(table, selec
     assert f"on `{snake_gym.FAMILY_ID}`'s training distribution" in lines[4]
     capsys.readouterr()
     again, _ = generalist.evaluate_all(cols, runs, json.loads(selection.read_text()), journals=out / ".journal",
-                                       workers=1, models=ROOT / "models")
+                                       workers=1, models=ROOT / "models", scheduled=scheduled_runs(schedule_fits))
     said = capsys.readouterr().out
     assert "(0 from the journal" not in said and "from the journal" in said
     assert {k: [(r.success, r.episode_return) for r in v] for k, v in again.items()} == {
         k: [(r.success, r.episode_return) for r in v] for k, v in episodes.items()}
 
 
-def test_the_command_line_writes_the_table_and_ships_the_median_run(table, sweep, selection, tmp_path):
+def test_the_command_line_writes_the_table_and_ships_the_median_run(table, sweep, selection, schedule_fits, tmp_path):
     """``table`` (every episode from the journals the library's evaluation left) and ``ship``."""
     out = table[0]
     argv = [sys.executable, str(SCRIPT), "table", "--runs", str(sweep), "--out", str(out), "--selection",
-            str(selection), "--seeds", "1", "--variant-seeds", "1", "--split-seeds", "1", "--other-seeds", "0",
+            str(selection), "--schedule-fits", str(schedule_fits), "--seeds", "1", "--variant-seeds", "1", "--split-seeds", "1", "--other-seeds", "0",
             "--contexts", *CONTEXTS, "--splits", "test_interpolation", "--workers", "1"]
     made = subprocess.run(argv, capture_output=True, text=True, cwd=ROOT, timeout=600)
     assert made.returncode == 0, made.stderr[-3000:]

@@ -17,7 +17,7 @@ import numpy as np
 import snake_gym
 from baselines import PAPER_BASELINES
 from snake_gym.comparison.columns import GROUPS, by_seeds, indices
-from snake_gym.comparison.names import FAMILY_NAME, GENERALIST, SPECIALISTS, run_name
+from snake_gym.comparison.names import FAMILY_NAME, GENERALIST, SCHEDULED_NAME, SPECIALISTS, run_name
 from snake_gym.comparison.paired import HEADLINE_PAIRS, paired_runs_lines
 from snake_gym.comparison.plots import profile_plot, runs_plot
 from snake_gym.comparison.runs import (
@@ -43,11 +43,13 @@ from snake_gym.provenance import describe
 
 
 def evaluate_all(cols, runs, selection: dict, *, journals, workers: int, other_seeds: int = 0, models=None,
-                 source="the selection") -> tuple[dict, dict]:
+                 source="the selection", scheduled: dict | None = None) -> tuple[dict, dict]:
     """Every policy's episodes, ``{(policy, column): [records]}``, and the rows
-    (:mod:`snake_gym.comparison.runs`): the training ``runs``, the fixed baselines of ``selection``, and with
-    ``other_seeds`` the paper's three and the specialists under ``models`` on the named columns.  Every
-    evaluation is journalled in ``journals``: a journal per run, so a run added later is evaluated alone."""
+    (:mod:`snake_gym.comparison.runs`): the training ``runs``, the fixed baselines of ``selection``, the
+    scheduled rho's fits (``scheduled``: ``{name: law}``, :func:`snake_gym.comparison.fixed.scheduled_runs`,
+    each fit a run of the row ``scheduled rho`` on every column), and with ``other_seeds`` the paper's three and
+    the specialists under ``models`` on the named columns.  Every evaluation is journalled in ``journals``: a
+    journal per run and per fit, so a run added later is evaluated alone."""
     episodes: dict[tuple[str, str], list] = {}
     groups = by_seeds(cols)
     rows: dict[str, list] = {}
@@ -71,6 +73,13 @@ def evaluate_all(cols, runs, selection: dict, *, journals, workers: int, other_s
                 add_episodes(episodes, journalled(f"per-task-{context}-{len(seeds)}", policies, mine, seeds,
                                                   folder=journals, workers=workers))
     rows |= fixed_rows(selection, source)
+    if scheduled:
+        for name, law in scheduled.items():
+            for seeds, group_cols in groups.items():
+                add_episodes(episodes, journalled(f"scheduled-{name.rsplit(' ', 1)[-1]}-{len(seeds)}", {name: law},
+                                                  [c.task for c in group_cols], seeds, folder=journals,
+                                                  workers=workers, extra=repr(law)))
+        rows[SCHEDULED_NAME] = runs_row(list(scheduled))
     if other_seeds:
         others = {name: make() for name, make in PAPER_BASELINES.items()}
         found = named_learned_policies(models)
