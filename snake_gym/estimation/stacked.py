@@ -81,9 +81,12 @@ def step_filters(filters: Sequence[GaitEKF], thetas, dt: float, uses=None) -> li
     key = model_key(first)
     for f in filters:
         f._require_reset()
-    rows = np.asarray(thetas, dtype=float) if not isinstance(thetas, np.ndarray) or thetas.dtype != float \
-        else thetas
-    plain = (rows.shape == (n, first.gait.n_joints) and all(u is None for u in uses) and all_finite(rows))
+    try:
+        rows = thetas if isinstance(thetas, np.ndarray) and thetas.dtype == float else np.asarray(thetas, dtype=float)
+    except ValueError:  # rows of several lengths: filters of several models
+        rows = None
+    plain = (rows is not None and rows.shape == (n, first.gait.n_joints) and all(u is None for u in uses)
+             and all_finite(rows))
     stacked, measured = [], []
     for i, f in enumerate(filters):
         if model_key(f) != key:
