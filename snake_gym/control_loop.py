@@ -128,6 +128,66 @@ class LoopStep:
         return self.unstable or self.estimator_failed
 
 
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Feedback:
+    """What a control period's end read before the filter (:meth:`GaitControlLoop.read_feedback`).
+
+    Attributes:
+        theta: the joint angles the filter is given (rad; None for a lost sample).
+        dropped: the sample was lost (the filter predicts through it).
+        delay: how old the reported angles are (a latency fault), in control periods.
+        use: the encoders the monitor judged usable (None without fault detection, or for a lost sample).
+        truth: the simulator's truth at the period's end.
+        dt: the control period (s).
+    """
+
+    theta: np.ndarray | None
+    dropped: bool
+    delay: int
+    use: np.ndarray | None
+    truth: SimTruth
+    dt: float
+
+    @property
+    def plain(self) -> bool:
+        """The filter's update is its plain step, ``ekf.step(theta, dt)``, every joint used: the case
+        :func:`end_steps` stacks."""
+        return not self.dropped and (self.use is None or bool(self.use.all()))
+
+
+def _stepped(ekf: GaitEKF, theta, dt: float, stepped) -> GaitEstimate:
+    """``ekf.step(theta, dt)``, or the result a stacked step made of it already (its error raised)."""
+    if stepped is None:
+        return ekf.step(theta, dt)
+    if isinstance(stepped, ValueError):
+        raise stepped
+    return stepped
+
+
+def end_steps(loops, feedback: list | None = None) -> list[LoopStep]:
+    """:meth:`GaitControlLoop.end_step` of many loops (a vector environment's worlds, after their physics),
+    with the plain filter steps of those that share a control period stacked into one
+    (:func:`snake_gym.estimation.stacked.step_filters`): every loop's result is the one its own
+    :meth:`~GaitControlLoop.end_step` gives, to the last bit.  ``feedback``: each loop's
+    :meth:`~GaitControlLoop.read_feedback` already read (a vector environment reads each world's as soon as its
+    physics ends), else read here."""
+    from snake_gym.estimation.stacked import step_filters
+
+    readings = [loop.read_feedback() for loop in loops] if feedback is None else list(feedback)
+    if len(readings) != len(loops):
+        raise ValueError(f"feedback must have one entry per loop ({len(loops)}), got {len(readings)}")
+    groups: dict[float, list[int]] = {}
+    for k, reading in enumerate(readings):
+        if isinstance(reading, Feedback) and reading.plain:
+            groups.setdefault(reading.dt, []).append(k)
+    stepped: dict[int, object] = {}
+    for dt, ks in groups.items():
+        results = step_filters([loops[k].ekf for k in ks], np.stack([readings[k].theta for k in ks]), dt)
+        stepped.update(zip(ks, results))
+    return [reading if isinstance(reading, LoopStep) else loop.filter_feedback(reading, stepped.get(k))
+            for k, (loop, reading) in enumerate(zip(loops, readings))]
+
+
 class GaitControlLoop:
     """The 20 Hz gait-space loop on a :class:`~snake_gym.sim.SnakePoleSim`.
 
@@ -203,25 +263,45 @@ class GaitControlLoop:
         sim.begin_step(self.alpha_cmd)
 
     def end_step(self) -> LoopStep:
-        """After the world's physics: measure, update the filter, and check for a fall."""
+        """After the world's physics: measure, update the filter, and check for a fall (:meth:`read_feedback`,
+        then :meth:`filter_feedback`; :func:`end_steps` does it for many loops, with their filters stacked)."""
+        reading = self.read_feedback()
+        return reading if isinstance(reading, LoopStep) else self.filter_feedback(reading)
+
+    def read_feedback(self) -> Feedback | LoopStep:
+        """The first half of :meth:`end_step`, which no filter takes part in: the encoders read (through the
+        faults), the monitor's judgement of the reading, and the world's truth.  A :class:`LoopStep` if the
+        physics diverged (the step ends there), else the :class:`Feedback` for :meth:`filter_feedback`."""
         sim = self.sim
         theta = sim.end_step()
         if sim.unstable:
             return LoopStep(alpha_cmd=self.alpha_cmd, estimate=self.estimate, truth=None, fell=False, unstable=True,
                             estimator_failed=False)
-        dropped, delay, reset, refused, left_out = False, 0, False, False, None
+        dropped, delay = False, 0
         if self._encoders is not None:
             theta, delay = self._encoders.read(sim.time_s, theta)
             dropped = theta is None
-        dt = sim.config.control_dt_s
+        use = None
+        if not dropped and self.fault_detection:
+            use = self.encoder_monitor.check_reading(theta)
+        return Feedback(theta=theta, dropped=dropped, delay=delay, use=use, truth=sim.truth(),
+                        dt=sim.config.control_dt_s)
+
+    def filter_feedback(self, feedback: Feedback, stepped: GaitEstimate | ValueError | None = None) -> LoopStep:
+        """The second half of :meth:`end_step`: the filter's update with ``feedback``, the monitors, and the
+        fall.  ``stepped``: for a :attr:`Feedback.plain` reading, the result of ``ekf.step(theta, dt)`` made
+        already (a stacked step, :func:`end_steps`: the estimate or the ``ValueError`` that refused it);
+        None: made here."""
+        theta, dt, dropped = feedback.theta, feedback.dt, feedback.dropped
+        reset, refused, left_out = False, False, None
         monitor = self.encoder_monitor
         try:
             if dropped:
                 self.estimate = self.ekf.predict(dt)
             elif not self.fault_detection:  # every reading goes in as it is (a NaN fails the filter)
-                self.estimate = self.ekf.step(theta, dt)
+                self.estimate = _stepped(self.ekf, theta, dt, stepped)
             else:
-                use = monitor.check_reading(theta)
+                use = feedback.use
                 if not use.any():  # no encoder is usable: nothing to update with
                     self.estimate = self.ekf.predict(dt)
                     # Judge the readings against the prediction all the same: without an innovation the
@@ -231,7 +311,8 @@ class GaitControlLoop:
                 else:
                     prior = self.estimate
                     # all encoders good: the plain step (a filter without ``use`` still works there)
-                    self.estimate = self.ekf.step(theta, dt) if use.all() else self.ekf.step(theta, dt, use=use)
+                    self.estimate = (_stepped(self.ekf, theta, dt, stepped) if use.all()
+                                     else self.ekf.step(theta, dt, use=use))
                     monitor.observe(self.ekf.innovation)
                     if not self.divergence_monitor.accept(self.estimate.nis, int(use.sum())):
                         refused = True  # garbage: keep the prediction from the prior instead
@@ -243,17 +324,18 @@ class GaitControlLoop:
             failed = False
         except ValueError:
             failed = True
-        feedback = dict(sample_dropped=dropped, encoders_left_out=monitor.left_out if left_out is None else left_out,
-                        estimator_reset=reset, feedback_delay_periods=delay, update_refused=refused)
+        feedback_info = dict(sample_dropped=dropped, encoders_left_out=monitor.left_out if left_out is None
+                             else left_out, estimator_reset=reset, feedback_delay_periods=feedback.delay,
+                             update_refused=refused)
         if failed:
             return LoopStep(alpha_cmd=self.alpha_cmd, estimate=self.estimate, truth=None, fell=False, unstable=False,
-                            estimator_failed=True, **feedback)
-        truth = sim.truth()
+                            estimator_failed=True, **feedback_info)
+        truth = feedback.truth
         self._lost_grip_steps = 0 if truth.n_pole_contacts else self._lost_grip_steps + 1
         fell = (truth.n_ground_contacts > 0
-                or self._lost_grip_steps * sim.config.control_dt_s >= LOST_GRIP_S - 1e-9)
+                or self._lost_grip_steps * self.sim.config.control_dt_s >= LOST_GRIP_S - 1e-9)
         return LoopStep(alpha_cmd=self.alpha_cmd, estimate=self.estimate, truth=truth, fell=bool(fell),
-                        unstable=False, estimator_failed=False, **feedback)
+                        unstable=False, estimator_failed=False, **feedback_info)
 
     def _reinitialise(self) -> GaitEstimate:
         """Start the filter afresh at the commanded gait (canonical), zero rates and the initial covariance:

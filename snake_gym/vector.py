@@ -51,6 +51,7 @@ from __future__ import annotations
 import contextlib
 import sys
 import threading
+import time
 from collections.abc import Callable, Sequence
 from typing import Any, NamedTuple
 
@@ -59,6 +60,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from snake_gym.control_loop import end_steps
 from snake_gym.workers import Workers, available_cores  # noqa: F401  (available_cores: public here too)
 
 #: How long a thread may hold the GIL before another that waits for it may take it, while a vector env steps
@@ -66,6 +68,9 @@ from snake_gym.workers import Workers, available_cores  # noqa: F401  (available
 #: thread in Python lets it go; shorter turns let it start its next world sooner (``scripts/benchmark.py``
 #: measures the effect).  Restored after each step.
 SWITCH_INTERVAL_S = 0.0001
+#: The fewest worlds whose steps end together by default (:attr:`SnakePoleVectorEnv.batched_end`): below it
+#: waiting for every world's physics costs more than the stacked filters save (docs/speed.md, on 2 cores).
+BATCHED_END_FROM = 16
 #: How many vector envs are stepping now, and the switch interval to restore when none is.
 _TURNS = [0, 0.005]
 _TURNS_LOCK = threading.Lock()
@@ -99,6 +104,32 @@ def batch_infos(infos: Sequence[dict], n: int | None = None) -> dict:
         out[key] = _batch_values([info[key] for info in infos], n)
         out["_" + key] = mask.copy()
     return out
+
+
+def _timed(world, part):
+    """``part()``, its time added to ``world.part_times["end"]`` when the world times its parts."""
+    times = world.part_times
+    if times is None:
+        return part()
+    started = time.perf_counter()
+    try:
+        return part()
+    finally:
+        times["end"] += time.perf_counter() - started
+
+
+def _timed_all(worlds: list, part):
+    """``part()`` for many worlds together, its time shared equally among the ``worlds`` that time their parts."""
+    timing = [w for w in worlds if w.part_times is not None]
+    if not timing:
+        return part()
+    started = time.perf_counter()
+    try:
+        return part()
+    finally:
+        share = (time.perf_counter() - started) / len(worlds)
+        for w in timing:
+            w.part_times["end"] += share
 
 
 class WorldsStep(NamedTuple):
@@ -193,6 +224,13 @@ class SnakePoleVectorEnv(VectorEnv):
         for env in self.envs:
             env.unwrapped.world_cache_size = world_cache_size
         self._split = self._split_steps()
+        #: Whether the worlds end their steps together (:func:`snake_gym.control_loop.end_steps`: each world's
+        #: Python after the physics up to its filter as its physics ends, then every filter as one stack, then
+        #: each world's reward, observation and info) rather than each as its physics ends: by default from
+        #: :data:`BATCHED_END_FROM` worlds.  Either way every world plays the same episode, bit for bit; only
+        #: the speed differs (docs/speed.md).
+        self.batched_end = num_envs >= BATCHED_END_FROM and self._split is not None and all(
+            hasattr(env, "finish_step") and hasattr(env, "loop") for env, _ in self._split)
         self.num_threads = num_threads
         # This thread and num_threads - 1 workers: this one runs the Python of the worlds' steps, and physics
         # when it has none to run; the workers run physics (and resets).
@@ -392,44 +430,74 @@ class SnakePoleVectorEnv(VectorEnv):
         mapped = [split[i][1](actions[i]) for i in stepping] if split is not None else None
         if same_step:
             finals[:] = [None] * self.num_envs
-        pending, error = 0, None
+        batched = split is not None and self.batched_end
+        feedback: dict[int, object] = {}
+        state = {"pending": 0, "error": None}
+
+        def end_world(i: int, result) -> None:
+            """World ``i``'s step's end from its result (SAME_STEP: an ended world's reset handed out)."""
+            obs_buf[i], rewards[i], terms[i], truncs[i], infos[i] = result
+            if same_step and (terms[i] or truncs[i]):
+                finals[i] = (obs_buf[i].copy(), infos[i])
+                pool.submit(self._reset_job(i, keep_step=True), ("reset", i), here=i in here)
+                state["pending"] += 1
+
+        def drain() -> None:
+            """Wait for every job handed out; run each world's Python after its physics as the physics ends."""
+            while state["pending"]:
+                try:
+                    (kind, i), err = pool.wait()
+                except BaseException as interrupt:  # noqa: BLE001 -- Ctrl-C while waiting: wait on, then raise
+                    state["error"] = state["error"] or interrupt
+                    continue
+                state["pending"] -= 1
+                if err is not None or state["error"] is not None:
+                    state["error"] = state["error"] or err
+                    continue
+                try:
+                    if kind == "physics":
+                        base = split[i][0]
+                        if batched:  # the part no filter takes part in, while the other worlds' physics runs
+                            feedback[i] = _timed(base, base.loop.read_feedback)
+                        else:
+                            end_world(i, base.end_step())
+                    elif kind == "whole" and same_step and (terms[i] or truncs[i]):
+                        end_world(i, (obs_buf[i], rewards[i], terms[i], truncs[i], infos[i]))
+                except BaseException as err:  # noqa: BLE001 -- raised once every world has stopped
+                    state["error"] = err
+
         with self._short_turns():
             try:
                 if split is None:
                     for i in stepping:
                         pool.submit(self._whole_step_job(i, actions[i]), ("whole", i), here=i in here)
-                        pending += 1
+                        state["pending"] += 1
                 else:
                     for i, action in zip(stepping, mapped):
                         base = split[i][0]
                         base.begin_step(action)
                         pool.submit(base.physics, ("physics", i))
-                        pending += 1
+                        state["pending"] += 1
                 for i in range(self.num_envs):
                     if resetting[i]:
                         pool.submit(self._reset_job(i), ("reset", i), here=i in here)
-                        pending += 1
+                        state["pending"] += 1
             except BaseException as err:  # noqa: BLE001 -- raised once the jobs handed out are done
-                error = err
-            while pending:
+                state["error"] = err
+            drain()
+            if batched and state["error"] is None and feedback:
                 try:
-                    (kind, i), err = pool.wait()
-                except BaseException as interrupt:  # noqa: BLE001 -- Ctrl-C while waiting: wait on, then raise
-                    error = error or interrupt
-                    continue
-                pending -= 1
-                if err is not None or error is not None:
-                    error = error or err
-                    continue
-                try:
-                    if kind == "physics":
-                        obs_buf[i], rewards[i], terms[i], truncs[i], infos[i] = split[i][0].end_step()
-                    if same_step and kind != "reset" and (terms[i] or truncs[i]):
-                        finals[i] = (obs_buf[i].copy(), infos[i])
-                        pool.submit(self._reset_job(i, keep_step=True), ("reset", i), here=i in here)
-                        pending += 1
+                    # Every world's filter together (snake_gym.control_loop.end_steps), then each world's rest.
+                    ended = sorted(feedback)
+                    bases = [split[i][0] for i in ended]
+                    results = _timed_all(bases, lambda: end_steps([b.loop for b in bases],
+                                                                  [feedback[i] for i in ended]))
+                    for i, base, result in zip(ended, bases, results):
+                        end_world(i, _timed(base, lambda b=base, r=result: b.finish_step(r)))
                 except BaseException as err:  # noqa: BLE001 -- raised once every world has stopped
-                    error = err
+                    state["error"] = err
+                drain()
+        error = state["error"]
         if error is not None:
             self._fail(f"{type(error).__name__}: {error}")
             raise error

@@ -12,7 +12,7 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
 import snake_gym
 from snake_gym.envs.context import ContextDistribution, FamilyDistribution
-from snake_gym.vector import SnakePoleVectorEnv, available_cores, batch_infos
+from snake_gym.vector import BATCHED_END_FROM, SnakePoleVectorEnv, available_cores, batch_infos
 
 CLIMB = "SnakeGym/PoleClimb-v2"
 #: Short episodes, so that a few dozen steps pass through autoresets.
@@ -59,9 +59,14 @@ def _play_both(ours, ref, n_steps: int, seed: int, action_seed: int = 0) -> int:
     return ended
 
 
-@pytest.mark.parametrize("n, threads", [(1, None), (2, None), (5, 3), (5, 1)])
-def test_same_episodes_as_gymnasiums_sync_vector_env(n, threads):
+@pytest.mark.parametrize("n, threads, batched_end", [(1, None, False), (2, None, False), (5, 3, False), (5, 1, True),
+                                                     (16, None, None)])
+def test_same_episodes_as_gymnasiums_sync_vector_env(n, threads, batched_end):
+    """None: the default (the steps of 16 worlds end together: BATCHED_END_FROM)."""
     ours = gym.make_vec(CLIMB, num_envs=n, vectorization_mode="vector_entry_point", num_threads=threads, **SHORT)
+    assert ours.batched_end == (n >= BATCHED_END_FROM)
+    if batched_end is not None:
+        ours.batched_end = batched_end
     ref = gym.make_vec(CLIMB, num_envs=n, vectorization_mode="sync", **SHORT)
     assert isinstance(ours, SnakePoleVectorEnv)
     assert ours.num_threads == (threads if threads else min(available_cores(), n))
@@ -77,6 +82,35 @@ def test_same_episodes_with_domain_randomization():
     assert _play_both(ours, ref, 55, seed=3) >= 2
     frictions = {round(e.sim.config.robot.friction, 9) for e in ours.unwrapped_envs}
     assert len(frictions) == 2  # the worlds drew different worlds
+
+
+def test_same_episodes_when_the_worlds_filters_step_stacked_beside_faulty_and_other_rate_ones():
+    """Six worlds end their steps together (snake_gym.control_loop.end_steps): the filters of the worlds whose
+    update is the plain one and whose control periods agree step as one stack, the others (a lost sample, a
+    stuck encoder left out, another drawn feedback rate) on their own; every world plays what it plays alone."""
+    from snake_gym.estimation import stacked
+
+    faults = {"drop_rate": 0.2, "stuck_joints": [3], "stuck_from_s": 0.4}
+    calls = []
+    original = stacked.step_filters
+
+    def counting(filters, *args, **kwargs):
+        calls.append(len(filters))
+        return original(filters, *args, **kwargs)
+
+    for kwargs in (dict(SHORT, sensor_faults=faults), dict(SHORT, domain_randomization=True)):
+        ours = gym.make_vec(CLIMB, num_envs=6, vectorization_mode="vector_entry_point", **kwargs)
+        ref = gym.make_vec(CLIMB, num_envs=6, vectorization_mode="sync", **kwargs)
+        assert not ours.batched_end  # the default below BATCHED_END_FROM worlds
+        ours.batched_end = True
+        stacked.step_filters = counting
+        try:
+            assert _play_both(ours, ref, 45, seed=2) >= 6
+        finally:
+            stacked.step_filters = original
+        ours.close()
+    assert max(calls) >= stacked.STACK_FROM  # some steps stacked filters
+    assert min(calls) < 6  # and some worlds' filters stepped apart
 
 
 class _ShortFamily(ContextDistribution):
@@ -133,8 +167,10 @@ def test_world_i_plays_the_single_environment_seeded_seed_plus_i():
                 break
 
 
-def test_same_step_autoreset_matches_gymnasium():
+@pytest.mark.parametrize("batched_end", [False, True])
+def test_same_step_autoreset_matches_gymnasium(batched_end):
     ours = SnakePoleVectorEnv(CLIMB, 3, autoreset_mode="SameStep", **SHORT)
+    ours.batched_end = batched_end
     ref = SyncVectorEnv([lambda: gym.make(CLIMB, **SHORT) for _ in range(3)], autoreset_mode=AutoresetMode.SAME_STEP)
     assert ours.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
     assert _play_both(ours, ref, 50, seed=2) >= 3
@@ -356,18 +392,20 @@ def test_every_id_has_the_thread_vector_env_as_its_vector_entry_point():
         vector_module.make_NoSuchTask_v0  # noqa: B018
 
 
-def test_an_error_after_the_physics_waits_for_every_world_and_a_reset_recovers():
+@pytest.mark.parametrize("batched_end", [False, True])
+def test_an_error_after_the_physics_waits_for_every_world_and_a_reset_recovers(batched_end):
     vec = SnakePoleVectorEnv(CLIMB, 5, num_threads=2, **SHORT)
     ref = SnakePoleVectorEnv(CLIMB, 5, num_threads=1, **SHORT)
+    vec.batched_end = batched_end
     vec.reset(seed=1)
     world = vec.unwrapped_envs[2]
-    end_step = world._end_step
+    finish_step = world.finish_step  # the world's Python after its filter (the batched end's last part)
 
-    def failing():
-        world._end_step = end_step
+    def failing(result):
+        world.finish_step = finish_step
         raise KeyboardInterrupt  # as Ctrl-C arriving in the middle of a step
 
-    world._end_step = failing
+    world.finish_step = failing
     with pytest.raises(KeyboardInterrupt):
         vec.step(np.zeros((5, 2)))
     assert vec._pool._jobs.empty() and vec._pool._done.empty()  # nothing left for a later step to mistake

@@ -28,7 +28,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from snake_gym.control_loop import GaitControlLoop
+from snake_gym.control_loop import GaitControlLoop, LoopStep
 from snake_gym.envs.config import (  # noqa: F401  (public here too, where they were first defined)
     DEFAULT_MAX_RHO_A,
     DEFAULT_MAX_RHO_PHI,
@@ -540,9 +540,15 @@ class SnakePoleEnv(gym.Env):
         return result
 
     def _end_step(self):
+        return self.finish_step(self.loop.end_step())
+
+    def finish_step(self, result: LoopStep):
+        """:meth:`end_step` after the control loop's part of it: the reward, the episode's end, the observation
+        and ``info`` from the loop's ``result`` (:meth:`GaitControlLoop.end_step
+        <snake_gym.control_loop.GaitControlLoop.end_step>`; a vector environment makes its worlds' results
+        together, :func:`snake_gym.control_loop.end_steps`)."""
         rho_a, rho_phi, n_clipped = self._pending
         dt = self.dt
-        result = self.loop.end_step()
         if result.failed:  # the state is not the robot's any more: report, score nothing
             info = dict(self._info, **dict.fromkeys(REWARD_TERMS, 0.0), motor_energy=0.0, servo_saturation=0.0,
                         time=self.sim.time_s, rho_a=float(rho_a),

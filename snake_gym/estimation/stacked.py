@@ -41,7 +41,10 @@ from snake_gym._fast import all_finite
 from snake_gym.estimation.ekf import _OBSERVABLE_ONLY_AT_AMPLITUDE, GaitEKF, GaitEstimate
 from snake_gym.gait import HALF_PI
 
-__all__ = ["model_key", "step_filters"]
+__all__ = ["STACK_FROM", "model_key", "step_filters"]
+
+#: The fewest filters :func:`step_filters` stacks; fewer step one by one (the same bits either way).
+STACK_FROM = 3
 
 
 def model_key(f: GaitEKF) -> tuple:
@@ -77,6 +80,8 @@ def step_filters(filters: Sequence[GaitEKF], thetas, dt: float, uses=None) -> li
     if not n:
         return results
     GaitEKF._check_dt(dt)
+    if n < STACK_FROM:  # the stack's fixed cost is more than it saves (probes/bench_ekf.py --batched)
+        return [_own_step(f, theta, dt, use) for f, theta, use in zip(filters, thetas, uses)]
     first = filters[0]
     key = model_key(first)
     for f in filters:
