@@ -52,6 +52,7 @@ import numpy as np
 from snake_gym.estimation.ekf import GaitEKF, GaitEstimate
 from snake_gym.estimation.monitor import DivergenceMonitor, EncoderMonitor, FaultMonitorConfig
 from snake_gym.gait import canonical_alpha
+from snake_gym.physics import PeriodEnd
 from snake_gym.sensor_faults import FaultyEncoders, SensorFaults
 from snake_gym.sim import SimTruth, SnakePoleSim
 
@@ -251,7 +252,13 @@ class GaitControlLoop:
         return self.end_step()
 
     def begin_step(self, rho_a: float, rho_phi: float) -> None:
-        """The command law, and the world's :meth:`~snake_gym.sim.SnakePoleSim.begin_step` with it."""
+        """The command law (:meth:`command`), and the world's :meth:`~snake_gym.sim.SnakePoleSim.begin_step`
+        with it."""
+        self.sim.begin_step(self.command(rho_a, rho_phi))
+
+    def command(self, rho_a: float, rho_phi: float) -> np.ndarray:
+        """The command law alone: the gait commanded for the coming period (``alpha_cmd``, kept as the loop's),
+        which a :class:`~snake_gym.physics.Physics` back end then sets in the world."""
         if self.estimate is None:
             raise RuntimeError("call reset() before step()")
         sim = self.sim
@@ -260,7 +267,7 @@ class GaitControlLoop:
                                         phase_reference=self.phase_reference,
                                         amplitude_reference=self.amplitude_reference, press_sign=wall.press_sign,
                                         climb_sign=wall.climb_sign)
-        sim.begin_step(self.alpha_cmd)
+        return self.alpha_cmd
 
     def end_step(self) -> LoopStep:
         """After the world's physics: measure, update the filter, and check for a fall (:meth:`read_feedback`,
@@ -268,13 +275,18 @@ class GaitControlLoop:
         reading = self.read_feedback()
         return reading if isinstance(reading, LoopStep) else self.filter_feedback(reading)
 
-    def read_feedback(self) -> Feedback | LoopStep:
+    def read_feedback(self, period: PeriodEnd | None = None) -> Feedback | LoopStep:
         """The first half of :meth:`end_step`, which no filter takes part in: the encoders read (through the
         faults), the monitor's judgement of the reading, and the world's truth.  A :class:`LoopStep` if the
-        physics diverged (the step ends there), else the :class:`Feedback` for :meth:`filter_feedback`."""
+        physics diverged (the step ends there), else the :class:`Feedback` for :meth:`filter_feedback`.
+        ``period``: how a :class:`~snake_gym.physics.Physics` back end ended the period
+        (:meth:`~snake_gym.physics.Physics.end_period`); None ends it here, on the loop's world."""
         sim = self.sim
-        theta = sim.end_step()
-        if sim.unstable:
+        if period is None:
+            theta = sim.end_step()
+            period = PeriodEnd(theta, True, None) if sim.unstable else PeriodEnd(theta, False, sim.truth())
+        theta = period.theta
+        if period.unstable:
             return LoopStep(alpha_cmd=self.alpha_cmd, estimate=self.estimate, truth=None, fell=False, unstable=True,
                             estimator_failed=False)
         dropped, delay = False, 0
@@ -284,7 +296,7 @@ class GaitControlLoop:
         use = None
         if not dropped and self.fault_detection:
             use = self.encoder_monitor.check_reading(theta)
-        return Feedback(theta=theta, dropped=dropped, delay=delay, use=use, truth=sim.truth(),
+        return Feedback(theta=theta, dropped=dropped, delay=delay, use=use, truth=period.truth,
                         dt=sim.config.control_dt_s)
 
     def filter_feedback(self, feedback: Feedback, stepped: GaitEstimate | ValueError | None = None) -> LoopStep:

@@ -61,6 +61,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from snake_gym.control_loop import end_steps
+from snake_gym.physics import ThreadedMujoco
 from snake_gym.workers import Workers, available_cores  # noqa: F401  (available_cores: public here too)
 
 #: How long a thread may hold the GIL before another that waits for it may take it, while a vector env steps
@@ -106,16 +107,16 @@ def batch_infos(infos: Sequence[dict], n: int | None = None) -> dict:
     return out
 
 
-def _timed(world, part):
-    """``part()``, its time added to ``world.part_times["end"]`` when the world times its parts."""
+def _timed(world, run, part: str = "end"):
+    """``run()``, its time added to ``world.part_times[part]`` when the world times its parts."""
     times = world.part_times
     if times is None:
-        return part()
+        return run()
     started = time.perf_counter()
     try:
-        return part()
+        return run()
     finally:
-        times["end"] += time.perf_counter() - started
+        times[part] += time.perf_counter() - started
 
 
 def _timed_all(worlds: list, part):
@@ -235,6 +236,10 @@ class SnakePoleVectorEnv(VectorEnv):
         # This thread and num_threads - 1 workers: this one runs the Python of the worlds' steps, and physics
         # when it has none to run; the workers run physics (and resets).
         self._pool = Workers(self.num_threads - 1)
+        #: The worlds' physics as the back-end seam sees them (:class:`~snake_gym.physics.ThreadedMujoco`, on
+        #: this env's threads): the path of the steps that end together (:attr:`batched_end`).
+        self._physics = ThreadedMujoco(lambda: [env.unwrapped.sim for env in self.envs], self._pool,
+                                       physics=lambda i: self._split[i][0].physics)
         first = self.envs[0]
         self.metadata = dict(first.metadata, autoreset_mode=self.autoreset_mode)
         self.spec = None
@@ -431,7 +436,6 @@ class SnakePoleVectorEnv(VectorEnv):
         if same_step:
             finals[:] = [None] * self.num_envs
         batched = split is not None and self.batched_end
-        feedback: dict[int, object] = {}
         state = {"pending": 0, "error": None}
 
         def end_world(i: int, result) -> None:
@@ -456,45 +460,43 @@ class SnakePoleVectorEnv(VectorEnv):
                     continue
                 try:
                     if kind == "physics":
-                        base = split[i][0]
-                        if batched:  # the part no filter takes part in, while the other worlds' physics runs
-                            feedback[i] = _timed(base, base.loop.read_feedback)
-                        else:
-                            end_world(i, base.end_step())
+                        end_world(i, split[i][0].end_step())
                     elif kind == "whole" and same_step and (terms[i] or truncs[i]):
                         end_world(i, (obs_buf[i], rewards[i], terms[i], truncs[i], infos[i]))
                 except BaseException as err:  # noqa: BLE001 -- raised once every world has stopped
                     state["error"] = err
 
+        def resets() -> None:
+            for i in range(self.num_envs):
+                if resetting[i]:
+                    pool.submit(self._reset_job(i), ("reset", i), here=i in here)
+                    state["pending"] += 1
+
         with self._short_turns():
-            try:
-                if split is None:
-                    for i in stepping:
-                        pool.submit(self._whole_step_job(i, actions[i]), ("whole", i), here=i in here)
-                        state["pending"] += 1
-                else:
-                    for i, action in zip(stepping, mapped):
-                        base = split[i][0]
-                        base.begin_step(action)
-                        pool.submit(base.physics, ("physics", i))
-                        state["pending"] += 1
-                for i in range(self.num_envs):
-                    if resetting[i]:
-                        pool.submit(self._reset_job(i), ("reset", i), here=i in here)
-                        state["pending"] += 1
-            except BaseException as err:  # noqa: BLE001 -- raised once the jobs handed out are done
-                state["error"] = err
-            drain()
-            if batched and state["error"] is None and feedback:
+            if batched:
                 try:
-                    # Every world's filter together (snake_gym.control_loop.end_steps), then each world's rest.
-                    ended = sorted(feedback)
-                    bases = [split[i][0] for i in ended]
-                    results = _timed_all(bases, lambda: end_steps([b.loop for b in bases],
-                                                                  [feedback[i] for i in ended]))
-                    for i, base, result in zip(ended, bases, results):
-                        end_world(i, _timed(base, lambda b=base, r=result: b.finish_step(r)))
-                except BaseException as err:  # noqa: BLE001 -- raised once every world has stopped
+                    self._step_together(stepping, mapped, end_world)
+                except BaseException as err:  # noqa: BLE001 -- every period has ended: the resets still run
+                    state["error"] = err
+                try:
+                    resets()
+                except BaseException as err:  # noqa: BLE001 -- raised once the jobs handed out are done
+                    state["error"] = state["error"] or err
+                drain()
+            else:
+                try:
+                    if split is None:
+                        for i in stepping:
+                            pool.submit(self._whole_step_job(i, actions[i]), ("whole", i), here=i in here)
+                            state["pending"] += 1
+                    else:
+                        for i, action in zip(stepping, mapped):
+                            base = split[i][0]
+                            base.begin_step(action)
+                            pool.submit(base.physics, ("physics", i))
+                            state["pending"] += 1
+                    resets()
+                except BaseException as err:  # noqa: BLE001 -- raised once the jobs handed out are done
                     state["error"] = err
                 drain()
         error = state["error"]
@@ -502,6 +504,39 @@ class SnakePoleVectorEnv(VectorEnv):
             self._fail(f"{type(error).__name__}: {error}")
             raise error
         np.logical_or(terms, truncs, out=autoreset)
+
+    def _step_together(self, stepping: list, mapped: list, end_world) -> None:
+        """The stepping worlds' steps ending together (:attr:`batched_end`), through the back-end seam
+        (:class:`~snake_gym.physics.Physics`, here :class:`~snake_gym.physics.ThreadedMujoco`): each world's
+        command law and ``begin`` (its period starts on the threads at once), then, as each period ends, the
+        world's Python up to its filter (:meth:`GaitControlLoop.read_feedback
+        <snake_gym.control_loop.GaitControlLoop.read_feedback>`); then every filter as one stack
+        (:func:`~snake_gym.control_loop.end_steps`) and each world's reward, observation and info
+        (``finish_step``).  Whatever is raised, every period begun has ended before this raises it."""
+        split, physics = self._split, self._physics
+        bases = [split[i][0] for i in stepping]
+        feedback: dict[int, object] = {}
+        error = None
+        try:
+            for i, base, action in zip(stepping, bases, mapped):
+                alpha = base.begin_command(action)
+                _timed(base, lambda i=i, alpha=alpha: physics.begin(i, alpha), part="begin")
+        except BaseException as err:  # noqa: BLE001 -- raised once the periods begun have ended
+            error = err
+
+        def on_end(i: int) -> None:
+            base = split[i][0]
+            feedback[i] = _timed(base, lambda: base.loop.read_feedback(physics.end_period(i)))
+
+        try:
+            physics.step(on_end)
+        except BaseException as err:  # noqa: BLE001
+            error = error or err
+        if error is not None:
+            raise error
+        results = _timed_all(bases, lambda: end_steps([b.loop for b in bases], [feedback[i] for i in stepping]))
+        for i, base, result in zip(stepping, bases, results):
+            end_world(i, _timed(base, lambda b=base, r=result: b.finish_step(r)))
 
     def _fail(self, what: str) -> None:
         """Refuse to step until every world has been reset (all at once, or by masks)."""

@@ -503,6 +503,27 @@ class SnakePoleEnv(gym.Env):
             ValueError: a bad action (nothing changes).
         """
         started = time.perf_counter() if self.part_times is not None else 0.0
+        self.sim.begin_step(self._command(action))
+        if self.part_times is not None:
+            self.part_times["begin"] += time.perf_counter() - started
+
+    def begin_command(self, action) -> np.ndarray:
+        """:meth:`begin_step` but the world's part of it: the gait commanded for the period (``(phi, A, nu)``),
+        which a :class:`~snake_gym.physics.Physics` back end then sets in the world (:meth:`Physics.begin
+        <snake_gym.physics.Physics.begin>`); ``begin_command`` and the back end's ``begin`` are
+        :meth:`begin_step`, bit for bit.
+
+        Raises:
+            gymnasium.error.ResetNeeded: before the first :meth:`reset`.
+            ValueError: a bad action (nothing changes).
+        """
+        started = time.perf_counter() if self.part_times is not None else 0.0
+        alpha = self._command(action)
+        if self.part_times is not None:
+            self.part_times["begin"] += time.perf_counter() - started
+        return alpha
+
+    def _command(self, action) -> np.ndarray:
         if self._estimate is None:
             raise gym.error.ResetNeeded("call reset() before step()")
         a0, a1 = self.check_action(action).tolist()  # plain floats from here: this runs every step
@@ -515,9 +536,7 @@ class SnakePoleEnv(gym.Env):
             rho_phi_step = rho_phi
         self._last_action = np.array([c0, c1])
         self._pending = (rho_a, rho_phi, n_clipped)
-        self.loop.begin_step(rho_a, rho_phi_step)
-        if self.part_times is not None:
-            self.part_times["begin"] += time.perf_counter() - started
+        return self.loop.command(rho_a, rho_phi_step)
 
     def physics(self) -> None:
         """The step's second part: one control period of the simulation, at the commands :meth:`begin_step` set
