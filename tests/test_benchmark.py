@@ -71,12 +71,16 @@ def test_the_command_line_writes_every_row(results):
 
 
 def test_the_vector_measurements_time_every_world():
-    from snake_gym.benchmarking.vectors import vector_profile, vector_scaling
+    from snake_gym.benchmarking.vectors import batched_end_gain, vector_profile, vector_scaling
+    from snake_gym.vector import BATCHED_END_FROM
 
     scaling = vector_scaling(0.05, 1, ns=(2,))
     assert set(scaling) == {"2"} and scaling["2"]["threads"] == 2
     profile = vector_profile(20, ns=(2,))
-    assert set(profile) == {"cores", "alone_us", "2"}
+    assert set(profile) == {"cores", "alone_us", "2"} and profile["2"]["batched_end"] is False
+    gain = batched_end_gain(0.05, 2, ns=(3,))  # both ways timed in one vector env
+    assert gain["default_from"] == BATCHED_END_FROM and gain["3"]["together_steps_per_s"] > 0
+    assert gain["3"]["apart_steps_per_s"] > 0 and gain["3"]["quartiles"][0] <= gain["3"]["quartiles"][1]
     for parts in (profile["alone_us"], profile["2"]["parts_us"]):  # each part timed, in every world
         assert set(parts) == {"begin", "physics", "end"} and min(parts.values()) > 0
 
@@ -106,3 +110,8 @@ def test_the_table_marks_each_goal_by_its_figure(results):
     r["vector"]["scaling"]["2"]["thread_over_one"] = GOALS["thread_2_over_one"] - 0.1
     assert "NOT met" in row(r, "thread vector env, 2 worlds")
     assert "| met" in row(r, "peak RSS, thread vector env") and "NOT met" in row(r, "the same on the family")
+    r["vector"]["profile"]["16"] = {"parts_us": parts, "bound_over_one": 1.9, "batched_end": True}
+    r["vector"]["batched_end"] = {"default_from": 16, "16": {"together_over_apart": 1.07, "quartiles": [0.97, 1.1],
+                                                              "together_steps_per_s": 1.0, "apart_steps_per_s": 1.0}}
+    assert "30 + 800 + 300 us: at best 1.90x" in row(r, "16-world thread vector env (their steps ending together)")
+    assert "1.07x (quartiles 0.97-1.10)" in row(r, "16 worlds' steps ending together")

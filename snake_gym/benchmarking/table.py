@@ -24,6 +24,7 @@ from snake_gym.benchmarking.single import (
 )
 from snake_gym.benchmarking.vectors import (
     VECTOR_NS,
+    batched_end_gain,
     memory,
     ppo_wall,
     vec_bounds,
@@ -103,7 +104,8 @@ def run(seconds: float, repeats: int, vector_window_s: float = 1.0, vector_round
     results["peak_rss_mb"] = {"one_env": memory("one")["total_mb"], "vec_env_2_workers": memory("vec")}
     if vector_rounds:
         results["vector"] = {"scaling": vector_scaling(vector_window_s, vector_rounds, vector_ns),
-                             "profile": vector_profile(max(n_steps, 100))}
+                             "profile": vector_profile(max(n_steps, 100)),
+                             "batched_end": batched_end_gain(vector_window_s / 2, 3 * vector_rounds)}
         m = memory_worlds
         mem = {f"{name}_{n}": memory(f"{name}:{n}")["total_mb"] for name in ("thread", "family") for n in (1, m)}
         results["vector"]["memory_mb"] = {
@@ -148,10 +150,16 @@ def vector_rows(v: dict, goal) -> list[tuple[str, str, str]]:
 
     rows.append(("a world's step: Python before + physics + Python after, one env alone", parts(prof["alone_us"]),
                  ""))
-    for n in ("2", "8"):
+    for n in ("2", "8", "16"):
         if n in prof:
-            rows.append((f"the same in a {n}-world thread vector env", f"{parts(prof[n]['parts_us'])}: at best "
-                         f"{prof[n]['bound_over_one']:.2f}x one env on {prof['cores']} cores", ""))
+            together = " (their steps ending together)" if prof[n].get("batched_end") else ""
+            rows.append((f"the same in a {n}-world thread vector env{together}", f"{parts(prof[n]['parts_us'])}: "
+                         f"at best {prof[n]['bound_over_one']:.2f}x one env on {prof['cores']} cores", ""))
+    for n, x in v.get("batched_end", {}).items():
+        if n != "default_from":
+            rows.append((f"{n} worlds' steps ending together (their filters stacked) against each as its physics "
+                         "ends", f"{x['together_over_apart']:.2f}x (quartiles {x['quartiles'][0]:.2f}-"
+                         f"{x['quartiles'][1]:.2f})", ""))
     mem = v["memory_mb"]
     m = mem["worlds"]
     rows.append((f"peak RSS, thread vector env, 1 and {m} worlds", f"{mem['thread_1']:.0f} and "

@@ -158,7 +158,39 @@ def vector_scaling(window_s: float, rounds: int, ns=VECTOR_NS) -> dict:
     return out
 
 
-def vector_profile(n_steps: int, ns=(2, 8)) -> dict:
+def batched_end_gain(window_s: float, rounds: int, ns=(8, 16, 32)) -> dict:
+    """For each N, a thread vector env's steps/s with its worlds' steps ending together (the filters stacked:
+    :attr:`~snake_gym.vector.SnakePoleVectorEnv.batched_end` True) against each world's ending as its physics
+    ends (False): the two timed in turn in the same vector env, ``window_s`` each, ``rounds`` times, the order
+    swapped every round; the median ratio and its quartiles over the rounds (what
+    :data:`~snake_gym.vector.BATCHED_END_FROM` is chosen on)."""
+    from snake_gym.vector import BATCHED_END_FROM, SnakePoleVectorEnv
+
+    out = {"default_from": BATCHED_END_FROM}
+    for n in ns:
+        vec = SnakePoleVectorEnv(TASK, n)
+        try:
+            vec.reset(seed=0)
+            action = paper_action(vec.unwrapped_envs[0])
+            actions = np.tile(action, (n, 1))
+            for _ in range(20):
+                vec.step(actions)
+            rates = {True: [], False: []}
+            for k in range(rounds):
+                for together in ((True, False) if k % 2 == 0 else (False, True)):
+                    vec.batched_end = together
+                    rates[together].append(_rate(lambda: vec.step(actions), n, window_s))
+        finally:
+            vec.close()
+        ratio = np.array(rates[True]) / np.array(rates[False])
+        out[str(n)] = {"together_steps_per_s": float(np.median(rates[True])),
+                       "apart_steps_per_s": float(np.median(rates[False])),
+                       "together_over_apart": float(np.median(ratio)),
+                       "quartiles": [float(q) for q in np.percentile(ratio, [25, 75])]}
+    return out
+
+
+def vector_profile(n_steps: int, ns=(2, 8, 16)) -> dict:
     """What a world's step costs in its three parts (us: the Python before the physics, the physics, the Python
     after it), alone (one env stepping by itself) and in a vector env of N worlds (where the physics of one
     world runs beside another's Python), and the speed-ups those parts allow on this machine's cores.
@@ -200,7 +232,7 @@ def vector_profile(n_steps: int, ns=(2, 8)) -> dict:
         parts = {k: 1e6 * sum(w.part_times[k] for w in vec.unwrapped_envs) / (steps * n) for k in STEP_PARTS}
         b, p, e = parts["begin"], parts["physics"], parts["end"]
         bound = (one / ((2 * b + p + 2 * e) / 2) if n == 2 else one / ((b + p + e) / min(cores, n)))
-        out[str(n)] = {"parts_us": parts, "bound_over_one": bound}
+        out[str(n)] = {"parts_us": parts, "bound_over_one": bound, "batched_end": vec.batched_end}
     return out
 
 
