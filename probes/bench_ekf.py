@@ -3,10 +3,9 @@
     python probes/bench_ekf.py [--steps 20000] [--repeats 5] [--lag] [--batched 2 8 16]
 
 Prints the median over repeats of the wall time per call, on one core.  ``--batched N ...`` times one
-predict + update of N filters as stacked numpy calls (:func:`batched_step`, what a vector environment could do
-instead of N filter steps) against N steps of :class:`GaitEKF`, and says how far the stacked arithmetic's
-results are from the filter's (the thread vector env keeps each world bit for bit the single environment's,
-so it steps the filters one by one; docs/speed.md).  At 20 Hz feedback the budget per step
+predict + update of N filters as stacked numpy calls (:func:`snake_gym.estimation.stacked.step_filters`, what
+the thread vector env does when its worlds' steps end together) against N steps of :class:`GaitEKF`, and says
+how far the stacked results are from the filters' own (none: docs/speed.md).  At 20 Hz feedback the budget per step
 is 50 ms.  Figures are machine dependent; docs/speed.md quotes the ones measured on the project's machine.
 """
 
@@ -18,6 +17,7 @@ import time
 import numpy as np
 
 from snake_gym.estimation import GaitEKF, fit_gait
+from snake_gym.estimation.stacked import step_filters
 from snake_gym.estimation.synthetic import rolling_helix
 from snake_gym.gait import HelixGait, wrap_angle
 from snake_gym.provenance import describe, stack
@@ -36,35 +36,10 @@ def per_call_us(fn, n: int, repeats: int, setup=None) -> float:
     return 1e6 * float(np.median(times))
 
 
-def batched_step(filters: list, thetas: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """One predict + update of every filter in ``filters`` (same gait, noise and ``dt``) as stacked numpy calls:
-    the algebra of :meth:`GaitEKF._predicted` and ``_updated`` (all joints used, no twin mapping), without
-    changing the filters.  Returns the states ``(N, 6)`` and covariances ``(N, 6, 6)``."""
-    f0 = filters[0]
-    F, Q = f0.transition(dt)
-    sigma = f0.sigma
-    x = np.stack([f._x for f in filters]) @ F.T
-    P = F @ np.stack([f._P for f in filters]) @ F.T + Q
-    predicted, J = f0.gait.angles_and_jacobian(x[:, :3])
-    Jy = np.concatenate([J, (thetas - predicted)[..., None]], axis=2)
-    G = np.matmul(Jy.transpose(0, 2, 1), Jy)
-    P_xa = P[:, :, :3]
-    B = G[:, :3, :3] @ P_xa[:, :3]
-    B[:, [0, 1, 2], [0, 1, 2]] += sigma
-    rhs = np.concatenate([G[:, :3, :4], np.broadcast_to(np.eye(3), (len(filters), 3, 3))], axis=2)
-    solved = np.linalg.solve(B, rhs)
-    binv_a, binv_b, binv = solved[:, :, :3], solved[:, :, 3:4], solved[:, :, 4:]
-    x_new = x + (P_xa @ binv_b)[..., 0]
-    ikh = np.broadcast_to(np.eye(6), P.shape).copy()
-    ikh[:, :, :3] -= P_xa @ binv_a
-    kkt = P_xa @ (binv_a @ binv.transpose(0, 2, 1)) @ P_xa.transpose(0, 2, 1)
-    P_new = ikh @ P @ ikh.transpose(0, 2, 1) + sigma * kkt
-    return x_new, 0.5 * (P_new + P_new.transpose(0, 2, 1))
-
-
 def batched_rows(gait, log, ns, steps: int, repeats: int) -> list[str]:
-    """For each N: the filters' steps one by one against :func:`batched_step` (us a world), and the largest
-    difference between their states and covariances after one step from the log's states."""
+    """For each N: the filters' steps one by one against one :func:`~snake_gym.estimation.stacked.step_filters`
+    of them all (us a world), and the largest difference between their states and covariances after one step
+    from the log's states."""
     k = log.theta.shape[0]
     lines = [f"{'N':>4s} {'one by one (us/world)':>22s} {'stacked (us/world)':>19s} {'max |dx|':>10s} "
              f"{'max |dP|':>10s} {'bit-identical':>14s}"]
@@ -73,20 +48,23 @@ def batched_rows(gait, log, ns, steps: int, repeats: int) -> list[str]:
         for j, f in enumerate(filters):
             f.reset(log.alpha[(37 * j) % k], log.alpha_dot[(37 * j) % k])
         thetas = np.stack([log.theta[(37 * j + 1) % k] for j in range(n)])
-        x_b, P_b = batched_step(filters, thetas, 0.05)
         states = [(f._x, f._P) for f in filters]
-        x_1 = np.stack([f.step(thetas[j], 0.05).alpha.tolist() + f._x[3:].tolist() for j, f in enumerate(filters)])
-        P_1 = np.stack([f._P for f in filters])
-        dx, dP = float(np.abs(x_b - x_1).max()), float(np.abs(P_b - P_1).max())
 
         def restore():
             for f, (x, P) in zip(filters, states):
                 f._x, f._P = x, P
 
+        step_filters(filters, thetas, 0.05)
+        x_b, P_b = np.stack([f._x for f in filters]), np.stack([f._P for f in filters])
+        restore()
+        for j, f in enumerate(filters):
+            f.step(thetas[j], 0.05)
+        x_1, P_1 = np.stack([f._x for f in filters]), np.stack([f._P for f in filters])
+        dx, dP = float(np.abs(x_b - x_1).max()), float(np.abs(P_b - P_1).max())
         one = per_call_us(lambda i: [f.step(thetas[j], 0.05) for j, f in enumerate(filters)], max(steps // n, 10),
                           repeats, setup=restore) / n
-        restore()
-        stacked = per_call_us(lambda i: batched_step(filters, thetas, 0.05), max(steps // n, 10), repeats) / n
+        stacked = per_call_us(lambda i: step_filters(filters, thetas, 0.05), max(steps // n, 10), repeats,
+                              setup=restore) / n
         same = np.array_equal(x_b, x_1) and np.array_equal(P_b, P_1)
         lines.append(f"{n:4d} {one:22.1f} {stacked:19.1f} {dx:10.1e} {dP:10.1e} {str(same):>14s}")
     return lines
@@ -127,7 +105,7 @@ def main(argv=None) -> None:
     print(f"Measured on {describe(stack())}")  # OPENBLAS_NUM_THREADS=N sets the BLAS threads (docs/speed.md)
 
     if args.batched is not None:
-        print("\none predict + update of N filters, one by one (GaitEKF.step) and stacked (batched_step):")
+        print("\none predict + update of N filters, one by one (GaitEKF.step) and stacked (step_filters):")
         print("\n".join(batched_rows(gait, log, args.batched or [2, 8, 16], args.steps, args.repeats)))
 
     if args.lag:

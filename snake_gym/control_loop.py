@@ -140,6 +140,8 @@ class Feedback:
         use: the encoders the monitor judged usable (None without fault detection, or for a lost sample).
         truth: the simulator's truth at the period's end.
         dt: the control period (s).
+        error: what the monitor's judgement of the reading raised, if anything (:meth:`filter_feedback` fails
+            the step with it, as a failure of the filter's update).
     """
 
     theta: np.ndarray | None
@@ -148,12 +150,13 @@ class Feedback:
     use: np.ndarray | None
     truth: SimTruth
     dt: float
+    error: ValueError | None = None
 
     @property
     def plain(self) -> bool:
         """The filter's update is its plain step, ``ekf.step(theta, dt)``, every joint used: the case
         :func:`end_steps` stacks."""
-        return not self.dropped and (self.use is None or bool(self.use.all()))
+        return self.error is None and not self.dropped and (self.use is None or bool(self.use.all()))
 
 
 def _stepped(ekf: GaitEKF, theta, dt: float, stepped) -> GaitEstimate:
@@ -177,12 +180,12 @@ def end_steps(loops, feedback: list | None = None) -> list[LoopStep]:
     readings = [loop.read_feedback() for loop in loops] if feedback is None else list(feedback)
     if len(readings) != len(loops):
         raise ValueError(f"feedback must have one entry per loop ({len(loops)}), got {len(readings)}")
-    groups: dict[float, list[int]] = {}
+    groups: dict[tuple, list[int]] = {}
     for k, reading in enumerate(readings):
         if isinstance(reading, Feedback) and reading.plain:
-            groups.setdefault(reading.dt, []).append(k)
+            groups.setdefault((reading.dt, np.shape(reading.theta)), []).append(k)
     stepped: dict[int, object] = {}
-    for dt, ks in groups.items():
+    for (dt, _), ks in groups.items():
         results = step_filters([loops[k].ekf for k in ks], np.stack([readings[k].theta for k in ks]), dt)
         stepped.update(zip(ks, results))
     return [reading if isinstance(reading, LoopStep) else loop.filter_feedback(reading, stepped.get(k))
@@ -293,11 +296,14 @@ class GaitControlLoop:
         if self._encoders is not None:
             theta, delay = self._encoders.read(sim.time_s, theta)
             dropped = theta is None
-        use = None
+        use, error = None, None
         if not dropped and self.fault_detection:
-            use = self.encoder_monitor.check_reading(theta)
+            try:
+                use = self.encoder_monitor.check_reading(theta)
+            except ValueError as err:  # as before the split: a failure of the filter's step, not of the world's
+                error = err
         return Feedback(theta=theta, dropped=dropped, delay=delay, use=use, truth=period.truth,
-                        dt=sim.config.control_dt_s)
+                        dt=sim.config.control_dt_s, error=error)
 
     def filter_feedback(self, feedback: Feedback, stepped: GaitEstimate | ValueError | None = None) -> LoopStep:
         """The second half of :meth:`end_step`: the filter's update with ``feedback``, the monitors, and the
@@ -308,6 +314,8 @@ class GaitControlLoop:
         reset, refused, left_out = False, False, None
         monitor = self.encoder_monitor
         try:
+            if feedback.error is not None:
+                raise feedback.error
             if dropped:
                 self.estimate = self.ekf.predict(dt)
             elif not self.fault_detection:  # every reading goes in as it is (a NaN fails the filter)

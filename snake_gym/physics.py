@@ -18,14 +18,13 @@ Everything else (the filter, the monitors, the reward, the observation) is the l
 MuJoCo Warp), fills these four calls and nothing else changes; what it must give and what it costs in fidelity
 is in docs/speed.md ("A GPU back end").  This module's back end is the CPU one: a world's
 :class:`~snake_gym.sim.SnakePoleSim` does each part (``begin_step``, ``physics``, ``end_step``, ``unstable``,
-``truth``), and
-the periods run on threads, where MuJoCo lets go of the GIL.  ``tests/test_physics.py`` checks that N worlds
-stepped through it are the worlds stepped one by one, bit for bit.
+``truth``), and the periods run on threads, where MuJoCo lets go of the GIL.  ``tests/test_physics.py`` checks
+that N worlds stepped through it are the worlds stepped one by one, bit for bit.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
@@ -78,35 +77,32 @@ class Physics(Protocol):
 
 
 class ThreadedMujoco:
-    """The MuJoCo CPU back end of :class:`Physics`: world ``i`` is ``sims()[i]``, a
-    :class:`~snake_gym.sim.SnakePoleSim` (read at every call: an environment may rebuild its world at a reset),
-    and its periods run on ``pool``'s threads and the calling thread (:class:`~snake_gym.workers.Workers`,
+    """The MuJoCo CPU back end of :class:`Physics`: world ``i`` is ``sim(i)``, a
+    :class:`~snake_gym.sim.SnakePoleSim` (asked for at every call: an environment may rebuild its world at a
+    reset), and its periods run on ``pool``'s threads and the calling thread (:class:`~snake_gym.workers.Workers`,
     whose jobs must all be this back end's while a step is under way).  A world's period starts on the pool as
     soon as it is begun.
 
     Args:
-        sims: a callable giving the worlds' simulators, in order.
+        sim: world ``i``'s simulator, for ``i`` in ``range(num_worlds)``.
+        num_worlds: how many worlds.
         pool: the threads (shared with its owner, which closes it).
-        physics: per world index, what runs its period (default ``sims()[i].physics``): a vector environment
+        physics: per world index, what runs its period (default ``sim(i).physics``): a vector environment
             passes its worlds' own ``physics``, which time themselves.
     """
 
-    def __init__(self, sims: Callable[[], Sequence[SnakePoleSim]], pool: Workers,
+    def __init__(self, sim: Callable[[int], SnakePoleSim], num_worlds: int, pool: Workers,
                  physics: Callable[[int], Callable[[], None]] | None = None):
-        self._sims = sims
+        self._sim = sim
+        self.num_worlds = int(num_worlds)
         self.pool = pool
         self._physics = physics
         self._begun = 0
 
-    @property
-    def num_worlds(self) -> int:
-        """How many worlds."""
-        return len(self._sims())
-
     def begin(self, i: int, alpha_cmd: np.ndarray) -> None:
         """World ``i``'s controls (:meth:`SnakePoleSim.begin_step <snake_gym.sim.SnakePoleSim.begin_step>`), and
         its period handed to the threads."""
-        sim = self._sims()[i]
+        sim = self._sim(i)
         sim.begin_step(alpha_cmd)
         self.pool.submit(self._physics(i) if self._physics is not None else sim.physics, ("period", i))
         self._begun += 1
@@ -134,7 +130,7 @@ class ThreadedMujoco:
     def end_period(self, i: int) -> PeriodEnd:
         """The encoders read (:meth:`SnakePoleSim.end_step <snake_gym.sim.SnakePoleSim.end_step>`), and the truth
         unless the physics diverged."""
-        sim = self._sims()[i]
+        sim = self._sim(i)
         theta = sim.end_step()
         if sim.unstable:
             return PeriodEnd(theta, True, None)

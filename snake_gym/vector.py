@@ -35,15 +35,21 @@ every world has been reset (:meth:`~SnakePoleVectorEnv.reset`, at once or by mas
 **What it costs** (``scripts/benchmark.py``, docs/speed.md): steps per second and memory per added world
 against one environment and SB3's ``SubprocVecEnv`` at the same N.
 
-**Where a GPU back end would plug in.**  A step has three parts, each a public method of the world
-(:meth:`~snake_gym.envs.snake_pole_env.SnakePoleEnv.begin_step`, ``physics``, ``end_step``): each world's
-Python before the physics (the command law turns the action and the estimate into joint targets; the hand's
-schedule), the physics (one control period of ``mj_step`` per world), and each world's Python after it (the
-encoders read, the filter updates, the truth is read for the reward).  The middle part is the only one this class runs outside the GIL,
-and it is a function of every world's controls that returns every world's joint readings and truth: that is
-the interface a batched back end such as MuJoCo Warp (``mujoco-warp``, which steps many worlds of one model on
-a GPU) would fill, with the worlds' models made one batched model and the Python before and after batched in
-numpy around it.
+**Ending the steps together.**  From :data:`BATCHED_END_FROM` worlds (:attr:`SnakePoleVectorEnv.batched_end`),
+the worlds' steps end together: each world's command law begins its period on the back-end seam
+(:class:`snake_gym.physics.Physics`; here :class:`~snake_gym.physics.ThreadedMujoco`, the MuJoCo CPU back end on
+these threads), each world's Python up to its filter runs as its period ends, then every world's filter steps
+as one stack (:func:`snake_gym.control_loop.end_steps`, :func:`snake_gym.estimation.stacked.step_filters`),
+then each world's reward, observation and info.  Below it each world's whole Python after its physics runs as
+soon as that physics has ended, beside the others' physics: at a few worlds, running the rest of it beside the
+physics saves more than stacking the filters (``scripts/benchmark.py``'s ``batched_end_gain``, docs/speed.md).
+Both give every world the same episode, bit for bit.
+
+**Where a GPU back end would plug in.**  The steps that end together talk to the physics only through
+:class:`~snake_gym.physics.Physics`: begin a world's period from its commanded gait, step every begun world,
+end a world's period (its encoders' reading, whether it diverged, its truth).  A batched back end such as MJX
+or MuJoCo Warp (which step many worlds of one model on a GPU) would fill those calls; docs/speed.md says what
+it needs (one model topology for every world) and what it would cost.
 """
 
 from __future__ import annotations
@@ -120,7 +126,8 @@ def _timed(world, run, part: str = "end"):
 
 
 def _timed_all(worlds: list, part):
-    """``part()`` for many worlds together, its time shared equally among the ``worlds`` that time their parts."""
+    """``part()`` for many worlds together: each world's share of its time (the time over ``len(worlds)``) is
+    added to the ``"end"`` part of those of the ``worlds`` that time their parts."""
     timing = [w for w in worlds if w.part_times is not None]
     if not timing:
         return part()
@@ -230,15 +237,14 @@ class SnakePoleVectorEnv(VectorEnv):
         #: each world's reward, observation and info) rather than each as its physics ends: by default from
         #: :data:`BATCHED_END_FROM` worlds.  Either way every world plays the same episode, bit for bit; only
         #: the speed differs (docs/speed.md).
-        self.batched_end = num_envs >= BATCHED_END_FROM and self._split is not None and all(
-            hasattr(env, "finish_step") and hasattr(env, "loop") for env, _ in self._split)
+        self.batched_end = num_envs >= BATCHED_END_FROM and self._can_end_together()
         self.num_threads = num_threads
         # This thread and num_threads - 1 workers: this one runs the Python of the worlds' steps, and physics
         # when it has none to run; the workers run physics (and resets).
         self._pool = Workers(self.num_threads - 1)
         #: The worlds' physics as the back-end seam sees them (:class:`~snake_gym.physics.ThreadedMujoco`, on
         #: this env's threads): the path of the steps that end together (:attr:`batched_end`).
-        self._physics = ThreadedMujoco(lambda: [env.unwrapped.sim for env in self.envs], self._pool,
+        self._physics = ThreadedMujoco(lambda i: self._split[i][0].sim, num_envs, self._pool,
                                        physics=lambda i: self._split[i][0].physics)
         first = self.envs[0]
         self.metadata = dict(first.metadata, autoreset_mode=self.autoreset_mode)
@@ -282,6 +288,17 @@ class SnakePoleVectorEnv(VectorEnv):
 
             split.append((env, to_base))
         return split
+
+    def _can_end_together(self) -> bool:
+        """Every world is a :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv` stepped in parts whose
+        ``begin_step`` and ``end_step`` are its own: the steps that end together go round those two (through
+        ``begin_command``, the back end, the loop and ``finish_step``), so a world that changed them steps apart."""
+        from snake_gym.envs.snake_pole_env import SnakePoleEnv
+
+        if self._split is None:
+            return False
+        return all(isinstance(env, SnakePoleEnv) and type(env).begin_step is SnakePoleEnv.begin_step
+                   and type(env).end_step is SnakePoleEnv.end_step for env, _ in self._split)
 
     @property
     def unwrapped_envs(self) -> list:
@@ -408,11 +425,13 @@ class SnakePoleVectorEnv(VectorEnv):
     def _step_worlds(self, actions: np.ndarray) -> None:
         """Step every world, filling the buffers, ``_infos`` and (SAME_STEP) ``_finals``.
 
-        Each world's Python before its physics (:meth:`SnakePoleEnv.begin_step`) runs here, world by world,
-        each world's physics (:meth:`SnakePoleEnv.physics`) is handed to the workers as soon as it can start,
-        and each world's Python after it (:meth:`SnakePoleEnv.end_step`) runs here as soon as its physics has ended, while the workers go on with the
-        others'; resets run on the workers (the rendering world's here: its GL context belongs to this thread).
-        Without the split (wrappers that do more than map the action) the workers take whole steps.
+        Apart (:attr:`batched_end` False): each world's Python before its physics (:meth:`SnakePoleEnv.begin_step`)
+        runs here, world by world, each world's physics (:meth:`SnakePoleEnv.physics`) is handed to the workers
+        as soon as it can start, and each world's Python after it (:meth:`SnakePoleEnv.end_step`) runs here as
+        soon as its physics has ended, while the workers go on with the others'.  Together
+        (:attr:`batched_end`): :meth:`_step_together`, then the resets.  Resets run on the workers (the rendering
+        world's here: its GL context belongs to this thread).  Without the split (wrappers that do more than map
+        the action) the workers take whole steps.
 
         Whatever is raised, every job handed out is waited for before this returns; an error in a world's step
         (a world's own exception, or Ctrl-C) leaves the worlds at different points of the step, so the vector
@@ -461,7 +480,7 @@ class SnakePoleVectorEnv(VectorEnv):
                 try:
                     if kind == "physics":
                         end_world(i, split[i][0].end_step())
-                    elif kind == "whole" and same_step and (terms[i] or truncs[i]):
+                    elif kind == "whole" and same_step and (terms[i] or truncs[i]):  # its buffers are filled
                         end_world(i, (obs_buf[i], rewards[i], terms[i], truncs[i], infos[i]))
                 except BaseException as err:  # noqa: BLE001 -- raised once every world has stopped
                     state["error"] = err
@@ -529,7 +548,7 @@ class SnakePoleVectorEnv(VectorEnv):
             feedback[i] = _timed(base, lambda: base.loop.read_feedback(physics.end_period(i)))
 
         try:
-            physics.step(on_end)
+            physics.step(on_end if error is None else None)  # after a failed begin, only wait
         except BaseException as err:  # noqa: BLE001
             error = error or err
         if error is not None:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import snake_gym  # noqa: F401  (registers the environments)
-from snake_gym.control_loop import GaitControlLoop, check_references, commanded_gait
+from snake_gym.control_loop import GaitControlLoop, check_references, commanded_gait, end_steps
 from snake_gym.controllers import CurvatureCompliance, OpenLoop, PositionCompliance
 from snake_gym.experiments import climbing_sim, fell_at, rollout
 
@@ -51,6 +51,35 @@ def test_the_loop_flags_a_failed_filter_instead_of_raising(monkeypatch):
     assert (step.sample_dropped, step.estimator_reset, step.feedback_delay_periods, step.update_refused) == (
         False, False, 0, False)
     assert tuple(step.encoders_left_out) == ()
+
+
+def test_many_loops_ended_together_are_each_loop_ended_alone_and_failures_stay_apart(monkeypatch):
+    """end_steps: the loops' plain filter steps stacked (5 loops), one loop whose monitor refuses its reading
+    failing alone, as its own end_step fails."""
+    alone = [GaitControlLoop(climbing_sim(0.10)) for _ in range(5)]
+    together = [GaitControlLoop(climbing_sim(0.10)) for _ in range(5)]
+    for k, (a, b) in enumerate(zip(alone, together)):
+        a.reset(seed=k)
+        b.reset(seed=k)
+
+    def refused(theta):
+        raise ValueError("a reading the monitor cannot judge")
+
+    for period in range(12):
+        if period == 6:
+            for loop in (alone[2], together[2]):
+                monkeypatch.setattr(loop.encoder_monitor, "check_reading", refused)
+        for a, b in zip(alone, together):
+            a.begin_step(0.05, 0.05)
+            b.begin_step(0.05, 0.05)
+            a.sim.physics()
+            b.sim.physics()
+        mine = [a.end_step() for a in alone]
+        ours = end_steps(together)
+        for x, y in zip(mine, ours):
+            assert x.estimator_failed == y.estimator_failed and x.fell == y.fell
+            assert np.array_equal(x.estimate.cov, y.estimate.cov) and np.array_equal(x.alpha_cmd, y.alpha_cmd)
+        assert ours[2].estimator_failed == (period >= 6) and not any(s.estimator_failed for s in ours[3:])
 
 
 def test_the_loop_flags_diverged_physics():

@@ -28,7 +28,7 @@ def test_worlds_stepped_through_the_threads_are_the_worlds_stepped_one_by_one():
     alone, together = _worlds(), _worlds()
     pool = Workers(1)
     try:
-        physics = ThreadedMujoco(lambda: together, pool)
+        physics = ThreadedMujoco(together.__getitem__, len(together), pool)
         assert isinstance(physics, Physics) and physics.num_worlds == len(CONFIGS)
         rng = np.random.default_rng(0)
         for period in range(25):
@@ -66,7 +66,7 @@ def test_an_error_in_a_period_is_raised_once_every_period_has_ended():
         return run
 
     try:
-        physics = ThreadedMujoco(lambda: sims, pool, physics=period)
+        physics = ThreadedMujoco(sims.__getitem__, len(sims), pool, physics=period)
         for i in range(4):
             physics.begin(i, sims[i].placement.alpha)
         with pytest.raises(RuntimeError, match="world 1 broke"):

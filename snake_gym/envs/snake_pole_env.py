@@ -551,15 +551,12 @@ class SnakePoleEnv(gym.Env):
     def end_step(self):
         """The step's last part: the feedback, the filter's update, the reward and the episode's end; returns
         what :meth:`step` returns, ``(observation, reward, terminated, truncated, info)``."""
-        if self.part_times is None:
-            return self._end_step()
+        if self.part_times is None:  # finish_step called from here: its warnings' stacklevel counts on it
+            return self.finish_step(self.loop.end_step())
         started = time.perf_counter()
-        result = self._end_step()
+        result = self.finish_step(self.loop.end_step())
         self.part_times["end"] += time.perf_counter() - started
         return result
-
-    def _end_step(self):
-        return self.finish_step(self.loop.end_step())
 
     def finish_step(self, result: LoopStep):
         """:meth:`end_step` after the control loop's part of it: the reward, the episode's end, the observation

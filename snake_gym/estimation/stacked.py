@@ -38,7 +38,7 @@ import numpy as np
 from scipy.linalg import lapack
 
 from snake_gym._fast import all_finite
-from snake_gym.estimation.ekf import _OBSERVABLE_ONLY_AT_AMPLITUDE, GaitEKF, GaitEstimate
+from snake_gym.estimation.ekf import GaitEKF, GaitEstimate
 from snake_gym.gait import HALF_PI
 
 __all__ = ["STACK_FROM", "model_key", "step_filters"]
@@ -80,12 +80,12 @@ def step_filters(filters: Sequence[GaitEKF], thetas, dt: float, uses=None) -> li
     if not n:
         return results
     GaitEKF._check_dt(dt)
+    for f in filters:  # before any filter changes
+        f._require_reset()
     if n < STACK_FROM:  # the stack's fixed cost is more than it saves (probes/bench_ekf.py --batched)
         return [_own_step(f, theta, dt, use) for f, theta, use in zip(filters, thetas, uses)]
     first = filters[0]
     key = model_key(first)
-    for f in filters:
-        f._require_reset()
     try:
         rows = thetas if isinstance(thetas, np.ndarray) and thetas.dtype == float else np.asarray(thetas, dtype=float)
     except ValueError:  # rows of several lengths: filters of several models
@@ -208,5 +208,3 @@ def _updated(f: GaitEKF, X: np.ndarray, P: np.ndarray, measured: list) -> tuple:
     P_new = np.matmul(np.matmul(IKH, P), IKH.transpose(0, 2, 1)) + f.sigma * KKt
     return X_new, P_new, nis, innovations, failed
 
-
-_ = _OBSERVABLE_ONLY_AT_AMPLITUDE  # the rows the gate zeroes: gated worlds step on their own (module docstring)
