@@ -49,6 +49,10 @@ def test_timing_the_steps_parts_changes_no_episode():
     assert all(v > 0 for v in times.values())  # each part was timed
 
 
+#: The tests of the command line's one run share a worker, so that the run (a module fixture) is made once.
+ONE_RUN = pytest.mark.xdist_group("benchmark_command_line")
+
+
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
     """One run of the command line at tiny sizes, without the vector rows and PPO's trainings (its JSON and
@@ -61,6 +65,7 @@ def results(tmp_path_factory):
     return json.loads((out / "benchmark.json").read_text()), (out / "benchmark.md").read_text()
 
 
+@ONE_RUN
 def test_the_command_line_writes_every_row(results):
     record, table = results
     assert record["setup"]["steps"] == 10 and record["setup"]["task"] == TASK  # 0.5 s at 20 Hz
@@ -85,6 +90,7 @@ def test_the_vector_measurements_time_every_world():
         assert set(parts) == {"begin", "physics", "end"} and min(parts.values()) > 0
 
 
+@ONE_RUN
 def test_the_table_marks_each_goal_by_its_figure(results):
     record, _ = results
 

@@ -44,6 +44,11 @@ def test_the_family_fixed_rho_is_the_pooled_winner_of_the_points_every_selection
     assert repr(resolve_baseline(FAMILY_NAME)) == repr(chosen)
 
 
+#: The tests of the two tiny training runs share a worker, so that the runs and their table (module fixtures)
+#: are made once.
+ONE_SWEEP = pytest.mark.xdist_group("generalist_sweep")
+
+
 @pytest.fixture(scope="module")
 def sweep(tmp_path_factory):
     """Two tiny training runs of the family, through the sweep's store."""
@@ -87,6 +92,7 @@ def table(sweep, selection, schedule_fits, tmp_path_factory):
     return out, cols, runs, episodes, rows
 
 
+@ONE_SWEEP
 def test_the_table_scores_every_run_by_its_own_episodes_and_resumes(table, selection, schedule_fits, capsys):
     out, cols, runs, episodes, rows = table
     record = generalist.make_record(cols, episodes, rows, runs, command="test", bootstrap_seed=0, other_seeds=0)
@@ -137,6 +143,7 @@ def test_the_table_scores_every_run_by_its_own_episodes_and_resumes(table, selec
         k: [(r.success, r.episode_return) for r in v] for k, v in episodes.items()}
 
 
+@ONE_SWEEP
 def test_the_command_line_writes_the_table_and_ships_the_median_run(table, sweep, selection, schedule_fits, tmp_path):
     """``table`` (every episode from the journals the library's evaluation left) and ``ship``."""
     out = table[0]
@@ -175,6 +182,7 @@ def test_the_command_line_writes_the_table_and_ships_the_median_run(table, sweep
     assert (shipped / "model.zip").read_bytes() == (sweep / "models" / chosen["trial"] / "model.zip").read_bytes()
 
 
+@ONE_SWEEP
 def test_held_out_scores_every_run_and_baseline_on_the_pipe_tasks(sweep, tmp_path):
     record = fixed_selection()
     selection = tmp_path / "selection.json"
