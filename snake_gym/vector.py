@@ -232,12 +232,7 @@ class SnakePoleVectorEnv(VectorEnv):
         for env in self.envs:
             env.unwrapped.world_cache_size = world_cache_size
         self._split = self._split_steps()
-        #: Whether the worlds end their steps together (:func:`snake_gym.control_loop.end_steps`: each world's
-        #: Python after the physics up to its filter as its physics ends, then every filter as one stack, then
-        #: each world's reward, observation and info) rather than each as its physics ends: by default from
-        #: :data:`BATCHED_END_FROM` worlds.  Either way every world plays the same episode, bit for bit; only
-        #: the speed differs (docs/speed.md).
-        self.batched_end = num_envs >= BATCHED_END_FROM and self._can_end_together()
+        self._batched = num_envs >= BATCHED_END_FROM and self._can_end_together()
         self.num_threads = num_threads
         # This thread and num_threads - 1 workers: this one runs the Python of the worlds' steps, and physics
         # when it has none to run; the workers run physics (and resets).
@@ -288,6 +283,28 @@ class SnakePoleVectorEnv(VectorEnv):
 
             split.append((env, to_base))
         return split
+
+    @property
+    def batched_end(self) -> bool:
+        """Whether the worlds end their steps together (:func:`snake_gym.control_loop.end_steps`: each world's
+        Python after the physics up to its filter as its physics ends, then every filter as one stack, then each
+        world's reward, observation and info) rather than each as its physics ends: by default from
+        :data:`BATCHED_END_FROM` worlds.  Either way every world plays the same episode, bit for bit; only the
+        speed differs (docs/speed.md).
+
+        Raises:
+            ValueError: set True where a world cannot end together (it is not a plain ``SnakePoleEnv`` stepped in
+                parts: another environment, a wrapper that does more than map the action, or a class of its own
+                ``begin_step`` or ``end_step``, which ending together would go round).
+        """
+        return self._batched
+
+    @batched_end.setter
+    def batched_end(self, value: bool) -> None:
+        if value and not self._can_end_together():
+            raise ValueError("these worlds cannot end their steps together: each must be a SnakePoleEnv stepped in "
+                             "parts, with its own class's begin_step and end_step")
+        self._batched = bool(value)
 
     def _can_end_together(self) -> bool:
         """Every world is a :class:`~snake_gym.envs.snake_pole_env.SnakePoleEnv` stepped in parts whose
@@ -454,7 +471,7 @@ class SnakePoleVectorEnv(VectorEnv):
         mapped = [split[i][1](actions[i]) for i in stepping] if split is not None else None
         if same_step:
             finals[:] = [None] * self.num_envs
-        batched = split is not None and self.batched_end
+        batched = self._batched
         state = {"pending": 0, "error": None}
 
         def end_world(i: int, result) -> None:

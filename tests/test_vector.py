@@ -12,6 +12,7 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
 import snake_gym
 from snake_gym.envs.context import ContextDistribution, FamilyDistribution
+from snake_gym.envs.snake_pole_env import SnakePoleEnv
 from snake_gym.vector import BATCHED_END_FROM, SnakePoleVectorEnv, available_cores, batch_infos
 
 CLIMB = "SnakeGym/PoleClimb-v2"
@@ -418,6 +419,26 @@ def test_max_episode_steps_is_kept_as_gym_make_keeps_it():
     ours = gym.make_vec(CLIMB, num_envs=2, vectorization_mode="vector_entry_point", max_episode_steps=7)
     ref = gym.make_vec(CLIMB, num_envs=2, vectorization_mode="sync", max_episode_steps=7)
     assert _play_both(ours, ref, 16, seed=0) == 4  # two 7-step episodes each
+
+
+def test_worlds_that_cannot_end_together_refuse_to():
+    class Counting(gym.Wrapper):  # not an action wrapper: the worlds step whole
+        pass
+
+    class OwnEnd(SnakePoleEnv):
+        def end_step(self):
+            return super().end_step()
+
+    whole = SnakePoleVectorEnv(CLIMB, 2, wrappers=[Counting], **SHORT)
+    with pytest.raises(ValueError, match="cannot end their steps together"):
+        whole.batched_end = True
+    ok = SnakePoleVectorEnv(CLIMB, 2, **SHORT)
+    ok.batched_end = True
+    assert ok.batched_end
+    ok._split[1] = (OwnEnd.__new__(OwnEnd), ok._split[1][1])  # a world of a class with its own end_step
+    assert not ok._can_end_together()
+    whole.close()
+    ok.close()
 
 
 def test_an_action_wrapper_that_overrides_step_is_stepped_whole():
