@@ -52,7 +52,7 @@ import numpy as np
 from snake_gym.estimation.ekf import GaitEKF, GaitEstimate
 from snake_gym.estimation.monitor import DivergenceMonitor, EncoderMonitor, FaultMonitorConfig
 from snake_gym.gait import canonical_alpha
-from snake_gym.physics import PeriodEnd
+from snake_gym.physics import PeriodEnd, end_period
 from snake_gym.sensor_faults import FaultyEncoders, SensorFaults
 from snake_gym.sim import SimTruth, SnakePoleSim
 
@@ -286,8 +286,7 @@ class GaitControlLoop:
         (:meth:`~snake_gym.physics.Physics.end_period`); None ends it here, on the loop's world."""
         sim = self.sim
         if period is None:
-            theta = sim.end_step()
-            period = PeriodEnd(theta, True, None) if sim.unstable else PeriodEnd(theta, False, sim.truth())
+            period = end_period(sim)
         theta = period.theta
         if period.unstable:
             return LoopStep(alpha_cmd=self.alpha_cmd, estimate=self.estimate, truth=None, fell=False, unstable=True,

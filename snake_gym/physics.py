@@ -33,7 +33,7 @@ from snake_gym.sim import SnakePoleSim
 from snake_gym.truth import SimTruth
 from snake_gym.workers import Workers
 
-__all__ = ["PeriodEnd", "Physics", "ThreadedMujoco"]
+__all__ = ["PeriodEnd", "Physics", "ThreadedMujoco", "end_period"]
 
 
 class PeriodEnd(NamedTuple):
@@ -128,10 +128,14 @@ class ThreadedMujoco:
             raise error
 
     def end_period(self, i: int) -> PeriodEnd:
-        """The encoders read (:meth:`SnakePoleSim.end_step <snake_gym.sim.SnakePoleSim.end_step>`), and the truth
-        unless the physics diverged."""
-        sim = self._sim(i)
-        theta = sim.end_step()
-        if sim.unstable:
-            return PeriodEnd(theta, True, None)
-        return PeriodEnd(theta, False, sim.truth())
+        """World ``i``'s :func:`end_period`."""
+        return end_period(self._sim(i))
+
+
+def end_period(sim: SnakePoleSim) -> PeriodEnd:
+    """End a world's control period on the CPU: its encoders read (:meth:`SnakePoleSim.end_step
+    <snake_gym.sim.SnakePoleSim.end_step>`), and its truth unless the physics diverged."""
+    theta = sim.end_step()
+    if sim.unstable:
+        return PeriodEnd(theta, True, None)
+    return PeriodEnd(theta, False, sim.truth())

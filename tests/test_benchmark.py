@@ -85,7 +85,8 @@ def test_the_vector_measurements_time_every_world():
     assert set(profile) == {"cores", "alone_us", "2"} and profile["2"]["batched_end"] is False
     gain = batched_end_gain(0.05, 2, ns=(3,))  # both ways timed in one vector env
     assert gain["default_from"] == BATCHED_END_FROM and gain["3"]["together_steps_per_s"] > 0
-    assert gain["3"]["apart_steps_per_s"] > 0 and gain["3"]["quartiles"][0] <= gain["3"]["quartiles"][1]
+    q1, q3 = gain["3"]["quartiles"]  # of the per-round ratios, whose median is the figure
+    assert gain["3"]["apart_steps_per_s"] > 0 and q1 <= gain["3"]["together_over_apart"] <= q3
     for parts in (profile["alone_us"], profile["2"]["parts_us"]):  # each part timed, in every world
         assert set(parts) == {"begin", "physics", "end"} and min(parts.values()) > 0
 

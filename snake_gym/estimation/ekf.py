@@ -253,10 +253,14 @@ class GaitEKF:
         angle was not finite, and all NaN before the first update or after a prediction alone)."""
         return self._innovation
 
-    def _predicted(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        if dt != self._last_dt:  # a feedback loop runs at one period: build F and Q once for it
+    def _transition(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`transition`, built once for a run of steps of one ``dt`` (a feedback loop runs at one period)."""
+        if dt != self._last_dt:
             self._last_FQ, self._last_dt = self.transition(dt), dt
-        F, Q = self._last_FQ
+        return self._last_FQ
+
+    def _predicted(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        F, Q = self._transition(dt)
         return F @ self._x, F @ self._P @ F.T + Q
 
     def _updated(self, x: np.ndarray, P: np.ndarray, theta: np.ndarray,

@@ -108,7 +108,7 @@ def step_filters(filters: Sequence[GaitEKF], thetas, dt: float, uses=None) -> li
         stacked.append(i)
     if not stacked:
         return results
-    F, Q = first.transition(dt)
+    F, Q = first._transition(dt)  # the first filter's F and Q, built once for the period
     X = np.stack([filters[i]._x for i in stacked])
     P = np.stack([filters[i]._P for i in stacked])
     X = np.matmul(F, X[:, :, None])[:, :, 0]  # each slice F @ x, as GaitEKF._predicted
