@@ -133,7 +133,9 @@ def run_episode(env, policy, seed: int, options: dict | None = None, max_steps: 
     """Run ``policy`` on ``env`` (a Gymnasium env of the snake_gym interface) for one episode from ``seed``;
     ``trace=True`` also records the per-step arrays of :data:`TRACE_FIELDS` (for plots like the paper's Fig. 5
     and 6), and ``on_step(obs, reward, terminated, truncated, info)`` is called after every step (for a caller
-    that wants more than the record).
+    that wants more than the record).  A policy with memory (a recurrent model, stacked frames:
+    :mod:`snake_gym.learned`) gets back the ``state`` it returned, and ``episode_start`` True at the first step
+    only, as stable-baselines3's ``evaluate_policy`` passes them.
 
     Raises:
         ValueError: ``max_steps`` reached before the episode ended (a runaway loop, not a result).
@@ -147,8 +149,10 @@ def run_episode(env, policy, seed: int, options: dict | None = None, max_steps: 
     terms = dict.fromkeys(REWARD_TERMS, 0.0)
     peak_torque = peak_force = peak_hold_torque = peak_slip = peak_twist = 0.0
     was_held, released_at_m = bool(info["held"]), math.nan
+    state, episode_start = None, np.ones(1, dtype=bool)  # a policy's memory, carried as SB3's evaluation does
     while True:
-        action, _ = policy.predict(obs, deterministic=True)
+        action, state = policy.predict(obs, state=state, episode_start=episode_start, deterministic=True)
+        episode_start = np.zeros(1, dtype=bool)
         obs, reward, terminated, truncated, info = env.step(action)
         ret += reward
         steps += 1

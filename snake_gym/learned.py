@@ -3,7 +3,8 @@
 A saved policy is a folder (by default under the project's ``models/``) holding:
 
 * ``model.zip``: a stable-baselines3 model (``model.save(...)``), trained on the gait-offset interface;
-* ``metadata.json``: at least ``{"algorithm": "PPO", "env_id": "SnakeGym/PoleClimb-v2"}``; optionally
+* ``metadata.json``: at least ``{"algorithm": "PPO", "env_id": "SnakeGym/PoleClimb-v2"}`` (the algorithm by its
+  class's name or rl-zoo3's, :mod:`snake_gym.algorithms`: ``"RecurrentPPO"``, ``"TQC"``...); optionally
   ``"env_kwargs"`` (the arguments it was trained with), ``"residual"`` (``{"baseline": FixedOffsets
   arguments, "scale": s}``: the model's action is a correction to that baseline's,
   :class:`snake_gym.wrappers.ResidualAction`), and whatever the training recorded (seeds, steps, command,
@@ -14,6 +15,13 @@ A saved policy is a folder (by default under the project's ``models/``) holding:
 :class:`LearnedPolicy` answers ``predict`` like the model and carries in ``env_kwargs`` the *interface*
 arguments it was trained with (:data:`INTERFACE_KWARGS`: the references and offset bounds that fix what an
 action means), so that it runs on any task; the task's own arguments are the task's.
+
+**Memory.**  A policy with memory, a recurrent model (``ppo_lstm``) or one trained on stacked frames (the
+hyperparameters' ``frame_stack``, rl-zoo3's ``VecFrameStack`` outside ``VecNormalize``), carries it in the
+``state`` that ``predict`` returns: pass it back at the next step, with ``episode_start`` True at an episode's
+first step, as stable-baselines3's own evaluation does (:func:`snake_gym.evaluation.run_episode` does).  The
+frames are stacked as ``VecFrameStack`` stacks them: at an episode's start zeros with the first normalised
+observation last, then each step the oldest dropped and the newest appended.
 """
 
 from __future__ import annotations
@@ -27,8 +35,6 @@ import numpy as np
 #: Environment arguments that fix what an action and an observation mean; a learned policy keeps them on every
 #: task it is evaluated on.
 INTERFACE_KWARGS = ("phase_reference", "amplitude_reference", "max_rho_a", "max_rho_phi", "control_dt")
-#: The stable-baselines3 algorithms a metadata file may name.
-ALGORITHMS = ("PPO", "SAC", "TD3", "A2C", "DDPG")
 
 
 def current_env_id(env_id: str) -> str:
@@ -74,16 +80,21 @@ class LearnedPolicy:
         if not meta_path.is_file() or not model_path.is_file():
             raise FileNotFoundError(f"{folder} must hold metadata.json and model.zip")
         self.metadata = json.loads(meta_path.read_text())
-        algorithm = self.metadata.get("algorithm")
-        if algorithm not in ALGORITHMS:
-            raise ValueError(f"{meta_path}: algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
-        import stable_baselines3
+        from snake_gym.algorithms import algo_name, algorithm_class, is_recurrent
 
-        self.model = getattr(stable_baselines3, algorithm).load(str(model_path), device="cpu")
+        algorithm = self.metadata.get("algorithm")
+        try:
+            self.algo = algo_name(str(algorithm))
+        except ValueError as err:
+            raise ValueError(f"{meta_path}: {err}") from None
+        self.model = algorithm_class(self.algo).load(str(model_path), device="cpu")
+        self.recurrent = is_recurrent(self.algo)
+        stack = (self.metadata.get("hyperparams") or {}).get("frame_stack")
+        self.frame_stack = int(stack) if stack and int(stack) > 1 else None
         self.name, self.folder = folder.name, folder
         from snake_gym.envs.outputs import OBSERVATION_ELEMENTS, PRE_WALL_ELEMENTS
 
-        self.observation_size = int(self.model.observation_space.shape[-1])
+        self.observation_size = int(self.model.observation_space.shape[-1]) // (self.frame_stack or 1)
         if self.observation_size not in (len(OBSERVATION_ELEMENTS), PRE_WALL_ELEMENTS):
             raise ValueError(f"{model_path}: the model takes {self.observation_size} observation elements; the "
                              f"environments give {len(OBSERVATION_ELEMENTS)} (or the first {PRE_WALL_ELEMENTS}, "
@@ -106,22 +117,49 @@ class LearnedPolicy:
             self._base_action = base.action.astype(np.float32)
             self.env_kwargs = {**self.env_kwargs, **base.env_kwargs}
 
+    @property
+    def has_memory(self) -> bool:
+        """Whether ``predict``'s ``state`` carries something from step to step (module docstring)."""
+        return self.recurrent or self.frame_stack is not None
+
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = False):
         """stable-baselines3's ``predict``, for a single or a batched observation: the observation cut to the
-        elements the model was trained on (:attr:`observation_size`), normalised with the saved statistics, and
-        a residual model's action added to its baseline's."""
+        elements the model was trained on (:attr:`observation_size`), normalised with the saved statistics,
+        stacked with the earlier frames (``frame_stack``), and a residual model's action added to its baseline's.
+        ``state``: what the last call returned (None at the first step); ``episode_start``: per observation,
+        whether it is an episode's first (None: only where ``state`` is None)."""
         obs = np.asarray(observation, dtype=np.float64)
         if obs.shape[-1] > self.observation_size:  # a model trained before the wall element: its 17 elements
             obs = obs[..., :self.observation_size]
         if self.obs_normalizer is not None and self.obs_normalizer.norm_obs:
             obs = self.obs_normalizer.normalize_obs(obs)
+        frames = None
+        if self.frame_stack is not None:
+            frames, state = state if state is not None else (None, None)
+            frames = self._stacked(obs, frames, episode_start)
+            obs = frames
         action, state = self.model.predict(obs, state=state, episode_start=episode_start,
                                            deterministic=deterministic)
         if self.residual is not None:
             from snake_gym.wrappers import residual_action
 
             action = residual_action(self._base_action, action, self.residual["scale"])
-        return action, state
+        return action, ((frames, state) if self.frame_stack is not None else state)
+
+    def _stacked(self, obs: np.ndarray, frames: np.ndarray | None, episode_start) -> np.ndarray:
+        """``VecFrameStack``'s stack after ``obs``: the last ``frames`` shifted by a frame, or at an episode's
+        start zeros, with ``obs`` as the newest frame (dtype the model's observation space's)."""
+        d = obs.shape[-1]
+        space = self.model.observation_space
+        if frames is None:
+            out = np.zeros(obs.shape[:-1] + (d * self.frame_stack,), dtype=space.dtype)
+        else:
+            out = np.roll(frames, -d, axis=-1)
+            if episode_start is not None:
+                start = np.asarray(episode_start, dtype=bool).reshape(obs.shape[:-1])
+                out[start] = 0
+        out[..., -d:] = obs
+        return out
 
     def __reduce__(self):
         # Pickled as its folder and loaded afresh where it lands (an evaluation worker): the model and a

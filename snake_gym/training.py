@@ -1,10 +1,9 @@
 """Training a learned offset policy with stable-baselines3: the code behind ``scripts/train.py`` and the
 training trials of :mod:`snake_gym.sweep`.
 
-* :func:`load_hyperparams` reads an rl-zoo3 YAML entry (``hyperparams/<algo>.yml``, keyed by environment id):
-  ``n_timesteps``, ``policy``, ``n_envs``, ``normalize`` (VecNormalize), ``env_kwargs``, ``env_wrapper`` (for
-  instance :class:`snake_gym.wrappers.ResidualAction`), ``policy_kwargs`` and the algorithm's own arguments
-  (``learning_rate`` and ``clip_range`` may be ``lin_<value>``, a linear decay).
+* :func:`load_hyperparams` reads an rl-zoo3 YAML entry (``hyperparams/<algo>.yml``, keyed by environment id);
+  :mod:`snake_gym.zoo` says how each of its keys is honoured (as rl-zoo3 does) or refused.  The algorithms are
+  rl-zoo3's names (:mod:`snake_gym.algorithms`: SB3's, and sb3-contrib's ``ppo_lstm`` and ``tqc``).
 * :func:`train` runs one training into a run folder and returns its metadata; ``scripts/train.py`` documents
   what the folder holds (checkpoints, the best evaluated model, logs, ``model.zip``, ``metadata.json``, the
   learning curve) and how a run resumes.
@@ -15,7 +14,6 @@ so training seeds 0-89 stay below the tuning seeds (1000 up) and the evaluation 
 
 from __future__ import annotations
 
-import ast
 import datetime
 import json
 import os
@@ -26,41 +24,19 @@ import time
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 import snake_gym  # noqa: F401  (registers the tasks)
+from snake_gym.algorithms import ALGOS, algo_name, algorithm_class, class_name
 from snake_gym.atomic_files import replacing, save_figure, write_text
 from snake_gym.provenance import commit, stack
+from snake_gym.zoo import (ZOO_KEYS, TrainingError, ZooKeyError, linear_schedule, literal_call,  # noqa: F401
+                           literal_or_word, load_hyperparams, run_settings, wrapper_class)
 
 #: The project folder when running from a checkout (hyperparams/, runs/, models/ beside the package).
 ROOT = Path(__file__).resolve().parents[1]
-ALGOS = ("ppo", "sac", "td3", "a2c")
 #: What a run folder holds that makes a model folder (:mod:`snake_gym.learned`): ``--ship`` and the sweeps copy it.
 SHIPPED_FILES = ("model.zip", "vecnormalize.pkl", "metadata.json", "learning_curve.csv", "learning_curve.png")
-#: Keys of an rl-zoo3 entry that are not the algorithm's own arguments.
-ZOO_KEYS = ("n_timesteps", "policy", "n_envs", "normalize", "env_kwargs", "env_wrapper", "policy_kwargs",
-            "frame_stack", "callback", "vec_env_wrapper", "normalize_kwargs")
-
-
-def literal_call(text: str):
-    """``dict(a=1, b=[2, 3])`` or a literal, as rl-zoo3 writes ``policy_kwargs`` and ``normalize``, evaluated
-    without ``eval``: only ``dict(...)`` calls of literals, and literals."""
-    node = ast.parse(text, mode="eval").body
-
-    def value(n):
-        if isinstance(n, ast.Call) and isinstance(n.func, ast.Name) and n.func.id == "dict" and not n.args:
-            return {kw.arg: value(kw.value) for kw in n.keywords}
-        return ast.literal_eval(n)
-
-    return value(node)
-
-
-class TrainingError(ValueError):
-    """A training that cannot be run as asked (a missing hyperparameter entry or checkpoint); the command lines
-    turn it into an exit with its message."""
-
-
-#: The hyperparameter files shipped with the package, one per algorithm (``ppo.yml``), rl-zoo3's format.
+#: The shipped hyperparameter files, one per algorithm (``ppo.yml``), rl-zoo3's format.
 HYPERPARAMS = Path(__file__).resolve().with_name("hyperparams")
 #: Training seeds go up to here: a run's environments are seeded ``10 * seed + i`` and its evaluation
 #: environment ``900 + seed``, all below 1000, where the tuning seeds start.
@@ -86,85 +62,33 @@ def default_hyperparams(algo: str) -> Path:
     return HYPERPARAMS / f"{algo}.yml"
 
 
-def load_hyperparams(path: Path, env_id: str) -> dict:
-    """The entry for ``env_id`` of an rl-zoo3 YAML file, with string ``policy_kwargs`` and ``normalize`` parsed.
-
-    Raises:
-        TrainingError: the file has no entry for ``env_id`` (the message lists those it has).
-    """
-    conf = yaml.safe_load(Path(path).read_text())
-    if env_id not in conf:
-        raise TrainingError(f"{path} has no entry for {env_id}; it has {sorted(conf)}")
-    hp = dict(conf[env_id])
-    for key in ("policy_kwargs", "normalize"):
-        if isinstance(hp.get(key), str):
-            hp[key] = literal_call(hp[key])
-    return hp
-
-
-def literal_or_word(text: str):
-    """A command-line value: a Python literal (``2.0``, ``[1, 2]``, ``True``), or else the text itself (a bare
-    word such as ``estimate``)."""
-    try:
-        return ast.literal_eval(text)
-    except (ValueError, SyntaxError):
-        return text
-
-
-def linear_schedule(initial: float):
-    """rl-zoo3's ``lin_<initial>``: a schedule from ``initial`` at the start down to 0 at the end of training
-    (SB3's ``progress_remaining`` times ``initial``)."""
-    def schedule(progress_remaining: float) -> float:
-        return progress_remaining * initial
-
-    return schedule
-
-
-def wrapper_class(env_wrapper):
-    """A function ``env -> wrapped env`` from rl-zoo3's ``env_wrapper`` (a dotted name, or a list of them or of
-    ``{dotted name: kwargs}``), or None."""
-    if not env_wrapper:
-        return None
-    import importlib
-
-    entries = env_wrapper if isinstance(env_wrapper, list) else [env_wrapper]
-    wrappers = []
-    for entry in entries:
-        name, kwargs = (entry, {}) if isinstance(entry, str) else next(iter(entry.items()))
-        module, cls = name.rsplit(".", 1)
-        wrappers.append((getattr(importlib.import_module(module), cls), kwargs or {}))
-
-    def wrap(env):
-        for cls, kwargs in wrappers:
-            env = cls(env, **kwargs)
-        return env
-
-    return wrap
-
-
 #: The kinds of vectorised environment :func:`make_envs` makes.
 VEC_ENVS = ("auto", "thread", "subproc", "dummy")
 
 
 def make_envs(env_id: str, hp: dict, n_envs: int, seed: int, eval_env: bool = False, vec_env: str = "auto",
-              num_threads: int | None = None):
+              num_threads: int | None = None, settings=None, normalize_stats: Path | None = None):
     """The vectorised environments of a run: ``n_envs`` copies seeded ``seed + i``, as
     :class:`snake_gym.sb3.ThreadVecEnv` (``vec_env="thread"``: one process, the worlds stepped on
     ``num_threads`` threads, by default one per core; it keeps the episode statistics ``Monitor`` keeps), in
     worker processes (``"subproc"``, SB3's ``SubprocVecEnv`` with forkserver) or one after another in this process
-    (``"dummy"``, SB3's ``DummyVecEnv``); ``"auto"`` takes threads for more than one copy.  Wrapped in
-    VecNormalize when the hyperparameters ask (an evaluation copy neither updates the statistics nor scales the
-    reward).
+    (``"dummy"``, SB3's ``DummyVecEnv``); ``"auto"`` takes threads for more than one copy.  Around them, as
+    rl-zoo3 builds them (:mod:`snake_gym.zoo`): the entry's ``vec_env_wrapper``, VecNormalize when it asks (an
+    evaluation copy neither updates the statistics nor scales the reward; ``normalize_stats``: a saved
+    ``vecnormalize.pkl`` to start from, as a resumed run does), then ``frame_stack``.  ``settings``: the entry's
+    :func:`~snake_gym.zoo.run_settings` (made here from ``hp`` with PPO's arguments when not given).
 
     The three give the same episodes (``tests/test_vector.py``), and ``"thread"`` and ``"subproc"`` the same
     training; ``DummyVecEnv`` stores rewards as float32, the other two as float64."""
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecFrameStack, VecNormalize
 
     if vec_env not in VEC_ENVS:
         raise ValueError(f"vec_env must be one of {VEC_ENVS}, got {vec_env!r}")
+    if settings is None:
+        settings = run_settings(hp, algorithm_class("ppo"))
     env_kwargs = hp.get("env_kwargs") or {}
-    wrap = wrapper_class(hp.get("env_wrapper"))
+    wrap = settings.env_wrapper
     kwargs = dict(env_id=env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, wrapper_class=wrap)
     if vec_env == "thread" or (vec_env == "auto" and n_envs > 1):
         from snake_gym.sb3 import ThreadVecEnv
@@ -175,12 +99,18 @@ def make_envs(env_id: str, hp: dict, n_envs: int, seed: int, eval_env: bool = Fa
         vec = make_vec_env(**kwargs, vec_env_cls=SubprocVecEnv, vec_env_kwargs={"start_method": "forkserver"})
     else:
         vec = make_vec_env(**kwargs, vec_env_cls=DummyVecEnv)
-    normalize = hp.get("normalize", False)
-    if normalize:
-        options = dict(normalize) if isinstance(normalize, dict) else {}
-        if eval_env:
-            options.update(training=False, norm_reward=False)
-        vec = VecNormalize(vec, gamma=hp.get("gamma", 0.99), **options)
+    if settings.vec_env_wrapper is not None:
+        vec = settings.vec_env_wrapper(vec)
+    if settings.normalize is not None:
+        if normalize_stats is not None:
+            vec = VecNormalize.load(str(normalize_stats), vec)
+        else:
+            options = dict(settings.normalize)
+            if eval_env:
+                options.update(training=False, norm_reward=False)
+            vec = VecNormalize(vec, **{"gamma": 0.99, **options})
+    if settings.frame_stack is not None:
+        vec = VecFrameStack(vec, settings.frame_stack)
     return vec
 
 
@@ -324,7 +254,7 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
           checkpoint_freq: int = 20_000, resume: str | None = None, command: str | None = None,
           conf_name: str | None = None, progress: bool = True, torch_threads: int = 1,
           device: str = "cpu") -> dict:
-    """Train ``algo`` (one of :data:`ALGOS`) on ``env_id`` with the hyperparameters ``hp`` (an entry of
+    """Train ``algo`` (one of :data:`ALGOS`, rl-zoo3's names: :mod:`snake_gym.algorithms`) on ``env_id`` with the hyperparameters ``hp`` (an entry of
     :func:`load_hyperparams`, with any overrides applied) into the folder ``run``; returns the metadata it
     writes to ``run/metadata.json``.
 
@@ -347,10 +277,12 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
 
     Raises:
         ValueError: an unknown algorithm, a seed outside 0-89, or an unknown ``vec_env``.
-        TrainingError: ``resume`` names no usable checkpoint.
+        TrainingError: ``resume`` names no usable checkpoint; a key of ``hp`` is refused or unknown
+            (:func:`snake_gym.zoo.run_settings`).
     """
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {ALGOS}, got {algo!r}")
+    algo = algo_name(algo)
     if not 0 <= int(seed) <= MAX_TRAINING_SEED:
         raise ValueError(f"seed must be in 0-{MAX_TRAINING_SEED} (training seeds 10*seed+i and 900+seed stay below "
                          f"1000), got {seed!r}")
@@ -364,29 +296,29 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
     import torch
     from stable_baselines3.common.callbacks import CallbackList
     from stable_baselines3.common.logger import configure
-    from stable_baselines3.common.vec_env import VecNormalize
 
     torch.set_num_threads(torch_threads)
-    algo_cls = getattr(stable_baselines3, algo.upper())
-    env = make_envs(env_id, hp, n_envs, seed=10 * seed, vec_env=vec_env, num_threads=num_threads)
-    eval_env = make_envs(env_id, hp, 1, seed=900 + seed, eval_env=True)
-    algo_kwargs = {k: v for k, v in hp.items() if k not in ZOO_KEYS and not k.startswith("_")}
-    for key in ("learning_rate", "clip_range"):
-        if isinstance(algo_kwargs.get(key), str) and algo_kwargs[key].startswith("lin_"):
-            algo_kwargs[key] = linear_schedule(float(algo_kwargs[key][4:]))
+    algo_cls = algorithm_class(algo)
+    settings = run_settings(hp, algo_cls)  # every key checked before anything is built
+    stats = None
     if resume:
         checkpoint = latest_checkpoint(run) if resume == "latest" else Path(resume)
-        stats = checkpoint.with_name(checkpoint.name.replace("rl_model_", "rl_model_vecnormalize_")
-                                     .replace(".zip", ".pkl"))
-        if isinstance(env, VecNormalize):
+        if not checkpoint.is_file():
+            raise TrainingError(f"--resume: no checkpoint {checkpoint}")
+        if settings.normalize is not None:
+            stats = checkpoint.with_name(checkpoint.name.replace("rl_model_", "rl_model_vecnormalize_")
+                                         .replace(".zip", ".pkl"))
             if not stats.is_file():
                 raise TrainingError(f"no VecNormalize statistics beside {checkpoint} (looked for {stats.name})")
-            env = VecNormalize.load(str(stats), env.venv)
+    env = make_envs(env_id, hp, n_envs, seed=10 * seed, vec_env=vec_env, num_threads=num_threads,
+                    settings=settings, normalize_stats=stats)
+    eval_env = make_envs(env_id, hp, 1, seed=900 + seed, eval_env=True, settings=settings)
+    if resume:
         model = algo_cls.load(checkpoint, env=env, device=device)
         print(f"resuming from {checkpoint} at {model.num_timesteps} steps", flush=True)
     else:
-        model = algo_cls(hp.get("policy", "MlpPolicy"), env, seed=seed, device=device,
-                         policy_kwargs=hp.get("policy_kwargs"), verbose=0, **algo_kwargs)
+        model = algo_cls(settings.policy, env, seed=seed, device=device,
+                         policy_kwargs=settings.policy_kwargs, verbose=0, **settings.algo_kwargs)
     formats = ["csv"]
     try:
         import tensorboard  # noqa: F401
@@ -411,9 +343,10 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
     # saved, so a run killed between the two loses neither.
     callbacks = [evaluation,
                  Checkpoints(max(checkpoint_freq // n_envs, 1), str(run / "checkpoints"), save_vecnormalize=True)]
+    callbacks += [cls(**kwargs) for cls, kwargs in settings.callbacks]  # the entry's own (rl-zoo3's callback)
     if progress:
         callbacks.append(progress_callback(total))
-    meta = {"algorithm": algo.upper(), "env_id": env_id, "env_kwargs": hp.get("env_kwargs") or {},
+    meta = {"algorithm": class_name(algo), "algo": algo, "env_id": env_id, "env_kwargs": hp.get("env_kwargs") or {},
             "residual": residual_metadata(hp),
             "command": command if command is not None else " ".join(["python", *sys.argv]),
             "seed": seed, "commit": commit(), "date": datetime.date.today().isoformat(),

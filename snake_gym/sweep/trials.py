@@ -237,7 +237,9 @@ def policy_label(config: dict) -> str:
 
 
 def _training_label(config: dict) -> str:
-    label = config["algo"].upper()
+    from snake_gym.algorithms import class_name
+
+    label = class_name(config["algo"])
     if config.get("overrides"):
         label += " " + " ".join(f"{k}={v}" for k, v in sorted(config["overrides"].items()))
     return label
