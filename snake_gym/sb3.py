@@ -118,6 +118,11 @@ class ThreadVecEnv(VecEnv):
     def close(self) -> None:
         self.venv.close()
 
+    def queue_reset_options(self, i: int, options: dict | None) -> None:
+        """The options of world ``i``'s next autoreset (:meth:`SnakePoleVectorEnv.queue_reset_options
+        <snake_gym.vector.SnakePoleVectorEnv.queue_reset_options>`): how a curriculum sets its next context."""
+        self.venv.queue_reset_options(i, options)
+
     # ------------------------------------------------------------------------------------- attributes
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         return [self.venv.envs[i].get_wrapper_attr(attr_name) for i in self._get_indices(indices)]

@@ -255,6 +255,7 @@ class SnakePoleVectorEnv(VectorEnv):
         self._autoreset = np.zeros(num_envs, dtype=bool)
         self._infos: list[dict | None] = [None] * num_envs
         self._finals: list[tuple | None] = [None] * num_envs  # SAME_STEP: (final obs, final info) per world
+        self._queued: list[dict | None] = [None] * num_envs  # each world's next autoreset's options
 
     # ---------------------------------------------------------------------------------------- worlds
     def _split_steps(self) -> list | None:
@@ -583,11 +584,30 @@ class SnakePoleVectorEnv(VectorEnv):
         """The worlds whose resets and whole steps run in this thread: the one that renders, if any."""
         return frozenset((self.render_world,)) if self.render_mode is not None else frozenset()
 
+    def queue_reset_options(self, i: int, options: dict | None) -> None:
+        """The ``options`` of world ``i``'s next reset that this env makes itself (an autoreset, when its episode
+        ends), then forgotten; None takes back what was queued.  A curriculum sets each world's next context
+        this way (``{"context": c}``, :mod:`snake_gym.curriculum`).  A :meth:`reset` the caller makes is given
+        its own options, not these (and keeps what is queued).
+
+        Raises:
+            IndexError: ``i`` is not a world's index.
+            TypeError: ``options`` is neither a dict nor None.
+        """
+        if not 0 <= int(i) < self.num_envs:
+            raise IndexError(f"world {i} of {self.num_envs}")
+        if options is not None and not isinstance(options, dict):
+            raise TypeError(f"options must be a dict or None, got {type(options).__name__}")
+        self._queued[int(i)] = None if options is None else dict(options)
+
     def _reset_job(self, i: int, keep_step: bool = False) -> Callable[[], None]:
         """Reset world ``i`` into the buffers: as the step's result (NEXT_STEP), or after it (SAME_STEP: the
-        step's reward and flags are kept)."""
+        step's reward and flags are kept); with its queued options (:meth:`queue_reset_options`), if any."""
+        options, self._queued[i] = self._queued[i], None
+
         def reset() -> None:
-            self._observations[i], self._infos[i] = self.envs[i].reset()
+            self._observations[i], self._infos[i] = (self.envs[i].reset() if options is None
+                                                     else self.envs[i].reset(options=options))
             if not keep_step:
                 self._rewards[i], self._terminations[i], self._truncations[i] = 0.0, False, False
         return reset
