@@ -6,7 +6,7 @@ evaluation's tables.
                             [--grid [--grid-seeds 6] [--grid-points REF:RHO_A:RHO_PHI ...]]
                             [--cpus-per-trial 1] [--gpus-per-trial 0] [--retries 2]
                             [--address ADDRESS] [--num-cpus N] [--ship-code] [--runtime-env JSON]
-                            [--serial] [--restart]
+                            [--serial] [--restart] [--keep-other-code] [--eval-split validation]
 
 Needs the ``ray`` extra (``pip install -e '.[ray]'``), except with ``--serial``.  The code is
 :mod:`snake_gym.sweep` (its docstring is the manual: what a trial is, where trials run, how a sweep resumes
@@ -84,6 +84,12 @@ def main(argv=None) -> int:
     parser.add_argument("--runtime-env", help="more of Ray's runtime_env, as JSON (e.g. '{\"pip\": [...]}')")
     parser.add_argument("--serial", action="store_true", help="no Ray: the trials one after another here")
     parser.add_argument("--restart", action="store_true", help="discard the finished trials in --out first")
+    parser.add_argument("--keep-other-code", action="store_true",
+                        help="keep finished trials that ran other code (a campaign over sittings; trials.csv says "
+                             "which code each ran)")
+    parser.add_argument("--eval-split", choices=("evaluation", "validation"), default="evaluation",
+                        help="evaluate a trained model on the task's evaluation seeds, or on the family's "
+                             "validation split (poles and pipes, validation seeds): a screening's figures")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar (the lines stay)")
     args = parser.parse_args(argv)
     if not args.algo and not args.grid and not args.baselines:
@@ -91,13 +97,16 @@ def main(argv=None) -> int:
     try:
         overrides = parse_hp(args.hp)
         trials = []
-        names = args.baselines if args.baselines is not None else (["best fixed rho"] if args.algo else [])
+        names = args.baselines if args.baselines is not None else (
+            ["best fixed rho"] if args.algo and args.eval_split == "evaluation" else [])
+        if names and args.eval_split == "validation":
+            raise ValueError("--baselines play evaluation seeds; a --eval-split validation sweep reads none")
         if names:
             trials += baseline_trials(names, args.tasks, args.eval_episodes)
         if args.algo:
             trials += training_trials(args.algo, args.tasks, args.seeds, args.steps, overrides, conf=args.conf,
                                       eval_episodes=args.eval_episodes, eval_freq=args.eval_freq,
-                                      n_envs=args.n_envs)
+                                      n_envs=args.n_envs, eval_split=args.eval_split)
         if args.grid:
             trials += grid_trials(args.tasks, args.grid_seeds, parse_points(args.grid_points))
         runtime_env = json.loads(args.runtime_env) if args.runtime_env else None
@@ -114,7 +123,8 @@ def main(argv=None) -> int:
         result = run_sweep(trials, args.out, backend="serial" if args.serial else "ray", address=args.address,
                            num_cpus=args.num_cpus, cpus_per_trial=args.cpus_per_trial,
                            gpus_per_trial=args.gpus_per_trial, retries=args.retries, ship_code=args.ship_code,
-                           runtime_env=runtime_env, restart=args.restart, progress=not args.no_progress,
+                           runtime_env=runtime_env, restart=args.restart, keep_other_code=args.keep_other_code,
+                           progress=not args.no_progress,
                            meta={"command": command, "cpu_count": os.cpu_count()})
     except SweepError as err:
         print(f"error: {err}", file=sys.stderr)

@@ -182,6 +182,10 @@ def test_a_rerun_skips_finished_trials_refuses_other_codes_results_and_restart_d
     store.path(trial_id(trials[0])).write_text(json.dumps({**entry, "code": "0" * 16}))
     with pytest.raises(SweepError, match="other code"):
         run_sweep(trials, tmp_path, backend="serial", progress=False, log=lambda _: None)
+    lines = []  # a campaign over sittings keeps it, and says so
+    kept = run_sweep(trials, tmp_path, backend="serial", keep_other_code=True, progress=False, log=lines.append)
+    assert kept["ran"] == [] and any("keeping 1 finished trial(s) that ran other code" in line for line in lines)
+    assert json.loads(store.path(trial_id(trials[0])).read_text())["code"] == "0" * 16  # kept as it was
     fourth = run_sweep(trials, tmp_path, backend="serial", restart=True, progress=False, log=lambda _: None)
     assert len(fourth["ran"]) == 2
 

@@ -17,7 +17,7 @@ from snake_gym.sweep.trials import SweepError, trial_id
 def run_sweep(trials: list[dict], out, *, backend: str = "ray", address: str | None = None,
               num_cpus: int | None = None, cpus_per_trial: int = 1, gpus_per_trial: float = 0, retries: int = 2,
               ship_code: bool = False, runtime_env: dict | None = None, restart: bool = False,
-              progress: bool = True, meta: dict | None = None, log=None) -> dict:
+              keep_other_code: bool = False, progress: bool = True, meta: dict | None = None, log=None) -> dict:
     """Run the ``trials`` that ``out`` has not finished, keep each result there as it comes in, then write
     the merged tables and plots (module docstring).  Returns ``{"entries": {id: stored entry}, "ran": [ids],
     "skipped": [ids], "failed": [ids], "wall_s": s}``.
@@ -34,6 +34,9 @@ def run_sweep(trials: list[dict], out, *, backend: str = "ray", address: str | N
             ``py_modules``), for nodes that do not have this version installed.
         runtime_env: more of Ray's ``runtime_env`` (``{"pip": [...]}``, ``{"env_vars": {...}}``).
         restart: discard the trials ``out`` holds first.
+        keep_other_code: keep the finished trials that ran other code than this (a campaign over several
+            sittings, where the code moves on between them): each keeps its own code digest and commit, which
+            ``trials.csv`` shows, and the report counts them; without it such trials are refused.
         meta: what to record of the sweep in ``summary.json`` (the command line).
         log: where the progress lines go (default: stderr, above the progress bar).
 
@@ -69,7 +72,9 @@ def run_sweep(trials: list[dict], out, *, backend: str = "ray", address: str | N
             entries[tid] = entry
         else:
             todo.append((tid, config))
-    if stale:
+    if stale and keep_other_code:
+        say_later = f"keeping {len(stale)} finished trial(s) that ran other code than this (keep_other_code)"
+    elif stale:
         raise SweepError(f"{len(stale)} finished trial(s) in {store.trials_dir} ran other code than this "
                          f"(e.g. {stale[0]}); pass restart=True (--restart) to discard them and run again")
     skipped = list(entries)
@@ -81,11 +86,13 @@ def run_sweep(trials: list[dict], out, *, backend: str = "ray", address: str | N
 
     if skipped:
         say(f"resuming: {len(skipped)} of {len(trials)} trials already finished in {store.trials_dir}")
+    if stale:
+        say(say_later)
     ran, failed = [], []
     wall = time.perf_counter()
     report_meta = {**(meta or {}), "backend": backend, "cpus_per_trial": cpus_per_trial,
                    "gpus_per_trial": gpus_per_trial, "retries": retries, "code": code, "commit": commit(),
-                   "stack": stack()}
+                   "stack": stack(), "trials_of_other_code": len(stale)}
     if todo:
         if backend == "ray":
             env = dict(runtime_env or {})

@@ -65,18 +65,19 @@ def write_report(out, trials: list[dict], result: dict, meta: dict) -> list[str]
                       and entries[t]["status"] == "done"]
     summary, names, tasks = {}, [], []
     if policy_entries:
-        by_task = {}
+        by_task = {}  # a record's task: the trial's, or (validation trials) the part it played
         for e in policy_entries:
-            by_task.setdefault(e["config"]["env_id"], None)
+            for part in e.get("record_tasks") or [e["config"]["env_id"].split("/")[-1]]:
+                by_task.setdefault(part, e["config"]["env_id"])
             name = policy_label(e["config"])
             if name not in names:
                 names.append(name)
-        tasks = [Task(env_id.split("/")[-1], env_id) for env_id in by_task]
+        tasks = [Task(part, env_id) for part, env_id in by_task.items()]
         results, extra = [], {"trial": [], "training_seed": []}
         for e in policy_entries:
-            for rec in e["records"]:
-                results.append(EpisodeResult(policy_label(e["config"]), e["config"]["env_id"].split("/")[-1],
-                                             _record_from_json(rec)))
+            parts = e.get("record_tasks") or [e["config"]["env_id"].split("/")[-1]] * len(e["records"])
+            for rec, part in zip(e["records"], parts):
+                results.append(EpisodeResult(policy_label(e["config"]), part, _record_from_json(rec)))
                 extra["trial"].append(e["id"])
                 extra["training_seed"].append(e["config"].get("seed", ""))
         summary = {name: {task.name: summarize([r.record for r in results if r.policy == name
@@ -86,8 +87,14 @@ def write_report(out, trials: list[dict], result: dict, meta: dict) -> list[str]
             if e["config"]["kind"] == "train":
                 seeds_per.setdefault(policy_label(e["config"]), set()).add(e["config"]["seed"])
         n_eval = max(e["config"]["eval_episodes"] for e in policy_entries)
-        episodes = (f"the evaluation episodes (seeds {evaluation_seeds(1)[0]}-{evaluation_seeds(n_eval)[-1]}), "
-                    "a trained policy's pooled over its training seeds")
+        if all(e["config"].get("eval_split") == "validation" for e in policy_entries):
+            from snake_gym.evaluation import validation_seeds
+
+            episodes = (f"the validation episodes (seeds {validation_seeds(1)[0]}-{validation_seeds(n_eval)[-1]}, "
+                        "the family's validation split), a trained policy's pooled over its training seeds")
+        else:
+            episodes = (f"the evaluation episodes (seeds {evaluation_seeds(1)[0]}-{evaluation_seeds(n_eval)[-1]}), "
+                        "a trained policy's pooled over its training seeds")
         lines.append("\n## Policies\n\n" + ("Training seeds per trained policy: " + "; ".join(
             f"{n}: {sorted(s)}" for n, s in seeds_per.items()) + ".\n\n" if seeds_per else "")
             + markdown_tables(summary, names, tasks, n_eval, episodes=episodes))

@@ -62,6 +62,7 @@ class TrialStore:
             entry.update(host=result["host"], wall_s=result["wall_s"], code=result["code"],
                          package=result.get("package"), stack=result.get("stack"),
                          training=result.get("training"), model=f"models/{tid}" if files else None,
+                         validation=result.get("validation"), record_tasks=result.get("record_tasks"),
                          records=[_record_to_json(r) for r in result["records"]])
         self.trials_dir.mkdir(parents=True, exist_ok=True)
         write_text(self.path(tid), json.dumps(entry, indent=1, allow_nan=True, default=str) + "\n")

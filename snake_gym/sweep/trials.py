@@ -63,7 +63,8 @@ def _apply(hp: dict, key: str, value) -> dict:
 
 
 def training_trials(algos, tasks, seeds, steps: int, overrides: dict | None = None, conf=None,
-                    eval_episodes: int = 10, eval_freq: int | None = None, n_envs: int | None = None) -> list[dict]:
+                    eval_episodes: int = 10, eval_freq: int | None = None, n_envs: int | None = None,
+                    eval_split: str = "evaluation") -> list[dict]:
     """The training trials of ``algos x tasks x seeds x`` every combination of ``overrides``.
 
     Args:
@@ -75,7 +76,12 @@ def training_trials(algos, tasks, seeds, steps: int, overrides: dict | None = No
             ``env_kwargs.NAME``; every combination of the values is a variant.
         conf: the rl-zoo3 YAML file, or ``{algo: file}`` (default, and for an algorithm the dict leaves out:
             ``snake_gym/hyperparams/<algo>.yml``); read here, on the driver, so the nodes need no files beyond the package.
-        eval_episodes: evaluation episodes after training (the evaluation seeds 100000 up).
+        eval_episodes: evaluation episodes after training (the evaluation seeds 100000 up), or, with
+            ``eval_split="validation"``, validation episodes of each of the family's validation parts.
+        eval_split: ``"evaluation"`` (the task, on the evaluation seeds) or ``"validation"`` (the family's
+            validation split, its poles and pipes apart, on the validation seeds 50000 up:
+            :data:`snake_gym.comparison.validation.VALIDATION_TASKS`), the trial's figures for choosing
+            (a screening's: issue 38), which read no evaluation seed.
         eval_freq: the training's own evaluations every this many steps (default: five in the run, for the
             learning curve).
         n_envs: vectorised environments per training (default: the entry's ``n_envs``).
@@ -88,6 +94,8 @@ def training_trials(algos, tasks, seeds, steps: int, overrides: dict | None = No
 
     if steps < 1 or eval_episodes < 1:
         raise ValueError(f"steps and eval_episodes must be >= 1, got {steps!r}, {eval_episodes!r}")
+    if eval_split not in ("evaluation", "validation"):
+        raise ValueError(f"eval_split must be 'evaluation' or 'validation', got {eval_split!r}")
     overrides = dict(overrides or {})
     for key, values in overrides.items():
         if not isinstance(values, (list, tuple)) or not values:
@@ -114,7 +122,9 @@ def training_trials(algos, tasks, seeds, steps: int, overrides: dict | None = No
                     trials.append({"kind": "train", "algo": algo, "env_id": env_id, "seed": seed,
                                    "steps": int(steps), "overrides": variant, "hp": hp, "conf": path.name,
                                    "eval_episodes": int(eval_episodes),
-                                   "eval_freq": int(eval_freq or max(steps // 5, 1)), "n_envs": n_envs})
+                                   "eval_freq": int(eval_freq or max(steps // 5, 1)), "n_envs": n_envs,
+                                   # only where it is not the default: the earlier sweeps' ids stay theirs
+                                   **({"eval_split": eval_split} if eval_split != "evaluation" else {})})
     return trials
 
 
@@ -275,8 +285,9 @@ def run_trial(config: dict, attempt: int = 1, cpus: int = 1, gpus: float = 0) ->
 
 
 def _run_training(config: dict, task, result: dict, cpus: int, gpus: float) -> list:
-    """Train, then evaluate the final model on the evaluation seeds; the model's files go into ``result``."""
-    from snake_gym.evaluation import evaluate, evaluation_seeds
+    """Train, then evaluate the final model on the evaluation seeds (or the validation split's parts on the
+    validation seeds, with their figures in ``result["validation"]``); the model's files go into ``result``."""
+    from snake_gym.evaluation import evaluate, evaluation_seeds, validation_seeds
     from snake_gym.learned import LearnedPolicy
     from snake_gym.training import SHIPPED_FILES, train
 
@@ -290,7 +301,18 @@ def _run_training(config: dict, task, result: dict, cpus: int, gpus: float) -> l
         if meta["interrupted"]:  # Ctrl-C reached the training: not a result, and not a failure either
             raise KeyboardInterrupt(f"{trial_id(config)} interrupted at {meta['steps']} steps")
         policy = LearnedPolicy(run)
-        results = evaluate({"trained": policy}, [task], evaluation_seeds(config["eval_episodes"]))
+        if config.get("eval_split", "evaluation") == "validation":
+            from snake_gym.comparison.validation import VALIDATION_TASKS, run_scores
+
+            results = evaluate({"trained": policy}, [t for t, _ in VALIDATION_TASKS.values()],
+                               validation_seeds(config["eval_episodes"]))
+            by_cell: dict = {}
+            for r in results:
+                by_cell.setdefault((r.policy, r.task), []).append(r.record)
+            result["validation"] = run_scores(by_cell, "trained")
+            result["record_tasks"] = [r.task for r in results]  # the part each record played
+        else:
+            results = evaluate({"trained": policy}, [task], evaluation_seeds(config["eval_episodes"]))
         result["files"] = {name: (run / name).read_bytes() for name in SHIPPED_FILES if (run / name).is_file()}
         result["training"] = meta
     return results

@@ -1,0 +1,159 @@
+"""Issue 38's campaign: the learners screened, then tuned, then run for the final table, as sweep trials that
+resume across sittings (``scripts/campaign.py`` is the command line; the store is ``sweeps/learners``).
+
+**Stages.**
+
+* ``screen``: four variants (:data:`SCREEN`), three training seeds each, 1M steps, every one on the family's
+  training split with contexts drawn uniformly: PPO with an MLP, PPO on 4 stacked frames, RecurrentPPO
+  (``ppo_lstm``), TQC.  Their hyperparameter files are ``snake_gym/hyperparams/campaign/`` (each says what it
+  changes from the shipped generalist's and why).
+* ``curriculum``: the screen's best on-policy variant again with Prioritized Level Replay
+  (:mod:`snake_gym.curriculum`), the same seeds: whether the curriculum helps is a comparison of its own, made
+  on the variant that would be kept (:func:`best_variant` reads the screen's validation figures).
+
+Every trial is evaluated on the family's validation split, its poles and pipes apart, 30 validation seeds each
+(``eval_split="validation"``; :data:`snake_gym.comparison.validation.VALIDATION_TASKS`): nothing here reads an
+evaluation seed.  The trials run seed by seed (every variant's seed 0 first), so that a sitting that ends
+early leaves comparable variants.  :func:`status` is what ran, what is left and the compute so far.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+import snake_gym
+from snake_gym.sweep.store import TrialStore
+from snake_gym.sweep.trials import trial_id, training_trials
+
+#: The campaign's hyperparameter files.
+CONF = Path(__file__).resolve().parents[1] / "hyperparams" / "campaign"
+#: The store, relative to the project (sweeps/ is where sweeps are kept; its trials are committed).
+STORE = Path("sweeps") / "learners"
+SEEDS = (0, 1, 2)
+STEPS = 1_000_000
+VALIDATION_EPISODES = 30
+#: The curriculum's override (rl-zoo3's ``callback`` key; the sampler's defaults).
+PLR = {"callback": [{"snake_gym.curriculum.LevelReplayCallback": {}}]}
+#: The screen's variants: name -> (algorithm, hyperparameter file, overrides).
+SCREEN = {
+    "ppo": ("ppo", "ppo.yml", {}),
+    "ppo_stack4": ("ppo", "ppo.yml", {"frame_stack": 4}),
+    "ppo_lstm": ("ppo_lstm", "ppo_lstm.yml", {}),
+    "tqc": ("tqc", "tqc.yml", {}),
+}
+ON_POLICY = ("ppo", "ppo_lstm")
+
+
+def variant_trials(name: str, algo: str, conf: str, overrides: dict, seeds=SEEDS, steps: int = STEPS,
+                   episodes: int = VALIDATION_EPISODES) -> list[dict]:
+    """One variant's training trials, a trial per seed, each tagged with the variant's name."""
+    trials = []
+    for seed in seeds:
+        (trial,) = training_trials([algo], [snake_gym.FAMILY_ID], [seed], steps,
+                                   {k: [v] for k, v in overrides.items()}, conf={algo: CONF / conf},
+                                   eval_episodes=episodes, eval_split="validation")
+        trials.append({**trial, "variant": name})
+    return trials
+
+
+def stage_trials(stage: str, store: TrialStore | None = None, seeds=SEEDS, steps: int = STEPS,
+                 episodes: int = VALIDATION_EPISODES) -> list[dict]:
+    """A stage's trials in the order they run (seed by seed).
+
+    Raises:
+        ValueError: an unknown stage; ``curriculum`` before the screen has a best on-policy variant.
+    """
+    if stage == "screen":
+        variants = dict(SCREEN)
+    elif stage == "curriculum":
+        best = best_variant(store, on_policy=True) if store is not None else None
+        if best is None:
+            raise ValueError("the curriculum stage needs the screen's validation figures first (run the screen)")
+        algo, conf, overrides = SCREEN[best]
+        variants = {f"{best}_plr": (algo, conf, {**overrides, **PLR})}
+    else:
+        raise ValueError(f"stage must be 'screen' or 'curriculum', got {stage!r}")
+    per_variant = [variant_trials(n, *v, seeds=seeds, steps=steps, episodes=episodes) for n, v in variants.items()]
+    return [trials[k] for k in range(len(seeds)) for trials in per_variant]
+
+
+def finished(store: TrialStore) -> dict[str, list[dict]]:
+    """The store's finished trials by variant: ``{variant: [entry, ...]}`` in seed order."""
+    out: dict[str, list[dict]] = {}
+    for entry in store.entries().values():
+        variant = entry.get("config", {}).get("variant")
+        if variant is not None and entry.get("status") == "done" and entry.get("validation"):
+            out.setdefault(variant, []).append(entry)
+    return {v: sorted(es, key=lambda e: e["config"]["seed"]) for v, es in sorted(out.items())}
+
+
+def best_variant(store: TrialStore, on_policy: bool = False) -> str | None:
+    """The variant of the highest mean validation success over its seeds (mean validation return breaking
+    ties), among those with every seed of :data:`SEEDS` done (``on_policy``: PPO's and RecurrentPPO's only);
+    None while no variant has them all."""
+    scored = []
+    for variant, entries in finished(store).items():
+        if variant not in SCREEN or {e["config"]["seed"] for e in entries} < set(SEEDS):
+            continue
+        if on_policy and SCREEN[variant][0] not in ON_POLICY:
+            continue
+        scored.append((np.mean([e["validation"]["success"] for e in entries]),
+                       np.mean([e["validation"]["mean_return"] for e in entries]), variant))
+    return max(scored)[2] if scored else None
+
+
+def status(store: TrialStore, stages=("screen", "curriculum")) -> dict:
+    """What ran (each variant's seeds, validation success and return, steps, wall time), what is left (the
+    stages' trials not finished), and the compute so far (s, on whatever machine each trial ran: its host is
+    kept)."""
+    done = finished(store)
+    variants = {}
+    for variant, entries in done.items():
+        variants[variant] = {
+            "seeds": [e["config"]["seed"] for e in entries],
+            "validation_success": [round(e["validation"]["success"], 4) for e in entries],
+            "validation_poles": [round(e["validation"]["validation poles"]["success"], 4) for e in entries],
+            "validation_pipes": [round(e["validation"]["validation pipes"]["success"], 4) for e in entries],
+            "validation_return": [round(e["validation"]["mean_return"], 2) for e in entries],
+            "steps": [e["training"]["steps"] for e in entries],
+            "wall_s": [round(e["wall_s"], 1) for e in entries],
+            "hosts": sorted({e["host"] for e in entries}), "codes": sorted({e["code"] for e in entries}),
+        }
+    left = []
+    for stage in stages:
+        try:
+            trials = stage_trials(stage, store)
+        except ValueError as err:
+            left.append({"stage": stage, "waiting": str(err)})
+            continue
+        stored = {tid for tid, e in store.entries().items() if e.get("status") == "done"}
+        left += [{"stage": stage, "variant": t["variant"], "seed": t["seed"]} for t in trials
+                 if trial_id(t) not in stored]
+    wall = sum(sum(v["wall_s"]) for v in variants.values())
+    return {"variants": variants, "left": left, "trials_done": sum(len(v["seeds"]) for v in variants.values()),
+            "compute_s": round(wall, 1), "best_screened": best_variant(store),
+            "best_on_policy": best_variant(store, on_policy=True)}
+
+
+def status_markdown(state: dict) -> str:
+    """:func:`status` as the generalist page's campaign section."""
+    lines = ["| variant | seeds | validation success (poles, pipes) | validation return | steps | wall time |",
+             "|---|---|---|---|---|---|"]
+    for variant, v in state["variants"].items():
+        cells = ", ".join(f"{s:.2f} ({p:.2f}, {q:.2f})" for s, p, q in
+                          zip(v["validation_success"], v["validation_poles"], v["validation_pipes"]))
+        lines.append(f"| {variant} | {', '.join(map(str, v['seeds']))} | {cells} | "
+                     f"{', '.join(f'{r:.1f}' for r in v['validation_return'])} | "
+                     f"{', '.join(f'{s / 1e6:.2f}M' for s in v['steps'])} | "
+                     f"{', '.join(f'{w / 60:.0f} min' for w in v['wall_s'])} |")
+    left = [f"{x['variant']} seed {x['seed']}" if "variant" in x else f"{x['stage']}: {x['waiting']}"
+            for x in state["left"]]
+    lines += ["", f"Trials done: {state['trials_done']}; compute so far {state['compute_s'] / 3600:.1f} h.  "
+              f"Left: {'; '.join(left) if left else 'nothing'}."]
+    return "\n".join(lines) + "\n"
+
+
+__all__ = ["CONF", "PLR", "SCREEN", "SEEDS", "STEPS", "STORE", "best_variant", "finished", "stage_trials",
+           "status", "status_markdown", "variant_trials"]
