@@ -26,10 +26,10 @@ TINY = {
 }
 
 
-def tiny_run(tmp_path, algo: str, steps: int = 128, **extra):
+def tiny_run(tmp_path, algo: str, steps: int = 128, n_envs: int = 1, **extra):
     run = tmp_path / algo
-    meta = train.train(TASK, algo, {**TINY[algo], **extra}, run, total_steps=steps, n_envs=1, eval_freq=10**6,
-                       checkpoint_freq=10**6, progress=False)
+    meta = train.train(TASK, algo, {**TINY[algo], **extra}, run, total_steps=steps, n_envs=n_envs, eval_freq=10**6,
+                       checkpoint_freq=10**6, progress=False, vec_env="thread" if n_envs > 1 else "auto")
     return run, meta
 
 
@@ -37,7 +37,8 @@ def tiny_run(tmp_path, algo: str, steps: int = 128, **extra):
 def runs(tmp_path_factory):
     """A tiny run of each of the three (RecurrentPPO, TQC, PPO on stacked frames), trained once."""
     tmp = tmp_path_factory.mktemp("learners")
-    return {algo: tiny_run(tmp, algo) for algo in TINY}
+    # RecurrentPPO on the thread vector env's 2 worlds (its LSTM state per world), as the campaign trains it
+    return {algo: tiny_run(tmp, algo, n_envs=2 if algo == "ppo_lstm" else 1) for algo in TINY}
 
 
 def test_every_algorithm_is_named_once_and_loads_by_either_name():
@@ -179,6 +180,7 @@ def test_a_saved_policy_with_memory_is_evaluated_as_stable_baselines3_evaluates_
     assert ours == sb3_actions(folder, 100, carry=True)
     if algo == "ppo_lstm":  # the memory matters: thrown away, the actions differ
         assert sb3_actions(folder, 100, carry=False) != ours
+        assert meta["vec_env"] == "ThreadVecEnv" and meta["n_envs"] == 2
 
 
 def test_tqc_trains_saves_and_evaluates(runs):
