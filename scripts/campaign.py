@@ -1,6 +1,6 @@
 """Issue 38's campaign of learners, a stage at a time, resumable across sittings.
 
-    python scripts/campaign.py run [--stage screen|curriculum] [--store sweeps/learners] [--max-trials N]
+    python scripts/campaign.py run [--stage screen|curriculum|tune|final] [--store sweeps/learners] [--max-trials N]
     python scripts/campaign.py status [--store sweeps/learners]   # writes docs/evaluation/campaign.{md,json}
 
 The stages, their variants and their rules are :mod:`snake_gym.sweep.campaign`'s.  ``run`` runs the stage's
@@ -27,7 +27,7 @@ sys.path.insert(0, str(ROOT))
 
 from snake_gym.atomic_files import write_text  # noqa: E402
 from snake_gym.sweep import SweepError, run_sweep  # noqa: E402
-from snake_gym.sweep.campaign import STORE, stage_trials, status, status_markdown  # noqa: E402
+from snake_gym.sweep.campaign import STAGES, STORE, stage_trials, status, status_markdown  # noqa: E402
 from snake_gym.sweep.store import TrialStore  # noqa: E402
 from snake_gym.sweep.trials import trial_id  # noqa: E402
 
@@ -36,7 +36,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run a stage's unfinished trials")
-    run.add_argument("--stage", default="screen", choices=("screen", "curriculum"))
+    run.add_argument("--stage", default="screen", choices=STAGES)
     run.add_argument("--max-trials", type=int, help="stop after this many trials (default: all that are left)")
     state = sub.add_parser("status", help="what ran, what is left, the compute so far")
     for p in (run, state):
@@ -45,30 +45,33 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     store = TrialStore(args.store)
     if args.command == "run":
-        try:
-            trials = stage_trials(args.stage, store)
-        except ValueError as err:
-            parser.error(str(err))
-        done = {tid for tid, e in store.entries().items() if e.get("status") == "done"}
-        todo = [t for t in trials if trial_id(t) not in done]
-        if args.max_trials is not None:
-            todo = todo[:args.max_trials]
-        if not todo:
-            print(f"stage {args.stage}: every trial is finished in {args.store}")
-            return 0
-        print(f"stage {args.stage}: {len(todo)} trial(s) to run of {len(trials)}", flush=True)
-        try:
-            result = run_sweep(todo, args.store, backend="serial", cpus_per_trial=os.cpu_count() or 1,
-                               keep_other_code=True, progress=False,
-                               meta={"command": " ".join(["python", "scripts/campaign.py", *(argv or sys.argv[1:])])})
-        except SweepError as err:
-            print(f"error: {err}", file=sys.stderr)
-            return 2
-        except KeyboardInterrupt:
-            print("\ninterrupted: the finished trials are kept; run again to resume", file=sys.stderr)
-            return 130
-        if result["failed"]:
-            return 1
+        ran = 0
+        while args.max_trials is None or ran < args.max_trials:
+            try:  # the tune stage asks for one trial at a time, from the trials finished so far
+                trials = stage_trials(args.stage, store)
+            except ValueError as err:
+                parser.error(str(err))
+            done = {tid for tid, e in store.entries().items() if e.get("status") == "done"}
+            todo = [t for t in trials if trial_id(t) not in done]
+            if args.max_trials is not None:
+                todo = todo[:args.max_trials - ran]
+            if not todo:
+                print(f"stage {args.stage}: every trial is finished in {args.store}")
+                break
+            print(f"stage {args.stage}: {len(todo)} trial(s) to run", flush=True)
+            try:
+                result = run_sweep(todo, args.store, backend="serial", cpus_per_trial=os.cpu_count() or 1,
+                                   keep_other_code=True, progress=False, meta={"command": " ".join(
+                                       ["python", "scripts/campaign.py", *(argv or sys.argv[1:])])})
+            except SweepError as err:
+                print(f"error: {err}", file=sys.stderr)
+                return 2
+            except KeyboardInterrupt:
+                print("\ninterrupted: the finished trials are kept; run again to resume", file=sys.stderr)
+                return 130
+            if result["failed"]:
+                return 1
+            ran += len(todo)
     state = status(store)
     docs = Path(args.docs)
     write_text(docs / "campaign.json", json.dumps(state, indent=1) + "\n")

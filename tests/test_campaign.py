@@ -25,7 +25,7 @@ def test_the_screen_runs_every_variant_seed_by_seed_on_the_validation_split():
     with pytest.raises(ValueError, match="needs the screen's validation figures"):
         stage_trials("curriculum", TrialStore("/nonexistent"))
     with pytest.raises(ValueError, match="stage must be"):
-        stage_trials("tune")
+        stage_trials("anneal")
 
 
 def fake_store(tmp_path, successes: dict) -> TrialStore:
@@ -73,3 +73,56 @@ def test_a_training_trial_validated_reads_only_validation_seeds_and_keeps_its_fi
     stored = json.loads(TrialStore(tmp_path).path(trial_id(trial)).read_text())
     assert stored["validation"] == v
     assert "validation episodes (seeds 50000-50000" in (tmp_path / "summary.md").read_text()
+
+
+def fake_tuning(store: TrialStore, n: int) -> list[dict]:
+    """Run ``n`` tuning trials on paper: each asked for as the campaign asks, its validation success a known
+    function of its settings (the larger the entropy bonus, the better)."""
+    from snake_gym.sweep.campaign import tune_next
+
+    asked = []
+    for _ in range(n):
+        config = tune_next(store)
+        asked.append(config)
+        v = min(1.0, config["tune_params"].get("ent_coef", 0.0) * 30)
+        validation = {"success": v, "mean_return": v, "validation poles": {"success": v},
+                      "validation pipes": {"success": v}}
+        store.save(trial_id(config), config, "done", 1, [], {
+            "host": "h", "wall_s": 10.0, "code": "c", "records": [], "validation": validation,
+            "training": {"steps": config["steps"]}})
+    return asked
+
+
+def test_the_tuning_asks_within_its_space_resumes_with_the_store_and_the_final_runs_take_the_best(tmp_path):
+    from snake_gym.sweep.campaign import (FINAL_SEEDS, TUNE_STEPS, TUNE_TRIALS, best_tuned, tune_next,
+                                          tuning_space)
+
+    full = {v: [0.5, 0.5, 0.5] for v in SCREEN}
+    full["ppo_lstm"] = [0.7, 0.7, 0.7]
+    store = fake_store(tmp_path / "a", full)
+    with pytest.raises(ValueError, match="final stage needs"):
+        stage_trials("final", store)
+    first = tune_next(store)
+    assert first["variant"] == "ppo_lstm_tune" and first["steps"] == TUNE_STEPS and first["seed"] == 0
+    space = tuning_space("ppo_lstm")
+    for key, (_, lo, hi) in space.items():
+        assert lo <= first["tune_params"][key] <= hi
+    assert first["hp"]["ent_coef"] == first["tune_params"]["ent_coef"]
+    assert first["hp"]["policy_kwargs"]["log_std_init"] == first["tune_params"]["policy_kwargs.log_std_init"]
+    assert first["hp"]["policy_kwargs"]["lstm_hidden_size"] == 64  # the rest of the entry's policy_kwargs kept
+    assert first["hp"]["env_kwargs"]["hold_peak_cost_weight"] == first["tune_params"][
+        "env_kwargs.hold_peak_cost_weight"]
+    assert "ent_coef" not in tuning_space("tqc")
+    asked = fake_tuning(store, TUNE_TRIALS)
+    assert tune_next(store) is None and stage_trials("tune", store) == []
+    # the same finished trials ask for the same next one: a second store replaying the first's 5
+    other = fake_store(tmp_path / "b", full)
+    replay = fake_tuning(other, 5)
+    assert [c["tune_params"] for c in replay] == [c["tune_params"] for c in asked[:5]]
+    variant, params = best_tuned(store)
+    best = max(asked, key=lambda c: c["tune_params"]["ent_coef"])
+    assert variant == "ppo_lstm" and params == best["tune_params"]
+    final = stage_trials("final", store)
+    assert [t["seed"] for t in final] == list(FINAL_SEEDS) and {t["variant"] for t in final} == {"ppo_lstm_final"}
+    assert all(t["hp"]["ent_coef"] == params["ent_coef"] and t["steps"] == 1_000_000 for t in final)
+    assert status(store)["best_tuned"] == ("ppo_lstm", params)

@@ -10,6 +10,14 @@ resume across sittings (``scripts/campaign.py`` is the command line; the store i
 * ``curriculum``: the screen's best on-policy variant again with Prioritized Level Replay
   (:mod:`snake_gym.curriculum`), the same seeds: whether the curriculum helps is a comparison of its own, made
   on the variant that would be kept (:func:`best_variant` reads the screen's validation figures).
+* ``tune``: the best of the screen and the curriculum (every seed done) tuned by Optuna's TPE sampler over
+  :func:`tuning_space` (the exploration, the horizon, the hold-peak weight), :data:`TUNE_TRIALS` trials of
+  :data:`TUNE_STEPS` steps on training seed 0, one after another (:func:`tune_next` asks for the next from a
+  study rebuilt from the store's finished tuning trials, so the study resumes with the store).  A successive
+  halving of two rungs: the tuning's short trials, then the final runs at the full budget.
+* ``final``: the tuning's best setting (its validation success, the return breaking ties) at 1M steps on
+  training seeds 0-4 (:data:`FINAL_SEEDS`): the runs the protocol evaluates, and of which the validation rule
+  ships one.
 
 Every trial is evaluated on the family's validation split, its poles and pipes apart, 30 validation seeds each
 (``eval_split="validation"``; :data:`snake_gym.comparison.validation.VALIDATION_TASKS`): nothing here reads an
@@ -44,6 +52,29 @@ SCREEN = {
     "tqc": ("tqc", "tqc.yml", {}),
 }
 ON_POLICY = ("ppo", "ppo_lstm")
+TUNE_TRIALS = 16
+TUNE_STEPS = 300_000
+TUNE_SEED = 0
+#: TPE's first trials are drawn at random (Optuna's n_startup_trials).
+TUNE_STARTUP = 6
+FINAL_SEEDS = (0, 1, 2, 3, 4)
+STAGES = ("screen", "curriculum", "tune", "final")
+
+
+def tuning_space(algo: str) -> dict[str, tuple[str, float, float]]:
+    """The tuning's space for ``algo``: override key -> (``"log"`` or ``"float"``, low, high).  The entropy
+    bonus and the initial action noise for PPO and RecurrentPPO (TQC learns its entropy's weight, SAC's way,
+    and its ``log_std_init`` acts only with gSDE), gamma within 0.998-0.999, and the hold-peak weight that
+    ``held_ppo`` learned with 3.0 (default 0.5)."""
+    space = {"gamma": ("float", 0.998, 0.999), "env_kwargs.hold_peak_cost_weight": ("float", 0.5, 3.0)}
+    if algo in ON_POLICY:
+        space = {"ent_coef": ("log", 1e-4, 3e-2), "policy_kwargs.log_std_init": ("float", -1.5, 0.0), **space}
+    return space
+
+
+def _variants() -> dict[str, tuple[str, str, dict]]:
+    """Every variant the screen and the curriculum stage can run: name -> (algorithm, file, overrides)."""
+    return {**SCREEN, **{f"{n}_plr": (a, c, {**o, **PLR}) for n, (a, c, o) in SCREEN.items() if a in ON_POLICY}}
 
 
 def variant_trials(name: str, algo: str, conf: str, overrides: dict, seeds=SEEDS, steps: int = STEPS,
@@ -73,10 +104,78 @@ def stage_trials(stage: str, store: TrialStore | None = None, seeds=SEEDS, steps
             raise ValueError("the curriculum stage needs the screen's validation figures first (run the screen)")
         algo, conf, overrides = SCREEN[best]
         variants = {f"{best}_plr": (algo, conf, {**overrides, **PLR})}
+    elif stage == "final":
+        tuned = best_tuned(store) if store is not None else None
+        if tuned is None:
+            raise ValueError(f"the final stage needs the tuning's {TUNE_TRIALS} trials first (run the tune stage)")
+        variant, params = tuned
+        algo, conf, overrides = _variants()[variant]
+        variants = {f"{variant}_final": (algo, conf, {**overrides, **params})}
+        seeds = FINAL_SEEDS
+    elif stage == "tune":
+        nxt = tune_next(store) if store is not None else None
+        return [] if nxt is None else [nxt]
     else:
-        raise ValueError(f"stage must be 'screen' or 'curriculum', got {stage!r}")
+        raise ValueError(f"stage must be one of {STAGES}, got {stage!r}")
     per_variant = [variant_trials(n, *v, seeds=seeds, steps=steps, episodes=episodes) for n, v in variants.items()]
     return [trials[k] for k in range(len(seeds)) for trials in per_variant]
+
+
+def _tuned_variant(store: TrialStore) -> str:
+    best = best_variant(store, curriculum=True)
+    if best is None:
+        raise ValueError("the tune stage needs every seed of the screen's variants first (run the screen)")
+    return best
+
+
+def tuning_history(store: TrialStore) -> tuple[str, list[dict]]:
+    """The variant tuned and its finished tuning trials' entries (oldest first)."""
+    variant = _tuned_variant(store)
+    entries = [e for e in store.entries().values() if e.get("status") == "done" and e.get("validation")
+               and e["config"].get("variant") == f"{variant}_tune"]
+    return variant, sorted(entries, key=lambda e: e["finished"])
+
+
+def tune_next(store: TrialStore, n_trials: int = TUNE_TRIALS, steps: int = TUNE_STEPS) -> dict | None:
+    """The next tuning trial (None once ``n_trials`` are done): Optuna's TPE sampler, seeded with the number
+    of trials done, asks for it from a study rebuilt from the finished tuning trials' settings and validation
+    successes, so that the same store asks for the same next trial.
+
+    Raises:
+        ValueError: the screen is not done.
+    """
+    import optuna
+
+    variant, history = tuning_history(store)
+    if len(history) >= n_trials:
+        return None
+    algo, conf, overrides = _variants()[variant]
+    space = tuning_space(algo)
+    distributions = {k: optuna.distributions.FloatDistribution(lo, hi, log=kind == "log")
+                     for k, (kind, lo, hi) in space.items()}
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.create_study(direction="maximize", sampler=optuna.samplers.TPESampler(
+        seed=len(history), n_startup_trials=TUNE_STARTUP))
+    for e in history:
+        study.add_trial(optuna.trial.create_trial(params=e["config"]["tune_params"], distributions=distributions,
+                                                  value=e["validation"]["success"]))
+    params = {k: float(v) for k, v in study.ask(distributions).params.items()}
+    (trial,) = variant_trials(f"{variant}_tune", algo, conf, {**overrides, **params}, seeds=[TUNE_SEED],
+                              steps=steps)
+    return {**trial, "tune_params": params}
+
+
+def best_tuned(store: TrialStore, n_trials: int = TUNE_TRIALS) -> tuple[str, dict] | None:
+    """The tuned variant and its best tuning trial's settings (validation success, then return), once
+    ``n_trials`` are done; else None."""
+    try:
+        variant, history = tuning_history(store)
+    except ValueError:
+        return None
+    if len(history) < n_trials:
+        return None
+    best = max(history, key=lambda e: (e["validation"]["success"], e["validation"]["mean_return"]))
+    return variant, dict(best["config"]["tune_params"])
 
 
 def finished(store: TrialStore) -> dict[str, list[dict]]:
@@ -89,22 +188,23 @@ def finished(store: TrialStore) -> dict[str, list[dict]]:
     return {v: sorted(es, key=lambda e: e["config"]["seed"]) for v, es in sorted(out.items())}
 
 
-def best_variant(store: TrialStore, on_policy: bool = False) -> str | None:
+def best_variant(store: TrialStore, on_policy: bool = False, curriculum: bool = False) -> str | None:
     """The variant of the highest mean validation success over its seeds (mean validation return breaking
-    ties), among those with every seed of :data:`SEEDS` done (``on_policy``: PPO's and RecurrentPPO's only);
-    None while no variant has them all."""
+    ties), among the screen's (``curriculum``: and the curriculum stage's) with every seed of :data:`SEEDS`
+    done (``on_policy``: PPO's and RecurrentPPO's only); None while no variant has them all."""
+    variants = _variants() if curriculum else SCREEN
     scored = []
     for variant, entries in finished(store).items():
-        if variant not in SCREEN or {e["config"]["seed"] for e in entries} < set(SEEDS):
+        if variant not in variants or {e["config"]["seed"] for e in entries} < set(SEEDS):
             continue
-        if on_policy and SCREEN[variant][0] not in ON_POLICY:
+        if on_policy and variants[variant][0] not in ON_POLICY:
             continue
         scored.append((np.mean([e["validation"]["success"] for e in entries]),
                        np.mean([e["validation"]["mean_return"] for e in entries]), variant))
     return max(scored)[2] if scored else None
 
 
-def status(store: TrialStore, stages=("screen", "curriculum")) -> dict:
+def status(store: TrialStore, stages=STAGES) -> dict:
     """What ran (each variant's seeds, validation success and return, steps, wall time), what is left (the
     stages' trials not finished), and the compute so far (s, on whatever machine each trial ran: its host is
     kept)."""
@@ -129,12 +229,22 @@ def status(store: TrialStore, stages=("screen", "curriculum")) -> dict:
             left.append({"stage": stage, "waiting": str(err)})
             continue
         stored = {tid for tid, e in store.entries().items() if e.get("status") == "done"}
+        if stage == "tune":
+            try:
+                done_tuning = len(tuning_history(store)[1])
+            except ValueError as err:
+                left.append({"stage": stage, "waiting": str(err)})
+                continue
+            if done_tuning < TUNE_TRIALS:
+                left.append({"stage": stage, "waiting": f"{TUNE_TRIALS - done_tuning} of {TUNE_TRIALS} tuning "
+                                                        "trials left"})
+            continue
         left += [{"stage": stage, "variant": t["variant"], "seed": t["seed"]} for t in trials
                  if trial_id(t) not in stored]
     wall = sum(sum(v["wall_s"]) for v in variants.values())
     return {"variants": variants, "left": left, "trials_done": sum(len(v["seeds"]) for v in variants.values()),
             "compute_s": round(wall, 1), "best_screened": best_variant(store),
-            "best_on_policy": best_variant(store, on_policy=True)}
+            "best_on_policy": best_variant(store, on_policy=True), "best_tuned": best_tuned(store)}
 
 
 def status_markdown(state: dict) -> str:
@@ -155,5 +265,6 @@ def status_markdown(state: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["CONF", "PLR", "SCREEN", "SEEDS", "STEPS", "STORE", "best_variant", "finished", "stage_trials",
-           "status", "status_markdown", "variant_trials"]
+__all__ = ["CONF", "FINAL_SEEDS", "PLR", "SCREEN", "SEEDS", "STAGES", "STEPS", "STORE", "TUNE_STEPS", "TUNE_TRIALS",
+           "best_tuned", "best_variant", "finished", "stage_trials", "status", "status_markdown", "tune_next",
+           "tuning_history", "tuning_space", "variant_trials"]

@@ -51,10 +51,17 @@ def _env_id(task: str) -> str:
 
 
 def _apply(hp: dict, key: str, value) -> dict:
-    """``hp`` with ``key`` set: a hyperparameter, or ``env_kwargs.NAME`` for an environment argument."""
+    """``hp`` with ``key`` set: a hyperparameter, ``env_kwargs.NAME`` for an environment argument, or
+    ``policy_kwargs.NAME`` for one of the policy's (where the entry's ``policy_kwargs`` is a dict of literals)."""
     hp = dict(hp)
     if key.startswith("env_kwargs."):
         hp["env_kwargs"] = {**(hp.get("env_kwargs") or {}), key.split(".", 1)[1]: value}
+    elif key.startswith("policy_kwargs."):
+        given = hp.get("policy_kwargs") or {}
+        if not isinstance(given, dict):
+            raise ValueError(f"{key}: the entry's policy_kwargs is text that names torch ({given!r}); override "
+                             "policy_kwargs whole")
+        hp["policy_kwargs"] = {**given, key.split(".", 1)[1]: value}
     elif key in ("n_timesteps",):
         raise ValueError("set the training steps with steps=, not an override of n_timesteps")
     else:
