@@ -84,6 +84,7 @@ nav:
           - Fixed baselines over runs: evaluation/fixed_baselines.md
           - The generalist over runs: evaluation/generalist.md
           - The generalist held out: evaluation/generalist_held_out.md
+          - The learners' campaign (issue 38): evaluation/campaign.md
           - Robustness: evaluation/robustness.md
           - Sensor faults: evaluation/sensor_faults.md
           - snake_gym.stats against rliable: evaluation/check_rliable.md
