@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 from gymnasium.vector import AutoresetMode
-from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvWrapper
 
 from snake_gym.vector import SnakePoleVectorEnv
 
@@ -146,3 +146,47 @@ class ThreadVecEnv(VecEnv):
 
     def __repr__(self) -> str:
         return f"ThreadVecEnv({self.venv.env_id!r}, n_envs={self.num_envs}, num_threads={self.num_threads})"
+
+
+class VecPotentialShaping(VecEnvWrapper):
+    """Potential-based shaping of the rewards (Ng, Harada & Russell, ICML 1999): each step's reward plus
+    ``gamma * Phi(s') - Phi(s)``, with ``Phi = weight * climb`` (``info["climb_height"]``, m since the episode's
+    start; ``weight`` per m).  ``Phi(s')`` is 0 on a step that terminates the episode (an absorbing state, as the
+    invariance of the optimal policy needs) and the climb reached on a step that truncates it (the episode would
+    go on).  ``gamma`` must be the learner's discount for the invariance to hold.
+
+    The environments' own climb term is already ``w (h' - h)``, a potential difference at ``gamma = 1``; this adds
+    the discounted form, which at ``gamma < 1`` credits holding height sooner, without changing the best policy.
+    Named in the hyperparameters' ``vec_env_wrapper`` (rl-zoo3's format), it sits inside ``VecNormalize``::
+
+        vec_env_wrapper:
+          - snake_gym.sb3.VecPotentialShaping: {weight: 10.0, gamma: 0.998}
+
+    It needs the info of each world's reset (``reset_infos``, which :class:`ThreadVecEnv` and SB3's vector envs
+    keep) and of the step that ends an episode (SB3's: the ended episode's last info).
+    """
+
+    def __init__(self, venv: VecEnv, weight: float = 10.0, gamma: float = 0.99):
+        super().__init__(venv)
+        if not (np.isfinite(weight) and 0.0 < gamma <= 1.0):
+            raise ValueError(f"weight must be finite and gamma in (0, 1], got {weight!r}, {gamma!r}")
+        self.weight, self.gamma = float(weight), float(gamma)
+        self._phi = np.zeros(self.num_envs)
+
+    def _potential(self, infos) -> np.ndarray:
+        return np.array([self.weight * float(info.get("climb_height", 0.0)) for info in infos])
+
+    def reset(self):
+        obs = self.venv.reset()
+        self._phi = self._potential(getattr(self.venv, "reset_infos", [{}] * self.num_envs))
+        return obs
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        phi_next = self._potential(infos)
+        ended = np.array([bool(d) and not info.get("TimeLimit.truncated", False) for d, info in zip(dones, infos)])
+        phi_next[ended] = 0.0
+        shaped = rewards + self.gamma * phi_next - self._phi
+        restarted = self._potential(getattr(self.venv, "reset_infos", [{}] * self.num_envs))
+        self._phi = np.where(dones, restarted, phi_next)
+        return obs, shaped.astype(rewards.dtype, copy=False), dones, infos

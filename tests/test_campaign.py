@@ -125,4 +125,9 @@ def test_the_tuning_asks_within_its_space_resumes_with_the_store_and_the_final_r
     final = stage_trials("final", store)
     assert [t["seed"] for t in final] == list(FINAL_SEEDS) and {t["variant"] for t in final} == {"ppo_lstm_final"}
     assert all(t["hp"]["ent_coef"] == params["ent_coef"] and t["steps"] == 1_000_000 for t in final)
+    shaping = {"snake_gym.sb3.VecPotentialShaping": {"weight": params["shaping_weight"], "gamma": params["gamma"]}}
+    assert final[0]["hp"]["vec_env_wrapper"] == [shaping] and "shaping_weight" not in final[0]["hp"]
+    from snake_gym.sweep.campaign import overrides
+
+    assert "vec_env_wrapper" not in overrides({"shaping_weight": 0.0, "gamma": 0.998})
     assert status(store)["best_tuned"] == ("ppo_lstm", params)

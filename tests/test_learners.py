@@ -189,3 +189,69 @@ def test_tqc_trains_saves_and_evaluates(runs):
     assert meta["algorithm"] == "TQC" and not policy.has_memory and meta["steps"] == 128
     record = run_episode(gym.make(TASK, **policy.env_kwargs), policy, 100)
     assert record.steps > 0 and np.isfinite(record.episode_return)
+
+
+class Scripted:
+    """Stands in for a one-world vector env: each step's (climb, done, truncated) from a script, reward 1."""
+
+    def __init__(self, script):
+        import gymnasium.spaces as spaces
+
+        self.script, self.t = script, 0
+        self.num_envs, self.observation_space = 1, spaces.Box(-1, 1, (1,))
+        self.action_space, self.render_mode = spaces.Box(-1, 1, (1,)), None
+        self.reset_infos = [{"climb_height": 0.0}]
+
+    def reset(self):
+        return np.zeros((1, 1))
+
+    def step_async(self, actions):
+        pass
+
+    def step_wait(self):
+        climb, done, truncated = self.script[self.t]
+        self.t += 1
+        info = {"climb_height": climb, "TimeLimit.truncated": truncated}
+        return np.zeros((1, 1)), np.ones(1), np.array([done]), [info]
+
+
+def test_potential_based_shaping_adds_the_discounted_difference_and_nothing_at_an_absorbing_end():
+    from snake_gym.sb3 import VecPotentialShaping
+
+    # an episode climbing 0.1, 0.3 then terminated at 0.2; the next truncated at 0.5
+    script = [(0.1, False, False), (0.3, False, False), (0.2, True, False), (0.5, True, True)]
+    venv = VecPotentialShaping(Scripted(script), weight=10.0, gamma=0.9)
+    venv.reset()
+    rewards = [float(venv.step(np.zeros((1, 1)))[1][0]) for _ in script]
+    expected = [1 + 0.9 * 1 - 0, 1 + 0.9 * 3 - 1, 1 + 0.0 - 3, 1 + 0.9 * 5 - 0]  # Phi = 10 * climb; 0 when absorbed
+    np.testing.assert_allclose(rewards, expected)
+    # at gamma 1 an episode's shaping sums to Phi(end) - Phi(start): 0 when it terminates
+    venv = VecPotentialShaping(Scripted(script[:3]), weight=10.0, gamma=1.0)
+    venv.reset()
+    assert sum(float(venv.step(np.zeros((1, 1)))[1][0]) - 1 for _ in range(3)) == pytest.approx(0.0)
+    with pytest.raises(ValueError, match="gamma"):
+        VecPotentialShaping(Scripted(script), gamma=0.0)
+
+
+def test_shaping_on_the_thread_vector_env_reads_each_worlds_climb():
+    from snake_gym.envs.family import FamilyDistribution
+    from snake_gym.sb3 import ThreadVecEnv, VecPotentialShaping
+
+    short = FamilyDistribution("train", kinds=("constant",)).scaled(0.15)
+    raw = ThreadVecEnv(snake_gym.FAMILY_ID, 2, env_kwargs={"contexts": short}, seed=3)
+    shaped = VecPotentialShaping(ThreadVecEnv(snake_gym.FAMILY_ID, 2, env_kwargs={"contexts": short}, seed=3),
+                                 weight=5.0, gamma=0.99)
+    raw.reset(), shaped.reset()
+    phi, ends = np.zeros(2), 0
+    for _ in range(80):
+        a = np.full((2, 2), 0.2, np.float32)
+        _, r, d, infos = raw.step(a)
+        _, s, d2, _ = shaped.step(a)
+        assert np.array_equal(d, d2)
+        nxt = np.array([5.0 * i["climb_height"] for i in infos])
+        nxt[d & ~np.array([i["TimeLimit.truncated"] for i in infos])] = 0.0
+        np.testing.assert_allclose(s - r, 0.99 * nxt - phi, atol=1e-12)
+        phi = np.where(d, 0.0, nxt)
+        ends += int(d.sum())
+    assert ends >= 2  # episodes ended and restarted from Phi = 0
+    raw.close(), shaped.close()

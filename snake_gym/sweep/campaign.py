@@ -58,6 +58,8 @@ TUNE_SEED = 0
 #: TPE's first trials are drawn at random (Optuna's n_startup_trials).
 TUNE_STARTUP = 6
 FINAL_SEEDS = (0, 1, 2, 3, 4)
+#: The tuning's name for the shaping's weight (not a key of the entry: :func:`overrides` makes it one).
+SHAPING = "shaping_weight"
 STAGES = ("screen", "curriculum", "tune", "final")
 
 
@@ -65,11 +67,24 @@ def tuning_space(algo: str) -> dict[str, tuple[str, float, float]]:
     """The tuning's space for ``algo``: override key -> (``"log"`` or ``"float"``, low, high).  The entropy
     bonus and the initial action noise for PPO and RecurrentPPO (TQC learns its entropy's weight, SAC's way,
     and its ``log_std_init`` acts only with gSDE), gamma within 0.998-0.999, and the hold-peak weight that
-    ``held_ppo`` learned with 3.0 (default 0.5)."""
-    space = {"gamma": ("float", 0.998, 0.999), "env_kwargs.hold_peak_cost_weight": ("float", 0.5, 3.0)}
+    ``held_ppo`` learned with 3.0 (default 0.5), and the weight of potential-based shaping on the climb
+    (:class:`snake_gym.sb3.VecPotentialShaping`, per m; 0: none), so that the tuning says whether it helps."""
+    space = {"gamma": ("float", 0.998, 0.999), "env_kwargs.hold_peak_cost_weight": ("float", 0.5, 3.0),
+             SHAPING: ("float", 0.0, 20.0)}
     if algo in ON_POLICY:
         space = {"ent_coef": ("log", 1e-4, 3e-2), "policy_kwargs.log_std_init": ("float", -1.5, 0.0), **space}
     return space
+
+
+def overrides(params: dict) -> dict:
+    """A tuning trial's settings as the entry's overrides: each as it is, but the shaping's weight, which
+    becomes a ``vec_env_wrapper`` of :class:`~snake_gym.sb3.VecPotentialShaping` at the trial's gamma (none
+    at weight 0)."""
+    out = {k: v for k, v in params.items() if k != SHAPING}
+    if params.get(SHAPING):
+        out["vec_env_wrapper"] = [{"snake_gym.sb3.VecPotentialShaping": {
+            "weight": float(params[SHAPING]), "gamma": float(params.get("gamma", 0.99))}}]
+    return out
 
 
 def _variants() -> dict[str, tuple[str, str, dict]]:
@@ -77,13 +92,14 @@ def _variants() -> dict[str, tuple[str, str, dict]]:
     return {**SCREEN, **{f"{n}_plr": (a, c, {**o, **PLR}) for n, (a, c, o) in SCREEN.items() if a in ON_POLICY}}
 
 
-def variant_trials(name: str, algo: str, conf: str, overrides: dict, seeds=SEEDS, steps: int = STEPS,
+def variant_trials(name: str, algo: str, conf: str, settings: dict, seeds=SEEDS, steps: int = STEPS,
                    episodes: int = VALIDATION_EPISODES) -> list[dict]:
-    """One variant's training trials, a trial per seed, each tagged with the variant's name."""
+    """One variant's training trials (``settings``: its overrides of the entry), a trial per seed, each tagged
+    with the variant's name."""
     trials = []
     for seed in seeds:
         (trial,) = training_trials([algo], [snake_gym.FAMILY_ID], [seed], steps,
-                                   {k: [v] for k, v in overrides.items()}, conf={algo: CONF / conf},
+                                   {k: [v] for k, v in settings.items()}, conf={algo: CONF / conf},
                                    eval_episodes=episodes, eval_split="validation")
         trials.append({**trial, "variant": name})
     return trials
@@ -102,15 +118,15 @@ def stage_trials(stage: str, store: TrialStore | None = None, seeds=SEEDS, steps
         best = best_variant(store, on_policy=True) if store is not None else None
         if best is None:
             raise ValueError("the curriculum stage needs the screen's validation figures first (run the screen)")
-        algo, conf, overrides = SCREEN[best]
-        variants = {f"{best}_plr": (algo, conf, {**overrides, **PLR})}
+        algo, conf, extra = SCREEN[best]
+        variants = {f"{best}_plr": (algo, conf, {**extra, **PLR})}
     elif stage == "final":
         tuned = best_tuned(store) if store is not None else None
         if tuned is None:
             raise ValueError(f"the final stage needs the tuning's {TUNE_TRIALS} trials first (run the tune stage)")
         variant, params = tuned
-        algo, conf, overrides = _variants()[variant]
-        variants = {f"{variant}_final": (algo, conf, {**overrides, **params})}
+        algo, conf, base = _variants()[variant]
+        variants = {f"{variant}_final": (algo, conf, {**base, **overrides(params)})}
         seeds = FINAL_SEEDS
     elif stage == "tune":
         nxt = tune_next(store) if store is not None else None
@@ -149,7 +165,7 @@ def tune_next(store: TrialStore, n_trials: int = TUNE_TRIALS, steps: int = TUNE_
     variant, history = tuning_history(store)
     if len(history) >= n_trials:
         return None
-    algo, conf, overrides = _variants()[variant]
+    algo, conf, base = _variants()[variant]
     space = tuning_space(algo)
     distributions = {k: optuna.distributions.FloatDistribution(lo, hi, log=kind == "log")
                      for k, (kind, lo, hi) in space.items()}
@@ -160,7 +176,7 @@ def tune_next(store: TrialStore, n_trials: int = TUNE_TRIALS, steps: int = TUNE_
         study.add_trial(optuna.trial.create_trial(params=e["config"]["tune_params"], distributions=distributions,
                                                   value=e["validation"]["success"]))
     params = {k: float(v) for k, v in study.ask(distributions).params.items()}
-    (trial,) = variant_trials(f"{variant}_tune", algo, conf, {**overrides, **params}, seeds=[TUNE_SEED],
+    (trial,) = variant_trials(f"{variant}_tune", algo, conf, {**base, **overrides(params)}, seeds=[TUNE_SEED],
                               steps=steps)
     return {**trial, "tune_params": params}
 
@@ -266,5 +282,5 @@ def status_markdown(state: dict) -> str:
 
 
 __all__ = ["CONF", "FINAL_SEEDS", "PLR", "SCREEN", "SEEDS", "STAGES", "STEPS", "STORE", "TUNE_STEPS", "TUNE_TRIALS",
-           "best_tuned", "best_variant", "finished", "stage_trials", "status", "status_markdown", "tune_next",
+           "SHAPING", "best_tuned", "best_variant", "finished", "overrides", "stage_trials", "status", "status_markdown", "tune_next",
            "tuning_history", "tuning_space", "variant_trials"]
