@@ -39,10 +39,12 @@ It needs an on-policy learner (PPO, RecurrentPPO: the scores are its rollout's a
 thread in world order, from its own generator (seeded from the training's seed), so a seeded training is
 reproduced.  A world's next level is drawn when its episode ends, before that episode's score is known (the
 score comes with the rollout's advantages): a lag of one episode.  The first episode of each world is the
-environment's own draw and is not scored.  It logs, at every rollout's end, the share of the episodes drawn so
-far of each kind (``curriculum/share <kind>``), the replayed share and the buffer's size and mean score, and it
-writes its state to ``curriculum.json`` in the run (the kinds' counts over training, the buffer, the
-generator), from which a resumed run carries on.
+environment's own draw and is not scored.  It logs, at every rollout's end, the share of the episodes played so
+far of each kind (``curriculum/share <kind>``), the replayed share of the draws and the buffer's size and mean
+score.  Trained by :func:`snake_gym.training.train`, it writes its state (the kinds played over training, the
+buffer, the generator) to the run's ``curriculum.json``, and with every checkpoint beside it, from which a
+resumed run carries on (its worlds restart, so their first episodes are their own draws again); elsewhere it
+writes nothing unless given a ``state_path``.
 """
 
 from __future__ import annotations
@@ -150,7 +152,8 @@ class LevelReplay:
         return (1.0 - self.staleness_coef) * p_s + self.staleness_coef * p_c
 
     def draw(self) -> tuple[int, object, bool]:
-        """The next episode's level: ``(seed, context, replayed)``."""
+        """The next episode's level: ``(seed, context, replayed)``; :attr:`drawn` is then the draw's number
+        (the staleness counts in draws: pass it to :meth:`update` as ``drawn_at``)."""
         self.drawn += 1
         if self.levels and self.rng.random() < self.replay_prob:
             level = self.levels[int(self.rng.choice(len(self.levels), p=self.replay_distribution()))]
@@ -163,9 +166,10 @@ class LevelReplay:
         self.kind_counts[context.kind] = self.kind_counts.get(context.kind, 0) + 1
         return seed, context, replayed
 
-    def update(self, seed: int, score: float, kind: str = "") -> None:
+    def update(self, seed: int, score: float, kind: str = "", drawn_at: int | None = None) -> None:
         """Level ``seed``'s latest score: in place if it is in the buffer, else into it (while it has room, or in
-        place of the lowest score if this one is higher)."""
+        place of the lowest score if this one is higher).  ``drawn_at``: the number of the draw that gave the
+        episode scored (the paper's ``C_i`` is set when a level is sampled; default: the draws so far)."""
         score = float(score)
         if not math.isfinite(score):
             return
@@ -173,7 +177,7 @@ class LevelReplay:
             if level.seed == seed:
                 level.score = score
                 return
-        new = Level(int(seed), kind, score, self.drawn)
+        new = Level(int(seed), kind, score, self.drawn if drawn_at is None else int(drawn_at))
         if len(self.levels) < self.buffer_size:
             self.levels.append(new)
             return
@@ -212,6 +216,10 @@ class LevelReplayCallback(_callback_base()):
     :class:`LevelReplay`'s but ``contexts`` (default: the training worlds' own distribution) and ``seed``
     (default: the training's seed, plus 7919 so the sampler's stream is not the policy's)."""
 
+    #: The name of its state's files: the run's ``curriculum.json``, each checkpoint's
+    #: ``rl_model_curriculum_<steps>_steps.json`` (:func:`snake_gym.training.train` writes and reads them).
+    state_name = "curriculum"
+
     def __init__(self, contexts=None, seed: int | None = None, save_every_rollouts: int = 10, verbose: int = 0,
                  **sampler_kwargs):
         super().__init__(verbose)
@@ -219,6 +227,13 @@ class LevelReplayCallback(_callback_base()):
         self.save_every_rollouts = int(save_every_rollouts)
         self.sampler: LevelReplay | None = None
         self.history: list[dict] = []
+        #: Where its state is written at every ``save_every_rollouts`` rollouts and at the end (None: nowhere;
+        #: :func:`~snake_gym.training.train` sets the run's).
+        self.state_path: Path | None = None
+        #: A :meth:`checkpoint_state` to carry on from (a resumed run's, from beside its checkpoint).
+        self.resume_state: dict | None = None
+        #: The kinds of the episodes played (scored or not), as the worlds began them.
+        self.played: dict[str, int] = {}
 
     # ------------------------------------------------------------------ set-up
     def _init_callback(self) -> None:
@@ -237,11 +252,10 @@ class LevelReplayCallback(_callback_base()):
         contexts = self._contexts if self._contexts is not None else venv.venv.envs[0].unwrapped.contexts
         seed = self._seed if self._seed is not None else 7919 + int(self.model.seed or 0)
         self.sampler = LevelReplay(contexts, seed=seed, **self._kwargs)
-        self.path = Path(self.logger.dir).parent / "curriculum.json" if self.logger.dir else None
-        if self.path is not None and self.path.is_file() and self.model.num_timesteps > 0:  # a resumed run
-            saved = json.loads(self.path.read_text())
-            self.sampler.load_state(saved["sampler"])
-            self.history = saved.get("history", [])
+        if self.resume_state is not None:  # the worlds restart: their next episodes are their own draws again
+            self.sampler.load_state(self.resume_state["sampler"])
+            self.history = list(self.resume_state.get("history", []))
+            self.played = dict(self.resume_state.get("played", {}))
         self.current: list[int | None] = [None] * self.n  # the episode each world plays
         self.pending = [self._queue(i) for i in range(self.n)]  # the level its next episode plays
         self.episodes: dict[int, dict] = {}  # episode number -> its level, kind, advantages so far, ended
@@ -249,10 +263,10 @@ class LevelReplayCallback(_callback_base()):
         self._steps: list[list] = []  # per rollout step, each world's episode number (None: unscored)
         self._rollouts = 0
 
-    def _queue(self, i: int) -> tuple[int, str]:
+    def _queue(self, i: int) -> tuple[int, str, int]:
         seed, context, _ = self.sampler.draw()
         self.venv.queue_reset_options(i, {"context": context})
-        return seed, context.kind
+        return seed, context.kind, self.sampler.drawn
 
     # ------------------------------------------------------------------ training
     def _on_rollout_start(self) -> None:
@@ -265,15 +279,17 @@ class LevelReplayCallback(_callback_base()):
                 continue
             if self.current[i] is not None:
                 self.episodes[self.current[i]]["ended"] = True
-            seed, kind = self.pending[i]
+            seed, kind, drawn_at = self.pending[i]
             self.current[i] = self._next_episode
-            self.episodes[self._next_episode] = {"seed": seed, "kind": kind, "advantages": [], "ended": False}
+            self.episodes[self._next_episode] = {"seed": seed, "kind": kind, "drawn_at": drawn_at,
+                                                 "advantages": [], "ended": False}
+            self.played[kind] = self.played.get(kind, 0) + 1
             self._next_episode += 1
             self.pending[i] = self._queue(i)
         return True
 
     def _on_rollout_end(self) -> None:
-        advantages = np.asarray(self.model.rollout_buffer.advantages).reshape(len(self._steps), self.n)
+        advantages = np.asarray(self.model.rollout_buffer.advantages)[:len(self._steps)].reshape(-1, self.n)
         for t, row in enumerate(self._steps):
             for i, episode in enumerate(row):
                 if episode is not None:
@@ -281,31 +297,42 @@ class LevelReplayCallback(_callback_base()):
         for number in [k for k, e in self.episodes.items() if e["ended"]]:
             e = self.episodes.pop(number)
             if e["advantages"]:
-                self.sampler.update(e["seed"], episode_score(e["advantages"], self.sampler.score), e["kind"])
+                self.sampler.update(e["seed"], episode_score(e["advantages"], self.sampler.score), e["kind"],
+                                    drawn_at=e["drawn_at"])
         s = self.sampler
-        for kind, share in s.shares().items():
-            self.logger.record(f"curriculum/share {kind}", share)
+        total = sum(self.played.values())
+        for kind, n in sorted(self.played.items()):
+            self.logger.record(f"curriculum/share {kind}", n / total)
         self.logger.record("curriculum/replayed share", s.replayed / max(s.drawn, 1))
         self.logger.record("curriculum/buffer", len(s.levels))
         if s.levels:
             self.logger.record("curriculum/mean score", float(np.mean([lv.score for lv in s.levels])))
         self._rollouts += 1
         if self._rollouts % max(self.save_every_rollouts, 1) == 0:
-            self.history.append({"timesteps": int(self.num_timesteps), "drawn": s.drawn, "replayed": s.replayed,
-                                 "kind_counts": dict(s.kind_counts)})
+            self._mark()
             self._save()
 
     def _on_training_end(self) -> None:
-        self.history.append({"timesteps": int(self.num_timesteps), "drawn": self.sampler.drawn,
-                             "replayed": self.sampler.replayed, "kind_counts": dict(self.sampler.kind_counts)})
+        self._mark()
         self._save()
 
+    def _mark(self) -> None:
+        s = self.sampler
+        self.history.append({"timesteps": int(self.num_timesteps), "drawn": s.drawn, "replayed": s.replayed,
+                             "played": dict(self.played)})
+
+    def checkpoint_state(self) -> dict:
+        """What a checkpoint keeps to carry on from (:attr:`resume_state`): the sampler's state, the history
+        and the kinds played.  The episodes under way are not kept: a resumed run's worlds start afresh."""
+        return {"sampler": self.sampler.state(), "history": self.history, "played": dict(self.played),
+                "timesteps": int(self.model.num_timesteps)}
+
     def _save(self) -> None:
-        if self.path is None:
+        if self.state_path is None:
             return
         from snake_gym.atomic_files import write_text
 
-        write_text(self.path, json.dumps({"sampler": self.sampler.state(), "history": self.history}) + "\n")
+        write_text(Path(self.state_path), json.dumps(self.checkpoint_state()) + "\n")
 
 
 __all__ = ["Level", "LevelReplay", "LevelReplayCallback", "SCORES", "episode_score", "rank_weights",

@@ -32,6 +32,10 @@ from pathlib import Path
 
 import numpy as np
 
+#: Vector-env wrappers a model may have been trained inside and still be evaluated without: they change the
+#: training's rewards or only check it, never an observation or an action.
+REWARD_ONLY_VEC_WRAPPERS = frozenset({"snake_gym.sb3.VecPotentialShaping",
+                                      "stable_baselines3.common.vec_env.VecCheckNan"})
 #: Environment arguments that fix what an action and an observation mean; a learned policy keeps them on every
 #: task it is evaluated on.
 INTERFACE_KWARGS = ("phase_reference", "amplitude_reference", "max_rho_a", "max_rho_phi", "control_dt")
@@ -89,7 +93,16 @@ class LearnedPolicy:
             raise ValueError(f"{meta_path}: {err}") from None
         self.model = algorithm_class(self.algo).load(str(model_path), device="cpu")
         self.recurrent = is_recurrent(self.algo)
-        stack = (self.metadata.get("hyperparams") or {}).get("frame_stack")
+        hyperparams = self.metadata.get("hyperparams") or {}
+        wrappers = hyperparams.get("vec_env_wrapper") or []
+        names = [w if isinstance(w, str) else next(iter(w)) for w in (wrappers if isinstance(wrappers, list)
+                                                                       else [wrappers])]
+        changed = [n for n in names if n not in REWARD_ONLY_VEC_WRAPPERS]
+        if changed:  # the evaluation steps one environment, without them: only those that leave actions alone
+            raise ValueError(f"{meta_path}: trained inside vec_env_wrapper {changed}, which the evaluation cannot "
+                             f"apply; only {sorted(REWARD_ONLY_VEC_WRAPPERS)} (they change the training's rewards "
+                             "or check it, not what the policy sees or does) are evaluated without them")
+        stack = hyperparams.get("frame_stack")
         self.frame_stack = int(stack) if stack and int(stack) > 1 else None
         self.name, self.folder = folder.name, folder
         from snake_gym.envs.outputs import OBSERVATION_ELEMENTS, PRE_WALL_ELEMENTS

@@ -67,7 +67,8 @@ VEC_ENVS = ("auto", "thread", "subproc", "dummy")
 
 
 def make_envs(env_id: str, hp: dict, n_envs: int, seed: int, eval_env: bool = False, vec_env: str = "auto",
-              num_threads: int | None = None, settings=None, normalize_stats: Path | None = None):
+              num_threads: int | None = None, settings=None, normalize_stats: Path | None = None,
+              algo: str = "ppo"):
     """The vectorised environments of a run: ``n_envs`` copies seeded ``seed + i``, as
     :class:`snake_gym.sb3.ThreadVecEnv` (``vec_env="thread"``: one process, the worlds stepped on
     ``num_threads`` threads, by default one per core; it keeps the episode statistics ``Monitor`` keeps), in
@@ -76,7 +77,7 @@ def make_envs(env_id: str, hp: dict, n_envs: int, seed: int, eval_env: bool = Fa
     rl-zoo3 builds them (:mod:`snake_gym.zoo`): the entry's ``vec_env_wrapper``, VecNormalize when it asks (an
     evaluation copy neither updates the statistics nor scales the reward; ``normalize_stats``: a saved
     ``vecnormalize.pkl`` to start from, as a resumed run does), then ``frame_stack``.  ``settings``: the entry's
-    :func:`~snake_gym.zoo.run_settings` (made here from ``hp`` with PPO's arguments when not given).
+    :func:`~snake_gym.zoo.run_settings` (made here from ``hp`` for ``algo`` when not given).
 
     The three give the same episodes (``tests/test_vector.py``), and ``"thread"`` and ``"subproc"`` the same
     training; ``DummyVecEnv`` stores rewards as float32, the other two as float64."""
@@ -86,7 +87,7 @@ def make_envs(env_id: str, hp: dict, n_envs: int, seed: int, eval_env: bool = Fa
     if vec_env not in VEC_ENVS:
         raise ValueError(f"vec_env must be one of {VEC_ENVS}, got {vec_env!r}")
     if settings is None:
-        settings = run_settings(hp, algorithm_class("ppo"))
+        settings = run_settings(hp, algorithm_class(algo))
     env_kwargs = hp.get("env_kwargs") or {}
     wrap = settings.env_wrapper
     kwargs = dict(env_id=env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, wrapper_class=wrap)
@@ -187,8 +188,12 @@ def callbacks_saving_atomically():
     from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 
     class Checkpoints(CheckpointCallback):
-        """Saves the VecNormalize statistics first and the model second, so that a checkpoint's ``.zip``
-        only exists with its statistics beside it (:func:`latest_checkpoint` relies on it)."""
+        """Saves the VecNormalize statistics, an off-policy learner's replay buffer and the state of the
+        entry's stateful callbacks (``stateful``: those with ``checkpoint_state()``, such as the curriculum)
+        first and the model last, so that a checkpoint's ``.zip`` only exists with all of them beside it
+        (:func:`latest_checkpoint` and :func:`train`'s resume rely on it)."""
+
+        stateful: list = []
 
         def _on_step(self) -> bool:
             if self.n_calls % self.save_freq == 0:
@@ -196,6 +201,13 @@ def callbacks_saving_atomically():
                 if self.save_vecnormalize and vec is not None:
                     with replacing(self._checkpoint_path("vecnormalize_", extension="pkl")) as tmp:
                         vec.save(str(tmp))
+                if getattr(self.model, "replay_buffer", None) is not None:
+                    with replacing(self._checkpoint_path("replay_buffer_", extension="pkl")) as tmp:
+                        with open(tmp, "wb") as f:
+                            self.model.save_replay_buffer(f)
+                for cb in self.stateful:
+                    write_text(self._checkpoint_path(f"{cb.state_name}_", extension="json"),
+                               json.dumps(cb.checkpoint_state()) + "\n")
                 with replacing(self._checkpoint_path(extension="zip")) as tmp:
                     self.model.save(tmp)
             return True
@@ -313,8 +325,17 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
     env = make_envs(env_id, hp, n_envs, seed=10 * seed, vec_env=vec_env, num_threads=num_threads,
                     settings=settings, normalize_stats=stats)
     eval_env = make_envs(env_id, hp, 1, seed=900 + seed, eval_env=True, settings=settings)
+    beside = lambda kind, ext: checkpoint.with_name(checkpoint.name.replace("rl_model_", f"rl_model_{kind}_")  # noqa: E731
+                                                     .replace(".zip", ext))
     if resume:
         model = algo_cls.load(checkpoint, env=env, device=device)
+        if getattr(model, "replay_buffer", None) is not None:  # an off-policy learner goes on with its memory
+            buffer = beside("replay_buffer", ".pkl")
+            if not buffer.is_file():
+                raise TrainingError(f"no replay buffer beside {checkpoint} (looked for {buffer.name}): an "
+                                    f"off-policy run resumed without it would train on an empty buffer")
+            with open(buffer, "rb") as f:
+                model.load_replay_buffer(f)
         print(f"resuming from {checkpoint} at {model.num_timesteps} steps", flush=True)
     else:
         model = algo_cls(settings.policy, env, seed=seed, device=device,
@@ -341,9 +362,18 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
         evaluation.evaluations_length = [list(n) for n in old["ep_lengths"][keep]]
     # The evaluation before the checkpoint: a checkpoint at N steps then implies the evaluation due at N is
     # saved, so a run killed between the two loses neither.
-    callbacks = [evaluation,
-                 Checkpoints(max(checkpoint_freq // n_envs, 1), str(run / "checkpoints"), save_vecnormalize=True)]
-    callbacks += [cls(**kwargs) for cls, kwargs in settings.callbacks]  # the entry's own (rl-zoo3's callback)
+    checkpoints = Checkpoints(max(checkpoint_freq // n_envs, 1), str(run / "checkpoints"), save_vecnormalize=True)
+    entry_callbacks = [cls(**kwargs) for cls, kwargs in settings.callbacks]  # the entry's own (rl-zoo3's callback)
+    # A callback with a state of its own (the curriculum) keeps it in the run, and in every checkpoint.
+    checkpoints.stateful = [cb for cb in entry_callbacks if hasattr(cb, "checkpoint_state")]
+    for cb in checkpoints.stateful:
+        cb.state_path = run / f"{cb.state_name}.json"
+        if resume:
+            saved = beside(cb.state_name, ".json")
+            if not saved.is_file():
+                raise TrainingError(f"no {cb.state_name} state beside {checkpoint} (looked for {saved.name})")
+            cb.resume_state = json.loads(saved.read_text())
+    callbacks = [evaluation, checkpoints, *entry_callbacks]
     if progress:
         callbacks.append(progress_callback(total))
     meta = {"algorithm": class_name(algo), "algo": algo, "env_id": env_id, "env_kwargs": hp.get("env_kwargs") or {},

@@ -28,7 +28,8 @@ key                  what it does here (as in rl-zoo3)
 ``delta_std``
 ``train_freq``       a list becomes a tuple (``[1, "episode"]``)
 ``noise_type``,      an off-policy algorithm's action noise, ``normal`` or ``ornstein-uhlenbeck`` with
-``noise_std``        standard deviation ``noise_std`` (in the action's units, -1..1)
+``noise_std``        standard deviation ``noise_std`` (in the action's units, -1..1); both or neither, and
+                     only for an algorithm that takes ``action_noise``
 ``replay_buffer_     the replay buffer's arguments (a dict or its text)
 kwargs``
 ``monitor_kwargs``   refused: the worlds' episode statistics are kept by :class:`snake_gym.sb3.ThreadVecEnv`,
@@ -194,19 +195,35 @@ class RunSettings:
     callbacks: list = field(default_factory=list)  #: (class, kwargs) pairs, made per run
 
 
-def run_settings(hp: dict, algo_cls: type) -> RunSettings:
-    """Split the entry ``hp`` for the algorithm ``algo_cls`` as rl-zoo3 does (the module docstring's table).
+#: Arguments of the algorithms that the run sets itself, never an entry.
+RUN_ARGUMENTS = {"seed": "the run's --seed", "device": "the run's --device", "verbose": "the run (0)",
+                 "env": "the run's environments", "policy_kwargs": None, "policy": None}
+
+
+def run_settings(hp: dict, algo_cls: type, n_actions: int = 2) -> RunSettings:
+    """Split the entry ``hp`` for the algorithm ``algo_cls`` as rl-zoo3 does (the module docstring's table);
+    ``n_actions``: the action's size, for the action noise (the gait offsets': 2).
 
     Raises:
-        ZooKeyError: a refused key, or one that is neither rl-zoo3's nor an argument of ``algo_cls`` (all such
-            keys are named, with the algorithm's arguments).
+        ZooKeyError: a refused key, one the run sets itself (``seed``, ``device``, ``verbose``), the action
+            noise for an algorithm that takes none or half of it, or a key that is neither rl-zoo3's nor an
+            argument of ``algo_cls`` (all such keys are named, with the algorithm's arguments).
         ValueError: a bad value (``frame_stack`` not a positive integer, an unknown ``noise_type``).
     """
     refused = [k for k in hp if k in REFUSED_KEYS]
     if refused:
         raise ZooKeyError("; ".join(f"hyperparameter {k!r} is refused: {REFUSED_KEYS[k]}" for k in refused))
+    own = [k for k in hp if RUN_ARGUMENTS.get(k)]
+    if own:
+        raise ZooKeyError("; ".join(f"hyperparameter {k!r} is set by {RUN_ARGUMENTS[k]}, not by the entry"
+                                    for k in own))
     parameters = inspect.signature(algo_cls.__init__).parameters
-    taken = set(parameters) - {"self", "env", "policy", "policy_kwargs", "seed", "device", "verbose"}
+    taken = set(parameters) - {"self", *RUN_ARGUMENTS}
+    if ("noise_type" in hp or "noise_std" in hp) and "action_noise" not in taken:
+        raise ZooKeyError(f"noise_type and noise_std are an off-policy learner's action noise; {algo_cls.__name__} "
+                          "takes none")
+    if ("noise_type" in hp) != ("noise_std" in hp):
+        raise ZooKeyError("noise_type and noise_std go together (rl-zoo3 reads both)")
     unknown = [k for k in hp if not k.startswith("_") and k not in ZOO_KEYS and k not in taken]
     if unknown:
         raise ZooKeyError(f"hyperparameters {unknown} are neither rl-zoo3's keys nor arguments of "
@@ -228,9 +245,9 @@ def run_settings(hp: dict, algo_cls: type) -> RunSettings:
             raise ValueError(f"noise_type must be 'normal' or 'ornstein-uhlenbeck', got {noise!r}")
         from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 
-        sigma = float(hp["noise_std"]) * np.ones(2)  # the offsets' action has two elements
+        sigma = float(hp["noise_std"]) * np.ones(n_actions)
         cls = NormalActionNoise if noise == "normal" else OrnsteinUhlenbeckActionNoise
-        kwargs["action_noise"] = cls(mean=np.zeros(2), sigma=sigma)
+        kwargs["action_noise"] = cls(mean=np.zeros(n_actions), sigma=sigma)
     policy = hp.get("policy", "MlpPolicy")
     if isinstance(policy, str) and "." in policy:
         module, name = policy.rsplit(".", 1)
@@ -257,5 +274,5 @@ def run_settings(hp: dict, algo_cls: type) -> RunSettings:
                        callbacks=_classes(hp["callback"]) if hp.get("callback") else [])
 
 
-__all__ = ["REFUSED_KEYS", "RunSettings", "SCHEDULED", "TrainingError", "ZOO_KEYS", "ZooKeyError", "linear_schedule", "literal_call",
+__all__ = ["REFUSED_KEYS", "RUN_ARGUMENTS", "RunSettings", "SCHEDULED", "TrainingError", "ZOO_KEYS", "ZooKeyError", "linear_schedule", "literal_call",
            "literal_or_word", "load_hyperparams", "run_settings", "wrapper_class"]

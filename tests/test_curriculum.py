@@ -116,19 +116,27 @@ def test_an_autoreset_takes_the_queued_options_once_and_a_reset_of_the_callers_d
 
 
 class Spy(LevelReplayCallback):
-    """Also keeps each rollout's advantages and each step's ends, to score the episodes apart from the callback."""
+    """Also keeps what it can see apart from the callback's bookkeeping: each rollout's advantages and each
+    step's ends, and at each end, the level the world then plays (and whether its context is that level's)."""
 
     def _init_callback(self):
         super()._init_callback()
-        self.rollouts = []
+        self.rollouts, self.starts, self.step = [], [], 0
 
     def _on_rollout_start(self):
         super()._on_rollout_start()
         self.dones = []
 
     def _on_step(self):
-        self.dones.append(np.array(self.locals["dones"], dtype=bool))
-        return super()._on_step()
+        dones = np.array(self.locals["dones"], dtype=bool)
+        self.dones.append(dones)
+        keep_going = super()._on_step()
+        for i in np.flatnonzero(dones):
+            seed = self.episodes[self.current[i]]["seed"]
+            world = self.venv.venv.envs[i].unwrapped.context  # what the world plays from the next step
+            self.starts.append((self.step, int(i), seed, world == self.sampler.context(seed)))
+        self.step += 1
+        return keep_going
 
     def _on_rollout_end(self):
         self.rollouts.append((np.array(self.model.rollout_buffer.advantages), np.array(self.dones)))
@@ -154,24 +162,31 @@ def trained():
     return tiny_curriculum(0)
 
 
-def test_in_training_the_worlds_play_the_levels_drawn_and_the_scores_are_their_episodes(trained):
+def test_in_training_the_worlds_play_the_levels_drawn_and_each_level_has_its_last_episodes_score(trained):
     spy, worlds = trained
     s = spy.sampler
     assert s.drawn > 10 and s.replayed > 0 and 0 < len(s.levels) <= 6
-    for i, episode in enumerate(spy.current):  # each world plays its current episode's level
+    assert spy.starts and all(same for *_, same in spy.starts)  # each episode begun plays the level drawn for it
+    for i, episode in enumerate(spy.current):
         assert worlds[i] == s.context(spy.episodes[episode]["seed"])
-    # The episodes' scores from the advantages and the ends alone: each world's steps cut at its ends, its
-    # first episode (the environment's own draw) and its unfinished last left out.
+    # Each episode's score from the advantages and the ends alone, in the order the callback scores them (at
+    # the end of the rollout it ended in, by the order the episodes began); a level's score is its last one.
     advantages = np.concatenate([a for a, _ in spy.rollouts])
     dones = np.concatenate([d for _, d in spy.rollouts])
-    scores = set()
-    for i in range(2):
-        ends = np.flatnonzero(dones[:, i])
-        for start, end in zip(ends[:-1] + 1, ends[1:] + 1):
-            scores.add(round(episode_score(advantages[start:end, i], "l1_value_loss"), 9))
-    assert {round(lv.score, 9) for lv in s.levels} <= scores
-    kinds = {lv.kind for lv in s.levels}
-    assert kinds <= {"constant", "pipe constant"}
+    n_steps = len(spy.rollouts[0][1])
+    scored = []
+    for step, world, seed, _ in spy.starts:
+        ends = np.flatnonzero(dones[step + 1:, world])
+        if ends.size:  # finished within the training
+            end = step + 1 + int(ends[0])
+            scored.append((end // n_steps, step, world, seed,
+                           episode_score(advantages[step + 1:end + 1, world], "l1_value_loss")))
+    last = {}
+    for *_, seed, score in sorted(scored):
+        last[seed] = score
+    assert s.levels and all(level.score == pytest.approx(last[level.seed], abs=1e-9) for level in s.levels)
+    assert {lv.kind for lv in s.levels} <= {"constant", "pipe constant"}
+    assert sum(spy.played.values()) == len(spy.starts)
     assert sum(s.shares().values()) == pytest.approx(1.0)
 
 
@@ -208,3 +223,32 @@ def test_through_the_yaml_the_run_keeps_the_curriculum_and_logs_the_kinds_shares
     assert state["sampler"]["drawn"] >= 2 and state["history"][-1]["timesteps"] == 1024
     header = (tmp_path / "run" / "logs" / "progress.csv").read_text().splitlines()[0]
     assert "curriculum/replayed share" in header and "curriculum/buffer" in header
+
+
+def test_a_resumed_training_carries_on_from_the_curriculum_of_its_checkpoint(tmp_path):
+    from snake_gym import training as train
+
+    hp = train.load_hyperparams(train.default_hyperparams("ppo"), snake_gym.FAMILY_ID)
+    hp.update(n_steps=64, batch_size=64, n_epochs=1, env_kwargs={**hp["env_kwargs"], "contexts": "train"},
+              callback=[{"snake_gym.curriculum.LevelReplayCallback": {"buffer_size": 4, "save_every_rollouts": 1}}])
+    run = tmp_path / "run"
+    common = dict(n_envs=2, vec_env="thread", eval_freq=10**6, checkpoint_freq=512, progress=False)
+    train.train(snake_gym.FAMILY_ID, "ppo", hp, run, total_steps=1024, **common)
+    at_512 = json.loads((run / "checkpoints" / "rl_model_curriculum_512_steps.json").read_text())
+    assert at_512["timesteps"] == 512 and all(h["timesteps"] <= 512 for h in at_512["history"])
+    train.train(snake_gym.FAMILY_ID, "ppo", hp, run, total_steps=1024,
+                resume=str(run / "checkpoints" / "rl_model_512_steps.zip"), **common)
+    after = json.loads((run / "curriculum.json").read_text())
+    # the history up to the checkpoint is the checkpoint's, and what follows it was drawn after it
+    assert after["history"][:len(at_512["history"])] == at_512["history"]
+    assert all(h["timesteps"] > 512 for h in after["history"][len(at_512["history"]):])
+    assert after["sampler"]["drawn"] > at_512["sampler"]["drawn"]
+    (run / "checkpoints" / "rl_model_curriculum_512_steps.json").unlink()
+    with pytest.raises(train.TrainingError, match="no curriculum state beside"):
+        train.train(snake_gym.FAMILY_ID, "ppo", hp, run, total_steps=1024,
+                    resume=str(run / "checkpoints" / "rl_model_512_steps.zip"), **common)
+
+
+def test_outside_a_run_the_callback_writes_nothing(tmp_path, monkeypatch, trained):
+    spy, _ = trained
+    assert spy.state_path is None  # nothing written to SB3's default log folder, nothing read from it

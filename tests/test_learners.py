@@ -26,10 +26,10 @@ TINY = {
 }
 
 
-def tiny_run(tmp_path, algo: str, steps: int = 128, n_envs: int = 1, **extra):
+def tiny_run(tmp_path, algo: str, steps: int = 128, n_envs: int = 1, checkpoint_freq: int = 10**6, **extra):
     run = tmp_path / algo
     meta = train.train(TASK, algo, {**TINY[algo], **extra}, run, total_steps=steps, n_envs=n_envs, eval_freq=10**6,
-                       checkpoint_freq=10**6, progress=False, vec_env="thread" if n_envs > 1 else "auto")
+                       checkpoint_freq=checkpoint_freq, progress=False, vec_env="thread" if n_envs > 1 else "auto")
     return run, meta
 
 
@@ -50,7 +50,12 @@ def test_every_algorithm_is_named_once_and_loads_by_either_name():
     assert is_recurrent("ppo_lstm") and is_recurrent("RecurrentPPO") and not is_recurrent("tqc")
     with pytest.raises(ValueError, match="unknown algorithm 'PPO2'"):
         algo_name("PPO2")
-    assert train.ALGOS == ALGOS  # the command lines' and the sweeps' choices are these
+    import subprocess
+    import sys
+
+    usage = subprocess.run([sys.executable, "scripts/train.py", "--help"], capture_output=True, text=True,
+                           cwd=train.ROOT).stdout
+    assert "{" + ",".join(ALGOS) + "}" in usage  # the command line offers every one
 
 
 def test_every_refused_key_and_every_unknown_key_is_named_before_anything_is_built(tmp_path):
@@ -64,6 +69,12 @@ def test_every_refused_key_and_every_unknown_key_is_named_before_anything_is_bui
         run_settings({**BASE, "learning_starts": 10}, ppo)
     with pytest.raises(ValueError, match="frame_stack must be a positive integer"):
         run_settings({**BASE, "frame_stack": 2.5}, ppo)
+    with pytest.raises(ZooKeyError, match="'seed' is set by the run's --seed"):
+        run_settings({**BASE, "seed": 3}, ppo)
+    with pytest.raises(ZooKeyError, match="PPO takes none"):  # action noise is an off-policy learner's
+        run_settings({**BASE, "noise_type": "normal", "noise_std": 0.1}, ppo)
+    with pytest.raises(ZooKeyError, match="go together"):
+        run_settings({**COMMON, "noise_type": "normal"}, algorithm_class("tqc"))
     with pytest.raises(train.TrainingError, match="neither"):  # train() refuses it before a model is made
         train.train(TASK, "ppo", {**BASE, "nsteps": 64}, tmp_path / "bad", total_steps=64, progress=False)
     assert not (tmp_path / "bad" / "model.zip").exists()
@@ -202,6 +213,9 @@ class Scripted:
         self.action_space, self.render_mode = spaces.Box(-1, 1, (1,)), None
         self.reset_infos = [{"climb_height": 0.0}]
 
+    def get_attr(self, name, indices=None):
+        return [getattr(self, name)]
+
     def reset(self):
         return np.zeros((1, 1))
 
@@ -255,3 +269,35 @@ def test_shaping_on_the_thread_vector_env_reads_each_worlds_climb():
         ends += int(d.sum())
     assert ends >= 2  # episodes ended and restarted from Phi = 0
     raw.close(), shaped.close()
+
+
+def test_frames_restart_per_row_of_a_batch(runs):
+    policy = LearnedPolicy(runs["ppo"][0])  # 3 frames of 18
+    first = np.arange(36, dtype=np.float32).reshape(2, 18)
+    frames = policy._stacked(first, None, np.ones(2, bool))
+    assert np.all(frames[:, :36] == 0) and np.array_equal(frames[:, 36:], first)
+    second = first + 100
+    frames = policy._stacked(second, frames, np.array([True, False]))
+    assert np.all(frames[0, :36] == 0) and np.array_equal(frames[0, 36:], second[0])  # row 0 began again
+    assert np.all(frames[1, :18] == 0) and np.array_equal(frames[1, 18:36], first[1])  # row 1 goes on
+    assert np.array_equal(frames[1, 36:], second[1])
+
+
+def test_an_off_policy_run_resumes_with_its_replay_buffer_or_not_at_all(tmp_path):
+    import pickle
+
+    run, _ = tiny_run(tmp_path, "tqc", steps=128, checkpoint_freq=64)
+    meta = train.train(TASK, "tqc", TINY["tqc"], run, total_steps=192, n_envs=1, eval_freq=10**6,
+                       checkpoint_freq=64, progress=False, resume=str(run / "checkpoints" / "rl_model_64_steps.zip"))
+    assert meta["steps"] == 192
+    sizes = {}
+    for steps in (64, 128):
+        with open(run / "checkpoints" / f"rl_model_replay_buffer_{steps}_steps.pkl", "rb") as f:
+            sizes[steps] = pickle.load(f).size()
+    # a checkpoint is taken before its step's transition is stored (SB3's order): 63 at 64 steps; the resumed
+    # run's buffer at 128 holds those 63 and its own 63, where one resumed without its buffer would hold 63
+    assert sizes[64] == 63 and sizes[128] == 2 * sizes[64]
+    (run / "checkpoints" / "rl_model_replay_buffer_128_steps.pkl").unlink()
+    with pytest.raises(train.TrainingError, match="no replay buffer beside"):
+        train.train(TASK, "tqc", TINY["tqc"], run, total_steps=256, n_envs=1, progress=False,
+                    resume=str(run / "checkpoints" / "rl_model_128_steps.zip"))

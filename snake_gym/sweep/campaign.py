@@ -126,8 +126,9 @@ def stage_trials(stage: str, store: TrialStore | None = None, seeds=SEEDS, steps
             raise ValueError(f"the final stage needs the tuning's {TUNE_TRIALS} trials first (run the tune stage)")
         variant, params = tuned
         algo, conf, base = _variants()[variant]
-        variants = {f"{variant}_final": (algo, conf, {**base, **overrides(params)})}
-        seeds = FINAL_SEEDS
+        trials = variant_trials(f"{variant}_final", algo, conf, {**base, **overrides(params)}, seeds=FINAL_SEEDS,
+                                steps=steps, episodes=episodes)
+        return [{**t, "tune_params": params} for t in trials]
     elif stage == "tune":
         nxt = tune_next(store) if store is not None else None
         return [] if nxt is None else [nxt]
@@ -147,8 +148,7 @@ def _tuned_variant(store: TrialStore) -> str:
 def tuning_history(store: TrialStore) -> tuple[str, list[dict]]:
     """The variant tuned and its finished tuning trials' entries (oldest first)."""
     variant = _tuned_variant(store)
-    entries = [e for e in store.entries().values() if e.get("status") == "done" and e.get("validation")
-               and e["config"].get("variant") == f"{variant}_tune"]
+    entries = finished(store).get(f"{variant}_tune", [])
     return variant, sorted(entries, key=lambda e: e["finished"])
 
 
@@ -194,13 +194,32 @@ def best_tuned(store: TrialStore, n_trials: int = TUNE_TRIALS) -> tuple[str, dic
     return variant, dict(best["config"]["tune_params"])
 
 
+def _regenerated(config: dict) -> dict | None:
+    """The trial the campaign's files and code make today for a stored trial's variant, seed and (tuning)
+    settings: the same id means the stored trial is still the campaign's."""
+    name, seed, variants = config.get("variant"), config.get("seed"), _variants()
+    head, _, stage = name.rpartition("_") if name else ("", "", "")
+    if name in variants:
+        return variant_trials(name, *variants[name], seeds=[seed])[0]
+    if stage in ("tune", "final") and head in variants and "tune_params" in config:
+        algo, conf, base = variants[head]
+        trial = variant_trials(name, algo, conf, {**base, **overrides(config["tune_params"])}, seeds=[seed],
+                               steps=TUNE_STEPS if stage == "tune" else STEPS)[0]
+        return {**trial, "tune_params": config["tune_params"]}
+    return None
+
+
 def finished(store: TrialStore) -> dict[str, list[dict]]:
-    """The store's finished trials by variant: ``{variant: [entry, ...]}`` in seed order."""
+    """The store's finished trials by variant: ``{variant: [entry, ...]}`` in seed order; only those the
+    campaign's files still make (a trial of an edited file, or of a variant no longer run, is left out)."""
     out: dict[str, list[dict]] = {}
     for entry in store.entries().values():
-        variant = entry.get("config", {}).get("variant")
-        if variant is not None and entry.get("status") == "done" and entry.get("validation"):
-            out.setdefault(variant, []).append(entry)
+        config = entry.get("config", {})
+        if config.get("variant") is None or entry.get("status") != "done" or not entry.get("validation"):
+            continue
+        again = _regenerated(config)
+        if again is not None and trial_id(again) == entry["id"]:
+            out.setdefault(config["variant"], []).append(entry)
     return {v: sorted(es, key=lambda e: e["config"]["seed"]) for v, es in sorted(out.items())}
 
 
@@ -211,7 +230,7 @@ def best_variant(store: TrialStore, on_policy: bool = False, curriculum: bool = 
     variants = _variants() if curriculum else SCREEN
     scored = []
     for variant, entries in finished(store).items():
-        if variant not in variants or {e["config"]["seed"] for e in entries} < set(SEEDS):
+        if variant not in variants or not set(SEEDS) <= {e["config"]["seed"] for e in entries}:
             continue
         if on_policy and variants[variant][0] not in ON_POLICY:
             continue
