@@ -2,6 +2,7 @@
 
     python scripts/campaign.py run [--stage screen|curriculum|tune|final] [--store sweeps/learners] [--max-trials N]
     python scripts/campaign.py status [--store sweeps/learners]   # writes docs/evaluation/campaign.{md,json}
+    python scripts/campaign.py references [--workers 2]   # the bar: the fixed baselines on the same validation
 
 The stages, their variants and their rules are :mod:`snake_gym.sweep.campaign`'s.  ``run`` runs the stage's
 trials that the store has not finished, one after another in this process on every core (a trial: one
@@ -9,7 +10,9 @@ training of 1M steps, then its validation episodes), seed by seed; ``--max-trial
 sitting's share).  A trial interrupted halfway starts again from its beginning at the next ``run``; the
 finished ones are kept in the store (``trials/*.json`` and ``models/``, small: commit them between sittings).
 Trials that ran other code than this are kept (the campaign outlives the code of one sitting; each trial
-records its own code digest and commit).  ``status`` writes what ran, what is left and the compute so far.
+records its own code digest and commit).  ``status`` writes what ran, what is left and the compute so far,
+with the references' rows (``references``: the family's fixed rho, IV-A and the scheduled rho on the trials'
+validation episodes, ``docs/evaluation/campaign_references.json``).
 Run it from a checkout whose code does not change while it runs (a clone at a commit, with
 ``PYTHONPATH=<clone>``): a trial imports some modules only when it reaches them.
 """
@@ -39,7 +42,9 @@ def main(argv=None) -> int:
     run.add_argument("--stage", default="screen", choices=STAGES)
     run.add_argument("--max-trials", type=int, help="stop after this many trials (default: all that are left)")
     state = sub.add_parser("status", help="what ran, what is left, the compute so far")
-    for p in (run, state):
+    refs = sub.add_parser("references", help="the fixed baselines on the trials' validation episodes")
+    refs.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="evaluation processes")
+    for p in (run, state, refs):
         p.add_argument("--store", default=str(ROOT / STORE), help="the campaign's sweep store")
         p.add_argument("--docs", default=str(ROOT / "docs" / "evaluation"), help="where status writes")
     args = parser.parse_args(argv)
@@ -72,12 +77,22 @@ def main(argv=None) -> int:
             if result["failed"]:
                 return 1
             ran += len(todo)
-    state = status(store)
     docs = Path(args.docs)
+    if args.command == "references":
+        from snake_gym.provenance import commit, describe, stack
+        from snake_gym.sweep.campaign import VALIDATION_EPISODES, reference_scores
+
+        record = {"scores": reference_scores(n_workers=args.workers), "episodes": VALIDATION_EPISODES,
+                  "machine": describe(stack()), "commit": commit()}
+        write_text(docs / "campaign_references.json", json.dumps(record, indent=1) + "\n")
+    references_file = docs / "campaign_references.json"
+    references = json.loads(references_file.read_text()) if references_file.is_file() else None
+    state = status(store)
     write_text(docs / "campaign.json", json.dumps(state, indent=1) + "\n")
     write_text(docs / "campaign.md", "# The learners' campaign (issue 38)\n\nMade by `python scripts/campaign.py "
-               "status`; the stages and rules are `snake_gym.sweep.campaign`'s.\n\n" + status_markdown(state))
-    print(status_markdown(state))
+               "status`; the stages and rules are `snake_gym.sweep.campaign`'s.\n\n"
+               + status_markdown(state, references))
+    print(status_markdown(state, references))
     return 0
 
 

@@ -56,6 +56,10 @@ def test_the_best_variant_needs_every_seed_and_the_curriculum_follows_the_best_o
     assert ("ppo_lstm", 2) in left and ("ppo_stack4", 0) in left and ("ppo_plr", 0) in left
     assert len(left) == 4 + 3  # the screen's four, the curriculum's three
     assert "| tqc | 0, 1, 2 | 0.90 (0.90, 0.90)" in status_markdown(state)
+    bar = {"scores": {"scheduled rho": {"success": 0.94, "mean_return": 345.3, "validation poles": {"success": 0.93},
+                                        "validation pipes": {"success": 0.97}}}, "episodes": 30, "machine": "m"}
+    text = status_markdown(state, bar)
+    assert "| reference: scheduled rho | - | 0.94 (0.93, 0.97) | 345.3 |" in text and "30 validation episodes" in text
 
 
 def test_a_training_trial_validated_reads_only_validation_seeds_and_keeps_its_figures(tmp_path):

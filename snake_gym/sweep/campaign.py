@@ -282,10 +282,34 @@ def status(store: TrialStore, stages=STAGES) -> dict:
             "best_on_policy": best_variant(store, on_policy=True), "best_tuned": best_tuned(store)}
 
 
-def status_markdown(state: dict) -> str:
-    """:func:`status` as the generalist page's campaign section."""
+#: The bar a learner must clear, played on the same validation episodes (:func:`reference_scores`).
+REFERENCES = ("fixed rho (family)", "IV-A curvature compliance", "scheduled rho")
+
+
+def reference_scores(episodes: int = VALIDATION_EPISODES, n_workers: int = 1) -> dict[str, dict]:
+    """The fixed baselines :data:`REFERENCES` on the validation split's parts, on the seeds the trials are
+    validated on: ``{name: run_scores}`` (:func:`snake_gym.comparison.validation.run_scores`)."""
+    from baselines import resolve_baseline
+    from snake_gym.comparison.validation import VALIDATION_TASKS, run_scores
+    from snake_gym.evaluation import evaluate, validation_seeds
+
+    policies = {name: resolve_baseline(name, snake_gym.FAMILY_ID) for name in REFERENCES}
+    results = evaluate(policies, [t for t, _ in VALIDATION_TASKS.values()], validation_seeds(episodes),
+                       n_workers=n_workers)
+    by_cell: dict = {}
+    for r in results:
+        by_cell.setdefault((r.policy, r.task), []).append(r.record)
+    return {name: run_scores(by_cell, name) for name in REFERENCES}
+
+
+def status_markdown(state: dict, references: dict | None = None) -> str:
+    """:func:`status` as the generalist page's campaign section, with the references' rows
+    (``{"scores": reference_scores(), "machine": ...}``) where given."""
     lines = ["| variant | seeds | validation success (poles, pipes) | validation return | steps | wall time |",
              "|---|---|---|---|---|---|"]
+    for name, r in (references or {}).get("scores", {}).items():
+        lines.append(f"| reference: {name} | - | {r['success']:.2f} ({r['validation poles']['success']:.2f}, "
+                     f"{r['validation pipes']['success']:.2f}) | {r['mean_return']:.1f} | - | - |")
     for variant, v in state["variants"].items():
         cells = ", ".join(f"{s:.2f} ({p:.2f}, {q:.2f})" for s, p, q in
                           zip(v["validation_success"], v["validation_poles"], v["validation_pipes"]))
@@ -297,9 +321,12 @@ def status_markdown(state: dict) -> str:
             for x in state["left"]]
     lines += ["", f"Trials done: {state['trials_done']}; compute so far {state['compute_s'] / 3600:.1f} h.  "
               f"Left: {'; '.join(left) if left else 'nothing'}."]
+    if references:
+        lines += ["", f"The references: {references['episodes']} validation episodes per part, the trials' own "
+                      f"seeds, on {references['machine']}."]
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["CONF", "FINAL_SEEDS", "PLR", "SCREEN", "SEEDS", "STAGES", "STEPS", "STORE", "TUNE_STEPS", "TUNE_TRIALS",
+__all__ = ["CONF", "FINAL_SEEDS", "PLR", "REFERENCES", "reference_scores", "SCREEN", "SEEDS", "STAGES", "STEPS", "STORE", "TUNE_STEPS", "TUNE_TRIALS",
            "SHAPING", "best_tuned", "best_variant", "finished", "overrides", "stage_trials", "status", "status_markdown", "tune_next",
            "tuning_history", "tuning_space", "variant_trials"]
