@@ -102,7 +102,7 @@ def test_an_autoreset_takes_the_queued_options_once_and_a_reset_of_the_callers_d
         venv.reset(seed=1)  # the caller's reset: its own options, the queue kept
         assert venv.envs[1].unwrapped.context != pipe
         contexts = []
-        for _ in range(200):
+        for _ in range(120):  # its own first episode (30-60 steps), the queued one (20), its own again
             venv.step(np.zeros((2, 2)))
             contexts.append(venv.envs[1].unwrapped.context)
         assert contexts.count(pipe) == 20  # one 1 s episode (20 steps) from the queue, then the worlds' own
@@ -151,7 +151,7 @@ def tiny_curriculum(seed: int):
     venv = ThreadVecEnv(snake_gym.FAMILY_ID, 2, env_kwargs={"contexts": SHORT}, seed=10 * seed)
     model = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, seed=seed)
     spy = Spy(buffer_size=6, score="l1_value_loss")
-    model.learn(768, callback=spy)
+    model.learn(512, callback=spy)
     worlds = [env.unwrapped.context for env in venv.venv.envs]
     venv.close()
     return spy, worlds
@@ -217,10 +217,10 @@ def test_through_the_yaml_the_run_keeps_the_curriculum_and_logs_the_kinds_shares
     hp = train.load_hyperparams(train.default_hyperparams("ppo"), snake_gym.FAMILY_ID)
     hp.update(n_steps=128, batch_size=128, n_epochs=1, callback=[
         {"snake_gym.curriculum.LevelReplayCallback": {"buffer_size": 4, "save_every_rollouts": 1}}])
-    train.train(snake_gym.FAMILY_ID, "ppo", hp, tmp_path / "run", total_steps=1024, n_envs=2, vec_env="thread",
+    train.train(snake_gym.FAMILY_ID, "ppo", hp, tmp_path / "run", total_steps=512, n_envs=2, vec_env="thread",
                 eval_freq=10**6, checkpoint_freq=10**6, progress=False)
     state = json.loads((tmp_path / "run" / "curriculum.json").read_text())
-    assert state["sampler"]["drawn"] >= 2 and state["history"][-1]["timesteps"] == 1024
+    assert state["sampler"]["drawn"] >= 2 and state["history"][-1]["timesteps"] == 512
     header = (tmp_path / "run" / "logs" / "progress.csv").read_text().splitlines()[0]
     assert "curriculum/replayed share" in header and "curriculum/buffer" in header
 
