@@ -1,6 +1,7 @@
 """Issue 38's campaign of learners, a stage at a time, resumable across sittings.
 
     python scripts/campaign.py run [--stage screen|curriculum|tune|final] [--store sweeps/learners] [--max-trials N]
+                                   [--variant NAME ...]
     python scripts/campaign.py status [--store sweeps/learners]   # writes docs/evaluation/campaign.{md,json}
     python scripts/campaign.py references [--workers 2]   # the bar: the fixed baselines on the same validation
 
@@ -41,6 +42,7 @@ def main(argv=None) -> int:
     run = sub.add_parser("run", help="run a stage's unfinished trials")
     run.add_argument("--stage", default="screen", choices=STAGES)
     run.add_argument("--max-trials", type=int, help="stop after this many trials (default: all that are left)")
+    run.add_argument("--variant", nargs="+", help="only these variants' trials (a short sitting's choice)")
     state = sub.add_parser("status", help="what ran, what is left, the compute so far")
     refs = sub.add_parser("references", help="the fixed baselines on the trials' validation episodes")
     refs.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="evaluation processes")
@@ -57,7 +59,8 @@ def main(argv=None) -> int:
             except ValueError as err:
                 parser.error(str(err))
             done = {tid for tid, e in store.entries().items() if e.get("status") == "done"}
-            todo = [t for t in trials if trial_id(t) not in done]
+            todo = [t for t in trials if trial_id(t) not in done
+                    and (args.variant is None or t["variant"] in args.variant)]
             if args.max_trials is not None:
                 todo = todo[:args.max_trials - ran]
             if not todo:
