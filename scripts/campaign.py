@@ -81,6 +81,7 @@ def main(argv=None) -> int:
                 return 1
             ran += len(todo)
     docs = Path(args.docs)
+    docs.mkdir(parents=True, exist_ok=True)
     if args.command == "references":
         from snake_gym.provenance import commit, describe, stack
         from snake_gym.sweep.campaign import VALIDATION_EPISODES, reference_scores
