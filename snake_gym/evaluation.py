@@ -128,6 +128,11 @@ def validation_seeds(n: int, start: int = 0) -> list[int]:
     return [VALIDATION_SEED_START + start + i for i in range(n)]
 
 
+#: ``episode_start`` at an episode's first step and at the others (read-only: a policy must not change them).
+_FIRST, _LATER = np.ones(1, dtype=bool), np.zeros(1, dtype=bool)
+_FIRST.flags.writeable = _LATER.flags.writeable = False
+
+
 def run_episode(env, policy, seed: int, options: dict | None = None, max_steps: int = 1_000_000,
                 trace: bool = False, on_step=None) -> EpisodeRecord:
     """Run ``policy`` on ``env`` (a Gymnasium env of the snake_gym interface) for one episode from ``seed``;
@@ -149,10 +154,10 @@ def run_episode(env, policy, seed: int, options: dict | None = None, max_steps: 
     terms = dict.fromkeys(REWARD_TERMS, 0.0)
     peak_torque = peak_force = peak_hold_torque = peak_slip = peak_twist = 0.0
     was_held, released_at_m = bool(info["held"]), math.nan
-    state, episode_start = None, np.ones(1, dtype=bool)  # a policy's memory, carried as SB3's evaluation does
+    state, episode_start = None, _FIRST  # a policy's memory, carried as SB3's evaluation does
     while True:
         action, state = policy.predict(obs, state=state, episode_start=episode_start, deterministic=True)
-        episode_start = np.zeros(1, dtype=bool)
+        episode_start = _LATER
         obs, reward, terminated, truncated, info = env.step(action)
         ret += reward
         steps += 1

@@ -94,10 +94,10 @@ class LearnedPolicy:
         self.model = algorithm_class(self.algo).load(str(model_path), device="cpu")
         self.recurrent = is_recurrent(self.algo)
         hyperparams = self.metadata.get("hyperparams") or {}
-        wrappers = hyperparams.get("vec_env_wrapper") or []
-        names = [w if isinstance(w, str) else next(iter(w)) for w in (wrappers if isinstance(wrappers, list)
-                                                                       else [wrappers])]
-        changed = [n for n in names if n not in REWARD_ONLY_VEC_WRAPPERS]
+        from snake_gym.zoo import named_entries
+
+        changed = [n for n, _ in named_entries(hyperparams.get("vec_env_wrapper"))
+                   if n not in REWARD_ONLY_VEC_WRAPPERS]
         if changed:  # the evaluation steps one environment, without them: only those that leave actions alone
             raise ValueError(f"{meta_path}: trained inside vec_env_wrapper {changed}, which the evaluation cannot "
                              f"apply; only {sorted(REWARD_ONLY_VEC_WRAPPERS)} (they change the training's rewards "

@@ -34,11 +34,11 @@ def frames(task: str, policy, seed: int, times_s, size_px: int, distance_m: floa
     env.render()  # builds the renderer and its tracking camera
     if distance_m is not None:
         u.camera.distance = float(distance_m)
-    out, done, state, start = [], False, None, np.ones(1, dtype=bool)
+    out, done, state, start, later = [], False, None, np.ones(1, dtype=bool), np.zeros(1, dtype=bool)
     for t in sorted(times_s):
         while u.sim.time_s < t - 1e-9 and not done:
             action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
-            start = np.zeros(1, dtype=bool)
+            start = later
             obs, _, terminated, truncated, _ = env.step(action)
             done = terminated or truncated
         out.append((u.sim.time_s, env.render()))

@@ -30,7 +30,7 @@ from snake_gym.algorithms import ALGOS, algo_name, algorithm_class, class_name
 from snake_gym.atomic_files import replacing, save_figure, write_text
 from snake_gym.provenance import commit, stack
 from snake_gym.zoo import (ZOO_KEYS, TrainingError, ZooKeyError, linear_schedule, literal_call,  # noqa: F401
-                           literal_or_word, load_hyperparams, run_settings, wrapper_class)
+                           literal_or_word, load_hyperparams, named_entries, run_settings, wrapper_class)
 
 #: The project folder when running from a checkout (hyperparams/, runs/, models/ beside the package).
 ROOT = Path(__file__).resolve().parents[1]
@@ -247,13 +247,10 @@ def latest_checkpoint(run: Path) -> Path:
 
 def residual_metadata(hp: dict) -> dict | None:
     """The residual baseline as FixedOffsets arguments and the scale, if the env_wrapper is a ResidualAction."""
-    entries = hp.get("env_wrapper") or []
-    for entry in entries if isinstance(entries, list) else [entries]:
-        name, kwargs = (entry, {}) if isinstance(entry, str) else next(iter(entry.items()))
+    for name, kwargs in named_entries(hp.get("env_wrapper")):
         if name.endswith("ResidualAction"):
             from snake_gym.wrappers import baseline_policy
 
-            kwargs = kwargs or {}
             base = baseline_policy(kwargs.get("baseline", "IV-B position compliance"), hp.get("_env_id"))
             return {"baseline": {"rho_a": base.rho_a, "rho_phi": base.rho_phi, **base.env_kwargs},
                     "scale": float(kwargs.get("scale", 0.5))}

@@ -155,14 +155,24 @@ def linear_schedule(initial: float):
     return schedule
 
 
-def _classes(spec) -> list[tuple[type, dict]]:
-    """rl-zoo3's list format (a dotted name, or a list of names and ``{name: kwargs}``) as ``(class, kwargs)``."""
-    entries = spec if isinstance(spec, list) else [spec]
+def named_entries(spec) -> list[tuple[str, dict]]:
+    """rl-zoo3's list format (a dotted name, or a list of names and ``{name: kwargs}``; empty: none) as
+    ``(dotted name, kwargs)`` pairs."""
+    if not spec:
+        return []
     out = []
-    for entry in entries:
+    for entry in spec if isinstance(spec, list) else [spec]:
         name, kwargs = (entry, {}) if isinstance(entry, str) else next(iter(entry.items()))
+        out.append((name, kwargs or {}))
+    return out
+
+
+def _classes(spec) -> list[tuple[type, dict]]:
+    """:func:`named_entries` with each name imported: ``(class, kwargs)``."""
+    out = []
+    for name, kwargs in named_entries(spec):
         module, cls = name.rsplit(".", 1)
-        out.append((getattr(importlib.import_module(module), cls), kwargs or {}))
+        out.append((getattr(importlib.import_module(module), cls), kwargs))
     return out
 
 
@@ -275,4 +285,4 @@ def run_settings(hp: dict, algo_cls: type, n_actions: int = 2) -> RunSettings:
 
 
 __all__ = ["REFUSED_KEYS", "RUN_ARGUMENTS", "RunSettings", "SCHEDULED", "TrainingError", "ZOO_KEYS", "ZooKeyError", "linear_schedule", "literal_call",
-           "literal_or_word", "load_hyperparams", "run_settings", "wrapper_class"]
+           "literal_or_word", "load_hyperparams", "named_entries", "run_settings", "wrapper_class"]

@@ -36,12 +36,17 @@ def fake_store(tmp_path, successes: dict) -> TrialStore:
         if values is None or config["seed"] >= len(values):
             continue
         v = values[config["seed"]]
-        validation = {"success": v, "mean_return": 10 * v, "validation poles": {"success": v},
-                      "validation pipes": {"success": v}}
-        store.save(trial_id(config), config, "done", 1, [], {
-            "host": "h", "wall_s": 60.0, "code": "c", "records": [], "validation": validation,
-            "training": {"steps": config["steps"]}})
+        finish(store, config, v, 10 * v, wall_s=60.0)
     return store
+
+
+def finish(store: TrialStore, config: dict, success: float, mean_return: float, wall_s: float) -> None:
+    """Store ``config`` as a finished trial of these validation figures (the same on poles and pipes)."""
+    validation = {"success": success, "mean_return": mean_return, "validation poles": {"success": success},
+                  "validation pipes": {"success": success}}
+    store.save(trial_id(config), config, "done", 1, [], {
+        "host": "h", "wall_s": wall_s, "code": "c", "records": [], "validation": validation,
+        "training": {"steps": config["steps"]}})
 
 
 def test_the_best_variant_needs_every_seed_and_the_curriculum_follows_the_best_on_policy_one(tmp_path):
@@ -89,11 +94,7 @@ def fake_tuning(store: TrialStore, n: int) -> list[dict]:
         config = tune_next(store)
         asked.append(config)
         v = min(1.0, config["tune_params"].get("ent_coef", 0.0) * 30)
-        validation = {"success": v, "mean_return": v, "validation poles": {"success": v},
-                      "validation pipes": {"success": v}}
-        store.save(trial_id(config), config, "done", 1, [], {
-            "host": "h", "wall_s": 10.0, "code": "c", "records": [], "validation": validation,
-            "training": {"steps": config["steps"]}})
+        finish(store, config, v, v, wall_s=10.0)
     return asked
 
 

@@ -257,22 +257,18 @@ def status(store: TrialStore, stages=STAGES) -> dict:
             "hosts": sorted({e["host"] for e in entries}), "codes": sorted({e["code"] for e in entries}),
         }
     left = []
+    stored = {tid for tid, e in store.entries().items() if e.get("status") == "done"}
     for stage in stages:
-        try:
+        try:  # the tuning's trials are asked for one at a time: only how many are left is known
+            if stage == "tune":
+                done_tuning = len(tuning_history(store)[1])
+                if done_tuning < TUNE_TRIALS:
+                    left.append({"stage": stage, "waiting": f"{TUNE_TRIALS - done_tuning} of {TUNE_TRIALS} "
+                                                            "tuning trials left"})
+                continue
             trials = stage_trials(stage, store)
         except ValueError as err:
             left.append({"stage": stage, "waiting": str(err)})
-            continue
-        stored = {tid for tid, e in store.entries().items() if e.get("status") == "done"}
-        if stage == "tune":
-            try:
-                done_tuning = len(tuning_history(store)[1])
-            except ValueError as err:
-                left.append({"stage": stage, "waiting": str(err)})
-                continue
-            if done_tuning < TUNE_TRIALS:
-                left.append({"stage": stage, "waiting": f"{TUNE_TRIALS - done_tuning} of {TUNE_TRIALS} tuning "
-                                                        "trials left"})
             continue
         left += [{"stage": stage, "variant": t["variant"], "seed": t["seed"]} for t in trials
                  if trial_id(t) not in stored]
