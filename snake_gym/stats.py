@@ -88,6 +88,45 @@ def _resample(m: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return np.take_along_axis(m, idx, axis=0)
 
 
+#: About how many numbers one block of stacked resamples holds (a few MB): :func:`_blocks`.
+_BLOCK_NUMBERS = 1 << 20
+
+
+def _blocks(n_resamples: int, per_resample: int):
+    """``range`` objects that split ``n_resamples`` into blocks of at most about :data:`_BLOCK_NUMBERS`
+    numbers, ``per_resample`` per resample, so that a stack of resamples stays a few MB."""
+    size = max(1, _BLOCK_NUMBERS // max(1, per_resample))
+    return (range(start, min(start + size, n_resamples)) for start in range(0, n_resamples, size))
+
+
+def _resamples(m: np.ndarray, rng: np.random.Generator, n: int) -> np.ndarray:
+    """``n`` stratified resamples of ``m`` stacked, shape ``(n, runs, contexts)``: the draws of ``n`` calls of
+    :func:`_resample` one after another, drawn in one call (numpy's bounded integers take the generator's
+    32-bit stream in order, so one call of ``n`` blocks draws what ``n`` calls of a block draw; checked in
+    ``tests/test_stats.py``), then one indexing for all."""
+    runs, contexts = m.shape
+    idx = rng.integers(runs, size=(n, runs, contexts))
+    return m[idx, np.arange(contexts)]
+
+
+def _iqm_rows(stack: np.ndarray) -> np.ndarray:
+    """:func:`iqm` of each of a stack of matrices (the first axis), the same to the last bit."""
+    x = np.sort(stack.reshape(stack.shape[0], -1), axis=1)
+    cut = int(0.25 * x.shape[1])
+    return x[:, cut:x.shape[1] - cut].mean(axis=1)
+
+
+def _mean_rows(stack: np.ndarray) -> np.ndarray:
+    """:func:`mean` of each of a stack of matrices (the first axis), the same to the last bit."""
+    return stack.reshape(stack.shape[0], -1).mean(axis=1)
+
+
+#: The statistics :func:`interval` computes over a stack of resamples at once (any other callable is applied
+#: resample by resample); each gives what the statistic gives, resample for resample, to the last bit
+#: (numpy reduces each row as it reduces one flattened matrix: ``tests/test_stats.py`` checks it).
+_ROWWISE = {iqm: _iqm_rows, mean: _mean_rows}
+
+
 def interval(scores, statistic=iqm, *, rng: np.random.Generator, n_resamples: int = N_RESAMPLES,
              confidence: float = 0.95) -> tuple[float, float, float]:
     """``(estimate, low, high)``: ``statistic`` of the matrix and its stratified bootstrap percentile interval.
@@ -97,7 +136,11 @@ def interval(scores, statistic=iqm, *, rng: np.random.Generator, n_resamples: in
     m = _matrix(scores)
     if not 0 < confidence < 1 or n_resamples < 1:
         raise ValueError("confidence must be in (0, 1) and n_resamples >= 1")
-    stats = np.array([statistic(_resample(m, rng)) for _ in range(n_resamples)])
+    rows = _ROWWISE.get(statistic)
+    if rows is None:
+        stats = np.array([statistic(_resample(m, rng)) for _ in range(n_resamples)])
+    else:
+        stats = np.concatenate([rows(_resamples(m, rng, len(b))) for b in _blocks(n_resamples, m.size)])
     alpha = 100 * (1 - confidence) / 2
     low, high = np.percentile(stats, [alpha, 100 - alpha])
     return float(statistic(m)), float(low), float(high)
@@ -138,12 +181,34 @@ def probability_of_improvement(x, y) -> float:
     return float(np.mean(greater + 0.5 * ties))
 
 
+def _improvement_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """:func:`probability_of_improvement` of each pair of a stack of resamples ``a[k]``, ``b[k]``, the same to
+    the last bit (the counts of wins and ties are whole numbers, and the mean over contexts is a row's)."""
+    greater = (a[:, :, None, :] > b[:, None, :, :]).mean(axis=(1, 2))
+    ties = (a[:, :, None, :] == b[:, None, :, :]).mean(axis=(1, 2))
+    return (greater + 0.5 * ties).mean(axis=1)
+
+
 def improvement_interval(x, y, *, rng: np.random.Generator, n_resamples: int = N_RESAMPLES,
                          confidence: float = 0.95) -> tuple[float, float, float]:
     """``(P(X > Y), low, high)`` with a stratified bootstrap interval (the runs of each resampled apart)."""
     a, b = _matrix(x), _matrix(y)
-    stats = np.array([probability_of_improvement(_resample(a, rng), _resample(b, rng))
-                      for _ in range(n_resamples)])
+    if a.shape[1] != b.shape[1]:
+        raise ValueError(f"x and y must score the same contexts, got {a.shape[1]} and {b.shape[1]} columns")
+    (ra, contexts), rb = a.shape, b.shape[0]
+    column = np.arange(contexts)
+    parts = []
+    for block in _blocks(n_resamples, ra * rb * contexts):
+        # the draws of one resample of a then one of b (:func:`_resample`'s), resample by resample: where a and
+        # b have as many runs, one call draws the block's (the same stream, as in :func:`_resamples`)
+        if ra == rb:
+            idx = rng.integers(ra, size=(len(block), 2, ra, contexts))
+            idx_a, idx_b = idx[:, 0], idx[:, 1]
+        else:
+            drawn = [(rng.integers(ra, size=(ra, contexts)), rng.integers(rb, size=(rb, contexts))) for _ in block]
+            idx_a, idx_b = np.stack([d[0] for d in drawn]), np.stack([d[1] for d in drawn])
+        parts.append(_improvement_rows(a[idx_a, column], b[idx_b, column]))
+    stats = np.concatenate(parts)
     alpha = 100 * (1 - confidence) / 2
     low, high = np.percentile(stats, [alpha, 100 - alpha])
     return probability_of_improvement(a, b), float(low), float(high)
@@ -160,7 +225,11 @@ def profile_band(scores, taus, *, rng: np.random.Generator, n_resamples: int = N
                  confidence: float = 0.95) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`performance_profile` with a stratified bootstrap band: ``(profile, low, high)``, each per tau."""
     m = _matrix(scores)
-    curves = np.array([performance_profile(_resample(m, rng), taus) for _ in range(n_resamples)])
+    t = np.asarray(taus, dtype=float)
+    curves = np.concatenate([
+        (stack.reshape(len(block), 1, -1) > t[None, :, None]).mean(axis=2)
+        for block in _blocks(n_resamples, m.size * max(1, t.size))
+        for stack in (_resamples(m, rng, len(block)),)])
     alpha = 100 * (1 - confidence) / 2
     low, high = np.percentile(curves, [alpha, 100 - alpha], axis=0)
     return performance_profile(m, taus), low, high
@@ -361,7 +430,9 @@ def paired_bootstrap(x, y, *, rng: np.random.Generator, n_resamples: int = N_RES
     if n_resamples < 1:
         raise ValueError(f"n_resamples must be >= 1, got {n_resamples}")
     diff = a - b
-    stats = np.array([diff[rng.integers(diff.size, size=diff.size)].mean() for _ in range(n_resamples)])
+    stats = np.concatenate([
+        diff[np.stack([rng.integers(diff.size, size=diff.size) for _ in block])].mean(axis=1)
+        for block in _blocks(n_resamples, diff.size)])
     return (float(diff.mean()), *_percentile_interval(stats, confidence))
 
 
@@ -389,18 +460,28 @@ def stratified_paired_interval(x, y, *, rng: np.random.Generator, n_resamples: i
     if n_resamples < 1:
         raise ValueError(f"n_resamples must be >= 1, got {n_resamples}")
     (rx, contexts, seeds), ry = a.shape, b.shape[0]
-    column = np.arange(contexts)[:, None, None]
+    column = np.arange(contexts)[None, :, None, None]
 
-    def drawn_mean(m: np.ndarray, runs: np.ndarray, drawn_seeds: np.ndarray) -> float:
-        # m[runs[c, i], c, drawn_seeds[c, k]] for every context c, drawn run i and drawn seed k
-        return float(m[runs[:, :, None], column, drawn_seeds[:, None, :]].mean(axis=(1, 2)).mean())
+    def drawn_means(m: np.ndarray, runs: np.ndarray, drawn_seeds: np.ndarray) -> np.ndarray:
+        # per resample r: m[runs[r, c, i], c, drawn_seeds[r, c, k]] for every context c, drawn run i and seed k,
+        # averaged over the drawn runs and seeds, then over the contexts
+        return m[runs[:, :, :, None], column, drawn_seeds[:, :, None, :]].mean(axis=(2, 3)).mean(axis=1)
 
-    stats = np.empty(n_resamples)
-    for i in range(n_resamples):
-        runs_x = rng.integers(rx, size=(contexts, rx))
-        runs_y = rng.integers(ry, size=(contexts, ry))
-        drawn_seeds = rng.integers(seeds, size=(contexts, seeds))
-        stats[i] = drawn_mean(a, runs_x, drawn_seeds) - drawn_mean(b, runs_y, drawn_seeds)
+    parts = []
+    for block in _blocks(n_resamples, contexts * seeds * max(rx, ry)):
+        runs_x, runs_y, drawn_seeds = [], [], []
+        for _ in block:  # each resample's three draws in this order, resample by resample
+            if rx == ry:  # the runs of x then of y in one call: the same stream (as in :func:`_resamples`)
+                both = rng.integers(rx, size=(2, contexts, rx))
+                runs_x.append(both[0])
+                runs_y.append(both[1])
+            else:
+                runs_x.append(rng.integers(rx, size=(contexts, rx)))
+                runs_y.append(rng.integers(ry, size=(contexts, ry)))
+            drawn_seeds.append(rng.integers(seeds, size=(contexts, seeds)))
+        drawn = np.stack(drawn_seeds)
+        parts.append(drawn_means(a, np.stack(runs_x), drawn) - drawn_means(b, np.stack(runs_y), drawn))
+    stats = np.concatenate(parts)
     difference = float(a.mean(axis=(0, 2)).mean() - b.mean(axis=(0, 2)).mean())
     return (difference, *_percentile_interval(stats, confidence))
 

@@ -345,3 +345,80 @@ def test_wilson_and_the_success_interval_are_scipys_wilson_interval():
             stats.wilson(k, n)
     with pytest.raises(ValueError, match="binary"):
         stats.success_interval([1, 2])
+
+
+# ------------------------------------------------- the stacked bootstraps against one resample at a time
+# The bootstraps draw every resample's indices as one resample at a time would and reduce a stack of resamples
+# at once; these are the one-at-a-time forms they replace, to the last bit.
+ALPHA = 100 * (1 - 0.95) / 2  # the percentile of the intervals' lower end, as the library computes it
+LIMITS = [ALPHA, 100 - ALPHA]
+
+def _one_at_a_time_interval(m, statistic, rng, n):
+    m = np.asarray(m, float)
+    stats_ = [statistic(np.take_along_axis(m, rng.integers(m.shape[0], size=m.shape), axis=0)) for _ in range(n)]
+    return float(statistic(m)), *(float(v) for v in np.percentile(stats_, LIMITS))
+
+
+def _one_at_a_time_improvement(a, b, rng, n):
+    drawn = []
+    for _ in range(n):
+        ra = np.take_along_axis(a, rng.integers(a.shape[0], size=a.shape), axis=0)
+        drawn.append(stats.probability_of_improvement(ra, np.take_along_axis(b, rng.integers(b.shape[0],
+                                                                                            size=b.shape), axis=0)))
+    return stats.probability_of_improvement(a, b), *(float(v) for v in np.percentile(drawn, LIMITS))
+
+
+def _one_at_a_time_stratified(a, b, rng, n):
+    (rx, contexts, seeds), ry = a.shape, b.shape[0]
+    column = np.arange(contexts)[:, None, None]
+    drawn = []
+    for _ in range(n):
+        runs_x, runs_y = rng.integers(rx, size=(contexts, rx)), rng.integers(ry, size=(contexts, ry))
+        s = rng.integers(seeds, size=(contexts, seeds))
+        drawn.append(float(a[runs_x[:, :, None], column, s[:, None, :]].mean(axis=(1, 2)).mean())
+                     - float(b[runs_y[:, :, None], column, s[:, None, :]].mean(axis=(1, 2)).mean()))
+    return (float(a.mean(axis=(0, 2)).mean() - b.mean(axis=(0, 2)).mean()),
+            *(float(v) for v in np.percentile(drawn, LIMITS)))
+
+
+@pytest.mark.parametrize("block_numbers", [1 << 20, 37])  # one block, and many blocks of a few resamples
+@pytest.mark.parametrize("runs, contexts", [(1, 3), (3, 1), (5, 7), (4, 40), (10, 30)])
+def test_the_stacked_bootstraps_are_one_resample_at_a_time_to_the_last_bit(monkeypatch, block_numbers, runs,
+                                                                           contexts):
+    monkeypatch.setattr(stats, "_BLOCK_NUMBERS", block_numbers)
+    data = np.random.default_rng(runs * 100 + contexts)
+    m = np.round(data.uniform(size=(runs, contexts)), 1)  # rounded: ties, as success rates have
+    other = np.round(data.uniform(size=(runs + 2, contexts)), 1)
+    n = 301  # not a multiple of any block
+    for statistic in (stats.iqm, stats.mean):
+        got = stats.interval(m, statistic, rng=np.random.default_rng(5), n_resamples=n)
+        assert got == _one_at_a_time_interval(m, statistic, np.random.default_rng(5), n)
+    for y in (m[::-1], other):  # as many runs as x (one draw per block), and more
+        got = stats.improvement_interval(m, y, rng=np.random.default_rng(6), n_resamples=n)
+        assert got == _one_at_a_time_improvement(m, y, np.random.default_rng(6), n)
+    x3 = data.uniform(size=(runs, contexts, 4))
+    for y3 in (data.uniform(size=(runs, contexts, 4)), data.uniform(size=(runs + 1, contexts, 4))):
+        got = stats.stratified_paired_interval(x3, y3, rng=np.random.default_rng(7), n_resamples=n)
+        assert got == _one_at_a_time_stratified(x3, y3, np.random.default_rng(7), n)
+    diff_rng = np.random.default_rng(8)
+    x1, y1 = data.uniform(size=contexts), data.uniform(size=contexts)
+    d = x1 - y1
+    expected = [d[diff_rng.integers(d.size, size=d.size)].mean() for _ in range(n)]
+    assert stats.paired_bootstrap(x1, y1, rng=np.random.default_rng(8), n_resamples=n) == (
+        float(d.mean()), *(float(v) for v in np.percentile(expected, LIMITS)))
+    taus = np.linspace(0, 1, 11)
+    band_rng = np.random.default_rng(9)
+    curves = [stats.performance_profile(np.take_along_axis(m, band_rng.integers(runs, size=m.shape), axis=0), taus)
+              for _ in range(n)]
+    profile, low, high = stats.profile_band(m, taus, rng=np.random.default_rng(9), n_resamples=n)
+    assert np.array_equal(low, np.percentile(curves, LIMITS[0], axis=0))
+    assert np.array_equal(high, np.percentile(curves, LIMITS[1], axis=0))
+    assert np.array_equal(profile, stats.performance_profile(m, taus))
+
+
+def test_a_statistic_of_its_own_is_applied_resample_by_resample():
+    m = np.random.default_rng(3).uniform(size=(6, 4))
+    median = lambda x: float(np.median(x))  # noqa: E731 (not one of the stacked statistics)
+    got = stats.interval(m, median, rng=np.random.default_rng(4), n_resamples=200)
+    assert got == _one_at_a_time_interval(m, median, np.random.default_rng(4), 200)
+    assert got != stats.interval(m, stats.iqm, rng=np.random.default_rng(4), n_resamples=200)
