@@ -143,6 +143,41 @@ def _perpendicular_basis(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return e1, np.cross(u, e1)
 
 
+#: The tolerances of the helix fit's Levenberg-Marquardt iteration: ``scipy.optimize.least_squares``'s defaults.
+_LM_TOLERANCE = 1e-8
+#: The relative step of its forward-difference Jacobian: the square root of the float64 machine epsilon.
+_FD_STEP = float(np.finfo(np.float64).eps) ** 0.5
+
+
+def _forward_difference_jacobian(residual, p: np.ndarray) -> np.ndarray:
+    """The Jacobian of ``residual`` at ``p`` by forward differences, formed as ``least_squares``'s default
+    (``jac="2-point"``) forms it (scipy's documentation of ``rel_step``): parameter ``i`` stepped by
+    ``h_i = sqrt(eps) sign(p_i) max(1, |p_i|)`` (``+`` at 0), the difference divided by the step as represented,
+    ``(p_i + h_i) - p_i``."""
+    f0 = residual(p)
+    h = _FD_STEP * ((p >= 0).astype(float) * 2 - 1) * np.maximum(1.0, np.abs(p))
+    jac = np.empty((f0.size, p.size))
+    for i in range(p.size):
+        stepped = p.copy()
+        stepped[i] = p[i] + h[i]
+        jac[:, i] = (residual(stepped) - f0) / ((p[i] + h[i]) - p[i])
+    return jac
+
+
+def _levenberg_marquardt(residual, p0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(p, residual at p)``: MINPACK's ``lmder`` from ``p0``, with the Jacobian of
+    :func:`_forward_difference_jacobian`, the tolerances and step bound of ``least_squares(method="lm")``
+    (``ftol = xtol = gtol = 1e-8``, ``factor`` 100, at most ``100 n`` evaluations, the scaling from the
+    Jacobian), called through ``scipy.optimize.leastsq``.  It is ``least_squares(residual, p0, method="lm")``
+    to the last bit under scipy 1.17 (``tests/test_kinematics.py``), at a third of the cost: the helix fit runs
+    some 15 times per start phase when an environment places its robot, and scipy's general machinery around
+    each evaluation was most of an environment's construction."""
+    p, _, info, _, _ = optimize.leastsq(residual, p0, Dfun=lambda q: _forward_difference_jacobian(residual, q),
+                                        full_output=True, ftol=_LM_TOLERANCE, xtol=_LM_TOLERANCE,
+                                        gtol=_LM_TOLERANCE, maxfev=100 * p0.size, factor=100.0)
+    return p, info["fvec"]
+
+
 def fit_helix(points) -> HelixFit:
     """Least-squares helix (cylinder and pitch) through backbone points ``(K, 3)``, ``K >= 6``.
 
@@ -170,20 +205,22 @@ def fit_helix(points) -> HelixFit:
 
     centre0, radius0 = circle_init(e1, e2)
 
+    # The fit evaluates these some 30 times each: the norms are written out as np.linalg.norm computes them for
+    # real vectors (the square root of the sum of squares, dot for one vector), without its checks.
     def unpack(p):
         # Axis direction tilted from u0 by small angles (p0, p1) towards e1, e2; centre in the (e1, e2) plane.
         u = u0 + p[0] * e1 + p[1] * e2
-        u /= np.linalg.norm(u)
+        u /= np.sqrt(u.dot(u))
         return u, p[2] * e1 + p[3] * e2
 
     def residual(p):
         u, c = unpack(p)
-        rel = pts - c
-        return np.linalg.norm(_perpendicular_part(rel, u), axis=1) - p[4]
+        perp = _perpendicular_part(pts - c, u)
+        return np.sqrt(np.add.reduce(perp * perp, axis=1)) - p[4]
 
-    sol = optimize.least_squares(residual, np.array([0.0, 0.0, *centre0, radius0]), method="lm")
-    u, centre = unpack(sol.x)
-    radius = float(abs(sol.x[4]))
+    x, fvec = _levenberg_marquardt(residual, np.array([0.0, 0.0, *centre0, radius0]))
+    u, centre = unpack(x)
+    radius = float(abs(x[4]))
 
     if (pts[-1] - pts[0]) @ u < 0:
         u = -u  # axis_dir points from head to tail
@@ -196,7 +233,7 @@ def fit_helix(points) -> HelixFit:
         axis_dir=u,
         radius_m=radius,
         pitch_m=float(TWO_PI * slope),
-        rms_m=float(np.sqrt(np.mean(sol.fun**2))),
+        rms_m=float(np.sqrt(np.mean(fvec**2))),
         turns=float(abs(azimuth[-1] - azimuth[0]) / TWO_PI),
     )
 

@@ -1,8 +1,13 @@
 """Forward kinematics of the chain, the helix fit, and the helix-for-pole map checked against them."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
+import scipy
+from scipy import optimize
 
+from snake_gym import kinematics
 from snake_gym.gait import HelixGait
 from snake_gym.kinematics import fit_helix, forward_kinematics, helix_for_pole
 
@@ -21,6 +26,59 @@ def test_straight_chain_and_joint_axes():
     # Joint 1 is dorsal: about y, out of the xy plane (a right-handed turn about y sends x to -z).
     pts, _ = forward_kinematics([0, np.pi / 2, 0, 0], 0.1)
     np.testing.assert_allclose(pts[3], [0.2, 0.0, -0.1], atol=1e-12)
+
+
+def _least_squares_fit(points):
+    """The helix fit's refinement as it was written first: ``least_squares(method="lm")`` on the residual with
+    ``np.linalg.norm``, from the same start.  Returns its ``(x, residual at x)``."""
+    pts = np.asarray(points, dtype=float)
+    chords = np.diff(pts, axis=0)
+    u0 = np.linalg.eigh(np.cov(chords.T))[1][:, 0]
+    u0 = -u0 if chords.sum(axis=0) @ u0 < 0 else u0
+    e1, e2 = kinematics._perpendicular_basis(u0)
+    xy = np.column_stack([pts @ e1, pts @ e2])
+    (a, b, c), *_ = np.linalg.lstsq(np.column_stack([2 * xy, np.ones(len(xy))]), (xy**2).sum(axis=1), rcond=None)
+
+    def residual(p):
+        u = u0 + p[0] * e1 + p[1] * e2
+        u /= np.linalg.norm(u)
+        rel = pts - (p[2] * e1 + p[3] * e2)
+        return np.linalg.norm(rel - (rel @ u)[:, None] * u, axis=1) - p[4]
+
+    sol = optimize.least_squares(residual, np.array([0.0, 0.0, a, b, np.sqrt(max(c + a * a + b * b, 0.0))]),
+                                 method="lm")
+    return sol.x, sol.fun
+
+
+#: The scipy of the pinned stack (constraints.txt), under which the fit is least_squares's to the last bit.
+PINNED_SCIPY = next(line.split("==")[1].strip() for line in
+                    (Path(__file__).resolve().parents[1] / "constraints.txt").read_text().splitlines()
+                    if line.startswith("scipy=="))
+
+
+def test_the_helix_fit_is_least_squares_levenberg_marquardt_to_the_last_bit():
+    """The fit calls MINPACK's lmder with a forward-difference Jacobian of its own (kinematics
+    ``_levenberg_marquardt``): under the pinned scipy, the very numbers ``least_squares(method="lm")`` gives,
+    so that no placement, and no recorded episode, moved when it replaced that call; under another scipy, the
+    same to the fit's tolerance.  Chains of every shape the maps search, at random phases and module lengths."""
+    rng = np.random.default_rng(11)
+    gait = HelixGait(16)
+    exact = scipy.__version__ == PINNED_SCIPY
+    for _ in range(60):
+        nu = rng.uniform(0.03, 0.6)
+        alpha = (rng.uniform(0, 2 * np.pi), min(rng.uniform(2.1, 6.0) * nu, np.pi / 2), nu)
+        pts, _ = forward_kinematics(gait.angles(alpha), rng.uniform(0.03, 0.08))
+        fit = fit_helix(pts)
+        x, fun = _least_squares_fit(pts)
+        expected = (float(abs(x[4])), float(np.sqrt(np.mean(fun**2))))
+        if exact:
+            assert (fit.radius_m, fit.rms_m) == expected
+        else:
+            assert (fit.radius_m, fit.rms_m) == pytest.approx(expected, rel=1e-6, abs=1e-9)
+    # the Jacobian is the forward difference scipy documents: exact for a linear residual
+    m = rng.normal(size=(7, 5))
+    np.testing.assert_allclose(kinematics._forward_difference_jacobian(lambda p: m @ p, rng.normal(size=5)), m,
+                               atol=1e-6)
 
 
 def test_fit_recovers_a_sampled_helix():
