@@ -149,12 +149,13 @@ _LM_TOLERANCE = 1e-8
 _FD_STEP = float(np.finfo(np.float64).eps) ** 0.5
 
 
-def _forward_difference_jacobian(residual, p: np.ndarray) -> np.ndarray:
+def _forward_difference_jacobian(residual, p: np.ndarray, f0: np.ndarray | None = None) -> np.ndarray:
     """The Jacobian of ``residual`` at ``p`` by forward differences, formed as ``least_squares``'s default
     (``jac="2-point"``) forms it (scipy's documentation of ``rel_step``): parameter ``i`` stepped by
     ``h_i = sqrt(eps) sign(p_i) max(1, |p_i|)`` (``+`` at 0), the difference divided by the step as represented,
-    ``(p_i + h_i) - p_i``."""
-    f0 = residual(p)
+    ``(p_i + h_i) - p_i``.  ``f0``: the residual at ``p`` where the caller has it."""
+    if f0 is None:
+        f0 = residual(p)
     h = _FD_STEP * ((p >= 0).astype(float) * 2 - 1) * np.maximum(1.0, np.abs(p))
     jac = np.empty((f0.size, p.size))
     for i in range(p.size):
@@ -168,13 +169,25 @@ def _levenberg_marquardt(residual, p0: np.ndarray) -> tuple[np.ndarray, np.ndarr
     """``(p, residual at p)``: MINPACK's ``lmder`` from ``p0``, with the Jacobian of
     :func:`_forward_difference_jacobian`, the tolerances and step bound of ``least_squares(method="lm")``
     (``ftol = xtol = gtol = 1e-8``, ``factor`` 100, at most ``100 n`` evaluations, the scaling from the
-    Jacobian), called through ``scipy.optimize.leastsq``.  It is ``least_squares(residual, p0, method="lm")``
-    to the last bit under scipy 1.17 (``tests/test_kinematics.py``), at a third of the cost: the helix fit runs
+    Jacobian), called through ``scipy.optimize.leastsq``.  Under scipy 1.16-1.17 (whose ``least_squares``
+    makes that very call) it is ``least_squares(residual, p0, method="lm")`` to the last bit
+    (``tests/test_kinematics.py``), at about 40 % less cost (1.8 ms a fit against 2.9): the helix fit runs
     some 15 times per start phase when an environment places its robot, and scipy's general machinery around
-    each evaluation was most of an environment's construction."""
-    p, _, info, _, _ = optimize.leastsq(residual, p0, Dfun=lambda q: _forward_difference_jacobian(residual, q),
-                                        full_output=True, ftol=_LM_TOLERANCE, xtol=_LM_TOLERANCE,
-                                        gtol=_LM_TOLERANCE, maxfev=100 * p0.size, factor=100.0)
+    each evaluation was most of an environment's construction.  Its numbers no longer depend on
+    ``least_squares``'s defaults (scipy 1.15's differ).  As before, a fit that stops at the evaluation bound is
+    kept: the map's checks (turns, radius, pitch) judge the helix, not the optimiser's status."""
+    last = {}
+
+    def fun(q):
+        last["p"], last["f"] = q.tobytes(), residual(q)
+        return last["f"]
+
+    def jac(q):  # lmder asks for the Jacobian where it has just evaluated the residual: that value is reused
+        return _forward_difference_jacobian(residual, q, last["f"] if last.get("p") == q.tobytes() else None)
+
+    p, _, info, _, _ = optimize.leastsq(fun, p0, Dfun=jac, full_output=True, ftol=_LM_TOLERANCE,
+                                        xtol=_LM_TOLERANCE, gtol=_LM_TOLERANCE, maxfev=100 * p0.size,
+                                        factor=100.0)
     return p, info["fvec"]
 
 
@@ -205,7 +218,7 @@ def fit_helix(points) -> HelixFit:
 
     centre0, radius0 = circle_init(e1, e2)
 
-    # The fit evaluates these some 30 times each: the norms are written out as np.linalg.norm computes them for
+    # The fit evaluates these some 40 times each: the norms are written out as np.linalg.norm computes them for
     # real vectors (the square root of the sum of squares, dot for one vector), without its checks.
     def unpack(p):
         # Axis direction tilted from u0 by small angles (p0, p1) towards e1, e2; centre in the (e1, e2) plane.

@@ -88,21 +88,22 @@ def _resample(m: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return np.take_along_axis(m, idx, axis=0)
 
 
-#: About how many numbers one block of stacked resamples holds (a few MB): :func:`_blocks`.
+#: About how many numbers one block of stacked resamples holds (8 MB an array of float64): :func:`_blocks`.
 _BLOCK_NUMBERS = 1 << 20
 
 
 def _blocks(n_resamples: int, per_resample: int):
     """``range`` objects that split ``n_resamples`` into blocks of at most about :data:`_BLOCK_NUMBERS`
-    numbers, ``per_resample`` per resample, so that a stack of resamples stays a few MB."""
+    numbers, ``per_resample`` per resample, so that a stack of resamples stays near 8 MB an array."""
     size = max(1, _BLOCK_NUMBERS // max(1, per_resample))
     return (range(start, min(start + size, n_resamples)) for start in range(0, n_resamples, size))
 
 
 def _resamples(m: np.ndarray, rng: np.random.Generator, n: int) -> np.ndarray:
     """``n`` stratified resamples of ``m`` stacked, shape ``(n, runs, contexts)``: the draws of ``n`` calls of
-    :func:`_resample` one after another, drawn in one call (numpy's bounded integers take the generator's
-    32-bit stream in order, so one call of ``n`` blocks draws what ``n`` calls of a block draw; checked in
+    :func:`_resample` one after another, drawn in one call (numpy's bounded int64 integers, the default dtype,
+    take the generator's 32- or 64-bit stream in order, so one call of ``n`` blocks draws what ``n`` calls of a
+    block draw; not so for 8- or 16-bit dtypes, which these draws never use; checked in
     ``tests/test_stats.py``), then one indexing for all."""
     runs, contexts = m.shape
     idx = rng.integers(runs, size=(n, runs, contexts))
@@ -121,10 +122,12 @@ def _mean_rows(stack: np.ndarray) -> np.ndarray:
     return stack.reshape(stack.shape[0], -1).mean(axis=1)
 
 
-#: The statistics :func:`interval` computes over a stack of resamples at once (any other callable is applied
-#: resample by resample); each gives what the statistic gives, resample for resample, to the last bit
-#: (numpy reduces each row as it reduces one flattened matrix: ``tests/test_stats.py`` checks it).
-_ROWWISE = {iqm: _iqm_rows, mean: _mean_rows}
+def _rowwise(statistic):
+    """The form of ``statistic`` that :func:`interval` computes over a stack of resamples at once, or None
+    (any other callable is applied resample by resample).  Each gives what the statistic gives, resample for
+    resample, to the last bit (numpy reduces each row as it reduces one flattened matrix: ``tests/test_stats.py``
+    checks it).  Chosen by identity, so a statistic need not be hashable."""
+    return _iqm_rows if statistic is iqm else _mean_rows if statistic is mean else None
 
 
 def interval(scores, statistic=iqm, *, rng: np.random.Generator, n_resamples: int = N_RESAMPLES,
@@ -136,7 +139,7 @@ def interval(scores, statistic=iqm, *, rng: np.random.Generator, n_resamples: in
     m = _matrix(scores)
     if not 0 < confidence < 1 or n_resamples < 1:
         raise ValueError("confidence must be in (0, 1) and n_resamples >= 1")
-    rows = _ROWWISE.get(statistic)
+    rows = _rowwise(statistic)
     if rows is None:
         stats = np.array([statistic(_resample(m, rng)) for _ in range(n_resamples)])
     else:
@@ -195,6 +198,8 @@ def improvement_interval(x, y, *, rng: np.random.Generator, n_resamples: int = N
     a, b = _matrix(x), _matrix(y)
     if a.shape[1] != b.shape[1]:
         raise ValueError(f"x and y must score the same contexts, got {a.shape[1]} and {b.shape[1]} columns")
+    if not 0 < confidence < 1 or n_resamples < 1:
+        raise ValueError("confidence must be in (0, 1) and n_resamples >= 1")
     (ra, contexts), rb = a.shape, b.shape[0]
     column = np.arange(contexts)
     parts = []
@@ -225,6 +230,8 @@ def profile_band(scores, taus, *, rng: np.random.Generator, n_resamples: int = N
                  confidence: float = 0.95) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`performance_profile` with a stratified bootstrap band: ``(profile, low, high)``, each per tau."""
     m = _matrix(scores)
+    if not 0 < confidence < 1 or n_resamples < 1:
+        raise ValueError("confidence must be in (0, 1) and n_resamples >= 1")
     t = np.asarray(taus, dtype=float)
     curves = np.concatenate([
         (stack.reshape(len(block), 1, -1) > t[None, :, None]).mean(axis=2)

@@ -28,57 +28,54 @@ def test_straight_chain_and_joint_axes():
     np.testing.assert_allclose(pts[3], [0.2, 0.0, -0.1], atol=1e-12)
 
 
-def _least_squares_fit(points):
-    """The helix fit's refinement as it was written first: ``least_squares(method="lm")`` on the residual with
-    ``np.linalg.norm``, from the same start.  Returns its ``(x, residual at x)``."""
-    pts = np.asarray(points, dtype=float)
-    chords = np.diff(pts, axis=0)
-    u0 = np.linalg.eigh(np.cov(chords.T))[1][:, 0]
-    u0 = -u0 if chords.sum(axis=0) @ u0 < 0 else u0
-    e1, e2 = kinematics._perpendicular_basis(u0)
-    xy = np.column_stack([pts @ e1, pts @ e2])
-    (a, b, c), *_ = np.linalg.lstsq(np.column_stack([2 * xy, np.ones(len(xy))]), (xy**2).sum(axis=1), rcond=None)
-
-    def residual(p):
-        u = u0 + p[0] * e1 + p[1] * e2
-        u /= np.linalg.norm(u)
-        rel = pts - (p[2] * e1 + p[3] * e2)
-        return np.linalg.norm(rel - (rel @ u)[:, None] * u, axis=1) - p[4]
-
-    sol = optimize.least_squares(residual, np.array([0.0, 0.0, a, b, np.sqrt(max(c + a * a + b * b, 0.0))]),
-                                 method="lm")
+def _least_squares(residual, p0):
+    """The refinement as the fit first called it: ``least_squares(method="lm")``, its ``(x, residual at x)``."""
+    sol = optimize.least_squares(residual, p0, method="lm")
     return sol.x, sol.fun
 
 
-#: The scipy of the pinned stack (constraints.txt), under which the fit is least_squares's to the last bit.
-PINNED_SCIPY = next(line.split("==")[1].strip() for line in
-                    (Path(__file__).resolve().parents[1] / "constraints.txt").read_text().splitlines()
-                    if line.startswith("scipy=="))
+def _pinned_scipy() -> str | None:
+    """The scipy of the pinned stack (constraints.txt), under which the fit is least_squares's to the last bit;
+    None without the file."""
+    path = Path(__file__).resolve().parents[1] / "constraints.txt"
+    lines = path.read_text().splitlines() if path.is_file() else []
+    return next((line.split("==")[1].strip() for line in lines if line.startswith("scipy==")), None)
 
 
-def test_the_helix_fit_is_least_squares_levenberg_marquardt_to_the_last_bit():
+FIELDS = ("axis_point", "axis_dir", "radius_m", "pitch_m", "rms_m", "turns")
+
+
+def test_the_helix_fit_is_least_squares_levenberg_marquardt_to_the_last_bit(monkeypatch):
     """The fit calls MINPACK's lmder with a forward-difference Jacobian of its own (kinematics
-    ``_levenberg_marquardt``): under the pinned scipy, the very numbers ``least_squares(method="lm")`` gives,
-    so that no placement, and no recorded episode, moved when it replaced that call; under another scipy, the
-    same to the fit's tolerance.  Chains of every shape the maps search, at random phases and module lengths."""
+    ``_levenberg_marquardt``): under the pinned scipy, every field of the fit is what ``least_squares(method="lm")``
+    gives, to the last bit, so that no placement, and no recorded episode, moved when it replaced that call;
+    under another scipy, the same to the fit's tolerance.  Chains of every shape the maps search, at random
+    phases and module lengths."""
     rng = np.random.default_rng(11)
     gait = HelixGait(16)
-    exact = scipy.__version__ == PINNED_SCIPY
+    exact = scipy.__version__ == _pinned_scipy()
     for _ in range(60):
         nu = rng.uniform(0.03, 0.6)
         alpha = (rng.uniform(0, 2 * np.pi), min(rng.uniform(2.1, 6.0) * nu, np.pi / 2), nu)
         pts, _ = forward_kinematics(gait.angles(alpha), rng.uniform(0.03, 0.08))
         fit = fit_helix(pts)
-        x, fun = _least_squares_fit(pts)
-        expected = (float(abs(x[4])), float(np.sqrt(np.mean(fun**2))))
+        with monkeypatch.context() as m:
+            m.setattr(kinematics, "_levenberg_marquardt", _least_squares)
+            expected = fit_helix(pts)
+        for field in FIELDS:
+            got, want = getattr(fit, field), getattr(expected, field)
+            if exact:
+                assert np.array_equal(got, want), field
+            else:
+                np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-9, err_msg=field)
+    # the Jacobian is the 2-point forward difference least_squares forms (scipy's own, under the pinned scipy)
+    residual = lambda p: np.sin(p[:, None] * np.arange(1, 8)).sum(axis=0) * p[0] ** 2  # noqa: E731
+    for p in (rng.normal(size=5), np.array([0.0, -0.0, 3.0, -2e-9, 1e5])):
+        jac = kinematics._forward_difference_jacobian(residual, p)
+        assert np.array_equal(jac, kinematics._forward_difference_jacobian(residual, p, residual(p)))
         if exact:
-            assert (fit.radius_m, fit.rms_m) == expected
-        else:
-            assert (fit.radius_m, fit.rms_m) == pytest.approx(expected, rel=1e-6, abs=1e-9)
-    # the Jacobian is the forward difference scipy documents: exact for a linear residual
-    m = rng.normal(size=(7, 5))
-    np.testing.assert_allclose(kinematics._forward_difference_jacobian(lambda p: m @ p, rng.normal(size=5)), m,
-                               atol=1e-6)
+            from scipy.optimize._numdiff import approx_derivative
+            assert np.array_equal(jac, approx_derivative(residual, p, method="2-point"))
 
 
 def test_fit_recovers_a_sampled_helix():

@@ -382,14 +382,15 @@ def _one_at_a_time_stratified(a, b, rng, n):
 
 
 @pytest.mark.parametrize("block_numbers", [1 << 20, 37])  # one block, and many blocks of a few resamples
-@pytest.mark.parametrize("runs, contexts", [(1, 3), (3, 1), (5, 7), (4, 40), (10, 30)])
+@pytest.mark.parametrize("runs, contexts", [(1, 3), (3, 1), (5, 7), (4, 40), (10, 30), (3, 4000)])
 def test_the_stacked_bootstraps_are_one_resample_at_a_time_to_the_last_bit(monkeypatch, block_numbers, runs,
                                                                            contexts):
     monkeypatch.setattr(stats, "_BLOCK_NUMBERS", block_numbers)
     data = np.random.default_rng(runs * 100 + contexts)
     m = np.round(data.uniform(size=(runs, contexts)), 1)  # rounded: ties, as success rates have
     other = np.round(data.uniform(size=(runs + 2, contexts)), 1)
-    n = 301  # not a multiple of any block
+    n = 301 if m.size < 1000 else 7  # not a multiple of any block; at 3 x 4000, a few resamples whose rows (of the
+    # interval's 12000 scores) pass numpy's 8192-number pairwise-summation block
     for statistic in (stats.iqm, stats.mean):
         got = stats.interval(m, statistic, rng=np.random.default_rng(5), n_resamples=n)
         assert got == _one_at_a_time_interval(m, statistic, np.random.default_rng(5), n)
@@ -422,3 +423,26 @@ def test_a_statistic_of_its_own_is_applied_resample_by_resample():
     got = stats.interval(m, median, rng=np.random.default_rng(4), n_resamples=200)
     assert got == _one_at_a_time_interval(m, median, np.random.default_rng(4), 200)
     assert got != stats.interval(m, stats.iqm, rng=np.random.default_rng(4), n_resamples=200)
+
+    class Unhashable:  # a callable that defines equality and so has no hash
+        def __eq__(self, other):
+            return False
+
+        __hash__ = None
+
+        def __call__(self, x):
+            return float(np.max(x))
+
+    assert stats.interval(m, Unhashable(), rng=np.random.default_rng(4), n_resamples=50) == _one_at_a_time_interval(
+        m, lambda x: float(np.max(x)), np.random.default_rng(4), 50)
+
+
+def test_every_bootstrap_refuses_no_resamples_and_a_confidence_outside_0_1():
+    m = np.random.default_rng(5).uniform(size=(4, 3))
+    calls = [lambda **kw: stats.interval(m, rng=np.random.default_rng(0), **kw),
+             lambda **kw: stats.improvement_interval(m, m, rng=np.random.default_rng(0), **kw),
+             lambda **kw: stats.profile_band(m, [0.5], rng=np.random.default_rng(0), **kw)]
+    for call in calls:
+        for bad in ({"n_resamples": 0}, {"confidence": 1.0}, {"confidence": 0.0}):
+            with pytest.raises(ValueError, match="n_resamples|confidence"):
+                call(**bad)
