@@ -77,7 +77,7 @@ from snake_gym.atomic_files import write_text  # noqa: E402
 from snake_gym.comparison import main_job_tasks  # noqa: E402
 from snake_gym.comparison.names import headline_policies, main_job_policies  # noqa: E402
 from snake_gym.comparison.paired import paired_comparisons, paired_section  # noqa: E402
-from snake_gym.comparison.runs import evaluation_fingerprint  # noqa: E402
+from snake_gym.comparison.runs import describe_entry, evaluation_fingerprint  # noqa: E402
 from snake_gym.evaluation import (  # noqa: E402
     EpisodeJournal,
     evaluate,
@@ -205,7 +205,7 @@ def main(argv=None) -> None:
                       for task in tasks} for name in names}
     episodes_s = time.perf_counter() - wall
     meta = {"command": shlex.join(["python", "scripts/evaluate.py", *(argv if argv is not None else sys.argv[1:])]),
-            "seeds": seeds, "episodes_per_cell": n_seeds, "policies": {n: repr(e) for n, e in entries.items()},
+            "seeds": seeds, "episodes_per_cell": n_seeds, "policies": {n: describe_entry(e, ROOT) for n, e in entries.items()},
             "tasks": {t.name: {"env_id": t.env_id, "kwargs": t.kwargs} for t in tasks}, "workers": 1 if args.threads > 1 else args.workers,
             "threads": args.threads, "cpu_count": os.cpu_count(), "wall_s": round(episodes_s, 1), "snake_gym": snake_gym.__version__,
             "resumed_episodes": resumed, "commit": commit(), "stack": stack()}

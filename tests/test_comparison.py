@@ -22,7 +22,7 @@ from snake_gym.comparison.names import (
     headline_policies,
     main_job_policies,
 )
-from snake_gym.comparison.runs import runs_row, training_runs
+from snake_gym.comparison.runs import describe_entry, runs_row, training_runs
 from snake_gym.comparison.scores import median_run, run_episodes, score_matrices
 from snake_gym.comparison.targets import targets
 from snake_gym.envs.context import NAMED_CONTEXTS
@@ -241,3 +241,19 @@ def test_the_generalists_report_names_the_ids_its_runs_were_trained_on():
     committed = json.loads((EVALUATION / "generalist.json").read_text())
     assert trained_on_text(committed["training_runs"]) == "`SnakeGym/PoleFamily-v0`"
     assert "`SnakeGym/PoleFamily-v0`'s training distribution" in (EVALUATION / "generalist.md").read_text()
+
+
+def test_a_policy_entry_is_described_by_what_it_computes_with_paths_relative_to_the_root(tmp_path):
+    import functools
+
+    from snake_gym.comparison.names import main_job_policies
+
+    entries = main_job_policies(tmp_path / "no_models")
+    inside = functools.partial(describe_entry, tmp_path / "models" / "family_ppo")  # a factory of a path
+    described = {n: describe_entry(e, tmp_path) for n, e in {**entries, "x": inside}.items()}
+    text = json.dumps(described)
+    assert " at 0x" not in text and str(tmp_path) not in text, text
+    assert described["x"][1] == ["models/family_ppo"]
+    outside = describe_entry(functools.partial(describe_entry, "/elsewhere/m"), tmp_path)
+    assert outside[1] == ["/elsewhere/m"]  # a path outside the root, as given
+    assert describe_entry(inside)[1] == [str(tmp_path / "models" / "family_ppo")]  # no root: as given

@@ -154,8 +154,9 @@ def test_the_default_run_is_the_headline_comparison(tmp_path):
     done = [int(line.split()[1].split("/")[0]) for line in lines]
     assert done == [0, 2, 3, 5, 6, 7, 9, 10, 12, 13, 14], proc.stderr
     assert all(" s elapsed" in line for line in lines) and all("s left" in line for line in lines[1:-1])
-    family = json.loads((out / "summary.json").read_text())["policies"]["fixed rho (family)"]
-    assert "family_fixed_offsets" in family
+    recorded = json.dumps(json.loads((out / "summary.json").read_text())["policies"])
+    assert "family_fixed_offsets" in recorded
+    assert " at 0x" not in recorded, recorded  # what each policy computes, the same text on every run
 
 
 def test_everything_compares_the_headlines_policies_too(tmp_path):

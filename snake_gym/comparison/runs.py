@@ -142,13 +142,25 @@ def add_episodes(episodes: dict, results) -> dict:
     return episodes
 
 
-def describe_entry(entry):
-    """A policy entry in words that name what it computes (no memory addresses): a journal's fingerprint."""
+def describe_entry(entry, root=None):
+    """A policy entry in words that name what it computes (no memory addresses): a journal's fingerprint, and
+    the main job's record of its policies.  ``root``: a folder whose paths among a factory's arguments are
+    written relative to it (a record read on another machine), or None to keep them as given."""
     if isinstance(entry, functools.partial):
-        return [describe_entry(entry.func), [str(a) for a in entry.args], sorted(entry.keywords.items())]
+        return [describe_entry(entry.func), [_relative(a, root) for a in entry.args], sorted(entry.keywords.items())]
     if hasattr(entry, "predict"):
         return repr(entry)
     return f"{getattr(entry, '__module__', '?')}.{getattr(entry, '__qualname__', repr(entry))}"
+
+
+def _relative(argument, root) -> str:
+    """``argument`` as text, relative to ``root`` where it is a path inside it."""
+    if root is not None and isinstance(argument, (str, Path)):
+        try:
+            return Path(argument).resolve().relative_to(Path(root).resolve()).as_posix()
+        except ValueError:
+            pass
+    return str(argument)
 
 
 def evaluation_fingerprint(entries: dict, tasks, seeds, grid_seeds: int, root) -> dict:
