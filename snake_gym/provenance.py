@@ -73,14 +73,17 @@ def _usable_cpus() -> int | None:
 
 def blas() -> list[dict]:
     """The BLAS libraries loaded in this process (numpy's and scipy's OpenBLAS, torch's, ...) as threadpoolctl
-    reports them: library, version, the kernel selected for this CPU (``architecture``) and thread count."""
+    reports them: library, version, the kernel selected for this CPU (``architecture``) and thread count,
+    ordered by file name (threadpoolctl lists them in the order they were loaded, which differs between runs of
+    the same job)."""
     import numpy  # noqa: F401  (loads numpy's BLAS)
     import scipy.linalg  # noqa: F401  (and scipy's)
     from threadpoolctl import threadpool_info
 
-    return [{"library": i.get("internal_api"), "version": i.get("version"), "kernel": i.get("architecture"),
-             "threads": i.get("num_threads"), "file": Path(i.get("filepath", "")).name}
-            for i in threadpool_info() if i.get("user_api") == "blas"]
+    found = [{"library": i.get("internal_api"), "version": i.get("version"), "kernel": i.get("architecture"),
+              "threads": i.get("num_threads"), "file": Path(i.get("filepath", "")).name}
+             for i in threadpool_info() if i.get("user_api") == "blas"]
+    return sorted(found, key=lambda b: (b["file"], str(b["library"])))
 
 
 def numpy_simd() -> list[str] | None:

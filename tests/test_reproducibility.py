@@ -65,6 +65,12 @@ def test_the_stack_names_the_versions_and_the_kernel_a_process_runs():
     assert s["blas"] and all(b["kernel"] and b["version"] for b in s["blas"]) and s["cpu"]["count"] >= 1
     assert np.__version__ in describe(s) and s["blas"][0]["kernel"] in describe(s)
     json.dumps(s)  # it goes into results files
+    # one order whichever library a process loaded first (torch first loads the other OpenBLAS first)
+    orders = [json.loads(subprocess.run(
+        [sys.executable, "-c", f"import {first}, json; from snake_gym.provenance import blas; "
+         "print(json.dumps([b['file'] for b in blas()]))"], capture_output=True, text=True, cwd=ROOT,
+        check=True).stdout) for first in ("numpy, scipy.linalg", "torch, numpy, scipy.linalg")]
+    assert orders[0] == orders[1] == sorted(orders[0]), orders
     if "OPENBLAS_CORETYPE" in next(iter(kernel_variants().values())):  # the kernel a child was given is the one it reports
         env = {**os.environ, **next(iter(kernel_variants().values()))}
         out = subprocess.run([sys.executable, "-c", "import json; from snake_gym.provenance import stack; "
