@@ -310,27 +310,36 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
     algo_cls = algorithm_class(algo)
     settings = run_settings(hp, algo_cls)  # every key checked before anything is built
     stats = None
-    if resume:
+    entry_callbacks = [cls(**kwargs) for cls, kwargs in settings.callbacks]  # the entry's own (rl-zoo3's callback)
+    # A callback with a state of its own (the curriculum) keeps it in the run, and in every checkpoint.
+    stateful = [cb for cb in entry_callbacks if hasattr(cb, "checkpoint_state")]
+    if resume:  # everything a resume needs is found before anything is built or any file of the run moved
         checkpoint = latest_checkpoint(run) if resume == "latest" else Path(resume)
         if not checkpoint.is_file():
             raise TrainingError(f"--resume: no checkpoint {checkpoint}")
+        beside = lambda kind, ext: checkpoint.with_name(  # noqa: E731
+            checkpoint.name.replace("rl_model_", f"rl_model_{kind}_").replace(".zip", ext))
         if settings.normalize is not None:
-            stats = checkpoint.with_name(checkpoint.name.replace("rl_model_", "rl_model_vecnormalize_")
-                                         .replace(".zip", ".pkl"))
+            stats = beside("vecnormalize", ".pkl")
             if not stats.is_file():
                 raise TrainingError(f"no VecNormalize statistics beside {checkpoint} (looked for {stats.name})")
+        from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+
+        buffer = beside("replay_buffer", ".pkl")  # an off-policy learner goes on with its memory
+        if issubclass(algo_cls, OffPolicyAlgorithm) and not buffer.is_file():
+            raise TrainingError(f"no replay buffer beside {checkpoint} (looked for {buffer.name}): an "
+                                f"off-policy run resumed without it would train on an empty buffer")
+        for cb in stateful:
+            saved = beside(cb.state_name, ".json")
+            if not saved.is_file():
+                raise TrainingError(f"no {cb.state_name} state beside {checkpoint} (looked for {saved.name})")
+            cb.resume_state = json.loads(saved.read_text())
     env = make_envs(env_id, hp, n_envs, seed=10 * seed, vec_env=vec_env, num_threads=num_threads,
                     settings=settings, normalize_stats=stats)
     eval_env = make_envs(env_id, hp, 1, seed=900 + seed, eval_env=True, settings=settings)
-    beside = lambda kind, ext: checkpoint.with_name(checkpoint.name.replace("rl_model_", f"rl_model_{kind}_")  # noqa: E731
-                                                     .replace(".zip", ext))
     if resume:
         model = algo_cls.load(checkpoint, env=env, device=device)
-        if getattr(model, "replay_buffer", None) is not None:  # an off-policy learner goes on with its memory
-            buffer = beside("replay_buffer", ".pkl")
-            if not buffer.is_file():
-                raise TrainingError(f"no replay buffer beside {checkpoint} (looked for {buffer.name}): an "
-                                    f"off-policy run resumed without it would train on an empty buffer")
+        if getattr(model, "replay_buffer", None) is not None:
             with open(buffer, "rb") as f:
                 model.load_replay_buffer(f)
         print(f"resuming from {checkpoint} at {model.num_timesteps} steps", flush=True)
@@ -360,16 +369,9 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
     # The evaluation before the checkpoint: a checkpoint at N steps then implies the evaluation due at N is
     # saved, so a run killed between the two loses neither.
     checkpoints = Checkpoints(max(checkpoint_freq // n_envs, 1), str(run / "checkpoints"), save_vecnormalize=True)
-    entry_callbacks = [cls(**kwargs) for cls, kwargs in settings.callbacks]  # the entry's own (rl-zoo3's callback)
-    # A callback with a state of its own (the curriculum) keeps it in the run, and in every checkpoint.
-    checkpoints.stateful = [cb for cb in entry_callbacks if hasattr(cb, "checkpoint_state")]
-    for cb in checkpoints.stateful:
+    checkpoints.stateful = stateful
+    for cb in stateful:
         cb.state_path = run / f"{cb.state_name}.json"
-        if resume:
-            saved = beside(cb.state_name, ".json")
-            if not saved.is_file():
-                raise TrainingError(f"no {cb.state_name} state beside {checkpoint} (looked for {saved.name})")
-            cb.resume_state = json.loads(saved.read_text())
     callbacks = [evaluation, checkpoints, *entry_callbacks]
     if progress:
         callbacks.append(progress_callback(total))

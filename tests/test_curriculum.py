@@ -244,9 +244,12 @@ def test_a_resumed_training_carries_on_from_the_curriculum_of_its_checkpoint(tmp
     assert all(h["timesteps"] > 512 for h in after["history"][len(at_512["history"]):])
     assert after["sampler"]["drawn"] > at_512["sampler"]["drawn"]
     (run / "checkpoints" / "rl_model_curriculum_512_steps.json").unlink()
+    files = {p: p.read_bytes() for p in run.rglob("*") if p.is_file()}
     with pytest.raises(train.TrainingError, match="no curriculum state beside"):
         train.train(snake_gym.FAMILY_ID, "ppo", hp, run, total_steps=1024,
                     resume=str(run / "checkpoints" / "rl_model_512_steps.zip"), **common)
+    # refused before anything was built: the run's files as they were (its progress.csv not moved aside)
+    assert {p: p.read_bytes() for p in run.rglob("*") if p.is_file()} == files
 
 
 def test_outside_a_run_the_callback_writes_nothing(tmp_path, monkeypatch, trained):
