@@ -257,3 +257,7 @@ def test_a_policy_entry_is_described_by_what_it_computes_with_paths_relative_to_
     outside = describe_entry(functools.partial(describe_entry, "/elsewhere/m"), tmp_path)
     assert outside[1] == ["/elsewhere/m"]  # a path outside the root, as given
     assert describe_entry(inside)[1] == [str(tmp_path / "models" / "family_ppo")]  # no root: as given
+    keyed = functools.partial(describe_entry, "SnakeGym/PoleClimb-v2", root=tmp_path / "m")
+    assert describe_entry(keyed, tmp_path) == ["snake_gym.comparison.runs.describe_entry",
+                                               ["SnakeGym/PoleClimb-v2"], [("root", "m")]]  # text kept as text
+    assert describe_entry(keyed)[2] == [("root", tmp_path / "m")]  # the journals' fingerprint, as before

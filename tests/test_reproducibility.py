@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from snake_gym.evaluation import evaluation_seeds
-from snake_gym.provenance import describe, stack
+from snake_gym.provenance import blas, describe, stack
 from snake_gym.reproducibility import RETURN_TOLERANCE, compare, kernel_variants, run_variant
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -59,18 +59,19 @@ def test_the_comparison_of_two_runs_sees_every_kind_of_difference():
         compare({"episodes": episodes}, {"episodes": episodes[:1]})
 
 
-def test_the_stack_names_the_versions_and_the_kernel_a_process_runs():
+def test_the_stack_names_the_versions_and_the_kernel_a_process_runs(monkeypatch):
     s = stack()
     assert s["packages"]["numpy"] == np.__version__ and s["python"] == ".".join(map(str, sys.version_info[:3]))
     assert s["blas"] and all(b["kernel"] and b["version"] for b in s["blas"]) and s["cpu"]["count"] >= 1
     assert np.__version__ in describe(s) and s["blas"][0]["kernel"] in describe(s)
     json.dumps(s)  # it goes into results files
-    # one order whichever library a process loaded first (torch first loads the other OpenBLAS first)
-    orders = [json.loads(subprocess.run(
-        [sys.executable, "-c", f"import {first}, json; from snake_gym.provenance import blas; "
-         "print(json.dumps([b['file'] for b in blas()]))"], capture_output=True, text=True, cwd=ROOT,
-        check=True).stdout) for first in ("numpy, scipy.linalg", "torch, numpy, scipy.linalg")]
-    assert orders[0] == orders[1] == sorted(orders[0]), orders
+    # one order whichever library a process loaded first (threadpoolctl lists them in load order)
+    import threadpoolctl
+
+    listed = blas()
+    original = threadpoolctl.threadpool_info
+    monkeypatch.setattr(threadpoolctl, "threadpool_info", lambda: original()[::-1])
+    assert blas() == listed and [b["file"] for b in listed] == sorted(b["file"] for b in listed)
     if "OPENBLAS_CORETYPE" in next(iter(kernel_variants().values())):  # the kernel a child was given is the one it reports
         env = {**os.environ, **next(iter(kernel_variants().values()))}
         out = subprocess.run([sys.executable, "-c", "import json; from snake_gym.provenance import stack; "

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import functools
 import json
+import os
 import time
 from pathlib import Path
 
@@ -147,17 +148,22 @@ def describe_entry(entry, root=None):
     the main job's record of its policies.  ``root``: a folder whose paths among a factory's arguments are
     written relative to it (a record read on another machine), or None to keep them as given."""
     if isinstance(entry, functools.partial):
-        return [describe_entry(entry.func), [_relative(a, root) for a in entry.args], sorted(entry.keywords.items())]
+        keywords = sorted(entry.keywords.items())
+        if root is not None:  # (without a root, the fingerprint's form, as journals were written)
+            keywords = [(k, _relative(v, root)) for k, v in keywords]
+        return [describe_entry(entry.func, root), [_relative(a, root) for a in entry.args], keywords]
     if hasattr(entry, "predict"):
         return repr(entry)
     return f"{getattr(entry, '__module__', '?')}.{getattr(entry, '__qualname__', repr(entry))}"
 
 
 def _relative(argument, root) -> str:
-    """``argument`` as text, relative to ``root`` where it is a path inside it."""
-    if root is not None and isinstance(argument, (str, Path)):
+    """``argument`` as text, relative to ``root`` where it is a path inside it (a ``Path``, or an absolute path
+    as a string: other text is kept as it is, wherever the job runs)."""
+    is_path = isinstance(argument, Path) or (isinstance(argument, str) and os.path.isabs(argument))
+    if root is not None and is_path:
         try:
-            return Path(argument).resolve().relative_to(Path(root).resolve()).as_posix()
+            return Path(argument).absolute().relative_to(Path(root).absolute()).as_posix()
         except ValueError:
             pass
     return str(argument)
