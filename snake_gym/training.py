@@ -339,7 +339,7 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
     eval_env = make_envs(env_id, hp, 1, seed=900 + seed, eval_env=True, settings=settings)
     if resume:
         model = algo_cls.load(checkpoint, env=env, device=device)
-        if getattr(model, "replay_buffer", None) is not None:
+        if issubclass(algo_cls, OffPolicyAlgorithm):  # the one test of both: the buffer required, then loaded
             with open(buffer, "rb") as f:
                 model.load_replay_buffer(f)
         print(f"resuming from {checkpoint} at {model.num_timesteps} steps", flush=True)
