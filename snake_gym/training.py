@@ -337,79 +337,81 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
     env = make_envs(env_id, hp, n_envs, seed=10 * seed, vec_env=vec_env, num_threads=num_threads,
                     settings=settings, normalize_stats=stats)
     eval_env = make_envs(env_id, hp, 1, seed=900 + seed, eval_env=True, settings=settings)
-    if resume:
-        model = algo_cls.load(checkpoint, env=env, device=device)
-        if issubclass(algo_cls, OffPolicyAlgorithm):  # the one test of both: the buffer required, then loaded
-            with open(buffer, "rb") as f:
-                model.load_replay_buffer(f)
-        print(f"resuming from {checkpoint} at {model.num_timesteps} steps", flush=True)
-    else:
-        model = algo_cls(settings.policy, env, seed=seed, device=device,
-                         policy_kwargs=settings.policy_kwargs, verbose=0, **settings.algo_kwargs)
-    formats = ["csv"]
-    try:
-        import tensorboard  # noqa: F401
-
-        formats.append("tensorboard")
-    except ImportError:
-        pass
-    progress_csv = run / "logs" / "progress.csv"
-    if resume and progress_csv.is_file():  # SB3's CSV logger starts the file afresh: keep the old one
-        os.replace(progress_csv, run / "logs" / f"progress_until_{model.num_timesteps}.csv")
-    model.set_logger(configure(str(run / "logs"), formats))
-    Checkpoints, Evaluation = callbacks_saving_atomically()
-    evaluation = Evaluation(eval_env, run=run, eval_freq=max(eval_freq // n_envs, 1),
-                            n_eval_episodes=eval_episodes, deterministic=True, verbose=0)
-    if resume and (run / "evaluations.npz").is_file():  # keep the learning curve up to the checkpoint
-        old = np.load(run / "evaluations.npz")
-        keep = old["timesteps"] <= model.num_timesteps
-        evaluation.evaluations_timesteps = list(old["timesteps"][keep])
-        evaluation.evaluations_results = [list(r) for r in old["results"][keep]]
-        evaluation.evaluations_length = [list(n) for n in old["ep_lengths"][keep]]
-    # The evaluation before the checkpoint: a checkpoint at N steps then implies the evaluation due at N is
-    # saved, so a run killed between the two loses neither.
-    checkpoints = Checkpoints(max(checkpoint_freq // n_envs, 1), str(run / "checkpoints"), save_vecnormalize=True)
-    checkpoints.stateful = stateful
-    for cb in stateful:
-        cb.state_path = run / f"{cb.state_name}.json"
-    callbacks = [evaluation, checkpoints, *entry_callbacks]
-    if progress:
-        callbacks.append(progress_callback(total))
-    meta = {"algorithm": class_name(algo), "algo": algo, "env_id": env_id, "env_kwargs": hp.get("env_kwargs") or {},
-            "residual": residual_metadata(hp),
-            "command": command if command is not None else " ".join(["python", *sys.argv]),
-            "seed": seed, "commit": commit(), "date": datetime.date.today().isoformat(),
-            "hyperparams": {k: v for k, v in hp.items() if not k.startswith("_")}, "conf": conf_name,
-            "n_envs": n_envs, "vec_env": type(env.unwrapped).__name__,
-            "total_steps": total, "cpu_count": os.cpu_count(),
-            "stable_baselines3": stable_baselines3.__version__, "stack": stack()}
-    if meta["residual"] is not None:  # the interface a residual policy needs is its baseline's
-        meta["env_kwargs"] = {**meta["env_kwargs"], **{k: v for k, v in meta["residual"]["baseline"].items()
-                                                       if k not in ("rho_a", "rho_phi")}}
-    wall = time.perf_counter()
-    interrupted = False
-    # Ctrl-C (SIGINT) saves: also where the shell that started us ignores it (a background job of a script).
-    # Only the main thread may set a handler (a Ray worker runs tasks in another).
-    previous_handler = signal.signal(signal.SIGINT, signal.default_int_handler) if threading_is_main() else None
-    try:
-        model.learn(total - model.num_timesteps, callback=CallbackList(callbacks), reset_num_timesteps=False)
-    except KeyboardInterrupt:
-        interrupted = True
-        print(f"\ninterrupted at {model.num_timesteps} steps; saving", flush=True)
-    finally:
-        if previous_handler is not None:  # the caller's handling of Ctrl-C, as it was
-            signal.signal(signal.SIGINT, previous_handler)
-    earlier_s = 0.0  # a resumed run adds the time the run before it took
-    if resume and (run / "metadata.json").is_file():
-        earlier_s = json.loads((run / "metadata.json").read_text()).get("wall_s", 0.0)
-    meta["wall_s"] = round(time.perf_counter() - wall + earlier_s, 1)
-    meta["interrupted"] = interrupted
-    save_result(model, run, meta)
-    for vec in (env, eval_env):
+    try:  # the worlds are closed however the training ends (a corrupt checkpoint, an error inside learn)
+        if resume:
+            model = algo_cls.load(checkpoint, env=env, device=device)
+            if issubclass(algo_cls, OffPolicyAlgorithm):  # the one test of both: the buffer required, then loaded
+                with open(buffer, "rb") as f:
+                    model.load_replay_buffer(f)
+            print(f"resuming from {checkpoint} at {model.num_timesteps} steps", flush=True)
+        else:
+            model = algo_cls(settings.policy, env, seed=seed, device=device,
+                             policy_kwargs=settings.policy_kwargs, verbose=0, **settings.algo_kwargs)
+        formats = ["csv"]
         try:
-            vec.close()
-        except (EOFError, BrokenPipeError, ConnectionResetError):  # workers already ended by the Ctrl-C
+            import tensorboard  # noqa: F401
+
+            formats.append("tensorboard")
+        except ImportError:
             pass
+        progress_csv = run / "logs" / "progress.csv"
+        if resume and progress_csv.is_file():  # SB3's CSV logger starts the file afresh: keep the old one
+            os.replace(progress_csv, run / "logs" / f"progress_until_{model.num_timesteps}.csv")
+        model.set_logger(configure(str(run / "logs"), formats))
+        Checkpoints, Evaluation = callbacks_saving_atomically()
+        evaluation = Evaluation(eval_env, run=run, eval_freq=max(eval_freq // n_envs, 1),
+                                n_eval_episodes=eval_episodes, deterministic=True, verbose=0)
+        if resume and (run / "evaluations.npz").is_file():  # keep the learning curve up to the checkpoint
+            old = np.load(run / "evaluations.npz")
+            keep = old["timesteps"] <= model.num_timesteps
+            evaluation.evaluations_timesteps = list(old["timesteps"][keep])
+            evaluation.evaluations_results = [list(r) for r in old["results"][keep]]
+            evaluation.evaluations_length = [list(n) for n in old["ep_lengths"][keep]]
+        # The evaluation before the checkpoint: a checkpoint at N steps then implies the evaluation due at N is
+        # saved, so a run killed between the two loses neither.
+        checkpoints = Checkpoints(max(checkpoint_freq // n_envs, 1), str(run / "checkpoints"), save_vecnormalize=True)
+        checkpoints.stateful = stateful
+        for cb in stateful:
+            cb.state_path = run / f"{cb.state_name}.json"
+        callbacks = [evaluation, checkpoints, *entry_callbacks]
+        if progress:
+            callbacks.append(progress_callback(total))
+        meta = {"algorithm": class_name(algo), "algo": algo, "env_id": env_id, "env_kwargs": hp.get("env_kwargs") or {},
+                "residual": residual_metadata(hp),
+                "command": command if command is not None else " ".join(["python", *sys.argv]),
+                "seed": seed, "commit": commit(), "date": datetime.date.today().isoformat(),
+                "hyperparams": {k: v for k, v in hp.items() if not k.startswith("_")}, "conf": conf_name,
+                "n_envs": n_envs, "vec_env": type(env.unwrapped).__name__,
+                "total_steps": total, "cpu_count": os.cpu_count(),
+                "stable_baselines3": stable_baselines3.__version__, "stack": stack()}
+        if meta["residual"] is not None:  # the interface a residual policy needs is its baseline's
+            meta["env_kwargs"] = {**meta["env_kwargs"], **{k: v for k, v in meta["residual"]["baseline"].items()
+                                                           if k not in ("rho_a", "rho_phi")}}
+        wall = time.perf_counter()
+        interrupted = False
+        # Ctrl-C (SIGINT) saves: also where the shell that started us ignores it (a background job of a script).
+        # Only the main thread may set a handler (a Ray worker runs tasks in another).
+        previous_handler = signal.signal(signal.SIGINT, signal.default_int_handler) if threading_is_main() else None
+        try:
+            model.learn(total - model.num_timesteps, callback=CallbackList(callbacks), reset_num_timesteps=False)
+        except KeyboardInterrupt:
+            interrupted = True
+            print(f"\ninterrupted at {model.num_timesteps} steps; saving", flush=True)
+        finally:
+            if previous_handler is not None:  # the caller's handling of Ctrl-C, as it was
+                signal.signal(signal.SIGINT, previous_handler)
+        earlier_s = 0.0  # a resumed run adds the time the run before it took
+        if resume and (run / "metadata.json").is_file():
+            earlier_s = json.loads((run / "metadata.json").read_text()).get("wall_s", 0.0)
+        meta["wall_s"] = round(time.perf_counter() - wall + earlier_s, 1)
+        meta["interrupted"] = interrupted
+        save_result(model, run, meta)
+    finally:
+        for vec in (env, eval_env):
+            try:
+                vec.close()
+            except (EOFError, BrokenPipeError, ConnectionResetError):  # workers already ended by the Ctrl-C
+                pass
     return meta
 
 

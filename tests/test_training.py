@@ -228,6 +228,38 @@ def test_the_library_raises_errors_and_leaves_ctrl_c_as_it_found_it(tmp_path):
         signal.signal(signal.SIGINT, before)
 
 
+def test_a_training_that_fails_closes_its_worlds(tmp_path, monkeypatch):
+    made = []
+    real = train.make_envs
+
+    def spy(*args, **kwargs):
+        vec = real(*args, **kwargs)
+        made.append(vec)
+        close = vec.close
+        vec.closed = False
+
+        def closing():
+            vec.closed = True
+            close()
+
+        vec.close = closing
+        return vec
+
+    def broken(self, *args, **kwargs):
+        raise RuntimeError("learn broke")
+
+    from stable_baselines3 import PPO
+
+    monkeypatch.setattr(train, "make_envs", spy)
+    monkeypatch.setattr(PPO, "learn", broken)
+    hp = train.load_hyperparams(train.default_hyperparams("ppo"), "SnakeGym/PoleClimb-v2")
+    with pytest.raises(RuntimeError, match="learn broke"):
+        train.train("SnakeGym/PoleClimb-v2", "ppo", {**hp, "n_steps": 64, "batch_size": 64, "n_epochs": 1},
+                    tmp_path / "run", total_steps=64, n_envs=1, vec_env="dummy", eval_freq=10**6,
+                    checkpoint_freq=10**6, progress=False)
+    assert len(made) == 2 and all(vec.closed for vec in made)  # the training worlds and the evaluation's
+
+
 def test_a_non_editable_install_makes_every_task_loads_a_model_and_trains_with_the_shipped_hyperparameters(
         tmp_path):
     """``pip install .`` (here into a folder, without dependencies: the test's environment has them), then from a
