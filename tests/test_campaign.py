@@ -49,22 +49,32 @@ def finish(store: TrialStore, config: dict, success: float, mean_return: float, 
         "training": {"steps": config["steps"]}})
 
 
-def test_the_best_variant_needs_every_seed_and_the_curriculum_follows_the_best_on_policy_one(tmp_path):
-    store = fake_store(tmp_path, {"ppo": [0.5, 0.6, 0.7], "ppo_lstm": [0.8, 0.8], "tqc": [0.9, 0.9, 0.9]})
-    assert best_variant(store) == "tqc"  # ppo_lstm lacks a seed
-    assert best_variant(store, on_policy=True) == "ppo"
-    curriculum = stage_trials("curriculum", store)
-    assert {t["variant"] for t in curriculum} == {"ppo_plr"} and curriculum[0]["hp"]["callback"] == PLR["callback"]
+def test_the_best_variant_waits_for_every_seed_of_every_variant_and_the_curriculum_follows_the_best_on_policy_one(
+        tmp_path):
+    partial = {"ppo": [0.5, 0.6, 0.7], "ppo_lstm": [0.8, 0.8], "tqc": [0.9, 0.9, 0.9]}
+    store = fake_store(tmp_path / "partial", partial)
+    # ppo_lstm lacks a seed and ppo_stack4 has none: no choice on part of the evidence
+    assert best_variant(store) is None and best_variant(store, on_policy=True) is None
+    with pytest.raises(ValueError, match="screen"):
+        stage_trials("curriculum", store)
     state = status(store)
     assert state["trials_done"] == 8 and state["compute_s"] == 480.0
     left = [(x["variant"], x["seed"]) for x in state["left"] if "variant" in x]
-    assert ("ppo_lstm", 2) in left and ("ppo_stack4", 0) in left and ("ppo_plr", 0) in left
-    assert len(left) == 4 + 3  # the screen's four, the curriculum's three
+    assert ("ppo_lstm", 2) in left and ("ppo_stack4", 0) in left
+    assert len(left) == 4  # the screen's four; the curriculum's wait for them
     assert "| tqc | 0, 1, 2 | 0.90 (0.90, 0.90)" in status_markdown(state)
     bar = {"scores": {"scheduled rho": {"success": 0.94, "mean_return": 345.3, "validation poles": {"success": 0.93},
                                         "validation pipes": {"success": 0.97}}}, "episodes": 30, "machine": "m"}
     text = status_markdown(state, bar)
     assert "| reference: scheduled rho | - | 0.94 (0.93, 0.97) | 345.3 |" in text and "30 validation episodes" in text
+    full = fake_store(tmp_path / "full", {**partial, "ppo_lstm": [0.8] * 3, "ppo_stack4": [0.4] * 3})
+    assert best_variant(full) == "tqc" and best_variant(full, on_policy=True) == "ppo_lstm"
+    curriculum = stage_trials("curriculum", full)
+    assert {t["variant"] for t in curriculum} == {"ppo_lstm_plr"} and curriculum[0]["hp"]["callback"] == PLR["callback"]
+    assert len([x for x in status(full)["left"] if x.get("variant") == "ppo_lstm_plr"]) == 3
+    assert best_variant(full, curriculum=True) == "tqc"
+    finish(full, curriculum[0], 0.95, 9.5, wall_s=60.0)  # the curriculum begun: it waits for its other seeds
+    assert best_variant(full, curriculum=True) is None
 
 
 def test_a_training_trial_validated_reads_only_validation_seeds_and_keeps_its_figures(tmp_path):

@@ -9,7 +9,8 @@ resume across sittings (``scripts/campaign.py`` is the command line; the store i
   changes from the shipped generalist's and why).
 * ``curriculum``: the screen's best on-policy variant again with Prioritized Level Replay
   (:mod:`snake_gym.curriculum`), the same seeds: whether the curriculum helps is a comparison of its own, made
-  on the variant that would be kept (:func:`best_variant` reads the screen's validation figures).
+  on the variant that would be kept (:func:`best_variant` reads the screen's validation figures, once every
+  variant has every seed: no choice on part of the evidence).
 * ``tune``: the best of the screen and the curriculum (every seed done) tuned by Optuna's TPE sampler over
   :func:`tuning_space` (the exploration, the horizon, the hold-peak weight), :data:`TUNE_TRIALS` trials of
   :data:`TUNE_STEPS` steps on training seed 0, one after another (:func:`tune_next` asks for the next from a
@@ -225,15 +226,19 @@ def finished(store: TrialStore) -> dict[str, list[dict]]:
 
 def best_variant(store: TrialStore, on_policy: bool = False, curriculum: bool = False) -> str | None:
     """The variant of the highest mean validation success over its seeds (mean validation return breaking
-    ties), among the screen's (``curriculum``: and the curriculum stage's) with every seed of :data:`SEEDS`
-    done (``on_policy``: PPO's and RecurrentPPO's only); None while no variant has them all."""
+    ties), among the screen's (``curriculum``: and the curriculum stage's that have begun; ``on_policy``:
+    PPO's and RecurrentPPO's only), once every one of them has every seed of :data:`SEEDS` done; None before (a
+    choice among the finished ones only would select on part of the evidence)."""
     variants = _variants() if curriculum else SCREEN
+    considered = [v for v in SCREEN if not on_policy or variants[v][0] in ON_POLICY]
+    done = finished(store)
+    if curriculum:  # and the curriculum stage's variants once begun (each then with all its seeds)
+        considered += [v for v in variants if v not in SCREEN and v in done]
     scored = []
-    for variant, entries in finished(store).items():
-        if variant not in variants or not set(SEEDS) <= {e["config"]["seed"] for e in entries}:
-            continue
-        if on_policy and variants[variant][0] not in ON_POLICY:
-            continue
+    for variant in considered:
+        entries = done.get(variant, [])
+        if not set(SEEDS) <= {e["config"]["seed"] for e in entries}:
+            return None
         scored.append((np.mean([e["validation"]["success"] for e in entries]),
                        np.mean([e["validation"]["mean_return"] for e in entries]), variant))
     return max(scored)[2] if scored else None
