@@ -337,7 +337,8 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
     env = make_envs(env_id, hp, n_envs, seed=10 * seed, vec_env=vec_env, num_threads=num_threads,
                     settings=settings, normalize_stats=stats)
     eval_env = make_envs(env_id, hp, 1, seed=900 + seed, eval_env=True, settings=settings)
-    try:  # the worlds are closed however the training ends (a corrupt checkpoint, an error inside learn)
+    model = None
+    try:  # the worlds and the logger's files are closed however the training ends (a corrupt checkpoint, ...)
         if resume:
             model = algo_cls.load(checkpoint, env=env, device=device)
             if issubclass(algo_cls, OffPolicyAlgorithm):  # the one test of both: the buffer required, then loaded
@@ -407,6 +408,8 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
         meta["interrupted"] = interrupted
         save_result(model, run, meta)
     finally:
+        if model is not None and getattr(model, "_logger", None) is not None:
+            model.logger.close()  # SB3's CSV (and TensorBoard) files, else left open until collected
         for vec in (env, eval_env):
             try:
                 vec.close()
