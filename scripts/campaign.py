@@ -8,8 +8,11 @@
 The stages, their variants and their rules are :mod:`snake_gym.sweep.campaign`'s.  ``run`` runs the stage's
 trials that the store has not finished, one after another in this process on every core (a trial: one
 training of 1M steps, then its validation episodes), seed by seed; ``--max-trials`` stops after that many (a
-sitting's share).  A trial interrupted halfway starts again from its beginning at the next ``run``; the
-finished ones are kept in the store (``trials/*.json`` and ``models/``, small: commit them between sittings).
+sitting's share).  A trial trains in the store's ``partial/<id>/`` with a checkpoint every 100k steps, and one
+cut short (the sitting ended) goes on from its newest checkpoint at the next ``run`` (``run_sweep``'s
+``resumable``); the finished ones are kept in the store (``trials/*.json`` and ``models/``).  All of it is
+small: commit ``trials/``, ``models/`` and ``partial/`` between sittings (``.gitignore`` leaves out an
+off-policy learner's replay buffer, tens of MB: without it, elsewhere, that trial starts again).
 Trials that ran other code than this are kept (the campaign outlives the code of one sitting; each trial
 records its own code digest and commit).  ``status`` writes what ran, what is left and the compute so far,
 with the references' rows (``references``: the family's fixed rho, IV-A and the scheduled rho on the trials'
@@ -69,7 +72,7 @@ def main(argv=None) -> int:
             print(f"stage {args.stage}: {len(todo)} trial(s) to run", flush=True)
             try:
                 result = run_sweep(todo, args.store, backend="serial", cpus_per_trial=os.cpu_count() or 1,
-                                   keep_other_code=True, progress=False, meta={"command": " ".join(
+                                   keep_other_code=True, progress=False, resumable=True, meta={"command": " ".join(
                                        ["python", "scripts/campaign.py", *(argv or sys.argv[1:])])})
             except SweepError as err:
                 print(f"error: {err}", file=sys.stderr)

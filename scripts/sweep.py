@@ -6,7 +6,7 @@ evaluation's tables.
                             [--grid [--grid-seeds 6] [--grid-points REF:RHO_A:RHO_PHI ...]]
                             [--cpus-per-trial 1] [--gpus-per-trial 0] [--retries 2]
                             [--address ADDRESS] [--num-cpus N] [--ship-code] [--runtime-env JSON]
-                            [--serial] [--restart] [--keep-other-code] [--eval-split validation]
+                            [--serial [--resumable]] [--restart] [--keep-other-code] [--eval-split validation]
 
 Needs the ``ray`` extra (``pip install -e '.[ray]'``), except with ``--serial``.  The code is
 :mod:`snake_gym.sweep` (its docstring is the manual: what a trial is, where trials run, how a sweep resumes
@@ -26,7 +26,9 @@ and what it writes).  In short:
 * a progress bar over the trials, and a line per finished, retried or failed trial;
 * interrupted (Ctrl-C, a killed driver), the same command resumes: the finished trials are kept in
   ``--out/trials`` and skipped; a failing trial is retried ``--retries`` times, then reported, and the sweep
-  goes on (the exit status is 1 when any trial failed);
+  goes on (the exit status is 1 when any trial failed); with ``--serial --resumable`` a training trial trains
+  in ``--out/partial/<trial>/`` with a checkpoint every tenth of its steps, and one cut short goes on from its
+  newest checkpoint (a sweep longer than a sitting: commit ``partial/`` with the rest);
 * ``--out`` gets ``summary.md``, ``summary.csv``, ``summary.json``, ``episodes.csv``, ``bars.png`` (the
   evaluation's files, a row per baseline and trained policy), ``trials.csv`` (every trial's configuration and figures),
   ``models/<trial>/`` (evaluate them with ``scripts/evaluate.py --models <out>/models``) and, with ``--grid``,
@@ -83,6 +85,9 @@ def main(argv=None) -> int:
                         help="send this snake_gym and baselines to the workers (runtime_env py_modules)")
     parser.add_argument("--runtime-env", help="more of Ray's runtime_env, as JSON (e.g. '{\"pip\": [...]}')")
     parser.add_argument("--serial", action="store_true", help="no Ray: the trials one after another here")
+    parser.add_argument("--resumable", action="store_true",
+                        help="with --serial: train in --out/partial/<trial>/ with checkpoints, and go on from one "
+                             "that a cut-short sweep left there")
     parser.add_argument("--restart", action="store_true", help="discard the finished trials in --out first")
     parser.add_argument("--keep-other-code", action="store_true",
                         help="keep finished trials that ran other code (a campaign over sittings; trials.csv says "
@@ -124,7 +129,7 @@ def main(argv=None) -> int:
                            num_cpus=args.num_cpus, cpus_per_trial=args.cpus_per_trial,
                            gpus_per_trial=args.gpus_per_trial, retries=args.retries, ship_code=args.ship_code,
                            runtime_env=runtime_env, restart=args.restart, keep_other_code=args.keep_other_code,
-                           progress=not args.no_progress,
+                           progress=not args.no_progress, resumable=args.resumable,
                            meta={"command": command, "cpu_count": os.cpu_count()})
     except SweepError as err:
         print(f"error: {err}", file=sys.stderr)

@@ -44,8 +44,9 @@ from pathlib import Path
 
 from snake_gym.atomic_files import replacing
 from snake_gym.provenance import commit
-from snake_gym.training import (ALGOS, MAX_TRAINING_SEED, ROOT, SHIPPED_FILES, TrainingError, check_shippable,
-                                default_hyperparams, literal_or_word, load_hyperparams, train)
+from snake_gym.training import (ALGOS, MAX_TRAINING_SEED, ROOT, SHIPPED_FILES, WORLDS_PER_SEED,
+                                TrainingError, check_shippable, default_hyperparams, literal_or_word,
+                                load_hyperparams, train)
 
 
 def main(argv=None) -> None:
@@ -55,7 +56,7 @@ def main(argv=None) -> None:
     parser.add_argument("--conf", help="rl-zoo3 YAML (default snake_gym/hyperparams/<algo>.yml)")
     parser.add_argument("--steps", type=int, help="total environment steps (default: the YAML's n_timesteps)")
     parser.add_argument("--seed", type=int, default=0, help="training seed, 0-89 (seeds stay below 1000)")
-    parser.add_argument("--n-envs", type=int, help="vectorised environments (default: the YAML's, or one per core)")
+    parser.add_argument("--n-envs", type=int, help="vectorised environments, at most 10 (default: the YAML's, or one per core up to 10)")
     parser.add_argument("--vec-env", choices=("auto", "thread", "subproc", "dummy"), default="auto",
                         help="environments on threads of this process, in worker processes, or one after another "
                              "here (default: threads for more than one)")
@@ -73,6 +74,9 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     if not 0 <= args.seed <= MAX_TRAINING_SEED:
         parser.error(f"--seed must be in 0-{MAX_TRAINING_SEED}: training seeds 10*seed+i and 900+seed stay below 1000")
+    if args.n_envs is not None and not 1 <= args.n_envs <= WORLDS_PER_SEED:
+        parser.error(f"--n-envs must be in 1-{WORLDS_PER_SEED}: the worlds of seed k are seeded 10*k+i, apart from "
+                     "seed k+1's")
     conf = Path(args.conf) if args.conf else default_hyperparams(args.algo)
     try:
         hp = load_hyperparams(conf, args.env)

@@ -8,8 +8,12 @@ training trials of :mod:`snake_gym.sweep`.
   what the folder holds (checkpoints, the best evaluated model, logs, ``model.zip``, ``metadata.json``, the
   learning curve) and how a run resumes.
 
-Seeds: the training environments are seeded ``10 * seed + i`` and the evaluation environment ``900 + seed``,
-so training seeds 0-89 stay below the tuning seeds (1000 up) and the evaluation seeds (100000 up).
+Seeds: the training environments are seeded ``10 * seed + i`` (at most 10 of them) and the evaluation
+environment ``900 + seed``, so training seeds 0-89 stay below the tuning seeds (1000 up) and the evaluation
+seeds (100000 up), and no two training seeds share a world's stream.  (SB3 seeds the model's environment with
+the model's own seed, ``seed + i``, when it builds or loads it: :func:`train` seeds the worlds again after it.
+Runs trained before 2026-12-24 had ``seed + i``, so seeds k and k + 1 shared all their worlds but one; their
+metadata has no ``world_seeds``.)
 """
 
 from __future__ import annotations
@@ -41,6 +45,8 @@ HYPERPARAMS = Path(__file__).resolve().with_name("hyperparams")
 #: Training seeds go up to here: a run's environments are seeded ``10 * seed + i`` and its evaluation
 #: environment ``900 + seed``, all below 1000, where the tuning seeds start.
 MAX_TRAINING_SEED = 89
+#: A training's worlds at most: those of seed k are seeded ``10 * k + i``, apart from seed k + 1's.
+WORLDS_PER_SEED = 10
 
 
 def check_shippable(ship, trained_at: str) -> None:
@@ -194,6 +200,12 @@ def callbacks_saving_atomically():
         (:func:`latest_checkpoint` and :func:`train`'s resume rely on it)."""
 
         stateful: list = []
+        #: ``checkpoints -> dict``: the run's own state saved beside each checkpoint (``rl_model_run_N_steps.json``:
+        #: :func:`train` keeps its clock, its resumes and the random streams there); None: no such file.
+        run_state = None
+        #: Keep only the newest this many checkpoints, deleting the older ones' files once a new one is whole
+        #: (None: keep every one).  A sweep's resumable trial keeps one (:mod:`snake_gym.sweep.trials`).
+        keep_last: int | None = None
 
         def _on_step(self) -> bool:
             if self.n_calls % self.save_freq == 0:
@@ -208,8 +220,12 @@ def callbacks_saving_atomically():
                 for cb in self.stateful:
                     write_text(self._checkpoint_path(f"{cb.state_name}_", extension="json"),
                                json.dumps(cb.checkpoint_state()) + "\n")
+                if self.run_state is not None:
+                    write_text(self._checkpoint_path("run_", extension="json"), json.dumps(self.run_state(self)) + "\n")
                 with replacing(self._checkpoint_path(extension="zip")) as tmp:
                     self.model.save(tmp)
+                if self.keep_last is not None:
+                    prune_checkpoints(Path(self.save_path), self.keep_last)
             return True
 
     class Evaluation(EvalCallback):
@@ -230,6 +246,69 @@ def callbacks_saving_atomically():
             return keep_going
 
     return Checkpoints, Evaluation
+
+
+_CHECKPOINT_FILE = re.compile(r"rl_model_(?:[a-z_]+_)?(\d+)_steps\.\w+")
+
+
+def prune_checkpoints(folder: Path, keep: int) -> list[Path]:
+    """Delete the files of every checkpoint in ``folder`` but the newest ``keep`` whole ones (a whole one has
+    its ``.zip``, written last); returns what was deleted.  Files of a checkpoint newer than the newest whole
+    one (being written) are left alone."""
+    if keep < 1:
+        raise ValueError(f"keep must be >= 1, got {keep!r}")
+    whole = sorted(int(m.group(1)) for p in folder.glob("rl_model_*_steps.zip")
+                   if (m := re.fullmatch(r"rl_model_(\d+)_steps\.zip", p.name)))
+    if len(whole) <= keep:
+        return []
+    oldest_kept = whole[-keep]
+    gone = [p for p in sorted(folder.iterdir())
+            if (m := _CHECKPOINT_FILE.fullmatch(p.name)) and int(m.group(1)) < oldest_kept]
+    for p in gone:
+        p.unlink(missing_ok=True)
+    return gone
+
+
+def random_streams(vec) -> dict:
+    """The random streams a training draws from, as JSON: each training world's ``np_random`` (its contexts,
+    start phases and noise), and the global generators SB3 and torch use (numpy's, Python's, torch's CPU one:
+    the policy's action noise, the minibatches' order).  :func:`restore_random_streams` sets them back."""
+    import random
+
+    import torch
+
+    legacy = np.random.get_state(legacy=False)
+    version, internal, gauss = random.getstate()
+    return {"worlds": [g.bit_generator.state for g in vec.get_attr("np_random")],
+            "numpy": {**legacy, "state": {"key": legacy["state"]["key"].tolist(), "pos": int(legacy["state"]["pos"])}},
+            "python": [version, list(internal), gauss], "torch": torch.get_rng_state().tolist()}
+
+
+def restore_random_streams(vec, saved: dict) -> None:
+    """Set the streams of :func:`random_streams` back: the worlds' (then reset without a seed, so that their
+    next episodes continue each stream) and the global ones.
+
+    Raises:
+        TrainingError: ``saved`` has another number of worlds than ``vec``.
+    """
+    import random
+
+    import torch
+
+    worlds = saved["worlds"]
+    if len(worlds) != vec.num_envs:
+        raise TrainingError(f"the checkpoint's random streams are of {len(worlds)} worlds, the run has {vec.num_envs}")
+    for i, state in enumerate(worlds):
+        generator = np.random.Generator(getattr(np.random, state["bit_generator"])())
+        generator.bit_generator.state = state
+        vec.set_attr("np_random", generator, indices=[i])
+    vec.unwrapped._reset_seeds()  # the first reset draws from the streams, not from the seeds again
+    legacy = saved["numpy"]
+    np.random.set_state({**legacy, "state": {"key": np.asarray(legacy["state"]["key"], dtype=np.uint32),
+                                             "pos": legacy["state"]["pos"]}})
+    version, internal, gauss = saved["python"]
+    random.setstate((version, tuple(internal), gauss))
+    torch.set_rng_state(torch.tensor(saved["torch"], dtype=torch.uint8))
 
 
 def latest_checkpoint(run: Path) -> Path:
@@ -262,7 +341,7 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
           eval_freq: int = 10_000, eval_episodes: int = 5,
           checkpoint_freq: int = 20_000, resume: str | None = None, command: str | None = None,
           conf_name: str | None = None, progress: bool = True, torch_threads: int = 1,
-          device: str = "cpu") -> dict:
+          device: str = "cpu", keep_checkpoints: int | None = None) -> dict:
     """Train ``algo`` (one of :data:`ALGOS`, rl-zoo3's names: :mod:`snake_gym.algorithms`) on ``env_id`` with the hyperparameters ``hp`` (an entry of
     :func:`load_hyperparams`, with any overrides applied) into the folder ``run``; returns the metadata it
     writes to ``run/metadata.json``.
@@ -270,17 +349,24 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
     Args:
         total_steps: environment steps in all (default: the entry's ``n_timesteps``, else 100000).
         seed: 0-89 (module docstring).
-        n_envs: vectorised environments (default: the entry's ``n_envs``, else one per core).
+        n_envs: vectorised environments, at most 10 (default: the entry's ``n_envs``, else one per core up
+            to 10).
         vec_env: ``"auto"``, ``"thread"``, ``"subproc"`` or ``"dummy"`` (:func:`make_envs`).
         num_threads: threads of a ``"thread"`` vector env (default: the cores this process may use).
         eval_freq: evaluate every this many steps.
         eval_episodes: episodes an evaluation runs.
         checkpoint_freq: save a checkpoint every this many steps.
-        resume: a checkpoint ``.zip`` to carry on from, or ``"latest"`` (the run's newest).
+        resume: a checkpoint ``.zip`` to carry on from, or ``"latest"`` (the run's newest).  Beside it,
+            ``rl_model_run_N_steps.json`` (written with every checkpoint) carries the clock, the steps of
+            earlier resumes and the random streams (:func:`random_streams`), so that the resumed run goes on
+            drawing where the checkpoint left off (the episodes under way are not finished: a resumed run is
+            not the uninterrupted one); a checkpoint without it (older code) resumes with the worlds seeded
+            again.
         command: the command line to record (default: this process's).
         progress: report the steps on stderr (a bar on a terminal, else a line at every tenth).
         torch_threads: torch's threads (1 where the cores run the environments).
         device: torch's device for the networks (``"cpu"``, ``"cuda"``).
+        keep_checkpoints: keep only the newest this many checkpoints (None: every one).
 
     Ctrl-C (SIGINT) stops the training and saves what there is (``metadata["interrupted"]``).
 
@@ -297,7 +383,10 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
                          f"1000), got {seed!r}")
     hp = {**hp, "_env_id": env_id}
     total = int(total_steps if total_steps is not None else hp.get("n_timesteps", 100_000))
-    n_envs = int(n_envs or hp.get("n_envs") or os.cpu_count() or 1)
+    n_envs = int(n_envs or hp.get("n_envs") or min(os.cpu_count() or 1, WORLDS_PER_SEED))
+    if not 1 <= n_envs <= WORLDS_PER_SEED:
+        raise ValueError(f"n_envs must be in 1-{WORLDS_PER_SEED} (the worlds of training seed k are seeded 10*k+i: "
+                         f"more would share the next seed's), got {n_envs}")
     run = Path(run)
     run.mkdir(parents=True, exist_ok=True)
 
@@ -309,7 +398,7 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
     torch.set_num_threads(torch_threads)
     algo_cls = algorithm_class(algo)
     settings = run_settings(hp, algo_cls)  # every key checked before anything is built
-    stats = None
+    stats = saved_state = None
     entry_callbacks = [cls(**kwargs) for cls, kwargs in settings.callbacks]  # the entry's own (rl-zoo3's callback)
     # A callback with a state of its own (the curriculum) keeps it in the run, and in every checkpoint.
     stateful = [cb for cb in entry_callbacks if hasattr(cb, "checkpoint_state")]
@@ -334,6 +423,8 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
             if not saved.is_file():
                 raise TrainingError(f"no {cb.state_name} state beside {checkpoint} (looked for {saved.name})")
             cb.resume_state = json.loads(saved.read_text())
+        saved_run = beside("run", ".json")
+        saved_state = json.loads(saved_run.read_text()) if saved_run.is_file() else None
     env = make_envs(env_id, hp, n_envs, seed=10 * seed, vec_env=vec_env, num_threads=num_threads,
                     settings=settings, normalize_stats=stats)
     eval_env = make_envs(env_id, hp, 1, seed=900 + seed, eval_env=True, settings=settings)
@@ -348,6 +439,13 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
         else:
             model = algo_cls(settings.policy, env, seed=seed, device=device,
                              policy_kwargs=settings.policy_kwargs, verbose=0, **settings.algo_kwargs)
+        # SB3 seeds the model's environment with the model's seed (``seed + i``, at its construction and at
+        # load), which would give training seeds k and k+1 all worlds but one in common: the worlds get their
+        # own seeds again, 10 * seed + i, as the module docstring has it.
+        env.seed(10 * seed)
+        if saved_state is not None:
+            restore_random_streams(env, saved_state["random"])
+        resumed_at = [*(saved_state or {}).get("resumed_at", []), int(model.num_timesteps)] if resume else []
         formats = ["csv"]
         try:
             import tensorboard  # noqa: F401
@@ -372,6 +470,7 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
         # saved, so a run killed between the two loses neither.
         checkpoints = Checkpoints(max(checkpoint_freq // n_envs, 1), str(run / "checkpoints"), save_vecnormalize=True)
         checkpoints.stateful = stateful
+        checkpoints.keep_last = keep_checkpoints
         for cb in stateful:
             cb.state_path = run / f"{cb.state_name}.json"
         callbacks = [evaluation, checkpoints, *entry_callbacks]
@@ -388,7 +487,15 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
         if meta["residual"] is not None:  # the interface a residual policy needs is its baseline's
             meta["env_kwargs"] = {**meta["env_kwargs"], **{k: v for k, v in meta["residual"]["baseline"].items()
                                                            if k not in ("rho_a", "rho_phi")}}
+        earlier_s = 0.0  # a resumed run adds the time the run before it took (to its last checkpoint, if killed)
+        if saved_state is not None:
+            earlier_s = float(saved_state["wall_s"])
+        elif resume and (run / "metadata.json").is_file():
+            earlier_s = json.loads((run / "metadata.json").read_text()).get("wall_s", 0.0)
         wall = time.perf_counter()
+        checkpoints.run_state = lambda cb: {"steps": int(cb.num_timesteps), "resumed_at": resumed_at,
+                                            "wall_s": round(time.perf_counter() - wall + earlier_s, 1),
+                                            "random": random_streams(cb.training_env)}
         interrupted = False
         # Ctrl-C (SIGINT) saves: also where the shell that started us ignores it (a background job of a script).
         # Only the main thread may set a handler (a Ray worker runs tasks in another).
@@ -401,11 +508,11 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
         finally:
             if previous_handler is not None:  # the caller's handling of Ctrl-C, as it was
                 signal.signal(signal.SIGINT, previous_handler)
-        earlier_s = 0.0  # a resumed run adds the time the run before it took
-        if resume and (run / "metadata.json").is_file():
-            earlier_s = json.loads((run / "metadata.json").read_text()).get("wall_s", 0.0)
         meta["wall_s"] = round(time.perf_counter() - wall + earlier_s, 1)
         meta["interrupted"] = interrupted
+        meta["resumed_at"] = resumed_at  # the steps at which it was resumed, and the time it had taken before
+        meta["earlier_wall_s"] = round(earlier_s, 1)
+        meta["world_seeds"] = [10 * seed + i for i in range(n_envs)]
         save_result(model, run, meta)
     finally:
         if model is not None and getattr(model, "_logger", None) is not None:

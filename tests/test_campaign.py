@@ -63,6 +63,16 @@ def test_the_best_variant_waits_for_every_seed_of_every_variant_and_the_curricul
     assert ("ppo_lstm", 2) in left and ("ppo_stack4", 0) in left
     assert len(left) == 4  # the screen's four; the curriculum's wait for them
     assert "| tqc | 0, 1, 2 | 0.90 (0.90, 0.90)" in status_markdown(state)
+    # a trial cut short shows how far its newest whole checkpoint got, and its time counts in the compute
+    lstm2 = next(t for t in stage_trials("screen") if t["variant"] == "ppo_lstm" and t["seed"] == 2)
+    checkpoints = store.workdir(trial_id(lstm2)) / "run" / "checkpoints"
+    checkpoints.mkdir(parents=True)
+    for steps, wall in ((300_000, 1500.0), (400_000, 2000.0)):
+        (checkpoints / f"rl_model_run_{steps}_steps.json").write_text(json.dumps({"wall_s": wall}))
+    (checkpoints / "rl_model_300000_steps.zip").write_text("x")  # 400k's .zip not written yet: 300k is the newest
+    state = status(store)
+    assert state["compute_s"] == 480.0 + 1500.0
+    assert "ppo_lstm seed 2 (under way: 0.30M steps, 25 min)" in status_markdown(state)
     bar = {"scores": {"scheduled rho": {"success": 0.94, "mean_return": 345.3, "validation poles": {"success": 0.93},
                                         "validation pipes": {"success": 0.97}}}, "episodes": 30, "machine": "m"}
     text = status_markdown(state, bar)

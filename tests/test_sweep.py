@@ -358,3 +358,43 @@ def test_a_trial_whose_worker_process_dies_is_submitted_again(tmp_path, no_clust
     assert "worker" in entry["errors"][0]["error"].lower(), entry["errors"][0]["error"]
     with pytest.raises(SweepError, match="serial"):
         run_sweep([trial], tmp_path / "serial", backend="serial", progress=False, log=lambda _: None)
+
+
+# ------------------------------------------------------------------------------------- resumable trials
+def test_a_resumable_trial_goes_on_from_the_checkpoint_a_cut_sitting_left_and_its_folder_goes_once_stored(tmp_path):
+    """A training cut short in the store's ``partial/<id>/run`` (here: a shorter training into it, as a sitting
+    that ended would leave it) is carried on by the next resumable sweep, which counts its earlier time, and
+    removes the folder once the trial's entry is saved; the store reports it while it is under way."""
+    from snake_gym.training import train
+
+    (config,) = training_trials(["ppo"], ["PoleClimb-v2"], [3], **TINY)
+    tid, store = trial_id(config), TrialStore(tmp_path)
+    run = store.workdir(tid) / "run"
+    train(config["env_id"], "ppo", config["hp"], run, total_steps=256, seed=3, vec_env="thread", num_threads=1,
+          eval_freq=10 ** 6, checkpoint_freq=config["steps"] // 10, keep_checkpoints=1, progress=False)
+    under_way = store.partial()
+    assert list(under_way) == [tid] and under_way[tid]["steps"] == 500 and under_way[tid]["wall_s"] > 0
+    lines = []
+    result = run_sweep([config], tmp_path, backend="serial", progress=False, resumable=True, log=lines.append)
+    entry = result["entries"][tid]
+    assert entry["status"] == "done" and entry["training"]["resumed_at"] == [500]
+    assert entry["training"]["earlier_wall_s"] == under_way[tid]["wall_s"]
+    assert entry["wall_s"] > entry["training"]["earlier_wall_s"] and entry["training"]["steps"] >= 512
+    assert not store.workdir(tid).exists() and store.partial() == {}
+    LearnedPolicy(tmp_path / "models" / tid)
+
+
+def test_resumable_trials_are_refused_on_ray_and_an_off_policy_checkpoint_without_its_buffer_starts_again(
+        tmp_path, capsys):
+    from snake_gym.sweep.trials import _resume_point
+
+    (config,) = training_trials(["ppo"], ["PoleClimb-v2"], [0], **TINY)
+    with pytest.raises(SweepError, match="serial"):
+        run_sweep([config], tmp_path, backend="ray", resumable=True, progress=False)
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    (run / "checkpoints" / "rl_model_100_steps.zip").write_text("x")
+    assert _resume_point(config, run) == "latest"
+    assert _resume_point({**config, "algo": "tqc"}, run) is None and not run.exists()
+    assert "no replay buffer" in capsys.readouterr().out
+    assert _resume_point(config, run) is None  # nothing to go on from

@@ -330,3 +330,77 @@ def test_every_residual_entry_is_made_with_its_baseline_s_references():
                         assert hp["env_kwargs"][key] == value, (env_id, key)
                 checked += 1
     assert checked >= 9
+
+
+def _tiny_hp():
+    hp = train.load_hyperparams(train.default_hyperparams("ppo"), "SnakeGym/PoleClimb-v2")
+    return {**hp, "n_steps": 128}
+
+
+def _recording_resets(monkeypatch):
+    """Each first reset of a ThreadVecEnv: the seeds it is given, and each world's generator state before it."""
+    from snake_gym.sb3 import ThreadVecEnv
+
+    seen, reset = [], ThreadVecEnv.reset
+
+    def recorded(self):
+        seen.append((list(self._seeds), [g.bit_generator.state for g in self.venv.np_random]))
+        return reset(self)
+
+    monkeypatch.setattr(ThreadVecEnv, "reset", recorded)
+    return seen
+
+
+def test_the_training_worlds_are_seeded_ten_times_the_seed_plus_their_index_not_sb3s_seed_plus_index(
+        tmp_path, monkeypatch):
+    """SB3's model seeds its environment with ``seed + i`` when it is built; ``train`` seeds the worlds again
+    with ``10 * seed + i``, so that training seeds 1 and 2 share no world's stream."""
+    seen = _recording_resets(monkeypatch)
+    meta = train.train("SnakeGym/PoleClimb-v2", "ppo", _tiny_hp(), tmp_path / "run", total_steps=256, seed=1,
+                       n_envs=2, vec_env="thread", num_threads=1, eval_freq=10 ** 6, progress=False)
+    assert seen[0][0] == [10, 11] == meta["world_seeds"]
+    with pytest.raises(ValueError, match="n_envs"):
+        train.train("SnakeGym/PoleClimb-v2", "ppo", _tiny_hp(), tmp_path / "other", total_steps=256, seed=1,
+                    n_envs=11, progress=False)
+
+
+def test_a_resumed_run_goes_on_with_the_random_streams_clock_and_checkpoints_it_saved(tmp_path, monkeypatch):
+    """With one checkpoint kept, only the newest is left; beside it, the run's state: its steps, its clock and
+    every stream.  Resumed from it, the worlds reset unseeded from the saved generator states, and the
+    metadata records the resume and counts the earlier time."""
+    run, hp = tmp_path / "run", _tiny_hp()
+    train.train("SnakeGym/PoleClimb-v2", "ppo", hp, run, total_steps=256, seed=2, n_envs=2, vec_env="thread",
+                num_threads=1, eval_freq=10 ** 6, checkpoint_freq=64, keep_checkpoints=1, progress=False)
+    names = sorted(p.name for p in (run / "checkpoints").iterdir())
+    assert names == ["rl_model_256_steps.zip", "rl_model_run_256_steps.json", "rl_model_vecnormalize_256_steps.pkl"]
+    saved = json.loads((run / "checkpoints" / "rl_model_run_256_steps.json").read_text())
+    assert saved["steps"] == 256 and saved["resumed_at"] == [] and saved["wall_s"] > 0
+    assert set(saved["random"]) == {"worlds", "numpy", "python", "torch"} and len(saved["random"]["worlds"]) == 2
+    seen = _recording_resets(monkeypatch)
+    meta = train.train("SnakeGym/PoleClimb-v2", "ppo", hp, run, total_steps=512, seed=2, n_envs=2,
+                       vec_env="thread", num_threads=1, eval_freq=10 ** 6, checkpoint_freq=64, keep_checkpoints=1,
+                       resume="latest", progress=False)
+    seeds, states = seen[0]
+    assert seeds == [None, None] and states == saved["random"]["worlds"]
+    assert states != [json.loads(json.dumps(np.random.default_rng(s).bit_generator.state)) for s in (20, 21)]
+    assert meta["resumed_at"] == [256] and meta["earlier_wall_s"] == saved["wall_s"] < meta["wall_s"]
+    again = json.loads((run / "checkpoints" / "rl_model_run_512_steps.json").read_text())
+    assert again["resumed_at"] == [256] and again["wall_s"] > saved["wall_s"]
+    assert not (run / "checkpoints" / "rl_model_256_steps.zip").exists()
+
+
+def test_pruning_keeps_the_newest_whole_checkpoints_and_leaves_one_being_written(tmp_path):
+    for steps in (100, 200, 300):
+        for name in ("rl_model_{}_steps.zip", "rl_model_vecnormalize_{}_steps.pkl", "rl_model_run_{}_steps.json",
+                     "rl_model_replay_buffer_{}_steps.pkl", "rl_model_curriculum_{}_steps.json"):
+            (tmp_path / name.format(steps)).write_text("x")
+    (tmp_path / "rl_model_vecnormalize_400_steps.pkl").write_text("x")  # a checkpoint being written: no .zip yet
+    (tmp_path / "notes.txt").write_text("x")
+    gone = train.prune_checkpoints(tmp_path, 2)
+    assert sorted(p.name for p in gone) == sorted(p.name for p in gone if "_100_" in p.name) and len(gone) == 5
+    left = sorted(p.name for p in tmp_path.iterdir())
+    assert "rl_model_vecnormalize_400_steps.pkl" in left and "notes.txt" in left
+    assert not [n for n in left if "_100_" in n] and len([n for n in left if "_200_" in n]) == 5
+    assert train.prune_checkpoints(tmp_path, 2) == []
+    with pytest.raises(ValueError, match="keep"):
+        train.prune_checkpoints(tmp_path, 0)

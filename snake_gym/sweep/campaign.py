@@ -23,7 +23,15 @@ resume across sittings (``scripts/campaign.py`` is the command line; the store i
 Every trial is evaluated on the family's validation split, its poles and pipes apart, 30 validation seeds each
 (``eval_split="validation"``; :data:`snake_gym.comparison.validation.VALIDATION_TASKS`): nothing here reads an
 evaluation seed.  The trials run seed by seed (every variant's seed 0 first), so that a sitting that ends
-early leaves comparable variants.  :func:`status` is what ran, what is left and the compute so far.
+early leaves comparable variants; a trial cut short goes on from its newest checkpoint (every 100k steps) at
+the next sitting (``resumable`` trials, :func:`snake_gym.sweep.run_sweep`).  :func:`status` is what ran, what
+is left (and how far a trial under way got) and the compute so far.
+
+The trials finished before the worlds were seeded ``10 * seed + i`` (2026-12-24; SB3 seeds the model's
+environment with the model's seed, over the seeds :func:`snake_gym.training.train` had given them) trained on
+worlds seeded ``seed + i``: training seeds 0, 1 and 2 then had 7 of their 8 worlds' streams in common
+(shifted by one world).  Those are the screen's first seven trials (PPO's three, PPO on stacked frames' three,
+TQC's first); each later trial records its ``world_seeds`` in its training metadata.
 """
 
 from __future__ import annotations
@@ -275,9 +283,14 @@ def status(store: TrialStore, stages=STAGES) -> dict:
         except ValueError as err:
             left.append({"stage": stage, "waiting": str(err)})
             continue
-        left += [{"stage": stage, "variant": t["variant"], "seed": t["seed"]} for t in trials
+        left += [{"stage": stage, "variant": t["variant"], "seed": t["seed"], "id": trial_id(t)} for t in trials
                  if trial_id(t) not in stored]
+    under_way = store.partial()
+    for item in left:  # a trial cut short shows how far it got (its newest checkpoint)
+        if item.get("id") in under_way:
+            item["partial"] = under_way[item["id"]]
     wall = sum(sum(v["wall_s"]) for v in variants.values())
+    wall += sum(x["partial"]["wall_s"] for x in left if "partial" in x)
     return {"variants": variants, "left": left, "trials_done": sum(len(v["seeds"]) for v in variants.values()),
             "compute_s": round(wall, 1), "best_screened": best_variant(store),
             "best_on_policy": best_variant(store, on_policy=True), "best_tuned": best_tuned(store)}
@@ -318,7 +331,11 @@ def status_markdown(state: dict, references: dict | None = None) -> str:
                      f"{', '.join(f'{r:.1f}' for r in v['validation_return'])} | "
                      f"{', '.join(f'{s / 1e6:.2f}M' for s in v['steps'])} | "
                      f"{', '.join(f'{w / 60:.0f} min' for w in v['wall_s'])} |")
-    left = [f"{x['variant']} seed {x['seed']}" if "variant" in x else f"{x['stage']}: {x['waiting']}"
+    def under_way(x):
+        p = x.get("partial")
+        return f" (under way: {p['steps'] / 1e6:.2f}M steps, {p['wall_s'] / 60:.0f} min)" if p else ""
+
+    left = [f"{x['variant']} seed {x['seed']}{under_way(x)}" if "variant" in x else f"{x['stage']}: {x['waiting']}"
             for x in state["left"]]
     lines += ["", f"Trials done: {state['trials_done']}; compute so far {state['compute_s'] / 3600:.1f} h.  "
               f"Left: {'; '.join(left) if left else 'nothing'}."]

@@ -17,7 +17,8 @@ from snake_gym.sweep.trials import SweepError, trial_id
 def run_sweep(trials: list[dict], out, *, backend: str = "ray", address: str | None = None,
               num_cpus: int | None = None, cpus_per_trial: int = 1, gpus_per_trial: float = 0, retries: int = 2,
               ship_code: bool = False, runtime_env: dict | None = None, restart: bool = False,
-              keep_other_code: bool = False, progress: bool = True, meta: dict | None = None, log=None) -> dict:
+              keep_other_code: bool = False, progress: bool = True, meta: dict | None = None, log=None,
+              resumable: bool = False) -> dict:
     """Run the ``trials`` that ``out`` has not finished, keep each result there as it comes in, then write
     the merged tables and plots (module docstring).  Returns ``{"entries": {id: stored entry}, "ran": [ids],
     "skipped": [ids], "failed": [ids], "wall_s": s}``.
@@ -39,6 +40,11 @@ def run_sweep(trials: list[dict], out, *, backend: str = "ray", address: str | N
             ``trials.csv`` shows, and the report counts them; without it such trials are refused.
         meta: what to record of the sweep in ``summary.json`` (the command line).
         log: where the progress lines go (default: stderr, above the progress bar).
+        resumable: train each training trial in the store's ``partial/<id>/`` with checkpoints, going on from
+            the newest one a trial cut short left there (:func:`~snake_gym.sweep.trials.run_trial`), and remove
+            that folder once the trial's entry is saved; ``backend="serial"`` only.  A campaign longer than a
+            sitting commits ``partial/`` between sittings (its checkpoints are small, but for an off-policy
+            learner's replay buffer, which stays on the machine: without it such a trial starts again).
 
     Raises:
         SweepError: no trials, repeated trials, an unknown backend, stored trials of other code, or Ray
@@ -56,6 +62,8 @@ def run_sweep(trials: list[dict], out, *, backend: str = "ray", address: str | N
         raise SweepError(f"backend must be 'ray' or 'serial', got {backend!r}")
     if retries < 0 or cpus_per_trial < 1 or gpus_per_trial < 0:
         raise SweepError("retries and gpus_per_trial must be >= 0, cpus_per_trial >= 1")
+    if resumable and backend != "serial":
+        raise SweepError("resumable trials run with backend='serial' only (their work folders are the driver's)")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     store = TrialStore(out)
@@ -111,8 +119,9 @@ def run_sweep(trials: list[dict], out, *, backend: str = "ray", address: str | N
         bar = tqdm(total=len(todo), unit="trial", file=sys.stderr, disable=None if progress else True,
                    desc="trials", dynamic_ncols=True)
         try:
+            workdir = (lambda tid: store.workdir(tid)) if resumable else (lambda tid: None)
             for tid, config in todo:
-                runner.submit((tid, 1), config, 1)
+                runner.submit((tid, 1), config, 1, workdir(tid))
             while True:
                 finished = runner.wait()
                 if not finished and not runner.running():
@@ -120,6 +129,7 @@ def run_sweep(trials: list[dict], out, *, backend: str = "ray", address: str | N
                 for (tid, attempt), result, error in finished:
                     if error is None:
                         entry = store.save(tid, configs[tid], "done", attempt, errors[tid], result)
+                        store.discard_partial(tid)  # the entry holds the result now
                         entries[tid] = entry
                         ran.append(tid)
                         bar.update(1)
@@ -130,7 +140,7 @@ def run_sweep(trials: list[dict], out, *, backend: str = "ray", address: str | N
                         errors[tid].append({"attempt": attempt, "error": error})
                         if attempt <= retries:
                             say(f"failed {tid} (attempt {attempt}), retrying: {error.splitlines()[0]}")
-                            runner.submit((tid, attempt + 1), configs[tid], attempt + 1)
+                            runner.submit((tid, attempt + 1), configs[tid], attempt + 1, workdir(tid))
                         else:
                             entries[tid] = store.save(tid, configs[tid], "failed", attempt, errors[tid], None)
                             failed.append(tid)

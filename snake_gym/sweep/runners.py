@@ -30,24 +30,25 @@ class SerialRunner:
     def __init__(self, cpus_per_trial: int, gpus_per_trial: float):
         self.cpus, self.gpus, self.queue = cpus_per_trial, gpus_per_trial, []
 
-    def submit(self, key, config: dict, attempt: int) -> None:
-        """Queue trial ``key`` (attempt ``attempt``) to run at a later :meth:`wait`.
+    def submit(self, key, config: dict, attempt: int, workdir=None) -> None:
+        """Queue trial ``key`` (attempt ``attempt``) to run at a later :meth:`wait`, in ``workdir`` where given
+        (:func:`~snake_gym.sweep.trials.run_trial`: resumable).
 
         Raises:
             SweepError: ``config`` asks for ``crash_attempts``, which would end this process.
         """
         if config.get("crash_attempts"):
             raise SweepError("crash_attempts would end this process: it tests Ray's workers, not backend='serial'")
-        self.queue.append((key, config, attempt))
+        self.queue.append((key, config, attempt, workdir))
 
     def wait(self):
         """Run the next submitted trial and return it, so that the driver keeps each result before the next
         trial starts (an interrupted serial sweep loses only the trial it was running)."""
         if not self.queue:
             return []
-        key, config, attempt = self.queue.pop(0)
+        key, config, attempt, workdir = self.queue.pop(0)
         try:
-            return [(key, run_trial(config, attempt, self.cpus, self.gpus), None)]
+            return [(key, run_trial(config, attempt, self.cpus, self.gpus, workdir), None)]
         except Exception as err:  # a failing trial is the sweep's to report, not to stop at
             return [(key, None, _error_text(err))]
 
@@ -97,8 +98,15 @@ class RayRunner:
         self.cpus, self.gpus = cpus_per_trial, gpus_per_trial
         self.pending: dict = {}
 
-    def submit(self, key, config: dict, attempt: int) -> None:
-        """Start trial ``key`` (attempt ``attempt``) as a Ray task with the per-trial CPUs and GPUs."""
+    def submit(self, key, config: dict, attempt: int, workdir=None) -> None:
+        """Start trial ``key`` (attempt ``attempt``) as a Ray task with the per-trial CPUs and GPUs.
+
+        Raises:
+            SweepError: a ``workdir`` (resumable trials keep their checkpoints on the driver's machine, which
+                a task on another node cannot reach).
+        """
+        if workdir is not None:
+            raise SweepError("resumable trials run with backend='serial' only (their work folders are the driver's)")
         self.pending[self.remote.remote(config, attempt, self.cpus, self.gpus)] = key
 
     def wait(self):

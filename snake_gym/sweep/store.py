@@ -1,4 +1,5 @@
-"""The output folder's record of finished trials: a sweep resumes from it."""
+"""The output folder's record of finished trials: a sweep resumes from it (and, for resumable trials, the
+work folders of those under way, ``partial/``)."""
 
 from __future__ import annotations
 
@@ -30,6 +31,34 @@ class TrialStore:
     def __init__(self, out):
         self.out = Path(out)
         self.trials_dir, self.models_dir = self.out / "trials", self.out / "models"
+        #: Resumable trials under way: ``partial/<id>/`` (:func:`~snake_gym.sweep.trials.run_trial`'s workdir).
+        self.partial_dir = self.out / "partial"
+
+    def workdir(self, tid: str) -> Path:
+        """Where trial ``tid`` trains resumably until it is done: ``partial/<tid>``."""
+        return self.partial_dir / tid
+
+    def discard_partial(self, tid: str) -> None:
+        """Remove trial ``tid``'s work folder (once its entry is saved: its result is then the entry's)."""
+        shutil.rmtree(self.workdir(tid), ignore_errors=True)
+
+    def partial(self) -> dict[str, dict]:
+        """The resumable trials under way: ``{id: {"steps", "wall_s"}}``, the newest checkpoint's steps and the
+        training time up to it (0 and 0.0 for a folder without a checkpoint yet)."""
+        import re
+
+        out = {}
+        for folder in sorted(p for p in self.partial_dir.glob("*") if p.is_dir()):
+            steps, wall = 0, 0.0
+            for f in (folder / "run" / "checkpoints").glob("rl_model_run_*_steps.json"):
+                m = re.fullmatch(r"rl_model_run_(\d+)_steps\.json", f.name)
+                if m and int(m.group(1)) > steps and f.with_name(f"rl_model_{m.group(1)}_steps.zip").is_file():
+                    try:
+                        steps, wall = int(m.group(1)), float(json.loads(f.read_text())["wall_s"])
+                    except (OSError, ValueError, KeyError):
+                        continue
+            out[folder.name] = {"steps": steps, "wall_s": wall}
+        return out
 
     def path(self, tid: str) -> Path:
         """The entry file of trial ``tid``: ``trials/<tid>.json``."""
@@ -69,8 +98,8 @@ class TrialStore:
         return entry
 
     def clear(self) -> None:
-        """Delete every stored trial: the ``trials/`` and ``models/`` folders."""
-        for folder in (self.trials_dir, self.models_dir):
+        """Delete every stored trial: the ``trials/``, ``models/`` and ``partial/`` folders."""
+        for folder in (self.trials_dir, self.models_dir, self.partial_dir):
             shutil.rmtree(folder, ignore_errors=True)
 
 

@@ -263,10 +263,21 @@ def _training_label(config: dict) -> str:
 
 
 # ---------------------------------------------------------------------------------------------- running one
-def run_trial(config: dict, attempt: int = 1, cpus: int = 1, gpus: float = 0) -> dict:
+#: A resumable training trial saves a checkpoint this many times in its run (every tenth of its steps).
+RESUMABLE_CHECKPOINTS = 10
+
+
+def run_trial(config: dict, attempt: int = 1, cpus: int = 1, gpus: float = 0, workdir=None) -> dict:
     """Run one trial where this is called (a Ray worker, or the driver) and return its result: the episode
     records, a training trial's model files (as bytes, to travel back to the driver) and metadata, the host,
     the wall time and the code digest.
+
+    ``workdir``: a folder of this machine kept between calls (a store's ``partial/<id>``, :class:`TrialStore
+    <snake_gym.sweep.store.TrialStore>`), where a training trial trains instead of in a temporary folder,
+    with a checkpoint every tenth of its steps (the newest kept), and from whose newest checkpoint it goes on
+    when it finds one (:func:`snake_gym.training.train`'s ``resume``): a trial cut short (the sitting ended,
+    the machine went down) loses at most a tenth of its training.  Its wall time then counts the earlier
+    sittings' training up to the checkpoint.  Other kinds ignore it.
 
     Raises:
         InjectedFailure: the configuration asks this attempt to fail (``fail_attempts``).
@@ -285,28 +296,64 @@ def run_trial(config: dict, attempt: int = 1, cpus: int = 1, gpus: float = 0) ->
 
     result = {"host": socket.gethostname(), "pid": os.getpid(), "code": code_digest(), "stack": stack(),
               "package": str(Path(snake_gym.__file__).parent), "files": {}, "training": None}
-    results = kind_of(config).run(config, task, result, cpus, gpus)
+    results = kind_of(config).run(config, task, result, cpus, gpus, workdir)
     result["records"] = [r.record for r in results]
-    result["wall_s"] = round(time.perf_counter() - start, 2)
+    result["wall_s"] = round(time.perf_counter() - start + result.pop("earlier_s", 0.0), 2)
     return result
 
 
-def _run_training(config: dict, task, result: dict, cpus: int, gpus: float) -> list:
-    """Train, then evaluate the final model on the evaluation seeds (or the validation split's parts on the
-    validation seeds, with their figures in ``result["validation"]``); the model's files go into ``result``."""
+def _resume_point(config: dict, run: Path) -> str | None:
+    """``"latest"`` where ``run`` holds a checkpoint a training trial can go on from, else None (none, or an
+    off-policy learner's without its replay buffer, which a committed store leaves out: that trial starts
+    again, its old files removed)."""
+    import shutil
+
+    from snake_gym.algorithms import algorithm_class
+    from snake_gym.training import TrainingError, latest_checkpoint
+
+    try:
+        checkpoint = latest_checkpoint(run)
+    except TrainingError:
+        return None
+    from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+
+    buffer = checkpoint.with_name(checkpoint.name.replace("rl_model_", "rl_model_replay_buffer_").replace(".zip", ".pkl"))
+    if issubclass(algorithm_class(config["algo"]), OffPolicyAlgorithm) and not buffer.is_file():
+        print(f"{trial_id(config)}: {checkpoint.name} has no replay buffer beside it; starting again", flush=True)
+        shutil.rmtree(run)
+        return None
+    return "latest"
+
+
+def _run_training(config: dict, task, result: dict, cpus: int, gpus: float, workdir=None) -> list:
+    """Train (in ``workdir``, resumably, where given: :func:`run_trial`), then evaluate the final model on the
+    evaluation seeds (or the validation split's parts on the validation seeds, with their figures in
+    ``result["validation"]``); the model's files go into ``result``."""
+    import contextlib
+
     from snake_gym.evaluation import evaluate, evaluation_seeds, validation_seeds
     from snake_gym.learned import LearnedPolicy
     from snake_gym.training import SHIPPED_FILES, train
 
-    with tempfile.TemporaryDirectory(prefix="snake_gym_trial_") as folder:
-        run = Path(folder)
+    if workdir is None:
+        place = tempfile.TemporaryDirectory(prefix="snake_gym_trial_")
+    else:
+        Path(workdir).mkdir(parents=True, exist_ok=True)
+        place = contextlib.nullcontext(str(workdir))
+    with place as folder:
+        run = Path(folder) / ("run" if workdir is not None else "")
+        resume = _resume_point(config, run) if workdir is not None else None
+        every = max(config["steps"] // RESUMABLE_CHECKPOINTS, 1) if workdir is not None else config["steps"]
         meta = train(config["env_id"], config["algo"], config["hp"], run, total_steps=config["steps"],
                      seed=config["seed"], n_envs=config.get("n_envs"),
                      vec_env="thread", num_threads=max(int(cpus), 1), eval_freq=config["eval_freq"],
-                     checkpoint_freq=config["steps"], command=f"snake_gym.sweep trial {trial_id(config)}",
-                     conf_name=config.get("conf"), progress=False, device="cuda" if gpus else "cpu")
+                     checkpoint_freq=every, command=f"snake_gym.sweep trial {trial_id(config)}",
+                     conf_name=config.get("conf"), progress=False, device="cuda" if gpus else "cpu",
+                     resume=resume, keep_checkpoints=1 if workdir is not None else None)
         if meta["interrupted"]:  # Ctrl-C reached the training: not a result, and not a failure either
             raise KeyboardInterrupt(f"{trial_id(config)} interrupted at {meta['steps']} steps")
+        if resume is not None:  # the earlier sittings' training, up to the checkpoint, counts in the trial's time
+            result["earlier_s"] = float(meta["earlier_wall_s"])
         policy = LearnedPolicy(run)
         if config.get("eval_split", "evaluation") == "validation":
             from snake_gym.comparison.validation import VALIDATION_TASKS, run_scores
@@ -325,7 +372,7 @@ def _run_training(config: dict, task, result: dict, cpus: int, gpus: float) -> l
     return results
 
 
-def _run_grid_point(config: dict, task, result: dict, cpus: int, gpus: float) -> list:
+def _run_grid_point(config: dict, task, result: dict, cpus: int, gpus: float, workdir=None) -> list:
     """A fixed-offset grid point on the tuning seeds."""
     from baselines import FixedOffsets
     from snake_gym.evaluation import evaluate
@@ -334,7 +381,7 @@ def _run_grid_point(config: dict, task, result: dict, cpus: int, gpus: float) ->
     return evaluate({"grid": policy}, [task], config["seeds"])
 
 
-def _run_baseline(config: dict, task, result: dict, cpus: int, gpus: float) -> list:
+def _run_baseline(config: dict, task, result: dict, cpus: int, gpus: float, workdir=None) -> list:
     """A named baseline on the evaluation seeds."""
     from snake_gym.evaluation import evaluate, evaluation_seeds
 
@@ -345,7 +392,7 @@ def _run_baseline(config: dict, task, result: dict, cpus: int, gpus: float) -> l
 @dataclass(frozen=True)
 class TrialKind:
     """What a kind of trial is: how its name begins (``head(config, task)``), the policy it belongs to in the
-    tables (``label``; ``""`` for none), how it runs (``run(config, task, result, cpus, gpus)``, the
+    tables (``label``; ``""`` for none), how it runs (``run(config, task, result, cpus, gpus, workdir)``, the
     evaluation's results; it may add files and metadata to ``result``), and its own columns of
     ``trials.csv`` (``row(config)``).  ``policy``: its episodes are a policy's cells in the tables (the grid's
     go to ``fixed_offsets.json`` instead)."""
