@@ -8,7 +8,8 @@
 The stages, their variants and their rules are :mod:`snake_gym.sweep.campaign`'s.  ``run`` runs the stage's
 trials that the store has not finished, one after another in this process on every core (a trial: one
 training of 1M steps, then its validation episodes), seed by seed; ``--max-trials`` stops after that many (a
-sitting's share).  A trial trains in the store's ``partial/<id>/`` with a checkpoint every 100k steps, and one
+sitting's share).  A trial trains in the store's ``partial/<id>/`` with a checkpoint every tenth of its steps
+(100k for 1M), and one
 cut short (the sitting ended) goes on from its newest checkpoint at the next ``run`` (``run_sweep``'s
 ``resumable``); the finished ones are kept in the store (``trials/*.json`` and ``models/``).  All of it is
 small: commit ``trials/``, ``models/`` and ``partial/`` between sittings (``.gitignore`` leaves out an

@@ -99,6 +99,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if not args.algo and not args.grid and not args.baselines:
         parser.error("nothing to sweep: give --algo, --grid, --baselines or a mix")
+    if args.resumable and not args.serial:
+        parser.error("--resumable needs --serial (a trial's checkpoints stay on this machine)")
     try:
         overrides = parse_hp(args.hp)
         trials = []

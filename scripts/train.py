@@ -27,7 +27,11 @@ What a run does, all of it under ``--run`` (default ``runs/<algo>_<task>_seed<se
 * ``--resume CHECKPOINT.zip`` (or ``--resume latest``, the run's newest) carries on from a checkpoint (its
   VecNormalize statistics too) with its step count, up to the same total, keeping the learning curve up to
   the checkpoint and the earlier CSV log (``logs/progress_until_<steps>.csv``); a run killed outright
-  (``kill -9``, a lost machine) loses only the steps since its last checkpoint;
+  (``kill -9``, a lost machine) loses only the steps since its last checkpoint.  Beside each checkpoint,
+  ``rl_model_run_<steps>_steps.json`` keeps the run's clock, the steps and code of each part of it and
+  every random stream (the worlds', the evaluation worlds', numpy's, Python's, torch's), so a resumed run
+  counts the earlier time and draws on where the checkpoint left off (``metadata.json``: ``resumed_at``,
+  ``segments``, ``earlier_wall_s``); the episodes under way at the checkpoint are not finished;
 * every file is written to a temporary name and renamed into place (:mod:`snake_gym.atomic_files`), so a
   kill at any moment leaves no torn checkpoint, model or log of evaluations;
 * ``--ship models/NAME`` copies the result into the project's model folder, where

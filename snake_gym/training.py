@@ -225,7 +225,7 @@ def callbacks_saving_atomically():
                 with replacing(self._checkpoint_path(extension="zip")) as tmp:
                     self.model.save(tmp)
                 if self.keep_last is not None:
-                    prune_checkpoints(Path(self.save_path), self.keep_last)
+                    prune_checkpoints(Path(self.save_path), self.keep_last, newest=self.num_timesteps)
             return True
 
     class Evaluation(EvalCallback):
@@ -248,67 +248,93 @@ def callbacks_saving_atomically():
     return Checkpoints, Evaluation
 
 
-_CHECKPOINT_FILE = re.compile(r"rl_model_(?:[a-z_]+_)?(\d+)_steps\.\w+")
+_CHECKPOINT_FILE = re.compile(r"rl_model_(?:[A-Za-z0-9_]+_)?(\d+)_steps\.\w+")
 
 
-def prune_checkpoints(folder: Path, keep: int) -> list[Path]:
+def prune_checkpoints(folder: Path, keep: int, newest: int | None = None) -> list[Path]:
     """Delete the files of every checkpoint in ``folder`` but the newest ``keep`` whole ones (a whole one has
-    its ``.zip``, written last); returns what was deleted.  Files of a checkpoint newer than the newest whole
-    one (being written) are left alone."""
+    its ``.zip``, written last) up to ``newest`` steps (default: any), and the temporary files a killed writer
+    left (``.rl_model_*.tmp-*``); returns what was deleted.  Files of a checkpoint past ``newest`` (of a run
+    this one was resumed before: not this run's to judge) or newer than the newest whole one (being written)
+    are left alone.  Call it between writes: a temporary file is taken for a dead writer's."""
     if keep < 1:
         raise ValueError(f"keep must be >= 1, got {keep!r}")
     whole = sorted(int(m.group(1)) for p in folder.glob("rl_model_*_steps.zip")
                    if (m := re.fullmatch(r"rl_model_(\d+)_steps\.zip", p.name)))
-    if len(whole) <= keep:
-        return []
-    oldest_kept = whole[-keep]
-    gone = [p for p in sorted(folder.iterdir())
-            if (m := _CHECKPOINT_FILE.fullmatch(p.name)) and int(m.group(1)) < oldest_kept]
+    whole = [n for n in whole if newest is None or n <= newest]
+    gone = [p for p in sorted(folder.glob(".rl_model_*")) if ".tmp-" in p.name]
+    if len(whole) > keep:
+        oldest_kept = whole[-keep]
+        gone += [p for p in sorted(folder.iterdir())
+                 if (m := _CHECKPOINT_FILE.fullmatch(p.name)) and int(m.group(1)) < oldest_kept]
     for p in gone:
         p.unlink(missing_ok=True)
     return gone
 
 
-def random_streams(vec) -> dict:
+def _generator(state: dict) -> np.random.Generator:
+    generator = np.random.Generator(getattr(np.random, state["bit_generator"])())
+    generator.bit_generator.state = state
+    return generator
+
+
+def random_streams(vec, eval_vec=None, model=None) -> dict:
     """The random streams a training draws from, as JSON: each training world's ``np_random`` (its contexts,
-    start phases and noise), and the global generators SB3 and torch use (numpy's, Python's, torch's CPU one:
-    the policy's action noise, the minibatches' order).  :func:`restore_random_streams` sets them back."""
+    start phases and noise), the evaluation worlds' (``eval_vec``), the model's action space's (an off-policy
+    learner's first random actions), and the global generators SB3 and torch use (numpy's, Python's, torch's
+    CPU one and its CUDA ones where CUDA is in use: the policy's action noise, the minibatches' order).
+    :func:`restore_random_streams` sets them back."""
     import random
 
     import torch
 
     legacy = np.random.get_state(legacy=False)
     version, internal, gauss = random.getstate()
-    return {"worlds": [g.bit_generator.state for g in vec.get_attr("np_random")],
-            "numpy": {**legacy, "state": {"key": legacy["state"]["key"].tolist(), "pos": int(legacy["state"]["pos"])}},
-            "python": [version, list(internal), gauss], "torch": torch.get_rng_state().tolist()}
+    out = {"worlds": [g.bit_generator.state for g in vec.get_attr("np_random")],
+           "numpy": {**legacy, "state": {"key": legacy["state"]["key"].tolist(), "pos": int(legacy["state"]["pos"])}},
+           "python": [version, list(internal), gauss], "torch": torch.get_rng_state().tolist()}
+    if eval_vec is not None:
+        out["evaluation_worlds"] = [g.bit_generator.state for g in eval_vec.get_attr("np_random")]
+    if model is not None and getattr(model.action_space, "_np_random", None) is not None:
+        out["action_space"] = model.action_space.np_random.bit_generator.state
+    if torch.cuda.is_available() and torch.cuda.is_initialized():
+        out["torch_cuda"] = [s.tolist() for s in torch.cuda.get_rng_state_all()]
+    return out
 
 
-def restore_random_streams(vec, saved: dict) -> None:
-    """Set the streams of :func:`random_streams` back: the worlds' (then reset without a seed, so that their
-    next episodes continue each stream) and the global ones.
+def _restore_worlds(vec, states: list, what: str) -> None:
+    if len(states) != vec.num_envs:
+        raise TrainingError(f"the checkpoint's random streams are of {len(states)} {what}, the run has {vec.num_envs}")
+    for i, state in enumerate(states):
+        vec.set_attr("np_random", _generator(state), indices=[i])
+    vec.unwrapped._reset_seeds()  # the first reset draws from the streams, not from the seeds again
+
+
+def restore_random_streams(vec, saved: dict, eval_vec=None, model=None) -> None:
+    """Set the streams of :func:`random_streams` back: the worlds' (training and, with ``eval_vec``,
+    evaluation: then reset without a seed, so that their next episodes continue each stream), the model's
+    action space's (with ``model``) and the global ones.
 
     Raises:
-        TrainingError: ``saved`` has another number of worlds than ``vec``.
+        TrainingError: ``saved`` has another number of worlds than ``vec`` (or ``eval_vec``).
     """
     import random
 
     import torch
 
-    worlds = saved["worlds"]
-    if len(worlds) != vec.num_envs:
-        raise TrainingError(f"the checkpoint's random streams are of {len(worlds)} worlds, the run has {vec.num_envs}")
-    for i, state in enumerate(worlds):
-        generator = np.random.Generator(getattr(np.random, state["bit_generator"])())
-        generator.bit_generator.state = state
-        vec.set_attr("np_random", generator, indices=[i])
-    vec.unwrapped._reset_seeds()  # the first reset draws from the streams, not from the seeds again
+    _restore_worlds(vec, saved["worlds"], "worlds")
+    if eval_vec is not None and "evaluation_worlds" in saved:
+        _restore_worlds(eval_vec, saved["evaluation_worlds"], "evaluation worlds")
+    if model is not None and "action_space" in saved:
+        model.action_space._np_random = _generator(saved["action_space"])
     legacy = saved["numpy"]
     np.random.set_state({**legacy, "state": {"key": np.asarray(legacy["state"]["key"], dtype=np.uint32),
                                              "pos": legacy["state"]["pos"]}})
     version, internal, gauss = saved["python"]
     random.setstate((version, tuple(internal), gauss))
     torch.set_rng_state(torch.tensor(saved["torch"], dtype=torch.uint8))
+    if "torch_cuda" in saved and torch.cuda.is_available():
+        torch.cuda.set_rng_state_all([torch.tensor(x, dtype=torch.uint8) for x in saved["torch_cuda"]])
 
 
 def latest_checkpoint(run: Path) -> Path:
@@ -444,8 +470,15 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
         # own seeds again, 10 * seed + i, as the module docstring has it.
         env.seed(10 * seed)
         if saved_state is not None:
-            restore_random_streams(env, saved_state["random"])
+            restore_random_streams(env, saved_state["random"], eval_vec=eval_env, model=model)
         resumed_at = [*(saved_state or {}).get("resumed_at", []), int(model.num_timesteps)] if resume else []
+        # The code of each part of the run: where it began, and the package's digest and commit there (a part
+        # before a checkpoint of older code, which kept none: unknown).
+        from snake_gym.evaluation import code_digest
+
+        segments = (saved_state or {}).get("segments") or ([{"steps": 0, "code": "unknown", "commit": "unknown"}]
+                                                            if resume else [])
+        segments = [*segments, {"steps": int(model.num_timesteps), "code": code_digest(), "commit": commit()}]
         formats = ["csv"]
         try:
             import tensorboard  # noqa: F401
@@ -466,6 +499,8 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
             evaluation.evaluations_timesteps = list(old["timesteps"][keep])
             evaluation.evaluations_results = [list(r) for r in old["results"][keep]]
             evaluation.evaluations_length = [list(n) for n in old["ep_lengths"][keep]]
+            if evaluation.evaluations_results:  # best_model.zip stays the best of the whole run
+                evaluation.best_mean_reward = float(max(np.mean(r) for r in evaluation.evaluations_results))
         # The evaluation before the checkpoint: a checkpoint at N steps then implies the evaluation due at N is
         # saved, so a run killed between the two loses neither.
         checkpoints = Checkpoints(max(checkpoint_freq // n_envs, 1), str(run / "checkpoints"), save_vecnormalize=True)
@@ -494,8 +529,9 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
             earlier_s = json.loads((run / "metadata.json").read_text()).get("wall_s", 0.0)
         wall = time.perf_counter()
         checkpoints.run_state = lambda cb: {"steps": int(cb.num_timesteps), "resumed_at": resumed_at,
+                                            "segments": segments,
                                             "wall_s": round(time.perf_counter() - wall + earlier_s, 1),
-                                            "random": random_streams(cb.training_env)}
+                                            "random": random_streams(cb.training_env, eval_env, cb.model)}
         interrupted = False
         # Ctrl-C (SIGINT) saves: also where the shell that started us ignores it (a background job of a script).
         # Only the main thread may set a handler (a Ray worker runs tasks in another).
@@ -511,6 +547,7 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
         meta["wall_s"] = round(time.perf_counter() - wall + earlier_s, 1)
         meta["interrupted"] = interrupted
         meta["resumed_at"] = resumed_at  # the steps at which it was resumed, and the time it had taken before
+        meta["segments"] = segments
         meta["earlier_wall_s"] = round(earlier_s, 1)
         meta["world_seeds"] = [10 * seed + i for i in range(n_envs)]
         save_result(model, run, meta)

@@ -361,6 +361,13 @@ def test_a_trial_whose_worker_process_dies_is_submitted_again(tmp_path, no_clust
 
 
 # ------------------------------------------------------------------------------------- resumable trials
+def cut_short(run):
+    """``run`` as a training killed before its end leaves it: its checkpoints, not its result (a PPO rollout of
+    512 steps reaches the tiny trial's total at once, so the training itself cannot stop short of it)."""
+    for name in ("metadata.json", "model.zip", "vecnormalize.pkl"):
+        (run / name).unlink()
+
+
 def test_a_resumable_trial_goes_on_from_the_checkpoint_a_cut_sitting_left_and_its_folder_goes_once_stored(tmp_path):
     """A training cut short in the store's ``partial/<id>/run`` (here: a shorter training into it, as a sitting
     that ended would leave it) is carried on by the next resumable sweep, which counts its earlier time, and
@@ -372,6 +379,7 @@ def test_a_resumable_trial_goes_on_from_the_checkpoint_a_cut_sitting_left_and_it
     run = store.workdir(tid) / "run"
     train(config["env_id"], "ppo", config["hp"], run, total_steps=256, seed=3, vec_env="thread", num_threads=1,
           eval_freq=10 ** 6, checkpoint_freq=config["steps"] // 10, keep_checkpoints=1, progress=False)
+    cut_short(run)
     under_way = store.partial()
     assert list(under_way) == [tid] and under_way[tid]["steps"] == 500 and under_way[tid]["wall_s"] > 0
     lines = []
@@ -379,9 +387,56 @@ def test_a_resumable_trial_goes_on_from_the_checkpoint_a_cut_sitting_left_and_it
     entry = result["entries"][tid]
     assert entry["status"] == "done" and entry["training"]["resumed_at"] == [500]
     assert entry["training"]["earlier_wall_s"] == under_way[tid]["wall_s"]
-    assert entry["wall_s"] > entry["training"]["earlier_wall_s"] and entry["training"]["steps"] >= 512
+    # the trial's time is this sitting's (training and validation) and the earlier training's
+    assert entry["wall_s"] >= entry["training"]["wall_s"] > entry["training"]["earlier_wall_s"]
+    assert [seg["steps"] for seg in entry["training"]["segments"]] == [0, 500] and entry["training"]["steps"] >= 512
     assert not store.workdir(tid).exists() and store.partial() == {}
     LearnedPolicy(tmp_path / "models" / tid)
+
+
+def test_a_resumable_trial_stopped_in_its_validation_keeps_its_training_and_one_of_other_code_needs_leave(
+        tmp_path):
+    """A work folder whose training finished (its metadata written last, not interrupted) is validated as it
+    is, not trained again from its last checkpoint; one whose checkpoint other code wrote is refused unless
+    the sweep keeps other code, and then records each part's code; a work folder beside a saved entry goes."""
+    import shutil
+
+    from snake_gym.evaluation import code_digest
+    from snake_gym.learned import model_digest
+    from snake_gym.training import train
+
+    (config,) = training_trials(["ppo"], ["PoleClimb-v2"], [4], **TINY)
+    tid, store = trial_id(config), TrialStore(tmp_path / "a")
+    run = store.workdir(tid) / "run"
+    meta = train(config["env_id"], "ppo", config["hp"], run, total_steps=config["steps"], seed=4, vec_env="thread",
+                 num_threads=1, eval_freq=10 ** 6, checkpoint_freq=config["steps"] // 10, keep_checkpoints=1,
+                 progress=False)
+    digest = model_digest(run)
+    entry = run_sweep([config], store.out, backend="serial", progress=False, resumable=True,
+                      log=lambda _: None)["entries"][tid]
+    assert entry["training"]["resumed_at"] == [] and entry["training"]["wall_s"] == meta["wall_s"]
+    assert model_digest(store.models_dir / tid) == digest and entry["wall_s"] >= meta["wall_s"]
+    # a work folder left beside its saved entry (a kill between the two) is removed by the next run
+    shutil.copytree(tmp_path / "a" / "models" / tid, store.workdir(tid) / "run")
+    run_sweep([config], store.out, backend="serial", progress=False, resumable=True, log=lambda _: None)
+    assert not store.workdir(tid).exists()
+
+    other = TrialStore(tmp_path / "b")
+    run = other.workdir(tid) / "run"
+    train(config["env_id"], "ppo", config["hp"], run, total_steps=256, seed=4, vec_env="thread", num_threads=1,
+          eval_freq=10 ** 6, checkpoint_freq=config["steps"] // 10, keep_checkpoints=1, progress=False)
+    cut_short(run)
+    (state_file,) = (run / "checkpoints").glob("rl_model_run_*_steps.json")
+    state = json.loads(state_file.read_text())
+    assert state["segments"] == [{"steps": 0, "code": code_digest(), "commit": state["segments"][0]["commit"]}]
+    state["segments"][0]["code"] = "other"
+    state_file.write_text(json.dumps(state))
+    assert other.partial()[tid]["code"] == "other"
+    with pytest.raises(SweepError, match="other code"):
+        run_sweep([config], other.out, backend="serial", progress=False, resumable=True, log=lambda _: None)
+    entry = run_sweep([config], other.out, backend="serial", progress=False, resumable=True, keep_other_code=True,
+                      log=lambda _: None)["entries"][tid]
+    assert [seg["code"] for seg in entry["training"]["segments"]] == ["other", code_digest()]
 
 
 def test_resumable_trials_are_refused_on_ray_and_an_off_policy_checkpoint_without_its_buffer_starts_again(

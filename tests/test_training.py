@@ -338,13 +338,17 @@ def _tiny_hp():
 
 
 def _recording_resets(monkeypatch):
-    """Each first reset of a ThreadVecEnv: the seeds it is given, and each world's generator state before it."""
+    """Each reset of a ThreadVecEnv: the seeds it is given, each world's generator state before it, and the
+    global numpy and torch generators' states then."""
+    import torch
+
     from snake_gym.sb3 import ThreadVecEnv
 
     seen, reset = [], ThreadVecEnv.reset
 
     def recorded(self):
-        seen.append((list(self._seeds), [g.bit_generator.state for g in self.venv.np_random]))
+        seen.append((list(self._seeds), [g.bit_generator.state for g in self.venv.np_random],
+                     np.random.get_state(legacy=False)["state"]["key"].tolist(), torch.get_rng_state().tolist()))
         return reset(self)
 
     monkeypatch.setattr(ThreadVecEnv, "reset", recorded)
@@ -375,15 +379,20 @@ def test_a_resumed_run_goes_on_with_the_random_streams_clock_and_checkpoints_it_
     assert names == ["rl_model_256_steps.zip", "rl_model_run_256_steps.json", "rl_model_vecnormalize_256_steps.pkl"]
     saved = json.loads((run / "checkpoints" / "rl_model_run_256_steps.json").read_text())
     assert saved["steps"] == 256 and saved["resumed_at"] == [] and saved["wall_s"] > 0
-    assert set(saved["random"]) == {"worlds", "numpy", "python", "torch"} and len(saved["random"]["worlds"]) == 2
+    assert set(saved["random"]) == {"worlds", "evaluation_worlds", "action_space", "numpy", "python", "torch"}
+    assert len(saved["random"]["worlds"]) == 2
     seen = _recording_resets(monkeypatch)
     meta = train.train("SnakeGym/PoleClimb-v2", "ppo", hp, run, total_steps=512, seed=2, n_envs=2,
                        vec_env="thread", num_threads=1, eval_freq=10 ** 6, checkpoint_freq=64, keep_checkpoints=1,
                        resume="latest", progress=False)
-    seeds, states = seen[0]
+    seeds, states, numpy_key, torch_state = seen[0]
     assert seeds == [None, None] and states == saved["random"]["worlds"]
+    # nothing between the restore and the first reset reseeds or draws from the global generators
+    assert numpy_key == saved["random"]["numpy"]["state"]["key"] and torch_state == saved["random"]["torch"]
+    assert len(saved["random"]["evaluation_worlds"]) == 1 and "action_space" in saved["random"]
     assert states != [json.loads(json.dumps(np.random.default_rng(s).bit_generator.state)) for s in (20, 21)]
     assert meta["resumed_at"] == [256] and meta["earlier_wall_s"] == saved["wall_s"] < meta["wall_s"]
+    assert [seg["steps"] for seg in meta["segments"]] == [0, 256]
     again = json.loads((run / "checkpoints" / "rl_model_run_512_steps.json").read_text())
     assert again["resumed_at"] == [256] and again["wall_s"] > saved["wall_s"]
     assert not (run / "checkpoints" / "rl_model_256_steps.zip").exists()
@@ -402,5 +411,16 @@ def test_pruning_keeps_the_newest_whole_checkpoints_and_leaves_one_being_written
     assert "rl_model_vecnormalize_400_steps.pkl" in left and "notes.txt" in left
     assert not [n for n in left if "_100_" in n] and len([n for n in left if "_200_" in n]) == 5
     assert train.prune_checkpoints(tmp_path, 2) == []
+    # a state whose name has digits, and a killed writer's temporary file, go too
+    (tmp_path / "rl_model_plr2_200_steps.json").write_text("x")
+    (tmp_path / ".rl_model_500_steps.zip.tmp-123.zip").write_text("x")
+    gone = train.prune_checkpoints(tmp_path, 1)
+    assert {p.name for p in gone} >= {"rl_model_plr2_200_steps.json", ".rl_model_500_steps.zip.tmp-123.zip"}
+    # resumed from an older checkpoint, a run prunes only up to its own newest: the abandoned run's 300 stays
+    for steps in (100, 150):
+        (tmp_path / f"rl_model_{steps}_steps.zip").write_text("x")
+    gone = train.prune_checkpoints(tmp_path, 1, newest=150)
+    assert [p.name for p in gone] == ["rl_model_100_steps.zip"]
+    assert (tmp_path / "rl_model_150_steps.zip").exists() and (tmp_path / "rl_model_300_steps.zip").exists()
     with pytest.raises(ValueError, match="keep"):
         train.prune_checkpoints(tmp_path, 0)

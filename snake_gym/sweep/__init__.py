@@ -55,7 +55,13 @@ those (their configuration names them: the id is a digest of it) and runs the re
 that failed.  A trial whose code digest differs from the driver's is refused unless ``restart=True``
 discards the folder's trials.  A trial that raises, or whose worker dies (a crash, a lost node), is
 submitted again, up to ``retries`` more times; one that still fails is recorded with its errors and the
-others go on.  A trial killed halfway starts again from its beginning.
+others go on.  A trial killed halfway starts again from its beginning, unless the sweep is ``resumable``
+(``backend="serial"``): a training trial then trains in ``partial/<id>/run`` with a checkpoint every tenth of
+its steps (the newest kept, with the run's clock, the steps and code of each part, and every random stream
+beside it), goes on from the newest one when run again (or, stopped during its validation, from its whole
+training), records where it was resumed (``training.resumed_at``, ``training.segments``) and counts the
+earlier time in its wall time; the folder goes once its entry is saved.  A trial under way from other code
+goes on only with ``keep_other_code``.
 """
 
 from snake_gym.sweep.driver import run_sweep

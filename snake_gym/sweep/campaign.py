@@ -23,8 +23,8 @@ resume across sittings (``scripts/campaign.py`` is the command line; the store i
 Every trial is evaluated on the family's validation split, its poles and pipes apart, 30 validation seeds each
 (``eval_split="validation"``; :data:`snake_gym.comparison.validation.VALIDATION_TASKS`): nothing here reads an
 evaluation seed.  The trials run seed by seed (every variant's seed 0 first), so that a sitting that ends
-early leaves comparable variants; a trial cut short goes on from its newest checkpoint (every 100k steps) at
-the next sitting (``resumable`` trials, :func:`snake_gym.sweep.run_sweep`).  :func:`status` is what ran, what
+early leaves comparable variants; a trial cut short goes on from its newest checkpoint (every tenth of its
+steps: 100k for 1M) at the next sitting (``resumable`` trials, :func:`snake_gym.sweep.run_sweep`).  :func:`status` is what ran, what
 is left (and how far a trial under way got) and the compute so far.
 
 The trials finished before the worlds were seeded ``10 * seed + i`` (2026-12-24; SB3 seeds the model's
@@ -276,8 +276,9 @@ def status(store: TrialStore, stages=STAGES) -> dict:
             if stage == "tune":
                 done_tuning = len(tuning_history(store)[1])
                 if done_tuning < TUNE_TRIALS:
+                    nxt = tune_next(store)  # the next one, which may be under way
                     left.append({"stage": stage, "waiting": f"{TUNE_TRIALS - done_tuning} of {TUNE_TRIALS} "
-                                                            "tuning trials left"})
+                                                            "tuning trials left", "id": trial_id(nxt)})
                 continue
             trials = stage_trials(stage, store)
         except ValueError as err:
@@ -335,8 +336,8 @@ def status_markdown(state: dict, references: dict | None = None) -> str:
         p = x.get("partial")
         return f" (under way: {p['steps'] / 1e6:.2f}M steps, {p['wall_s'] / 60:.0f} min)" if p else ""
 
-    left = [f"{x['variant']} seed {x['seed']}{under_way(x)}" if "variant" in x else f"{x['stage']}: {x['waiting']}"
-            for x in state["left"]]
+    left = [f"{x['variant']} seed {x['seed']}{under_way(x)}" if "variant" in x
+            else f"{x['stage']}: {x['waiting']}{under_way(x)}" for x in state["left"]]
     lines += ["", f"Trials done: {state['trials_done']}; compute so far {state['compute_s'] / 3600:.1f} h.  "
               f"Left: {'; '.join(left) if left else 'nothing'}."]
     if references:

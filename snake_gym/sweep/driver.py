@@ -80,6 +80,15 @@ def run_sweep(trials: list[dict], out, *, backend: str = "ray", address: str | N
             entries[tid] = entry
         else:
             todo.append((tid, config))
+    for tid in entries:  # a work folder left beside a saved entry (killed between the two): the entry holds it
+        store.discard_partial(tid)
+    if resumable:  # a trial under way from other code goes on only where finished ones of other code may stay
+        under_way = store.partial()
+        other = [tid for tid, _ in todo if tid in under_way and under_way[tid]["code"] not in (None, code)]
+        if other and not keep_other_code:
+            raise SweepError(f"{len(other)} trial(s) under way in {store.partial_dir} were trained so far by other "
+                             f"code than this (e.g. {other[0]}); pass keep_other_code=True (--keep-other-code) to "
+                             "go on with them (each part's code is recorded), or restart=True to discard them")
     if stale and keep_other_code:
         say_later = f"keeping {len(stale)} finished trial(s) that ran other code than this (keep_other_code)"
     elif stale:

@@ -43,21 +43,24 @@ class TrialStore:
         shutil.rmtree(self.workdir(tid), ignore_errors=True)
 
     def partial(self) -> dict[str, dict]:
-        """The resumable trials under way: ``{id: {"steps", "wall_s"}}``, the newest checkpoint's steps and the
-        training time up to it (0 and 0.0 for a folder without a checkpoint yet)."""
+        """The resumable trials under way: ``{id: {"steps", "wall_s", "code"}}``, the newest whole checkpoint's
+        steps, the training time up to it and the code digest that wrote it (0, 0.0 and None for a folder
+        without one yet; ``"unknown"`` for a checkpoint of code that kept no digest)."""
         import re
 
         out = {}
         for folder in sorted(p for p in self.partial_dir.glob("*") if p.is_dir()):
-            steps, wall = 0, 0.0
+            found = {"steps": 0, "wall_s": 0.0, "code": None}
             for f in (folder / "run" / "checkpoints").glob("rl_model_run_*_steps.json"):
                 m = re.fullmatch(r"rl_model_run_(\d+)_steps\.json", f.name)
-                if m and int(m.group(1)) > steps and f.with_name(f"rl_model_{m.group(1)}_steps.zip").is_file():
+                if m and int(m.group(1)) > found["steps"] and f.with_name(f"rl_model_{m.group(1)}_steps.zip").is_file():
                     try:
-                        steps, wall = int(m.group(1)), float(json.loads(f.read_text())["wall_s"])
-                    except (OSError, ValueError, KeyError):
+                        state = json.loads(f.read_text())
+                        found = {"steps": int(m.group(1)), "wall_s": float(state["wall_s"]),
+                                 "code": (state.get("segments") or [{"code": "unknown"}])[-1]["code"]}
+                    except (OSError, ValueError, KeyError, TypeError):
                         continue
-            out[folder.name] = {"steps": steps, "wall_s": wall}
+            out[folder.name] = found
         return out
 
     def path(self, tid: str) -> Path:

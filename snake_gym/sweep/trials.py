@@ -94,13 +94,16 @@ def training_trials(algos, tasks, seeds, steps: int, overrides: dict | None = No
         n_envs: vectorised environments per training (default: the entry's ``n_envs``).
 
     Raises:
-        ValueError: an unknown algorithm or task, a seed outside 0-89, fewer than 1 step or episode, or an
-            override that is not a list of values.
+        ValueError: an unknown algorithm or task, a seed outside 0-89, fewer than 1 step or episode, more than
+            10 environments, or an override that is not a list of values.
     """
-    from snake_gym.training import ALGOS, MAX_TRAINING_SEED, default_hyperparams, load_hyperparams
+    from snake_gym.training import ALGOS, MAX_TRAINING_SEED, WORLDS_PER_SEED, default_hyperparams, load_hyperparams
 
     if steps < 1 or eval_episodes < 1:
         raise ValueError(f"steps and eval_episodes must be >= 1, got {steps!r}, {eval_episodes!r}")
+    if n_envs is not None and not 1 <= n_envs <= WORLDS_PER_SEED:
+        raise ValueError(f"n_envs must be in 1-{WORLDS_PER_SEED} (the worlds of training seed k are seeded 10*k+i, "
+                         f"apart from seed k+1's), got {n_envs!r}")
     if eval_split not in ("evaluation", "validation"):
         raise ValueError(f"eval_split must be 'evaluation' or 'validation', got {eval_split!r}")
     overrides = dict(overrides or {})
@@ -302,6 +305,19 @@ def run_trial(config: dict, attempt: int = 1, cpus: int = 1, gpus: float = 0, wo
     return result
 
 
+def finished_run(config: dict, run: Path) -> dict | None:
+    """The metadata of a training that ``run`` holds whole (its ``metadata.json``, written last, of a run not
+    interrupted, of the trial's steps or more, with its ``model.zip``): a trial stopped after its training
+    (during its validation) goes on from there rather than from its last checkpoint, which for PPO precedes the
+    last update."""
+    try:
+        meta = json.loads((run / "metadata.json").read_text())
+    except (OSError, ValueError):
+        return None
+    whole = not meta.get("interrupted", True) and int(meta.get("steps", 0)) >= int(config["steps"])
+    return meta if whole and (run / "model.zip").is_file() else None
+
+
 def _resume_point(config: dict, run: Path) -> str | None:
     """``"latest"`` where ``run`` holds a checkpoint a training trial can go on from, else None (none, or an
     off-policy learner's without its replay buffer, which a committed store leaves out: that trial starts
@@ -342,18 +358,22 @@ def _run_training(config: dict, task, result: dict, cpus: int, gpus: float, work
         place = contextlib.nullcontext(str(workdir))
     with place as folder:
         run = Path(folder) / ("run" if workdir is not None else "")
-        resume = _resume_point(config, run) if workdir is not None else None
-        every = max(config["steps"] // RESUMABLE_CHECKPOINTS, 1) if workdir is not None else config["steps"]
-        meta = train(config["env_id"], config["algo"], config["hp"], run, total_steps=config["steps"],
-                     seed=config["seed"], n_envs=config.get("n_envs"),
-                     vec_env="thread", num_threads=max(int(cpus), 1), eval_freq=config["eval_freq"],
-                     checkpoint_freq=every, command=f"snake_gym.sweep trial {trial_id(config)}",
-                     conf_name=config.get("conf"), progress=False, device="cuda" if gpus else "cpu",
-                     resume=resume, keep_checkpoints=1 if workdir is not None else None)
-        if meta["interrupted"]:  # Ctrl-C reached the training: not a result, and not a failure either
-            raise KeyboardInterrupt(f"{trial_id(config)} interrupted at {meta['steps']} steps")
-        if resume is not None:  # the earlier sittings' training, up to the checkpoint, counts in the trial's time
-            result["earlier_s"] = float(meta["earlier_wall_s"])
+        meta = finished_run(config, run) if workdir is not None else None
+        if meta is not None:  # trained whole before (stopped during its validation): its training's time counts
+            result["earlier_s"] = float(meta["wall_s"])
+        else:
+            resume = _resume_point(config, run) if workdir is not None else None
+            every = max(config["steps"] // RESUMABLE_CHECKPOINTS, 1) if workdir is not None else config["steps"]
+            meta = train(config["env_id"], config["algo"], config["hp"], run, total_steps=config["steps"],
+                         seed=config["seed"], n_envs=config.get("n_envs"),
+                         vec_env="thread", num_threads=max(int(cpus), 1), eval_freq=config["eval_freq"],
+                         checkpoint_freq=every, command=f"snake_gym.sweep trial {trial_id(config)}",
+                         conf_name=config.get("conf"), progress=False, device="cuda" if gpus else "cpu",
+                         resume=resume, keep_checkpoints=1 if workdir is not None else None)
+            if meta["interrupted"]:  # Ctrl-C reached the training: not a result, and not a failure either
+                raise KeyboardInterrupt(f"{trial_id(config)} interrupted at {meta['steps']} steps")
+            if resume is not None:  # the earlier sittings' training, up to the checkpoint, counts in its time
+                result["earlier_s"] = float(meta["earlier_wall_s"])
         policy = LearnedPolicy(run)
         if config.get("eval_split", "evaluation") == "validation":
             from snake_gym.comparison.validation import VALIDATION_TASKS, run_scores
