@@ -10,6 +10,8 @@
     python scripts/generalist.py replot
     python scripts/generalist.py shares [--split train]   # how often the split draws each kind of context
     python scripts/generalist.py held-out [--runs sweeps/family_ppo] [--seeds 20]   # the pipe tasks, never trained on
+    python scripts/generalist.py learners --variant VARIANT [--runs sweeps/learners]   # issue 38's final runs
+    python scripts/generalist.py validate|ship --runs sweeps/learners --variant VARIANT [--to models/VARIANT]
 
 The runs are the training trials of a sweep (``snake_gym.sweep``: resumable, a trial per training seed) of
 ``SnakeGym/PoleFamily-v1``'s training distribution with the shipped ``ppo.yml`` entry (untuned: residual on
@@ -45,6 +47,13 @@ its metadata.  No choice reads an evaluation seed.
 ``held-out`` evaluates the runs on the tasks the family never draws (the pipe tasks, ``SnakeGym/Pipe*``: the
 robot inside a pipe), against the family rho's selection winners, each task's grid-tuned best fixed rho and the
 paper's three controllers, on the same seeds, and writes ``docs/evaluation/generalist_held_out.{md,json}``.
+
+``learners`` is issue 38's table (``docs/evaluation/learners.{md,json}``, ``learners_profile.png`` and
+``learners_runs.png``): the learners' campaign's final runs (the trials of ``--variant`` in its store,
+``sweeps/learners``), on the six pole contexts and the three pipe ones (the v1 family trains on both), their
+variants and the four splits (``test_pipe`` among them), against the same baselines as ``table`` and, on every
+column, IV-A and the generalist shipped before (``models/family_ppo``, one run), with the targets of
+:mod:`snake_gym.comparison.learner_targets` and the campaign's compute from its store's status.
 
 This is the command line; the comparison is :mod:`snake_gym.comparison` (:mod:`snake_gym.comparison.generalist`).
 The generalist's row is ``learned: family_ppo``; a record that calls it ``learned: family PPO`` (made before
@@ -128,6 +137,49 @@ def table(args) -> None:
     print("\n".join(lines))
 
 
+def learners(args) -> None:
+    """Issue 38's table: the campaign's final runs (``--variant``'s trials in ``--runs``) against the fixed
+    baselines, the scheduled rho, IV-A and the generalist shipped before (both on every column), on the round
+    poles and the pipes, their variants and the four splits, with issue 38's targets."""
+    from baselines import PAPER_BASELINES
+    from snake_gym.comparison.names import GENERALIST
+    from snake_gym.learned import learned_name, named_learned_policies
+    from snake_gym.sweep.store import TrialStore
+
+    started = time.perf_counter()
+    cols = _columns(args)
+    runs = training_runs(args.runs, variant=args.variant)
+    name = args.name or learned_name(args.variant)
+    everywhere = {"IV-A curvature compliance": PAPER_BASELINES["IV-A curvature compliance"]()}
+    found = named_learned_policies(Path(args.models))
+    if GENERALIST in found:  # the generalist shipped before keeps its row
+        everywhere[GENERALIST] = found[GENERALIST]
+    print(f"{len(runs)} runs of {args.variant} in {', '.join(map(str, args.runs))}; {len(cols)} columns; every "
+          f"column also for {', '.join(everywhere)}", flush=True)
+    episodes, rows = generalist.evaluate_all(cols, runs, json.loads(args.selection.read_text()),
+                                             journals=args.out / ".journal", workers=args.workers,
+                                             other_seeds=args.other_seeds, models=Path(args.models),
+                                             source=args.selection, scheduled=scheduled_runs(args.schedule_fits),
+                                             name=name, everywhere=everywhere)
+    record = generalist.make_record(cols, episodes, rows, runs, command=_command(), bootstrap_seed=args.bootstrap_seed,
+                                    other_seeds=args.other_seeds, name=name, everywhere=list(everywhere),
+                                    targets_of="learners")
+    done = [e for e in TrialStore(args.runs[0]).entries().values() if e.get("status") == "done"]
+    record["campaign"] = {"store": str(args.runs[0]), "compute_s": round(sum(e.get("wall_s") or 0 for e in done), 1),
+                          "trials": len(done),  # every finished trial of the store, kept or discarded
+                          "machine": "; ".join(sorted({describe(e["stack"]) for e in done if e.get("stack")}))
+                          or "the machines its trials name"}
+    lines = generalist.report(record, (args.seeds, args.variant_seeds, args.split_seeds), tuned_fixed_offsets(),
+                              by_run=lambda row, j: run_episodes(cols, episodes, rows, row, j))
+    record["wall_s"] = time.perf_counter() - started
+    lines[2] = lines[2].rstrip(".") + f" ({record['wall_s']:.0f} s)."
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_text(args.out / "learners.md", "\n".join(lines) + "\n")
+    write_text(args.out / "learners.json", json.dumps(record, indent=1) + "\n")
+    generalist.plots(record, args.out, prefix="learners")
+    print("\n".join(lines))
+
+
 def held_out(args) -> None:
     """The runs, the family rho's winners, each task's best fixed rho and the paper's three on the held-out tasks."""
     started = time.perf_counter()
@@ -155,34 +207,54 @@ def replot(args) -> None:
     print(f"wrote {args.out / 'generalist_profile.png'} and generalist_runs.png")
 
 
+#: How the campaign's final configuration was chosen, in a shipped model's metadata.
+CAMPAIGN_TUNING = ("the learners' campaign (snake_gym.sweep.campaign; its store sweeps/learners, its state "
+                   "docs/evaluation/campaign.md): four learners screened, the best with a curriculum, then tuned by "
+                   "Optuna's TPE, every choice on the validation split")
+
+
+def _validation_file(args) -> Path:
+    """``validate``'s record: ``generalist_validation.json``, or ``<variant>_validation.json`` for a campaign's."""
+    return args.out / (f"{args.variant}_validation.json" if args.variant else "generalist_validation.json")
+
+
 def validate(args) -> None:
-    """Every run on the validation split, into ``--out``'s ``generalist_validation.json``."""
+    """Every run on the validation split, into ``--out``'s ``generalist_validation.json`` (with ``--variant``,
+    ``<variant>_validation.json``)."""
     started = time.perf_counter()
-    runs = training_runs(args.runs)
-    scores = validation.evaluate_validation(runs, args.episodes, journals=args.out / ".journal", workers=args.workers)
+    runs = training_runs(args.runs, variant=args.variant)
+    scores = validation.evaluate_validation(runs, args.episodes, journals=args.out / ".journal", workers=args.workers,
+                                            label=f"validation-{args.variant}" if args.variant else "validation")
     record = validation.validation_record("python scripts/generalist.py " + shlex.join(sys.argv[1:]), scores, "runs",
                                           args.episodes, time.perf_counter() - started)
     args.out.mkdir(parents=True, exist_ok=True)
-    write_text(args.out / "generalist_validation.json", json.dumps(record, indent=1) + "\n")
+    write_text(_validation_file(args), json.dumps(record, indent=1) + "\n")
     for s in scores:
         print(validation.summary_line(f"seed {s['seed']}", s))
 
 
 def ship(args) -> None:
     """The run of the median validation success into ``--to``, with every run's validation figures."""
-    path = args.out / "generalist_validation.json"
+    path = _validation_file(args)
     if not path.is_file():
         raise SystemExit(f"{path} does not exist: run `validate` first (ship reads the validation split only)")
     record = json.loads(path.read_text())
-    runs = training_runs(args.runs)
+    runs = training_runs(args.runs, variant=args.variant)
     if not validation.same_runs(runs, record):
         raise SystemExit(f"{', '.join(map(str, args.runs))} hold other runs (or other models) than {path} was "
                          "made from: run `validate` again")
+    if args.to is None:
+        args.to = SHIP if args.variant is None else ROOT / "models" / args.variant
     median = validation.median_run(record["runs"])
     chosen = runs[median]
     meta = json.loads((chosen["model"] / "metadata.json").read_text())
     check_shippable(args.to, meta.get("commit", ""))
-    meta["generalist"] = validation.shipped_record(record, runs, median)
+    campaign = {}
+    if args.variant:  # a campaign's runs: its own validation record, and its tuning
+        where = path.resolve()
+        campaign = {"tuning": CAMPAIGN_TUNING,
+                    "file": where.relative_to(ROOT).as_posix() if where.is_relative_to(ROOT) else str(where)}
+    meta["generalist"] = validation.shipped_record(record, runs, median, **campaign)
     args.to.mkdir(parents=True, exist_ok=True)
     for name in SHIPPED_FILES:  # each file whole or not at all, metadata last; none left from an earlier ship
         if name != "metadata.json" and (chosen["model"] / name).is_file():
@@ -224,7 +296,8 @@ def main(argv=None) -> None:
     t.add_argument("--schedule-fits", type=Path, default=ROOT / "docs" / "sweeps" / "schedule_fits",
                    help="the scheduled rho's fits (each finished fit's law a run of its row; an empty folder: no row)")
     s = sub.add_parser("ship", help="the run of the median validation success into models/")
-    s.add_argument("--to", type=Path, default=SHIP)
+    s.add_argument("--to", type=Path, default=None,
+                   help="where (default: models/family_ppo, or models/<variant> with --variant)")
     v = sub.add_parser("validate", help="every run on the validation split: docs/evaluation/generalist_validation.json")
     v.add_argument("--episodes", type=int, default=validation.VALIDATION_EPISODES,
                    help="validation seeds per part (poles, pipes) and run")
@@ -236,6 +309,17 @@ def main(argv=None) -> None:
     h.add_argument("--contexts", nargs="+", choices=HELD_OUT_CONTEXTS, default=HELD_OUT_CONTEXTS)
     h.add_argument("--selection", type=Path, default=SELECTION)
     h.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    lr = sub.add_parser("learners", help="issue 38's table: the campaign's final runs, on poles and pipes, with "
+                                         "its targets (docs/evaluation/learners.*)")
+    lr.add_argument("--variant", required=True, help="the campaign variant whose runs these are (e.g. ppo_final)")
+    lr.add_argument("--name", help="the runs' row (default: learned: <variant>)")
+    for option in t._actions[1:]:
+        if option.dest == "contexts":
+            lr.add_argument("--contexts", nargs="+", choices=POLE_CONTEXTS + HELD_OUT_CONTEXTS,
+                            default=POLE_CONTEXTS + HELD_OUT_CONTEXTS,
+                            help="the named contexts (default: the six pole tasks and the three pipe tasks)")
+        elif option.dest not in ("help",):
+            lr._add_action(option)
     k = sub.add_parser("shares", help="how often a family split draws each kind of context")
     k.add_argument("--split", choices=SPLITS, default="train")
     k.add_argument("--draws", type=int, default=20_000)
@@ -243,14 +327,19 @@ def main(argv=None) -> None:
     for option in t._actions[1:]:
         if option.dest not in ("help",):
             b._add_action(option)
-    for p in (t, s, r, b, h, v):
+    for p in (t, s, r, b, h, v, lr):
         p.add_argument("--out", type=Path, default=OUT)
     for p in (t, s, h, v):
         p.add_argument("--runs", type=Path, nargs="+", default=[RUNS],
                        help="the sweep folder(s) of the training runs")
+    for p in (s, v):
+        p.add_argument("--variant", help="only this campaign variant's runs (e.g. the learners' final runs in "
+                                         "--runs sweeps/learners); its own validation record")
+    lr.add_argument("--runs", type=Path, nargs="+", default=[ROOT / "sweeps" / "learners"],
+                    help="the campaign's store (the first folder: its status gives the campaign's compute)")
     args = parser.parse_args(argv)
     {"table": table, "ship": ship, "validate": validate, "replot": replot, "baselines": baselines_only, "shares": shares,
-     "held-out": held_out}[args.command](args)
+     "held-out": held_out, "learners": learners}[args.command](args)
 
 
 if __name__ == "__main__":

@@ -203,3 +203,73 @@ def test_held_out_scores_every_run_and_baseline_on_the_pipe_tasks(sweep, tmp_pat
             journalled[result.policy] = (float(result.record.success), result.record.episode_return)
     assert {p: (c["PipeClimb"]["success"], c["PipeClimb"]["mean_return"]) for p, c in rows.items()} == journalled
     assert "| policy | PipeClimb |" in (out / "generalist_held_out.md").read_text()
+
+
+@pytest.fixture(scope="module")
+def campaign_store(sweep, tmp_path_factory):
+    """The two tiny runs as a campaign's final runs (variant ``tiny_final``), beside a run of another variant
+    that the table must leave out."""
+    import shutil
+
+    out = tmp_path_factory.mktemp("campaign_store")
+    shutil.copytree(sweep / "models", out / "models")
+    (out / "trials").mkdir()
+    for path in sorted((sweep / "trials").glob("*.json")):
+        entry = json.loads(path.read_text())
+        entry["config"]["variant"] = "tiny_final"
+        (out / "trials" / path.name).write_text(json.dumps(entry))
+        if entry["config"]["seed"] == 0:  # the same model under another variant's trial
+            entry["config"]["variant"], entry["id"] = "tiny_screen", entry["id"] + "_screen"
+            shutil.copytree(sweep / "models" / path.stem, out / "models" / entry["id"])
+            (out / "trials" / f"{entry['id']}.json").write_text(json.dumps(entry))
+    return out
+
+
+@ONE_SWEEP
+def test_the_learners_table_takes_one_variants_runs_on_poles_and_pipes_with_iv_a_and_the_old_generalist_everywhere(
+        campaign_store, selection, schedule_fits, tmp_path):
+    with pytest.raises(SystemExit, match="a seed twice"):
+        training_runs(campaign_store)
+    assert [r["seed"] for r in training_runs(campaign_store, variant="tiny_final")] == [0, 1]
+    with pytest.raises(SystemExit, match="of variant 'nothing'"):
+        training_runs(campaign_store, variant="nothing")
+    out = tmp_path / "docs"
+    argv = [sys.executable, str(SCRIPT), "learners", "--variant", "tiny_final", "--runs", str(campaign_store),
+            "--out", str(out), "--selection", str(selection), "--schedule-fits", str(schedule_fits), "--seeds", "1",
+            "--variant-seeds", "1", "--split-seeds", "1", "--other-seeds", "0", "--contexts", "PoleHeld",
+            "PipeTransition", "--splits", "test_pipe", "--workers", "1"]
+    made = subprocess.run(argv, capture_output=True, text=True, cwd=ROOT, timeout=900)
+    assert made.returncode == 0, made.stderr[-3000:]
+    record = json.loads((out / "learners.json").read_text())
+    name = "learned: tiny_final"
+    assert record["generalist"] == name and record["targets_of"] == "learners"
+    assert record["runs"][name] == 2 and record["runs"]["IV-A curvature compliance"] == 1
+    assert record["runs"][GENERALIST] == 1  # the generalist shipped before, models/family_ppo
+    for row in (name, "IV-A curvature compliance", GENERALIST):  # on every column, the split too
+        assert not np.isnan(np.array(record["success"][row], dtype=float)).any(), row
+    assert set(record["paired"]) >= {f"{name} vs {FAMILY_NAME}", f"{name} vs IV-A curvature compliance",
+                                     f"{name} vs {SCHEDULED_NAME}", f"{name} vs {GENERALIST}"}
+    assert set(record["paired"][f"{name} vs IV-A curvature compliance"]) == {"PoleHeld", "PipeTransition", "test_pipe"}
+    targets = record["targets"]
+    assert "superior (lower bound > 0) to the single fixed rho on PipeTransition" in targets
+    assert any(t.startswith("on test_pipe, success at least") for t in targets)
+    assert any(t.startswith("on PoleHeld, peak force felt") for t in targets)
+    text = (out / "learners.md").read_text()
+    assert text.startswith(f"# {name} over training runs") and "## The targets of issue 38, as measured" in text
+    assert record["campaign"]["trials"] == 3 and "the campaign:" in text
+    assert (out / "learners_profile.png").stat().st_size > 0 and (out / "learners_runs.png").stat().st_size > 0
+    # validated and shipped as one variant's runs: a record of their own, the campaign's tuning in the metadata
+    common = ["--out", str(out), "--runs", str(campaign_store), "--variant", "tiny_final"]
+    validate = subprocess.run([sys.executable, str(SCRIPT), "validate", *common, "--episodes", "1", "--workers", "1"],
+                              capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert validate.returncode == 0, validate.stderr[-3000:]
+    checked = json.loads((out / "tiny_final_validation.json").read_text())
+    assert [r["seed"] for r in checked["runs"]] == [0, 1] and not (out / "generalist_validation.json").exists()
+    shipped = tmp_path / "models" / "tiny"
+    done = subprocess.run([sys.executable, str(SCRIPT), "ship", *common, "--to", str(shipped)], capture_output=True,
+                          text=True, cwd=ROOT, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    meta = json.loads((shipped / "metadata.json").read_text())["generalist"]
+    assert meta["budget"]["hyperparameter_tuning"].startswith("the learners' campaign")
+    assert meta["validation"]["file"].endswith("tiny_final_validation.json")
+    assert meta["chosen_seed"] == checked["runs"][validation.median_run(checked["runs"])]["seed"]

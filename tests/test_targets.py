@@ -232,3 +232,60 @@ def test_the_improvement_table_adds_each_rows_ceiling_without_moving_its_interva
     ceiling = stats.improvement_ceiling(success["tied"])
     assert ceiling == 0.75 and with_ceiling["ref"]["improvement_ceiling"] == {"tied, g": 0.75}
     assert b[2] == a[2][:-2] + " (ceiling 0.75) |" and "ceiling" not in "".join(a)
+
+
+def _learners_record(rows: dict, force=None, improvement=(0.6, 0.55, 0.65)):
+    """A table's record as issue 38's targets read it: ``rows`` ``{(baseline, column): (policy success,
+    baseline success, lower bound)}``."""
+    from snake_gym.comparison.names import FAMILY_NAME
+
+    g = "learned: x_final"
+    named = ["PoleClimb", "PoleHeld", "PoleWidening", "PipeTransition"]
+    columns = named + ["test_interpolation", "test_extrapolation", "test_pipe"]
+    paired = {}
+    for (baseline, column), (ps, bs, low) in rows.items():
+        paired.setdefault(f"{g} vs {baseline}", {})[column] = {"policy_success": ps, "baseline_success": bs,
+                                                               "low": low}
+    return {"generalist": g, "columns": columns, "groups": {c: "named" if c in named else c for c in columns},
+            "paired": paired, "peak_hold_force_n_poleheld": force or {g: [100.0, 120.0], FAMILY_NAME: [200.0] * 5},
+            "summary": {g: {"improvement": {"scheduled rho, named": list(improvement)}, "named": {"mean": [0.9]}},
+                        "scheduled rho": {"named": {"mean": [0.85]}}},
+            "training_runs": [{"steps": 1000, "wall_s": 600.0}, {"steps": 1000, "wall_s": 900.0}],
+            "campaign": {"compute_s": 36000.0, "trials": 30, "machine": "m"}}
+
+
+def test_the_learners_targets_read_the_paired_bounds_against_their_thresholds():
+    from snake_gym.comparison.learner_targets import learner_targets
+    from snake_gym.comparison.names import FAMILY_NAME
+
+    iv = "IV-A curvature compliance"
+    good = {(FAMILY_NAME, "PoleClimb"): (0.98, 1.0, -0.04), (FAMILY_NAME, "PoleHeld"): (0.96, 0.96, -0.03),
+            (FAMILY_NAME, "PoleWidening"): (0.9, 0.4, 0.2), (FAMILY_NAME, "PipeTransition"): (1.0, 0.7, 0.1),
+            **{(b, s): (0.9, 0.88, -0.02) for b in (FAMILY_NAME, iv)
+               for s in ("test_interpolation", "test_extrapolation", "test_pipe")}}
+    record = _learners_record(good)
+    lines = learner_targets(record)
+    assert all(record["targets"].values()) and len(record["targets"]) == 8  # PoleWideningTaper: not a column
+    assert lines[0] == "## The targets of issue 38, as measured"
+    assert any("10-15 min of training each; the campaign: 10.0 h over 30 trials" in x for x in lines)
+    # each target flips on its own bound
+    flips = {(FAMILY_NAME, "PoleClimb"): (0.9, 1.0, -0.05),  # at the margin: not non-inferior
+             (FAMILY_NAME, "PipeTransition"): (0.8, 0.7, 0.0),  # superiority needs > 0
+             (iv, "test_pipe"): (0.8, 0.88, -0.06)}
+    for key, value in flips.items():
+        record = _learners_record({**good, key: value})
+        learner_targets(record)
+        failed = [t for t, met in record["targets"].items() if not met]
+        assert len(failed) == 1, (key, failed)
+    record = _learners_record(good, force={"learned: x_final": [150.0], FAMILY_NAME: [200.0]})
+    learner_targets(record)
+    assert [t for t, met in record["targets"].items() if not met] == [
+        "on PoleHeld, peak force felt <= 0.7x the single fixed rho's, success non-inferior"]
+    record = _learners_record(good, improvement=(0.6, 0.5, 0.7))
+    learner_targets(record)
+    assert [t for t, met in record["targets"].items() if not met][0].startswith("ahead of the scheduled rho")
+    # PoleWidening's fixed rho fails most, so only PoleClimb and PoleHeld (>= 95 %) ask non-inferiority there
+    record = _learners_record({**good, (FAMILY_NAME, "PoleHeld"): (0.5, 0.94, -0.5)})
+    learner_targets(record)
+    assert not record["targets"]["on PoleHeld, peak force felt <= 0.7x the single fixed rho's, success non-inferior"]
+    assert record["targets"][next(t for t in record["targets"] if t.startswith("non-inferior"))]

@@ -16,8 +16,8 @@ import numpy as np
 
 import snake_gym
 from baselines import PAPER_BASELINES
-from snake_gym.comparison.columns import GROUPS, by_seeds, indices
-from snake_gym.comparison.names import FAMILY_NAME, GENERALIST, SCHEDULED_NAME, SPECIALISTS, run_name
+from snake_gym.comparison.columns import GROUPS, SPLITS, by_seeds, indices
+from snake_gym.comparison.names import FAMILY_NAME, GENERALIST, SCHEDULED_NAME, SPECIALISTS, generalist_of, run_name
 from snake_gym.comparison.paired import HEADLINE_PAIRS, paired_runs_lines
 from snake_gym.comparison.plots import profile_plot, runs_plot
 from snake_gym.comparison.runs import (
@@ -42,25 +42,43 @@ from snake_gym.learned import learned_name, model_digest, named_learned_policies
 from snake_gym.provenance import describe
 
 
+def _label(row: str) -> str:
+    """A row's name as a journal label's part: letters, digits and dashes."""
+    return "".join(ch if ch.isalnum() else "-" for ch in row).strip("-")
+
+
 def evaluate_all(cols, runs, selection: dict, *, journals, workers: int, other_seeds: int = 0, models=None,
-                 source="the selection", scheduled: dict | None = None) -> tuple[dict, dict]:
+                 source="the selection", scheduled: dict | None = None, name: str = GENERALIST,
+                 everywhere: dict | None = None) -> tuple[dict, dict]:
     """Every policy's episodes, ``{(policy, column): [records]}``, and the rows
-    (:mod:`snake_gym.comparison.runs`): the training ``runs``, the fixed baselines of ``selection``, the
-    scheduled rho's fits (``scheduled``: ``{name: law}``, :func:`snake_gym.comparison.fixed.scheduled_runs`,
-    each fit a run of the row ``scheduled rho`` on every column), and with ``other_seeds`` the paper's three and
-    the specialists under ``models`` on the named columns.  Every evaluation is journalled in ``journals``: a
-    journal per run and per fit, so a run added later is evaluated alone."""
+    (:mod:`snake_gym.comparison.runs`): the training ``runs`` (the row ``name``), the fixed baselines of
+    ``selection``, the scheduled rho's fits (``scheduled``: ``{name: law}``,
+    :func:`snake_gym.comparison.fixed.scheduled_runs`, each fit a run of the row ``scheduled rho`` on every
+    column), ``everywhere``'s policies (``{row: policy}``, each a row of one run on every column: the paper's
+    IV-A where the targets pair against it on the splits, the generalist shipped before), and with
+    ``other_seeds`` the paper's three and the specialists under ``models`` on the named columns (those of them
+    not in ``everywhere``).  Every evaluation is journalled in ``journals``: a journal per run and per fit, so a
+    run added later is evaluated alone."""
     episodes: dict[tuple[str, str], list] = {}
     groups = by_seeds(cols)
     rows: dict[str, list] = {}
+    everywhere = dict(everywhere or {})
+    head = "learned" if name == GENERALIST else f"learned-{_label(name)}"  # the generalist's journals as they were
     if runs:
         for run in runs:
             for seeds, group_cols in groups.items():
-                add_episodes(episodes, journalled(f"learned-seed{run['seed']}-{len(seeds)}",
-                                                  {run_name(run["seed"]): learned_run(run)},
+                add_episodes(episodes, journalled(f"{head}-seed{run['seed']}-{len(seeds)}",
+                                                  {run_name(run["seed"], name): learned_run(run)},
                                                   [c.task for c in group_cols], seeds, folder=journals,
                                                   workers=workers, extra=model_digest(run["model"])))
-        rows[GENERALIST] = runs_row([run_name(run["seed"]) for run in runs])
+        rows[name] = runs_row([run_name(run["seed"], name) for run in runs])
+    for row, policy in everywhere.items():
+        extra = model_digest(policy.args[0]) if hasattr(policy, "args") and policy.args else None
+        for seeds, group_cols in groups.items():
+            add_episodes(episodes, journalled(f"everywhere-{_label(row)}-{len(seeds)}", {row: policy},
+                                              [c.task for c in group_cols], seeds, folder=journals, workers=workers,
+                                              extra=extra))
+        rows[row] = runs_row([row])
     fixed = point_policies(family_points(selection))
     for seeds, group_cols in groups.items():
         add_episodes(episodes, journalled(f"family-{len(seeds)}", fixed, [c.task for c in group_cols], seeds,
@@ -81,16 +99,21 @@ def evaluate_all(cols, runs, selection: dict, *, journals, workers: int, other_s
                                                   workers=workers, extra=repr(law)))
         rows[SCHEDULED_NAME] = runs_row(list(scheduled))
     if other_seeds:
-        others = {name: make() for name, make in PAPER_BASELINES.items()}
+        others = {n: make() for n, make in PAPER_BASELINES.items() if n not in everywhere}
         found = named_learned_policies(models)
         learned = {learned_name(n): n for n in SPECIALISTS if learned_name(n) in found}
-        others |= {name: found[name] for name in learned}
+        others |= {n: found[n] for n in learned}
         named_cols = [c for c in cols if c.group == "named"]
-        add_episodes(episodes, journalled(f"others-{other_seeds}", others, [c.task for c in named_cols],
+        import hashlib
+
+        label = f"others-{other_seeds}"  # another set of them journals apart (the first set's label as it was)
+        if any(n in everywhere for n in PAPER_BASELINES):
+            label += "-" + hashlib.sha256(" ".join(sorted(others)).encode()).hexdigest()[:8]
+        add_episodes(episodes, journalled(label, others, [c.task for c in named_cols],
                                           named_cols[0].seeds[:other_seeds], folder=journals, workers=workers,
-                                          extra={name: model_digest(models / n) for name, n in learned.items()}))
-        for name in others:
-            rows[name] = [lambda c, named, name=name: name if (name, c) in episodes else None]
+                                          extra={n: model_digest(models / f) for n, f in learned.items()}))
+        for other in others:
+            rows[other] = [lambda c, named, other=other: other if (other, c) in episodes else None]
     return episodes, rows
 
 
@@ -110,26 +133,33 @@ def report(record: dict, seeds: tuple[int, int, int], tuned: dict, by_run=None) 
     record["normalised_return_named"] = {row: m.tolist() for row, m in normalised.items()}
     groups = [g for g in GROUPS if g in col_groups]
     runs = record["training_runs"]
+    g = generalist_of(record)
     summary = {}
-    lines = ["# The generalist over training runs (issue 24)", "",
+    algorithms = ", ".join(sorted({r.get("algorithm") or "PPO" for r in runs}))
+    title = "The generalist over training runs (issue 24)" if g == GENERALIST else f"{g} over training runs"
+    lines = [f"# {title}", "",
              (f"Made by `{record['command']}` at {record['commit'][:12]} on {record['date']}, on "
               f"{describe(record['stack'])}."), "",
-             (f"{len(runs)} PPO training runs on {trained_on_text(runs)}'s training distribution (seeds "
+             (f"{len(runs)} {algorithms} training runs on {trained_on_text(runs)}'s training distribution (seeds "
               f"{', '.join(str(r['seed']) for r in runs)}), each evaluated on evaluation seeds 100000 up: "
               f"{seeds[0]} per named context, {seeds[1]} per named context at twice its duration, "
               f"with a 1.25 ms physics step and under domain randomisation, {seeds[2]} draws of each "
               "family split.  A run of a fixed baseline is one selection run's winner "
-              "(`baselines/fixed_selection.json`); the paper's controllers and the specialists are one run each "
+              "(`baselines/fixed_selection.json`); "
+              + (f"{', '.join(record['everywhere'])}: one run each, on every column; " if record.get("everywhere")
+                 else "")
+              + "the paper's controllers and the specialists are one run each "
               f"and were evaluated on the named contexts only ({record['other_seeds']} seeds)."), "",
              "## Success rate by group (IQM; mean), 95 % stratified bootstrap intervals over runs", ""]
     lines += group_table(success, col_groups, groups, record["runs"], rng=rng, summary=summary)
-    lines += ["", ("Normalised return on the six named contexts (0: the grid's worst point there, 1: the per-task "
+    six = "six " if col_groups.count("named") == 6 else ""
+    lines += ["", (f"Normalised return on the {six}named contexts (0: the grid's worst point there, 1: the per-task "
               "fixed rho's first selection on these seeds), IQM and mean:"), ""]
     lines += normalised_table(normalised, rng=rng, summary=summary)
-    if GENERALIST in success:
-        lines += ["", (f"Probability that the {GENERALIST} improves on each baseline in success rate, with its 95 % "
+    if g in success:
+        lines += ["", (f"Probability that the {g} improves on each baseline in success rate, with its 95 % "
                   "stratified bootstrap interval (over the contexts of the group both have):"), ""]
-        lines += improvement_table(success, GENERALIST, col_groups, groups, rng=rng, summary=summary,
+        lines += improvement_table(success, g, col_groups, groups, rng=rng, summary=summary,
                                    ceiling=True)
         lines += ["", "The ceiling is the most any policy could score against that row (one at 100 % on every "
                   "run and context, `snake_gym.stats.improvement_ceiling`): where the row succeeds always on a "
@@ -142,10 +172,19 @@ def report(record: dict, seeds: tuple[int, int, int], tuned: dict, by_run=None) 
         lines += per_context_table(success, record["columns"], by_run, rng=rng, per_context=per_context)
         record["per_context"] = per_context
     record["summary"] = summary
-    if GENERALIST in success:
-        named = [n for n, g in zip(record["columns"], col_groups) if g == "named"]
-        lines += ["", *paired_runs_lines(record, HEADLINE_PAIRS, named)]
-        lines += ["", *targets(record)]
+    if g in success:
+        named = [n for n, group in zip(record["columns"], col_groups) if group == "named"]
+        pairs = [(g if a == GENERALIST else a, b) for a, b in HEADLINE_PAIRS]
+        if g != GENERALIST and GENERALIST in success:  # the generalist shipped before, as a baseline of its own
+            pairs.append((g, GENERALIST))
+        paired_columns = named + [n for n, group in zip(record["columns"], col_groups) if group in SPLITS]
+        lines += ["", *paired_runs_lines(record, pairs, named if g == GENERALIST else paired_columns)]
+        if record.get("targets_of") == "learners":
+            from snake_gym.comparison.learner_targets import learner_targets
+
+            lines += ["", *learner_targets(record)]
+        else:
+            lines += ["", *targets(record)]
     return lines
 
 
@@ -158,27 +197,33 @@ def trained_on_text(runs: list) -> str:
     return ", ".join(f"`{i}`" for i in ids)
 
 
-def plots(record: dict, out) -> None:
-    """``generalist_profile.png`` (the performance profiles on the named contexts) and ``generalist_runs.png``
+def plots(record: dict, out, prefix: str = "generalist") -> None:
+    """``<prefix>_profile.png`` (the performance profiles on the named contexts) and ``<prefix>_runs.png``
     (each run's success per context, and the family rho's mean) in ``out``, from a table's record."""
     names, success = record["columns"], record["success"]
-    profile_plot(success, out / "generalist_profile.png", rng=np.random.default_rng(record["bootstrap_seed"] + 1),
-                 title="Performance profiles on the six named contexts",
+    n_named = sum(record["groups"][n] == "named" for n in names)
+    profile_plot(success, out / f"{prefix}_profile.png", rng=np.random.default_rng(record["bootstrap_seed"] + 1),
+                 title=f"Performance profiles on the {'six' if n_named == 6 else n_named} named contexts",
                  ylabel="fraction of runs x named contexts above tau",
-                 keep=lambda j: record["groups"][names[j]] == "named", highlight=GENERALIST, distinct_colours=True)
-    m = np.asarray(success[GENERALIST], dtype=float)
+                 keep=lambda j: record["groups"][names[j]] == "named", highlight=generalist_of(record),
+                 distinct_colours=True)
+    m = np.asarray(success[generalist_of(record)], dtype=float)
     fam = np.asarray(success[FAMILY_NAME], dtype=float)
-    labels = [f"family PPO, seed {run['seed']}" for run in record["training_runs"]]
+    labels = [run_name(run["seed"], generalist_of(record)).replace(" seed", ", seed")
+              for run in record["training_runs"]]
     labels.append(f"{FAMILY_NAME}, mean of {len(fam)}")
-    runs_plot(np.vstack([m, fam.mean(axis=0, keepdims=True)]), labels, names, out / "generalist_runs.png",
+    runs_plot(np.vstack([m, fam.mean(axis=0, keepdims=True)]), labels, names, out / f"{prefix}_runs.png",
               "Each training run's success rate per context (and the family's fixed rho)")
 
 
 def make_record(cols, episodes: dict, rows: dict, runs: list, *, command: str, bootstrap_seed: int,
-                other_seeds: int) -> dict:
+                other_seeds: int, name: str = GENERALIST, everywhere=(), targets_of: str = "generalist") -> dict:
     """A table's record (``generalist.json``) up to its derived figures (:func:`report` adds them): the
     provenance, the columns, the runs and every row's matrices (success, mean return, the peak force felt on
-    PoleHeld; the normalised return's place, which :func:`report` fills)."""
+    PoleHeld; the normalised return's place, which :func:`report` fills).  ``name``: the runs' row
+    (:func:`evaluate_all`'s); ``everywhere``: the rows of one run on every column; ``targets_of``: whose
+    targets :func:`report` measures, issue 24's (``"generalist"``) or issue 38's (``"learners"``,
+    :mod:`snake_gym.comparison.learner_targets`)."""
     import time
 
     from snake_gym.comparison.scores import episode_return, run_outcomes, score_matrices, success
@@ -189,7 +234,10 @@ def make_record(cols, episodes: dict, rows: dict, runs: list, *, command: str, b
               "columns": names, "groups": {c.name: c.group for c in cols},
               "seeds": {c.name: [c.seeds[0], c.seeds[-1]] for c in cols}, "other_seeds": other_seeds,
               "bootstrap_seed": bootstrap_seed, "runs": {row: len(fs) for row, fs in rows.items()},
+              **({"generalist": name, "everywhere": list(everywhere), "targets_of": targets_of}
+                 if name != GENERALIST or everywhere or targets_of != "generalist" else {}),
               "training_runs": [{"seed": r["seed"], "trial": r["trial"], "env_id": r.get("env_id") or r["training"].get("env_id"),
+                                 "algorithm": r["training"].get("algorithm"),
                                  "steps": r["training"].get("steps"),
                                  "wall_s": r["training"].get("wall_s"), "commit": r["training"].get("commit"),
                                  "model_digest": model_digest(r["model"])} for r in runs],
@@ -217,8 +265,8 @@ EVALUATION_SEED_RULE = ("the run of the median aggregate score over the training
 def run_headlines(record: dict) -> list[dict]:
     """Each training run's headline figures from a table's record: its mean success over the named contexts,
     its mean normalised return, and its mean success in every group."""
-    success = np.asarray(record["success"][GENERALIST], dtype=float)
-    normalised = np.asarray(record["normalised_return_named"][GENERALIST], dtype=float)
+    success = np.asarray(record["success"][generalist_of(record)], dtype=float)
+    normalised = np.asarray(record["normalised_return_named"][generalist_of(record)], dtype=float)
     col_groups = record["groups"]
     named = indices(col_groups, "named")
     return [{"seed": r["seed"], "trial": r["trial"], "success_named": float(success[i, named].mean()),

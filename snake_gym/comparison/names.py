@@ -29,9 +29,16 @@ SPECIALISTS = ("climb_ppo", "held_ppo", "taper_ppo", "widening_ppo", "widening_t
 RENAMED = {"learned: family PPO": GENERALIST}
 
 
-def run_name(seed: int) -> str:
-    """The name of the generalist's training run of training seed ``seed`` (a policy of one run)."""
-    return f"family PPO seed {seed}"
+def run_name(seed: int, row: str = GENERALIST) -> str:
+    """The name of training seed ``seed``'s run (a policy of one run) of the learned row ``row``: for the
+    generalist ``family PPO seed <seed>``, else ``<row> seed <seed>``."""
+    return f"family PPO seed {seed}" if row == GENERALIST else f"{row} seed {seed}"
+
+
+def generalist_of(record: dict) -> str:
+    """The learned row a table over runs is about: its record's ``generalist``, or :data:`GENERALIST` (a
+    record made before a table could be of another row)."""
+    return record.get("generalist", GENERALIST)
 
 
 def current_names(record):

@@ -23,13 +23,15 @@ from snake_gym.provenance import files_digest
 from snake_gym.sweep.store import TrialStore
 
 
-def training_runs(folders) -> list[dict]:
+def training_runs(folders, variant: str | None = None) -> list[dict]:
     """The finished training trials of the family in one or more sweep folders (:class:`TrialStore`), by
     training seed: ``{"seed", "trial", "model", "env_id", "training"}`` (the trial's model folder under ``models/``, the
     training's metadata).  Several folders let runs added later (another sitting, other code) join the first.
+    ``variant``: only the trials of this campaign variant (their configuration's ``variant``, e.g. the learners'
+    final runs in ``sweeps/learners``).
 
     Raises:
-        SystemExit: no finished training trial of the family there, or one training seed twice.
+        SystemExit: no finished training trial of the family (of ``variant``) there, or one training seed twice.
     """
     folders = [Path(folders)] if isinstance(folders, (str, Path)) else [Path(f) for f in folders]
     runs = []
@@ -37,7 +39,7 @@ def training_runs(folders) -> list[dict]:
         for tid, entry in store.entries().items():
             config = entry.get("config", {})
             if (config.get("kind") != "train" or config.get("env_id") != snake_gym.FAMILY_ID
-                    or entry.get("status") != "done"):
+                    or entry.get("status") != "done" or (variant is not None and config.get("variant") != variant)):
                 continue
             model = store.models_dir / tid
             if not (model / "model.zip").is_file():
@@ -45,7 +47,8 @@ def training_runs(folders) -> list[dict]:
             runs.append({"seed": config["seed"], "trial": tid, "model": model, "env_id": config["env_id"],
                          "training": entry.get("training") or json.loads((model / "metadata.json").read_text())})
     if not runs:
-        raise SystemExit(f"{', '.join(map(str, folders))}: no finished training trial of {snake_gym.FAMILY_ID} "
+        of = f" of variant {variant!r}" if variant is not None else ""
+        raise SystemExit(f"{', '.join(map(str, folders))}: no finished training trial of {snake_gym.FAMILY_ID}{of} "
                          "(run the sweep first: scripts/generalist.py's docstring)")
     seeds = [r["seed"] for r in runs]
     if len(set(seeds)) != len(seeds):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from snake_gym.comparison.names import FAMILY_NAME, GENERALIST, PER_TASK_NAME
+from snake_gym.comparison.names import FAMILY_NAME, PER_TASK_NAME, generalist_of
 from snake_gym.comparison.tables import fmt
 
 
@@ -13,7 +13,7 @@ def targets(record: dict) -> list[str]:
     generalist table's (``columns``, ``groups``, ``per_context``, ``summary``, ``training_runs``, and the peak
     force felt on PoleHeld where that was evaluated)."""
     pc, summary = record["per_context"], record["summary"]
-    g, fam, per = GENERALIST, FAMILY_NAME, PER_TASK_NAME
+    g, fam, per = generalist_of(record), FAMILY_NAME, PER_TASK_NAME
     named = [n for n in record["columns"] if record["groups"][n] == "named"]
     out = ["## The targets of issue 24, as measured", "", "| target | measured | met |", "|---|---|---|"]
     results = {}

@@ -64,9 +64,11 @@ def summary_line(label: str, scores: dict) -> str:
             f"pipes {scores['validation pipes']['success']:.2f})")
 
 
-def evaluate_validation(runs, episodes: int = VALIDATION_EPISODES, *, journals, workers: int) -> list[dict]:
+def evaluate_validation(runs, episodes: int = VALIDATION_EPISODES, *, journals, workers: int,
+                        label: str = "validation") -> list[dict]:
     """Every training run (:func:`snake_gym.comparison.runs.training_runs`) on the validation split's two
-    parts, ``episodes`` validation seeds each (journalled, so an interrupted evaluation resumes): a list of
+    parts, ``episodes`` validation seeds each (journalled, so an interrupted evaluation resumes; ``label``
+    begins the journals' names: another set of runs, another label): a list of
     ``{"seed", "trial", "model_digest", **run_scores}``."""
     from snake_gym.comparison.names import run_name
 
@@ -76,7 +78,7 @@ def evaluate_validation(runs, episodes: int = VALIDATION_EPISODES, *, journals, 
     for run in runs:
         name = run_name(run["seed"])
         digest = model_digest(run["model"])
-        results = journalled(f"validation-seed{run['seed']}-{episodes}", {name: learned_run(run)}, tasks, seeds,
+        results = journalled(f"{label}-seed{run['seed']}-{episodes}", {name: learned_run(run)}, tasks, seeds,
                              folder=journals, workers=workers, extra=digest)
         by_cell: dict[tuple[str, str], list] = {}
         for r in results:
@@ -103,17 +105,21 @@ def same_runs(runs, record: dict) -> bool:
         (r["seed"], r["trial"], r["model_digest"]) for r in record["runs"]]
 
 
-def shipped_record(record: dict, runs, chosen: int) -> dict:
+#: What the shipped generalist's tuning was (``family_ppo``: none).
+UNTUNED = "none: the PoleFamily entry of snake_gym/hyperparams/ppo.yml as written, one configuration"
+
+
+def shipped_record(record: dict, runs, chosen: int, file: str = "docs/evaluation/generalist_validation.json",
+                   tuning: str = UNTUNED) -> dict:
     """What a shipped generalist's metadata says of its choice (under ``"generalist"``): the rule, the run
-    chosen, every run's validation figures, the training budget, and the validation record's provenance."""
+    chosen, every run's validation figures, the training budget (``tuning``: how its configuration was
+    chosen), and the validation record's provenance (``file``: where it is)."""
     return {"rule": SHIP_RULE, "chosen_seed": runs[chosen]["seed"], "trial": runs[chosen]["trial"],
             "runs": record["runs"],
             "budget": {"steps_per_run": [r["training"].get("steps") for r in runs],
                        "wall_s_per_run": [r["training"].get("wall_s") for r in runs],
-                       "hyperparameter_tuning": "none: the PoleFamily entry of snake_gym/hyperparams/ppo.yml as "
-                                                "written, one configuration"},
-            "validation": {"file": "docs/evaluation/generalist_validation.json", "commit": record["commit"],
-                           "command": record["command"]}}
+                       "hyperparameter_tuning": tuning},
+            "validation": {"file": file, "commit": record["commit"], "command": record["command"]}}
 
 
 __all__ = ["summary_line", "validation_record", "same_runs", "shipped_record", "SHIP_RULE", "VALIDATION_EPISODES", "VALIDATION_TASKS", "evaluate_validation", "median_run", "run_scores"]
