@@ -144,31 +144,39 @@ def learners(args) -> None:
     from baselines import PAPER_BASELINES
     from snake_gym.comparison.names import GENERALIST
     from snake_gym.learned import learned_name, named_learned_policies
+    from snake_gym.sweep.campaign import finished, stale_trials, status
     from snake_gym.sweep.store import TrialStore
 
     started = time.perf_counter()
     cols = _columns(args)
-    runs = training_runs(args.runs, variant=args.variant)
+    store = TrialStore(args.runs[0])
+    runs = training_runs(args.runs, variant=args.variant, exclude=stale_trials(store))  # none the files no longer make
     name = args.name or learned_name(args.variant)
     everywhere = {"IV-A curvature compliance": PAPER_BASELINES["IV-A curvature compliance"]()}
     found = named_learned_policies(Path(args.models))
     if GENERALIST in found:  # the generalist shipped before keeps its row
         everywhere[GENERALIST] = found[GENERALIST]
+    else:
+        print(f"warning: no {GENERALIST} under {args.models}: the table has no row of the generalist shipped before",
+              file=sys.stderr)
+    if name in everywhere or name == GENERALIST:
+        raise SystemExit(f"--name {name!r} is a row of its own here ({', '.join(everywhere)}): name the runs otherwise")
     print(f"{len(runs)} runs of {args.variant} in {', '.join(map(str, args.runs))}; {len(cols)} columns; every "
           f"column also for {', '.join(everywhere)}", flush=True)
+    # Journals of their own: the same labels as table's (the family rho's, the fits') over other columns.
     episodes, rows = generalist.evaluate_all(cols, runs, json.loads(args.selection.read_text()),
-                                             journals=args.out / ".journal", workers=args.workers,
+                                             journals=args.out / ".journal" / "learners", workers=args.workers,
                                              other_seeds=args.other_seeds, models=Path(args.models),
                                              source=args.selection, scheduled=scheduled_runs(args.schedule_fits),
                                              name=name, everywhere=everywhere)
     record = generalist.make_record(cols, episodes, rows, runs, command=_command(), bootstrap_seed=args.bootstrap_seed,
                                     other_seeds=args.other_seeds, name=name, everywhere=list(everywhere),
                                     targets_of="learners")
-    done = [e for e in TrialStore(args.runs[0]).entries().values() if e.get("status") == "done"]
-    record["campaign"] = {"store": str(args.runs[0]), "compute_s": round(sum(e.get("wall_s") or 0 for e in done), 1),
-                          "trials": len(done),  # every finished trial of the store, kept or discarded
-                          "machine": "; ".join(sorted({describe(e["stack"]) for e in done if e.get("stack")}))
-                          or "the machines its trials name"}
+    state = status(store)  # the status page's figures: the campaign's trials, and those under way
+    cpus = sorted({f"{e['stack']['cpu']['model']} x {e['stack']['cpu']['usable']} CPUs"
+                   for entries in finished(store).values() for e in entries if (e.get("stack") or {}).get("cpu")})
+    record["campaign"] = {"store": str(args.runs[0]), "compute_s": state["compute_s"], "trials": state["trials_done"],
+                          "machine": ", ".join(cpus)}
     lines = generalist.report(record, (args.seeds, args.variant_seeds, args.split_seeds), tuned_fixed_offsets(),
                               by_run=lambda row, j: run_episodes(cols, episodes, rows, row, j))
     record["wall_s"] = time.perf_counter() - started
@@ -224,7 +232,9 @@ def validate(args) -> None:
     started = time.perf_counter()
     runs = training_runs(args.runs, variant=args.variant)
     scores = validation.evaluate_validation(runs, args.episodes, journals=args.out / ".journal", workers=args.workers,
-                                            label=f"validation-{args.variant}" if args.variant else "validation")
+                                            label=("validation-" + "".join(ch if ch.isalnum() else "-"
+                                                                           for ch in args.variant))
+                                            if args.variant else "validation")
     record = validation.validation_record("python scripts/generalist.py " + shlex.join(sys.argv[1:]), scores, "runs",
                                           args.episodes, time.perf_counter() - started)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -237,7 +247,8 @@ def ship(args) -> None:
     """The run of the median validation success into ``--to``, with every run's validation figures."""
     path = _validation_file(args)
     if not path.is_file():
-        raise SystemExit(f"{path} does not exist: run `validate` first (ship reads the validation split only)")
+        raise SystemExit(f"{path} does not exist: run `validate` first (ship reads the validation split only; a "
+                         "campaign's runs: both with the same --variant)")
     record = json.loads(path.read_text())
     runs = training_runs(args.runs, variant=args.variant)
     if not validation.same_runs(runs, record):
@@ -336,7 +347,8 @@ def main(argv=None) -> None:
         p.add_argument("--variant", help="only this campaign variant's runs (e.g. the learners' final runs in "
                                          "--runs sweeps/learners); its own validation record")
     lr.add_argument("--runs", type=Path, nargs="+", default=[ROOT / "sweeps" / "learners"],
-                    help="the campaign's store (the first folder: its status gives the campaign's compute)")
+                    help="the campaign's store (but its trials that the campaign's files no longer make; its status "
+                         "gives the campaign's compute), then any folders of more runs")
     args = parser.parse_args(argv)
     {"table": table, "ship": ship, "validate": validate, "replot": replot, "baselines": baselines_only, "shares": shares,
      "held-out": held_out, "learners": learners}[args.command](args)

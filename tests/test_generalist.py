@@ -233,6 +233,8 @@ def test_the_learners_table_takes_one_variants_runs_on_poles_and_pipes_with_iv_a
     assert [r["seed"] for r in training_runs(campaign_store, variant="tiny_final")] == [0, 1]
     with pytest.raises(SystemExit, match="of variant 'nothing'"):
         training_runs(campaign_store, variant="nothing")
+    one = training_runs(campaign_store, variant="tiny_final", exclude={training_runs(campaign_store, "tiny_final")[0]["trial"]})
+    assert [r["seed"] for r in one] == [1]
     out = tmp_path / "docs"
     argv = [sys.executable, str(SCRIPT), "learners", "--variant", "tiny_final", "--runs", str(campaign_store),
             "--out", str(out), "--selection", str(selection), "--schedule-fits", str(schedule_fits), "--seeds", "1",
@@ -256,7 +258,17 @@ def test_the_learners_table_takes_one_variants_runs_on_poles_and_pipes_with_iv_a
     assert any(t.startswith("on PoleHeld, peak force felt") for t in targets)
     text = (out / "learners.md").read_text()
     assert text.startswith(f"# {name} over training runs") and "## The targets of issue 38, as measured" in text
-    assert record["campaign"]["trials"] == 3 and "the campaign:" in text
+    from snake_gym.sweep.campaign import status
+    from snake_gym.sweep.store import TrialStore
+
+    state = status(TrialStore(campaign_store))  # the status page's count (these tiny runs are none of its trials)
+    assert (record["campaign"]["trials"], record["campaign"]["compute_s"]) == (state["trials_done"], state["compute_s"])
+    # each target as its pair's bound says
+    pipe = record["paired"][f"{name} vs {FAMILY_NAME}"]["PipeTransition"]
+    assert targets["superior (lower bound > 0) to the single fixed rho on PipeTransition"] == (pipe["low"] > 0)
+    assert "superior (lower bound > 0) to the single fixed rho on PoleWideningTaper" in targets  # not measured: a row
+    assert not targets["superior (lower bound > 0) to the single fixed rho on PoleWideningTaper"]
+    assert any(t.startswith("ahead of the scheduled rho") for t in targets)
     assert (out / "learners_profile.png").stat().st_size > 0 and (out / "learners_runs.png").stat().st_size > 0
     # validated and shipped as one variant's runs: a record of their own, the campaign's tuning in the metadata
     common = ["--out", str(out), "--runs", str(campaign_store), "--variant", "tiny_final"]

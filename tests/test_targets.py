@@ -265,9 +265,17 @@ def test_the_learners_targets_read_the_paired_bounds_against_their_thresholds():
                for s in ("test_interpolation", "test_extrapolation", "test_pipe")}}
     record = _learners_record(good)
     lines = learner_targets(record)
-    assert all(record["targets"].values()) and len(record["targets"]) == 8  # PoleWideningTaper: not a column
+    # every target has its row; PoleWideningTaper is no column of this record: not measured, so not met
+    assert len(record["targets"]) == 9
+    assert [t for t, met in record["targets"].items() if not met] == [
+        "superior (lower bound > 0) to the single fixed rho on PoleWideningTaper"]
+    assert any("PoleWideningTaper | not measured" in x for x in lines)
+    good[(FAMILY_NAME, "PoleWideningTaper")] = (0.8, 0.5, 0.1)
+    record = _learners_record(good)
+    lines = learner_targets(record)
+    assert all(record["targets"].values()) and len(record["targets"]) == 9
     assert lines[0] == "## The targets of issue 38, as measured"
-    assert any("10-15 min of training each; the campaign: 10.0 h over 30 trials" in x for x in lines)
+    assert any("10-15 min of training each; the campaign so far: 10.0 h over 30 trials" in x for x in lines)
     # each target flips on its own bound
     flips = {(FAMILY_NAME, "PoleClimb"): (0.9, 1.0, -0.05),  # at the margin: not non-inferior
              (FAMILY_NAME, "PipeTransition"): (0.8, 0.7, 0.0),  # superiority needs > 0
@@ -283,7 +291,15 @@ def test_the_learners_targets_read_the_paired_bounds_against_their_thresholds():
         "on PoleHeld, peak force felt <= 0.7x the single fixed rho's, success non-inferior"]
     record = _learners_record(good, improvement=(0.6, 0.5, 0.7))
     learner_targets(record)
-    assert [t for t, met in record["targets"].items() if not met][0].startswith("ahead of the scheduled rho")
+    (failed,) = [t for t, met in record["targets"].items() if not met]
+    assert failed.startswith("ahead of the scheduled rho")
+    # a table without the scheduled rho, IV-A or PoleHeld's force: those targets are rows, not met
+    record = _learners_record({k: v for k, v in good.items() if k[0] != iv}, force={FAMILY_NAME: [200.0]})
+    record["summary"].pop("scheduled rho")
+    record["summary"]["learned: x_final"]["improvement"] = {}
+    learner_targets(record)
+    failed = [t for t, met in record["targets"].items() if not met]
+    assert len(failed) == 5 and len(record["targets"]) == 9
     # PoleWidening's fixed rho fails most, so only PoleClimb and PoleHeld (>= 95 %) ask non-inferiority there
     record = _learners_record({**good, (FAMILY_NAME, "PoleHeld"): (0.5, 0.94, -0.5)})
     learner_targets(record)

@@ -73,7 +73,9 @@ def evaluate_all(cols, runs, selection: dict, *, journals, workers: int, other_s
                                                   workers=workers, extra=model_digest(run["model"])))
         rows[name] = runs_row([run_name(run["seed"], name) for run in runs])
     for row, policy in everywhere.items():
-        extra = model_digest(policy.args[0]) if hasattr(policy, "args") and policy.args else None
+        import functools
+
+        extra = model_digest(policy.args[0]) if isinstance(policy, functools.partial) and policy.args else None
         for seeds, group_cols in groups.items():
             add_episodes(episodes, journalled(f"everywhere-{_label(row)}-{len(seeds)}", {row: policy},
                                               [c.task for c in group_cols], seeds, folder=journals, workers=workers,
@@ -146,10 +148,10 @@ def report(record: dict, seeds: tuple[int, int, int], tuned: dict, by_run=None) 
               f"with a 1.25 ms physics step and under domain randomisation, {seeds[2]} draws of each "
               "family split.  A run of a fixed baseline is one selection run's winner "
               "(`baselines/fixed_selection.json`); "
-              + (f"{', '.join(record['everywhere'])}: one run each, on every column; " if record.get("everywhere")
-                 else "")
-              + "the paper's controllers and the specialists are one run each "
-              f"and were evaluated on the named contexts only ({record['other_seeds']} seeds)."), "",
+              + (f"{', '.join(record['everywhere'])}: one run each, on every column; the other paper's "
+                 "controllers and the specialists are one run each " if record.get("everywhere")
+                 else "the paper's controllers and the specialists are one run each ")
+              + f"and were evaluated on the named contexts only ({record['other_seeds']} seeds)."), "",
              "## Success rate by group (IQM; mean), 95 % stratified bootstrap intervals over runs", ""]
     lines += group_table(success, col_groups, groups, record["runs"], rng=rng, summary=summary)
     six = "six " if col_groups.count("named") == 6 else ""
@@ -209,8 +211,8 @@ def plots(record: dict, out, prefix: str = "generalist") -> None:
                  distinct_colours=True)
     m = np.asarray(success[generalist_of(record)], dtype=float)
     fam = np.asarray(success[FAMILY_NAME], dtype=float)
-    labels = [run_name(run["seed"], generalist_of(record)).replace(" seed", ", seed")
-              for run in record["training_runs"]]
+    labels = [f"{generalist_of(record).removeprefix('learned: ')}, seed {run['seed']}" if generalist_of(record) != GENERALIST
+              else f"family PPO, seed {run['seed']}" for run in record["training_runs"]]
     labels.append(f"{FAMILY_NAME}, mean of {len(fam)}")
     runs_plot(np.vstack([m, fam.mean(axis=0, keepdims=True)]), labels, names, out / f"{prefix}_runs.png",
               "Each training run's success rate per context (and the family's fixed rho)")

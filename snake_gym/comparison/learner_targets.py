@@ -19,6 +19,11 @@ bootstrap's and Newcombe's over the common seeds), so each claim is one the eval
 * **ahead of the scheduled rho on the aggregate**: the probability of improvement over it on the named
   contexts above 0.5, its interval's lower end too;
 * the **compute** per run and for the campaign, stated (not a test).
+
+Every target has its row: one that the table could not measure (a context, split or row it left out) is
+"not measured" and not met.  The force is a comparison of the means over runs (no interval).  The paired
+tables above the targets give each context the protocol's own test (non-inferiority from a baseline's 90 %),
+so a context of the superiority targets may be "met" there (non-inferior) and not here.
 """
 
 from __future__ import annotations
@@ -37,6 +42,8 @@ HELD_OUT_SPLITS = ("test_interpolation", "test_extrapolation", "test_pipe")
 #: The most peak force on PoleHeld the learners may use, as a share of the single fixed rho's.
 PEAK_FORCE_RATIO = 0.7
 IV_A = "IV-A curvature compliance"
+#: A target's measure where the table lacks what it reads.
+NOT_MEASURED = "not measured (the table has no such column or row)"
 
 
 def _cell(row: dict) -> str:
@@ -50,8 +57,8 @@ def learner_targets(record: dict) -> list[str]:
     evaluated, and ``campaign`` with the campaign's compute where the command line gave it).
 
     Raises:
-        KeyError: the record lacks the pairs the targets read (the learners against the single fixed rho,
-            against IV-A on the splits, and the scheduled rho's row).
+        KeyError: the record lacks the learners' pair with the single fixed rho (every other missing piece is
+            a target not measured).
     """
     g = generalist_of(record)
     paired, groups = record["paired"], record["groups"]
@@ -72,36 +79,44 @@ def learner_targets(record: dict) -> list[str]:
         "; ".join(f"{n}: {_cell(fam[n])}" for n in strong) or "no such context",
         bool(strong) and all(fam[n]["low"] > -NON_INFERIORITY_MARGIN for n in strong))
     for n in SUPERIORITY_CONTEXTS:
+        text = f"superior (lower bound > 0) to the single fixed rho on {n}"
         if n in fam:
-            row(f"superior (lower bound > 0) to the single fixed rho on {n}", _cell(fam[n]), fam[n]["low"] > 0)
+            row(text, _cell(fam[n]), fam[n]["low"] > 0)
+        else:
+            row(text, NOT_MEASURED, False)
     force = record.get("peak_hold_force_n_poleheld", {})
+    text = f"on PoleHeld, peak force felt <= {PEAK_FORCE_RATIO}x the single fixed rho's, success non-inferior"
     if g in force and FAMILY_NAME in force and "PoleHeld" in fam:
         gf, ff = float(np.mean(force[g])), float(np.mean(force[FAMILY_NAME]))
         held = fam["PoleHeld"]
-        row(f"on PoleHeld, peak force felt <= {PEAK_FORCE_RATIO}x the single fixed rho's, success non-inferior",
-            f"{gf:.1f} N against {ff:.1f} N ({gf / ff:.2f}x); {_cell(held)}",
+        ratio = f"{gf / ff:.2f}x" if ff > 0 else "the fixed rho felt none"
+        row(text, f"{gf:.1f} N against {ff:.1f} N ({ratio}); {_cell(held)}",
             gf <= PEAK_FORCE_RATIO * ff and held["low"] > -NON_INFERIORITY_MARGIN)
+    else:
+        row(text, NOT_MEASURED, False)
     iv_a = paired.get(f"{g} vs {IV_A}", {})
     for split in HELD_OUT_SPLITS:
-        if split not in fam:
-            continue
-        against = [(FAMILY_NAME, fam[split])] + ([(IV_A, iv_a[split])] if split in iv_a else [])
-        row(f"on {split}, success at least the single fixed rho's and IV-A's (non-inferior to both)",
-            "; ".join(f"{b}: {_cell(r)}" for b, r in against),
+        text = f"on {split}, success at least the single fixed rho's and IV-A's (non-inferior to both)"
+        against = [(b, rows[split]) for b, rows in ((FAMILY_NAME, fam), (IV_A, iv_a)) if split in rows]
+        row(text, "; ".join(f"{b}: {_cell(r)}" for b, r in against) + ("" if len(against) == 2 else
+                                                                         f" ({NOT_MEASURED} against both)"),
             len(against) == 2 and all(r["low"] > -NON_INFERIORITY_MARGIN for _, r in against))
-    p = record["summary"][g]["improvement"].get(f"{SCHEDULED_NAME}, named")
+    p = record["summary"].get(g, {}).get("improvement", {}).get(f"{SCHEDULED_NAME}, named")
+    text = ("ahead of the scheduled rho on the aggregate: P(improvement) on the named contexts > 0.5, its interval's "
+            "lower end too")
     if p is not None:
         means = {name: record["summary"][name]["named"]["mean"][0] for name in (g, SCHEDULED_NAME)}
-        row("ahead of the scheduled rho on the aggregate: P(improvement) on the named contexts > 0.5, its "
-            "interval's lower end too",
-            f"P = {fmt(p)}; mean success {means[g]:.2f} against {means[SCHEDULED_NAME]:.2f}", p[0] > 0.5 and p[1] > 0.5)
+        row(text, f"P = {fmt(p)}; mean success {means[g]:.2f} against {means[SCHEDULED_NAME]:.2f}",
+            p[0] > 0.5 and p[1] > 0.5)
+    else:
+        row(text, NOT_MEASURED, False)
     wall = [r["wall_s"] for r in record["training_runs"] if r.get("wall_s")]
     campaign = record.get("campaign") or {}
     compute = (f"{record['training_runs'][0].get('steps')} steps a run, {min(wall) / 60:.0f}-{max(wall) / 60:.0f} "
                "min of training each" if wall else "n/a")
     if campaign.get("compute_s"):
-        compute += (f"; the campaign: {campaign['compute_s'] / 3600:.1f} h over {campaign['trials']} trials, "
-                    f"on {campaign.get('machine') or 'the machines its trials name'}")
+        compute += (f"; the campaign so far: {campaign['compute_s'] / 3600:.1f} h over {campaign['trials']} trials "
+                    f"(its status page's count), on {campaign.get('machine') or 'the machines its trials name'}")
     out.append(f"| (reported) the compute per run and for the whole campaign | {compute} | |")
     record["targets"] = results
     return out

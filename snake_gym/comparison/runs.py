@@ -23,12 +23,13 @@ from snake_gym.provenance import files_digest
 from snake_gym.sweep.store import TrialStore
 
 
-def training_runs(folders, variant: str | None = None) -> list[dict]:
+def training_runs(folders, variant: str | None = None, exclude=()) -> list[dict]:
     """The finished training trials of the family in one or more sweep folders (:class:`TrialStore`), by
     training seed: ``{"seed", "trial", "model", "env_id", "training"}`` (the trial's model folder under ``models/``, the
     training's metadata).  Several folders let runs added later (another sitting, other code) join the first.
     ``variant``: only the trials of this campaign variant (their configuration's ``variant``, e.g. the learners'
-    final runs in ``sweeps/learners``).
+    final runs in ``sweeps/learners``); ``exclude``: trial ids left out (a campaign's trials that its files no
+    longer make: :func:`snake_gym.sweep.campaign.stale_trials`).
 
     Raises:
         SystemExit: no finished training trial of the family (of ``variant``) there, or one training seed twice.
@@ -39,7 +40,8 @@ def training_runs(folders, variant: str | None = None) -> list[dict]:
         for tid, entry in store.entries().items():
             config = entry.get("config", {})
             if (config.get("kind") != "train" or config.get("env_id") != snake_gym.FAMILY_ID
-                    or entry.get("status") != "done" or (variant is not None and config.get("variant") != variant)):
+                    or entry.get("status") != "done" or (variant is not None and config.get("variant") != variant)
+                    or tid in exclude):
                 continue
             model = store.models_dir / tid
             if not (model / "model.zip").is_file():
@@ -52,7 +54,8 @@ def training_runs(folders, variant: str | None = None) -> list[dict]:
                          "(run the sweep first: scripts/generalist.py's docstring)")
     seeds = [r["seed"] for r in runs]
     if len(set(seeds)) != len(seeds):
-        raise SystemExit(f"training seeds {sorted(seeds)}: a seed twice among the folders' runs")
+        raise SystemExit(f"training seeds {sorted(seeds)}: a seed twice among the folders' runs (a campaign's store "
+                         "holds several variants' runs: pass --variant)")
     return sorted(runs, key=lambda r: r["seed"])
 
 

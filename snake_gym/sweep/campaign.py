@@ -232,6 +232,21 @@ def finished(store: TrialStore) -> dict[str, list[dict]]:
     return {v: sorted(es, key=lambda e: e["config"]["seed"]) for v, es in sorted(out.items())}
 
 
+def stale_trials(store: TrialStore) -> set[str]:
+    """The ids of the store's finished trials of a variant the campaign runs that its files no longer make (an
+    edited hyperparameter file, changed settings): left out of every choice and table, as :func:`finished`
+    leaves them out.  Trials of variants the campaign does not know are not its to judge, and are not listed."""
+    out = set()
+    for tid, entry in store.entries().items():
+        config = entry.get("config", {})
+        if config.get("variant") is None or entry.get("status") != "done":
+            continue
+        again = _regenerated(config)
+        if again is not None and trial_id(again) != tid:
+            out.add(tid)
+    return out
+
+
 def best_variant(store: TrialStore, on_policy: bool = False, curriculum: bool = False) -> str | None:
     """The variant of the highest mean validation success over its seeds (mean validation return breaking
     ties), among the screen's (``curriculum``: and the curriculum stage's that have begun; ``on_policy``:
@@ -346,6 +361,6 @@ def status_markdown(state: dict, references: dict | None = None) -> str:
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["CONF", "FINAL_SEEDS", "PLR", "REFERENCES", "reference_scores", "SCREEN", "SEEDS", "STAGES", "STEPS", "STORE", "TUNE_STEPS", "TUNE_TRIALS",
+__all__ = ["CONF", "FINAL_SEEDS", "PLR", "stale_trials", "REFERENCES", "reference_scores", "SCREEN", "SEEDS", "STAGES", "STEPS", "STORE", "TUNE_STEPS", "TUNE_TRIALS",
            "SHAPING", "best_tuned", "best_variant", "finished", "overrides", "stage_trials", "status", "status_markdown", "tune_next",
            "tuning_history", "tuning_space", "variant_trials"]
