@@ -229,12 +229,15 @@ def _validation_file(args) -> Path:
 def validate(args) -> None:
     """Every run on the validation split, into ``--out``'s ``generalist_validation.json`` (with ``--variant``,
     ``<variant>_validation.json``)."""
+    from snake_gym.learned import learned_name
+
     started = time.perf_counter()
     runs = training_runs(args.runs, variant=args.variant)
     scores = validation.evaluate_validation(runs, args.episodes, journals=args.out / ".journal", workers=args.workers,
                                             label=("validation-" + "".join(ch if ch.isalnum() else "-"
                                                                            for ch in args.variant))
-                                            if args.variant else "validation")
+                                            if args.variant else "validation",
+                                            row=learned_name(args.variant) if args.variant else None)
     record = validation.validation_record("python scripts/generalist.py " + shlex.join(sys.argv[1:]), scores, "runs",
                                           args.episodes, time.perf_counter() - started)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -65,18 +65,18 @@ def summary_line(label: str, scores: dict) -> str:
 
 
 def evaluate_validation(runs, episodes: int = VALIDATION_EPISODES, *, journals, workers: int,
-                        label: str = "validation") -> list[dict]:
+                        label: str = "validation", row: str | None = None) -> list[dict]:
     """Every training run (:func:`snake_gym.comparison.runs.training_runs`) on the validation split's two
     parts, ``episodes`` validation seeds each (journalled, so an interrupted evaluation resumes; ``label``
-    begins the journals' names: another set of runs, another label): a list of
-    ``{"seed", "trial", "model_digest", **run_scores}``."""
-    from snake_gym.comparison.names import run_name
+    begins the journals' names: another set of runs, another label; ``row``: the runs' row, which names each
+    run's policy, default the generalist's): a list of ``{"seed", "trial", "model_digest", **run_scores}``."""
+    from snake_gym.comparison.names import GENERALIST, run_name
 
     seeds = validation_seeds(episodes)
     tasks = [task for task, _ in VALIDATION_TASKS.values()]
     out = []
     for run in runs:
-        name = run_name(run["seed"])
+        name = run_name(run["seed"], row or GENERALIST)
         digest = model_digest(run["model"])
         results = journalled(f"{label}-seed{run['seed']}-{episodes}", {name: learned_run(run)}, tasks, seeds,
                              folder=journals, workers=workers, extra=digest)
