@@ -117,6 +117,20 @@ def baselines_only(args) -> None:
     _evaluate_all(args, _columns(args), [])
 
 
+def _write_table(args, record, cols, episodes, rows, started: float, prefix: str) -> None:
+    """A table over runs from its record: the report (its derived figures), then ``--out``'s
+    ``<prefix>.md``, ``<prefix>.json`` and plots, and the report on stdout."""
+    lines = generalist.report(record, (args.seeds, args.variant_seeds, args.split_seeds), tuned_fixed_offsets(),
+                              by_run=lambda row, j: run_episodes(cols, episodes, rows, row, j))
+    record["wall_s"] = time.perf_counter() - started
+    lines[2] = lines[2].rstrip(".") + f" ({record['wall_s']:.0f} s)."
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_text(args.out / f"{prefix}.md", "\n".join(lines) + "\n")
+    write_text(args.out / f"{prefix}.json", json.dumps(record, indent=1) + "\n")
+    generalist.plots(record, args.out, prefix=prefix)
+    print("\n".join(lines))
+
+
 def table(args) -> None:
     started = time.perf_counter()
     cols = _columns(args)
@@ -126,15 +140,7 @@ def table(args) -> None:
     record = generalist.make_record(cols, episodes, rows, runs, command="python scripts/generalist.py "
                                     + shlex.join(sys.argv[1:]), bootstrap_seed=args.bootstrap_seed,
                                     other_seeds=args.other_seeds)
-    lines = generalist.report(record, (args.seeds, args.variant_seeds, args.split_seeds), tuned_fixed_offsets(),
-                              by_run=lambda row, j: run_episodes(cols, episodes, rows, row, j))
-    record["wall_s"] = time.perf_counter() - started
-    lines[2] = lines[2].rstrip(".") + f" ({record['wall_s']:.0f} s)."
-    args.out.mkdir(parents=True, exist_ok=True)
-    write_text(args.out / "generalist.md", "\n".join(lines) + "\n")
-    write_text(args.out / "generalist.json", json.dumps(record, indent=1) + "\n")
-    generalist.plots(record, args.out)
-    print("\n".join(lines))
+    _write_table(args, record, cols, episodes, rows, started, "generalist")
 
 
 def learners(args) -> None:
@@ -177,15 +183,7 @@ def learners(args) -> None:
                    for entries in finished(store).values() for e in entries if (e.get("stack") or {}).get("cpu")})
     record["campaign"] = {"store": str(args.runs[0]), "compute_s": state["compute_s"], "trials": state["trials_done"],
                           "machine": ", ".join(cpus)}
-    lines = generalist.report(record, (args.seeds, args.variant_seeds, args.split_seeds), tuned_fixed_offsets(),
-                              by_run=lambda row, j: run_episodes(cols, episodes, rows, row, j))
-    record["wall_s"] = time.perf_counter() - started
-    lines[2] = lines[2].rstrip(".") + f" ({record['wall_s']:.0f} s)."
-    args.out.mkdir(parents=True, exist_ok=True)
-    write_text(args.out / "learners.md", "\n".join(lines) + "\n")
-    write_text(args.out / "learners.json", json.dumps(record, indent=1) + "\n")
-    generalist.plots(record, args.out, prefix="learners")
-    print("\n".join(lines))
+    _write_table(args, record, cols, episodes, rows, started, "learners")
 
 
 def held_out(args) -> None:
