@@ -457,7 +457,10 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
     model = None
     try:  # the worlds and the logger's files are closed however the training ends (a corrupt checkpoint, ...)
         if resume:
-            model = algo_cls.load(checkpoint, env=env, device=device)
+            # the entry's policy class where it names one, not the checkpoint's: a RecurrentPPO run saved with
+            # sb3-contrib's MlpLstmPolicy goes on with snake_gym.recurrent's (the same parameters)
+            custom = {"policy_class": settings.policy} if isinstance(settings.policy, type) else None
+            model = algo_cls.load(checkpoint, env=env, device=device, custom_objects=custom)
             if issubclass(algo_cls, OffPolicyAlgorithm):  # the one test of both: the buffer required, then loaded
                 with open(buffer, "rb") as f:
                     model.load_replay_buffer(f)

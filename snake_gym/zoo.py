@@ -10,7 +10,9 @@ is built (rl-zoo3 would hand it to the algorithm, which raises a ``TypeError`` m
 key                  what it does here (as in rl-zoo3)
 ==================== =====================================================================================
 ``n_timesteps``      the steps of the run (a command line's ``--steps`` overrides it)
-``policy``           the policy: a name (``MlpPolicy``, ``MlpLstmPolicy``) or a dotted class name
+``policy``           the policy: a name (``MlpPolicy``, ``MlpLstmPolicy``) or a dotted class name;
+                     RecurrentPPO's ``MlpLstmPolicy`` is :class:`snake_gym.recurrent.SequenceLstmPolicy`,
+                     the same policy with its training sequences through the LSTM in one call (faster)
 ``n_envs``           the worlds trained on at once
 ``normalize``        ``true``, or the keyword arguments of ``VecNormalize`` as a dict or its text
                      (``"dict(norm_obs=True, norm_reward=False)"``); ``gamma`` is the algorithm's
@@ -262,6 +264,13 @@ def run_settings(hp: dict, algo_cls: type, n_actions: int = 2) -> RunSettings:
     if isinstance(policy, str) and "." in policy:
         module, name = policy.rsplit(".", 1)
         policy = getattr(importlib.import_module(module), name)
+    elif policy == "MlpLstmPolicy":  # a name only sb3-contrib's recurrent algorithms know
+        from sb3_contrib import RecurrentPPO
+
+        if issubclass(algo_cls, RecurrentPPO):  # the same policy, its LSTMs over whole sequences
+            from snake_gym.recurrent import SequenceLstmPolicy
+
+            policy = SequenceLstmPolicy
     policy_kwargs = hp.get("policy_kwargs")
     if isinstance(policy_kwargs, str):
         policy_kwargs = literal_call(policy_kwargs)

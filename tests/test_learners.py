@@ -192,6 +192,9 @@ def test_a_saved_policy_with_memory_is_evaluated_as_stable_baselines3_evaluates_
     if algo == "ppo_lstm":  # the memory matters: thrown away, the actions differ
         assert sb3_actions(folder, 100, carry=False) != ours
         assert meta["vec_env"] == "ThreadVecEnv" and meta["n_envs"] == 2
+        from snake_gym.recurrent import SequenceLstmPolicy  # trained and saved as the entry's MlpLstmPolicy
+
+        assert type(policy.model.policy) is SequenceLstmPolicy
 
 
 def test_tqc_trains_saves_and_evaluates(runs):
