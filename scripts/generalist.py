@@ -7,7 +7,7 @@
     python scripts/generalist.py table [--runs sweeps/family_ppo] [--seeds 50] [--workers 2]
     python scripts/generalist.py validate [--runs sweeps/family_ppo] [--episodes 30]   # the validation split
     python scripts/generalist.py ship [--runs sweeps/family_ppo] [--to models/family_ppo]
-    python scripts/generalist.py replot
+    python scripts/generalist.py replot [--table generalist|learners]
     python scripts/generalist.py shares [--split train]   # how often the split draws each kind of context
     python scripts/generalist.py held-out [--runs sweeps/family_ppo] [--seeds 20]   # the pipe tasks, never trained on
     python scripts/generalist.py learners --variant VARIANT [--runs sweeps/learners]   # issue 38's final runs
@@ -209,8 +209,12 @@ def held_out(args) -> None:
 
 
 def replot(args) -> None:
-    generalist.plots(current_names(json.loads((args.out / "generalist.json").read_text())), args.out)
-    print(f"wrote {args.out / 'generalist_profile.png'} and generalist_runs.png")
+    """The plots of ``--table``'s record again (``generalist.json``, or the learners' ``learners.json``)."""
+    source = args.out / f"{args.table}.json"
+    if not source.is_file():
+        raise SystemExit(f"no {source}: run `python scripts/generalist.py {args.table}` first")
+    generalist.plots(current_names(json.loads(source.read_text())), args.out, prefix=args.table)
+    print(f"wrote {args.out / (args.table + '_profile.png')} and {args.table}_runs.png")
 
 
 #: How the campaign's final configuration was chosen, in a shipped model's metadata.
@@ -314,7 +318,9 @@ def main(argv=None) -> None:
     v.add_argument("--episodes", type=int, default=validation.VALIDATION_EPISODES,
                    help="validation seeds per part (poles, pipes) and run")
     v.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    r = sub.add_parser("replot", help="the plots again from generalist.json")
+    r = sub.add_parser("replot", help="the plots again from generalist.json (or learners.json)")
+    r.add_argument("--table", choices=("generalist", "learners"), default="generalist",
+                   help="whose record: table's (generalist.json) or learners' (learners.json)")
     b = sub.add_parser("baselines", help="only the baselines' episodes, into the journals (table takes them)")
     h = sub.add_parser("held-out", help="the runs and the baselines on the tasks the family never draws (the pipes)")
     h.add_argument("--seeds", type=int, default=20, help="evaluation seeds per task")

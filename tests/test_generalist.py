@@ -270,6 +270,16 @@ def test_the_learners_table_takes_one_variants_runs_on_poles_and_pipes_with_iv_a
     assert not targets["superior (lower bound > 0) to the single fixed rho on PoleWideningTaper"]
     assert any(t.startswith("ahead of the scheduled rho") for t in targets)
     assert (out / "learners_profile.png").stat().st_size > 0 and (out / "learners_runs.png").stat().st_size > 0
+    # the plots again from learners.json alone (and none of table's, which has no record here)
+    for png in ("learners_profile.png", "learners_runs.png"):
+        (out / png).unlink()
+    again = subprocess.run([sys.executable, str(SCRIPT), "replot", "--table", "learners", "--out", str(out)],
+                           capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert (out / "learners_profile.png").stat().st_size > 0 and (out / "learners_runs.png").stat().st_size > 0
+    missing = subprocess.run([sys.executable, str(SCRIPT), "replot", "--out", str(out)], capture_output=True,
+                             text=True, cwd=ROOT, timeout=300)
+    assert missing.returncode != 0 and "no " in missing.stderr and "generalist.json" in missing.stderr
     # validated and shipped as one variant's runs: a record of their own, the campaign's tuning in the metadata
     common = ["--out", str(out), "--runs", str(campaign_store), "--variant", "tiny_final"]
     validate = subprocess.run([sys.executable, str(SCRIPT), "validate", *common, "--episodes", "1", "--workers", "1"],
