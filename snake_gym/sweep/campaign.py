@@ -32,6 +32,11 @@ environment with the model's seed, over the seeds :func:`snake_gym.training.trai
 worlds seeded ``seed + i``: training seeds 0, 1 and 2 then had 7 of their 8 worlds' streams in common
 (shifted by one world).  Those are the screen's first seven trials (PPO's three, PPO on stacked frames' three,
 TQC's first); each later trial records its ``world_seeds`` in its training metadata.
+
+RecurrentPPO's trials train with :class:`snake_gym.recurrent.SequenceLstmPolicy` since 2026-12-24 (the same
+policy as sb3-contrib's, its updates' rounding apart, at 2.8x the speed): the screen's seed 0 trained with
+sb3-contrib's policy, its seed 1 up to its 200k-step checkpoint too and then with the sequence policy (its
+``training.segments`` give each part's code), every later one with the sequence policy.
 """
 
 from __future__ import annotations
