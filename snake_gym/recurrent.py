@@ -1,9 +1,9 @@
 """RecurrentPPO's ``MlpLstmPolicy`` with each training sequence through the LSTM in one call.
 
 sb3-contrib's :class:`~sb3_contrib.common.recurrent.policies.RecurrentActorCriticPolicy` steps its LSTM one
-time step at a time, in a Python loop, as soon as a batch holds an episode start; in PPO's update every
-minibatch holds one (its sequences begin at episode starts), so the update runs its actor's and its critic's
-LSTM a step at a time over sequences of up to ``n_steps``, forwards and backwards.  That loop, not the
+time step at a time, in a Python loop, as soon as a batch holds an episode start; in PPO's update nearly
+every minibatch holds one where episodes end within a rollout (the family's do), so the update runs its
+actor's and its critic's LSTM a step at a time over sequences of up to ``n_steps``, forwards and backwards.  That loop, not the
 physics, is what made the campaign's RecurrentPPO cost 3-4x PPO per step (``docs/generalist.md``).
 
 In a minibatch, sb3-contrib's ``RecurrentRolloutBuffer`` cuts the data into sequences at every episode start
@@ -15,7 +15,7 @@ with an episode start after a sequence's first step (none of the buffer's; a cal
 computation is the same; the rounding of a training step is not (torch's LSTM forms the input's projection
 for all the steps in one matrix product, and its gradient in one sum), so a run trained with it drifts from
 one trained with sb3-contrib's loop as runs on two machines do.  Acting (sequences of one step: collecting a
-rollout, evaluating) gives the same numbers to the last bit.
+rollout, evaluating) gives the same numbers to the last bit (tested on the CPU).
 
 :func:`snake_gym.zoo.run_settings` gives it to RecurrentPPO for the entries' ``policy: MlpLstmPolicy``, so
 ``scripts/train.py``, the sweeps and the campaign train with it; a model saved with it records this class,

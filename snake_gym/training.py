@@ -350,6 +350,33 @@ def latest_checkpoint(run: Path) -> Path:
     return found[-1][1]
 
 
+def resumed_policy(checkpoint: Path, policy) -> dict | None:
+    """The ``custom_objects`` that resume ``checkpoint`` with the entry's ``policy`` (a class, or SB3's name
+    of one): None where the checkpoint's own class goes on (the entry names its policy by a name, or names the
+    checkpoint's class); for a checkpoint saved with sb3-contrib's ``RecurrentActorCriticPolicy`` and an entry
+    whose ``MlpLstmPolicy`` is now :class:`snake_gym.recurrent.SequenceLstmPolicy` (the same parameters and
+    computation), that class.
+
+    Raises:
+        TrainingError: the entry names another class than the checkpoint's (a run goes on with its policy).
+    """
+    if not isinstance(policy, type):
+        return None
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    saved = load_from_zip_file(checkpoint, load_data=True, device="cpu")[0].get("policy_class")
+    if saved is None or saved is policy:
+        return None
+    if policy.__module__ == "snake_gym.recurrent":
+        from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
+
+        if saved is RecurrentActorCriticPolicy and issubclass(policy, saved):
+            return {"policy_class": policy}
+    raise TrainingError(f"--resume: {checkpoint.name} was trained with the policy {saved.__module__}."
+                        f"{saved.__qualname__}, the entry names {policy.__module__}.{policy.__qualname__}: a run goes "
+                        f"on with its own policy (train a new run for another)")
+
+
 def residual_metadata(hp: dict) -> dict | None:
     """The residual baseline as FixedOffsets arguments and the scale, if the env_wrapper is a ResidualAction."""
     for name, kwargs in named_entries(hp.get("env_wrapper")):
@@ -398,7 +425,8 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
 
     Raises:
         ValueError: an unknown algorithm, a seed outside 0-89, or an unknown ``vec_env``.
-        TrainingError: ``resume`` names no usable checkpoint; a key of ``hp`` is refused or unknown
+        TrainingError: ``resume`` names no usable checkpoint, or one of another policy class than the entry
+            names (:func:`resumed_policy`); a key of ``hp`` is refused or unknown
             (:func:`snake_gym.zoo.run_settings`).
     """
     if algo not in ALGOS:
@@ -451,15 +479,13 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
             cb.resume_state = json.loads(saved.read_text())
         saved_run = beside("run", ".json")
         saved_state = json.loads(saved_run.read_text()) if saved_run.is_file() else None
+        custom = resumed_policy(checkpoint, settings.policy)
     env = make_envs(env_id, hp, n_envs, seed=10 * seed, vec_env=vec_env, num_threads=num_threads,
                     settings=settings, normalize_stats=stats)
     eval_env = make_envs(env_id, hp, 1, seed=900 + seed, eval_env=True, settings=settings)
     model = None
     try:  # the worlds and the logger's files are closed however the training ends (a corrupt checkpoint, ...)
         if resume:
-            # the entry's policy class where it names one, not the checkpoint's: a RecurrentPPO run saved with
-            # sb3-contrib's MlpLstmPolicy goes on with snake_gym.recurrent's (the same parameters)
-            custom = {"policy_class": settings.policy} if isinstance(settings.policy, type) else None
             model = algo_cls.load(checkpoint, env=env, device=device, custom_objects=custom)
             if issubclass(algo_cls, OffPolicyAlgorithm):  # the one test of both: the buffer required, then loaded
                 with open(buffer, "rb") as f:
@@ -481,7 +507,8 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
 
         segments = (saved_state or {}).get("segments") or ([{"steps": 0, "code": "unknown", "commit": "unknown"}]
                                                             if resume else [])
-        segments = [*segments, {"steps": int(model.num_timesteps), "code": code_digest(), "commit": commit()}]
+        segments = [*segments, {"steps": int(model.num_timesteps), "code": code_digest(), "commit": commit(),
+                                "policy": f"{type(model.policy).__module__}.{type(model.policy).__qualname__}"}]
         formats = ["csv"]
         try:
             import tensorboard  # noqa: F401

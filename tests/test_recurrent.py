@@ -52,7 +52,7 @@ def test_a_rollouts_minibatches_give_sb3_contribs_values_log_probs_and_gradients
     for data in batches:
         # the data exercise the reset: episode starts at the first step of some sequences, with stored states
         # from the episode before (that the reset must clear)
-        assert data.episode_starts.sum() > 0
+        assert data.episode_starts.sum() > 0 and (data.mask == 0).any()  # starts, and padded sequences
         without = _evaluate(stock, data, starts=th.zeros_like(data.episode_starts))
         assert not th.allclose(without[0], _evaluate(stock, data)[0])
         outs = []
@@ -85,6 +85,16 @@ def test_acting_gives_sb3_contribs_actions_to_the_last_bit(trained):
         assert np.array_equal(a1, a2)
         assert all(np.array_equal(x, y) for x, y in zip(state_fast, state_stock))
         obs = obs + a1[:, :1]
+
+
+def test_the_values_of_one_step_as_a_rollout_asks_for_them_are_sb3_contribs_to_the_last_bit(trained):
+    model, stock = trained
+    obs = th.as_tensor(np.random.default_rng(1).normal(size=(3, 3)), dtype=th.float32)
+    states = model.rollout_buffer.get(batch_size=48).__next__().lstm_states
+    n = 3
+    vf = tuple(s[:, :n].contiguous() for s in states.vf)
+    for starts in (th.zeros(n), th.tensor([1.0, 0.0, 1.0])):  # the terminal observations' and the last values'
+        assert th.equal(model.policy.predict_values(obs, vf, starts), stock.predict_values(obs, vf, starts))
 
 
 def test_an_episode_start_inside_a_sequence_goes_step_by_step_as_sb3_contrib_does(trained):
@@ -126,3 +136,12 @@ def test_a_run_checkpointed_with_sb3_contribs_policy_resumes_with_the_sequence_p
                           eval_freq=10**6, checkpoint_freq=32, progress=False, resume="latest")
     assert meta["resumed_at"] == [64] and meta["steps"] == 96
     assert type(LearnedPolicy(run).model.policy) is SequenceLstmPolicy
+    assert [seg["policy"].rsplit(".", 1)[-1] for seg in meta["segments"]] == ["RecurrentActorCriticPolicy",
+                                                                               "SequenceLstmPolicy"]
+    # any other class than the checkpoint's is refused before anything is built (the run goes on with its own)
+    other = "sb3_contrib.common.recurrent.policies.RecurrentActorCriticCnnPolicy"
+    with pytest.raises(training.TrainingError, match="trained with the policy .*SequenceLstmPolicy, the entry names "
+                                                     ".*RecurrentActorCriticCnnPolicy"):
+        training.train(task, "ppo_lstm", {**hp, "policy": other}, run, total_steps=128, n_envs=1, eval_freq=10**6,
+                       checkpoint_freq=32, progress=False, resume="latest")
+    assert training.resumed_policy(training.latest_checkpoint(run), "MlpLstmPolicy") is None  # a name: its own

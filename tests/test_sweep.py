@@ -428,7 +428,8 @@ def test_a_resumable_trial_stopped_in_its_validation_keeps_its_training_and_one_
     cut_short(run)
     (state_file,) = (run / "checkpoints").glob("rl_model_run_*_steps.json")
     state = json.loads(state_file.read_text())
-    assert state["segments"] == [{"steps": 0, "code": code_digest(), "commit": state["segments"][0]["commit"]}]
+    assert state["segments"] == [{"steps": 0, "code": code_digest(), "commit": state["segments"][0]["commit"],
+                                  "policy": "stable_baselines3.common.policies.ActorCriticPolicy"}]
     state["segments"][0]["code"] = "other"
     state_file.write_text(json.dumps(state))
     assert other.partial()[tid]["code"] == "other"
