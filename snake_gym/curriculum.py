@@ -318,6 +318,8 @@ class LevelReplayCallback(_callback_base()):
 
     def _mark(self) -> None:
         s = self.sampler
+        if self.history and self.history[-1]["timesteps"] == int(self.num_timesteps):
+            return  # the end of a training that its last rollout's mark already has
         self.history.append({"timesteps": int(self.num_timesteps), "drawn": s.drawn, "replayed": s.replayed,
                              "played": dict(self.played)})
 

@@ -38,8 +38,10 @@ from snake_gym.zoo import (ZOO_KEYS, TrainingError, ZooKeyError, linear_schedule
 
 #: The project folder when running from a checkout (hyperparams/, runs/, models/ beside the package).
 ROOT = Path(__file__).resolve().parents[1]
-#: What a run folder holds that makes a model folder (:mod:`snake_gym.learned`): ``--ship`` and the sweeps copy it.
-SHIPPED_FILES = ("model.zip", "vecnormalize.pkl", "metadata.json", "learning_curve.csv", "learning_curve.png")
+#: What a run folder holds that makes a model folder (:mod:`snake_gym.learned`): ``--ship`` and the sweeps copy it
+#: (a curriculum's ``curriculum.json``, its sampler and the kinds it played over the training, where there is one).
+SHIPPED_FILES = ("model.zip", "vecnormalize.pkl", "metadata.json", "learning_curve.csv", "learning_curve.png",
+                 "curriculum.json")
 #: The shipped hyperparameter files, one per algorithm (``ppo.yml``), rl-zoo3's format.
 HYPERPARAMS = Path(__file__).resolve().with_name("hyperparams")
 #: Training seeds go up to here: a run's environments are seeded ``10 * seed + i`` and its evaluation

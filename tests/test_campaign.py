@@ -104,6 +104,19 @@ def test_a_training_trial_validated_reads_only_validation_seeds_and_keeps_its_fi
     assert "validation episodes (seeds 50000-50000" in (tmp_path / "summary.md").read_text()
 
 
+def test_a_curriculum_trial_keeps_the_kinds_it_played_over_its_training_in_the_store(tmp_path):
+    (trial,) = training_trials(["ppo"], [snake_gym.FAMILY_ID], [0], 128, {
+        "n_steps": [32], "batch_size": [32], "n_epochs": [1], "n_envs": [2],
+        "callback": [[{"snake_gym.curriculum.LevelReplayCallback": {"buffer_size": 4, "save_every_rollouts": 1}}]]},
+        eval_episodes=1, eval_freq=10**6, eval_split="validation")
+    result = run_sweep([trial], tmp_path, backend="serial", progress=False, log=lambda _: None)
+    entry = result["entries"][trial_id(trial)]
+    assert entry["status"] == "done", entry["errors"]
+    kept = json.loads((tmp_path / entry["model"] / "curriculum.json").read_text())
+    assert kept["history"][-1]["timesteps"] == 128 and kept["sampler"]["drawn"] >= 2  # a level drawn per world
+    assert len(kept["history"]) == 128 // (32 * 2)  # one line a rollout (save_every_rollouts 1)
+
+
 def fake_tuning(store: TrialStore, n: int) -> list[dict]:
     """Run ``n`` tuning trials on paper: each asked for as the campaign asks, its validation success a known
     function of its settings (the larger the entropy bonus, the better)."""
