@@ -12,6 +12,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -115,13 +116,25 @@ def write_files(out: Path, results, summary: dict, names, tasks, meta: dict, ext
     write_text(out / "summary.json", json.dumps(record, indent=1, allow_nan=True) + "\n")
 
 
+#: The longest name a bar is labelled with (the main job's are 27 characters at most); a plot with a longer one
+#: (a sweep's policy: its algorithm and overrides, a curriculum's callback or a tuning's five settings) numbers
+#: its bars and keys the numbers below the panels.
+TICK_WIDTH = 32
+
+
 def bar_plot(plt, summary: dict, names, tasks, path: Path) -> None:
     """``bars.png``: return, success rate and climb speed per task (columns) and policy (bars), with the
     intervals; ``plt`` is ``matplotlib.pyplot`` under a non-interactive backend."""
     rows = [("return", "return", 1), ("success", "success rate", 1), ("climb speed", "climb speed (cm/s)", 100)]
-    fig, axes = plt.subplots(len(rows), len(tasks), figsize=(3.2 * len(tasks) + 0.5, 2.6 * len(rows)), squeeze=False)
+    width = 3.2 * len(tasks) + 0.5
+    keyed = any(len(str(n)) > TICK_WIDTH for n in names)
+    key = [textwrap.fill(f"{k + 1}: {n}", int(width * 18), subsequent_indent="    ")
+           for k, n in enumerate(names)] if keyed else []
+    key_in = 0.12 * sum(line.count("\n") + 1 for line in key) + (0.2 if keyed else 0.0)
+    fig, axes = plt.subplots(len(rows), len(tasks), figsize=(width, 2.6 * len(rows) + key_in), squeeze=False)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     x = np.arange(len(names))
+    ticks = [str(k + 1) for k in range(len(names))] if keyed else list(names)
     for j, task in enumerate(tasks):
         for i, (metric, label, scale) in enumerate(rows):
             ax = axes[i, j]
@@ -130,13 +143,20 @@ def bar_plot(plt, summary: dict, names, tasks, path: Path) -> None:
             err = np.array([[c["mean"] - c["low"], c["high"] - c["mean"]] for c in cells]).T * scale
             ax.bar(x, mean, yerr=err, capsize=3, color=[colors[k % len(colors)] for k in range(len(names))])
             ax.axhline(0.0, color="k", lw=0.5)
-            ax.set_xticks(x, names, fontsize=6, rotation=30, ha="right")
+            if keyed:
+                ax.set_xticks(x, ticks, fontsize=7)
+            else:
+                ax.set_xticks(x, ticks, fontsize=6, rotation=30, ha="right")
             if i == 0:
                 ax.set_title(task.name)
             if j == 0:
                 ax.set_ylabel(label)
     fig.suptitle("Mean per policy and task, with 95 % bootstrap intervals", fontsize=10)
-    fig.tight_layout()
+    bottom = key_in / fig.get_figheight()
+    if keyed:
+        fig.text(0.02, bottom - 0.1 / fig.get_figheight(), "\n".join(key), fontsize=6, va="top", ha="left",
+                 family="monospace")
+    fig.tight_layout(rect=(0.0, bottom, 1.0, 1.0))
     save_figure(fig, path, dpi=100)
     plt.close(fig)
 

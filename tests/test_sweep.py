@@ -454,3 +454,32 @@ def test_resumable_trials_are_refused_on_ray_and_an_off_policy_checkpoint_withou
     assert _resume_point({**config, "algo": "tqc"}, run) is None and not run.exists()
     assert "no replay buffer" in capsys.readouterr().out
     assert _resume_point(config, run) is None  # nothing to go on from
+
+
+def test_a_bar_plot_numbers_long_policy_names_and_keys_them_below_its_panels(tmp_path):
+    """A sweep's policies are named by their overrides (a tuning's five settings): their bars are numbered and
+    keyed below the panels, which keep their size, where a rotated label would squeeze the panels away."""
+    import warnings
+    from types import SimpleNamespace
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.image
+    import matplotlib.pyplot as plt
+
+    from snake_gym.report import TICK_WIDTH, bar_plot
+
+    tasks = [SimpleNamespace(name="validation poles"), SimpleNamespace(name="validation pipes")]
+    cell = {"mean": 1.0, "low": 0.5, "high": 1.5}
+    short = ["IV-A curvature compliance", "learned: family_ppo"]
+    long = ["RecurrentPPO " + " ".join(f"setting_{k}=0.{k}2881136684755237" for k in range(5)), "PPO frame_stack=4"]
+    assert max(map(len, short)) <= TICK_WIDTH < len(long[0])
+    sizes = []
+    for names in (short, long):
+        summary = {n: {t.name: {m: cell for m in ("return", "success", "climb speed")} for t in tasks} for n in names}
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # matplotlib's "Tight layout not applied" among them
+            bar_plot(plt, summary, names, tasks, tmp_path / "bars.png")
+        sizes.append(matplotlib.image.imread(tmp_path / "bars.png").shape[:2])
+    assert sizes[1][1] == sizes[0][1] and sizes[1][0] > sizes[0][0]  # as wide, and taller by the key
