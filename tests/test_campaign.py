@@ -87,6 +87,36 @@ def test_the_best_variant_waits_for_every_seed_of_every_variant_and_the_curricul
     assert best_variant(full, curriculum=True) is None
 
 
+def test_the_best_variant_is_chosen_early_only_when_the_seeds_left_cannot_change_it(tmp_path):
+    screen = {"ppo": [0.5, 0.6, 0.7], "ppo_stack4": [0.4] * 3, "ppo_lstm": [0.9] * 3}
+    # TQC at 0.0 on its first seed: at most (0 + 1 + 1) / 3 = 0.67 whatever its other two score, below 0.9
+    settled = fake_store(tmp_path / "settled", {**screen, "tqc": [0.0]})
+    assert best_variant(settled) == "ppo_lstm" and best_variant(settled, curriculum=True) == "ppo_lstm"
+    # at 0.7 it could still reach (0.7 + 2) / 3 = 0.9: a tie of the bounds waits for its seeds
+    assert best_variant(fake_store(tmp_path / "tie", {**screen, "tqc": [0.7]})) is None
+    # a variant not begun could score 1 everywhere: it holds the choice back
+    assert best_variant(fake_store(tmp_path / "unbegun", {k: v for k, v in screen.items() if k != "ppo"}
+                                   | {"tqc": [0.0]})) is None
+    # the best one itself need not be complete when its lowest mean is above every other's highest
+    early = fake_store(tmp_path / "early", {**screen, "ppo_lstm": [1.0, 1.0], "tqc": [0.0, 0.0]})
+    assert best_variant(early) == "ppo_lstm"  # at least 2/3, against 0.6, 0.4 and TQC's at most 1/3
+    assert best_variant(fake_store(tmp_path / "close", {**screen, "ppo_lstm": [1.0, 1.0], "tqc": [0.0]})) is None
+    # the curriculum's variant, once begun, is held to the same bounds
+    (plr0,) = [t for t in stage_trials("curriculum", settled) if t["seed"] == 0]
+    finish(settled, plr0, 0.8, 8.0, wall_s=60.0)  # could still reach (0.8 + 2) / 3 = 0.93
+    assert best_variant(settled) == "ppo_lstm" and best_variant(settled, curriculum=True) is None
+    with pytest.raises(ValueError, match="the tune stage needs"):
+        stage_trials("tune", settled)
+    lower = fake_store(tmp_path / "lower", {**screen, "tqc": [0.0]})
+    finish(lower, plr0, 0.6, 6.0, wall_s=60.0)  # at most 0.87
+    assert best_variant(lower, curriculum=True) == "ppo_lstm"
+    (tune,) = stage_trials("tune", lower)
+    assert tune["variant"] == "ppo_lstm_tune"
+    # the seeds that could not change the choice are still the screen's to run
+    left = [(x.get("variant"), x.get("seed")) for x in status(lower)["left"]]
+    assert ("tqc", 1) in left and ("tqc", 2) in left and ("ppo_lstm_plr", 1) in left
+
+
 def test_a_training_trial_validated_reads_only_validation_seeds_and_keeps_its_figures(tmp_path):
     (trial,) = training_trials(["ppo"], [snake_gym.FAMILY_ID], [0], 64, {"n_steps": [32], "batch_size": [32],
                                                                         "n_epochs": [1], "n_envs": [1]},

@@ -10,12 +10,14 @@ resume across sittings (``scripts/campaign.py`` is the command line; the store i
 * ``curriculum``: the screen's best on-policy variant again with Prioritized Level Replay
   (:mod:`snake_gym.curriculum`), the same seeds: whether the curriculum helps is a comparison of its own, made
   on the variant that would be kept (:func:`best_variant` reads the screen's validation figures, once every
-  variant has every seed: no choice on part of the evidence).
-* ``tune``: the best of the screen and the curriculum (every seed done) tuned by Optuna's TPE sampler over
-  :func:`tuning_space` (the exploration, the horizon, the hold-peak weight), :data:`TUNE_TRIALS` trials of
-  :data:`TUNE_STEPS` steps on training seed 0, one after another (:func:`tune_next` asks for the next from a
-  study rebuilt from the store's finished tuning trials, so the study resumes with the store).  A successive
-  halving of two rungs: the tuning's short trials, then the final runs at the full budget.
+  variant has every seed, or once the seeds still to run could not change the choice: no choice on part of
+  the evidence).
+* ``tune``: the best of the screen and the curriculum (every seed done, or the choice settled) tuned by
+  Optuna's TPE sampler over :func:`tuning_space` (the exploration, the horizon, the hold-peak weight),
+  :data:`TUNE_TRIALS` trials of :data:`TUNE_STEPS` steps on training seed 0, one after another
+  (:func:`tune_next` asks for the next from a study rebuilt from the store's finished tuning trials, so the
+  study resumes with the store).  A successive halving of two rungs: the tuning's short trials, then the
+  final runs at the full budget.
 * ``final``: the tuning's best setting (its validation success, the return breaking ties) at 1M steps on
   training seeds 0-4 (:data:`FINAL_SEEDS`): the runs the protocol evaluates, and of which the validation rule
   ships one.
@@ -155,7 +157,8 @@ def stage_trials(stage: str, store: TrialStore | None = None, seeds=SEEDS, steps
 def _tuned_variant(store: TrialStore) -> str:
     best = best_variant(store, curriculum=True)
     if best is None:
-        raise ValueError("the tune stage needs every seed of the screen's variants first (run the screen)")
+        raise ValueError("the tune stage needs the screen's and the curriculum's choice first: every seed of their "
+                         "variants, or enough of them to settle it (run the screen and the curriculum)")
     return best
 
 
@@ -255,21 +258,37 @@ def stale_trials(store: TrialStore) -> set[str]:
 def best_variant(store: TrialStore, on_policy: bool = False, curriculum: bool = False) -> str | None:
     """The variant of the highest mean validation success over its seeds (mean validation return breaking
     ties), among the screen's (``curriculum``: and the curriculum stage's that have begun; ``on_policy``:
-    PPO's and RecurrentPPO's only), once every one of them has every seed of :data:`SEEDS` done; None before (a
-    choice among the finished ones only would select on part of the evidence)."""
+    PPO's and RecurrentPPO's only), once the seeds still to run cannot change it; None before (a choice among
+    the finished ones only would select on part of the evidence).
+
+    The choice is made when every one of them has every seed of :data:`SEEDS` done, or earlier when it is
+    already determined: a variant whose mean success is bound to be above every other's, whatever its and
+    their seeds still to run score (a success lies in [0, 1]: a variant's mean is at least its done seeds' sum
+    over len(SEEDS), at most that plus its missing seeds' share).  A variant not begun can still score 1 on
+    every seed, so it holds every choice back; a tie of the bounds waits (the return breaks ties only between
+    complete variants)."""
     variants = _variants() if curriculum else SCREEN
     considered = [v for v in SCREEN if not on_policy or variants[v][0] in ON_POLICY]
     done = finished(store)
     if curriculum:  # and the curriculum stage's variants once begun (each then with all its seeds)
         considered += [v for v in variants if v not in SCREEN and v in done]
-    scored = []
+    scored, bounds, complete = [], {}, True
     for variant in considered:
-        entries = done.get(variant, [])
-        if not set(SEEDS) <= {e["config"]["seed"] for e in entries}:
-            return None
-        scored.append((np.mean([e["validation"]["success"] for e in entries]),
-                       np.mean([e["validation"]["mean_return"] for e in entries]), variant))
-    return max(scored)[2] if scored else None
+        by_seed = {e["config"]["seed"]: e for e in done.get(variant, []) if e["config"]["seed"] in SEEDS}
+        total = sum(e["validation"]["success"] for e in by_seed.values())
+        missing = len(SEEDS) - len(by_seed)
+        bounds[variant] = (total / len(SEEDS), (total + missing) / len(SEEDS))
+        if missing:
+            complete = False
+            continue
+        scored.append((np.mean([e["validation"]["success"] for e in by_seed.values()]),
+                       np.mean([e["validation"]["mean_return"] for e in by_seed.values()]), variant))
+    if complete:
+        return max(scored)[2] if scored else None
+    for variant, (low, _) in bounds.items():
+        if all(low > high for other, (_, high) in bounds.items() if other != variant):
+            return variant
+    return None
 
 
 def status(store: TrialStore, stages=STAGES) -> dict:
