@@ -172,6 +172,38 @@ def test_everything_compares_the_headlines_policies_too(tmp_path):
     assert list(headline) == ["learned: generalist", "scheduled rho", *HEADLINE_BASELINES]  # the law is shipped
 
 
+def test_the_headline_is_about_the_last_generalist_shipped_and_leaves_the_ones_it_superseded_out(tmp_path,
+                                                                                                     monkeypatch):
+    """A campaign's run becomes the headline's generalist by its folder appended to ``SHIPPED_GENERALISTS``:
+    the headline's pairs are then about it, and the generalist shipped before leaves the headline (it keeps
+    its rows in the tables over runs); a generalist of a user's own, never shipped, still joins."""
+    from snake_gym.comparison import names
+    from types import SimpleNamespace
+
+    from snake_gym.comparison.paired import headline_pairs, paired_comparisons
+
+    committed = ROOT / "models" / names.SHIPPED_GENERALISTS[-1]
+    assert names.is_generalist(committed) and names.headline_generalist() in names.headline_policies(ROOT / "models")
+    for folder in ("old", "new", "mine"):
+        save_untrained_model(tmp_path / "models" / folder, env_id=snake_gym.FAMILY_ID)
+    monkeypatch.setattr(names, "SHIPPED_GENERALISTS", ("old", "new"))
+    headline = names.headline_policies(tmp_path / "models")
+    assert "learned: new" in headline and "learned: mine" in headline and "learned: old" not in headline
+    assert "learned: old" in names.main_job_policies(tmp_path / "models")
+    assert names.headline_generalist() == "learned: new"
+    assert headline_pairs()[0] == ("learned: new", "fixed rho (family)")
+    assert headline_pairs("learned: old")[0] == ("learned: old", "fixed rho (family)")
+
+    def result(policy, seed, success):  # what paired_row reads of an EpisodeResult
+        return SimpleNamespace(policy=policy, task="PoleClimb-v2", record=SimpleNamespace(seed=seed, success=success))
+
+    results = [result(p, s, ok) for s in range(4) for p, ok in (("learned: new", True), ("learned: old", False),
+                                                               ("fixed rho (family)", s % 2 == 0))]
+    paired = paired_comparisons(results, ["learned: new", "learned: old", "fixed rho (family)"], ["PoleClimb-v2"])
+    assert list(paired) == ["learned: new vs fixed rho (family)"]
+    assert paired["learned: new vs fixed rho (family)"]["PoleClimb-v2"]["policy_success"] == 1.0
+
+
 def test_bad_arguments_are_refused():
     proc = subprocess.run([sys.executable, str(SCRIPT), "--tasks", "PoleFly-v0"], capture_output=True,
                           text=True, cwd=ROOT, timeout=120)

@@ -276,7 +276,7 @@ def test_no_shipped_law_says_how_to_make_one(monkeypatch, tmp_path):
 def test_the_shipped_law_joins_the_main_job_the_headline_and_the_resolver_and_none_before(monkeypatch, tmp_path):
     import baselines
     from snake_gym.comparison.names import headline_policies, main_job_policies
-    from snake_gym.comparison.paired import HEADLINE_PAIRS
+    from snake_gym.comparison.paired import headline_pairs
 
     monkeypatch.setattr(baselines, "SCHEDULED_RHO", tmp_path / "scheduled_rho.json")
     assert "scheduled rho" not in main_job_policies(tmp_path / "no_models")
@@ -290,8 +290,8 @@ def test_the_shipped_law_joins_the_main_job_the_headline_and_the_resolver_and_no
     assert "scheduled rho" in main_job_policies(models)
     resolved = baselines.resolve_baseline("scheduled rho", "SnakeGym/PipeClimb-v1")
     assert np.array_equal(resolved.theta, law.theta)
-    assert ("scheduled rho", "fixed rho (family)") in HEADLINE_PAIRS
-    assert ("learned: family_ppo", "scheduled rho") in HEADLINE_PAIRS
+    assert ("scheduled rho", "fixed rho (family)") in headline_pairs()
+    assert ("learned: family_ppo", "scheduled rho") in headline_pairs()
 
 
 def test_the_scheduled_rho_is_refused_as_a_residuals_base_with_the_reason():

@@ -5,8 +5,9 @@ the record of the shipped run.
 The record holds every row's ``runs x columns`` matrices (``success``, ``mean_return``, the normalised
 return on the named contexts, the peak force felt on PoleHeld) and, since issue 35, each run's successes seed
 by seed (``outcomes``); :func:`report` derives the rest from them (the group aggregates, the probabilities of
-improvement with their ceilings, the paired verdicts over runs against :data:`~snake_gym.comparison.paired.HEADLINE_PAIRS`'
-baselines, the targets), and the per-context intervals from each run's episodes.  So the derived numbers of a committed record can be made again from its matrices
+improvement with their ceilings, the paired verdicts over runs against
+:func:`~snake_gym.comparison.paired.headline_pairs`' baselines, the targets), and the per-context intervals
+from each run's episodes.  So the derived numbers of a committed record can be made again from its matrices
 (:func:`report` without the episodes keeps its per-context intervals).
 """
 
@@ -18,7 +19,7 @@ import snake_gym
 from baselines import PAPER_BASELINES
 from snake_gym.comparison.columns import GROUPS, SPLITS, by_seeds, indices
 from snake_gym.comparison.names import FAMILY_NAME, GENERALIST, SCHEDULED_NAME, SPECIALISTS, generalist_of, run_name
-from snake_gym.comparison.paired import HEADLINE_PAIRS, paired_runs_lines
+from snake_gym.comparison.paired import headline_pairs, paired_runs_lines
 from snake_gym.comparison.plots import profile_plot, runs_plot
 from snake_gym.comparison.runs import (
     add_episodes,
@@ -176,7 +177,7 @@ def report(record: dict, seeds: tuple[int, int, int], tuned: dict, by_run=None) 
     record["summary"] = summary
     if g in success:
         named = [n for n, group in zip(record["columns"], col_groups) if group == "named"]
-        pairs = [(g if a == GENERALIST else a, b) for a, b in HEADLINE_PAIRS]
+        pairs = list(headline_pairs(g))
         if g != GENERALIST and GENERALIST in success:  # the generalist shipped before, as a baseline of its own
             pairs.append((g, GENERALIST))
         paired_columns = named + [n for n, group in zip(record["columns"], col_groups) if group in SPLITS]

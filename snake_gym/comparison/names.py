@@ -15,10 +15,22 @@ import snake_gym
 from baselines import FAMILY_RHO, PAPER_BASELINES, SCHEDULED_NAME, SELECTED_BASELINES, named_baselines, scheduled_baselines
 from snake_gym.learned import LEARNED_PREFIX, learned_name, named_learned_policies
 
-#: The generalist's folder under ``models/``: where ``scripts/generalist.py ship`` puts the median run.
+#: The generalist's folder under ``models/``: where ``scripts/generalist.py ship`` puts the median run (issue
+#: 24's five PPO runs; the campaign's runs ship to ``models/<variant>``).
 GENERALIST_FOLDER = "family_ppo"
 #: The generalist's name in every table.
 GENERALIST = learned_name(GENERALIST_FOLDER)
+#: The generalists shipped to ``models/``, oldest first: the last is the headline's (its paired comparisons
+#: are about it, :func:`snake_gym.comparison.paired.headline_pairs`); those before it stay in ``models/`` for
+#: the tables over runs (the generalist page, the learners' table) and are left out of the headline
+#: (:func:`headline_policies`).  A campaign's shipped run becomes the headline's by its folder's name appended
+#: here (``scripts/generalist.py ship --variant`` says so), and the main job made again.
+SHIPPED_GENERALISTS = (GENERALIST_FOLDER,)
+
+
+def headline_generalist() -> str:
+    """The headline's generalist by its name in the tables: the last of :data:`SHIPPED_GENERALISTS`."""
+    return learned_name(SHIPPED_GENERALISTS[-1])
 #: The best single fixed rho's row: one selection run's winner per run (:data:`baselines.FAMILY_RHO`).
 FAMILY_NAME = FAMILY_RHO
 #: The per-task fixed rho's row in the tables over runs: each selection run's winner on its own task.
@@ -86,9 +98,11 @@ def is_generalist(folder) -> bool:
 
 def headline_policies(models_dir) -> dict:
     """The policies of the headline comparison: the generalists found (``learned: <folder>``; none if there
-    is none), the scheduled rho once shipped, then :data:`HEADLINE_BASELINES`."""
+    is none) but those a later one superseded (:data:`SHIPPED_GENERALISTS` before its last), the scheduled rho
+    once shipped, then :data:`HEADLINE_BASELINES`."""
     every = main_job_policies(models_dir)
+    superseded = {learned_name(folder) for folder in SHIPPED_GENERALISTS[:-1]}
     generalists = {name: entry for name, entry in every.items()
-                   if name.startswith(LEARNED_PREFIX) and is_generalist(entry.args[0])}
+                   if name.startswith(LEARNED_PREFIX) and name not in superseded and is_generalist(entry.args[0])}
     scheduled = {SCHEDULED_NAME: every[SCHEDULED_NAME]} if SCHEDULED_NAME in every else {}
     return generalists | scheduled | {name: every[name] for name in HEADLINE_BASELINES}

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from baselines import SCHEDULED_NAME
-from snake_gym.comparison.names import FAMILY_NAME, GENERALIST
+from snake_gym.comparison.names import FAMILY_NAME, headline_generalist
 from snake_gym.comparison.verdicts import verdict
 from snake_gym.stats import (
     mcnemar_exact,
@@ -24,13 +24,15 @@ from snake_gym.stats import (
     stratified_paired_interval,
 )
 
-#: The headline's pairs, ``(policy, baseline)``: the generalist against the best single fixed rho (the fair
-#: baseline: one setting, selected on the family's training split) and against the paper's IV-A; once the
-#: scheduled rho is shipped, the generalist against it (a learner that cannot beat a law of 12 numbers has
-#: learned nothing worth shipping) and it against the best single fixed rho (issue 36's targets).  A pair
-#: with a policy missing from a table is left out.
-HEADLINE_PAIRS = ((GENERALIST, FAMILY_NAME), (GENERALIST, "IV-A curvature compliance"), (GENERALIST, SCHEDULED_NAME),
-                  (SCHEDULED_NAME, FAMILY_NAME))
+def headline_pairs(generalist: str | None = None) -> tuple[tuple[str, str], ...]:
+    """The headline's pairs, ``(policy, baseline)``: the generalist (``generalist``, by default the headline's:
+    :func:`~snake_gym.comparison.names.headline_generalist`) against the best single fixed rho (the fair
+    baseline: one setting, selected on the family's training split) and against the paper's IV-A; once the
+    scheduled rho is shipped, the generalist against it (a learner that cannot beat a law of 12 numbers has
+    learned nothing worth shipping) and it against the best single fixed rho (issue 36's targets).  A pair
+    with a policy missing from a table is left out."""
+    g = headline_generalist() if generalist is None else generalist
+    return ((g, FAMILY_NAME), (g, "IV-A curvature compliance"), (g, SCHEDULED_NAME), (SCHEDULED_NAME, FAMILY_NAME))
 
 
 def _successes(results, policy: str, task: str) -> dict[int, bool]:
@@ -59,9 +61,11 @@ def paired_row(results, policy: str, baseline: str, task: str) -> dict:
             "mcnemar_p": test.pvalue, "test": v.test, "met": v.met, "verdict": v.text}
 
 
-def paired_comparisons(results, names, tasks, pairs=HEADLINE_PAIRS) -> dict:
-    """``{"<policy> vs <baseline>": {task: paired_row}}`` for each pair of ``pairs`` whose two policies are among
-    ``names`` (a pair with a missing policy is left out), on every task of ``tasks`` (names)."""
+def paired_comparisons(results, names, tasks, pairs=None) -> dict:
+    """``{"<policy> vs <baseline>": {task: paired_row}}`` for each pair of ``pairs`` (default
+    :func:`headline_pairs`) whose two policies are among ``names`` (a pair with a missing policy is left out),
+    on every task of ``tasks`` (names)."""
+    pairs = headline_pairs() if pairs is None else pairs
     return {f"{a} vs {b}": {t: paired_row(results, a, b, t) for t in tasks}
             for a, b in pairs if a in names and b in names}
 
@@ -183,5 +187,5 @@ def paired_runs_lines(record: dict, pairs, columns) -> list[str]:
     return lines
 
 
-__all__ = ["HEADLINE_PAIRS", "paired_comparisons", "paired_over_runs", "paired_row", "paired_runs_lines",
+__all__ = ["headline_pairs", "paired_comparisons", "paired_over_runs", "paired_row", "paired_runs_lines",
            "paired_runs_table", "paired_section", "paired_table"]
