@@ -115,6 +115,12 @@ def test_the_best_variant_is_chosen_early_only_when_the_seeds_left_cannot_change
     # the seeds that could not change the choice are still the screen's to run
     left = [(x.get("variant"), x.get("seed")) for x in status(lower)["left"]]
     assert ("tqc", 1) in left and ("tqc", 2) in left and ("ppo_lstm_plr", 1) in left
+    # what was tried and discarded, each against the variant tuned
+    gone = {d["variant"]: d for d in status(lower)["discarded"]}
+    assert set(gone) == {"ppo", "ppo_stack4", "tqc", "ppo_lstm_plr"}
+    assert gone["tqc"]["seeds"] == [0] and gone["tqc"]["mean_success"] == 0.0 and gone["tqc"]["lost_to"] == "ppo_lstm"
+    assert gone["ppo_lstm_plr"]["stage"] == "curriculum" and gone["ppo"]["mean_success"] == pytest.approx(0.6)
+    assert "Tried and discarded" in status_markdown(status(lower)) and status(settled)["discarded"] == []
 
 
 def test_a_training_trial_validated_reads_only_validation_seeds_and_keeps_its_figures(tmp_path):

@@ -333,7 +333,28 @@ def status(store: TrialStore, stages=STAGES) -> dict:
     wall += sum(x["partial"]["wall_s"] for x in left if "partial" in x)
     return {"variants": variants, "left": left, "trials_done": sum(len(v["seeds"]) for v in variants.values()),
             "compute_s": round(wall, 1), "best_screened": best_variant(store),
-            "best_on_policy": best_variant(store, on_policy=True), "best_tuned": best_tuned(store)}
+            "best_on_policy": best_variant(store, on_policy=True), "best_tuned": best_tuned(store),
+            "discarded": discarded(store)}
+
+
+def discarded(store: TrialStore) -> list[dict]:
+    """The variants tried and discarded, once the choice they lost is made: the screen's against the variant
+    tuned (:func:`best_variant` with the curriculum's), then the curriculum's against the variant it was
+    added to.  Each ``{"variant", "stage", "lost_to", "seeds", "mean_success"}`` (over its seeds done: a
+    variant the bounds discarded early has fewer than :data:`SEEDS`)."""
+    done, out = finished(store), []
+    tuned = best_variant(store, curriculum=True)
+    if tuned is None:
+        return out
+    for variant in [*SCREEN, *(v for v in _variants() if v not in SCREEN and v in done)]:
+        if variant == tuned:
+            continue
+        entries = done.get(variant, [])
+        out.append({"variant": variant, "stage": "screen" if variant in SCREEN else "curriculum", "lost_to": tuned,
+                    "seeds": [e["config"]["seed"] for e in entries],
+                    "mean_success": round(float(np.mean([e["validation"]["success"] for e in entries])), 4)
+                    if entries else None})
+    return out
 
 
 #: The bar a learner must clear, played on the same validation episodes (:func:`reference_scores`).
@@ -379,6 +400,11 @@ def status_markdown(state: dict, references: dict | None = None) -> str:
             else f"{x['stage']}: {x['waiting']}{under_way(x)}" for x in state["left"]]
     lines += ["", f"Trials done: {state['trials_done']}; compute so far {state['compute_s'] / 3600:.1f} h.  "
               f"Left: {'; '.join(left) if left else 'nothing'}."]
+    if state.get("discarded"):
+        lines += ["", "Tried and discarded (mean validation success over the seeds done; the variant tuned is "
+                      f"{state['discarded'][0]['lost_to']}): " + "; ".join(
+                          f"{d['variant']} ({d['stage']}, seeds {', '.join(map(str, d['seeds']))}: "
+                          f"{d['mean_success']:.2f})" for d in state["discarded"]) + "."]
     if references:
         lines += ["", f"The references: {references['episodes']} validation episodes per part, the trials' own "
                       f"seeds, on {references['machine']}."]
@@ -386,5 +412,5 @@ def status_markdown(state: dict, references: dict | None = None) -> str:
 
 
 __all__ = ["CONF", "FINAL_SEEDS", "PLR", "stale_trials", "REFERENCES", "reference_scores", "SCREEN", "SEEDS", "STAGES", "STEPS", "STORE", "TUNE_STEPS", "TUNE_TRIALS",
-           "SHAPING", "best_tuned", "best_variant", "finished", "overrides", "stage_trials", "status", "status_markdown", "tune_next",
+           "SHAPING", "best_tuned", "best_variant", "discarded", "finished", "overrides", "stage_trials", "status", "status_markdown", "tune_next",
            "tuning_history", "tuning_space", "variant_trials"]
