@@ -205,3 +205,12 @@ def test_the_tuning_asks_within_its_space_resumes_with_the_store_and_the_final_r
 
     assert "vec_env_wrapper" not in overrides({"shaping_weight": 0.0, "gamma": 0.998})
     assert status(store)["best_tuned"] == ("ppo_lstm", params)
+    # the tuning's table: every trial (in the order they finished: here all in the same second), its
+    # settings and figures, the best in bold
+    table = [t["params"] for t in status(store)["tuning"]]
+    assert sorted(map(sorted, map(dict.items, table))) == sorted(sorted(c["tune_params"].items()) for c in asked)
+    text = status_markdown(status(store))
+    assert f"The tuning ({TUNE_TRIALS} of {TUNE_TRIALS} trials" in text
+    assert f"| **{table.index(best['tune_params'])}** | {best['tune_params']['ent_coef']:.4g} |" in text
+    assert text.count("| **") == 1 and len(status(other)["tuning"]) == 5
+    assert "| **" not in status_markdown(status(other))  # 5 of 16: no best yet

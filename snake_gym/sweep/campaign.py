@@ -334,7 +334,21 @@ def status(store: TrialStore, stages=STAGES) -> dict:
     return {"variants": variants, "left": left, "trials_done": sum(len(v["seeds"]) for v in variants.values()),
             "compute_s": round(wall, 1), "best_screened": best_variant(store),
             "best_on_policy": best_variant(store, on_policy=True), "best_tuned": best_tuned(store),
-            "discarded": discarded(store)}
+            "discarded": discarded(store), "tuning": tuning_table(store)}
+
+
+def tuning_table(store: TrialStore) -> list[dict]:
+    """The tuning's finished trials in the order they finished (:func:`tuning_history`): each ``{"params", "success", "poles", "pipes",
+    "mean_return", "wall_s"}`` (validation figures); empty before the tuning's variant is chosen."""
+    try:
+        _, history = tuning_history(store)
+    except ValueError:
+        return []
+    return [{"params": dict(e["config"]["tune_params"]), "success": round(e["validation"]["success"], 4),
+             "poles": round(e["validation"]["validation poles"]["success"], 4),
+             "pipes": round(e["validation"]["validation pipes"]["success"], 4),
+             "mean_return": round(e["validation"]["mean_return"], 2), "wall_s": round(e["wall_s"], 1)}
+            for e in history]
 
 
 def discarded(store: TrialStore) -> list[dict]:
@@ -400,6 +414,18 @@ def status_markdown(state: dict, references: dict | None = None) -> str:
             else f"{x['stage']}: {x['waiting']}{under_way(x)}" for x in state["left"]]
     lines += ["", f"Trials done: {state['trials_done']}; compute so far {state['compute_s'] / 3600:.1f} h.  "
               f"Left: {'; '.join(left) if left else 'nothing'}."]
+    if state.get("tuning"):
+        keys = sorted({k for t in state["tuning"] for k in t["params"]})
+        best = state.get("best_tuned")
+        lines += ["", f"The tuning ({len(state['tuning'])} of {TUNE_TRIALS} trials of {TUNE_STEPS // 1000}k steps, "
+                      f"training seed {TUNE_SEED}, in the order they finished; the best in bold once all are done):", "", "| trial | " + " | ".join(keys) + " | validation success (poles, pipes) | "
+                      "validation return | wall time |", "|---" * (len(keys) + 4) + "|"]
+        for i, t in enumerate(state["tuning"]):
+            mark = "**" if best is not None and dict(best[1]) == t["params"] else ""
+            lines.append(f"| {mark}{i}{mark} | " + " | ".join(f"{t['params'][k]:.4g}" if k in t["params"] else "-"
+                                                             for k in keys)
+                         + f" | {t['success']:.2f} ({t['poles']:.2f}, {t['pipes']:.2f}) | {t['mean_return']:.1f} | "
+                           f"{t['wall_s'] / 60:.0f} min |")
     if state.get("discarded"):
         lines += ["", "Tried and discarded (mean validation success over the seeds done; the variant tuned is "
                       f"{state['discarded'][0]['lost_to']}): " + "; ".join(
@@ -412,5 +438,5 @@ def status_markdown(state: dict, references: dict | None = None) -> str:
 
 
 __all__ = ["CONF", "FINAL_SEEDS", "PLR", "stale_trials", "REFERENCES", "reference_scores", "SCREEN", "SEEDS", "STAGES", "STEPS", "STORE", "TUNE_STEPS", "TUNE_TRIALS",
-           "SHAPING", "best_tuned", "best_variant", "discarded", "finished", "overrides", "stage_trials", "status", "status_markdown", "tune_next",
+           "SHAPING", "best_tuned", "best_variant", "discarded", "finished", "tuning_table", "overrides", "stage_trials", "status", "status_markdown", "tune_next",
            "tuning_history", "tuning_space", "variant_trials"]
