@@ -418,7 +418,8 @@ def status_markdown(state: dict, references: dict | None = None) -> str:
         keys = sorted({k for t in state["tuning"] for k in t["params"]})
         best = state.get("best_tuned")
         lines += ["", f"The tuning ({len(state['tuning'])} of {TUNE_TRIALS} trials of {TUNE_STEPS // 1000}k steps, "
-                      f"training seed {TUNE_SEED}, in the order they finished; the best in bold once all are done):", "", "| trial | " + " | ".join(keys) + " | validation success (poles, pipes) | "
+                      f"training seed {TUNE_SEED}, in the order they finished; the best in bold once all are "
+                      "done):", "", "| trial | " + " | ".join(keys) + " | validation success (poles, pipes) | "
                       "validation return | wall time |", "|---" * (len(keys) + 4) + "|"]
         for i, t in enumerate(state["tuning"]):
             mark = "**" if best is not None and dict(best[1]) == t["params"] else ""
