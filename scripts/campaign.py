@@ -1,7 +1,7 @@
 """Issue 38's campaign of learners, a stage at a time, resumable across sittings.
 
     python scripts/campaign.py run [--stage screen|curriculum|tune|final] [--store sweeps/learners] [--max-trials N]
-                                   [--variant NAME ...]
+                                   [--variant NAME ...] [--seeds K ...]
     python scripts/campaign.py status [--store sweeps/learners]   # writes docs/evaluation/campaign.{md,json}
     python scripts/campaign.py references [--workers 2]   # the bar: the fixed baselines on the same validation
 
@@ -11,7 +11,10 @@ training of 1M steps, then its validation episodes), seed by seed; ``--max-trial
 sitting's share).  A trial trains in the store's ``partial/<id>/`` with a checkpoint every tenth of its steps
 (100k for 1M), and one
 cut short (the sitting ended) goes on from its newest checkpoint at the next ``run`` (``run_sweep``'s
-``resumable``); the finished ones are kept in the store (``trials/*.json`` and ``models/``).  All of it is
+``resumable``); the finished ones are kept in the store (``trials/*.json`` and ``models/``).  Two ``run``
+processes may share a store on disjoint trials (``--variant``, ``--seeds``: the final stage's five runs on
+two cores, or a trial of another stage beside the tuning's): a trial's files are its own, and the store's
+tables are made again, whole, from every finished trial at the end of each.  All of it is
 small: commit ``trials/``, ``models/`` and ``partial/`` between sittings (``.gitignore`` leaves out an
 off-policy learner's replay buffer, tens of MB: without it, elsewhere, that trial starts again).
 Trials that ran other code than this are kept (the campaign outlives the code of one sitting; each trial
@@ -47,6 +50,8 @@ def main(argv=None) -> int:
     run.add_argument("--stage", default="screen", choices=STAGES)
     run.add_argument("--max-trials", type=int, help="stop after this many trials (default: all that are left)")
     run.add_argument("--variant", nargs="+", help="only these variants' trials (a short sitting's choice)")
+    run.add_argument("--seeds", nargs="+", type=int, help="only these training seeds' trials (two processes on "
+                     "disjoint seeds share the store: each trial is its own files)")
     state = sub.add_parser("status", help="what ran, what is left, the compute so far")
     refs = sub.add_parser("references", help="the fixed baselines on the trials' validation episodes")
     refs.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="evaluation processes")
@@ -56,6 +61,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     store = TrialStore(args.store)
     if args.command == "run":
+        if args.seeds is not None and args.stage == "tune":
+            parser.error("--seeds: the tune stage's trials are asked for one at a time, on one seed")
         ran = 0
         while args.max_trials is None or ran < args.max_trials:
             try:  # the tune stage asks for one trial at a time, from the trials finished so far
@@ -63,8 +70,14 @@ def main(argv=None) -> int:
             except ValueError as err:
                 parser.error(str(err))
             done = {tid for tid, e in store.entries().items() if e.get("status") == "done"}
+            if args.seeds is not None:
+                unknown = sorted(set(args.seeds) - {t["seed"] for t in trials})
+                if unknown:
+                    parser.error(f"stage {args.stage} has no trial of seed {', '.join(map(str, unknown))} (its "
+                                 f"seeds: {', '.join(map(str, sorted({t['seed'] for t in trials})))})")
             todo = [t for t in trials if trial_id(t) not in done
-                    and (args.variant is None or t["variant"] in args.variant)]
+                    and (args.variant is None or t["variant"] in args.variant)
+                    and (args.seeds is None or t["seed"] in args.seeds)]
             if args.max_trials is not None:
                 todo = todo[:args.max_trials - ran]
             if not todo:

@@ -214,3 +214,24 @@ def test_the_tuning_asks_within_its_space_resumes_with_the_store_and_the_final_r
     assert f"| **{table.index(best['tune_params'])}** | {best['tune_params']['ent_coef']:.4g} |" in text
     assert text.count("| **") == 1 and len(status(other)["tuning"]) == 5
     assert "| **" not in status_markdown(status(other))  # 5 of 16: no best yet
+
+
+def test_the_command_line_runs_only_the_seeds_asked_for_and_refuses_seeds_the_stage_has_not(tmp_path, capsys):
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location("campaign_script",
+                                                  Path(__file__).resolve().parents[1] / "scripts" / "campaign.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    store = fake_store(tmp_path / "store", {"ppo": [0.5, 0.6]})  # seeds 0 and 1 done, seed 2 not
+    where = ["--store", str(tmp_path / "store"), "--docs", str(tmp_path / "docs")]
+    assert script.main(["run", "--stage", "screen", "--variant", "ppo", "--seeds", "0", "1", *where]) == 0
+    assert "every trial is finished" in capsys.readouterr().out  # seed 2 left alone: nothing trained
+    assert (tmp_path / "docs" / "campaign.md").is_file() and len(store.entries()) == 2
+    with pytest.raises(SystemExit):
+        script.main(["run", "--stage", "screen", "--seeds", "7", *where])
+    assert "has no trial of seed 7" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        script.main(["run", "--stage", "tune", "--seeds", "0", *where])
+    assert "asked for one at a time" in capsys.readouterr().err
