@@ -13,8 +13,9 @@ sitting's share).  A trial trains in the store's ``partial/<id>/`` with a checkp
 cut short (the sitting ended) goes on from its newest checkpoint at the next ``run`` (``run_sweep``'s
 ``resumable``); the finished ones are kept in the store (``trials/*.json`` and ``models/``).  Two ``run``
 processes may share a store on disjoint trials (``--variant``, ``--seeds``: the final stage's five runs on
-two cores, or a trial of another stage beside the tuning's): a trial's files are its own, and the store's
-tables are made again, whole, from every finished trial at the end of each.  All of it is
+two cores, or a trial of another stage beside the tuning's): a trial's files are its own.  The store's
+sweep tables (``trials.csv``, ``summary.*``) are those of the last ``run``'s trials; ``status`` is the
+campaign's whole view.  All of it is
 small: commit ``trials/``, ``models/`` and ``partial/`` between sittings (``.gitignore`` leaves out an
 off-policy learner's replay buffer, tens of MB: without it, elsewhere, that trial starts again).
 Trials that ran other code than this are kept (the campaign outlives the code of one sitting; each trial

@@ -283,7 +283,7 @@ def ship(args) -> None:
           + ", ".join(f"{r['seed']}: {r['success']:.3f}" for r in record["runs"]) + ")")
     from snake_gym.comparison.names import SHIPPED_GENERALISTS
 
-    if args.to.parent.resolve() == (ROOT / "models").resolve() and args.to.name != SHIPPED_GENERALISTS[-1]:
+    if args.to.parent.resolve() == (ROOT / "models").resolve() and args.to.name not in SHIPPED_GENERALISTS:
         print(f"the headline's generalist is still {SHIPPED_GENERALISTS[-1]!r}: to make this one the headline's, "
               f"append {args.to.name!r} to snake_gym.comparison.names.SHIPPED_GENERALISTS and run the main job "
               "again (scripts/evaluate.py)")

@@ -82,18 +82,26 @@ def test_the_best_variant_waits_for_every_seed_of_every_variant_and_the_curricul
     curriculum = stage_trials("curriculum", full)
     assert {t["variant"] for t in curriculum} == {"ppo_lstm_plr"} and curriculum[0]["hp"]["callback"] == PLR["callback"]
     assert len([x for x in status(full)["left"] if x.get("variant") == "ppo_lstm_plr"]) == 3
-    assert best_variant(full, curriculum=True) == "tqc"
-    finish(full, curriculum[0], 0.95, 9.5, wall_s=60.0)  # the curriculum begun: it waits for its other seeds
+    assert best_variant(full, curriculum=True) is None  # the curriculum not begun could score 1 everywhere
+    finish(full, curriculum[0], 0.95, 9.5, wall_s=60.0)  # begun: it waits for its other seeds
     assert best_variant(full, curriculum=True) is None
+    for trial in curriculum[1:]:
+        finish(full, trial, 0.5, 5.0, wall_s=60.0)
+    assert best_variant(full, curriculum=True) == "tqc"  # 0.9 against the curriculum's 0.65
 
 
 def test_the_best_variant_is_chosen_early_only_when_the_seeds_left_cannot_change_it(tmp_path):
     screen = {"ppo": [0.5, 0.6, 0.7], "ppo_stack4": [0.4] * 3, "ppo_lstm": [0.9] * 3}
     # TQC at 0.0 on its first seed: at most (0 + 1 + 1) / 3 = 0.67 whatever its other two score, below 0.9
     settled = fake_store(tmp_path / "settled", {**screen, "tqc": [0.0]})
-    assert best_variant(settled) == "ppo_lstm" and best_variant(settled, curriculum=True) == "ppo_lstm"
+    assert best_variant(settled) == "ppo_lstm" and best_variant(settled, curriculum=True) is None  # PLR to come
+    with pytest.raises(ValueError, match="the tune stage needs"):
+        stage_trials("tune", settled)
     # at 0.7 it could still reach (0.7 + 2) / 3 = 0.9: a tie of the bounds waits for its seeds
     assert best_variant(fake_store(tmp_path / "tie", {**screen, "tqc": [0.7]})) is None
+    # a tie of the bounds waits, however the floats round: (34 + 88 + 74) / 270 against (16 + 90 + 90) / 270
+    tied = fake_store(tmp_path / "ulp", {**screen, "ppo_lstm": [34 / 90, 88 / 90, 74 / 90], "tqc": [16 / 90]})
+    assert best_variant(tied) is None
     # a variant not begun could score 1 everywhere: it holds the choice back
     assert best_variant(fake_store(tmp_path / "unbegun", {k: v for k, v in screen.items() if k != "ppo"}
                                    | {"tqc": [0.0]})) is None
@@ -173,7 +181,14 @@ def test_the_tuning_asks_within_its_space_resumes_with_the_store_and_the_final_r
 
     full = {v: [0.5, 0.5, 0.5] for v in SCREEN}
     full["ppo_lstm"] = [0.7, 0.7, 0.7]
-    store = fake_store(tmp_path / "a", full)
+
+    def screened(where):  # the screen and the curriculum done, the curriculum below
+        store = fake_store(where, full)
+        for trial in stage_trials("curriculum", store):
+            finish(store, trial, 0.3, 3.0, wall_s=60.0)
+        return store
+
+    store = screened(tmp_path / "a")
     with pytest.raises(ValueError, match="final stage needs"):
         stage_trials("final", store)
     first = tune_next(store)
@@ -190,7 +205,7 @@ def test_the_tuning_asks_within_its_space_resumes_with_the_store_and_the_final_r
     asked = fake_tuning(store, TUNE_TRIALS)
     assert tune_next(store) is None and stage_trials("tune", store) == []
     # the same finished trials ask for the same next one: a second store replaying the first's 5
-    other = fake_store(tmp_path / "b", full)
+    other = screened(tmp_path / "b")
     replay = fake_tuning(other, 5)
     assert [c["tune_params"] for c in replay] == [c["tune_params"] for c in asked[:5]]
     variant, params = best_tuned(store)

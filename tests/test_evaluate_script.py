@@ -193,6 +193,10 @@ def test_the_headline_is_about_the_last_generalist_shipped_and_leaves_the_ones_i
     assert names.headline_generalist() == "learned: new"
     assert headline_pairs()[0] == ("learned: new", "fixed rho (family)")
     assert headline_pairs("learned: old")[0] == ("learned: old", "fixed rho (family)")
+    monkeypatch.setattr(names, "SHIPPED_GENERALISTS", ("old", "new", "old"))  # the old one shipped again
+    again = names.headline_policies(tmp_path / "models")
+    assert "learned: old" in again and "learned: new" not in again
+    monkeypatch.setattr(names, "SHIPPED_GENERALISTS", ("old", "new"))
 
     def result(policy, seed, success):  # what paired_row reads of an EpisodeResult
         return SimpleNamespace(policy=policy, task="PoleClimb-v2", record=SimpleNamespace(seed=seed, success=success))

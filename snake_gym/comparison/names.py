@@ -101,7 +101,7 @@ def headline_policies(models_dir) -> dict:
     is none) but those a later one superseded (:data:`SHIPPED_GENERALISTS` before its last), the scheduled rho
     once shipped, then :data:`HEADLINE_BASELINES`."""
     every = main_job_policies(models_dir)
-    superseded = {learned_name(folder) for folder in SHIPPED_GENERALISTS[:-1]}
+    superseded = {learned_name(folder) for folder in SHIPPED_GENERALISTS[:-1]} - {headline_generalist()}
     generalists = {name: entry for name, entry in every.items()
                    if name.startswith(LEARNED_PREFIX) and name not in superseded and is_generalist(entry.args[0])}
     scheduled = {SCHEDULED_NAME: every[SCHEDULED_NAME]} if SCHEDULED_NAME in every else {}

@@ -175,7 +175,7 @@ def tune_next(store: TrialStore, n_trials: int = TUNE_TRIALS, steps: int = TUNE_
     successes, so that the same store asks for the same next trial.
 
     Raises:
-        ValueError: the screen is not done.
+        ValueError: the variant to tune is not settled yet (:func:`best_variant`).
     """
     import optuna
 
@@ -255,23 +255,31 @@ def stale_trials(store: TrialStore) -> set[str]:
     return out
 
 
-def best_variant(store: TrialStore, on_policy: bool = False, curriculum: bool = False) -> str | None:
-    """The variant of the highest mean validation success over its seeds (mean validation return breaking
-    ties), among the screen's (``curriculum``: and the curriculum stage's that have begun; ``on_policy``:
-    PPO's and RecurrentPPO's only), once the seeds still to run cannot change it; None before (a choice among
-    the finished ones only would select on part of the evidence).
+#: Mean successes closer than this are a tie (a float sum's rounding is not evidence).
+TIE = 1e-9
 
-    The choice is made when every one of them has every seed of :data:`SEEDS` done, or earlier when it is
-    already determined: a variant whose mean success is bound to be above every other's, whatever its and
-    their seeds still to run score (a success lies in [0, 1]: a variant's mean is at least its done seeds' sum
-    over len(SEEDS), at most that plus its missing seeds' share).  A variant not begun can still score 1 on
-    every seed, so it holds every choice back; a tie of the bounds waits (the return breaks ties only between
-    complete variants)."""
+
+def best_variant(store: TrialStore, on_policy: bool = False, curriculum: bool = False) -> str | None:
+    """The variant of the highest mean validation success over its seeds of :data:`SEEDS` (mean validation
+    return breaking ties), among the screen's (``on_policy``: PPO's and RecurrentPPO's only; ``curriculum``:
+    and the curriculum stage's, the best on-policy variant's with PLR, begun or not, and any other begun),
+    once the seeds still to run cannot change it; None before (a choice among the finished ones only would
+    select on part of the evidence).
+
+    The choice is made when every one of them has every seed done, or earlier when it is already determined:
+    a variant whose mean success is bound to be above every other's, whatever its and their seeds still to
+    run score (a success lies in [0, 1]: a variant's mean is at least its done seeds' sum over len(SEEDS), at
+    most that plus its missing seeds' share).  A variant not begun can still score 1 on every seed, so it
+    holds every choice back; bounds within :data:`TIE` of each other wait (the return breaks ties only between
+    complete variants), so an early choice is the one all the seeds would make."""
     variants = _variants() if curriculum else SCREEN
     considered = [v for v in SCREEN if not on_policy or variants[v][0] in ON_POLICY]
     done = finished(store)
-    if curriculum:  # and the curriculum stage's variants once begun (each then with all its seeds)
-        considered += [v for v in variants if v not in SCREEN and v in done]
+    if curriculum:  # the curriculum's variant of the best on-policy one, whether begun or not, and any begun
+        base = best_variant(store, on_policy=True)
+        if base is None:
+            return None
+        considered += [v for v in variants if v not in SCREEN and (v == f"{base}_plr" or v in done)]
     scored, bounds, complete = [], {}, True
     for variant in considered:
         by_seed = {e["config"]["seed"]: e for e in done.get(variant, []) if e["config"]["seed"] in SEEDS}
@@ -281,12 +289,12 @@ def best_variant(store: TrialStore, on_policy: bool = False, curriculum: bool = 
         if missing:
             complete = False
             continue
-        scored.append((np.mean([e["validation"]["success"] for e in by_seed.values()]),
+        scored.append((round(total / len(SEEDS) / TIE),
                        np.mean([e["validation"]["mean_return"] for e in by_seed.values()]), variant))
     if complete:
         return max(scored)[2] if scored else None
     for variant, (low, _) in bounds.items():
-        if all(low > high for other, (_, high) in bounds.items() if other != variant):
+        if all(low > high + TIE for other, (_, high) in bounds.items() if other != variant):
             return variant
     return None
 
@@ -335,6 +343,40 @@ def status(store: TrialStore, stages=STAGES) -> dict:
             "compute_s": round(wall, 1), "best_screened": best_variant(store),
             "best_on_policy": best_variant(store, on_policy=True), "best_tuned": best_tuned(store),
             "discarded": discarded(store), "tuning": tuning_table(store)}
+
+
+def tuning_table(store: TrialStore) -> list[dict]:
+    """The tuning's finished trials in the order they finished (:func:`tuning_history`): each ``{"params", "success", "poles", "pipes",
+    "mean_return", "wall_s"}`` (validation figures); empty before the tuning's variant is chosen."""
+    try:
+        _, history = tuning_history(store)
+    except ValueError:
+        return []
+    return [{"params": dict(e["config"]["tune_params"]), "success": round(e["validation"]["success"], 4),
+             "poles": round(e["validation"]["validation poles"]["success"], 4),
+             "pipes": round(e["validation"]["validation pipes"]["success"], 4),
+             "mean_return": round(e["validation"]["mean_return"], 2), "wall_s": round(e["wall_s"], 1)}
+            for e in history]
+
+
+def discarded(store: TrialStore) -> list[dict]:
+    """The variants tried and discarded, once the choice they lost is made (the screen's and the
+    curriculum's, each against the variant tuned, :func:`best_variant` with the curriculum's).  Each
+    ``{"variant", "stage", "lost_to", "seeds", "mean_success"}`` over its seeds of :data:`SEEDS` done (a
+    variant the bounds discarded early has fewer; ``mean_success`` None with none)."""
+    done, out = finished(store), []
+    tuned = best_variant(store, curriculum=True)
+    if tuned is None:
+        return out
+    for variant in [*SCREEN, *(v for v in _variants() if v not in SCREEN and v in done)]:
+        if variant == tuned:
+            continue
+        entries = [e for e in done.get(variant, []) if e["config"]["seed"] in SEEDS]
+        out.append({"variant": variant, "stage": "screen" if variant in SCREEN else "curriculum", "lost_to": tuned,
+                    "seeds": [e["config"]["seed"] for e in entries],
+                    "mean_success": round(float(np.mean([e["validation"]["success"] for e in entries])), 4)
+                    if entries else None})
+    return out
 
 
 def tuning_table(store: TrialStore) -> list[dict]:
@@ -431,7 +473,8 @@ def status_markdown(state: dict, references: dict | None = None) -> str:
         lines += ["", "Tried and discarded (mean validation success over the seeds done; the variant tuned is "
                       f"{state['discarded'][0]['lost_to']}): " + "; ".join(
                           f"{d['variant']} ({d['stage']}, seeds {', '.join(map(str, d['seeds']))}: "
-                          f"{d['mean_success']:.2f})" for d in state["discarded"]) + "."]
+                          f"{d['mean_success']:.2f})" if d["seeds"] else f"{d['variant']} ({d['stage']}, not run)"
+                          for d in state["discarded"]) + "."]
     if references:
         lines += ["", f"The references: {references['episodes']} validation episodes per part, the trials' own "
                       f"seeds, on {references['machine']}."]
