@@ -6,8 +6,8 @@ A saved policy is a folder (by default under the project's ``models/``) holding:
 * ``metadata.json``: at least ``{"algorithm": "PPO", "env_id": "SnakeGym/PoleClimb-v2"}`` (the algorithm by its
   class's name or rl-zoo3's, :mod:`snake_gym.algorithms`: ``"RecurrentPPO"``, ``"TQC"``...); optionally
   ``"env_kwargs"`` (the arguments it was trained with), ``"residual"`` (``{"baseline": FixedOffsets
-  arguments, "scale": s}``: the model's action is a correction to that baseline's,
-  :class:`snake_gym.wrappers.ResidualAction`), and whatever the training recorded (seeds, steps, command,
+  arguments, or a scheduled rho's ``theta`` and environment arguments, "scale": s}``: the model's action is a
+  correction to that baseline's, :class:`snake_gym.wrappers.ResidualAction`), and whatever the training recorded (seeds, steps, command,
   commit); ``scripts/train.py`` writes it;
 * optionally ``vecnormalize.pkl``: the VecNormalize statistics the model's observations were normalised with;
 * optionally ``learning_curve.csv`` (columns ``timesteps,mean_return``), which the evaluation plots.
@@ -127,7 +127,9 @@ class LearnedPolicy:
             from snake_gym.wrappers import baseline_policy
 
             base = baseline_policy(dict(self.residual["baseline"]))
-            self._base_action = base.action.astype(np.float32)
+            # a fixed offset's action, or a law of the observation (the scheduled rho's, kept in the metadata)
+            self._base_action = base.action.astype(np.float32) if isinstance(base.action, np.ndarray) else None
+            self._base_law = base if self._base_action is None else None
             self.env_kwargs = {**self.env_kwargs, **base.env_kwargs}
 
     @property
@@ -142,6 +144,7 @@ class LearnedPolicy:
         ``state``: what the last call returned (None at the first step); ``episode_start``: per observation,
         whether it is an episode's first (None: only where ``state`` is None)."""
         obs = np.asarray(observation, dtype=np.float64)
+        raw = obs  # a law's residual adds to the law's action for the observation as the environment gave it
         if obs.shape[-1] > self.observation_size:  # a model trained before the wall element: its 17 elements
             obs = obs[..., :self.observation_size]
         if self.obs_normalizer is not None and self.obs_normalizer.norm_obs:
@@ -156,7 +159,8 @@ class LearnedPolicy:
         if self.residual is not None:
             from snake_gym.wrappers import residual_action
 
-            action = residual_action(self._base_action, action, self.residual["scale"])
+            base = self._base_action if self._base_law is None else self._base_law.action(raw)
+            action = residual_action(base, action, self.residual["scale"])
         return action, ((frames, state) if self.frame_stack is not None else state)
 
     def _stacked(self, obs: np.ndarray, frames: np.ndarray | None, episode_start) -> np.ndarray:

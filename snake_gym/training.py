@@ -380,14 +380,20 @@ def resumed_policy(checkpoint: Path, policy) -> dict | None:
 
 
 def residual_metadata(hp: dict) -> dict | None:
-    """The residual baseline as FixedOffsets arguments and the scale, if the env_wrapper is a ResidualAction."""
+    """The residual baseline and the scale, if the env_wrapper is a ResidualAction: the baseline as
+    FixedOffsets arguments, or a scheduled rho's law as its ``theta`` (by offset and feature) beside its
+    environment arguments, so that the model keeps the law it learned on whatever is shipped later."""
     for name, kwargs in named_entries(hp.get("env_wrapper")):
         if name.endswith("ResidualAction"):
             from snake_gym.wrappers import baseline_policy
 
             base = baseline_policy(kwargs.get("baseline", "IV-B position compliance"), hp.get("_env_id"))
-            return {"baseline": {"rho_a": base.rho_a, "rho_phi": base.rho_phi, **base.env_kwargs},
-                    "scale": float(kwargs.get("scale", 0.5))}
+            if hasattr(base, "theta"):  # a law of the observation
+                record = base.record()
+                baseline = {"theta": record["theta"], **record["env_kwargs"]}
+            else:
+                baseline = {"rho_a": base.rho_a, "rho_phi": base.rho_phi, **base.env_kwargs}
+            return {"baseline": baseline, "scale": float(kwargs.get("scale", 0.5))}
     return None
 
 
@@ -553,7 +559,7 @@ def train(env_id: str, algo: str, hp: dict, run, *, total_steps: int | None = No
                 "stable_baselines3": stable_baselines3.__version__, "stack": stack()}
         if meta["residual"] is not None:  # the interface a residual policy needs is its baseline's
             meta["env_kwargs"] = {**meta["env_kwargs"], **{k: v for k, v in meta["residual"]["baseline"].items()
-                                                           if k not in ("rho_a", "rho_phi")}}
+                                                           if k not in ("rho_a", "rho_phi", "theta")}}
         earlier_s = 0.0  # a resumed run adds the time the run before it took (to its last checkpoint, if killed)
         if saved_state is not None:
             earlier_s = float(saved_state["wall_s"])

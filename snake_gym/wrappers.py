@@ -13,6 +13,12 @@ can be named in an rl-zoo3 YAML file::
 
 The baseline's environment arguments (its phase and amplitude references) must be the environment's: the
 wrapper checks them and says which to pass to ``gym.make``.
+
+The base may also be a law of the observation, the scheduled rho (``baseline: scheduled rho``, the shipped
+law, :func:`baselines.scheduled_rho`): ``base`` is then the law's action for the observation the agent acted
+on (the environment's :attr:`~snake_gym.envs.snake_pole_env.SnakePoleEnv.last_observation`), so an agent
+that outputs zeros is the scheduled rho, episode for episode.  The wrapper still only maps the action (its
+``step`` is ``ActionWrapper``'s), so a vector environment's worlds still step in parts.
 """
 
 from __future__ import annotations
@@ -25,14 +31,20 @@ from snake_gym.envs.arguments import real_arg
 
 def baseline_policy(baseline, env_id: str | None = None):
     """A fixed-offset baseline from a name (:func:`baselines.resolve_baseline`: one of the paper's three, or
-    ``"best fixed rho"`` or ``"most successful fixed rho"``, the tuned ones for ``env_id``), a dict of
-    :class:`baselines.FixedOffsets` arguments, or a policy.
+    ``"best fixed rho"`` or ``"most successful fixed rho"``, the tuned ones for ``env_id``, or ``"scheduled
+    rho"``), a dict of :class:`baselines.FixedOffsets` arguments (or, with a ``"theta"``, a scheduled rho's:
+    its ``record()["theta"]`` and its environment arguments), or a policy.
 
     Raises:
         ValueError: an unknown name, or a tuned baseline without a task the tuning covered.
     """
     from baselines import FixedOffsets, resolve_baseline
 
+    if isinstance(baseline, dict) and "theta" in baseline:
+        from baselines.scheduled import ScheduledRho
+
+        return ScheduledRho.from_record({"theta": baseline["theta"],
+                                         "env_kwargs": {k: v for k, v in baseline.items() if k != "theta"}})
     if isinstance(baseline, dict):
         return FixedOffsets(**baseline)
     if isinstance(baseline, str):
@@ -49,7 +61,8 @@ def residual_action(base: np.ndarray, agent_action, scale: float) -> np.ndarray:
 
 
 class ResidualAction(gym.ActionWrapper):
-    """The agent's action, scaled by ``scale``, added to a fixed-offset baseline's (module docstring).
+    """The agent's action, scaled by ``scale``, added to a fixed-offset baseline's, or to a law's for the
+    observation the agent acted on (module docstring).
 
     Args:
         env: a snake_gym environment made with the baseline's ``env_kwargs`` (its references and bounds).
@@ -58,7 +71,12 @@ class ResidualAction(gym.ActionWrapper):
             (in (0, 2]; 2 reaches every action from any baseline).
 
     Attributes:
-        base: the baseline's normalised action, float32 ``(2,)``.
+        base: the baseline's normalised action, float32 ``(2,)``; None for a law (its action changes with the
+            observation).
+
+    Raises:
+        ValueError: the baseline's environment arguments are not the environment's; a baseline with neither a
+            constant action nor a law of the observation; a law on an environment that keeps no observation.
     """
 
     def __init__(self, env: gym.Env, baseline="IV-B position compliance", scale: float = 0.5):
@@ -71,11 +89,18 @@ class ResidualAction(gym.ActionWrapper):
             if getattr(u, key) != value:
                 raise ValueError(f"the baseline {self.baseline!r} needs {key}={value!r} but the environment has "
                                  f"{getattr(u, key)!r}: make it with gym.make(..., **baseline.env_kwargs)")
-        if not isinstance(getattr(self.baseline, "action", None), np.ndarray):
-            raise ValueError(f"the baseline {self.baseline!r} has no constant action to add a residual to (the "
-                             "scheduled rho's offsets change with the observation): a residual's base is a fixed "
-                             "offset or one of the paper's controllers")
-        self.base = self.baseline.action.astype(np.float32)
+        constant = getattr(self.baseline, "action", None)
+        if isinstance(constant, np.ndarray):
+            self.base = constant.astype(np.float32)
+        elif callable(constant):  # a law of the observation: the scheduled rho
+            if not hasattr(u, "last_observation"):
+                raise ValueError(f"the baseline {self.baseline!r} is a law of the observation, and "
+                                 f"{type(u).__name__} keeps no last_observation for it to read")
+            self.base = None
+        else:
+            raise ValueError(f"the baseline {self.baseline!r} has neither a constant action nor a law of the "
+                             "observation (action(observation)) to add a residual to")
 
     def action(self, action):
-        return residual_action(self.base, action, self.scale)
+        base = self.base if self.base is not None else self.baseline.action(self.unwrapped.last_observation)
+        return residual_action(base, action, self.scale)

@@ -294,15 +294,66 @@ def test_the_shipped_law_joins_the_main_job_the_headline_and_the_resolver_and_no
     assert ("learned: family_ppo", "scheduled rho") in headline_pairs()
 
 
-def test_the_scheduled_rho_is_refused_as_a_residuals_base_with_the_reason():
+def test_a_residual_on_the_scheduled_rho_adds_to_the_law_s_action_for_the_observation_and_zero_is_the_law():
     import gymnasium as gym
 
-    from snake_gym.wrappers import ResidualAction
+    from snake_gym.evaluation import run_episode
+    from snake_gym.wrappers import ResidualAction, residual_action
 
-    law = ScheduledRho.constant(0.1, 0.05)
-    env = gym.make("SnakeGym/PoleClimb-v2", **law.env_kwargs)
+    law = ScheduledRho(np.linspace(-0.3, 0.4, N_PARAMETERS))  # its offsets change with the estimate
+
+    class Zero:  # an agent that outputs zeros
+        env_kwargs: dict = {}
+
+        def predict(self, observation, state=None, episode_start=None, deterministic=False):
+            return np.zeros(2, dtype=np.float32), state
+
+    def make():
+        return gym.make("SnakeGym/PoleClimb-v2", episode_duration=2.0, **law.env_kwargs)
+
+    wrapped = ResidualAction(make(), baseline=law, scale=0.5)
+    assert wrapped.base is None
+    assert run_episode(wrapped, Zero(), 3) == run_episode(make(), law, 3)  # the law's episode, to the bit
+    obs, _ = wrapped.reset(seed=4)
+    agent = np.array([0.6, -1.0], dtype=np.float32)
+    expected = residual_action(law.action(obs), agent, 0.5)
+    assert np.array_equal(wrapped.action(agent), expected) and not np.array_equal(expected, law.action(obs))
+    obs, *_ = wrapped.step(agent)  # the next step's base is the law's for the new observation
+    assert np.array_equal(wrapped.action(agent), residual_action(law.action(obs), agent, 0.5))
+    with pytest.raises(ValueError, match="neither a constant action nor a law"):
+        ResidualAction(make(), baseline=type("Nothing", (), {"action": 1.0, "env_kwargs": {}})())
+
+
+def test_a_policy_trained_on_the_scheduled_rho_keeps_its_law_and_acts_on_it_when_reloaded(tmp_path, monkeypatch):
+    import baselines
+    from snake_gym.learned import LearnedPolicy
+    from snake_gym.training import train
+    from snake_gym.wrappers import residual_action
+
+    law = ScheduledRho(np.linspace(-0.3, 0.4, N_PARAMETERS))
+    monkeypatch.setattr(baselines, "SCHEDULED_RHO", tmp_path / "scheduled_rho.json")
+    (tmp_path / "scheduled_rho.json").write_text(json.dumps(law.record()))
+    hp = {"policy": "MlpPolicy", "n_steps": 32, "batch_size": 32, "n_epochs": 1, "normalize": True,
+          "env_kwargs": {"phase_reference": "command", "episode_duration": 1.0},
+          "env_wrapper": [{"snake_gym.wrappers.ResidualAction": {"baseline": "scheduled rho", "scale": 0.5}}]}
+    meta = train("SnakeGym/PoleClimb-v2", "ppo", hp, tmp_path / "run", total_steps=64, n_envs=2, eval_freq=10**6,
+                 progress=False)
+    assert meta["residual"]["scale"] == 0.5 and "theta" not in meta["env_kwargs"]
+    (tmp_path / "scheduled_rho.json").write_text(json.dumps(ScheduledRho.constant(0.1, 0.1).record()))  # shipped anew
+    policy = LearnedPolicy(tmp_path / "run")  # acts on the law it learned on, not on the one shipped now
+    obs = np.stack([np.asarray(o) for o in _observations(policy.env_kwargs)])
+    act = policy.predict(obs, deterministic=True)[0]
+    raw = policy.model.predict(policy.obs_normalizer.normalize_obs(obs), deterministic=True)[0]
+    np.testing.assert_allclose(act, residual_action(law.action(obs), raw, 0.5), atol=1e-6)
+
+
+def _observations(env_kwargs: dict) -> list:
+    import gymnasium as gym
+
+    env = gym.make("SnakeGym/PoleClimb-v2", **env_kwargs)
     try:
-        with pytest.raises(ValueError, match="no constant action"):
-            ResidualAction(env, baseline=law)
+        out = [env.reset(seed=s)[0] for s in (1, 2)]
+        out.append(env.step(np.array([0.3, -0.2], dtype=np.float32))[0])  # an estimate under way
+        return out
     finally:
         env.close()

@@ -270,6 +270,18 @@ def test_action_wrappers_keep_the_split_step():
     ref = SyncVectorEnv([lambda: ResidualAction(gym.make(CLIMB, **SHORT)) for _ in range(2)])
     assert ours._split is not None
     assert _play_both(ours, ref, 30, seed=4) >= 2
+    # on a law of the observation (the scheduled rho) too: each world's base from its own last observation,
+    # with the worlds apart and ending together
+    from baselines.scheduled import N_PARAMETERS, ScheduledRho
+
+    law = ScheduledRho(np.linspace(-0.3, 0.4, N_PARAMETERS))
+    for together in (False, True):
+        ours = SnakePoleVectorEnv(CLIMB, 3, wrappers=[lambda e: ResidualAction(e, law)], **SHORT, **law.env_kwargs)
+        ours.batched_end = together
+        ref = SyncVectorEnv([lambda: ResidualAction(gym.make(CLIMB, **SHORT, **law.env_kwargs), law)
+                             for _ in range(3)])
+        assert ours._split is not None
+        assert _play_both(ours, ref, 30, seed=5) >= 2
 
 
 def test_arguments_are_checked():

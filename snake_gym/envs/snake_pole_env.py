@@ -349,6 +349,13 @@ class SnakePoleEnv(gym.Env):
         return self.loop.ekf
 
     @property
+    def last_observation(self) -> np.ndarray:
+        """A copy of the observation the last ``reset`` or ``step`` returned (zeros before the first reset): what
+        a wrapper that maps the action from the observation reads (:class:`snake_gym.wrappers.ResidualAction`
+        on a scheduled rho)."""
+        return self._obs.copy()
+
+    @property
     def _estimate(self) -> GaitEstimate | None:
         return self.loop.estimate
 
