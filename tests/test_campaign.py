@@ -15,13 +15,16 @@ from snake_gym.sweep.trials import trial_id
 
 def test_the_screen_runs_every_variant_seed_by_seed_on_the_validation_split():
     trials = stage_trials("screen")
-    assert [(t["variant"], t["seed"]) for t in trials[:4]] == [(v, 0) for v in SCREEN]
-    assert len(trials) == 12 and len({trial_id(t) for t in trials}) == 12
+    assert [(t["variant"], t["seed"]) for t in trials[:len(SCREEN)]] == [(v, 0) for v in SCREEN]
+    assert len(trials) == 3 * len(SCREEN) and len({trial_id(t) for t in trials}) == 3 * len(SCREEN)
     assert all(t["eval_split"] == "validation" and t["env_id"] == snake_gym.FAMILY_ID and t["steps"] == 1_000_000
                for t in trials)
     stacked = next(t for t in trials if t["variant"] == "ppo_stack4")
     assert stacked["hp"]["frame_stack"] == 4 and stacked["algo"] == "ppo"
     assert next(t for t in trials if t["variant"] == "ppo_lstm")["hp"]["policy"] == "MlpLstmPolicy"
+    on_law = next(t for t in trials if t["variant"] == "ppo_lstm_sched")["hp"]
+    assert on_law["policy"] == "MlpLstmPolicy" and on_law["env_wrapper"] == [
+        {"snake_gym.wrappers.ResidualAction": {"baseline": "scheduled rho", "scale": 0.5}}]
     with pytest.raises(ValueError, match="needs the screen's validation figures"):
         stage_trials("curriculum", TrialStore("/nonexistent"))
     with pytest.raises(ValueError, match="stage must be"):
@@ -61,7 +64,7 @@ def test_the_best_variant_waits_for_every_seed_of_every_variant_and_the_curricul
     assert state["trials_done"] == 8 and state["compute_s"] == 480.0
     left = [(x["variant"], x["seed"]) for x in state["left"] if "variant" in x]
     assert ("ppo_lstm", 2) in left and ("ppo_stack4", 0) in left
-    assert len(left) == 4  # the screen's four; the curriculum's wait for them
+    assert len(left) == 7  # the screen's seven; the curriculum's wait for them
     assert "| tqc | 0, 1, 2 | 0.90 (0.90, 0.90)" in status_markdown(state)
     # a trial cut short shows how far its newest whole checkpoint got, and its time counts in the compute
     lstm2 = next(t for t in stage_trials("screen") if t["variant"] == "ppo_lstm" and t["seed"] == 2)
@@ -77,7 +80,8 @@ def test_the_best_variant_waits_for_every_seed_of_every_variant_and_the_curricul
                                         "validation pipes": {"success": 0.97}}}, "episodes": 30, "machine": "m"}
     text = status_markdown(state, bar)
     assert "| reference: scheduled rho | - | 0.94 (0.93, 0.97) | 345.3 |" in text and "30 validation episodes" in text
-    full = fake_store(tmp_path / "full", {**partial, "ppo_lstm": [0.8] * 3, "ppo_stack4": [0.4] * 3})
+    full = fake_store(tmp_path / "full", {**partial, "ppo_lstm": [0.8] * 3, "ppo_stack4": [0.4] * 3,
+                                          "ppo_lstm_sched": [0.3] * 3})
     assert best_variant(full) == "tqc" and best_variant(full, on_policy=True) == "ppo_lstm"
     curriculum = stage_trials("curriculum", full)
     assert {t["variant"] for t in curriculum} == {"ppo_lstm_plr"} and curriculum[0]["hp"]["callback"] == PLR["callback"]
@@ -91,7 +95,7 @@ def test_the_best_variant_waits_for_every_seed_of_every_variant_and_the_curricul
 
 
 def test_the_best_variant_is_chosen_early_only_when_the_seeds_left_cannot_change_it(tmp_path):
-    screen = {"ppo": [0.5, 0.6, 0.7], "ppo_stack4": [0.4] * 3, "ppo_lstm": [0.9] * 3}
+    screen = {"ppo": [0.5, 0.6, 0.7], "ppo_stack4": [0.4] * 3, "ppo_lstm": [0.9] * 3, "ppo_lstm_sched": [0.3] * 3}
     # TQC at 0.0 on its first seed: at most (0 + 1 + 1) / 3 = 0.67 whatever its other two score, below 0.9
     settled = fake_store(tmp_path / "settled", {**screen, "tqc": [0.0]})
     assert best_variant(settled) == "ppo_lstm" and best_variant(settled, curriculum=True) is None  # PLR to come
@@ -125,7 +129,7 @@ def test_the_best_variant_is_chosen_early_only_when_the_seeds_left_cannot_change
     assert ("tqc", 1) in left and ("tqc", 2) in left and ("ppo_lstm_plr", 1) in left
     # what was tried and discarded, each against the variant tuned
     gone = {d["variant"]: d for d in status(lower)["discarded"]}
-    assert set(gone) == {"ppo", "ppo_stack4", "tqc", "ppo_lstm_plr"}
+    assert set(gone) == {"ppo", "ppo_stack4", "tqc", "ppo_lstm_sched", "ppo_lstm_plr"}
     assert gone["tqc"]["seeds"] == [0] and gone["tqc"]["mean_success"] == 0.0 and gone["tqc"]["lost_to"] == "ppo_lstm"
     assert gone["ppo_lstm_plr"]["stage"] == "curriculum" and gone["ppo"]["mean_success"] == pytest.approx(0.6)
     assert "Tried and discarded" in status_markdown(status(lower)) and status(settled)["discarded"] == []

@@ -3,10 +3,16 @@ resume across sittings (``scripts/campaign.py`` is the command line; the store i
 
 **Stages.**
 
-* ``screen``: four variants (:data:`SCREEN`), three training seeds each, 1M steps, every one on the family's
+* ``screen``: five variants (:data:`SCREEN`), three training seeds each, 1M steps, every one on the family's
   training split with contexts drawn uniformly: PPO with an MLP, PPO on 4 stacked frames, RecurrentPPO
-  (``ppo_lstm``), TQC.  Their hyperparameter files are ``snake_gym/hyperparams/campaign/`` (each says what it
-  changes from the shipped generalist's and why).
+  (``ppo_lstm``), TQC, each a residual on the family's fixed rho; and RecurrentPPO as a residual on the
+  scheduled rho (``ppo_lstm_sched``: :data:`ON_SCHEDULED`).  Their hyperparameter files are
+  ``snake_gym/hyperparams/campaign/`` (each says what it changes from the shipped generalist's and why).
+  The fifth was added on 2026-12-24, after the first four's validation figures showed none at the
+  scheduled rho's level (0.94; RecurrentPPO 0.87 over its seeds, on a base of 0.90): a residual on the
+  better base starts where the learners have to arrive.  Its seeds hold the later choices back as any
+  variant's do (:func:`best_variant`); the tuning of RecurrentPPO begun before it stays in the store, a
+  tuning of the variant the screen chooses only if it still chooses RecurrentPPO.
 * ``curriculum``: the screen's best on-policy variant again with Prioritized Level Replay
   (:mod:`snake_gym.curriculum`), the same seeds: whether the curriculum helps is a comparison of its own, made
   on the variant that would be kept (:func:`best_variant` reads the screen's validation figures, once every
@@ -61,11 +67,15 @@ VALIDATION_EPISODES = 30
 #: The curriculum's override (rl-zoo3's ``callback`` key; the sampler's defaults).
 PLR = {"callback": [{"snake_gym.curriculum.LevelReplayCallback": {}}]}
 #: The screen's variants: name -> (algorithm, hyperparameter file, overrides).
+#: The residual on the scheduled rho (the shipped law, ``baselines/scheduled_rho.json``) instead of the
+#: family's fixed rho: :class:`snake_gym.wrappers.ResidualAction` on a law of the observation.
+ON_SCHEDULED = {"env_wrapper": [{"snake_gym.wrappers.ResidualAction": {"baseline": "scheduled rho", "scale": 0.5}}]}
 SCREEN = {
     "ppo": ("ppo", "ppo.yml", {}),
     "ppo_stack4": ("ppo", "ppo.yml", {"frame_stack": 4}),
     "ppo_lstm": ("ppo_lstm", "ppo_lstm.yml", {}),
     "tqc": ("tqc", "tqc.yml", {}),
+    "ppo_lstm_sched": ("ppo_lstm", "ppo_lstm.yml", ON_SCHEDULED),
 }
 ON_POLICY = ("ppo", "ppo_lstm")
 TUNE_TRIALS = 16
@@ -481,6 +491,6 @@ def status_markdown(state: dict, references: dict | None = None) -> str:
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["CONF", "FINAL_SEEDS", "PLR", "stale_trials", "REFERENCES", "reference_scores", "SCREEN", "SEEDS", "STAGES", "STEPS", "STORE", "TUNE_STEPS", "TUNE_TRIALS",
+__all__ = ["CONF", "FINAL_SEEDS", "ON_SCHEDULED", "PLR", "stale_trials", "REFERENCES", "reference_scores", "SCREEN", "SEEDS", "STAGES", "STEPS", "STORE", "TUNE_STEPS", "TUNE_TRIALS",
            "SHAPING", "best_tuned", "best_variant", "discarded", "finished", "tuning_table", "overrides", "stage_trials", "status", "status_markdown", "tune_next",
            "tuning_history", "tuning_space", "variant_trials"]
