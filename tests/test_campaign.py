@@ -76,6 +76,17 @@ def test_the_best_variant_waits_for_every_seed_of_every_variant_and_the_curricul
     state = status(store)
     assert state["compute_s"] == 480.0 + 1500.0
     assert "ppo_lstm seed 2 (under way: 0.30M steps, 25 min)" in status_markdown(state)
+    # a trial under way that no stage lists now still counts, and is named
+    stray = store.workdir("ppo_stray") / "run" / "checkpoints"
+    stray.mkdir(parents=True)
+    (stray / "rl_model_run_100000_steps.json").write_text(json.dumps({"wall_s": 600.0}))
+    (stray / "rl_model_100000_steps.zip").write_text("x")
+    assert status(store)["compute_s"] == 480.0 + 1500.0 + 600.0
+    assert "Also under way (no stage asks for it now): ppo_stray (under way: 0.10M steps, 10 min)" in \
+        status_markdown(status(store))
+    import shutil
+
+    shutil.rmtree(store.workdir("ppo_stray"))
     bar = {"scores": {"scheduled rho": {"success": 0.94, "mean_return": 345.3, "validation poles": {"success": 0.93},
                                         "validation pipes": {"success": 0.97}}}, "episodes": 30, "machine": "m"}
     text = status_markdown(state, bar)

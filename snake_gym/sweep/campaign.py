@@ -347,9 +347,15 @@ def status(store: TrialStore, stages=STAGES) -> dict:
     for item in left:  # a trial cut short shows how far it got (its newest checkpoint)
         if item.get("id") in under_way:
             item["partial"] = under_way[item["id"]]
+    # every trial under way counts in the compute, also one that no stage lists now (a tuning trial of a
+    # variant the screen's new seeds may yet unseat)
+    listed = {x.get("id") for x in left}
+    elsewhere = [{"id": tid, "partial": part} for tid, part in sorted(under_way.items())
+                 if tid not in stored and tid not in listed]
     wall = sum(sum(v["wall_s"]) for v in variants.values())
-    wall += sum(x["partial"]["wall_s"] for x in left if "partial" in x)
-    return {"variants": variants, "left": left, "trials_done": sum(len(v["seeds"]) for v in variants.values()),
+    wall += sum(part["wall_s"] for tid, part in under_way.items() if tid not in stored)
+    return {"variants": variants, "left": left, "under_way_elsewhere": elsewhere,
+            "trials_done": sum(len(v["seeds"]) for v in variants.values()),
             "compute_s": round(wall, 1), "best_screened": best_variant(store),
             "best_on_policy": best_variant(store, on_policy=True), "best_tuned": best_tuned(store),
             "discarded": discarded(store), "tuning": tuning_table(store)}
@@ -466,6 +472,9 @@ def status_markdown(state: dict, references: dict | None = None) -> str:
             else f"{x['stage']}: {x['waiting']}{under_way(x)}" for x in state["left"]]
     lines += ["", f"Trials done: {state['trials_done']}; compute so far {state['compute_s'] / 3600:.1f} h.  "
               f"Left: {'; '.join(left) if left else 'nothing'}."]
+    if state.get("under_way_elsewhere"):
+        lines[-1] += "  Also under way (no stage asks for it now): " + "; ".join(
+            f"{x['id']}{under_way(x)}" for x in state["under_way_elsewhere"]) + "."
     if state.get("tuning"):
         keys = sorted({k for t in state["tuning"] for k in t["params"]})
         best = state.get("best_tuned")
