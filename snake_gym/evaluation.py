@@ -501,11 +501,17 @@ def evaluate(policies: dict, tasks, seeds, *, n_workers: int = 1, n_threads: int
         return results
     if n_workers == 1 and n_threads == 1:
         _init_worker(policies)
+        torch = sys.modules.get("torch")  # a learned policy's one observation a step: one thread is faster, and
+        torch_threads = torch.get_num_threads() if torch is not None else None  # far faster beside other work
+        if torch is not None:
+            torch.set_num_threads(1)
         try:
             for i in todo:
                 record(i, _run_job(jobs[i]))
         finally:
             _close_worker_envs()
+            if torch is not None:
+                torch.set_num_threads(torch_threads)
         return results
     # Longest tasks first, so that no worker is left with one long episode at the end.
     cost = {t.name: _episode_cost(t) for t in tasks}

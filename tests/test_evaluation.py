@@ -103,6 +103,32 @@ def test_evaluate_on_threads_gives_the_records_of_one_thread():
         evaluate(policies, SHORT_TASKS, seeds, n_threads=0)
 
 
+def test_the_episodes_run_on_one_torch_thread_each_and_the_caller_s_setting_comes_back():
+    """A learned policy acts on one observation a step: torch's intra-op threads only wait for each other
+    (RecurrentPPO's step ran 10x slower on 2 threads beside a training), so every way of running episodes
+    gives torch one thread, and the caller's setting is restored after."""
+    import torch
+
+    seen = []
+
+    class Watching(FixedOffsets):
+        def predict(self, observation, state=None, episode_start=None, deterministic=False):
+            seen.append(torch.get_num_threads())
+            return super().predict(observation, state, episode_start, deterministic)
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        for n_threads in (1, 2):
+            seen.clear()
+            evaluate({"w": Watching(0.1, 0.05, phase_reference="command")}, SHORT_TASKS[:1],
+                     evaluation_seeds(2), n_threads=n_threads)
+            assert seen and set(seen) == {1}, n_threads
+            assert torch.get_num_threads() == 2
+    finally:
+        torch.set_num_threads(before)
+
+
 def test_a_policy_factory_picks_per_task_and_conflicting_arguments_are_refused():
     results = evaluate({"best": best_fixed_offsets}, SHORT_TASKS[:1], [EVALUATION_SEED_START])
     direct = run_episode(make_env(SHORT_TASKS[0], best_fixed_offsets("SnakeGym/PoleClimb-v2")),

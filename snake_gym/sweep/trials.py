@@ -378,15 +378,17 @@ def _run_training(config: dict, task, result: dict, cpus: int, gpus: float, work
         if config.get("eval_split", "evaluation") == "validation":
             from snake_gym.comparison.validation import VALIDATION_TASKS, run_scores
 
+            # on the trial's cores, as its training was (the same episodes on any number of threads)
             results = evaluate({"trained": policy}, [t for t, _ in VALIDATION_TASKS.values()],
-                               validation_seeds(config["eval_episodes"]))
+                               validation_seeds(config["eval_episodes"]), n_threads=max(int(cpus), 1))
             by_cell: dict = {}
             for r in results:
                 by_cell.setdefault((r.policy, r.task), []).append(r.record)
             result["validation"] = run_scores(by_cell, "trained")
             result["record_tasks"] = [r.task for r in results]  # the part each record played
         else:
-            results = evaluate({"trained": policy}, [task], evaluation_seeds(config["eval_episodes"]))
+            results = evaluate({"trained": policy}, [task], evaluation_seeds(config["eval_episodes"]),
+                               n_threads=max(int(cpus), 1))
         result["files"] = {name: (run / name).read_bytes() for name in SHIPPED_FILES if (run / name).is_file()}
         result["training"] = meta
     return results
