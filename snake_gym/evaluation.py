@@ -279,6 +279,36 @@ def _init_worker(policies: dict, in_pool: bool = False) -> None:
     _WORKER["policies"], _WORKER["envs"], _WORKER["in_pool"] = policies, {}, in_pool
 
 
+#: The caller's torch threads while episodes run in this process on one (:func:`_one_torch_thread`).
+_TORCH_CALLER: list[int] = []
+_TORCH_LOCK = threading.Lock()
+
+
+def _one_torch_thread() -> None:
+    """Give torch one thread, if it is loaded, keeping the caller's setting the first time (for
+    :func:`_restore_torch_threads`): a learned policy acts on one observation a step, where torch's intra-op
+    threads only wait for each other.  Called before the episodes and again as each cell's policy is made (a
+    policy factory may load torch only then)."""
+    torch = sys.modules.get("torch")
+    if torch is None:
+        return
+    with _TORCH_LOCK:
+        threads = torch.get_num_threads()
+        if threads != 1:
+            if not _TORCH_CALLER:
+                _TORCH_CALLER.append(threads)
+            torch.set_num_threads(1)
+
+
+def _restore_torch_threads() -> None:
+    """The caller's torch threads back, if :func:`_one_torch_thread` changed them."""
+    with _TORCH_LOCK:
+        torch = sys.modules.get("torch")
+        if torch is not None and _TORCH_CALLER:
+            torch.set_num_threads(_TORCH_CALLER.pop())
+        _TORCH_CALLER.clear()
+
+
 def _run_job(job, worker: dict | None = None) -> EpisodeResult:
     """One episode, on the worker's environment for its cell (``worker``: a thread's own state; by default the
     process's)."""
@@ -289,9 +319,7 @@ def _run_job(job, worker: dict | None = None) -> EpisodeResult:
     if key not in envs:  # one env per cell and worker, reused for its seeds
         policy = resolve_policy(worker["policies"][policy_name], task)
         envs[key] = (policy, make_env(task, policy))
-        torch = sys.modules.get("torch")
-        if torch is not None and worker.get("in_pool"):  # a learned policy: one thread per worker process
-            torch.set_num_threads(1)
+        _one_torch_thread()  # a learned policy: one torch thread per episode runner (a pool's workers keep it)
     policy, env = envs[key]
     return EpisodeResult(policy_name, task.name, run_episode(env, policy, seed, trace=trace))
 
@@ -314,22 +342,20 @@ def _run_on_threads(policies: dict, jobs: list, order: list, n_threads: int, rec
                 states.append(state)
         return _run_job(jobs[i], state)
 
-    torch = sys.modules.get("torch")
-    torch_threads = torch.get_num_threads() if torch is not None else None
-    if torch is not None:
-        torch.set_num_threads(1)  # the cores run the episodes
+    _one_torch_thread()  # the cores run the episodes
     pool = ThreadPoolExecutor(max_workers=n_threads, thread_name_prefix="snake_gym-episode")
     try:
-        futures = {pool.submit(run, i): i for i in order}
-        for future in as_completed(futures):
-            record(futures[future], future.result())
+        try:
+            futures = {pool.submit(run, i): i for i in order}
+            for future in as_completed(futures):
+                record(futures[future], future.result())
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+            _restore_torch_threads()
     finally:
-        pool.shutdown(wait=True, cancel_futures=True)
         for state in states:
             for _, env in state["envs"].values():
                 env.close()
-        if torch is not None:
-            torch.set_num_threads(torch_threads)
 
 
 def code_digest() -> str:
@@ -501,17 +527,15 @@ def evaluate(policies: dict, tasks, seeds, *, n_workers: int = 1, n_threads: int
         return results
     if n_workers == 1 and n_threads == 1:
         _init_worker(policies)
-        torch = sys.modules.get("torch")  # a learned policy's one observation a step: one thread is faster, and
-        torch_threads = torch.get_num_threads() if torch is not None else None  # far faster beside other work
-        if torch is not None:
-            torch.set_num_threads(1)
+        _one_torch_thread()  # one observation a step: one thread is faster, and far faster beside other work
         try:
-            for i in todo:
-                record(i, _run_job(jobs[i]))
+            try:
+                for i in todo:
+                    record(i, _run_job(jobs[i]))
+            finally:
+                _restore_torch_threads()
         finally:
             _close_worker_envs()
-            if torch is not None:
-                torch.set_num_threads(torch_threads)
         return results
     # Longest tasks first, so that no worker is left with one long episode at the end.
     cost = {t.name: _episode_cost(t) for t in tasks}

@@ -103,7 +103,7 @@ def test_evaluate_on_threads_gives_the_records_of_one_thread():
         evaluate(policies, SHORT_TASKS, seeds, n_threads=0)
 
 
-def test_the_episodes_run_on_one_torch_thread_each_and_the_caller_s_setting_comes_back():
+def test_the_episodes_run_on_one_torch_thread_each_and_the_caller_s_setting_comes_back(monkeypatch):
     """A learned policy acts on one observation a step: torch's intra-op threads only wait for each other
     (RecurrentPPO's step ran 10x slower on 2 threads beside a training), so every way of running episodes
     gives torch one thread, and the caller's setting is restored after."""
@@ -116,15 +116,24 @@ def test_the_episodes_run_on_one_torch_thread_each_and_the_caller_s_setting_come
             seen.append(torch.get_num_threads())
             return super().predict(observation, state, episode_start, deterministic)
 
+    def lazily(task_id):  # a factory that loads torch only when the cell's policy is made, as a model's does
+        import sys
+
+        sys.modules["torch"] = torch
+        return Watching(0.1, 0.05, phase_reference="command")
+
     before = torch.get_num_threads()
     torch.set_num_threads(2)
     try:
         for n_threads in (1, 2):
-            seen.clear()
-            evaluate({"w": Watching(0.1, 0.05, phase_reference="command")}, SHORT_TASKS[:1],
-                     evaluation_seeds(2), n_threads=n_threads)
-            assert seen and set(seen) == {1}, n_threads
-            assert torch.get_num_threads() == 2
+            for policy in (Watching(0.1, 0.05, phase_reference="command"), lazily):
+                seen.clear()
+                with monkeypatch.context() as m:
+                    if policy is lazily:
+                        m.delitem(__import__("sys").modules, "torch")  # not loaded when evaluate starts
+                    evaluate({"w": policy}, SHORT_TASKS[:1], evaluation_seeds(2), n_threads=n_threads)
+                assert seen and set(seen) == {1}, (n_threads, policy)
+                assert torch.get_num_threads() == 2
     finally:
         torch.set_num_threads(before)
 
