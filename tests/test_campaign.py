@@ -66,6 +66,14 @@ def test_the_best_variant_waits_for_every_seed_of_every_variant_and_the_curricul
     assert ("ppo_lstm", 2) in left and ("ppo_stack4", 0) in left
     assert len(left) == 7  # the screen's seven; the curriculum's wait for them
     assert "| tqc | 0, 1, 2 | 0.90 (0.90, 0.90)" in status_markdown(state)
+    # seeds of one variant on different residual bases (a law shipped anew between them) are flagged
+    for tid, entry in store.entries().items():
+        if entry["config"]["variant"] == "ppo":
+            entry["training"]["residual"] = {"baseline": {"rho_a": 0.05 * (1 + entry["config"]["seed"])}}
+            store.save(tid, entry["config"], "done", 1, [], {k: entry[k] for k in (
+                "host", "wall_s", "code", "records", "validation", "training")})
+    assert "| ppo (its seeds trained on 3 different residual bases) |" in status_markdown(status(store))
+    assert "| tqc | 0, 1, 2 |" in status_markdown(status(store))
     # a trial cut short shows how far its newest whole checkpoint got, and its time counts in the compute
     lstm2 = next(t for t in stage_trials("screen") if t["variant"] == "ppo_lstm" and t["seed"] == 2)
     checkpoints = store.workdir(trial_id(lstm2)) / "run" / "checkpoints"

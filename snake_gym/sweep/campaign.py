@@ -49,6 +49,7 @@ sb3-contrib's policy, its seed 1 up to its 200k-step checkpoint too and then wit
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -325,6 +326,10 @@ def status(store: TrialStore, stages=STAGES) -> dict:
             "steps": [e["training"]["steps"] for e in entries],
             "wall_s": [round(e["wall_s"], 1) for e in entries],
             "hosts": sorted({e["host"] for e in entries}), "codes": sorted({e["code"] for e in entries}),
+            # the residual bases its seeds trained on (a trial names its base, "fixed rho (family)" or "scheduled
+            # rho"; one shipped anew between seeds would pool seeds of different bases): their number
+            "residual_bases": len({json.dumps((e.get("training") or {}).get("residual"), sort_keys=True)
+                                   for e in entries}),
         }
     left = []
     stored = {tid for tid, e in store.entries().items() if e.get("status") == "done"}
@@ -460,7 +465,9 @@ def status_markdown(state: dict, references: dict | None = None) -> str:
     for variant, v in state["variants"].items():
         cells = ", ".join(f"{s:.2f} ({p:.2f}, {q:.2f})" for s, p, q in
                           zip(v["validation_success"], v["validation_poles"], v["validation_pipes"]))
-        lines.append(f"| {variant} | {', '.join(map(str, v['seeds']))} | {cells} | "
+        mixed = (f" (its seeds trained on {v['residual_bases']} different residual bases)"
+                 if v.get("residual_bases", 1) > 1 else "")
+        lines.append(f"| {variant}{mixed} | {', '.join(map(str, v['seeds']))} | {cells} | "
                      f"{', '.join(f'{r:.1f}' for r in v['validation_return'])} | "
                      f"{', '.join(f'{s / 1e6:.2f}M' for s in v['steps'])} | "
                      f"{', '.join(f'{w / 60:.0f} min' for w in v['wall_s'])} |")
