@@ -39,7 +39,7 @@ sys.path.insert(0, str(ROOT))
 
 from snake_gym.atomic_files import write_text  # noqa: E402
 from snake_gym.sweep import SweepError, run_sweep  # noqa: E402
-from snake_gym.sweep.campaign import STAGES, STORE, stage_trials, status, status_markdown  # noqa: E402
+from snake_gym.sweep.campaign import STAGES, STORE, stage_trials, status, status_markdown, status_plot  # noqa: E402
 from snake_gym.sweep.store import TrialStore  # noqa: E402
 from snake_gym.sweep.trials import trial_id  # noqa: E402
 
@@ -113,7 +113,9 @@ def main(argv=None) -> int:
     write_text(docs / "campaign.json", json.dumps(state, indent=1) + "\n")
     write_text(docs / "campaign.md", "# The learners' campaign (issue 38)\n\nMade by `python scripts/campaign.py "
                "status`; the stages and rules are `snake_gym.sweep.campaign`'s.\n\n"
-               + status_markdown(state, references))
+               "![Validation success of every variant's seeds and of the tuning's trials, with the references]"
+               "(campaign.png)\n\n" + status_markdown(state, references))
+    status_plot(state, references, docs / "campaign.png")
     print(status_markdown(state, references))
     return 0
 

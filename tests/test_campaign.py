@@ -248,10 +248,26 @@ def test_the_tuning_asks_within_its_space_resumes_with_the_store_and_the_final_r
     table = [t["params"] for t in status(store)["tuning"]]
     assert sorted(map(sorted, map(dict.items, table))) == sorted(sorted(c["tune_params"].items()) for c in asked)
     text = status_markdown(status(store))
-    assert f"The tuning ({TUNE_TRIALS} of {TUNE_TRIALS} trials" in text
+    assert f"The tuning of ppo_lstm ({TUNE_TRIALS} of {TUNE_TRIALS} trials" in text
     assert f"| **{table.index(best['tune_params'])}** | {best['tune_params']['ent_coef']:.4g} |" in text
     assert text.count("| **") == 1 and len(status(other)["tuning"]) == 5
     assert "| **" not in status_markdown(status(other))  # 5 of 16: no best yet
+    # a screen variant not run yet opens the choice again: the tuning's trials are still shown, by variant
+    import shutil
+
+    reopened = tmp_path / "reopened"
+    shutil.copytree(tmp_path / "b", reopened)
+    store_r = TrialStore(reopened)
+    for extra in [t for t in stage_trials("screen") if t["variant"] == "ppo_lstm_sched"]:  # not run at all
+        store_r.path(trial_id(extra)).unlink()
+    assert best_variant(store_r, curriculum=True) is None and len(status(store_r)["tuning"]) == 5
+    assert "The tuning of ppo_lstm (5 of" in status_markdown(status(store_r))
+    bar = {"scores": {"scheduled rho": {"success": 0.94, "mean_return": 345.3, "validation poles": {"success": 0.93},
+                                        "validation pipes": {"success": 0.97}}}, "episodes": 30, "machine": "m"}
+    from snake_gym.sweep.campaign import status_plot
+
+    status_plot(status(store_r), bar, tmp_path / "campaign.png")
+    assert (tmp_path / "campaign.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_the_command_line_runs_only_the_seeds_asked_for_and_refuses_seeds_the_stage_has_not(tmp_path, capsys):
@@ -267,6 +283,8 @@ def test_the_command_line_runs_only_the_seeds_asked_for_and_refuses_seeds_the_st
     assert script.main(["run", "--stage", "screen", "--variant", "ppo", "--seeds", "0", "1", *where]) == 0
     assert "every trial is finished" in capsys.readouterr().out  # seed 2 left alone: nothing trained
     assert (tmp_path / "docs" / "campaign.md").is_file() and len(store.entries()) == 2
+    assert "(campaign.png)" in (tmp_path / "docs" / "campaign.md").read_text()
+    assert (tmp_path / "docs" / "campaign.png").is_file()
     with pytest.raises(SystemExit):
         script.main(["run", "--stage", "screen", "--seeds", "7", *where])
     assert "has no trial of seed 7" in capsys.readouterr().err

@@ -67,10 +67,10 @@ STEPS = 1_000_000
 VALIDATION_EPISODES = 30
 #: The curriculum's override (rl-zoo3's ``callback`` key; the sampler's defaults).
 PLR = {"callback": [{"snake_gym.curriculum.LevelReplayCallback": {}}]}
-#: The screen's variants: name -> (algorithm, hyperparameter file, overrides).
 #: The residual on the scheduled rho (the shipped law, ``baselines/scheduled_rho.json``) instead of the
 #: family's fixed rho: :class:`snake_gym.wrappers.ResidualAction` on a law of the observation.
 ON_SCHEDULED = {"env_wrapper": [{"snake_gym.wrappers.ResidualAction": {"baseline": "scheduled rho", "scale": 0.5}}]}
+#: The screen's variants: name -> (algorithm, hyperparameter file, overrides).
 SCREEN = {
     "ppo": ("ppo", "ppo.yml", {}),
     "ppo_stack4": ("ppo", "ppo.yml", {"frame_stack": 4}),
@@ -367,13 +367,16 @@ def status(store: TrialStore, stages=STAGES) -> dict:
 
 
 def tuning_table(store: TrialStore) -> list[dict]:
-    """The tuning's finished trials in the order they finished (:func:`tuning_history`): each ``{"params", "success", "poles", "pipes",
-    "mean_return", "wall_s"}`` (validation figures); empty before the tuning's variant is chosen."""
+    """The tuning's finished trials in the order they finished (:func:`tuning_history`), or, while the variant
+    to tune is not settled (again), every tuning trial in the store: each ``{"variant", "params", "success",
+    "poles", "pipes", "mean_return", "wall_s"}`` (validation figures)."""
     try:
         _, history = tuning_history(store)
     except ValueError:
-        return []
-    return [{"params": dict(e["config"]["tune_params"]), "success": round(e["validation"]["success"], 4),
+        history = sorted((e for variant, entries in finished(store).items() if variant.endswith("_tune")
+                          for e in entries), key=lambda e: e["finished"])
+    return [{"variant": e["config"]["variant"], "params": dict(e["config"]["tune_params"]),
+             "success": round(e["validation"]["success"], 4),
              "poles": round(e["validation"]["validation poles"]["success"], 4),
              "pipes": round(e["validation"]["validation pipes"]["success"], 4),
              "mean_return": round(e["validation"]["mean_return"], 2), "wall_s": round(e["wall_s"], 1)}
@@ -393,40 +396,6 @@ def discarded(store: TrialStore) -> list[dict]:
         if variant == tuned:
             continue
         entries = [e for e in done.get(variant, []) if e["config"]["seed"] in SEEDS]
-        out.append({"variant": variant, "stage": "screen" if variant in SCREEN else "curriculum", "lost_to": tuned,
-                    "seeds": [e["config"]["seed"] for e in entries],
-                    "mean_success": round(float(np.mean([e["validation"]["success"] for e in entries])), 4)
-                    if entries else None})
-    return out
-
-
-def tuning_table(store: TrialStore) -> list[dict]:
-    """The tuning's finished trials in the order they finished (:func:`tuning_history`): each ``{"params", "success", "poles", "pipes",
-    "mean_return", "wall_s"}`` (validation figures); empty before the tuning's variant is chosen."""
-    try:
-        _, history = tuning_history(store)
-    except ValueError:
-        return []
-    return [{"params": dict(e["config"]["tune_params"]), "success": round(e["validation"]["success"], 4),
-             "poles": round(e["validation"]["validation poles"]["success"], 4),
-             "pipes": round(e["validation"]["validation pipes"]["success"], 4),
-             "mean_return": round(e["validation"]["mean_return"], 2), "wall_s": round(e["wall_s"], 1)}
-            for e in history]
-
-
-def discarded(store: TrialStore) -> list[dict]:
-    """The variants tried and discarded, once the choice they lost is made: the screen's against the variant
-    tuned (:func:`best_variant` with the curriculum's), then the curriculum's against the variant it was
-    added to.  Each ``{"variant", "stage", "lost_to", "seeds", "mean_success"}`` (over its seeds done: a
-    variant the bounds discarded early has fewer than :data:`SEEDS`)."""
-    done, out = finished(store), []
-    tuned = best_variant(store, curriculum=True)
-    if tuned is None:
-        return out
-    for variant in [*SCREEN, *(v for v in _variants() if v not in SCREEN and v in done)]:
-        if variant == tuned:
-            continue
-        entries = done.get(variant, [])
         out.append({"variant": variant, "stage": "screen" if variant in SCREEN else "curriculum", "lost_to": tuned,
                     "seeds": [e["config"]["seed"] for e in entries],
                     "mean_success": round(float(np.mean([e["validation"]["success"] for e in entries])), 4)
@@ -485,9 +454,10 @@ def status_markdown(state: dict, references: dict | None = None) -> str:
     if state.get("tuning"):
         keys = sorted({k for t in state["tuning"] for k in t["params"]})
         best = state.get("best_tuned")
-        lines += ["", f"The tuning ({len(state['tuning'])} of {TUNE_TRIALS} trials of {TUNE_STEPS // 1000}k steps, "
-                      f"training seed {TUNE_SEED}, in the order they finished; the best in bold once all are "
-                      "done):", "", "| trial | " + " | ".join(keys) + " | validation success (poles, pipes) | "
+        tuned = ", ".join(sorted({t["variant"].removesuffix("_tune") for t in state["tuning"]}))
+        lines += ["", f"The tuning of {tuned} ({len(state['tuning'])} of {TUNE_TRIALS} trials of "
+                      f"{TUNE_STEPS // 1000}k steps, training seed {TUNE_SEED}, in the order they finished; the best "
+                      "in bold once all are done):", "", "| trial | " + " | ".join(keys) + " | validation success (poles, pipes) | "
                       "validation return | wall time |", "|---" * (len(keys) + 4) + "|"]
         for i, t in enumerate(state["tuning"]):
             mark = "**" if best is not None and dict(best[1]) == t["params"] else ""
@@ -507,6 +477,46 @@ def status_markdown(state: dict, references: dict | None = None) -> str:
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["CONF", "FINAL_SEEDS", "ON_SCHEDULED", "PLR", "stale_trials", "REFERENCES", "reference_scores", "SCREEN", "SEEDS", "STAGES", "STEPS", "STORE", "TUNE_STEPS", "TUNE_TRIALS",
+def status_plot(state: dict, references: dict | None, path) -> None:
+    """The status as a figure, saved to ``path``: each variant's validation success per seed (dots) and over
+    its seeds (a bar), the references' (:func:`reference_scores`) as lines across; beside it the tuning's
+    trials in the order they finished.  Nothing is drawn from an evaluation seed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from snake_gym.atomic_files import save_figure
+
+    variants = {n: v for n, v in state["variants"].items() if not n.endswith("_tune")}
+    tuning = state.get("tuning") or []
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), width_ratios=[max(len(variants), 1), 2 + len(tuning) / 4])
+    ax = axes[0]
+    for i, (name, v) in enumerate(variants.items()):
+        ax.bar(i, float(np.mean(v["validation_success"])), color="0.85", edgecolor="0.4")
+        ax.plot([i] * len(v["seeds"]), v["validation_success"], "o", color="C0")
+    for k, (name, r) in enumerate((references or {}).get("scores", {}).items()):
+        for a in axes:
+            a.axhline(r["success"], color=f"C{k + 1}", linestyle="--", label=f"{name} {r['success']:.2f}")
+    ax.set_xticks(range(len(variants)), list(variants), rotation=30, ha="right")
+    ax.set_ylabel("validation success (share-weighted)")
+    ax.set_title("screen and curriculum: seeds (dots), their mean (bars)", fontsize=10)
+    ax = axes[1]
+    ax.plot(range(len(tuning)), [t["success"] for t in tuning], "o-", color="C0")
+    ax.set_xlim(-0.5, max(len(tuning), 1) - 0.5)
+    ax.set_xlabel("tuning trial (in the order finished)")
+    tuned = ", ".join(sorted({t["variant"].removesuffix("_tune") for t in tuning}))
+    ax.set_title(f"tuning{' of ' + tuned if tuned else ''}: {len(tuning)} of {TUNE_TRIALS} "
+                 f"({TUNE_STEPS // 1000}k steps)", fontsize=10)
+    for a in axes:
+        a.set_ylim(0, 1.02)
+    if references:
+        axes[1].legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    save_figure(fig, path, dpi=100)
+    plt.close(fig)
+
+
+__all__ = ["status_plot", "CONF", "FINAL_SEEDS", "ON_SCHEDULED", "PLR", "stale_trials", "REFERENCES", "reference_scores", "SCREEN", "SEEDS", "STAGES", "STEPS", "STORE", "TUNE_STEPS", "TUNE_TRIALS",
            "SHAPING", "best_tuned", "best_variant", "discarded", "finished", "tuning_table", "overrides", "stage_trials", "status", "status_markdown", "tune_next",
            "tuning_history", "tuning_space", "variant_trials"]
