@@ -31,6 +31,8 @@ SHIPPED_GENERALISTS = (GENERALIST_FOLDER,)
 def headline_generalist() -> str:
     """The headline's generalist by its name in the tables: the last of :data:`SHIPPED_GENERALISTS`."""
     return learned_name(SHIPPED_GENERALISTS[-1])
+
+
 #: The best single fixed rho's row: one selection run's winner per run (:data:`baselines.FAMILY_RHO`).
 FAMILY_NAME = FAMILY_RHO
 #: The per-task fixed rho's row in the tables over runs: each selection run's winner on its own task.

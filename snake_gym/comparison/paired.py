@@ -24,6 +24,7 @@ from snake_gym.stats import (
     stratified_paired_interval,
 )
 
+
 def headline_pairs(generalist: str | None = None) -> tuple[tuple[str, str], ...]:
     """The headline's pairs, ``(policy, baseline)``: the generalist (``generalist``, by default the headline's:
     :func:`~snake_gym.comparison.names.headline_generalist`) against the best single fixed rho (the fair
