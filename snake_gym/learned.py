@@ -7,8 +7,8 @@ A saved policy is a folder (by default under the project's ``models/``) holding:
   class's name or rl-zoo3's, :mod:`snake_gym.algorithms`: ``"RecurrentPPO"``, ``"TQC"``...); optionally
   ``"env_kwargs"`` (the arguments it was trained with), ``"residual"`` (``{"baseline": FixedOffsets
   arguments, or a scheduled rho's ``theta`` and environment arguments, "scale": s}``: the model's action is a
-  correction to that baseline's, :class:`snake_gym.wrappers.ResidualAction`), and whatever the training recorded (seeds, steps, command,
-  commit); ``scripts/train.py`` writes it;
+  correction to that baseline's, :class:`snake_gym.wrappers.ResidualAction`), and whatever the training
+  recorded (seeds, steps, command, commit); ``scripts/train.py`` writes it;
 * optionally ``vecnormalize.pkl``: the VecNormalize statistics the model's observations were normalised with;
 * optionally ``learning_curve.csv`` (columns ``timesteps,mean_return``), which the evaluation plots.
 

@@ -319,10 +319,8 @@ def status(store: TrialStore, stages=STAGES) -> dict:
     for variant, entries in done.items():
         variants[variant] = {
             "seeds": [e["config"]["seed"] for e in entries],
-            "validation_success": [round(e["validation"]["success"], 4) for e in entries],
-            "validation_poles": [round(e["validation"]["validation poles"]["success"], 4) for e in entries],
-            "validation_pipes": [round(e["validation"]["validation pipes"]["success"], 4) for e in entries],
-            "validation_return": [round(e["validation"]["mean_return"], 2) for e in entries],
+            **{f"validation_{k}": [_figures(e)[k] for e in entries] for k in ("success", "poles", "pipes")},
+            "validation_return": [_figures(e)["mean_return"] for e in entries],
             "steps": [e["training"]["steps"] for e in entries],
             "wall_s": [round(e["wall_s"], 1) for e in entries],
             "hosts": sorted({e["host"] for e in entries}), "codes": sorted({e["code"] for e in entries}),
@@ -375,12 +373,21 @@ def tuning_table(store: TrialStore) -> list[dict]:
     except ValueError:
         history = sorted((e for variant, entries in finished(store).items() if variant.endswith("_tune")
                           for e in entries), key=lambda e: e["finished"])
-    return [{"variant": e["config"]["variant"], "params": dict(e["config"]["tune_params"]),
-             "success": round(e["validation"]["success"], 4),
-             "poles": round(e["validation"]["validation poles"]["success"], 4),
-             "pipes": round(e["validation"]["validation pipes"]["success"], 4),
-             "mean_return": round(e["validation"]["mean_return"], 2), "wall_s": round(e["wall_s"], 1)}
-            for e in history]
+    return [{"variant": e["config"]["variant"], "params": dict(e["config"]["tune_params"]), **_figures(e),
+             "wall_s": round(e["wall_s"], 1)} for e in history]
+
+
+def _figures(entry: dict) -> dict:
+    """A finished trial's validation figures as the status shows them: ``{"success", "poles", "pipes",
+    "mean_return"}`` (the successes share-weighted, then on the poles and the pipes apart)."""
+    v = entry["validation"]
+    return {"success": round(v["success"], 4), "poles": round(v["validation poles"]["success"], 4),
+            "pipes": round(v["validation pipes"]["success"], 4), "mean_return": round(v["mean_return"], 2)}
+
+
+def _tuned_names(tuning: list[dict]) -> str:
+    """The variants the tuning's trials tuned (one, once the choice is settled)."""
+    return ", ".join(sorted({t["variant"].removesuffix("_tune") for t in tuning}))
 
 
 def discarded(store: TrialStore) -> list[dict]:
@@ -454,11 +461,11 @@ def status_markdown(state: dict, references: dict | None = None) -> str:
     if state.get("tuning"):
         keys = sorted({k for t in state["tuning"] for k in t["params"]})
         best = state.get("best_tuned")
-        tuned = ", ".join(sorted({t["variant"].removesuffix("_tune") for t in state["tuning"]}))
-        lines += ["", f"The tuning of {tuned} ({len(state['tuning'])} of {TUNE_TRIALS} trials of "
-                      f"{TUNE_STEPS // 1000}k steps, training seed {TUNE_SEED}, in the order they finished; the best "
-                      "in bold once all are done):", "", "| trial | " + " | ".join(keys) + " | validation success (poles, pipes) | "
-                      "validation return | wall time |", "|---" * (len(keys) + 4) + "|"]
+        lines += ["", f"The tuning of {_tuned_names(state['tuning'])} ({len(state['tuning'])} of {TUNE_TRIALS} "
+                      f"trials of {TUNE_STEPS // 1000}k steps, training seed {TUNE_SEED}, in the order they "
+                      "finished; the best in bold once all are done):", "",
+                  "| trial | " + " | ".join(keys) + " | validation success (poles, pipes) | validation return | "
+                  "wall time |", "|---" * (len(keys) + 4) + "|"]
         for i, t in enumerate(state["tuning"]):
             mark = "**" if best is not None and dict(best[1]) == t["params"] else ""
             lines.append(f"| {mark}{i}{mark} | " + " | ".join(f"{t['params'][k]:.4g}" if k in t["params"] else "-"
@@ -505,7 +512,7 @@ def status_plot(state: dict, references: dict | None, path) -> None:
     ax.plot(range(len(tuning)), [t["success"] for t in tuning], "o-", color="C0")
     ax.set_xlim(-0.5, max(len(tuning), 1) - 0.5)
     ax.set_xlabel("tuning trial (in the order finished)")
-    tuned = ", ".join(sorted({t["variant"].removesuffix("_tune") for t in tuning}))
+    tuned = _tuned_names(tuning)
     ax.set_title(f"tuning{' of ' + tuned if tuned else ''}: {len(tuning)} of {TUNE_TRIALS} "
                  f"({TUNE_STEPS // 1000}k steps)", fontsize=10)
     for a in axes:
