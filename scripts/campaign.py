@@ -9,15 +9,17 @@ The stages, their variants and their rules are :mod:`snake_gym.sweep.campaign`'s
 trials that the store has not finished, one after another in this process on every core (a trial: one
 training of 1M steps, then its validation episodes), seed by seed; ``--max-trials`` stops after that many (a
 sitting's share).  A trial trains in the store's ``partial/<id>/`` with a checkpoint every tenth of its steps
-(100k for 1M), and one
-cut short (the sitting ended) goes on from its newest checkpoint at the next ``run`` (``run_sweep``'s
-``resumable``); the finished ones are kept in the store (``trials/*.json`` and ``models/``).  Two ``run``
-processes may share a store on disjoint trials (``--variant``, ``--seeds``: the final stage's five runs on
-two cores, or a trial of another stage beside the tuning's): a trial's files are its own.  The store's
-sweep tables (``trials.csv``, ``summary.*``) are those of the last ``run``'s trials; ``status`` is the
-campaign's whole view.  All of it is
-small: commit ``trials/``, ``models/`` and ``partial/`` between sittings (``.gitignore`` leaves out an
-off-policy learner's replay buffer, tens of MB: without it, elsewhere, that trial starts again).
+(100k for 1M), and one cut short (the sitting ended) goes on from its newest checkpoint at the next ``run``
+(``run_sweep``'s ``resumable``); the finished ones are kept in the store (``trials/*.json`` and ``models/``).
+
+Several ``run`` processes on one machine may share a store: each claims the trial it runs
+(``TrialStore.claim``) and takes the next one that no live process holds, so two processes of one stage run
+its trials side by side (the final stage's five runs on two cores; or the tuning, whose next trial is asked
+for with those under way as running trials: ``tune_next``).  ``--variant`` and ``--seeds`` narrow a process
+to some of a stage's trials.  The store's sweep tables (``trials.csv``, ``summary.*``) are those of the last
+trial a ``run`` ran; ``status`` is the campaign's whole view.  All of it is small: commit ``trials/``,
+``models/`` and ``partial/`` between sittings (``.gitignore`` leaves out an off-policy learner's replay
+buffer, tens of MB: without it, elsewhere, that trial starts again; and the claims' lock files).
 Trials that ran other code than this are kept (the campaign outlives the code of one sitting; each trial
 records its own code digest and commit).  ``status`` writes what ran, what is left and the compute so far,
 with the references' rows (``references``: the family's fixed rho, IV-A and the scheduled rho on the trials'
@@ -29,6 +31,7 @@ Run it from a checkout whose code does not change while it runs (a clone at a co
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import sys
@@ -66,38 +69,42 @@ def main(argv=None) -> int:
             parser.error("--seeds: the tune stage's trials are asked for one at a time, on one seed")
         ran = 0
         while args.max_trials is None or ran < args.max_trials:
-            try:  # the tune stage asks for one trial at a time, from the trials finished so far
-                trials = stage_trials(args.stage, store)
-            except ValueError as err:
-                parser.error(str(err))
-            done = {tid for tid, e in store.entries().items() if e.get("status") == "done"}
-            if args.seeds is not None:
-                unknown = sorted(set(args.seeds) - {t["seed"] for t in trials})
-                if unknown:
-                    parser.error(f"stage {args.stage} has no trial of seed {', '.join(map(str, unknown))} (its "
-                                 f"seeds: {', '.join(map(str, sorted({t['seed'] for t in trials})))})")
-            todo = [t for t in trials if trial_id(t) not in done
-                    and (args.variant is None or t["variant"] in args.variant)
-                    and (args.seeds is None or t["seed"] in args.seeds)]
-            if args.max_trials is not None:
-                todo = todo[:args.max_trials - ran]
-            if not todo:
-                print(f"stage {args.stage}: every trial is finished in {args.store}")
-                break
-            print(f"stage {args.stage}: {len(todo)} trial(s) to run", flush=True)
-            try:
-                result = run_sweep(todo, args.store, backend="serial", cpus_per_trial=os.cpu_count() or 1,
-                                   keep_other_code=True, progress=False, resumable=True, meta={"command": " ".join(
-                                       ["python", "scripts/campaign.py", *(argv or sys.argv[1:])])})
-            except SweepError as err:
-                print(f"error: {err}", file=sys.stderr)
-                return 2
-            except KeyboardInterrupt:
-                print("\ninterrupted: the finished trials are kept; run again to resume", file=sys.stderr)
-                return 130
+            with contextlib.ExitStack() as claimed:
+                with store.choosing():  # choose and claim under the store's lock: another process's claims count
+                    try:  # the tune stage asks for one trial at a time, from the trials finished and under way
+                        trials = stage_trials(args.stage, store)
+                    except ValueError as err:
+                        parser.error(str(err))
+                    done = {tid for tid, e in store.entries().items() if e.get("status") == "done"}
+                    if args.seeds is not None:
+                        unknown = sorted(set(args.seeds) - {t["seed"] for t in trials})
+                        if unknown:
+                            parser.error(f"stage {args.stage} has no trial of seed {', '.join(map(str, unknown))} "
+                                         f"(its seeds: {', '.join(map(str, sorted({t['seed'] for t in trials})))})")
+                    todo = [t for t in trials if trial_id(t) not in done
+                            and (args.variant is None or t["variant"] in args.variant)
+                            and (args.seeds is None or t["seed"] in args.seeds)]
+                    free = [t for t in todo if not store.held(trial_id(t))]
+                    if not free:
+                        print(f"stage {args.stage}: every trial is finished in {args.store}" if not todo else
+                              f"stage {args.stage}: the {len(todo)} trial(s) left are under way in other processes")
+                        break
+                    trial = free[0]
+                    claimed.enter_context(store.claim(trial_id(trial), trial))
+                print(f"stage {args.stage}: {len(free)} trial(s) free to run; trial {trial_id(trial)}", flush=True)
+                try:
+                    result = run_sweep([trial], args.store, backend="serial", cpus_per_trial=os.cpu_count() or 1,
+                                       keep_other_code=True, progress=False, resumable=True, meta={"command": " ".join(
+                                           ["python", "scripts/campaign.py", *(argv or sys.argv[1:])])})
+                except SweepError as err:
+                    print(f"error: {err}", file=sys.stderr)
+                    return 2
+                except KeyboardInterrupt:
+                    print("\ninterrupted: the finished trials are kept; run again to resume", file=sys.stderr)
+                    return 130
             if result["failed"]:
                 return 1
-            ran += len(todo)
+            ran += 1
     docs = Path(args.docs)
     docs.mkdir(parents=True, exist_ok=True)
     if args.command == "references":

@@ -291,3 +291,104 @@ def test_the_command_line_runs_only_the_seeds_asked_for_and_refuses_seeds_the_st
     with pytest.raises(SystemExit):
         script.main(["run", "--stage", "tune", "--seeds", "0", *where])
     assert "asked for one at a time" in capsys.readouterr().err
+
+
+def test_a_claim_is_held_while_its_process_lives_and_kept_on_record_after(tmp_path):
+    import subprocess
+    import sys
+
+    from snake_gym.sweep.store import TrialHeld
+
+    store = TrialStore(tmp_path / "store")
+    config = {"variant": "ppo", "seed": 1}
+    assert not store.held("t1") and store.claims() == {}
+    with store.claim("t1", config) as folder:
+        assert folder == store.workdir("t1") and store.held("t1")
+        with pytest.raises(TrialHeld, match="t1"):  # a second claim, even of this process, is refused
+            with store.claim("t1", config):
+                pass
+        assert list(store.claims()) == ["t1"] and store.claims()["t1"]["config"] == config
+    assert not store.held("t1") and store.claims()["t1"]["config"] == config  # let go, kept on record
+    # another process's claim holds until that process is gone (killed: the system lets the lock go)
+    holder = subprocess.Popen([sys.executable, "-c", (
+        "import sys, time; from snake_gym.sweep.store import TrialStore\n"
+        f"with TrialStore({str(store.out)!r}).claim('t2', {{'seed': 2}}):\n"
+        "    print('held', flush=True); time.sleep(60)")], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        assert store.held("t2")
+        with pytest.raises(TrialHeld):
+            with store.claim("t2", {"seed": 2}):
+                pass
+    finally:
+        holder.kill()
+        holder.wait()
+    assert not store.held("t2") and list(store.claims()) == ["t1", "t2"]
+    with store.claim("t2", {"seed": 2}):  # free again: this process may take it
+        assert store.held("t2")
+    store.discard_partial("t2")
+    assert not store.held("t2") and list(store.claims()) == ["t1"]
+
+
+def test_two_tuning_processes_ask_for_different_trials_and_a_claim_cut_short_is_asked_for_again(tmp_path):
+    from snake_gym.sweep.campaign import TUNE_STARTUP, TUNE_TRIALS, pending_tuning, tune_next
+
+    full = {v: [0.5, 0.5, 0.5] for v in SCREEN}
+    full["ppo_lstm"] = [0.7, 0.7, 0.7]
+
+    def screened(where):
+        store = fake_store(where, full)
+        for trial in stage_trials("curriculum", store):
+            finish(store, trial, 0.3, 3.0, wall_s=60.0)
+        return store
+
+    sequential = fake_tuning(screened(tmp_path / "seq"), 3)
+    store = screened(tmp_path / "two")
+    a = tune_next(store)
+    assert a["tune_params"] == sequential[0]["tune_params"]  # nothing under way: the sequential study's trial
+    with store.claim(trial_id(a), a):
+        b = tune_next(store)  # a is under way in a live process: another trial, not a again
+        assert trial_id(b) != trial_id(a) and [p["id"] for p in pending_tuning(store)] == [trial_id(a)]
+        # in TPE's random start, the one asked beside a is the one the sequential study asks after a
+        assert b["tune_params"] == sequential[1]["tune_params"]
+        state = status(store)
+        assert [x["id"] for x in state["left"] if x.get("stage") == "tune" and "variant" in x] == [trial_id(a)]
+        assert f"{TUNE_TRIALS - 1} more of {TUNE_TRIALS} tuning trials" in status_markdown(state)
+    # a's process gone, a not done: a is the next trial (it goes on from its checkpoint), before any new one
+    assert tune_next(store) == a and stage_trials("tune", store) == [a]
+    assert "more of" in status_markdown(status(store))
+    finish(store, a, 0.5, 5.0, wall_s=10.0)
+    assert pending_tuning(store) == [] and trial_id(tune_next(store)) == trial_id(b)
+    # past the random start: a trial under way counts as running (the liar), and the next differs from it
+    fake_tuning(store, TUNE_STARTUP + 1)
+    c = tune_next(store)
+    with store.claim(trial_id(c), c):
+        d = tune_next(store)
+        assert trial_id(d) != trial_id(c)
+        with store.claim(trial_id(d), d):
+            assert trial_id(tune_next(store)) not in (trial_id(c), trial_id(d))
+    # the budget counts the trials under way: none is asked for beyond it
+    n_done = 1 + TUNE_STARTUP + 1
+    last = fake_tuning(store, TUNE_TRIALS - n_done - 1)
+    assert len(last) == TUNE_TRIALS - n_done - 1
+    e = tune_next(store)
+    with store.claim(trial_id(e), e):
+        assert tune_next(store) is None and stage_trials("tune", store) == []
+    assert tune_next(store) == e
+
+
+def test_the_command_line_takes_only_trials_no_other_process_holds(tmp_path, capsys):
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location("campaign_script",
+                                                  Path(__file__).resolve().parents[1] / "scripts" / "campaign.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    store = fake_store(tmp_path / "store", {"ppo": [0.5, 0.6]})  # seed 2 left
+    seed2 = next(t for t in stage_trials("screen") if t["variant"] == "ppo" and t["seed"] == 2)
+    where = ["--store", str(tmp_path / "store"), "--docs", str(tmp_path / "docs")]
+    with store.claim(trial_id(seed2), seed2):  # under way in another process: this one trains nothing
+        assert script.main(["run", "--stage", "screen", "--variant", "ppo", *where]) == 0
+    assert "the 1 trial(s) left are under way in other processes" in capsys.readouterr().out
+    assert len(store.entries()) == 2

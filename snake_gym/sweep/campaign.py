@@ -20,9 +20,10 @@ resume across sittings (``scripts/campaign.py`` is the command line; the store i
   the evidence).
 * ``tune``: the best of the screen and the curriculum (every seed done, or the choice settled) tuned by
   Optuna's TPE sampler over :func:`tuning_space` (the exploration, the horizon, the hold-peak weight),
-  :data:`TUNE_TRIALS` trials of :data:`TUNE_STEPS` steps on training seed 0, one after another
-  (:func:`tune_next` asks for the next from a study rebuilt from the store's finished tuning trials, so the
-  study resumes with the store).  A successive halving of two rungs: the tuning's short trials, then the
+  :data:`TUNE_TRIALS` trials of :data:`TUNE_STEPS` steps on training seed 0, one after another or two
+  side by side (:func:`tune_next` asks for the next from a study rebuilt from the store's finished tuning
+  trials and the settings of those under way, so the study resumes with the store; a process claims the trial
+  it runs, :meth:`~snake_gym.sweep.store.TrialStore.claim`).  A successive halving of two rungs: the tuning's short trials, then the
   final runs at the full budget.
 * ``final``: the tuning's best setting (its validation success, the return breaking ties) at 1M steps on
   training seeds 0-4 (:data:`FINAL_SEEDS`): the runs the protocol evaluates, and of which the validation rule
@@ -180,10 +181,25 @@ def tuning_history(store: TrialStore) -> tuple[str, list[dict]]:
     return variant, sorted(entries, key=lambda e: e["finished"])
 
 
+def pending_tuning(store: TrialStore) -> list[dict]:
+    """The tuning trials claimed and not done (:meth:`TrialStore.claims`: under way in a live process, or cut
+    short), of the variant tuned, in the order they were claimed: each ``{"id", "config", "held"}``."""
+    variant = _tuned_variant(store)
+    done = {tid for tid, e in store.entries().items() if e.get("status") == "done"}
+    return [{"id": tid, "config": c["config"], "held": store.held(tid)} for tid, c in store.claims().items()
+            if tid not in done and isinstance(c.get("config"), dict)
+            and c["config"].get("variant") == f"{variant}_tune" and trial_id(c["config"]) == tid]
+
+
 def tune_next(store: TrialStore, n_trials: int = TUNE_TRIALS, steps: int = TUNE_STEPS) -> dict | None:
-    """The next tuning trial (None once ``n_trials`` are done): Optuna's TPE sampler, seeded with the number
-    of trials done, asks for it from a study rebuilt from the finished tuning trials' settings and validation
-    successes, so that the same store asks for the same next trial.
+    """The next tuning trial (None once ``n_trials`` are done or under way): a claimed trial that no live
+    process holds (cut short: it goes on), else a new one from Optuna's TPE sampler, seeded with the number of
+    trials done and under way, asked from a study rebuilt from the finished tuning trials' settings and
+    validation successes and the settings of those under way (running trials, Optuna's ``constant_liar``:
+    each counts as the worst so far, so that two processes tuning side by side do not ask for the same
+    region), so that the same store asks for the same next trial.  With nothing under way, this is the
+    sequential study's next trial (the liar acts on running trials only); with trials under way, TPE's random
+    start (:data:`TUNE_STARTUP` finished trials) may last a trial or two longer.
 
     Raises:
         ValueError: the variant to tune is not settled yet (:func:`best_variant`).
@@ -191,7 +207,11 @@ def tune_next(store: TrialStore, n_trials: int = TUNE_TRIALS, steps: int = TUNE_
     import optuna
 
     variant, history = tuning_history(store)
-    if len(history) >= n_trials:
+    pending = pending_tuning(store)
+    for p in pending:
+        if not p["held"]:
+            return p["config"]
+    if len(history) + len(pending) >= n_trials:
         return None
     algo, conf, base = _variants()[variant]
     space = tuning_space(algo)
@@ -199,10 +219,13 @@ def tune_next(store: TrialStore, n_trials: int = TUNE_TRIALS, steps: int = TUNE_
                      for k, (kind, lo, hi) in space.items()}
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.create_study(direction="maximize", sampler=optuna.samplers.TPESampler(
-        seed=len(history), n_startup_trials=TUNE_STARTUP))
+        seed=len(history) + len(pending), n_startup_trials=TUNE_STARTUP, constant_liar=True))
     for e in history:
         study.add_trial(optuna.trial.create_trial(params=e["config"]["tune_params"], distributions=distributions,
                                                   value=e["validation"]["success"]))
+    for p in pending:
+        study.add_trial(optuna.trial.create_trial(params=p["config"]["tune_params"], distributions=distributions,
+                                                  state=optuna.trial.TrialState.RUNNING))
     params = {k: float(v) for k, v in study.ask(distributions).params.items()}
     (trial,) = variant_trials(f"{variant}_tune", algo, conf, {**base, **overrides(params)}, seeds=[TUNE_SEED],
                               steps=steps)
@@ -332,13 +355,17 @@ def status(store: TrialStore, stages=STAGES) -> dict:
     left = []
     stored = {tid for tid, e in store.entries().items() if e.get("status") == "done"}
     for stage in stages:
-        try:  # the tuning's trials are asked for one at a time: only how many are left is known
+        try:  # the tuning's trials are asked for one at a time: those under way, and how many more are left
             if stage == "tune":
                 done_tuning = len(tuning_history(store)[1])
-                if done_tuning < TUNE_TRIALS:
-                    nxt = tune_next(store)  # the next one, which may be under way
-                    left.append({"stage": stage, "waiting": f"{TUNE_TRIALS - done_tuning} of {TUNE_TRIALS} "
-                                                            "tuning trials left", "id": trial_id(nxt)})
+                pending = pending_tuning(store)
+                left += [{"stage": stage, "variant": p["config"]["variant"], "seed": p["config"]["seed"],
+                          "id": p["id"]} for p in pending]
+                more = TUNE_TRIALS - done_tuning - len(pending)
+                if more > 0:
+                    nxt = tune_next(store) if all(p["held"] for p in pending) else None  # else: it resumes one
+                    left.append({"stage": stage, "waiting": f"{more} more of {TUNE_TRIALS} tuning trials",
+                                 **({"id": trial_id(nxt)} if nxt is not None else {})})
                 continue
             trials = stage_trials(stage, store)
         except ValueError as err:
@@ -525,5 +552,6 @@ def status_plot(state: dict, references: dict | None, path) -> None:
 
 
 __all__ = ["status_plot", "CONF", "FINAL_SEEDS", "ON_SCHEDULED", "PLR", "stale_trials", "REFERENCES", "reference_scores", "SCREEN", "SEEDS", "STAGES", "STEPS", "STORE", "TUNE_STEPS", "TUNE_TRIALS",
-           "SHAPING", "best_tuned", "best_variant", "discarded", "finished", "tuning_table", "overrides", "stage_trials", "status", "status_markdown", "tune_next",
+           "SHAPING", "best_tuned", "best_variant", "discarded", "finished", "tuning_table", "overrides", "pending_tuning",
+           "stage_trials", "status", "status_markdown", "tune_next",
            "tuning_history", "tuning_space", "variant_trials"]

@@ -1,12 +1,28 @@
 """The output folder's record of finished trials: a sweep resumes from it (and, for resumable trials, the
-work folders of those under way, ``partial/``)."""
+work folders of those under way, ``partial/``).
+
+Several processes on one machine may share a store, each running trials the others do not: a process
+*claims* a trial before it runs it (:meth:`TrialStore.claim`: an advisory ``flock`` on the trial's
+``partial/<id>/.claim.lock``, held while it runs and let go by the system if the process dies), and chooses
+among the trials no live process holds (:meth:`TrialStore.held`) under the store's own lock
+(:meth:`TrialStore.choosing`), so that two never take the same one.  The claim also writes the trial's
+configuration to ``partial/<id>/claim.json``, kept (and committed) with the trial's checkpoints until the
+trial is done: a trial asked for by what is under way (a tuning's next trial) can be known, and a claim whose
+process is gone is a trial to resume.  The locks are of this machine only (``flock``; not a network file
+system's); the lock files are not committed (``.gitignore``).
+"""
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import fcntl
 import json
+import os
 import shutil
+import socket
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 from snake_gym.atomic_files import write_bytes, write_text
@@ -22,6 +38,10 @@ def _record_from_json(d: dict):
     from snake_gym.evaluation import EpisodeRecord
 
     return EpisodeRecord(**d)
+
+
+class TrialHeld(RuntimeError):
+    """A trial another live process has claimed (:meth:`TrialStore.claim`)."""
 
 
 # ---------------------------------------------------------------------------------------------- the store
@@ -62,6 +82,69 @@ class TrialStore:
                         continue
             out[folder.name] = found
         return out
+
+    @contextlib.contextmanager
+    def choosing(self) -> Iterator[None]:
+        """Hold the store's lock (``.choosing.lock``, blocking) while a process chooses a trial and claims it:
+        the choice of one process then sees the claims of every other."""
+        self.out.mkdir(parents=True, exist_ok=True)
+        with open(self.out / ".choosing.lock", "a") as f:
+            fcntl.flock(f, fcntl.LOCK_EX)
+            try:
+                yield
+            finally:
+                fcntl.flock(f, fcntl.LOCK_UN)
+
+    @contextlib.contextmanager
+    def claim(self, tid: str, config: dict) -> Iterator[Path]:
+        """Claim trial ``tid`` for this process while the block runs (yields its work folder): an exclusive
+        ``flock`` on ``partial/<tid>/.claim.lock``, and its configuration in ``partial/<tid>/claim.json``
+        (with the host, the process and the time; left in place when the block ends, as the record of a claim
+        until the trial's folder is discarded once it is done).
+
+        Raises:
+            TrialHeld: another live process holds the trial.
+        """
+        folder = self.workdir(tid)
+        folder.mkdir(parents=True, exist_ok=True)
+        f = open(folder / ".claim.lock", "a")
+        try:
+            try:
+                fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise TrialHeld(f"trial {tid} is held by another process") from None
+            write_text(folder / "claim.json", json.dumps(
+                {"id": tid, "config": config, "host": socket.gethostname(), "pid": os.getpid(),
+                 "claimed": time.strftime("%Y-%m-%dT%H:%M:%S%z")}, indent=1, default=str) + "\n")
+            yield folder
+        finally:
+            f.close()  # lets the lock go
+
+    def held(self, tid: str) -> bool:
+        """Whether a live process (this one included) holds trial ``tid``'s claim now."""
+        try:
+            fd = os.open(self.workdir(tid) / ".claim.lock", os.O_RDONLY)
+        except FileNotFoundError:
+            return False
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return True
+        finally:
+            os.close(fd)  # closing also lets go a lock just taken
+        return False
+
+    def claims(self) -> dict[str, dict]:
+        """The claims on record, ``{id: claim}`` in the order they were made (``claim.json`` of every work
+        folder, held or not; its ``config`` is the trial's), a file that is not a whole claim left out."""
+        out = []
+        for f in self.partial_dir.glob("*/claim.json"):
+            try:
+                c = json.loads(f.read_text())
+                out.append((c["claimed"], c["id"], c))
+            except (OSError, ValueError, KeyError, TypeError):
+                continue
+        return {tid: c for _, tid, c in sorted(out, key=lambda x: (x[0], x[1]))}
 
     def path(self, tid: str) -> Path:
         """The entry file of trial ``tid``: ``trials/<tid>.json``."""
