@@ -6,11 +6,12 @@
     python scripts/campaign.py references [--workers 2]   # the bar: the fixed baselines on the same validation
 
 The stages, their variants and their rules are :mod:`snake_gym.sweep.campaign`'s.  ``run`` runs the stage's
-trials that the store has not finished, one after another in this process on every core (a trial: one
-training of 1M steps, then its validation episodes), seed by seed; ``--max-trials`` stops after that many (a
-sitting's share).  A trial trains in the store's ``partial/<id>/`` with a checkpoint every tenth of its steps
-(100k for 1M), and one cut short (the sitting ended) goes on from its newest checkpoint at the next ``run``
-(``run_sweep``'s ``resumable``); the finished ones are kept in the store (``trials/*.json`` and ``models/``).
+trials that the store has not finished and no other process runs, one after another in this process on every
+core (a trial: one training of 1M steps, then its validation episodes), seed by seed; ``--max-trials`` stops
+after that many (a sitting's share).  A trial trains in the store's ``partial/<id>/`` with a checkpoint every
+tenth of its steps (100k for 1M), and one cut short (the sitting ended) goes on from its newest checkpoint at
+the next ``run`` (``run_sweep``'s ``resumable``); the finished ones are kept in the store (``trials/*.json``
+and ``models/``).
 
 Several ``run`` processes on one machine may share a store: each claims the trial it runs
 (``TrialStore.claim``) and takes the next one that no live process holds, so two processes of one stage run
@@ -42,8 +43,9 @@ sys.path.insert(0, str(ROOT))
 
 from snake_gym.atomic_files import write_text  # noqa: E402
 from snake_gym.sweep import SweepError, run_sweep  # noqa: E402
-from snake_gym.sweep.campaign import STAGES, STORE, stage_trials, status, status_markdown, status_plot  # noqa: E402
-from snake_gym.sweep.store import TrialStore  # noqa: E402
+from snake_gym.sweep.campaign import (STAGES, STORE, pending_tuning, stage_trials, status,  # noqa: E402
+                                      status_markdown, status_plot)
+from snake_gym.sweep.store import TrialHeld, TrialStore  # noqa: E402
 from snake_gym.sweep.trials import trial_id  # noqa: E402
 
 
@@ -54,8 +56,8 @@ def main(argv=None) -> int:
     run.add_argument("--stage", default="screen", choices=STAGES)
     run.add_argument("--max-trials", type=int, help="stop after this many trials (default: all that are left)")
     run.add_argument("--variant", nargs="+", help="only these variants' trials (a short sitting's choice)")
-    run.add_argument("--seeds", nargs="+", type=int, help="only these training seeds' trials (two processes on "
-                     "disjoint seeds share the store: each trial is its own files)")
+    run.add_argument("--seeds", nargs="+", type=int, help="only these training seeds' trials (processes sharing "
+                     "the store take each trial once anyway: its claim)")
     state = sub.add_parser("status", help="what ran, what is left, the compute so far")
     refs = sub.add_parser("references", help="the fixed baselines on the trials' validation episodes")
     refs.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="evaluation processes")
@@ -73,24 +75,31 @@ def main(argv=None) -> int:
                 with store.choosing():  # choose and claim under the store's lock: another process's claims count
                     try:  # the tune stage asks for one trial at a time, from the trials finished and under way
                         trials = stage_trials(args.stage, store)
+                        busy = pending_tuning(store) if args.stage == "tune" and not trials else []
                     except ValueError as err:
                         parser.error(str(err))
-                    done = {tid for tid, e in store.entries().items() if e.get("status") == "done"}
                     if args.seeds is not None:
                         unknown = sorted(set(args.seeds) - {t["seed"] for t in trials})
                         if unknown:
                             parser.error(f"stage {args.stage} has no trial of seed {', '.join(map(str, unknown))} "
                                          f"(its seeds: {', '.join(map(str, sorted({t['seed'] for t in trials})))})")
-                    todo = [t for t in trials if trial_id(t) not in done
-                            and (args.variant is None or t["variant"] in args.variant)
-                            and (args.seeds is None or t["seed"] in args.seeds)]
-                    free = [t for t in todo if not store.held(trial_id(t))]
+                    asked = [t for t in trials if (args.variant is None or t["variant"] in args.variant)
+                             and (args.seeds is None or t["seed"] in args.seeds)]
+                    # the locks before the entries: a trial finishing meanwhile is then held or done
+                    held = {trial_id(t) for t in asked if store.held(trial_id(t))}
+                    done = {tid for tid, e in store.entries().items() if e.get("status") == "done"}
+                    todo = [t for t in asked if trial_id(t) not in done]
+                    free = [t for t in todo if trial_id(t) not in held]
                     if not free:
-                        print(f"stage {args.stage}: every trial is finished in {args.store}" if not todo else
-                              f"stage {args.stage}: the {len(todo)} trial(s) left are under way in other processes")
+                        print(f"stage {args.stage}: the {len(todo) + len(busy)} trial(s) left are under way in other "
+                              f"processes" if todo or busy else f"stage {args.stage}: every trial is finished in "
+                              f"{args.store}")
                         break
                     trial = free[0]
-                    claimed.enter_context(store.claim(trial_id(trial), trial))
+                    try:
+                        claimed.enter_context(store.claim(trial_id(trial), trial))
+                    except TrialHeld:  # taken since the look (a process outside the store's lock): choose again
+                        continue
                 print(f"stage {args.stage}: {len(free)} trial(s) free to run; trial {trial_id(trial)}", flush=True)
                 try:
                     result = run_sweep([trial], args.store, backend="serial", cpus_per_trial=os.cpu_count() or 1,

@@ -328,9 +328,15 @@ def test_a_claim_is_held_while_its_process_lives_and_kept_on_record_after(tmp_pa
         assert store.held("t2")
     store.discard_partial("t2")
     assert not store.held("t2") and list(store.claims()) == ["t1"]
+    # what is not a whole claim of its folder's trial is left out
+    for name, text in (("t3", "{not json"), ("t4", "[1, 2]"), ("t5", json.dumps({"id": "t1", "claimed": "x",
+                       "config": {}})), ("t6", json.dumps({"id": "t6", "claimed": 7, "config": {}}))):
+        store.workdir(name).mkdir(parents=True)
+        (store.workdir(name) / "claim.json").write_text(text)
+    assert list(store.claims()) == ["t1"] and store.claims()["t1"]["config"] == config
 
 
-def test_two_tuning_processes_ask_for_different_trials_and_a_claim_cut_short_is_asked_for_again(tmp_path):
+def test_two_tuning_processes_ask_for_different_trials_and_a_claim_cut_short_is_asked_for_again(tmp_path, capsys):
     from snake_gym.sweep.campaign import TUNE_STARTUP, TUNE_TRIALS, pending_tuning, tune_next
 
     full = {v: [0.5, 0.5, 0.5] for v in SCREEN}
@@ -359,7 +365,14 @@ def test_two_tuning_processes_ask_for_different_trials_and_a_claim_cut_short_is_
     assert "more of" in status_markdown(status(store))
     finish(store, a, 0.5, 5.0, wall_s=10.0)
     assert pending_tuning(store) == [] and trial_id(tune_next(store)) == trial_id(b)
-    # past the random start: a trial under way counts as running (the liar), and the next differs from it
+    # a claim of another variant's tuning, or of a configuration that is not its id's, is not pending
+    other = {**b, "variant": "ppo_tune"}
+    with store.claim(trial_id(other), other):
+        pass
+    with store.claim("ppo_lstm_PoleFamily_seed0_00000000", b):
+        pass
+    assert pending_tuning(store) == [] and "more of" in status_markdown(status(store))
+    # past the random start: a trial under way is a running trial of the study, and the next is another
     fake_tuning(store, TUNE_STARTUP + 1)
     c = tune_next(store)
     with store.claim(trial_id(c), c):
@@ -374,10 +387,16 @@ def test_two_tuning_processes_ask_for_different_trials_and_a_claim_cut_short_is_
     e = tune_next(store)
     with store.claim(trial_id(e), e):
         assert tune_next(store) is None and stage_trials("tune", store) == []
+        assert "more of" not in status_markdown(status(store))
+        script = _script()
+        where = ["--store", str(store.out), "--docs", str(store.out / "docs")]
+        assert script.main(["run", "--stage", "tune", *where]) == 0  # the last one is another process's
+    assert "the 1 trial(s) left are under way in other processes" in capsys.readouterr().out
     assert tune_next(store) == e
 
 
-def test_the_command_line_takes_only_trials_no_other_process_holds(tmp_path, capsys):
+def _script():
+    """scripts/campaign.py as a module."""
     import importlib.util
     from pathlib import Path
 
@@ -385,6 +404,11 @@ def test_the_command_line_takes_only_trials_no_other_process_holds(tmp_path, cap
                                                   Path(__file__).resolve().parents[1] / "scripts" / "campaign.py")
     script = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(script)
+    return script
+
+
+def test_the_command_line_takes_only_trials_no_other_process_holds(tmp_path, capsys):
+    script = _script()
     store = fake_store(tmp_path / "store", {"ppo": [0.5, 0.6]})  # seed 2 left
     seed2 = next(t for t in stage_trials("screen") if t["variant"] == "ppo" and t["seed"] == 2)
     where = ["--store", str(tmp_path / "store"), "--docs", str(tmp_path / "docs")]

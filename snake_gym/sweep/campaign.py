@@ -20,11 +20,11 @@ resume across sittings (``scripts/campaign.py`` is the command line; the store i
   the evidence).
 * ``tune``: the best of the screen and the curriculum (every seed done, or the choice settled) tuned by
   Optuna's TPE sampler over :func:`tuning_space` (the exploration, the horizon, the hold-peak weight),
-  :data:`TUNE_TRIALS` trials of :data:`TUNE_STEPS` steps on training seed 0, one after another or two
-  side by side (:func:`tune_next` asks for the next from a study rebuilt from the store's finished tuning
-  trials and the settings of those under way, so the study resumes with the store; a process claims the trial
-  it runs, :meth:`~snake_gym.sweep.store.TrialStore.claim`).  A successive halving of two rungs: the tuning's short trials, then the
-  final runs at the full budget.
+  :data:`TUNE_TRIALS` trials of :data:`TUNE_STEPS` steps on training seed 0, one process's one after
+  another, or two processes' side by side (:func:`tune_next` asks for the next from a study rebuilt from the
+  store's finished tuning trials and the settings of those under way, so the study resumes with the store;
+  a process claims the trial it runs, :meth:`~snake_gym.sweep.store.TrialStore.claim`).  A successive
+  halving of two rungs: the tuning's short trials, then the final runs at the full budget.
 * ``final``: the tuning's best setting (its validation success, the return breaking ties) at 1M steps on
   training seeds 0-4 (:data:`FINAL_SEEDS`): the runs the protocol evaluates, and of which the validation rule
   ships one.
@@ -33,8 +33,8 @@ Every trial is evaluated on the family's validation split, its poles and pipes a
 (``eval_split="validation"``; :data:`snake_gym.comparison.validation.VALIDATION_TASKS`): nothing here reads an
 evaluation seed.  The trials run seed by seed (every variant's seed 0 first), so that a sitting that ends
 early leaves comparable variants; a trial cut short goes on from its newest checkpoint (every tenth of its
-steps: 100k for 1M) at the next sitting (``resumable`` trials, :func:`snake_gym.sweep.run_sweep`).  :func:`status` is what ran, what
-is left (and how far a trial under way got) and the compute so far.
+steps: 100k for 1M) at the next sitting (``resumable`` trials, :func:`snake_gym.sweep.run_sweep`).
+:func:`status` is what ran, what is left (and how far a trial under way got) and the compute so far.
 
 The trials finished before the worlds were seeded ``10 * seed + i`` (2026-12-24; SB3 seeds the model's
 environment with the model's seed, over the seeds :func:`snake_gym.training.train` had given them) trained on
@@ -183,31 +183,44 @@ def tuning_history(store: TrialStore) -> tuple[str, list[dict]]:
 
 def pending_tuning(store: TrialStore) -> list[dict]:
     """The tuning trials claimed and not done (:meth:`TrialStore.claims`: under way in a live process, or cut
-    short), of the variant tuned, in the order they were claimed: each ``{"id", "config", "held"}``."""
+    short), of the variant tuned, in the order they were claimed: each ``{"id", "config", "held"}``.  The
+    claims and their locks are read before the entries: a trial another process finishes meanwhile (its entry
+    saved, then its folder removed) is then either pending and not yet done, or done."""
+    claims = store.claims()
+    held = {tid: store.held(tid) for tid in claims}
     variant = _tuned_variant(store)
     done = {tid for tid, e in store.entries().items() if e.get("status") == "done"}
-    return [{"id": tid, "config": c["config"], "held": store.held(tid)} for tid, c in store.claims().items()
-            if tid not in done and isinstance(c.get("config"), dict)
-            and c["config"].get("variant") == f"{variant}_tune" and trial_id(c["config"]) == tid]
+    out = []
+    for tid, c in claims.items():
+        if tid in done or c["config"].get("variant") != f"{variant}_tune":
+            continue
+        try:
+            if trial_id(c["config"]) != tid:
+                continue
+        except (KeyError, TypeError, ValueError):  # not a whole trial's configuration
+            continue
+        out.append({"id": tid, "config": c["config"], "held": held[tid]})
+    return out
 
 
 def tune_next(store: TrialStore, n_trials: int = TUNE_TRIALS, steps: int = TUNE_STEPS) -> dict | None:
     """The next tuning trial (None once ``n_trials`` are done or under way): a claimed trial that no live
     process holds (cut short: it goes on), else a new one from Optuna's TPE sampler, seeded with the number of
     trials done and under way, asked from a study rebuilt from the finished tuning trials' settings and
-    validation successes and the settings of those under way (running trials, Optuna's ``constant_liar``:
-    each counts as the worst so far, so that two processes tuning side by side do not ask for the same
-    region), so that the same store asks for the same next trial.  With nothing under way, this is the
-    sequential study's next trial (the liar acts on running trials only); with trials under way, TPE's random
-    start (:data:`TUNE_STARTUP` finished trials) may last a trial or two longer.
+    validation successes and the settings of those under way (running trials, with Optuna's ``constant_liar``
+    (its default in Optuna 5): each counts as the worst so far, so that two processes tuning side by side do
+    not ask for the same region), so that the same store asks for the same next trial.  With nothing under
+    way, this is the sequential study's next trial (the liar acts on running trials only); with trials under
+    way, TPE's random start (:data:`TUNE_STARTUP` finished trials) may last a trial or two longer.
 
     Raises:
         ValueError: the variant to tune is not settled yet (:func:`best_variant`).
     """
     import optuna
 
-    variant, history = tuning_history(store)
     pending = pending_tuning(store)
+    variant, history = tuning_history(store)  # read after the claims (pending_tuning)
+    pending = [p for p in pending if p["id"] not in {e["id"] for e in history}]  # finished meanwhile
     for p in pending:
         if not p["held"]:
             return p["config"]
@@ -357,8 +370,10 @@ def status(store: TrialStore, stages=STAGES) -> dict:
     for stage in stages:
         try:  # the tuning's trials are asked for one at a time: those under way, and how many more are left
             if stage == "tune":
-                done_tuning = len(tuning_history(store)[1])
                 pending = pending_tuning(store)
+                history = tuning_history(store)[1]  # read after the claims (pending_tuning)
+                pending = [p for p in pending if p["id"] not in {e["id"] for e in history}]
+                done_tuning = len(history)
                 left += [{"stage": stage, "variant": p["config"]["variant"], "seed": p["config"]["seed"],
                           "id": p["id"]} for p in pending]
                 more = TUNE_TRIALS - done_tuning - len(pending)
@@ -551,7 +566,8 @@ def status_plot(state: dict, references: dict | None, path) -> None:
     plt.close(fig)
 
 
-__all__ = ["status_plot", "CONF", "FINAL_SEEDS", "ON_SCHEDULED", "PLR", "stale_trials", "REFERENCES", "reference_scores", "SCREEN", "SEEDS", "STAGES", "STEPS", "STORE", "TUNE_STEPS", "TUNE_TRIALS",
-           "SHAPING", "best_tuned", "best_variant", "discarded", "finished", "tuning_table", "overrides", "pending_tuning",
-           "stage_trials", "status", "status_markdown", "tune_next",
-           "tuning_history", "tuning_space", "variant_trials"]
+__all__ = ["CONF", "FINAL_SEEDS", "ON_SCHEDULED", "PLR", "REFERENCES", "SCREEN", "SEEDS", "SHAPING", "STAGES",
+           "STEPS", "STORE", "TUNE_STEPS", "TUNE_TRIALS", "best_tuned", "best_variant", "discarded", "finished",
+           "overrides", "pending_tuning", "reference_scores", "stage_trials", "stale_trials", "status",
+           "status_markdown", "status_plot", "tune_next", "tuning_history", "tuning_space", "tuning_table",
+           "variant_trials"]

@@ -44,6 +44,20 @@ class TrialHeld(RuntimeError):
     """A trial another live process has claimed (:meth:`TrialStore.claim`)."""
 
 
+def _lock(fd: int, tries: int = 20, wait_s: float = 0.05) -> bool:
+    """Take an exclusive ``flock`` on ``fd`` without blocking, trying again for about a second: a probe of
+    :meth:`TrialStore.held` holds it for an instant, a claim for as long as its trial runs.  Whether it was
+    taken."""
+    for k in range(tries):
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return True
+        except BlockingIOError:
+            if k + 1 < tries:
+                time.sleep(wait_s)
+    return False
+
+
 # ---------------------------------------------------------------------------------------------- the store
 class TrialStore:
     """The output folder's record of finished trials (``trials/<id>.json``, ``models/<id>/``; module docstring)."""
@@ -109,10 +123,8 @@ class TrialStore:
         folder.mkdir(parents=True, exist_ok=True)
         f = open(folder / ".claim.lock", "a")
         try:
-            try:
-                fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                raise TrialHeld(f"trial {tid} is held by another process") from None
+            if not _lock(f.fileno()):
+                raise TrialHeld(f"trial {tid} is held by another process")
             write_text(folder / "claim.json", json.dumps(
                 {"id": tid, "config": config, "host": socket.gethostname(), "pid": os.getpid(),
                  "claimed": time.strftime("%Y-%m-%dT%H:%M:%S%z")}, indent=1, default=str) + "\n")
@@ -127,24 +139,24 @@ class TrialStore:
         except FileNotFoundError:
             return False
         try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            return True
+            return not _lock(fd, tries=4, wait_s=0.025)  # a held claim: 0.1 s to tell
         finally:
             os.close(fd)  # closing also lets go a lock just taken
-        return False
 
     def claims(self) -> dict[str, dict]:
         """The claims on record, ``{id: claim}`` in the order they were made (``claim.json`` of every work
-        folder, held or not; its ``config`` is the trial's), a file that is not a whole claim left out."""
+        folder, held or not; its ``config`` is the trial's); a file that is not a whole claim of its folder's
+        trial is left out."""
         out = []
         for f in self.partial_dir.glob("*/claim.json"):
             try:
                 c = json.loads(f.read_text())
-                out.append((c["claimed"], c["id"], c))
-            except (OSError, ValueError, KeyError, TypeError):
+            except (OSError, ValueError):
                 continue
-        return {tid: c for _, tid, c in sorted(out, key=lambda x: (x[0], x[1]))}
+            if (isinstance(c, dict) and c.get("id") == f.parent.name and isinstance(c.get("claimed"), str)
+                    and isinstance(c.get("config"), dict)):
+                out.append(c)
+        return {c["id"]: c for c in sorted(out, key=lambda c: (c["claimed"], c["id"]))}
 
     def path(self, tid: str) -> Path:
         """The entry file of trial ``tid``: ``trials/<tid>.json``."""
