@@ -54,6 +54,8 @@ paper's three controllers, on the same seeds, and writes ``docs/evaluation/gener
 variants and the four splits (``test_pipe`` among them), against the same baselines as ``table`` and, on every
 column, IV-A and the generalist shipped before (``models/family_ppo``, one run), with the targets of
 :mod:`snake_gym.comparison.learner_targets` and the campaign's compute from its store's status.
+``learners --baselines-only`` evaluates every row but the runs' (most of the table's episodes) into its journals
+while the runs still train, for ``learners`` to take.
 
 This is the command line; the comparison is :mod:`snake_gym.comparison` (:mod:`snake_gym.comparison.generalist`).
 The generalist's row is ``learned: family_ppo``; a record that calls it ``learned: family PPO`` (made before
@@ -156,7 +158,8 @@ def learners(args) -> None:
     started = time.perf_counter()
     cols = _columns(args)
     store = TrialStore(args.runs[0])
-    runs = training_runs(args.runs, variant=args.variant, exclude=stale_trials(store))  # none the files no longer make
+    # none the files no longer make; none at all for --baselines-only (the runs may not be done yet)
+    runs = [] if args.baselines_only else training_runs(args.runs, variant=args.variant, exclude=stale_trials(store))
     name = args.name or learned_name(args.variant)
     everywhere = {"IV-A curvature compliance": PAPER_BASELINES["IV-A curvature compliance"]()}
     found = named_learned_policies(Path(args.models))
@@ -175,6 +178,10 @@ def learners(args) -> None:
                                              other_seeds=args.other_seeds, models=Path(args.models),
                                              source=args.selection, scheduled=scheduled_runs(args.schedule_fits),
                                              name=name, everywhere=everywhere)
+    if args.baselines_only:
+        print(f"the baselines' episodes are in {args.out / '.journal' / 'learners'} ({time.perf_counter() - started:.0f} s); "
+              "no table written: `learners` without --baselines-only takes them from there", flush=True)
+        return
     record = generalist.make_record(cols, episodes, rows, runs, command=_command(), bootstrap_seed=args.bootstrap_seed,
                                     other_seeds=args.other_seeds, name=name, everywhere=list(everywhere),
                                     targets_of="learners")
@@ -337,6 +344,9 @@ def main(argv=None) -> None:
                                          "its targets (docs/evaluation/learners.*)")
     lr.add_argument("--variant", required=True, help="the campaign variant whose runs these are (e.g. ppo_final)")
     lr.add_argument("--name", help="the runs' row (default: learned: <variant>)")
+    lr.add_argument("--baselines-only", action="store_true",
+                    help="only every row but the runs, into the journals (while the runs still train); "
+                         "no table is written")
     for option in t._actions[1:]:
         if option.dest == "contexts":
             lr.add_argument("--contexts", nargs="+", choices=POLE_CONTEXTS + HELD_OUT_CONTEXTS,

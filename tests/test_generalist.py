@@ -2,6 +2,7 @@
 family's single fixed rho."""
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -240,8 +241,20 @@ def test_the_learners_table_takes_one_variants_runs_on_poles_and_pipes_with_iv_a
             "--out", str(out), "--selection", str(selection), "--schedule-fits", str(schedule_fits), "--seeds", "1",
             "--variant-seeds", "1", "--split-seeds", "1", "--other-seeds", "0", "--contexts", "PoleHeld",
             "PipeTransition", "--splits", "test_pipe", "--workers", "1"]
+    # every row but the runs', into the journals, as while the runs train; no table
+    first = subprocess.run([*argv, "--baselines-only"], capture_output=True, text=True, cwd=ROOT, timeout=900)
+    assert first.returncode == 0, first.stderr[-3000:]
+    assert "no table written" in first.stdout and not (out / "learners.json").exists()
+    journals = [path.name for path in (out / ".journal" / "learners").glob("*.journal")]
+    assert journals and not [n for n in journals if n.startswith("generalist-learned")], journals
     made = subprocess.run(argv, capture_output=True, text=True, cwd=ROOT, timeout=900)
     assert made.returncode == 0, made.stderr[-3000:]
+    # ... which the table then took from them, evaluating the runs alone
+    counts = re.findall(r"^  (\S+): (\d+) policies x (\d+) columns x (\d+) seeds \((\d+) from the journal",
+                        made.stdout, flags=re.M)
+    assert {label.split("-")[0] for label, *_ in counts} >= {"learned", "everywhere", "family", "scheduled"}
+    for label, policies, cols, seeds, done in counts:
+        assert int(done) == (0 if label.startswith("learned-") else int(policies) * int(cols) * int(seeds)), label
     record = json.loads((out / "learners.json").read_text())
     name = "learned: tiny_final"
     assert record["generalist"] == name and record["targets_of"] == "learners"
