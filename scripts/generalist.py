@@ -11,7 +11,7 @@
     python scripts/generalist.py shares [--split train]   # how often the split draws each kind of context
     python scripts/generalist.py held-out [--runs sweeps/family_ppo] [--seeds 20]   # the pipe tasks, never trained on
     python scripts/generalist.py learners --variant VARIANT [--runs sweeps/learners]   # issue 38's final runs
-    python scripts/generalist.py validate|ship --runs sweeps/learners --variant VARIANT [--to models/VARIANT]
+    python scripts/generalist.py validate|ship --variant VARIANT [--runs sweeps/learners] [--to models/VARIANT]
 
 The runs are the training trials of a sweep (``snake_gym.sweep``: resumable, a trial per training seed) of
 ``SnakeGym/PoleFamily-v1``'s training distribution with the shipped ``ppo.yml`` entry (untuned: residual on
@@ -94,6 +94,8 @@ from snake_gym.training import SHIPPED_FILES, check_shippable  # noqa: E402
 SELECTION = ROOT / "baselines" / "fixed_selection.json"
 OUT = ROOT / "docs" / "evaluation"
 RUNS = ROOT / "sweeps" / "family_ppo"
+#: The learners' campaign's store (``scripts/campaign.py``): where a ``--variant``'s runs are.
+CAMPAIGN_STORE = ROOT / "sweeps" / "learners"
 SHIP = ROOT / "models" / GENERALIST_FOLDER
 #: The named contexts the family's training split covers (round a pole), and those it never draws (inside a pipe).
 POLE_CONTEXTS, HELD_OUT_CONTEXTS = list(POLE_CONTEXT_NAMES), list(PIPE_CONTEXT_NAMES)
@@ -363,16 +365,21 @@ def main(argv=None) -> None:
             b._add_action(option)
     for p in (t, s, r, b, h, v, lr):
         p.add_argument("--out", type=Path, default=OUT)
-    for p in (t, s, h, v):
+    for p in (t, h):
         p.add_argument("--runs", type=Path, nargs="+", default=[RUNS],
                        help="the sweep folder(s) of the training runs")
     for p in (s, v):
-        p.add_argument("--variant", help="only this campaign variant's runs (e.g. the learners' final runs in "
-                                         "--runs sweeps/learners); its own validation record")
-    lr.add_argument("--runs", type=Path, nargs="+", default=[ROOT / "sweeps" / "learners"],
+        p.add_argument("--runs", type=Path, nargs="+", default=None,
+                       help="the sweep folder(s) of the training runs (default: sweeps/family_ppo, or with "
+                            "--variant the campaign's store, sweeps/learners)")
+        p.add_argument("--variant", help="only this campaign variant's runs (e.g. the learners' final runs); its "
+                                         "own validation record")
+    lr.add_argument("--runs", type=Path, nargs="+", default=[CAMPAIGN_STORE],
                     help="the campaign's store (but its trials that the campaign's files no longer make; its status "
                          "gives the campaign's compute), then any folders of more runs")
     args = parser.parse_args(argv)
+    if args.command in ("ship", "validate") and args.runs is None:
+        args.runs = [RUNS] if args.variant is None else [CAMPAIGN_STORE]
     {"table": table, "ship": ship, "validate": validate, "replot": replot, "baselines": baselines_only, "shares": shares,
      "held-out": held_out, "learners": learners}[args.command](args)
 

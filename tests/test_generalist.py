@@ -183,6 +183,23 @@ def test_the_command_line_writes_the_table_and_ships_the_median_run(table, sweep
     assert (shipped / "model.zip").read_bytes() == (sweep / "models" / chosen["trial"] / "model.zip").read_bytes()
 
 
+def test_validate_and_ship_take_a_variant_s_runs_from_the_campaign_s_store_unless_told(monkeypatch):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("generalist_script", SCRIPT)
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    seen = []
+    for command in ("ship", "validate"):
+        monkeypatch.setattr(script, command, lambda args: seen.append((args.command, args.runs)))
+    for command in ("ship", "validate"):
+        script.main([command])
+        script.main([command, "--variant", "ppo_lstm_final"])
+        script.main([command, "--variant", "ppo_lstm_final", "--runs", "elsewhere"])
+    store, family = ROOT / "sweeps" / "learners", ROOT / "sweeps" / "family_ppo"
+    assert seen == [(c, runs) for c in ("ship", "validate") for runs in ([family], [store], [Path("elsewhere")])]
+
+
 @ONE_SWEEP
 def test_held_out_scores_every_run_and_baseline_on_the_pipe_tasks(sweep, tmp_path):
     record = fixed_selection()
