@@ -19,6 +19,7 @@ from snake_gym.comparison.names import (
     PER_TASK_NAME,
     RENAMED,
     current_names,
+    headline_generalist,
     headline_policies,
     main_job_policies,
 )
@@ -120,8 +121,11 @@ def test_the_main_job_doubles_the_pole_tasks_only():
 # -------------------------------------------------------------------------------------------- the names
 def test_one_name_per_policy_the_headlines():
     headline = json.loads((EVALUATION / "headline" / "summary.json").read_text())
-    assert GENERALIST == "learned: family_ppo" and GENERALIST in headline["summary"]
-    assert GENERALIST in main_job_policies(ROOT / "models") and GENERALIST in headline_policies(ROOT / "models")
+    # the generalist shipped before keeps its name (its rows over runs) and leaves the headline to its successor
+    assert GENERALIST == "learned: family_ppo" and headline_generalist() == "learned: ppo_lstm_final"
+    assert headline_generalist() in headline["summary"] and GENERALIST not in headline["summary"]
+    assert GENERALIST in main_job_policies(ROOT / "models") and GENERALIST not in headline_policies(ROOT / "models")
+    assert headline_generalist() in headline_policies(ROOT / "models")
     old = {"success": {"learned: family PPO": [[1.0]]},
            "summary": {FAMILY_NAME: {"improvement": {"learned: family PPO, named": [0.5, 0.4, 0.6]}}}}
     assert current_names(old) == {"success": {GENERALIST: [[1.0]]},

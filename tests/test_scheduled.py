@@ -286,12 +286,12 @@ def test_the_shipped_law_joins_the_main_job_the_headline_and_the_resolver_and_no
     (tmp_path / "scheduled_rho.json").write_text(json.dumps(law.record()))
     models = ROOT / "models"
     names = list(headline_policies(models))
-    assert names[:2] == ["learned: family_ppo", "scheduled rho"] and "fixed rho (family)" in names
+    assert names[:2] == ["learned: ppo_lstm_final", "scheduled rho"] and "fixed rho (family)" in names
     assert "scheduled rho" in main_job_policies(models)
     resolved = baselines.resolve_baseline("scheduled rho", "SnakeGym/PipeClimb-v1")
     assert np.array_equal(resolved.theta, law.theta)
     assert ("scheduled rho", "fixed rho (family)") in headline_pairs()
-    assert ("learned: family_ppo", "scheduled rho") in headline_pairs()
+    assert ("learned: ppo_lstm_final", "scheduled rho") in headline_pairs()
 
 
 def test_a_residual_on_the_scheduled_rho_adds_to_the_law_s_action_for_the_observation_and_zero_is_the_law():

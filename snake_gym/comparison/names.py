@@ -25,7 +25,7 @@ GENERALIST = learned_name(GENERALIST_FOLDER)
 #: the tables over runs (the generalist page, the learners' table) and are left out of the headline
 #: (:func:`headline_policies`).  A campaign's shipped run becomes the headline's by its folder's name appended
 #: here (``scripts/generalist.py ship --variant`` says so), and the main job made again.
-SHIPPED_GENERALISTS = (GENERALIST_FOLDER,)
+SHIPPED_GENERALISTS = (GENERALIST_FOLDER, "ppo_lstm_final")
 
 
 def headline_generalist() -> str:
