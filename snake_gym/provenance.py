@@ -21,7 +21,7 @@ from pathlib import Path
 
 #: The packages whose versions a result records, by distribution name, in the order :func:`describe` gives
 #: them.
-PACKAGES = ("numpy", "scipy", "mujoco", "gymnasium", "torch", "stable_baselines3")
+PACKAGES = ("numpy", "scipy", "mujoco", "gymnasium", "torch", "stable_baselines3", "sb3_contrib")
 
 ROOT = Path(__file__).resolve().parents[1]
 

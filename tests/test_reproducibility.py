@@ -62,6 +62,9 @@ def test_the_comparison_of_two_runs_sees_every_kind_of_difference():
 def test_the_stack_names_the_versions_and_the_kernel_a_process_runs(monkeypatch):
     s = stack()
     assert s["packages"]["numpy"] == np.__version__ and s["python"] == ".".join(map(str, sys.version_info[:3]))
+    import sb3_contrib  # the headline's generalist is RecurrentPPO's: its package is part of what made a result
+
+    assert s["packages"]["sb3_contrib"] == sb3_contrib.__version__
     assert s["blas"] and all(b["kernel"] and b["version"] for b in s["blas"]) and s["cpu"]["count"] >= 1
     assert np.__version__ in describe(s) and s["blas"][0]["kernel"] in describe(s)
     json.dumps(s)  # it goes into results files
