@@ -212,6 +212,13 @@ def test_a_record_of_another_stack_is_not_extended():
     record["stack"]["blas"] = [a, b]
     same = {**record["stack"], "blas": [b, a]}
     assert fixed.known_cells(record, [], {}, {"family": {"runs": []}, "per_task": {}}, same) == {}
+    # a package recorded only since (sb3-contrib) is not a difference; one the record names and lacks now is
+    more = {**same, "packages": {"mujoco": "4.1.0", "sb3_contrib": "2.9.2"}}
+    assert fixed.known_cells(record, [], {}, {"family": {"runs": []}, "per_task": {}}, more) == {}
+    record["stack"]["packages"]["sb3_contrib"] = "2.9.2"
+    with pytest.raises(SystemExit, match="packages differ"):
+        fixed.known_cells(record, [], {}, {"family": {"runs": []}, "per_task": {}},
+                          {**same, "packages": {"mujoco": "4.1.0"}})
 
 
 def test_every_committed_selection_run_searched_the_whole_grid_on_seeds_of_its_own():

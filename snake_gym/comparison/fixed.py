@@ -179,7 +179,8 @@ def known_cells(old: dict, cols, rows: dict, selection: dict, now_stack: dict) -
     Raises:
         SystemExit: ``old`` was made on another stack than ``now_stack`` (its fields :data:`SAME_STACK`).
     """
-    differ = [k for k in SAME_STACK if _same_form(k, old["stack"].get(k)) != _same_form(k, now_stack.get(k))]
+    was = old["stack"]
+    differ = [k for k in SAME_STACK if _same_form(k, was.get(k), was) != _same_form(k, now_stack.get(k), was)]
     if differ:
         raise SystemExit(f"the record to extend was made on another stack ({', '.join(differ)} differ): its "
                          "episodes may not be what this machine gives; run the table whole")
@@ -200,9 +201,15 @@ def known_cells(old: dict, cols, rows: dict, selection: dict, now_stack: dict) -
     return out
 
 
-def _same_form(key: str, value):
-    """A stack field as compared: the BLAS libraries in no particular order (the order they were loaded in)."""
-    return sorted(value, key=lambda b: json.dumps(b, sort_keys=True)) if key == "blas" and value else value
+def _same_form(key: str, value, old: dict):
+    """A stack field as compared with the ``old`` record's: the BLAS libraries in no particular order (the order
+    they were loaded in), and only the packages ``old`` recorded (a package :data:`snake_gym.provenance.PACKAGES`
+    names since, such as sb3-contrib, was not recorded, not different)."""
+    if key == "blas" and value:
+        return sorted(value, key=lambda b: json.dumps(b, sort_keys=True))
+    if key == "packages" and isinstance(value, dict) and isinstance(old.get("packages"), dict):
+        return {name: value.get(name) for name in old["packages"]}
+    return value
 
 
 def spot_check(old: dict, known: dict, cols, rows: dict, policies: dict, workers: int) -> dict[str, str]:
