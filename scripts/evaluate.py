@@ -3,8 +3,8 @@
     python scripts/evaluate.py [--full | --all] [--seeds N] [--workers N | --threads N] [--out DIR] [--video]
 
 The main job of the project.  By default it runs **the headline comparison**: the generalist (the learned
-policy of the task family, ``models/`` folders whose ``metadata.json`` names ``SnakeGym/PoleFamily-v1``), the
-best single fixed rho (``fixed rho (family)``: one setting for every task, :func:`baselines.family_fixed_offsets`),
+policy of the task family, ``models/`` folders whose ``metadata.json`` names the family, but those a later one
+superseded: ``snake_gym.comparison.names.SHIPPED_GENERALISTS``), the scheduled rho, the best single fixed rho (``fixed rho (family)``: one setting for every task, :func:`baselines.family_fixed_offsets`),
 the per-task fixed rho (``most successful fixed rho``: each task's own grid winner by success) and the paper's
 three controllers, on the nine named tasks at their defaults, with :data:`HEADLINE_SEEDS` seeds a cell, into
 ``docs/evaluation/headline/``, without the fixed-offset fronts.  ``--full`` runs everything: every policy

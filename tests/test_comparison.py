@@ -126,6 +126,8 @@ def test_one_name_per_policy_the_headlines():
     assert headline_generalist() in headline["summary"] and GENERALIST not in headline["summary"]
     assert GENERALIST in main_job_policies(ROOT / "models") and GENERALIST not in headline_policies(ROOT / "models")
     assert headline_generalist() in headline_policies(ROOT / "models")
+    # the fixed baselines' table pairs both generalists (the committed one has only the first's rows)
+    assert {(g, FAMILY_NAME) for g in (GENERALIST, headline_generalist())} <= set(fixed.FIXED_PAIRS)
     old = {"success": {"learned: family PPO": [[1.0]]},
            "summary": {FAMILY_NAME: {"improvement": {"learned: family PPO, named": [0.5, 0.4, 0.6]}}}}
     assert current_names(old) == {"success": {GENERALIST: [[1.0]]},

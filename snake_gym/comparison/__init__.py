@@ -7,8 +7,8 @@ selection runs, a policy of one run) on *columns* (a task on seeds: the named co
 family's splits), and scores each row by its ``runs x columns`` matrix of a run's mean over its episodes.
 The figures are those of :mod:`snake_gym.stats` over runs.
 
-* :mod:`~snake_gym.comparison.names`: each policy's display name, once (the generalist is
-  ``learned: family_ppo``), and older records read under today's names;
+* :mod:`~snake_gym.comparison.names`: each policy's display name, once (the headline's generalist
+  is the last of ``SHIPPED_GENERALISTS``), and older records read under today's names;
 * :mod:`~snake_gym.comparison.columns`: the columns (named contexts x variants x splits; the twice-duration
   rows from :meth:`~snake_gym.envs.context.ContextDistribution.scaled`) and the main job's tasks;
 * :mod:`~snake_gym.comparison.runs`: the training runs (through the sweep's

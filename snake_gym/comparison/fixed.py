@@ -20,7 +20,7 @@ import snake_gym
 from baselines.selection import point_name, spread_text, winners_spread
 from snake_gym.comparison.columns import SPLITS, columns
 from baselines import SCHEDULED_NAME
-from snake_gym.comparison.names import FAMILY_NAME, GENERALIST, PER_TASK_NAME
+from snake_gym.comparison.names import FAMILY_NAME, GENERALIST, PER_TASK_NAME, headline_generalist
 from snake_gym.comparison.paired import paired_runs_lines
 from snake_gym.comparison.plots import profile_plot
 from snake_gym.comparison.runs import (
@@ -57,10 +57,12 @@ TEST_SPLITS = SPLITS[1:]
 TABLE_GROUPS = ("named", "named x2", *TEST_SPLITS)
 #: The paired comparisons over runs of the report, ``(policy, baseline)``, on each named context: how much the
 #: single rho loses against being told the task; the paper's IV-A, the scheduled rho (its fits the runs) and
-#: the generalist against the single rho; the generalist against the scheduled rho.  A pair whose policy is not
-#: in the table is left out.
+#: the generalists (the headline's, :func:`~snake_gym.comparison.names.headline_generalist`, and the one shipped
+#: first, whose rows the committed tables have) against the single rho; the generalists against the scheduled
+#: rho.  A pair whose policy is not in the table is left out.
 FIXED_PAIRS = ((FAMILY_NAME, PER_TASK_NAME), ("IV-A curvature compliance", FAMILY_NAME), (SCHEDULED_NAME, FAMILY_NAME),
-               (GENERALIST, FAMILY_NAME), (GENERALIST, SCHEDULED_NAME))
+               *dict.fromkeys((g, b) for g in dict.fromkeys((headline_generalist(), GENERALIST))
+                              for b in (FAMILY_NAME, SCHEDULED_NAME)))
 
 
 def fixed_columns(contexts, seeds: int, test_seeds: int):

@@ -1,7 +1,9 @@
 """The display names of the policies and runs in the comparison's tables, each defined once.
 
-The learned policies are named by :func:`snake_gym.learned.learned_name` (``learned: <folder>``), so the
-generalist is ``learned: family_ppo`` in every table: the headline's, the main job's and the tables over runs.
+The learned policies are named by :func:`snake_gym.learned.learned_name` (``learned: <folder>``), in every
+table: the headline's, the main job's and the tables over runs.  The headline's generalist is the last of
+:data:`SHIPPED_GENERALISTS` (:func:`headline_generalist`, ``learned: ppo_lstm_final``); :data:`GENERALIST` is
+the one shipped first, ``learned: family_ppo``, whose rows the tables over runs keep.
 The tables over runs that were written before this name was the only one (``docs/evaluation/generalist.json``
 of 2026-12-18) call it ``learned: family PPO``; :func:`current_names` reads them under today's name.
 """
@@ -18,7 +20,7 @@ from snake_gym.learned import LEARNED_PREFIX, learned_name, named_learned_polici
 #: The generalist's folder under ``models/``: where ``scripts/generalist.py ship`` puts the median run (issue
 #: 24's five PPO runs; the campaign's runs ship to ``models/<variant>``).
 GENERALIST_FOLDER = "family_ppo"
-#: The generalist's name in every table.
+#: The first generalist's name in every table (the one shipped before the learners' campaign).
 GENERALIST = learned_name(GENERALIST_FOLDER)
 #: The generalists shipped to ``models/``, oldest first: the last is the headline's (its paired comparisons
 #: are about it, :func:`snake_gym.comparison.paired.headline_pairs`); those before it stay in ``models/`` for
